@@ -1,0 +1,99 @@
+//! Typed errors of parameter validation. Library code never panics on bad parameters:
+//! constructors return one of these, naming the parameter.
+
+use core::fmt;
+
+/// Why a set of parameters was refused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Error {
+    /// A scalar that must be positive (a filter constant `k`, a period, a gain) is not.
+    NonPositive {
+        /// Name of the parameter, as in the paper where it has one (`k`, `sigma`).
+        name: &'static str,
+        /// The value given.
+        value: f64,
+    },
+    /// A value is NaN or infinite.
+    NotFinite {
+        /// Name of the parameter.
+        name: &'static str,
+    },
+    /// A gain matrix that must be symmetric positive definite is not.
+    NotPositiveDefinite {
+        /// Name of the matrix (`K1`, `K2`, `eta`, `K_O`).
+        name: &'static str,
+    },
+    /// A slice or list has the wrong number of entries for the arm.
+    DimensionMismatch {
+        /// Name of the parameter.
+        name: &'static str,
+        /// The arm's number of joints.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::NonPositive { name, value } => {
+                write!(f, "`{name}` must be positive, got {value}")
+            }
+            Error::NotFinite { name } => write!(f, "`{name}` must be finite (not NaN or infinite)"),
+            Error::NotPositiveDefinite { name } => {
+                write!(f, "`{name}` must be symmetric positive definite")
+            }
+            Error::DimensionMismatch {
+                name,
+                expected,
+                got,
+            } => write!(f, "`{name}` needs {expected} entries, got {got}"),
+        }
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// Checks that `value` is finite and strictly positive.
+pub fn positive(name: &'static str, value: f64) -> Result<f64, Error> {
+    if !value.is_finite() {
+        return Err(Error::NotFinite { name });
+    }
+    if value <= 0.0 {
+        return Err(Error::NonPositive { name, value });
+    }
+    Ok(value)
+}
+
+/// Checks that a matrix is finite, symmetric and positive definite (by a Cholesky factorization).
+pub fn positive_definite<const N: usize>(
+    name: &'static str,
+    m: crate::Matrix<N>,
+) -> Result<crate::Matrix<N>, Error> {
+    if m.iter().any(|x| !x.is_finite()) {
+        return Err(Error::NotFinite { name });
+    }
+    let scale = m.amax().max(1.0);
+    if (m - m.transpose()).amax() > 1e-12 * scale || m.cholesky().is_none() {
+        return Err(Error::NotPositiveDefinite { name });
+    }
+    Ok(m)
+}
+
+/// Builds a diagonal matrix from a slice, checking its length and that every entry is positive.
+pub fn diagonal<const N: usize>(name: &'static str, d: &[f64]) -> Result<crate::Matrix<N>, Error> {
+    if d.len() != N {
+        return Err(Error::DimensionMismatch {
+            name,
+            expected: N,
+            got: d.len(),
+        });
+    }
+    for &x in d {
+        positive(name, x)?;
+    }
+    Ok(crate::Matrix::<N>::from_diagonal(
+        &crate::Vector::<N>::from_column_slice(d),
+    ))
+}

@@ -1,0 +1,142 @@
+//! The paper's 2-DOF SCARA, eq. (26) with Table I, moving in the horizontal plane (`G = 0`).
+//!
+//! ```text
+//! M = [[a l1^2 + b l2^2 + 2 g l1 l2 c2,  b l2^2 + g l1 l2 c2],
+//!      [b l2^2 + g l1 l2 c2,             b l2^2            ]]
+//! alpha = m1/4 + m2 + m3 + m4,  beta = m3/4 + m4,  gamma = m3/2 + m4
+//! ```
+//! (the paper prints `m_{1/4}` for `m1/4`, SPEC pitfall 3). With `h = gamma l1 l2 sin q2`:
+//!
+//! * Christoffel `C = [[-h q2', -h (q1' + q2')], [h q1', 0]]`, for which `M' - 2C` is skew
+//!   (Property 1). The default.
+//! * Printed `C = [[-2 h q2', -h q2'], [h q1', 0]]`, as in (26): the same `C q'`, but `M' - 2C`
+//!   is not skew (SPEC pitfall 2). Selectable, to show the difference.
+
+use libm::{cos, sin};
+
+use super::RobotModel;
+use crate::error::{positive, Error};
+use crate::{Matrix, Vector};
+
+/// Which Coriolis matrix the SCARA returns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CoriolisForm {
+    /// From the Christoffel symbols; `M' - 2C` is skew-symmetric (Property 1).
+    #[default]
+    Christoffel,
+    /// The matrix printed in eq. (26): right `C q'`, wrong matrix.
+    Printed,
+}
+
+/// Physical parameters of Table I.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScaraParams {
+    /// Length of link 1 `l1` [m].
+    pub l1: f64,
+    /// Length of link 2 `l2` [m].
+    pub l2: f64,
+    /// Mass of link 1 `m1` [kg].
+    pub m1: f64,
+    /// Mass of joint 2 `m2` [kg].
+    pub m2: f64,
+    /// Mass of link 2 `m3` [kg].
+    pub m3: f64,
+    /// Mass of the actuator `m4` [kg].
+    pub m4: f64,
+}
+
+impl ScaraParams {
+    /// Table I of the paper.
+    pub const PAPER: ScaraParams = ScaraParams {
+        l1: 0.25,
+        l2: 0.25,
+        m1: 3.9,
+        m2: 5.0,
+        m3: 2.7,
+        m4: 1.5,
+    };
+}
+
+/// The SCARA model of eq. (26).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Scara {
+    params: ScaraParams,
+    /// `alpha l1^2`
+    a11: f64,
+    /// `beta l2^2`
+    b22: f64,
+    /// `gamma l1 l2`
+    g12: f64,
+    coriolis: CoriolisForm,
+}
+
+impl Scara {
+    /// A SCARA with the given parameters; every length and mass must be positive.
+    ///
+    /// ```
+    /// use usde_core::model::{CoriolisForm, Scara, ScaraParams};
+    /// let arm = Scara::new(ScaraParams { m4: 1.8, ..ScaraParams::PAPER }, CoriolisForm::Christoffel)?;
+    /// # Ok::<(), usde_core::error::Error>(())
+    /// ```
+    pub fn new(params: ScaraParams, coriolis: CoriolisForm) -> Result<Self, Error> {
+        let p = params;
+        positive("l1", p.l1)?;
+        positive("l2", p.l2)?;
+        positive("m1", p.m1)?;
+        positive("m2", p.m2)?;
+        positive("m3", p.m3)?;
+        positive("m4", p.m4)?;
+        let alpha = p.m1 / 4.0 + p.m2 + p.m3 + p.m4;
+        let beta = p.m3 / 4.0 + p.m4;
+        let gamma = p.m3 / 2.0 + p.m4;
+        Ok(Self {
+            params,
+            a11: alpha * p.l1 * p.l1,
+            b22: beta * p.l2 * p.l2,
+            g12: gamma * p.l1 * p.l2,
+            coriolis,
+        })
+    }
+
+    /// Table I with the Christoffel Coriolis matrix.
+    pub fn paper() -> Self {
+        Self::new(ScaraParams::PAPER, CoriolisForm::Christoffel).expect("Table I is valid")
+    }
+
+    /// The parameters this model was built from.
+    pub fn params(&self) -> ScaraParams {
+        self.params
+    }
+
+    /// The Coriolis form in use.
+    pub fn coriolis_form(&self) -> CoriolisForm {
+        self.coriolis
+    }
+}
+
+impl RobotModel<2> for Scara {
+    fn mass_matrix(&self, q: &Vector<2>) -> Matrix<2> {
+        let c2 = cos(q[1]);
+        let m12 = self.b22 + self.g12 * c2;
+        Matrix::<2>::new(self.a11 + self.b22 + 2.0 * self.g12 * c2, m12, m12, self.b22)
+    }
+
+    fn mass_matrix_dot(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
+        let h = self.g12 * sin(q[1]);
+        Matrix::<2>::new(-2.0 * h * qd[1], -h * qd[1], -h * qd[1], 0.0)
+    }
+
+    fn coriolis_matrix(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
+        let h = self.g12 * sin(q[1]);
+        match self.coriolis {
+            CoriolisForm::Christoffel => {
+                Matrix::<2>::new(-h * qd[1], -h * (qd[0] + qd[1]), h * qd[0], 0.0)
+            }
+            CoriolisForm::Printed => Matrix::<2>::new(-2.0 * h * qd[1], -h * qd[1], h * qd[0], 0.0),
+        }
+    }
+
+    fn gravity(&self, _q: &Vector<2>) -> Vector<2> {
+        Vector::zeros()
+    }
+}
