@@ -1,3 +1,108 @@
-fn main() {
-    println!("Hello, world!");
+//! `usde`: reproduce the paper, run scenario files, and (later) query dynamics.
+//!
+//! The binary is thin: it parses flags, runs scenarios through `usde-sim` and writes what they
+//! return (CSV, `metrics.json`, `metrics.md`, figures). No physics here.
+
+mod figures;
+mod jobs;
+mod output;
+mod report;
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use usde_sim::Scenario;
+
+/// The scenarios shipped in the repository's `scenarios/` folder, built into the binary.
+const SHIPPED: [(&str, &str); 3] = [
+    (
+        "scenarios/paper-sim.toml",
+        include_str!("../../../scenarios/paper-sim.toml"),
+    ),
+    (
+        "scenarios/paper-exp-sine.toml",
+        include_str!("../../../scenarios/paper-exp-sine.toml"),
+    ),
+    (
+        "scenarios/paper-exp-step.toml",
+        include_str!("../../../scenarios/paper-exp-step.toml"),
+    ),
+];
+
+/// Motion control of robot arms with partly unknown dynamics: the USDE and MUDE of Na et al.,
+/// the NDO, the generalized momentum observer and PD, on simulated arms.
+#[derive(Debug, Parser)]
+#[command(name = "usde", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run every shipped paper scenario (paper-sim, paper-exp-sine, paper-exp-step) and write
+    /// CSVs, metrics.json, metrics.md and the figures (SVG and PNG) into DIR.
+    Reproduce {
+        /// Output folder; created if missing. Nothing is left half-written if a run fails.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Run one scenario file and write its outputs into DIR.
+    Run {
+        /// A scenario in TOML (see scenarios/ for examples).
+        #[arg(value_name = "FILE.toml")]
+        file: PathBuf,
+        /// Output folder; created if missing.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+fn main() -> ExitCode {
+    match run(Cli::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {}", one_line(&e));
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The error and its causes on one line.
+fn one_line(e: &anyhow::Error) -> String {
+    e.chain()
+        .map(|c| c.to_string())
+        .collect::<Vec<_>>()
+        .join(": ")
+        .replace('\n', " ")
+}
+
+fn run(cli: Cli) -> Result<()> {
+    let (scenarios, out) = match cli.command {
+        Command::Reproduce { out } => {
+            let scenarios = SHIPPED
+                .iter()
+                .map(|(path, text)| Scenario::from_toml(path, text))
+                .collect::<Result<Vec<_>, _>>()?;
+            (scenarios, out)
+        }
+        Command::Run { file, out } => {
+            let text = std::fs::read_to_string(&file)
+                .with_context(|| format!("cannot read scenario {}", file.display()))?;
+            (
+                vec![Scenario::from_toml(&file.display().to_string(), &text)?],
+                out,
+            )
+        }
+    };
+    figures::register_font()?;
+    let mut staging = output::Staging::create(&out)?;
+    let results = jobs::run_all(&scenarios)?;
+    report::write(&mut staging, &results)?;
+    let written = staging.commit()?;
+    eprintln!("wrote {written} files to {}", out.display());
+    println!("{}", report::summary(&results));
+    Ok(())
 }

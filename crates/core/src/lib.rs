@@ -22,12 +22,11 @@
 //!
 //! let scara = Scara::paper();
 //! let usde = Usde::new(0.01).unwrap();
-//! let control = UsdeControl::<2>::new(Matrix::from_diagonal(&Vector::new(5.0, 5.0)),
-//!                                     Matrix::identity()).unwrap();
+//! let control = UsdeControl::<2>::new(Matrix::<2>::identity() * 5.0, Matrix::identity()).unwrap();
 //! // A 1 kHz loop: one call per sample, no allocation inside.
 //! let mut rt = SampledLoop::new(usde, control, 1e-3).unwrap();
 //! let mut state = rt.init_state(&scara, &Measurement::new(Vector::zeros(), Vector::zeros()));
-//! let y = Measurement::new(Vector::new(0.1, 0.0), Vector::zeros());
+//! let y = Measurement::new(Vector::<2>::new(0.1, 0.0), Vector::zeros());
 //! let out = rt.step(&scara, &mut state, &y, &Reference::hold(Vector::zeros()));
 //! assert!(out.tau.iter().all(|t| t.is_finite()));
 //! ```

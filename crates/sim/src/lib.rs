@@ -1,14 +1,23 @@
-pub fn add(left: u64, right: u64) -> u64 {
-    left + right
-}
+//! # usde-sim
+//!
+//! The simulator around `usde-core`: a rigid-body plant integrated by fixed-step RK4 with the
+//! paper's friction disturbance (28)-(30) and additive disturbances; continuous execution (plant,
+//! filters and observer as one ODE) and sampled-data execution (zero-order-held torque, plant
+//! sub-steps, sensor models); references; the true `eps`, `d` and `H` recorded beside every
+//! estimate; the metrics of SPEC section 5; and scenarios as TOML data.
+//!
+//! Results ([`Trace`], [`Metrics`]) are plain data, for the CLI and for bindings alike.
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+pub mod disturbance;
+pub mod metrics;
+pub mod plant;
+pub mod reference;
+pub mod scenario;
+pub mod sensor;
+pub mod simulate;
+pub mod trace;
 
-    #[test]
-    fn it_works() {
-        let result = add(2, 2);
-        assert_eq!(result, 4);
-    }
-}
+pub use metrics::Metrics;
+pub use scenario::{ControllerKind, RunError, RunResult, Scenario, ScenarioError};
+pub use simulate::SimError;
+pub use trace::Trace;

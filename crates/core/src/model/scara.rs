@@ -118,7 +118,12 @@ impl RobotModel<2> for Scara {
     fn mass_matrix(&self, q: &Vector<2>) -> Matrix<2> {
         let c2 = cos(q[1]);
         let m12 = self.b22 + self.g12 * c2;
-        Matrix::<2>::new(self.a11 + self.b22 + 2.0 * self.g12 * c2, m12, m12, self.b22)
+        Matrix::<2>::new(
+            self.a11 + self.b22 + 2.0 * self.g12 * c2,
+            m12,
+            m12,
+            self.b22,
+        )
     }
 
     fn mass_matrix_dot(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {

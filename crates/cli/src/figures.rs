@@ -1,0 +1,365 @@
+//! The figures, drawn with plotters into SVG and PNG. Text is rendered by plotters' pure-Rust
+//! `ab_glyph` path with the DejaVu Sans font shipped in `assets/fonts`, so nothing depends on
+//! the machine's font libraries.
+//!
+//! Each scenario gets the paper's figure set (Figs. 4 to 8 of section V):
+//! `fig4-disturbance` (the disturbance `d`), `fig5-lumped-estimate` (`eps` and the USDE's
+//! `eps_hat`), `fig6-disturbance-estimate` (`d` and the MUDE, NDO and GMO `d_hat`, with errors),
+//! `fig7-tracking` (`q` against `q_d`) and `fig8-tracking-error` (`e = q - q_d`).
+
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use usde_sim::{ControllerKind, RunResult};
+
+use crate::jobs::ScenarioResult;
+use crate::output::Staging;
+
+const FONT: &str = "sans-serif";
+static DEJAVU: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
+/// At most this many min-max buckets per drawn line (the CSV keeps every sample).
+const BUCKETS: usize = 1500;
+const TRUTH: RGBColor = RGBColor(0, 0, 0);
+
+/// Registers the shipped font with plotters; call once before drawing.
+pub fn register_font() -> Result<()> {
+    plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU)
+        .map_err(|_| anyhow!("the shipped font assets/fonts/DejaVuSans.ttf is not a valid font"))
+}
+
+/// One colour per controller, the same in every figure.
+fn color(kind: ControllerKind) -> RGBColor {
+    match kind {
+        ControllerKind::Pd => RGBColor(127, 127, 127),
+        ControllerKind::Ndo => RGBColor(230, 126, 34),
+        ControllerKind::Usde => RGBColor(31, 119, 180),
+        ControllerKind::Mude => RGBColor(44, 160, 44),
+        ControllerKind::Gmo => RGBColor(148, 103, 189),
+    }
+}
+
+struct Series {
+    label: String,
+    color: RGBColor,
+    dashed: bool,
+    points: Vec<(f64, f64)>,
+}
+
+struct Panel {
+    title: String,
+    y_label: String,
+    series: Vec<Series>,
+}
+
+struct Figure {
+    stem: &'static str,
+    title: String,
+    cols: usize,
+    panels: Vec<Panel>,
+}
+
+/// Min-max decimation: keeps the extremes of each bucket, so peaks survive.
+fn decimate(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    let n = t.len().min(y.len());
+    if n <= 2 * BUCKETS {
+        return t.iter().copied().zip(y.iter().copied()).collect();
+    }
+    let size = n.div_ceil(BUCKETS);
+    let mut out = Vec::with_capacity(2 * BUCKETS + 2);
+    for start in (0..n).step_by(size) {
+        let end = (start + size).min(n);
+        let (mut lo, mut hi) = (start, start);
+        for i in start..end {
+            if y[i] < y[lo] {
+                lo = i;
+            }
+            if y[i] > y[hi] {
+                hi = i;
+            }
+        }
+        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push((t[a], y[a]));
+        if b != a {
+            out.push((t[b], y[b]));
+        }
+    }
+    out
+}
+
+fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[f64]) -> Series {
+    Series {
+        label: label.into(),
+        color,
+        dashed: false,
+        points: decimate(t, y),
+    }
+}
+
+fn difference(a: &[f64], b: &[f64]) -> Vec<f64> {
+    a.iter().zip(b).map(|(x, y)| x - y).collect()
+}
+
+fn find<'a>(r: &'a ScenarioResult<'_>, kind: ControllerKind) -> Option<&'a RunResult> {
+    r.runs.iter().find(|run| run.controller == kind)
+}
+
+/// The figures of one scenario, from the runs it has.
+fn figures(r: &ScenarioResult) -> Vec<Figure> {
+    let name = r.scenario.name();
+    let joints = r.runs[0].trace.joints;
+    let mut figs = Vec::new();
+
+    // Fig. 4: the disturbance, from the USDE run if there is one (it depends on the torque).
+    let base = find(r, ControllerKind::Usde).unwrap_or(&r.runs[0]);
+    figs.push(Figure {
+        stem: "fig4-disturbance",
+        title: format!(
+            "{name}: disturbance d (eqs. 28-30, plus additive), {} run",
+            base.controller.label()
+        ),
+        cols: 1,
+        panels: (0..joints)
+            .map(|j| Panel {
+                title: format!("joint {}", j + 1),
+                y_label: format!("d{} [N m]", j + 1),
+                series: vec![series(
+                    format!("d{}", j + 1),
+                    TRUTH,
+                    &base.trace.t,
+                    &base.trace.d[j],
+                )],
+            })
+            .collect(),
+    });
+
+    // Fig. 5: eps and the USDE's estimate.
+    if let Some(u) = find(r, ControllerKind::Usde) {
+        let tr = &u.trace;
+        let mut panels = Vec::new();
+        for j in 0..joints {
+            panels.push(Panel {
+                title: format!("joint {}: eps = d - H and USDE estimate", j + 1),
+                y_label: format!("eps{} [N m]", j + 1),
+                series: vec![
+                    series("eps (true)", TRUTH, &tr.t, &tr.eps[j]),
+                    series(
+                        "USDE eps_hat",
+                        color(ControllerKind::Usde),
+                        &tr.t,
+                        &tr.estimate[j],
+                    ),
+                ],
+            });
+            panels.push(Panel {
+                title: format!("joint {}: estimation error", j + 1),
+                y_label: "eps_hat - eps [N m]".into(),
+                series: vec![series(
+                    "USDE",
+                    color(ControllerKind::Usde),
+                    &tr.t,
+                    &difference(&tr.estimate[j], &tr.eps[j]),
+                )],
+            });
+        }
+        figs.push(Figure {
+            stem: "fig5-lumped-estimate",
+            title: format!("{name}: lumped dynamics eps and its USDE estimate (eq. 9)"),
+            cols: 2,
+            panels,
+        });
+    }
+
+    // Fig. 6: d and the disturbance observers.
+    let observers: Vec<&RunResult> = [
+        ControllerKind::Mude,
+        ControllerKind::Ndo,
+        ControllerKind::Gmo,
+    ]
+    .into_iter()
+    .filter_map(|k| find(r, k))
+    .collect();
+    if let Some(first) = observers.first() {
+        let mut panels = Vec::new();
+        for j in 0..joints {
+            let mut est = vec![series(
+                "d (true, MUDE run)",
+                TRUTH,
+                &first.trace.t,
+                &first.trace.d[j],
+            )];
+            let mut err = Vec::new();
+            for run in &observers {
+                let (k, tr) = (run.controller, &run.trace);
+                est.push(series(
+                    format!("{} d_hat", k.label()),
+                    color(k),
+                    &tr.t,
+                    &tr.estimate[j],
+                ));
+                err.push(series(
+                    k.label(),
+                    color(k),
+                    &tr.t,
+                    &difference(&tr.estimate[j], &tr.d[j]),
+                ));
+            }
+            panels.push(Panel {
+                title: format!("joint {}: d and its estimates", j + 1),
+                y_label: format!("d{} [N m]", j + 1),
+                series: est,
+            });
+            panels.push(Panel {
+                title: format!("joint {}: estimation errors", j + 1),
+                y_label: "d_hat - d [N m]".into(),
+                series: err,
+            });
+        }
+        figs.push(Figure {
+            stem: "fig6-disturbance-estimate",
+            title: format!("{name}: disturbance d and its MUDE (eq. 20), NDO and GMO estimates"),
+            cols: 2,
+            panels,
+        });
+    }
+
+    // Figs. 7 and 8: tracking.
+    let mut tracking = Vec::new();
+    let mut errors = Vec::new();
+    for j in 0..joints {
+        let t0 = &r.runs[0].trace;
+        let mut s = vec![Series {
+            dashed: true,
+            ..series("q_d", TRUTH, &t0.t, &t0.q_ref[j])
+        }];
+        let mut e = Vec::new();
+        for run in &r.runs {
+            let (k, tr) = (run.controller, &run.trace);
+            s.push(series(k.label(), color(k), &tr.t, &tr.q[j]));
+            e.push(series(k.label(), color(k), &tr.t, &tr.error(j)));
+        }
+        tracking.push(Panel {
+            title: format!("joint {}", j + 1),
+            y_label: format!("q{} [rad]", j + 1),
+            series: s,
+        });
+        errors.push(Panel {
+            title: format!("joint {}", j + 1),
+            y_label: format!("e{} = q{} - q_d{} [rad]", j + 1, j + 1, j + 1),
+            series: e,
+        });
+    }
+    figs.push(Figure {
+        stem: "fig7-tracking",
+        title: format!("{name}: tracking, q against q_d"),
+        cols: 1,
+        panels: tracking,
+    });
+    figs.push(Figure {
+        stem: "fig8-tracking-error",
+        title: format!("{name}: tracking errors"),
+        cols: 1,
+        panels: errors,
+    });
+    figs
+}
+
+fn size(fig: &Figure) -> (u32, u32) {
+    let rows = fig.panels.len().div_ceil(fig.cols) as u32;
+    (if fig.cols == 1 { 1000 } else { 1400 }, 60 + 330 * rows)
+}
+
+fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e}", fig.stem);
+    root.fill(&WHITE).map_err(e)?;
+    let body = root.titled(&fig.title, (FONT, 22)).map_err(e)?;
+    let rows = fig.panels.len().div_ceil(fig.cols);
+    let areas = body.split_evenly((rows, fig.cols));
+    for (area, panel) in areas.iter().zip(&fig.panels) {
+        let all = panel.series.iter().flat_map(|s| s.points.iter());
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for &(x, y) in all {
+            if x.is_finite() && y.is_finite() {
+                x0 = x0.min(x);
+                x1 = x1.max(x);
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+        if x0 >= x1 {
+            (x0, x1) = (0.0, 1.0);
+        }
+        let pad = ((y1 - y0) * 0.06).max(1e-9);
+        if y0 > y1 {
+            (y0, y1) = (-1.0, 1.0);
+        }
+        let mut chart = ChartBuilder::on(area)
+            .caption(&panel.title, (FONT, 16))
+            .margin(8)
+            .x_label_area_size(36)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .x_desc("t [s]")
+            .y_desc(panel.y_label.as_str())
+            .label_style((FONT, 13))
+            .axis_desc_style((FONT, 14))
+            .light_line_style(RGBColor(235, 235, 235))
+            .draw()
+            .map_err(e)?;
+        for s in &panel.series {
+            let style = s.color.stroke_width(if s.dashed { 1 } else { 2 });
+            let legend_color = s.color;
+            let drawn = if s.dashed {
+                chart
+                    .draw_series(DashedLineSeries::new(s.points.iter().copied(), 6, 4, style))
+                    .map_err(e)?
+            } else {
+                chart
+                    .draw_series(LineSeries::new(s.points.iter().copied(), style))
+                    .map_err(e)?
+            };
+            drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(2))
+            });
+        }
+        chart
+            .configure_series_labels()
+            .label_font((FONT, 13))
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(e)?;
+    }
+    root.present().map_err(e)?;
+    Ok(())
+}
+
+/// Renders one figure to an SVG string and a PNG file.
+fn render(staging: &mut Staging, dir: &str, fig: &Figure) -> Result<()> {
+    let (w, h) = size(fig);
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
+        draw(&root, fig)?;
+    }
+    staging.write_with(&format!("{dir}/{}.svg", fig.stem), |out| {
+        out.write_all(svg.as_bytes())
+    })?;
+    let png = staging.path(&format!("{dir}/{}.png", fig.stem))?;
+    let root = BitMapBackend::new(&png, (w, h)).into_drawing_area();
+    draw(&root, fig)
+}
+
+/// Writes every figure of one scenario, as `<scenario>/<figure>.svg` and `.png`.
+pub fn write_all(staging: &mut Staging, r: &ScenarioResult) -> Result<()> {
+    for fig in figures(r) {
+        render(staging, r.scenario.name(), &fig)?;
+    }
+    Ok(())
+}

@@ -1,0 +1,132 @@
+//! What a set of runs writes: one CSV per run, `metrics.json` (the schema of SPEC section 6),
+//! `metrics.md`, and the figures of each scenario.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+
+use anyhow::Result;
+use serde::Serialize;
+use usde_sim::Metrics;
+
+use crate::figures;
+use crate::jobs::ScenarioResult;
+use crate::output::Staging;
+
+#[derive(Serialize)]
+struct MetricsFile<'a> {
+    scenarios: BTreeMap<&'a str, ScenarioMetrics<'a>>,
+}
+
+#[derive(Serialize)]
+struct ScenarioMetrics<'a> {
+    controllers: BTreeMap<&'static str, &'a Metrics>,
+}
+
+/// Writes every output of `results` into `staging`.
+pub fn write(staging: &mut Staging, results: &[ScenarioResult]) -> Result<()> {
+    for r in results {
+        let name = r.scenario.name();
+        for run in &r.runs {
+            staging.write_with(&format!("{name}/{}.csv", run.controller.name()), |w| {
+                run.trace.write_csv(w)
+            })?;
+        }
+        figures::write_all(staging, r)?;
+    }
+    let file = MetricsFile {
+        scenarios: results
+            .iter()
+            .map(|r| {
+                (
+                    r.scenario.name(),
+                    ScenarioMetrics {
+                        controllers: r
+                            .runs
+                            .iter()
+                            .map(|run| (run.controller.name(), &run.metrics))
+                            .collect(),
+                    },
+                )
+            })
+            .collect(),
+    };
+    let json = serde_json::to_string_pretty(&file)?;
+    staging.write_with("metrics.json", |w| w.write_all(json.as_bytes()))?;
+    let md = markdown(results);
+    staging.write_with("metrics.md", |w| w.write_all(md.as_bytes()))?;
+    Ok(())
+}
+
+fn joined(v: &[f64], fmt: impl Fn(f64) -> String) -> String {
+    v.iter().map(|&x| fmt(x)).collect::<Vec<_>>().join(", ")
+}
+
+/// The metrics as Markdown tables, one per scenario.
+pub fn markdown(results: &[ScenarioResult]) -> String {
+    let mut s = String::from("# usde metrics\n\n");
+    s.push_str(
+        "Per joint. `rmse_e`: RMS tracking error over the run [rad]; `max_abs_e_late`: largest \
+         |e| over the last half [rad]; `rms_est_err`: RMS estimation error over [1 s, end] \
+         [N m] (USDE against `eps = d - H`, the others against `d`); `relative`: that error over \
+         the RMS of the estimated quantity.\n\n",
+    );
+    for r in results {
+        let _ = writeln!(
+            s,
+            "## {}\n\n{}\n",
+            r.scenario.name(),
+            r.scenario.description()
+        );
+        s.push_str("| controller | rmse_e | max_abs_e_late | rms_est_err | relative |\n");
+        s.push_str("|---|---|---|---|---|\n");
+        for run in &r.runs {
+            let m = &run.metrics;
+            let sci = |x: f64| format!("{x:.3e}");
+            let (err, rel) = match (&m.rms_est_err, &m.rms_truth) {
+                (Some(e), Some(t)) => (
+                    joined(e, sci),
+                    joined(
+                        &e.iter().zip(t).map(|(e, t)| e / t).collect::<Vec<_>>(),
+                        |x| format!("{:.1} %", 100.0 * x),
+                    ),
+                ),
+                _ => ("n/a".into(), "n/a".into()),
+            };
+            let _ = writeln!(
+                s,
+                "| {} | {} | {} | {} | {} |",
+                run.controller.label(),
+                joined(&m.rmse_e, sci),
+                joined(&m.max_abs_e_late, sci),
+                err,
+                rel
+            );
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// A short plain-text table for the terminal.
+pub fn summary(results: &[ScenarioResult]) -> String {
+    let mut s = String::new();
+    for r in results {
+        let _ = writeln!(s, "{}", r.scenario.name());
+        let _ = writeln!(
+            s,
+            "  {:<6} {:>24} {:>24}",
+            "", "rmse_e [rad]", "rms_est_err [N m]"
+        );
+        for run in &r.runs {
+            let m = &run.metrics;
+            let e = joined(&m.rmse_e, |x| format!("{x:.2e}"));
+            let est = m
+                .rms_est_err
+                .as_ref()
+                .map(|v| joined(v, |x| format!("{x:.2e}")))
+                .unwrap_or_else(|| "-".into());
+            let _ = writeln!(s, "  {:<6} {:>24} {:>24}", run.controller.label(), e, est);
+        }
+    }
+    s
+}

@@ -1,0 +1,90 @@
+//! Disturbances acting on the plant: the paper's friction (28)-(30) and additive signals.
+//!
+//! Friction, elementwise, with `T = sat(tau, zeta)` (29) and `f = zeta sign(q') + psi q'` (30):
+//!
+//! ```text
+//! d = f + (T - f) exp(-(q'/ell)^2)                                  (28)
+//! ```
+//!
+//! Literally, (28) enters (1) with a plus sign: at rest it equals `sat(tau)` and pushes along the
+//! torque, the opposite of physical friction (SPEC pitfall 6). [`FrictionSign::Paper`] keeps it
+//! as printed (what the paper simulated); [`FrictionSign::Physical`] negates it, so that it
+//! opposes motion and, at rest, cancels the torque up to `zeta`. `d` is continuous in `q'`
+//! (`sign` is multiplied by `1 - exp(-(q'/ell)^2)`); its kinks come from the saturation.
+
+use usde_core::Vector;
+
+/// The sign with which (28) enters the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrictionSign {
+    /// As printed: `+d` in eq. (1).
+    Paper,
+    /// Opposing motion: `-d` in eq. (1).
+    Physical,
+}
+
+/// The friction disturbance of eqs. (28)-(30).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction<const N: usize> {
+    /// Steepness `ell` [rad/s]; the paper: 0.1.
+    pub ell: f64,
+    /// Coulomb level and saturation `zeta` [N m]; the paper: `[0.541, 0.876]`.
+    pub zeta: Vector<N>,
+    /// Viscous coefficient `psi` [N m s/rad]; the paper: `[0.0676, 0.088]`.
+    pub psi: Vector<N>,
+    /// Sign convention.
+    pub sign: FrictionSign,
+}
+
+impl<const N: usize> Friction<N> {
+    /// `d(q', tau)` of eq. (28), with the chosen sign.
+    pub fn torque(&self, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
+        let s = match self.sign {
+            FrictionSign::Paper => 1.0,
+            FrictionSign::Physical => -1.0,
+        };
+        Vector::<N>::from_fn(|i, _| {
+            let zeta = self.zeta[i];
+            let big_t = tau[i].clamp(-zeta, zeta);
+            let sign = if qd[i] > 0.0 {
+                1.0
+            } else if qd[i] < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            let f = zeta * sign + self.psi[i] * qd[i];
+            s * (f + (big_t - f) * (-(qd[i] / self.ell).powi(2)).exp())
+        })
+    }
+}
+
+/// A disturbance that adds to the torque, independent of the state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Additive<const N: usize> {
+    /// `amplitude sin(2 pi frequency t)`.
+    Sine {
+        /// Amplitude per joint [N m].
+        amplitude: Vector<N>,
+        /// Frequency [Hz].
+        frequency: f64,
+    },
+    /// A constant torque [N m].
+    Constant {
+        /// Value per joint [N m].
+        value: Vector<N>,
+    },
+}
+
+impl<const N: usize> Additive<N> {
+    /// The torque at time `t`.
+    pub fn torque(&self, t: f64) -> Vector<N> {
+        match self {
+            Additive::Sine {
+                amplitude,
+                frequency,
+            } => amplitude * (2.0 * std::f64::consts::PI * frequency * t).sin(),
+            Additive::Constant { value } => *value,
+        }
+    }
+}

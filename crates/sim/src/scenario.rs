@@ -1,0 +1,777 @@
+//! Scenarios as data: a TOML file fixes the plant, its disturbances, the reference, the gains
+//! (shared by every controller, as in the paper), the execution mode and the sensors.
+//! [`Scenario::from_toml`] validates every field and names the bad one; [`Scenario::run`] runs
+//! one controller. See `scenarios/*.toml` in the repository for the shipped ones.
+
+use std::fmt;
+
+use serde::Deserialize;
+use usde_core::control_loop::{ContinuousLoop, SampledLoop};
+use usde_core::controller::{Controller, MudeControl, UsdeControl};
+use usde_core::estimator::{Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, Usde};
+use usde_core::model::{CoriolisForm, RobotModel, Scara, ScaraParams};
+use usde_core::{Matrix, Vector};
+
+use crate::disturbance::{Additive, Friction, FrictionSign};
+use crate::metrics::Metrics;
+use crate::plant::Plant;
+use crate::reference::Trajectory;
+use crate::sensor::{SensorModel, Velocity};
+use crate::simulate::{self, ContinuousTiming, SampledTiming, SimError};
+use crate::trace::Trace;
+
+/// The controllers a scenario can run, by the name of their estimator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ControllerKind {
+    /// PD: controller (23) with `d_hat = 0`.
+    Pd,
+    /// NDO + controller (23).
+    Ndo,
+    /// USDE + controller (15).
+    Usde,
+    /// MUDE + controller (23).
+    Mude,
+    /// GMO (`K_O = I/k`) + controller (23).
+    Gmo,
+}
+
+impl ControllerKind {
+    /// Every kind, in the order of the paper's figures.
+    pub const ALL: [ControllerKind; 5] = [
+        ControllerKind::Pd,
+        ControllerKind::Ndo,
+        ControllerKind::Usde,
+        ControllerKind::Mude,
+        ControllerKind::Gmo,
+    ];
+
+    /// The name used in files and `metrics.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ControllerKind::Pd => "pd",
+            ControllerKind::Ndo => "ndo",
+            ControllerKind::Usde => "usde",
+            ControllerKind::Mude => "mude",
+            ControllerKind::Gmo => "gmo",
+        }
+    }
+
+    /// A label for figures and tables.
+    pub fn label(self) -> &'static str {
+        match self {
+            ControllerKind::Pd => "PD",
+            ControllerKind::Ndo => "NDO",
+            ControllerKind::Usde => "USDE",
+            ControllerKind::Mude => "MUDE",
+            ControllerKind::Gmo => "GMO",
+        }
+    }
+
+    /// What this controller's estimator estimates.
+    pub fn quantity(self) -> Quantity {
+        match self {
+            ControllerKind::Pd => <NoEstimator as Estimator<1>>::QUANTITY,
+            ControllerKind::Usde => <Usde as Estimator<1>>::QUANTITY,
+            ControllerKind::Ndo => <Ndo as Estimator<1>>::QUANTITY,
+            ControllerKind::Mude => <Mude as Estimator<1>>::QUANTITY,
+            ControllerKind::Gmo => <Gmo<1> as Estimator<1>>::QUANTITY,
+        }
+    }
+}
+
+/// A scenario file that could not be read, naming the file, the field and the problem.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ScenarioError {
+    /// The file (or name) the scenario came from.
+    pub source: String,
+    /// The field, as a dotted path (`gains.k`), or empty for a syntax error.
+    pub field: String,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.field.is_empty() {
+            write!(f, "{}: {}", self.source, self.message)
+        } else {
+            write!(f, "{}: `{}`: {}", self.source, self.field, self.message)
+        }
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+// ---- the file format -------------------------------------------------------------------------
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct File {
+    name: String,
+    #[serde(default)]
+    description: String,
+    duration: f64,
+    controllers: Vec<ControllerKind>,
+    plant: PlantSpec,
+    #[serde(default)]
+    controller_model: Option<ScaraOverride>,
+    reference: ReferenceSpec,
+    gains: Gains,
+    execution: Execution,
+    #[serde(default)]
+    sensor: Option<SensorSpec>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum ModelName {
+    Scara,
+}
+
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum CoriolisName {
+    #[default]
+    Christoffel,
+    Printed,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlantSpec {
+    model: ModelName,
+    #[serde(default)]
+    coriolis: CoriolisName,
+    #[serde(default)]
+    params: ScaraOverride,
+    #[serde(default)]
+    friction: Option<FrictionSpec>,
+    #[serde(default)]
+    disturbance: Vec<AdditiveSpec>,
+}
+
+/// Table I, with any field overridden.
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScaraOverride {
+    l1: Option<f64>,
+    l2: Option<f64>,
+    m1: Option<f64>,
+    m2: Option<f64>,
+    m3: Option<f64>,
+    m4: Option<f64>,
+}
+
+impl ScaraOverride {
+    fn apply(&self, base: ScaraParams) -> ScaraParams {
+        ScaraParams {
+            l1: self.l1.unwrap_or(base.l1),
+            l2: self.l2.unwrap_or(base.l2),
+            m1: self.m1.unwrap_or(base.m1),
+            m2: self.m2.unwrap_or(base.m2),
+            m3: self.m3.unwrap_or(base.m3),
+            m4: self.m4.unwrap_or(base.m4),
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum SignName {
+    #[default]
+    Paper,
+    Physical,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FrictionSpec {
+    ell: f64,
+    zeta: Vec<f64>,
+    psi: Vec<f64>,
+    #[serde(default)]
+    sign: SignName,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum AdditiveSpec {
+    Sine { amplitude: Vec<f64>, frequency: f64 },
+    Constant { value: Vec<f64> },
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase", deny_unknown_fields)]
+enum ReferenceSpec {
+    Sine {
+        amplitude: Vec<f64>,
+        omega: f64,
+    },
+    Step {
+        target: Vec<f64>,
+        start: f64,
+        smoothing: f64,
+    },
+}
+
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum SchemeName {
+    #[default]
+    Exponential,
+    ForwardEuler,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Gains {
+    k: f64,
+    eta: Vec<f64>,
+    #[serde(rename = "K")]
+    k_s: Vec<f64>,
+    sigma: f64,
+    #[serde(default)]
+    ndo_scheme: SchemeName,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(tag = "mode", rename_all = "lowercase", deny_unknown_fields)]
+enum Execution {
+    Continuous {
+        step: f64,
+        output_every: f64,
+    },
+    Sampled {
+        period: f64,
+        substeps: usize,
+        #[serde(default)]
+        output_every: Option<f64>,
+    },
+}
+
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum VelocityName {
+    #[default]
+    Exact,
+    BackwardDifference,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorSpec {
+    #[serde(default)]
+    quantization: Option<f64>,
+    #[serde(default)]
+    noise_std: f64,
+    #[serde(default)]
+    velocity: VelocityName,
+    #[serde(default)]
+    velocity_filter: Option<f64>,
+    #[serde(default)]
+    seed: u64,
+}
+
+// ---- validation ------------------------------------------------------------------------------
+
+struct Check<'a> {
+    source: &'a str,
+}
+
+impl Check<'_> {
+    fn fail(&self, field: &str, message: impl Into<String>) -> ScenarioError {
+        ScenarioError {
+            source: self.source.to_string(),
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+
+    fn positive(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
+        if !v.is_finite() {
+            return Err(self.fail(field, format!("must be finite, got {v}")));
+        }
+        if v <= 0.0 {
+            return Err(self.fail(field, format!("must be positive, got {v}")));
+        }
+        Ok(v)
+    }
+
+    fn finite(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.fail(field, format!("must be finite, got {v}")))
+        }
+    }
+
+    fn vector<const N: usize>(
+        &self,
+        field: &str,
+        v: &[f64],
+        positive: bool,
+    ) -> Result<Vector<N>, ScenarioError> {
+        if v.len() != N {
+            return Err(self.fail(
+                field,
+                format!("needs {N} entries (one per joint), got {}", v.len()),
+            ));
+        }
+        for (i, &x) in v.iter().enumerate() {
+            let f = format!("{field}[{i}]");
+            if positive {
+                self.positive(&f, x)?;
+            } else {
+                self.finite(&f, x)?;
+            }
+        }
+        Ok(Vector::<N>::from_column_slice(v))
+    }
+}
+
+/// Everything a run needs, built and validated for an arm of `N` joints.
+struct Setup<P, const N: usize> {
+    plant: Plant<P, N>,
+    reference: Trajectory<N>,
+    eta: Matrix<N>,
+    k_s: Matrix<N>,
+    k: f64,
+    ndo: Ndo,
+}
+
+/// A validated scenario.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    source: String,
+    file: File,
+    plant_model: Scara,
+    controller_model: Scara,
+}
+
+impl Scenario {
+    /// Parses and validates a scenario. `source` names it in errors (the file path, say).
+    pub fn from_toml(source: &str, text: &str) -> Result<Self, ScenarioError> {
+        let check = Check { source };
+        let de = toml::Deserializer::new(text);
+        let file: File = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let mut message = inner.message().to_string();
+            if let Some(span) = inner.span() {
+                let line = text[..span.start.min(text.len())].lines().count().max(1);
+                message = format!("{message} (line {line})");
+            }
+            check.fail(if path == "." { "" } else { &path }, message)
+        })?;
+        let scenario = Self::validate(&check, file)?;
+        Ok(scenario)
+    }
+
+    fn validate(check: &Check, file: File) -> Result<Self, ScenarioError> {
+        if file.name.trim().is_empty()
+            || !file
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(check.fail(
+                "name",
+                "must be non-empty and use only letters, digits, '-' and '_' (it names folders)",
+            ));
+        }
+        check.positive("duration", file.duration)?;
+        if file.controllers.is_empty() {
+            return Err(check.fail("controllers", "must list at least one controller"));
+        }
+        let form = match file.plant.coriolis {
+            CoriolisName::Christoffel => CoriolisForm::Christoffel,
+            CoriolisName::Printed => CoriolisForm::Printed,
+        };
+        let scara = |field: &str, o: &ScaraOverride| {
+            let p = o.apply(ScaraParams::PAPER);
+            Scara::new(p, form).map_err(|e| check.fail(field, e.to_string()))
+        };
+        let plant_model = scara("plant.params", &file.plant.params)?;
+        let controller_model = match &file.controller_model {
+            Some(o) => scara("controller_model", o)?,
+            None => plant_model,
+        };
+        let scenario = Self {
+            source: check.source.to_string(),
+            file,
+            plant_model,
+            controller_model,
+        };
+        // Build everything once, so that a run cannot fail on a parameter.
+        match scenario.file.plant.model {
+            ModelName::Scara => {
+                scenario.setup::<2, _>(check, scenario.plant_model)?;
+            }
+        }
+        scenario.timing(check)?;
+        scenario.sensor(check)?;
+        Ok(scenario)
+    }
+
+    fn setup<const N: usize, P: RobotModel<N>>(
+        &self,
+        check: &Check,
+        model: P,
+    ) -> Result<Setup<P, N>, ScenarioError> {
+        let f = &self.file;
+        let friction = match &f.plant.friction {
+            None => None,
+            Some(fr) => Some(Friction {
+                ell: check.positive("plant.friction.ell", fr.ell)?,
+                zeta: check.vector("plant.friction.zeta", &fr.zeta, true)?,
+                psi: {
+                    let psi: Vector<N> = check.vector("plant.friction.psi", &fr.psi, false)?;
+                    if psi.iter().any(|&x| x < 0.0) {
+                        return Err(check.fail("plant.friction.psi", "must not be negative"));
+                    }
+                    psi
+                },
+                sign: match fr.sign {
+                    SignName::Paper => FrictionSign::Paper,
+                    SignName::Physical => FrictionSign::Physical,
+                },
+            }),
+        };
+        let mut additive = Vec::new();
+        for (i, a) in f.plant.disturbance.iter().enumerate() {
+            let field = format!("plant.disturbance[{i}]");
+            additive.push(match a {
+                AdditiveSpec::Sine {
+                    amplitude,
+                    frequency,
+                } => Additive::Sine {
+                    amplitude: check.vector(&format!("{field}.amplitude"), amplitude, false)?,
+                    frequency: check.positive(&format!("{field}.frequency"), *frequency)?,
+                },
+                AdditiveSpec::Constant { value } => Additive::Constant {
+                    value: check.vector(&format!("{field}.value"), value, false)?,
+                },
+            });
+        }
+        let reference = match &f.reference {
+            ReferenceSpec::Sine { amplitude, omega } => Trajectory::Sine {
+                amplitude: check.vector("reference.amplitude", amplitude, false)?,
+                omega: check.positive("reference.omega", *omega)?,
+            },
+            ReferenceSpec::Step {
+                target,
+                start,
+                smoothing,
+            } => Trajectory::Step {
+                target: check.vector("reference.target", target, false)?,
+                start: check.finite("reference.start", *start)?,
+                smoothing: check.positive("reference.smoothing", *smoothing)?,
+            },
+        };
+        let g = &f.gains;
+        let k = check.positive("gains.k", g.k)?;
+        let eta = Matrix::<N>::from_diagonal(&check.vector::<N>("gains.eta", &g.eta, true)?);
+        let k_s = Matrix::<N>::from_diagonal(&check.vector::<N>("gains.K", &g.k_s, true)?);
+        let ndo = Ndo::new(check.positive("gains.sigma", g.sigma)?)
+            .map_err(|e| check.fail("gains.sigma", e.to_string()))?
+            .with_scheme(match g.ndo_scheme {
+                SchemeName::Exponential => NdoScheme::Exponential,
+                SchemeName::ForwardEuler => NdoScheme::ForwardEuler,
+            });
+        Ok(Setup {
+            plant: Plant {
+                model,
+                friction,
+                additive,
+            },
+            reference,
+            eta,
+            k_s,
+            k,
+            ndo,
+        })
+    }
+
+    fn timing(&self, check: &Check) -> Result<Timing, ScenarioError> {
+        let duration = self.file.duration;
+        let steps_of = |field: &str, every: f64, unit: f64| -> Result<usize, ScenarioError> {
+            check.positive(field, every)?;
+            let n = (every / unit).round();
+            if n < 1.0 || ((n * unit) - every).abs() > 1e-9 * every {
+                return Err(check.fail(
+                    field,
+                    format!("must be a whole multiple of the step {unit}, got {every}"),
+                ));
+            }
+            Ok(n as usize)
+        };
+        match self.file.execution {
+            Execution::Continuous { step, output_every } => {
+                let step = check.positive("execution.step", step)?;
+                if step > duration {
+                    return Err(check.fail("execution.step", "is longer than the run"));
+                }
+                let every = steps_of("execution.output_every", output_every, step)?;
+                Ok(Timing::Continuous(ContinuousTiming {
+                    duration,
+                    step,
+                    output_every: every,
+                }))
+            }
+            Execution::Sampled {
+                period,
+                substeps,
+                output_every,
+            } => {
+                let period = check.positive("execution.period", period)?;
+                if period > duration {
+                    return Err(check.fail("execution.period", "is longer than the run"));
+                }
+                if substeps == 0 {
+                    return Err(check.fail("execution.substeps", "must be at least 1"));
+                }
+                let every = match output_every {
+                    None => 1,
+                    Some(e) => steps_of("execution.output_every", e, period)?,
+                };
+                Ok(Timing::Sampled(
+                    period,
+                    SampledTiming {
+                        duration,
+                        substeps,
+                        output_every: every,
+                    },
+                ))
+            }
+        }
+    }
+
+    fn sensor(&self, check: &Check) -> Result<SensorModel, ScenarioError> {
+        let Some(s) = &self.file.sensor else {
+            return Ok(SensorModel::EXACT);
+        };
+        if matches!(self.file.execution, Execution::Continuous { .. }) {
+            return Err(check.fail(
+                "sensor",
+                "sensor models need `execution.mode = \"sampled\"` (continuous runs see the exact state)",
+            ));
+        }
+        let quantization = match s.quantization {
+            None => None,
+            Some(q) => Some(check.positive("sensor.quantization", q)?),
+        };
+        let noise_std = check.finite("sensor.noise_std", s.noise_std)?;
+        if noise_std < 0.0 {
+            return Err(check.fail("sensor.noise_std", "must not be negative"));
+        }
+        let velocity = match (s.velocity, s.velocity_filter) {
+            (VelocityName::Exact, None) => Velocity::Exact,
+            (VelocityName::Exact, Some(_)) => {
+                return Err(check.fail(
+                    "sensor.velocity_filter",
+                    "only applies to `velocity = \"backward-difference\"`",
+                ))
+            }
+            (VelocityName::BackwardDifference, Some(f)) => Velocity::BackwardDifference {
+                filter: check.positive("sensor.velocity_filter", f)?,
+            },
+            (VelocityName::BackwardDifference, None) => {
+                return Err(check.fail(
+                    "sensor.velocity_filter",
+                    "is required with `velocity = \"backward-difference\"`",
+                ))
+            }
+        };
+        Ok(SensorModel {
+            quantization,
+            noise_std,
+            velocity,
+            seed: s.seed,
+        })
+    }
+
+    /// The scenario's name (it names the output folder).
+    pub fn name(&self) -> &str {
+        &self.file.name
+    }
+
+    /// Its one-line description.
+    pub fn description(&self) -> &str {
+        &self.file.description
+    }
+
+    /// The controllers it compares, in file order.
+    pub fn controllers(&self) -> &[ControllerKind] {
+        &self.file.controllers
+    }
+
+    /// Run length [s].
+    pub fn duration(&self) -> f64 {
+        self.file.duration
+    }
+
+    /// Whether the run is sampled-data (otherwise continuous).
+    pub fn is_sampled(&self) -> bool {
+        matches!(self.file.execution, Execution::Sampled { .. })
+    }
+
+    /// Number of output samples after `t = 0`, for progress bars.
+    pub fn output_samples(&self) -> u64 {
+        let check = Check {
+            source: &self.source,
+        };
+        match self.timing(&check) {
+            Ok(Timing::Continuous(t)) => {
+                ((t.duration / t.step).round() as u64) / t.output_every as u64
+            }
+            Ok(Timing::Sampled(ts, t)) => {
+                ((t.duration / ts).round() as u64) / t.output_every as u64
+            }
+            Err(_) => 0,
+        }
+    }
+
+    /// Runs one controller. `progress` is called with the number of output samples done since
+    /// its last call.
+    pub fn run(
+        &self,
+        kind: ControllerKind,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<RunResult, RunError> {
+        let check = Check {
+            source: &self.source,
+        };
+        let trace = match self.file.plant.model {
+            ModelName::Scara => {
+                let setup = self.setup::<2, _>(&check, self.plant_model)?;
+                self.run_setup(&check, &setup, &self.controller_model, kind, progress)?
+            }
+        };
+        let metrics = Metrics::of(&trace, kind.quantity());
+        Ok(RunResult {
+            controller: kind,
+            trace,
+            metrics,
+        })
+    }
+
+    fn run_setup<P: RobotModel<N>, R: RobotModel<N>, const N: usize>(
+        &self,
+        check: &Check,
+        s: &Setup<P, N>,
+        model: &R,
+        kind: ControllerKind,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Trace, RunError> {
+        let core = |field: &'static str| {
+            move |e: usde_core::error::Error| check.fail(field, e.to_string())
+        };
+        let mude_control = MudeControl::new(s.k_s, s.eta).map_err(core("gains.K"))?;
+        let usde_control = UsdeControl::new(s.k_s, s.eta).map_err(core("gains.K"))?;
+        match kind {
+            ControllerKind::Pd => {
+                self.execute(check, s, model, NoEstimator, mude_control, progress)
+            }
+            ControllerKind::Ndo => self.execute(check, s, model, s.ndo, mude_control, progress),
+            ControllerKind::Usde => {
+                let usde = Usde::new(s.k).map_err(core("gains.k"))?;
+                self.execute(check, s, model, usde, usde_control, progress)
+            }
+            ControllerKind::Mude => {
+                let mude = Mude::new(s.k).map_err(core("gains.k"))?;
+                self.execute(check, s, model, mude, mude_control, progress)
+            }
+            ControllerKind::Gmo => {
+                let gmo = Gmo::<N>::with_filter_constant(s.k).map_err(core("gains.k"))?;
+                self.execute(check, s, model, gmo, mude_control, progress)
+            }
+        }
+    }
+
+    fn execute<P, R, E, C, const N: usize>(
+        &self,
+        check: &Check,
+        s: &Setup<P, N>,
+        model: &R,
+        estimator: E,
+        controller: C,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Trace, RunError>
+    where
+        P: RobotModel<N>,
+        R: RobotModel<N>,
+        E: Estimator<N>,
+        C: Controller<N>,
+    {
+        let trace = match self.timing(check)? {
+            Timing::Continuous(timing) => {
+                let control = ContinuousLoop::new(estimator, controller);
+                simulate::continuous(&s.plant, model, &control, &s.reference, timing, progress)?
+            }
+            Timing::Sampled(period, timing) => {
+                let control = SampledLoop::new(estimator, controller, period)
+                    .map_err(|e| check.fail("execution.period", e.to_string()))?;
+                let sensor = self.sensor(check)?;
+                simulate::sampled(
+                    &s.plant,
+                    model,
+                    &control,
+                    sensor,
+                    &s.reference,
+                    timing,
+                    progress,
+                )?
+            }
+        };
+        Ok(trace)
+    }
+}
+
+enum Timing {
+    Continuous(ContinuousTiming),
+    Sampled(f64, SampledTiming),
+}
+
+/// A run that could not complete.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunError {
+    /// A parameter was refused (cannot happen for a scenario that loaded).
+    Invalid(ScenarioError),
+    /// The simulation diverged.
+    Sim(SimError),
+}
+
+impl From<ScenarioError> for RunError {
+    fn from(e: ScenarioError) -> Self {
+        RunError::Invalid(e)
+    }
+}
+
+impl From<SimError> for RunError {
+    fn from(e: SimError) -> Self {
+        RunError::Sim(e)
+    }
+}
+
+impl fmt::Display for RunError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            RunError::Invalid(e) => e.fmt(f),
+            RunError::Sim(e) => e.fmt(f),
+        }
+    }
+}
+
+impl std::error::Error for RunError {}
+
+/// The outcome of one controller on one scenario: plain data.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunResult {
+    /// Which controller ran.
+    pub controller: ControllerKind,
+    /// Everything recorded.
+    pub trace: Trace,
+    /// Its metrics (SPEC section 5).
+    pub metrics: Metrics,
+}
