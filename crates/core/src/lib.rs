@@ -54,7 +54,7 @@ pub mod prelude {
     pub use crate::controller::{Controller, MudeControl, UsdeControl};
     pub use crate::error::Error;
     pub use crate::estimator::{
-        Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, Sampled, Usde,
+        Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, Sampled, StateVector, Usde,
     };
     pub use crate::model::{CoriolisForm, RobotModel, Scara, ScaraParams};
     pub use crate::signal::{Measurement, Reference};
