@@ -368,3 +368,43 @@ fn parameters_are_validated() {
     );
     assert!(Sampled::<Usde, 2>::new(Usde::new(0.1).unwrap(), -1e-3).is_err());
 }
+
+#[test]
+fn ndo_exponential_scheme_stays_stable_where_euler_diverges() {
+    // The observer alone, sampled at 800 Hz along a known motion, with sigma = 150:
+    // Ts lambda_max(L) > 2, so forward Euler's update |1 - Ts lambda| > 1 grows without bound,
+    // while the frozen-gain exponential update is a contraction for every Ts.
+    let arm = Scara::paper();
+    let ts = 1.25e-3;
+    let d = Vector::<2>::new(0.3, -0.2);
+    let run = |scheme: NdoScheme| {
+        let ndo = Sampled::new(Ndo::new(150.0).unwrap().with_scheme(scheme), ts).unwrap();
+        let mut s = ndo.initial_state(&arm, &y(0.0));
+        let mut worst = 0.0_f64;
+        let mut last = Vector::zeros();
+        for n in 0..2000 {
+            let t = n as f64 * ts;
+            // The torque that makes d constant along the motion, held over the last period.
+            let tau_prev = if n == 0 {
+                Vector::zeros()
+            } else {
+                let tp = t - ts / 2.0;
+                let (q, qd, _) = motion(tp);
+                f_dot(&arm, tp) + arm.h(&q, &qd) - d
+            };
+            last = ndo.step(&arm, &mut s, &y(t), &tau_prev);
+            worst = worst.max(last.amax());
+        }
+        (worst, (last - d).amax())
+    };
+    let (euler_peak, _) = run(NdoScheme::ForwardEuler);
+    let (exp_peak, exp_err) = run(NdoScheme::Exponential);
+    assert!(
+        !(euler_peak < 1e6),
+        "forward Euler should diverge, peak {euler_peak}"
+    );
+    assert!(
+        exp_peak < 10.0 && exp_err < 0.05,
+        "exponential: peak {exp_peak}, final error {exp_err}"
+    );
+}

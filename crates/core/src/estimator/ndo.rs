@@ -12,16 +12,21 @@
 //! it is the paper's `[[1, 0], [1, 1]]`. Then `d_hat' = L (d - d_hat)`. Initial state
 //! `z(0) = -p(q'(0))`, so `d_hat(0) = 0`. Needs `M^-1`, `C` and `G`.
 //!
-//! **Sampled.** The gain `L` is time-varying; its eigenvalues reach about 800 1/s on the SCARA
-//! with `sigma = 50`. With `u = C q' + G - p` evaluated at `n` and the held `tau[n]`:
+//! **Sampled.** The continuous observer is `d_hat' = L (d - d_hat)` with a time-varying `L` whose
+//! eigenvalues reach about 800 1/s on the SCARA with `sigma = 50`. Over one period, the
+//! measurements give the interval measure of `d` without any acceleration signal beyond the
+//! velocity increment that the `p` term already uses:
+//! `d_bar[n-1] = M[n-1] (q'[n] - q'[n-1]) / Ts + C q'[n-1] + G[n-1] - tau[n-1]`. Both schemes are
+//! the update `d_hat[n] = d_hat[n-1] + Gamma[n-1] (d_bar[n-1] - d_hat[n-1])`, and `z = d_hat - p`:
 //!
-//! * [`NdoScheme::ForwardEuler`]: `z[n+1] = z[n] + Ts L[n] (u[n] - tau[n] - z[n])`. Stable only
-//!   while `Ts lambda_max(L) < 2` (at 800 Hz on the SCARA it is about 1; see
-//!   [`Ndo::euler_margin`]).
-//! * [`NdoScheme::Exponential`] (default): `L` frozen over the period and the update solved
-//!   exactly, `z[n+1] = z[n] + (I - exp(-L[n] Ts)) (u[n] - tau[n] - z[n])`. Exact for a constant
-//!   `L`, stable for every `Ts`, with the same fixed point as the continuous observer (no bias
-//!   from the scheme itself, unlike a backward-Euler step whose gain `(I + Ts L)^-1 Ts L` lags).
+//! * [`NdoScheme::ForwardEuler`]: `Gamma = Ts L`. Written in `z` this is exactly forward Euler on
+//!   `z' = -L z + L (C q' + G - tau - p)`. Unbiased, but stable only while
+//!   `Ts lambda_max(L) < 2` (about 1 at 800 Hz on the SCARA, see [`Ndo::euler_margin`]).
+//! * [`NdoScheme::Exponential`] (default): `Gamma = I - exp(-Ts L)`, the exact solution of
+//!   `d_hat' = L (d - d_hat)` for `L` and `d` frozen over the period. Stable for every `Ts`, and
+//!   unbiased: a constant `d` is its fixed point. Freezing `L` in the `z` form instead (the
+//!   "obvious" exponential integrator of the `z` equation) is biased, because the `p` increment
+//!   is exact while the `z` update is not: its fixed point is off by `(I - e^{-Ts L})^-1 Ts L`.
 
 use super::{state_vector, Estimator, Quantity};
 use crate::error::{positive, Error};
@@ -109,17 +114,21 @@ impl Ndo {
     }
 }
 
-/// NDO state: the observer state `z`, and the update of the coming period (sampled only).
+/// NDO state: the observer state `z`, and (sampled only) what the coming update needs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct NdoState<const N: usize> {
     /// Observer state `z`, with `d_hat = z + p`.
     pub z: Vector<N>,
-    /// Sampled only: the update matrix for the coming period (`Ts L` or `I - exp(-L Ts)`).
-    pub update: Matrix<N>,
-    /// Sampled only: `C q' + G - p` at the last sample.
-    pub u: Vector<N>,
+    /// Sampled only: the update gain `Gamma` of the coming period (`Ts L` or `I - exp(-Ts L)`).
+    pub gain: Matrix<N>,
+    /// Sampled only: `M` at the last sample.
+    pub m: Matrix<N>,
+    /// Sampled only: `q'` at the last sample.
+    pub qd: Vector<N>,
+    /// Sampled only: `C q' + G` at the last sample.
+    pub w: Vector<N>,
 }
-state_vector!(NdoState { z, update, u });
+state_vector!(NdoState { z, gain, m, qd, w });
 
 /// Cached sampled coefficients of the NDO.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,10 +136,9 @@ pub struct NdoCoefficients {
     ts: f64,
 }
 
-impl Ndo {
-    fn u<const N: usize, R: RobotModel<N>>(&self, model: &R, y: &Measurement<N>) -> Vector<N> {
-        model.coriolis_matrix(&y.q, &y.qd) * y.qd + model.gravity(&y.q) - self.p(&y.qd)
-    }
+/// `C q' + G`.
+fn w<const N: usize, R: RobotModel<N>>(model: &R, y: &Measurement<N>) -> Vector<N> {
+    model.coriolis_matrix(&y.q, &y.qd) * y.qd + model.gravity(&y.q)
 }
 
 impl<const N: usize> Estimator<N> for Ndo {
@@ -142,8 +150,10 @@ impl<const N: usize> Estimator<N> for Ndo {
     fn initial_state<R: RobotModel<N>>(&self, _model: &R, y: &Measurement<N>) -> NdoState<N> {
         NdoState {
             z: -self.p(&y.qd),
-            update: Matrix::zeros(),
-            u: Vector::zeros(),
+            gain: Matrix::zeros(),
+            m: Matrix::zeros(),
+            qd: y.qd,
+            w: Vector::zeros(),
         }
     }
 
@@ -165,9 +175,11 @@ impl<const N: usize> Estimator<N> for Ndo {
     ) -> NdoState<N> {
         let l = self.gain(model, &y.q);
         NdoState {
-            z: l * (self.u(model, y) - tau - state.z),
-            update: Matrix::zeros(),
-            u: Vector::zeros(),
+            z: l * (w(model, y) - self.p(&y.qd) - tau - state.z),
+            gain: Matrix::zeros(),
+            m: Matrix::zeros(),
+            qd: Vector::zeros(),
+            w: Vector::zeros(),
         }
     }
 
@@ -186,15 +198,19 @@ impl<const N: usize> Estimator<N> for Ndo {
         tau_prev: &Vector<N>,
     ) -> Vector<N> {
         // Finish the last period, under the torque that was held over it.
-        state.z += state.update * (state.u - tau_prev - state.z);
-        let d_hat = state.z + self.p(&y.qd);
+        let d_prev = state.z + self.p(&state.qd);
+        let d_bar = state.m * (y.qd - state.qd) / c.ts + state.w - tau_prev;
+        let d_hat = d_prev + state.gain * (d_bar - d_prev);
+        state.z = d_hat - self.p(&y.qd);
         // Prepare the coming period from the sample just taken.
         let l = self.gain(model, &y.q);
-        state.update = match self.scheme {
+        state.gain = match self.scheme {
             NdoScheme::ForwardEuler => l * c.ts,
             NdoScheme::Exponential => Matrix::<N>::identity() - expm(&(-l * c.ts)),
         };
-        state.u = self.u(model, y);
+        state.m = model.mass_matrix(&y.q);
+        state.qd = y.qd;
+        state.w = w(model, y);
         d_hat
     }
 }
