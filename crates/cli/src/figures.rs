@@ -12,8 +12,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use usde_sim::{ControllerKind, RunResult};
 
+use std::path::Path;
+
 use crate::jobs::ScenarioResult;
-use crate::output::Staging;
+use crate::output::write_file;
 
 const FONT: &str = "sans-serif";
 static DEJAVU: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
@@ -38,21 +40,23 @@ fn color(kind: ControllerKind) -> RGBColor {
     }
 }
 
-struct Series {
+pub struct Series {
     label: String,
     color: RGBColor,
     dashed: bool,
     points: Vec<(f64, f64)>,
 }
 
-struct Panel {
+pub struct Panel {
     title: String,
     y_label: String,
     series: Vec<Series>,
 }
 
-struct Figure {
-    stem: &'static str,
+/// One figure, as data.
+pub struct Figure {
+    /// File name without extension.
+    pub stem: &'static str,
     title: String,
     cols: usize,
     panels: Vec<Panel>,
@@ -104,7 +108,7 @@ fn find<'a>(r: &'a ScenarioResult<'_>, kind: ControllerKind) -> Option<&'a RunRe
 }
 
 /// The figures of one scenario, from the runs it has.
-fn figures(r: &ScenarioResult) -> Vec<Figure> {
+pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
     let name = r.scenario.name();
     let joints = r.runs[0].trace.joints;
     let mut figs = Vec::new();
@@ -263,6 +267,21 @@ fn figures(r: &ScenarioResult) -> Vec<Figure> {
     figs
 }
 
+/// Axis tick text: at most four significant digits, and never `-0`.
+fn tick(v: &f64) -> String {
+    let v = if v.abs() < 1e-12 { 0.0 } else { *v };
+    if v != 0.0 && v.abs() < 1e-3 {
+        return format!("{v:.1e}");
+    }
+    let s = format!("{:.4}", v);
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    if s == "-0" {
+        "0".into()
+    } else {
+        s.to_string()
+    }
+}
+
 fn size(fig: &Figure) -> (u32, u32) {
     let rows = fig.panels.len().div_ceil(fig.cols) as u32;
     (if fig.cols == 1 { 1000 } else { 1400 }, 60 + 330 * rows)
@@ -305,6 +324,8 @@ where
         chart
             .configure_mesh()
             .x_desc("t [s]")
+            .y_label_formatter(&tick)
+            .x_label_formatter(&tick)
             .y_desc(panel.y_label.as_str())
             .label_style((FONT, 13))
             .axis_desc_style((FONT, 14))
@@ -340,26 +361,15 @@ where
     Ok(())
 }
 
-/// Renders one figure to an SVG string and a PNG file.
-fn render(staging: &mut Staging, dir: &str, fig: &Figure) -> Result<()> {
+/// Renders one figure to an SVG file and a PNG file.
+pub fn render(fig: &Figure, svg_path: &Path, png_path: &Path) -> Result<()> {
     let (w, h) = size(fig);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (w, h)).into_drawing_area();
         draw(&root, fig)?;
     }
-    staging.write_with(&format!("{dir}/{}.svg", fig.stem), |out| {
-        out.write_all(svg.as_bytes())
-    })?;
-    let png = staging.path(&format!("{dir}/{}.png", fig.stem))?;
-    let root = BitMapBackend::new(&png, (w, h)).into_drawing_area();
+    write_file(svg_path, |out| out.write_all(svg.as_bytes()))?;
+    let root = BitMapBackend::new(png_path, (w, h)).into_drawing_area();
     draw(&root, fig)
-}
-
-/// Writes every figure of one scenario, as `<scenario>/<figure>.svg` and `.png`.
-pub fn write_all(staging: &mut Staging, r: &ScenarioResult) -> Result<()> {
-    for fig in figures(r) {
-        render(staging, r.scenario.name(), &fig)?;
-    }
-    Ok(())
 }

@@ -1,6 +1,5 @@
 //! Runs every (scenario, controller) pair on all cores, with one progress bar.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use anyhow::{anyhow, Result};
@@ -38,34 +37,23 @@ pub fn run_all(scenarios: &[Scenario]) -> Result<Vec<ScenarioResult<'_>>> {
             .collect::<Vec<_>>()
             .join(", ")
     ));
-    let results: Mutex<Vec<Option<Result<RunResult>>>> =
-        Mutex::new((0..jobs.len()).map(|_| None).collect());
-    let next = AtomicUsize::new(0);
-    let workers = std::thread::available_parallelism()
-        .map(|n| n.get())
-        .unwrap_or(1)
-        .min(jobs.len().max(1));
     let progress = |n: u64| bar.inc(n);
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| loop {
-                let idx = next.fetch_add(1, Ordering::Relaxed);
-                let Some(&(i, j)) = jobs.get(idx) else { break };
+    let tasks: Vec<Task<Result<RunResult>>> = jobs
+        .iter()
+        .map(|&(i, j)| {
+            let progress = &progress;
+            Box::new(move || {
                 let scenario = &scenarios[i];
                 let kind = scenario.controllers()[j];
-                let result = scenario
-                    .run(kind, &progress)
-                    .map_err(|e| anyhow!("scenario {} with {}: {e}", scenario.name(), kind.name()));
-                results.lock().expect("no worker panics")[idx] = Some(result);
-            });
-        }
-    });
+                scenario
+                    .run(kind, progress)
+                    .map_err(|e| anyhow!("scenario {} with {}: {e}", scenario.name(), kind.name()))
+            }) as Task<_>
+        })
+        .collect();
+    let results = parallel(tasks);
     bar.finish_and_clear();
-    let mut flat = results
-        .into_inner()
-        .expect("no worker panics")
-        .into_iter()
-        .map(|r| r.expect("every job ran"));
+    let mut flat = results.into_iter();
     let mut out = Vec::new();
     for s in scenarios {
         let mut runs = Vec::new();
@@ -75,4 +63,36 @@ pub fn run_all(scenarios: &[Scenario]) -> Result<Vec<ScenarioResult<'_>>> {
         out.push(ScenarioResult { scenario: s, runs });
     }
     Ok(out)
+}
+
+/// A unit of work for [`parallel`].
+pub type Task<'a, T> = Box<dyn FnOnce() -> T + Send + 'a>;
+
+/// Runs `tasks` on as many threads as there are cores; results in task order.
+pub fn parallel<T: Send>(tasks: Vec<Task<'_, T>>) -> Vec<T> {
+    let n = tasks.len();
+    let queue = Mutex::new(tasks.into_iter().enumerate());
+    let results: Mutex<Vec<Option<T>>> = Mutex::new((0..n).map(|_| None).collect());
+    let workers = std::thread::available_parallelism()
+        .map(|c| c.get())
+        .unwrap_or(1)
+        .min(n.max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                let next = queue.lock().map(|mut q| q.next()).ok().flatten();
+                let Some((idx, task)) = next else { break };
+                let out = task();
+                if let Ok(mut r) = results.lock() {
+                    r[idx] = Some(out);
+                }
+            });
+        }
+    });
+    results
+        .into_inner()
+        .unwrap_or_default()
+        .into_iter()
+        .map(|r| r.expect("every task ran to completion"))
+        .collect()
 }

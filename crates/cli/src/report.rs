@@ -9,8 +9,8 @@ use serde::Serialize;
 use usde_sim::Metrics;
 
 use crate::figures;
-use crate::jobs::ScenarioResult;
-use crate::output::Staging;
+use crate::jobs::{parallel, ScenarioResult, Task};
+use crate::output::{self, Staging};
 
 #[derive(Serialize)]
 struct MetricsFile<'a> {
@@ -24,14 +24,24 @@ struct ScenarioMetrics<'a> {
 
 /// Writes every output of `results` into `staging`.
 pub fn write(staging: &mut Staging, results: &[ScenarioResult]) -> Result<()> {
+    // CSVs and figures are independent: plan their paths, then write them on every core.
+    let mut tasks: Vec<Task<Result<()>>> = Vec::new();
     for r in results {
         let name = r.scenario.name();
         for run in &r.runs {
-            staging.write_with(&format!("{name}/{}.csv", run.controller.name()), |w| {
-                run.trace.write_csv(w)
-            })?;
+            let path = staging.path(&format!("{name}/{}.csv", run.controller.name()))?;
+            tasks.push(Box::new(move || {
+                output::write_file(&path, |w| run.trace.write_csv(w))
+            }));
         }
-        figures::write_all(staging, r)?;
+        for fig in figures::figures(r) {
+            let svg = staging.path(&format!("{name}/{}.svg", fig.stem))?;
+            let png = staging.path(&format!("{name}/{}.png", fig.stem))?;
+            tasks.push(Box::new(move || figures::render(&fig, &svg, &png)));
+        }
+    }
+    for done in parallel(tasks) {
+        done?;
     }
     let file = MetricsFile {
         scenarios: results

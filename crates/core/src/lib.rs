@@ -48,6 +48,11 @@ pub type Vector<const N: usize> = nalgebra::SVector<f64, N>;
 /// An `N x N` matrix (inertia, Coriolis, gains).
 pub type Matrix<const N: usize> = nalgebra::SMatrix<f64, N, N>;
 
+/// The README's examples, compiled and run as doc tests.
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
+
 /// The names most users want, in one import.
 pub mod prelude {
     pub use crate::control_loop::{ContinuousLoop, LoopOutput, LoopState, SampledLoop};

@@ -400,7 +400,7 @@ fn ndo_exponential_scheme_stays_stable_where_euler_diverges() {
     let (euler_peak, _) = run(NdoScheme::ForwardEuler);
     let (exp_peak, exp_err) = run(NdoScheme::Exponential);
     assert!(
-        !(euler_peak < 1e6),
+        euler_peak.is_nan() || euler_peak >= 1e6,
         "forward Euler should diverge, peak {euler_peak}"
     );
     assert!(

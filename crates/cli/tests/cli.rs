@@ -1,0 +1,234 @@
+//! The `usde` binary end to end: outputs, their schema, and clear one-line errors on bad input
+//! with nothing half-written.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn usde(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_usde"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scenario_text(name: &str) -> String {
+    fs::read_to_string(repo().join("scenarios").join(name)).unwrap()
+}
+
+/// Every file under `dir`, recursively.
+fn files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    if let Ok(entries) = fs::read_dir(dir) {
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                out.extend(files(&p));
+            } else {
+                out.push(p);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn reproduce_writes_every_output_with_the_stable_schema() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = usde(&["reproduce", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    for scenario in ["paper-sim", "paper-exp-sine", "paper-exp-step"] {
+        let controllers = &json["scenarios"][scenario]["controllers"];
+        for c in ["pd", "ndo", "usde", "mude", "gmo"] {
+            let m = &controllers[c];
+            assert_eq!(m["rmse_e"].as_array().unwrap().len(), 2, "{scenario}/{c}");
+            assert_eq!(m["max_abs_e_late"].as_array().unwrap().len(), 2);
+            if c == "pd" {
+                assert!(m["rms_est_err"].is_null());
+            } else {
+                assert_eq!(m["rms_est_err"].as_array().unwrap().len(), 2);
+            }
+            let csv = fs::read_to_string(out.join(scenario).join(format!("{c}.csv"))).unwrap();
+            assert!(csv.starts_with("t,q1,q2,qd1,qd2,q_ref1,q_ref2,tau1,tau2,estimate1"));
+        }
+        for fig in [
+            "fig4-disturbance",
+            "fig5-lumped-estimate",
+            "fig6-disturbance-estimate",
+            "fig7-tracking",
+            "fig8-tracking-error",
+        ] {
+            let png = fs::read(out.join(scenario).join(format!("{fig}.png"))).unwrap();
+            assert_eq!(&png[1..4], b"PNG", "{scenario}/{fig}.png");
+            let svg = fs::read_to_string(out.join(scenario).join(format!("{fig}.svg"))).unwrap();
+            assert!(
+                svg.contains("<text") && svg.contains("t [s]"),
+                "{fig}.svg has no labels"
+            );
+        }
+    }
+    let md = fs::read_to_string(out.join("metrics.md")).unwrap();
+    assert!(md.contains("## paper-sim") && md.contains("| USDE |"));
+    // No staging folder is left behind.
+    assert!(files(&out)
+        .iter()
+        .all(|p| !p.to_string_lossy().contains(".usde-staging")));
+}
+
+#[test]
+fn the_same_scenario_gives_identical_files_twice() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("short.toml");
+    let text = scenario_text("paper-exp-sine.toml")
+        .replace("duration = 10.0", "duration = 1.0")
+        .replace("seed = 1", "seed = 5\nnoise_std = 1e-4");
+    fs::write(&file, text).unwrap();
+    let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
+    for out in [&a, &b] {
+        let o = usde(&[
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    for name in [
+        "paper-exp-sine/usde.csv",
+        "paper-exp-sine/ndo.csv",
+        "metrics.json",
+    ] {
+        assert_eq!(
+            fs::read(a.join(name)).unwrap(),
+            fs::read(b.join(name)).unwrap(),
+            "{name}"
+        );
+    }
+}
+
+/// Runs `usde run` on a scenario edited by `edit`, expects a one-line error containing every
+/// string in `expect`, and no file written.
+fn refuse(edit: impl Fn(String) -> String, expect: &[&str]) {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("bad.toml");
+    fs::write(&file, edit(scenario_text("paper-exp-step.toml"))).unwrap();
+    let out = tmp.path().join("out");
+    let o = usde(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "accepted: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    let lines: Vec<&str> = stderr.lines().filter(|l| !l.trim().is_empty()).collect();
+    assert_eq!(lines.len(), 1, "not one line: {stderr}");
+    assert!(lines[0].starts_with("error: "), "{stderr}");
+    for e in expect {
+        assert!(lines[0].contains(e), "{e:?} not in {stderr}");
+    }
+    assert!(files(&out).is_empty(), "files left: {:?}", files(&out));
+}
+
+#[test]
+fn a_missing_field_is_named() {
+    refuse(
+        |s| s.replace("k = 0.3\n", ""),
+        &["bad.toml", "gains", "missing field `k`"],
+    );
+}
+
+#[test]
+fn a_non_positive_filter_constant_is_named() {
+    refuse(
+        |s| s.replace("k = 0.3", "k = 0.0"),
+        &["`gains.k`", "must be positive, got 0"],
+    );
+    refuse(|s| s.replace("k = 0.3", "k = -1"), &["`gains.k`", "got -1"]);
+}
+
+#[test]
+fn nan_is_named() {
+    refuse(
+        |s| s.replace("k = 0.3", "k = nan"),
+        &["`gains.k`", "finite"],
+    );
+    refuse(
+        |s| s.replace("psi = [0.0676, 0.088]", "psi = [0.0676, nan]"),
+        &["plant.friction.psi[1]"],
+    );
+}
+
+#[test]
+fn an_unknown_controller_is_named() {
+    refuse(
+        |s| s.replace("\"gmo\"]", "\"lqr\"]"),
+        &["controllers", "unknown variant `lqr`"],
+    );
+}
+
+#[test]
+fn wrong_lengths_unknown_fields_and_bad_syntax_are_named() {
+    refuse(
+        |s| s.replace("zeta = [0.541, 0.876]", "zeta = [0.541]"),
+        &["plant.friction.zeta", "needs 2"],
+    );
+    refuse(
+        |s| s.replace("sigma = 50.0", "sigma = 50.0\nsigma2 = 1.0"),
+        &["gains", "unknown field `sigma2`"],
+    );
+    refuse(|s| s.replace("[gains]", "[gains"), &["bad.toml", "line"]);
+    refuse(
+        |s| s.replace("period = 1.25e-3", "period = 0"),
+        &["execution.period"],
+    );
+}
+
+#[test]
+fn a_diverging_run_is_reported_and_nothing_is_written() {
+    refuse(
+        |s| {
+            s.replace(
+                "sigma = 50.0",
+                "sigma = 150.0\nndo_scheme = \"forward-euler\"",
+            )
+        },
+        &["paper-exp-step", "ndo", "diverged at t ="],
+    );
+}
+
+#[test]
+fn an_unwritable_out_and_a_missing_file_are_reported() {
+    let tmp = tempfile::tempdir().unwrap();
+    let blocker = tmp.path().join("a-file");
+    fs::write(&blocker, "x").unwrap();
+    let out = blocker.join("out");
+    let o = usde(&["reproduce", "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && stderr.starts_with("error: --out") && stderr.lines().count() == 1,
+        "{stderr}"
+    );
+    let o = usde(&[
+        "run",
+        "/nonexistent/x.toml",
+        "--out",
+        tmp.path().to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && stderr.contains("/nonexistent/x.toml"),
+        "{stderr}"
+    );
+    // A bad flag: clap's usage error, non-zero.
+    assert!(!usde(&["reproduce", "--out"]).status.success());
+    assert!(!usde(&["fly"]).status.success());
+}
