@@ -11,7 +11,7 @@ mod report;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use usde_sim::Scenario;
 
@@ -49,11 +49,12 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
-    /// Run one scenario file and write its outputs into DIR.
+    /// Run scenario files and write their outputs into DIR (one folder per scenario, one
+    /// metrics.json and metrics.md for all).
     Run {
-        /// A scenario in TOML (see scenarios/ for examples).
-        #[arg(value_name = "FILE.toml")]
-        file: PathBuf,
+        /// Scenarios in TOML (see scenarios/ for examples).
+        #[arg(value_name = "FILE.toml", required = true)]
+        files: Vec<PathBuf>,
         /// Output folder; created if missing.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
@@ -88,13 +89,23 @@ fn run(cli: Cli) -> Result<()> {
                 .collect::<Result<Vec<_>, _>>()?;
             (scenarios, out)
         }
-        Command::Run { file, out } => {
-            let text = std::fs::read_to_string(&file)
-                .with_context(|| format!("cannot read scenario {}", file.display()))?;
-            (
-                vec![Scenario::from_toml(&file.display().to_string(), &text)?],
-                out,
-            )
+        Command::Run { files, out } => {
+            let mut scenarios: Vec<Scenario> = Vec::new();
+            for file in &files {
+                let text = std::fs::read_to_string(file)
+                    .with_context(|| format!("cannot read scenario {}", file.display()))?;
+                let s = Scenario::from_toml(&file.display().to_string(), &text)?;
+                if let Some(other) = scenarios.iter().find(|o| o.name() == s.name()) {
+                    bail!(
+                        "{}: `name`: \"{}\" is also the name of {}; names must differ (they name folders)",
+                        file.display(),
+                        s.name(),
+                        other.source()
+                    );
+                }
+                scenarios.push(s);
+            }
+            (scenarios, out)
         }
     };
     figures::register_font()?;

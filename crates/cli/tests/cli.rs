@@ -232,3 +232,35 @@ fn an_unwritable_out_and_a_missing_file_are_reported() {
     assert!(!usde(&["reproduce", "--out"]).status.success());
     assert!(!usde(&["fly"]).status.success());
 }
+
+#[test]
+fn every_shipped_scenario_loads_and_the_extra_ones_run_together() {
+    let dir = repo().join("scenarios");
+    let mut extra = Vec::new();
+    for entry in fs::read_dir(&dir).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if name.ends_with(".toml") && !name.starts_with("paper-exp") && name != "paper-sim.toml" {
+            extra.push(path.to_string_lossy().to_string());
+        }
+    }
+    assert!(extra.len() >= 4, "{extra:?}");
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let mut args = vec!["run"];
+    args.extend(extra.iter().map(|s| s.as_str()));
+    args.extend(["--out", out.to_str().unwrap()]);
+    let o = usde(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(json["scenarios"].as_object().unwrap().len(), extra.len());
+    // The same file twice: the names collide, and that is an error naming both.
+    let p = &extra[0];
+    let o = usde(&["run", p, p, "--out", out.to_str().unwrap()]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && stderr.contains("names must differ"),
+        "{stderr}"
+    );
+}

@@ -88,3 +88,45 @@ impl<const N: usize> Additive<N> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn friction(sign: FrictionSign) -> Friction<2> {
+        Friction {
+            ell: 0.1,
+            zeta: Vector::<2>::new(0.541, 0.876),
+            psi: Vector::<2>::new(0.0676, 0.088),
+            sign,
+        }
+    }
+
+    #[test]
+    fn paper_sign_pushes_along_the_torque_at_rest_and_physical_opposes_it() {
+        let tau = Vector::<2>::new(0.3, -5.0);
+        let rest = Vector::<2>::zeros();
+        // At rest: d = T = sat(tau, zeta).
+        let paper = friction(FrictionSign::Paper).torque(&rest, &tau);
+        assert_eq!(paper, Vector::<2>::new(0.3, -0.876));
+        let physical = friction(FrictionSign::Physical).torque(&rest, &tau);
+        assert_eq!(physical, -paper);
+        // Moving fast (|q'| >> ell): d -> f = zeta sign(q') + psi q'.
+        let qd = Vector::<2>::new(2.0, -3.0);
+        let fast = friction(FrictionSign::Paper).torque(&qd, &tau);
+        let f = Vector::<2>::new(0.541 + 0.0676 * 2.0, -0.876 - 0.088 * 3.0);
+        assert!((fast - f).amax() < 1e-12);
+        // Physical friction does negative work on the motion.
+        let physical = friction(FrictionSign::Physical).torque(&qd, &tau);
+        assert!(physical.dot(&qd) < 0.0);
+    }
+
+    #[test]
+    fn friction_is_continuous_in_velocity() {
+        let tau = Vector::<2>::new(0.2, 0.4);
+        let fr = friction(FrictionSign::Paper);
+        let at = |v: f64| fr.torque(&Vector::<2>::new(v, -v), &tau);
+        assert!((at(1e-9) - at(-1e-9)).amax() < 1e-6);
+        assert!((at(1e-9) - at(0.0)).amax() < 1e-6);
+    }
+}

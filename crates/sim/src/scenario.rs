@@ -591,6 +591,11 @@ impl Scenario {
         })
     }
 
+    /// Where the scenario came from (the `source` given to [`Scenario::from_toml`]).
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
     /// The scenario's name (it names the output folder).
     pub fn name(&self) -> &str {
         &self.file.name
