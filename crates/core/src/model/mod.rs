@@ -3,8 +3,11 @@
 //! A model is the constant physical description; it is never changed by an estimator or
 //! controller, so one model can be shared by many runs and threads (`Send + Sync`).
 
+mod chain;
 mod scara;
+pub mod spatial;
 
+pub use chain::{Chain, ChainError, JointKind, Link};
 pub use scara::{CoriolisForm, Scara, ScaraParams};
 
 use crate::{Matrix, Vector};

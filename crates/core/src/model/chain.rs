@@ -1,0 +1,331 @@
+//! Rigid-body dynamics of a serial chain of revolute and prismatic joints (fixed base), for arms
+//! loaded from URDF. Everything is computed in the root frame, with stack-only buffers.
+//!
+//! For each joint `i` (root to tip) the world-frame unit twist `S_i` and, for each body, the
+//! world-frame spatial inertia `I_b` follow from forward kinematics. Then, with the composite
+//! inertia `Ic_i = sum_{b >= i} I_b`:
+//!
+//! * `M_ij = S_i^T Ic_max(i,j) S_j` (composite-rigid-body algorithm, CRBA);
+//! * inverse dynamics by the recursive Newton-Euler algorithm (RNEA): `v_i = v_{i-1} + S_i q'_i`,
+//!   `a_i = a_{i-1} + S_i q''_i + v_i x S_i q'_i` with `a_0 = -g`, `f_b = I_b a_b + v_b x* I_b v_b`,
+//!   `tau_i = S_i^T sum_{b >= i} f_b`; `G(q)` is RNEA at `q' = q'' = 0`;
+//! * the Coriolis matrix from the Christoffel symbols of `M`,
+//!   `C_ij = sum_k 1/2 (dM_ij/dq_k + dM_ik/dq_j - dM_jk/dq_i) q'_k`, with `dM/dq_k` in closed
+//!   form: every twist and inertia beyond joint `k` moves rigidly with it
+//!   (`dS/dq_k = S_k x S`, `dI/dq_k = S_k x* I - I S_k x`), so
+//!   `dM_ij/dq_k = 0` for `k < min(i, j)`, `S_i^T (S_k x* Ic_j S_j)` for `i <= k < j`, and
+//!   `S_i^T (S_k x* Ic_k S_j - Ic_k (S_k x S_j))` for `k >= max(i, j)`. This is the `C` for which
+//!   `M' - 2C` is skew (Property 1) and the one Pinocchio's `computeCoriolisMatrix` returns;
+//! * `M' = C + C^T`.
+//!
+//! Reference: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, chapters 2 and 5.
+
+use nalgebra::{Isometry3, Matrix3, Matrix6, Translation3, Unit, UnitQuaternion, Vector3, Vector6};
+
+use super::spatial::{cross_force, cross_motion, inertia};
+use super::RobotModel;
+use crate::{Matrix, Vector};
+
+/// How a joint moves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about the axis by `q` [rad] (URDF `revolute` and `continuous`).
+    Revolute,
+    /// Translation along the axis by `q` [m].
+    Prismatic,
+}
+
+/// One moving joint and the body it carries (fixed joints already merged).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Link {
+    /// Joint type.
+    pub kind: JointKind,
+    /// Pose of the joint frame in the previous body's frame at `q = 0` (URDF `origin`).
+    pub origin: Isometry3<f64>,
+    /// Unit joint axis in the joint frame (URDF `axis`).
+    pub axis: Unit<Vector3<f64>>,
+    /// Mass of the body [kg], positive.
+    pub mass: f64,
+    /// Centre of mass in the body (child) frame [m].
+    pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass, body-frame axes [kg m^2], positive definite.
+    pub inertia: Matrix3<f64>,
+}
+
+impl Link {
+    /// The joint's own motion at coordinate `q`: rotation about or translation along the axis.
+    pub fn motion(&self, q: f64) -> Isometry3<f64> {
+        match self.kind {
+            JointKind::Revolute => Isometry3::from_parts(
+                Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&self.axis, q),
+            ),
+            JointKind::Prismatic => Isometry3::from_parts(
+                Translation3::from(self.axis.into_inner() * q),
+                UnitQuaternion::identity(),
+            ),
+        }
+    }
+}
+
+/// A serial chain of `N` moving joints on a fixed base, with gravity.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Chain<const N: usize> {
+    links: [Link; N],
+    /// Gravity acceleration in the root frame [m/s^2].
+    gravity: Vector3<f64>,
+}
+
+/// Why a chain was refused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ChainError {
+    /// Link `index` (0-based, root to tip) has a mass that is not finite and positive.
+    Mass {
+        /// Index of the moving joint.
+        index: usize,
+    },
+    /// Link `index` has a rotational inertia that is not symmetric positive definite.
+    Inertia {
+        /// Index of the moving joint.
+        index: usize,
+    },
+    /// A pose, axis or centre of mass is not finite.
+    NotFinite {
+        /// Index of the moving joint.
+        index: usize,
+    },
+}
+
+impl core::fmt::Display for ChainError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ChainError::Mass { index } => write!(f, "body {index}: mass must be positive"),
+            ChainError::Inertia { index } => {
+                write!(
+                    f,
+                    "body {index}: inertia must be symmetric positive definite"
+                )
+            }
+            ChainError::NotFinite { index } => write!(f, "joint {index}: values must be finite"),
+        }
+    }
+}
+
+impl core::error::Error for ChainError {}
+
+/// Forward kinematics in the root frame: twists and body inertias.
+struct Kinematics<const N: usize> {
+    s: [Vector6<f64>; N],
+    body: [Matrix6<f64>; N],
+}
+
+impl<const N: usize> Chain<N> {
+    /// A chain from its links (root to tip) and the gravity vector in the root frame.
+    pub fn new(links: [Link; N], gravity: Vector3<f64>) -> Result<Self, ChainError> {
+        for (index, l) in links.iter().enumerate() {
+            if !(l.mass.is_finite() && l.mass > 0.0) {
+                return Err(ChainError::Mass { index });
+            }
+            let finite = l.origin.translation.vector.iter().all(|x| x.is_finite())
+                && l.origin.rotation.coords.iter().all(|x| x.is_finite())
+                && l.axis.iter().all(|x| x.is_finite())
+                && l.com.iter().all(|x| x.is_finite());
+            if !finite || !gravity.iter().all(|x| x.is_finite()) {
+                return Err(ChainError::NotFinite { index });
+            }
+            let i = l.inertia;
+            let asym = (i - i.transpose()).amax();
+            if !i.iter().all(|x| x.is_finite()) || asym > 1e-12 * i.amax() || i.cholesky().is_none()
+            {
+                return Err(ChainError::Inertia { index });
+            }
+        }
+        Ok(Self { links, gravity })
+    }
+
+    /// The links, root to tip.
+    pub fn links(&self) -> &[Link; N] {
+        &self.links
+    }
+
+    /// Gravity in the root frame [m/s^2].
+    pub fn gravity_vector(&self) -> Vector3<f64> {
+        self.gravity
+    }
+
+    /// The same chain with another gravity vector.
+    pub fn with_gravity(self, gravity: Vector3<f64>) -> Self {
+        Self { gravity, ..self }
+    }
+
+    /// The same chain with the mass of the last body scaled by `factor` (a payload), its centre
+    /// of mass and rotational inertia scaled alike.
+    pub fn with_last_mass_scaled(mut self, factor: f64) -> Self {
+        if let Some(l) = self.links.last_mut() {
+            l.mass *= factor;
+            l.inertia *= factor;
+        }
+        self
+    }
+
+    fn kinematics(&self, q: &Vector<N>) -> Kinematics<N> {
+        let mut s = [Vector6::zeros(); N];
+        let mut body = [Matrix6::zeros(); N];
+        let mut pose = Isometry3::identity();
+        for (i, l) in self.links.iter().enumerate() {
+            let joint = pose * l.origin;
+            let axis = joint.rotation * l.axis.into_inner();
+            let p = joint.translation.vector;
+            s[i] = match l.kind {
+                JointKind::Revolute => {
+                    let v = p.cross(&axis);
+                    Vector6::new(axis[0], axis[1], axis[2], v[0], v[1], v[2])
+                }
+                JointKind::Prismatic => Vector6::new(0.0, 0.0, 0.0, axis[0], axis[1], axis[2]),
+            };
+            pose = joint * l.motion(q[i]);
+            let r = pose.rotation.to_rotation_matrix();
+            let c = pose * nalgebra::Point3::from(l.com);
+            body[i] = inertia(l.mass, &c.coords, &(r * l.inertia * r.transpose()));
+        }
+        Kinematics { s, body }
+    }
+
+    /// Composite inertias `Ic_i = sum_{b >= i} I_b`.
+    fn composite(k: &Kinematics<N>) -> [Matrix6<f64>; N] {
+        let mut ic = k.body;
+        for i in (0..N.saturating_sub(1)).rev() {
+            ic[i] = ic[i] + ic[i + 1];
+        }
+        ic
+    }
+
+    /// Inverse dynamics (RNEA): `tau = M q'' + C q' + G`.
+    pub fn rnea(&self, q: &Vector<N>, qd: &Vector<N>, qdd: &Vector<N>) -> Vector<N> {
+        let k = self.kinematics(q);
+        let mut v = Vector6::zeros();
+        let mut a = Vector6::new(
+            0.0,
+            0.0,
+            0.0,
+            -self.gravity[0],
+            -self.gravity[1],
+            -self.gravity[2],
+        );
+        let mut f = [Vector6::zeros(); N];
+        for i in 0..N {
+            v += k.s[i] * qd[i];
+            a += k.s[i] * qdd[i] + cross_motion(&v, &k.s[i]) * qd[i];
+            f[i] = k.body[i] * a + cross_force(&v, &(k.body[i] * v));
+        }
+        let mut tau = Vector::<N>::zeros();
+        let mut total = Vector6::zeros();
+        for i in (0..N).rev() {
+            total += f[i];
+            tau[i] = k.s[i].dot(&total);
+        }
+        tau
+    }
+
+    /// The mass matrix by the composite-rigid-body algorithm.
+    pub fn crba(&self, q: &Vector<N>) -> Matrix<N> {
+        let k = self.kinematics(q);
+        let ic = Self::composite(&k);
+        let mut m = Matrix::<N>::zeros();
+        for j in 0..N {
+            let f = ic[j] * k.s[j];
+            for i in 0..=j {
+                m[(i, j)] = k.s[i].dot(&f);
+                m[(j, i)] = m[(i, j)];
+            }
+        }
+        m
+    }
+
+    /// `dM/dq_k` for every `k`, from one forward-kinematics pass.
+    fn mass_matrix_gradient(&self, k: &Kinematics<N>) -> [Matrix<N>; N] {
+        let ic = Self::composite(k);
+        // f[j][k] = Ic_k S_j (k >= j), and Ic_j S_j for the middle case.
+        let mut out = [Matrix::<N>::zeros(); N];
+        for (kk, dm) in out.iter_mut().enumerate() {
+            let sk = &k.s[kk];
+            for j in 0..N {
+                for i in 0..=j {
+                    let value = if kk < i {
+                        0.0
+                    } else if kk < j {
+                        // i <= k < j
+                        k.s[i].dot(&cross_force(sk, &(ic[j] * k.s[j])))
+                    } else {
+                        // k >= max(i, j) = j
+                        let ic_sj = ic[kk] * k.s[j];
+                        k.s[i].dot(&cross_force(sk, &ic_sj))
+                            - k.s[i].dot(&(ic[kk] * cross_motion(sk, &k.s[j])))
+                    };
+                    dm[(i, j)] = value;
+                    dm[(j, i)] = value;
+                }
+            }
+        }
+        out
+    }
+
+    /// The Coriolis matrix from the Christoffel symbols (see the module doc).
+    pub fn coriolis(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
+        let k = self.kinematics(q);
+        let dm = self.mass_matrix_gradient(&k);
+        let mut m_dot = Matrix::<N>::zeros();
+        for (kk, d) in dm.iter().enumerate() {
+            m_dot += d * qd[kk];
+        }
+        // C_ij = 1/2 (M'_ij + sum_k (dM_ik/dq_j - dM_jk/dq_i) q'_k)
+        Matrix::<N>::from_fn(|i, j| {
+            let mut c = m_dot[(i, j)];
+            for kk in 0..N {
+                c += (dm[j][(i, kk)] - dm[i][(j, kk)]) * qd[kk];
+            }
+            0.5 * c
+        })
+    }
+
+    /// Potential energy `V(q) = -sum_b m_b g . c_b(q)` [J], zero at the root origin; `G = dV/dq`.
+    pub fn potential_energy(&self, q: &Vector<N>) -> f64 {
+        let mut pose = Isometry3::identity();
+        let mut v = 0.0;
+        for (i, l) in self.links.iter().enumerate() {
+            pose = pose * l.origin * l.motion(q[i]);
+            let c = pose * nalgebra::Point3::from(l.com);
+            v -= l.mass * self.gravity.dot(&c.coords);
+        }
+        v
+    }
+
+    /// Gravity torque `G(q)`.
+    pub fn gravity_torque(&self, q: &Vector<N>) -> Vector<N> {
+        self.rnea(q, &Vector::zeros(), &Vector::zeros())
+    }
+}
+
+impl<const N: usize> RobotModel<N> for Chain<N> {
+    fn mass_matrix(&self, q: &Vector<N>) -> Matrix<N> {
+        self.crba(q)
+    }
+
+    fn mass_matrix_dot(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
+        let c = self.coriolis(q, qd);
+        c + c.transpose()
+    }
+
+    fn coriolis_matrix(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
+        self.coriolis(q, qd)
+    }
+
+    fn gravity(&self, q: &Vector<N>) -> Vector<N> {
+        self.gravity_torque(q)
+    }
+
+    fn h(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+        // H = -M' q' + C q' + G = -C^T q' + G (Property 1).
+        -self.coriolis(q, qd).transpose() * qd + self.gravity_torque(q)
+    }
+}

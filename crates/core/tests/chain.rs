@@ -1,0 +1,205 @@
+//! The URDF-style chain dynamics against mechanics: CRBA against RNEA, Christoffel symbols from
+//! numerical `dM/dq`, Property 1, `M' = dM/dt`, `G = dV/dq`, and the SCARA closed form (26).
+
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use usde_core::model::{Chain, JointKind, Link, RobotModel, Scara, ScaraParams};
+use usde_core::{Matrix, Vector};
+
+fn random_link(rng: &mut ChaCha8Rng) -> Link {
+    let mut v = |s: f64| {
+        Vector3::new(
+            rng.gen_range(-s..s),
+            rng.gen_range(-s..s),
+            rng.gen_range(-s..s),
+        )
+    };
+    let (t, r, axis, com, a) = (v(0.5), v(3.0), v(1.0), v(0.3), v(0.4));
+    let b = Matrix3::from_fn(|_, _| rng.gen_range(-0.3..0.3));
+    let inertia = b * b.transpose() + Matrix3::identity() * 0.01 + a * a.transpose() * 0.1;
+    Link {
+        kind: if rng.gen_bool(0.7) {
+            JointKind::Revolute
+        } else {
+            JointKind::Prismatic
+        },
+        origin: Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(r)),
+        axis: Unit::new_normalize(axis),
+        mass: rng.gen_range(0.2..5.0),
+        com,
+        inertia,
+    }
+}
+
+fn random_chain<const N: usize>(seed: u64) -> Chain<N> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let links = core::array::from_fn(|_| random_link(&mut rng));
+    Chain::new(links, Vector3::new(0.3, -0.2, -9.81)).unwrap()
+}
+
+fn random_state<const N: usize>(rng: &mut ChaCha8Rng) -> (Vector<N>, Vector<N>) {
+    (
+        Vector::<N>::from_fn(|_, _| rng.gen_range(-2.0..2.0)),
+        Vector::<N>::from_fn(|_, _| rng.gen_range(-2.0..2.0)),
+    )
+}
+
+fn dm_dq<const N: usize>(c: &Chain<N>, q: &Vector<N>, k: usize) -> Matrix<N> {
+    let h = 1e-6;
+    let mut e = Vector::<N>::zeros();
+    e[k] = h;
+    (c.crba(&(q + e)) - c.crba(&(q - e))) / (2.0 * h)
+}
+
+fn check_chain<const N: usize>(seed: u64) {
+    let chain = random_chain::<N>(seed);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 100);
+    for _ in 0..10 {
+        let (q, qd) = random_state::<N>(&mut rng);
+        let m = chain.crba(&q);
+        let scale = m.amax().max(1.0);
+        // CRBA equals RNEA column by column.
+        let g = chain.rnea(&q, &Vector::zeros(), &Vector::zeros());
+        for j in 0..N {
+            let mut e = Vector::<N>::zeros();
+            e[j] = 1.0;
+            let col = chain.rnea(&q, &Vector::zeros(), &e) - g;
+            assert!(
+                (col - m.column(j)).amax() < 1e-10 * scale,
+                "N = {N}, column {j}"
+            );
+        }
+        // M symmetric positive definite.
+        assert!((m - m.transpose()).amax() == 0.0 && m.cholesky().is_some());
+        // C q' + G = RNEA(q, q', 0), Property 1, M' = C + C^T = dM/dt.
+        let c = chain.coriolis(&q, &qd);
+        assert!((c * qd + g - chain.rnea(&q, &qd, &Vector::zeros())).amax() < 1e-10 * scale * 4.0);
+        let m_dot = chain.mass_matrix_dot(&q, &qd);
+        let h = 1e-6;
+        let fd = (chain.crba(&(q + qd * h)) - chain.crba(&(q - qd * h))) / (2.0 * h);
+        assert!((m_dot - fd).amax() < 1e-6 * scale, "N = {N}: M' vs dM/dt");
+        let n = m_dot - c * 2.0;
+        assert!((n + n.transpose()).amax() < 1e-10 * scale);
+        // C from the Christoffel symbols of numerical dM/dq.
+        let d: Vec<Matrix<N>> = (0..N).map(|k| dm_dq(&chain, &q, k)).collect();
+        let christoffel = Matrix::<N>::from_fn(|i, j| {
+            (0..N)
+                .map(|k| 0.5 * (d[k][(i, j)] + d[j][(i, k)] - d[i][(j, k)]) * qd[k])
+                .sum()
+        });
+        assert!(
+            (c - christoffel).amax() < 1e-6 * scale,
+            "N = {N}: C vs Christoffel"
+        );
+        // G = dV/dq.
+        for k in 0..N {
+            let mut e = Vector::<N>::zeros();
+            e[k] = 1e-6;
+            let dv = (chain.potential_energy(&(q + e)) - chain.potential_energy(&(q - e))) / 2e-6;
+            assert!(
+                (dv - g[k]).abs() < 1e-6 * g.amax().max(1.0),
+                "N = {N}: G vs dV/dq"
+            );
+        }
+        // H = -M' q' + C q' + G.
+        let h_direct = (c - m_dot) * qd + g;
+        assert!((chain.h(&q, &qd) - h_direct).amax() < 1e-10 * scale * 4.0);
+    }
+}
+
+#[test]
+fn random_chains_satisfy_the_identities_of_mechanics() {
+    for seed in 0..5 {
+        check_chain::<1>(seed);
+        check_chain::<2>(seed);
+        check_chain::<3>(seed);
+        check_chain::<6>(seed);
+        check_chain::<7>(seed);
+        check_chain::<8>(seed);
+    }
+}
+
+/// The paper's SCARA as a chain of two z-axis revolute joints with point masses (m1 at l1/2 and
+/// m2 at l1 on body 1; m3 at l2/2 and m4 at l2 on body 2) and a small, irrelevant inertia about
+/// the in-plane axes, so that the rotational inertia is positive definite.
+pub fn scara_chain(p: ScaraParams) -> Chain<2> {
+    let body = |ma: f64, xa: f64, mb: f64, xb: f64| {
+        let m = ma + mb;
+        let xc = (ma * xa + mb * xb) / m;
+        let izz = ma * (xa - xc).powi(2) + mb * (xb - xc).powi(2);
+        (
+            m,
+            Vector3::new(xc, 0.0, 0.0),
+            Matrix3::from_diagonal(&Vector3::new(1e-3, 1e-3 + izz, izz)),
+        )
+    };
+    let (m1, c1, i1) = body(p.m1, p.l1 / 2.0, p.m2, p.l1);
+    let (m2, c2, i2) = body(p.m3, p.l2 / 2.0, p.m4, p.l2);
+    let z = Vector3::z_axis();
+    Chain::new(
+        [
+            Link {
+                kind: JointKind::Revolute,
+                origin: Isometry3::identity(),
+                axis: z,
+                mass: m1,
+                com: c1,
+                inertia: i1,
+            },
+            Link {
+                kind: JointKind::Revolute,
+                origin: Isometry3::translation(p.l1, 0.0, 0.0),
+                axis: z,
+                mass: m2,
+                com: c2,
+                inertia: i2,
+            },
+        ],
+        Vector3::new(0.0, 0.0, -9.81),
+    )
+    .unwrap()
+}
+
+#[test]
+fn scara_chain_equals_the_closed_form() {
+    let chain = scara_chain(ScaraParams::PAPER);
+    let closed = Scara::paper();
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    for _ in 0..200 {
+        let (q, qd) = random_state::<2>(&mut rng);
+        assert!((chain.mass_matrix(&q) - closed.mass_matrix(&q)).amax() < 1e-12);
+        assert!((chain.coriolis_matrix(&q, &qd) - closed.coriolis_matrix(&q, &qd)).amax() < 1e-12);
+        assert!((chain.mass_matrix_dot(&q, &qd) - closed.mass_matrix_dot(&q, &qd)).amax() < 1e-12);
+        assert!(chain.gravity(&q).amax() < 1e-12);
+        assert!((chain.h(&q, &qd) - closed.h(&q, &qd)).amax() < 1e-12);
+    }
+}
+
+#[test]
+fn bad_links_are_refused() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let good = random_link(&mut rng);
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    use usde_core::model::ChainError;
+    assert_eq!(
+        Chain::new([good, Link { mass: 0.0, ..good }], g).unwrap_err(),
+        ChainError::Mass { index: 1 }
+    );
+    let bad = Link {
+        inertia: Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0)),
+        ..good
+    };
+    assert_eq!(
+        Chain::new([bad], g).unwrap_err(),
+        ChainError::Inertia { index: 0 }
+    );
+    let nan = Link {
+        com: Vector3::new(f64::NAN, 0.0, 0.0),
+        ..good
+    };
+    assert_eq!(
+        Chain::new([nan], g).unwrap_err(),
+        ChainError::NotFinite { index: 0 }
+    );
+}
