@@ -3,6 +3,7 @@
 //! The binary is thin: it parses flags, runs scenarios through `usde-sim` and writes what they
 //! return (CSV, `metrics.json`, `metrics.md`, figures). No physics here.
 
+mod dynamics;
 mod figures;
 mod jobs;
 mod output;
@@ -59,6 +60,40 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Print M, the Christoffel C, g, Mdot and the inverse-dynamics tau of a URDF arm at one
+    /// state, as JSON (SI units, joints root to tip).
+    Dynamics {
+        /// The arm, in URDF (a serial chain; fixed joints are merged).
+        #[arg(long, value_name = "FILE")]
+        urdf: PathBuf,
+        /// Joint positions, comma-separated [rad or m].
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            required = true
+        )]
+        q: Vec<f64>,
+        /// Joint velocities, comma-separated [rad/s or m/s].
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            required = true
+        )]
+        qd: Vec<f64>,
+        /// Joint accelerations for tau, comma-separated; zero when absent.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        qdd: Option<Vec<f64>>,
+        /// Gravity in the root link's frame [m/s^2].
+        #[arg(
+            long,
+            value_delimiter = ',',
+            allow_hyphen_values = true,
+            default_value = "0,0,-9.81"
+        )]
+        gravity: Vec<f64>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -82,6 +117,19 @@ fn one_line(e: &anyhow::Error) -> String {
 
 fn run(cli: Cli) -> Result<()> {
     let (scenarios, out) = match cli.command {
+        Command::Dynamics {
+            urdf,
+            q,
+            qd,
+            qdd,
+            gravity,
+        } => {
+            println!(
+                "{}",
+                dynamics::run(&urdf, &q, &qd, qdd.as_deref(), &gravity)?
+            );
+            return Ok(());
+        }
         Command::Reproduce { out } => {
             let scenarios = SHIPPED
                 .iter()

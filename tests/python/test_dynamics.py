@@ -1,0 +1,166 @@
+"""`usde dynamics` against Pinocchio (PyPI `pin`), the independent dynamics oracle.
+
+On every shipped URDF and on seeded random chains (random axes, origins, masses, inertias and
+joint types, 1 to 8 moving joints, some fixed joints), the mass matrix M, the Christoffel
+Coriolis matrix C, the gravity torque g, Mdot and the inverse-dynamics torque tau must agree with
+Pinocchio's to a relative error below 1e-9: max |ours - theirs| over the magnitude of the
+quantity, max |theirs|, floored at the scale the arm gives it (|M| |q'| for C and Mdot, |M| |q''|
+for tau, |M| * 9.81 for g), so that a term that is zero by symmetry (C of a single joint, g of a
+horizontal arm) is compared at that scale instead of at rounding noise.
+"""
+
+import json
+import math
+import os
+import pathlib
+import random
+import subprocess
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BIN = os.environ.get("USDE_BIN", str(ROOT / "target" / "release" / "usde"))
+TOL = 1e-9
+SHIPPED = sorted((ROOT / "models").glob("*.urdf"))
+
+
+def usde_dynamics(urdf, q, qd, qdd):
+    out = subprocess.run(
+        [BIN, "dynamics", "--urdf", str(urdf),
+         "--q", ",".join(repr(float(x)) for x in q),
+         "--qd", ",".join(repr(float(x)) for x in qd),
+         "--qdd", ",".join(repr(float(x)) for x in qdd)],
+        capture_output=True, text=True, check=True)
+    return {k: np.array(v) for k, v in json.loads(out.stdout).items()}
+
+
+def pinocchio_terms(model, angles, v, a):
+    """Pinocchio's M, C, g, Mdot, tau at joint angles `angles` (continuous joints take cos, sin)."""
+    q = np.zeros(model.nq)
+    for jid in range(1, model.njoints):
+        j = model.joints[jid]
+        x = angles[j.idx_v]
+        if j.nq == 2:
+            q[j.idx_q:j.idx_q + 2] = [math.cos(x), math.sin(x)]
+        else:
+            q[j.idx_q] = x
+    data = model.createData()
+    pin.crba(model, data, q)
+    m = np.triu(data.M) + np.triu(data.M, 1).T
+    c = pin.computeCoriolisMatrix(model, model.createData(), q, v).copy()
+    g = pin.computeGeneralizedGravity(model, model.createData(), q).copy()
+    tau = pin.rnea(model, model.createData(), q, v, a).copy()
+    return {"M": m, "C": c, "g": g, "Mdot": c + c.T, "tau": tau}
+
+
+def relative(ours, theirs, floor=1e-300):
+    scale = max(np.abs(theirs).max(), floor)
+    return np.abs(ours - theirs).max() / scale
+
+
+def floors(theirs, v, a):
+    m = np.abs(theirs["M"]).max()
+    vmax, amax = np.abs(v).max(), np.abs(a).max()
+    return {"M": m, "C": m * vmax, "Mdot": m * vmax, "g": m * 9.81, "tau": m * amax}
+
+
+def compare(urdf, seed, states=3):
+    model = pin.buildModelFromUrdf(str(urdf))
+    rng = np.random.default_rng(seed)
+    worst = {}
+    for _ in range(states):
+        q, v, a = (rng.uniform(-2, 2, model.nv) for _ in range(3))
+        ours = usde_dynamics(urdf, q, v, a)
+        theirs = pinocchio_terms(model, q, v, a)
+        floor = floors(theirs, v, a)
+        for key in ("M", "C", "g", "Mdot", "tau"):
+            assert ours[key].shape == theirs[key].shape, (urdf, key)
+            err = relative(ours[key], theirs[key], floor[key])
+            worst[key] = max(worst.get(key, 0.0), err)
+    bad = {k: e for k, e in worst.items() if not e < TOL}
+    assert not bad, f"{urdf.name}: relative errors above {TOL}: {bad}"
+    return worst
+
+
+@pytest.mark.parametrize("urdf", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_shipped_urdf_matches_pinocchio(urdf):
+    compare(urdf, seed=1)
+
+
+def random_rotation(rng):
+    return [rng.uniform(-math.pi, math.pi) for _ in range(3)]
+
+
+def random_inertia(rng):
+    a = np.array([[rng.uniform(-0.3, 0.3) for _ in range(3)] for _ in range(3)])
+    i = a @ a.T + np.eye(3) * 0.01
+    return i
+
+
+def random_chain_urdf(seed):
+    """A random serial chain: 1 to 8 moving joints (revolute, continuous, prismatic, with
+    arbitrary axes) and fixed joints in between, every link with a random inertial."""
+    rng = random.Random(seed)
+    moving = rng.randint(1, 8)
+    parts = ['<?xml version="1.0"?>', f'<robot name="random-{seed}">', '  <link name="l0"/>']
+    link, n_moving, k = "l0", 0, 0
+    while n_moving < moving:
+        k += 1
+        kind = rng.choice(["revolute", "continuous", "prismatic", "revolute", "fixed"])
+        if kind != "fixed":
+            n_moving += 1
+        child = f"l{k}"
+        xyz = " ".join(repr(rng.uniform(-0.5, 0.5)) for _ in range(3))
+        rpy = " ".join(repr(x) for x in random_rotation(rng))
+        axis = np.array([rng.uniform(-1, 1) for _ in range(3)])
+        axis /= np.linalg.norm(axis)
+        body = [f'  <joint name="j{k}" type="{kind}">',
+                f'    <parent link="{link}"/>', f'    <child link="{child}"/>',
+                f'    <origin xyz="{xyz}" rpy="{rpy}"/>']
+        if kind != "fixed":
+            body.append('    <axis xyz="{}"/>'.format(" ".join(repr(float(x)) for x in axis)))
+        if kind in ("revolute", "prismatic"):
+            body.append('    <limit lower="-3" upper="3" effort="10" velocity="1"/>')
+        body.append("  </joint>")
+        i = random_inertia(rng)
+        cxyz = " ".join(repr(rng.uniform(-0.3, 0.3)) for _ in range(3))
+        crpy = " ".join(repr(x) for x in random_rotation(rng))
+        body += [f'  <link name="{child}">', "    <inertial>",
+                 f'      <origin xyz="{cxyz}" rpy="{crpy}"/>',
+                 f'      <mass value="{rng.uniform(0.2, 5.0)!r}"/>',
+                 f'      <inertia ixx="{float(i[0,0])!r}" ixy="{float(i[0,1])!r}" ixz="{float(i[0,2])!r}" '
+                 f'iyy="{float(i[1,1])!r}" iyz="{float(i[1,2])!r}" izz="{float(i[2,2])!r}"/>',
+                 "    </inertial>", "  </link>"]
+        parts += body
+        link = child
+    parts.append("</robot>")
+    return "\n".join(parts) + "\n", moving
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_random_chain_matches_pinocchio(seed, tmp_path):
+    text, _ = random_chain_urdf(seed)
+    path = tmp_path / f"random-{seed}.urdf"
+    path.write_text(text)
+    compare(path, seed=seed)
+
+
+def test_random_chains_cover_every_size():
+    sizes = {random_chain_urdf(seed)[1] for seed in range(40)}
+    assert sizes == set(range(1, 9)), sizes
+
+
+def test_mdot_is_the_time_derivative_of_pinocchios_m():
+    # Independent of C: central differences of Pinocchio's M along q'.
+    urdf = ROOT / "models" / "panda-like.urdf"
+    model = pin.buildModelFromUrdf(str(urdf))
+    rng = np.random.default_rng(5)
+    q, v = rng.uniform(-1, 1, 7), rng.uniform(-1, 1, 7)
+    h = 1e-6
+    mp = pinocchio_terms(model, q + h * v, v, v)["M"]
+    mm = pinocchio_terms(model, q - h * v, v, v)["M"]
+    ours = usde_dynamics(urdf, q, v, v)["Mdot"]
+    assert relative(ours, (mp - mm) / (2 * h)) < 1e-7
+    assert relative(ours, (mp - mm) / (2 * h)) > 0  # a real comparison, not of zeros
