@@ -16,8 +16,9 @@ use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use usde_sim::Scenario;
 
-/// The scenarios shipped in the repository's `scenarios/` folder, built into the binary.
-const SHIPPED: [(&str, &str); 3] = [
+/// The scenarios `usde reproduce` runs, from the repository's `scenarios/` folder, built into the
+/// binary: the paper's three, then the arms with gravity from URDF.
+const SHIPPED: [(&str, &str); 7] = [
     (
         "scenarios/paper-sim.toml",
         include_str!("../../../scenarios/paper-sim.toml"),
@@ -30,7 +31,52 @@ const SHIPPED: [(&str, &str); 3] = [
         "scenarios/paper-exp-step.toml",
         include_str!("../../../scenarios/paper-exp-step.toml"),
     ),
+    (
+        "scenarios/gravity-2r.toml",
+        include_str!("../../../scenarios/gravity-2r.toml"),
+    ),
+    (
+        "scenarios/gravity-puma560.toml",
+        include_str!("../../../scenarios/gravity-puma560.toml"),
+    ),
+    (
+        "scenarios/gravity-panda.toml",
+        include_str!("../../../scenarios/gravity-panda.toml"),
+    ),
+    (
+        "scenarios/gravity-panda-payload.toml",
+        include_str!("../../../scenarios/gravity-panda-payload.toml"),
+    ),
 ];
+
+/// The URDF files of `models/`, built into the binary for the shipped scenarios (which name them
+/// as `../models/<file>`).
+const MODELS: [(&str, &str); 4] = [
+    (
+        "../models/scara.urdf",
+        include_str!("../../../models/scara.urdf"),
+    ),
+    (
+        "../models/vertical-2r.urdf",
+        include_str!("../../../models/vertical-2r.urdf"),
+    ),
+    (
+        "../models/puma560.urdf",
+        include_str!("../../../models/puma560.urdf"),
+    ),
+    (
+        "../models/panda-like.urdf",
+        include_str!("../../../models/panda-like.urdf"),
+    ),
+];
+
+fn shipped_model(path: &str) -> Result<String, String> {
+    MODELS
+        .iter()
+        .find(|(p, _)| *p == path)
+        .map(|(_, text)| text.to_string())
+        .ok_or_else(|| format!("{path} is not one of the shipped models"))
+}
 
 /// Motion control of robot arms with partly unknown dynamics: the USDE and MUDE of Na et al.,
 /// the NDO, the generalized momentum observer and PD, on simulated arms.
@@ -43,7 +89,8 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Run every shipped paper scenario (paper-sim, paper-exp-sine, paper-exp-step) and write
+    /// Run the shipped scenarios (paper-sim, paper-exp-sine, paper-exp-step, and the arms with
+    /// gravity: gravity-2r, gravity-puma560, gravity-panda, gravity-panda-payload) and write
     /// CSVs, metrics.json, metrics.md and the figures (SVG and PNG) into DIR.
     Reproduce {
         /// Output folder; created if missing. Nothing is left half-written if a run fails.
@@ -133,7 +180,7 @@ fn run(cli: Cli) -> Result<()> {
         Command::Reproduce { out } => {
             let scenarios = SHIPPED
                 .iter()
-                .map(|(path, text)| Scenario::from_toml(path, text))
+                .map(|(path, text)| Scenario::from_toml_with(path, text, &shipped_model))
                 .collect::<Result<Vec<_>, _>>()?;
             (scenarios, out)
         }

@@ -44,19 +44,35 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let json: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
-    for scenario in ["paper-sim", "paper-exp-sine", "paper-exp-step"] {
+    for (scenario, joints) in [
+        ("paper-sim", 2),
+        ("paper-exp-sine", 2),
+        ("paper-exp-step", 2),
+        ("gravity-2r", 2),
+        ("gravity-puma560", 6),
+        ("gravity-panda", 7),
+        ("gravity-panda-payload", 7),
+    ] {
         let controllers = &json["scenarios"][scenario]["controllers"];
         for c in ["pd", "ndo", "usde", "mude", "gmo"] {
             let m = &controllers[c];
-            assert_eq!(m["rmse_e"].as_array().unwrap().len(), 2, "{scenario}/{c}");
-            assert_eq!(m["max_abs_e_late"].as_array().unwrap().len(), 2);
+            assert_eq!(
+                m["rmse_e"].as_array().unwrap().len(),
+                joints,
+                "{scenario}/{c}"
+            );
+            assert_eq!(m["max_abs_e_late"].as_array().unwrap().len(), joints);
             if c == "pd" {
                 assert!(m["rms_est_err"].is_null());
             } else {
-                assert_eq!(m["rms_est_err"].as_array().unwrap().len(), 2);
+                assert_eq!(m["rms_est_err"].as_array().unwrap().len(), joints);
             }
             let csv = fs::read_to_string(out.join(scenario).join(format!("{c}.csv"))).unwrap();
-            assert!(csv.starts_with("t,q1,q2,qd1,qd2,q_ref1,q_ref2,tau1,tau2,estimate1"));
+            assert!(csv.starts_with("t,q1,q2,"), "{scenario}/{c}.csv");
+            assert_eq!(
+                csv.lines().next().unwrap().split(',').count(),
+                1 + 8 * joints
+            );
         }
         for fig in [
             "fig4-disturbance",
@@ -240,7 +256,11 @@ fn every_shipped_scenario_loads_and_the_extra_ones_run_together() {
     for entry in fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().to_string();
-        if name.ends_with(".toml") && !name.starts_with("paper-exp") && name != "paper-sim.toml" {
+        // The paper and gravity scenarios run in the reproduce test.
+        let in_reproduce = name.starts_with("paper-exp")
+            || name.starts_with("gravity-")
+            || name == "paper-sim.toml";
+        if name.ends_with(".toml") && !in_reproduce {
             extra.push(path.to_string_lossy().to_string());
         }
     }

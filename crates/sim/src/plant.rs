@@ -32,8 +32,9 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
 
     /// `q'' = M^-1 (tau + d - C q' - G)`; NaN if `M` is not positive definite.
     pub fn acceleration(&self, q: &Vector<N>, qd: &Vector<N>, tau_plus_d: &Vector<N>) -> Vector<N> {
-        let rhs = tau_plus_d - self.model.coriolis_matrix(q, qd) * qd - self.model.gravity(q);
-        match self.model.mass_matrix(q).cholesky() {
+        let (m, bias) = self.model.mass_and_bias(q, qd);
+        let rhs = tau_plus_d - bias;
+        match m.cholesky() {
             Some(ch) => ch.solve(&rhs),
             None => Vector::repeat(f64::NAN),
         }

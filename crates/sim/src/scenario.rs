@@ -5,12 +5,14 @@
 
 use std::fmt;
 
+use nalgebra::Vector3;
 use serde::Deserialize;
 use usde_core::control_loop::{ContinuousLoop, SampledLoop};
 use usde_core::controller::{Controller, MudeControl, UsdeControl};
 use usde_core::estimator::{Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, Usde};
 use usde_core::model::{CoriolisForm, RobotModel, Scara, ScaraParams};
 use usde_core::{Matrix, Vector};
+use usde_urdf::{with_dof, UrdfArm, MAX_DOF};
 
 use crate::disturbance::{Additive, Friction, FrictionSign};
 use crate::metrics::Metrics;
@@ -115,7 +117,7 @@ struct File {
     controllers: Vec<ControllerKind>,
     plant: PlantSpec,
     #[serde(default)]
-    controller_model: Option<ScaraOverride>,
+    controller_model: Option<ControllerModel>,
     reference: ReferenceSpec,
     gains: Gains,
     execution: Execution,
@@ -127,6 +129,7 @@ struct File {
 #[serde(rename_all = "lowercase")]
 enum ModelName {
     Scara,
+    Urdf,
 }
 
 #[derive(Debug, Clone, Copy, Default, Deserialize)]
@@ -141,6 +144,12 @@ enum CoriolisName {
 #[serde(deny_unknown_fields)]
 struct PlantSpec {
     model: ModelName,
+    /// The URDF file, relative to the scenario file (`model = "urdf"` only).
+    #[serde(default)]
+    urdf: Option<String>,
+    /// Gravity in the URDF root frame [m/s^2] (`model = "urdf"` only; default `[0, 0, -9.81]`).
+    #[serde(default)]
+    gravity: Option<Vec<f64>>,
     #[serde(default)]
     coriolis: CoriolisName,
     #[serde(default)]
@@ -163,7 +172,40 @@ struct ScaraOverride {
     m4: Option<f64>,
 }
 
+/// The controllers' model, where it differs from the plant: Table I with overrides (SCARA), or
+/// the URDF arm with its last link's mass scaled (a payload the controllers assume).
+#[derive(Debug, Clone, Copy, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ControllerModel {
+    l1: Option<f64>,
+    l2: Option<f64>,
+    m1: Option<f64>,
+    m2: Option<f64>,
+    m3: Option<f64>,
+    m4: Option<f64>,
+    last_mass_scale: Option<f64>,
+}
+
+impl ControllerModel {
+    fn scara(&self) -> ScaraOverride {
+        ScaraOverride {
+            l1: self.l1,
+            l2: self.l2,
+            m1: self.m1,
+            m2: self.m2,
+            m3: self.m3,
+            m4: self.m4,
+        }
+    }
+}
+
 impl ScaraOverride {
+    fn is_empty(&self) -> bool {
+        [self.l1, self.l2, self.m1, self.m2, self.m3, self.m4]
+            .iter()
+            .all(Option::is_none)
+    }
+
     fn apply(&self, base: ScaraParams) -> ScaraParams {
         ScaraParams {
             l1: self.l1.unwrap_or(base.l1),
@@ -340,18 +382,47 @@ struct Setup<P, const N: usize> {
     ndo: Ndo,
 }
 
+/// The arm of a scenario: the plant's model and the controllers' model.
+#[derive(Debug, Clone)]
+enum Arm {
+    Scara {
+        plant: Scara,
+        controller: Scara,
+    },
+    Urdf {
+        arm: UrdfArm,
+        gravity: Vector3<f64>,
+        last_mass_scale: f64,
+    },
+}
+
 /// A validated scenario.
 #[derive(Debug, Clone)]
 pub struct Scenario {
     source: String,
     file: File,
-    plant_model: Scara,
-    controller_model: Scara,
+    arm: Arm,
 }
 
 impl Scenario {
-    /// Parses and validates a scenario. `source` names it in errors (the file path, say).
+    /// Parses and validates a scenario. `source` names it in errors and, if it is a path, is
+    /// where a `plant.urdf` path is resolved from (its folder).
     pub fn from_toml(source: &str, text: &str) -> Result<Self, ScenarioError> {
+        let dir = std::path::Path::new(source)
+            .parent()
+            .map(|p| p.to_path_buf())
+            .unwrap_or_default();
+        Self::from_toml_with(source, text, &|path: &str| {
+            std::fs::read_to_string(dir.join(path)).map_err(|e| e.to_string())
+        })
+    }
+
+    /// As [`Scenario::from_toml`], with `read` giving the text of the `plant.urdf` file.
+    pub fn from_toml_with(
+        source: &str,
+        text: &str,
+        read: &dyn Fn(&str) -> Result<String, String>,
+    ) -> Result<Self, ScenarioError> {
         let check = Check { source };
         let de = toml::Deserializer::new(text);
         let file: File = serde_path_to_error::deserialize(de).map_err(|e| {
@@ -364,11 +435,91 @@ impl Scenario {
             }
             check.fail(if path == "." { "" } else { &path }, message)
         })?;
-        let scenario = Self::validate(&check, file)?;
+        let scenario = Self::validate(&check, file, read)?;
         Ok(scenario)
     }
 
-    fn validate(check: &Check, file: File) -> Result<Self, ScenarioError> {
+    fn arm(
+        check: &Check,
+        file: &File,
+        read: &dyn Fn(&str) -> Result<String, String>,
+    ) -> Result<Arm, ScenarioError> {
+        let p = &file.plant;
+        let cm = file.controller_model.unwrap_or_default();
+        match p.model {
+            ModelName::Scara => {
+                if p.urdf.is_some() || p.gravity.is_some() {
+                    let field = if p.urdf.is_some() {
+                        "plant.urdf"
+                    } else {
+                        "plant.gravity"
+                    };
+                    return Err(check.fail(field, "only applies to `model = \"urdf\"`"));
+                }
+                if cm.last_mass_scale.is_some() {
+                    return Err(check.fail(
+                        "controller_model.last_mass_scale",
+                        "only applies to `model = \"urdf\"` (use m1 to m4 for the SCARA)",
+                    ));
+                }
+                let form = match p.coriolis {
+                    CoriolisName::Christoffel => CoriolisForm::Christoffel,
+                    CoriolisName::Printed => CoriolisForm::Printed,
+                };
+                let scara = |field: &str, o: &ScaraOverride| {
+                    Scara::new(o.apply(ScaraParams::PAPER), form)
+                        .map_err(|e| check.fail(field, e.to_string()))
+                };
+                let plant = scara("plant.params", &p.params)?;
+                let controller = match &file.controller_model {
+                    Some(o) => scara("controller_model", &o.scara())?,
+                    None => plant,
+                };
+                Ok(Arm::Scara { plant, controller })
+            }
+            ModelName::Urdf => {
+                let Some(path) = &p.urdf else {
+                    return Err(check.fail("plant.urdf", "is required with `model = \"urdf\"`"));
+                };
+                if !p.params.is_empty() || !cm.scara().is_empty() {
+                    return Err(check.fail(
+                        if p.params.is_empty() {
+                            "controller_model"
+                        } else {
+                            "plant.params"
+                        },
+                        "SCARA parameters only apply to `model = \"scara\"`",
+                    ));
+                }
+                if matches!(p.coriolis, CoriolisName::Printed) {
+                    return Err(check.fail("plant.coriolis", "`printed` only applies to the SCARA"));
+                }
+                let text = read(path)
+                    .map_err(|e| check.fail("plant.urdf", format!("cannot read {path}: {e}")))?;
+                let arm = UrdfArm::from_urdf(path, &text)
+                    .map_err(|e| check.fail("plant.urdf", e.to_string()))?;
+                let g = match &p.gravity {
+                    None => Vector3::new(0.0, 0.0, -9.81),
+                    Some(g) => Vector3::from(check.vector::<3>("plant.gravity", g, false)?),
+                };
+                let last_mass_scale = match cm.last_mass_scale {
+                    None => 1.0,
+                    Some(x) => check.positive("controller_model.last_mass_scale", x)?,
+                };
+                Ok(Arm::Urdf {
+                    arm,
+                    gravity: g,
+                    last_mass_scale,
+                })
+            }
+        }
+    }
+
+    fn validate(
+        check: &Check,
+        file: File,
+        read: &dyn Fn(&str) -> Result<String, String>,
+    ) -> Result<Self, ScenarioError> {
         if file.name.trim().is_empty()
             || !file
                 .name
@@ -384,29 +535,22 @@ impl Scenario {
         if file.controllers.is_empty() {
             return Err(check.fail("controllers", "must list at least one controller"));
         }
-        let form = match file.plant.coriolis {
-            CoriolisName::Christoffel => CoriolisForm::Christoffel,
-            CoriolisName::Printed => CoriolisForm::Printed,
-        };
-        let scara = |field: &str, o: &ScaraOverride| {
-            let p = o.apply(ScaraParams::PAPER);
-            Scara::new(p, form).map_err(|e| check.fail(field, e.to_string()))
-        };
-        let plant_model = scara("plant.params", &file.plant.params)?;
-        let controller_model = match &file.controller_model {
-            Some(o) => scara("controller_model", o)?,
-            None => plant_model,
-        };
+        let arm = Self::arm(check, &file, read)?;
         let scenario = Self {
             source: check.source.to_string(),
             file,
-            plant_model,
-            controller_model,
+            arm,
         };
         // Build everything once, so that a run cannot fail on a parameter.
-        match scenario.file.plant.model {
-            ModelName::Scara => {
-                scenario.setup::<2, _>(check, scenario.plant_model)?;
+        match &scenario.arm {
+            Arm::Scara { plant, .. } => {
+                scenario.setup::<2, _>(check, *plant)?;
+            }
+            Arm::Urdf { arm, gravity, .. } => {
+                with_dof!(arm.dof(), N => {
+                    let chain = arm.chain::<N>(*gravity).map_err(|e| check.fail("plant.urdf", e.to_string()))?;
+                    scenario.setup::<N, _>(check, chain)?;
+                }, return Err(check.fail("plant.urdf", format!("{} moving joints; 1 to {MAX_DOF} are supported", arm.dof()))))
             }
         }
         scenario.timing(check)?;
@@ -616,6 +760,14 @@ impl Scenario {
         self.file.duration
     }
 
+    /// Number of joints of the arm.
+    pub fn joints(&self) -> usize {
+        match &self.arm {
+            Arm::Scara { .. } => 2,
+            Arm::Urdf { arm, .. } => arm.dof(),
+        }
+    }
+
     /// Whether the run is sampled-data (otherwise continuous).
     pub fn is_sampled(&self) -> bool {
         matches!(self.file.execution, Execution::Sampled { .. })
@@ -647,11 +799,23 @@ impl Scenario {
         let check = Check {
             source: &self.source,
         };
-        let trace = match self.file.plant.model {
-            ModelName::Scara => {
-                let setup = self.setup::<2, _>(&check, self.plant_model)?;
-                self.run_setup(&check, &setup, &self.controller_model, kind, progress)?
+        let trace = match &self.arm {
+            Arm::Scara { plant, controller } => {
+                let setup = self.setup::<2, _>(&check, *plant)?;
+                self.run_setup(&check, &setup, controller, kind, progress)?
             }
+            Arm::Urdf {
+                arm,
+                gravity,
+                last_mass_scale,
+            } => with_dof!(arm.dof(), N => {
+                let chain = arm
+                    .chain::<N>(*gravity)
+                    .map_err(|e| check.fail("plant.urdf", e.to_string()))?;
+                let model = chain.with_last_mass_scaled(*last_mass_scale);
+                let setup = self.setup::<N, _>(&check, chain)?;
+                self.run_setup(&check, &setup, &model, kind, progress)?
+            }, return Err(check.fail("plant.urdf", "unsupported number of joints").into())),
         };
         let metrics = Metrics::of(&trace, kind.quantity());
         Ok(RunResult {

@@ -202,7 +202,10 @@ impl<const N: usize> Chain<N> {
 
     /// Inverse dynamics (RNEA): `tau = M q'' + C q' + G`.
     pub fn rnea(&self, q: &Vector<N>, qd: &Vector<N>, qdd: &Vector<N>) -> Vector<N> {
-        let k = self.kinematics(q);
+        self.rnea_at(&self.kinematics(q), qd, qdd)
+    }
+
+    fn rnea_at(&self, k: &Kinematics<N>, qd: &Vector<N>, qdd: &Vector<N>) -> Vector<N> {
         let mut v = Vector6::zeros();
         let mut a = Vector6::new(
             0.0,
@@ -229,8 +232,11 @@ impl<const N: usize> Chain<N> {
 
     /// The mass matrix by the composite-rigid-body algorithm.
     pub fn crba(&self, q: &Vector<N>) -> Matrix<N> {
-        let k = self.kinematics(q);
-        let ic = Self::composite(&k);
+        Self::crba_at(&self.kinematics(q))
+    }
+
+    fn crba_at(k: &Kinematics<N>) -> Matrix<N> {
+        let ic = Self::composite(k);
         let mut m = Matrix::<N>::zeros();
         for j in 0..N {
             let f = ic[j] * k.s[j];
@@ -322,6 +328,15 @@ impl<const N: usize> RobotModel<N> for Chain<N> {
 
     fn gravity(&self, q: &Vector<N>) -> Vector<N> {
         self.gravity_torque(q)
+    }
+
+    fn bias(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+        self.rnea(q, qd, &Vector::zeros())
+    }
+
+    fn mass_and_bias(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Vector<N>) {
+        let k = self.kinematics(q);
+        (Self::crba_at(&k), self.rnea_at(&k, qd, &Vector::zeros()))
     }
 
     fn h(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {

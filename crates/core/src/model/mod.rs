@@ -26,6 +26,17 @@ pub trait RobotModel<const N: usize>: Send + Sync {
     /// Gravity torque `G(q)`.
     fn gravity(&self, q: &Vector<N>) -> Vector<N>;
 
+    /// `C(q, q') q' + G(q)`, the bias torque of a forward-dynamics step. Models may compute it
+    /// faster than the matrix product (a chain does it by RNEA).
+    fn bias(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+        self.coriolis_matrix(q, qd) * qd + self.gravity(q)
+    }
+
+    /// `M(q)` and the bias `C q' + G` together (what a simulator needs at every stage).
+    fn mass_and_bias(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Vector<N>) {
+        (self.mass_matrix(q), self.bias(q, qd))
+    }
+
     /// `F = M(q) q'` of eq. (2): the generalized momentum.
     fn momentum(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
         self.mass_matrix(q) * qd
@@ -52,6 +63,12 @@ impl<const N: usize, R: RobotModel<N> + ?Sized> RobotModel<N> for &R {
     }
     fn momentum(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
         (**self).momentum(q, qd)
+    }
+    fn bias(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+        (**self).bias(q, qd)
+    }
+    fn mass_and_bias(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Vector<N>) {
+        (**self).mass_and_bias(q, qd)
     }
     fn h(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
         (**self).h(q, qd)
