@@ -1,26 +1,33 @@
 //! The per-sample step of every estimator and controller allocates nothing: a counting global
-//! allocator (this test binary's own) sees zero allocations across thousands of ticks of each of
+//! allocator (this test binary's own, counting per thread) sees zero allocations across thousands of ticks of each of
 //! the five estimator + controller pairs, sampled and continuous.
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use usde_core::prelude::*;
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    /// Allocations made by this thread (tests run on threads of their own).
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn bump() {
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        bump();
         System.alloc(layout)
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
         System.dealloc(ptr, layout)
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        bump();
         System.realloc(ptr, layout, new_size)
     }
 }
@@ -43,15 +50,70 @@ fn measurement(n: usize) -> (Measurement<2>, Reference<2>) {
     )
 }
 
+fn two_link_chain() -> usde_core::model::Chain<2> {
+    use nalgebra::{Isometry3, Matrix3, Vector3};
+    use usde_core::model::{Chain, JointKind, Link};
+    let link = |x: f64| Link {
+        kind: JointKind::Revolute,
+        origin: Isometry3::translation(x, 0.0, 0.0),
+        axis: Vector3::y_axis(),
+        mass: 1.5,
+        com: Vector3::new(0.2, 0.0, 0.05),
+        inertia: Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.015)),
+    };
+    Chain::new([link(0.0), link(0.4)], Vector3::new(0.0, 0.0, -9.81)).unwrap()
+}
+
+#[test]
+fn chain_dynamics_calls_do_not_allocate() {
+    use nalgebra::{Isometry3, Matrix3, Vector3};
+    use usde_core::model::{Chain, JointKind, Link};
+    let link = |i: usize| Link {
+        kind: if i % 3 == 2 {
+            JointKind::Prismatic
+        } else {
+            JointKind::Revolute
+        },
+        origin: Isometry3::new(
+            Vector3::new(0.1, 0.0, 0.3),
+            Vector3::new(0.3, -0.2, 0.1 * i as f64),
+        ),
+        axis: Vector3::z_axis(),
+        mass: 1.0 + i as f64,
+        com: Vector3::new(0.05, 0.02, 0.1),
+        inertia: Matrix3::from_diagonal(&Vector3::new(0.02, 0.03, 0.01)),
+    };
+    let chain = Chain::<7>::new(core::array::from_fn(link), Vector3::new(0.0, 0.0, -9.81)).unwrap();
+    let q = Vector::<7>::from_fn(|i, _| 0.1 * i as f64);
+    let qd = Vector::<7>::from_fn(|i, _| 0.3 - 0.05 * i as f64);
+    let mut sink = 0.0;
+    let n = count(|| {
+        for _ in 0..200 {
+            sink += chain.crba(&q)[(0, 0)];
+            sink += chain.coriolis(&q, &qd)[(1, 2)];
+            sink += chain.mass_matrix_dot(&q, &qd)[(3, 3)];
+            sink += chain.gravity(&q)[2];
+            sink += chain.rnea(&q, &qd, &qd)[4];
+            sink += chain.mass_and_bias(&q, &qd).1[5];
+            sink += chain.h(&q, &qd)[6];
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(n, 0, "{n} allocations in chain dynamics calls");
+}
+
 /// Allocations made by `f`.
 fn count(f: impl FnOnce()) -> usize {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = ALLOCATIONS.with(Cell::get);
     f();
-    ALLOCATIONS.load(Ordering::SeqCst) - before
+    ALLOCATIONS.with(Cell::get) - before
 }
 
 fn check<E: Estimator<2>, C: Controller<2>>(name: &str, e: E, c: C) {
-    let arm = Scara::paper();
+    check_on(name, &Scara::paper(), e, c);
+}
+
+fn check_on<R: RobotModel<2>, E: Estimator<2>, C: Controller<2>>(name: &str, arm: &R, e: E, c: C) {
     let sampled = SampledLoop::new(e.clone(), c.clone(), 1.25e-3).unwrap();
     let continuous = ContinuousLoop::new(e, c);
     let (y0, _) = measurement(0);
@@ -92,6 +154,32 @@ fn every_pair_steps_without_allocating() {
     check("mude", Mude::new(0.01).unwrap(), mude_control);
     check(
         "gmo",
+        Gmo::<2>::with_filter_constant(0.01).unwrap(),
+        mude_control,
+    );
+    // On a URDF-style chain (the dynamics a URDF arm runs on).
+    let chain = two_link_chain();
+    check_on(
+        "usde on a chain",
+        &chain,
+        Usde::new(0.01).unwrap(),
+        UsdeControl::new(k, eta).unwrap(),
+    );
+    check_on(
+        "mude on a chain",
+        &chain,
+        Mude::new(0.01).unwrap(),
+        mude_control,
+    );
+    check_on(
+        "ndo on a chain",
+        &chain,
+        Ndo::new(50.0).unwrap(),
+        mude_control,
+    );
+    check_on(
+        "gmo on a chain",
+        &chain,
         Gmo::<2>::with_filter_constant(0.01).unwrap(),
         mude_control,
     );

@@ -259,6 +259,31 @@ impl UrdfArm {
                 )))
             }
         };
+        // Every link must hang from the root (a cycle elsewhere would leave some unreachable).
+        let mut reached = std::collections::HashSet::from([root]);
+        let mut stack = vec![root];
+        while let Some(l) = stack.pop() {
+            for j in loader.children.get(l).into_iter().flatten() {
+                if reached.insert(j.child.link.as_str()) {
+                    stack.push(&j.child.link);
+                }
+            }
+        }
+        if reached.len() < robot.links.len() {
+            let lost: Vec<&str> = robot
+                .links
+                .iter()
+                .map(|l| l.name.as_str())
+                .filter(|n| !reached.contains(n))
+                .collect();
+            return Err(loader.fail(format!(
+                "links {} are not connected to the root link `{root}` (the joints form a cycle)",
+                lost.iter()
+                    .map(|n| format!("`{n}`"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
 
         let mut joint_names = Vec::new();
         let mut links = Vec::new();

@@ -1,0 +1,217 @@
+//! Loading URDF: the shipped models, the SCARA against the closed form (26), and errors that name
+//! the file and the link or joint, never a panic.
+
+use std::path::PathBuf;
+
+use nalgebra::Vector3;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use usde_core::model::{JointKind, RobotModel, Scara};
+use usde_core::Vector;
+use usde_urdf::UrdfArm;
+
+fn model(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../models")
+        .join(name)
+}
+
+const G: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
+
+#[test]
+fn shipped_models_load_with_their_joints() {
+    let scara = UrdfArm::from_file(&model("scara.urdf")).unwrap();
+    assert_eq!(scara.joint_names, ["joint_1", "joint_2"]);
+    let v2r = UrdfArm::from_file(&model("vertical-2r.urdf")).unwrap();
+    assert_eq!(v2r.joint_names, ["shoulder", "elbow"]);
+    // The elbow motor (fixed joint) is merged into the upper arm: 2.0 + 0.5 kg.
+    assert!((v2r.links[0].mass - 2.5).abs() < 1e-12);
+    assert_eq!(UrdfArm::from_file(&model("puma560.urdf")).unwrap().dof(), 6);
+    let panda = UrdfArm::from_file(&model("panda-like.urdf")).unwrap();
+    assert_eq!(panda.dof(), 7);
+    assert!(panda.links.iter().all(|l| l.kind == JointKind::Revolute));
+}
+
+#[test]
+fn scara_urdf_equals_the_closed_form_26() {
+    let arm = UrdfArm::from_file(&model("scara.urdf"))
+        .unwrap()
+        .chain::<2>(G)
+        .unwrap();
+    let closed = Scara::paper();
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for _ in 0..500 {
+        let q = Vector::<2>::new(rng.gen_range(-4.0..4.0), rng.gen_range(-4.0..4.0));
+        let qd = Vector::<2>::new(rng.gen_range(-4.0..4.0), rng.gen_range(-4.0..4.0));
+        assert!((arm.mass_matrix(&q) - closed.mass_matrix(&q)).amax() < 1e-12);
+        assert!((arm.coriolis_matrix(&q, &qd) - closed.coriolis_matrix(&q, &qd)).amax() < 1e-12);
+        assert!((arm.mass_matrix_dot(&q, &qd) - closed.mass_matrix_dot(&q, &qd)).amax() < 1e-12);
+        assert!((arm.gravity(&q) - closed.gravity(&q)).amax() < 1e-12);
+        assert!((arm.h(&q, &qd) - closed.h(&q, &qd)).amax() < 1e-12);
+    }
+}
+
+const GOOD: &str = r#"<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/>
+  <joint name="j1" type="revolute">
+    <parent link="base"/><child link="a"/>
+    <origin xyz="0 0 0.1" rpy="0 0 0"/><axis xyz="0 1 0"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <link name="a">
+    <inertial><origin xyz="0 0 0.2"/><mass value="1.0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>
+  </link>
+  <joint name="j2" type="prismatic">
+    <parent link="a"/><child link="b"/>
+    <origin xyz="0 0 0.4" rpy="0 0 0"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/>
+  </joint>
+  <link name="b">
+    <inertial><origin xyz="0 0 0.1"/><mass value="0.5"/>
+      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/></inertial>
+  </link>
+</robot>
+"#;
+
+fn refuse(text: &str, expect: &[&str]) {
+    let e = UrdfArm::from_urdf("arm.urdf", text)
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("arm.urdf: "), "{e}");
+    assert!(!e.contains('\n'), "not one line: {e}");
+    for x in expect {
+        assert!(e.contains(x), "{x:?} not in {e:?}");
+    }
+}
+
+#[test]
+fn the_good_one_loads() {
+    let arm = UrdfArm::from_urdf("arm.urdf", GOOD).unwrap();
+    assert_eq!(arm.joint_names, ["j1", "j2"]);
+    assert_eq!(arm.links[1].kind, JointKind::Prismatic);
+    assert!(arm.chain::<2>(G).is_ok());
+    assert!(arm
+        .chain::<3>(G)
+        .unwrap_err()
+        .to_string()
+        .contains("2 moving joints, not 3"));
+}
+
+#[test]
+fn errors_name_the_link_or_joint() {
+    let no_inertial = GOOD.replace(
+        r#"<inertial><origin xyz="0 0 0.1"/><mass value="0.5"/>
+      <inertia ixx="0.002" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/></inertial>"#,
+        "",
+    );
+    refuse(
+        &no_inertial,
+        &["link `b`", "joint `j2`", "missing inertial"],
+    );
+    refuse(
+        &GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#),
+        &["link `b`", "zero mass"],
+    );
+    refuse(
+        &GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="-2"/>"#),
+        &["link `b`", "mass"],
+    );
+    refuse(
+        &GOOD.replace(r#"ixx="0.002" ixy="0""#, r#"ixx="-0.002" ixy="0""#),
+        &["link `b`", "not positive definite"],
+    );
+    refuse(
+        &GOOD.replace(r#"type="prismatic""#, r#"type="floating""#),
+        &["joint `j2`", "`floating` is not supported"],
+    );
+    refuse(
+        &GOOD.replace(r#"type="prismatic""#, r#"type="planar""#),
+        &["joint `j2`", "not supported"],
+    );
+    refuse(
+        &GOOD.replace(r#"type="prismatic""#, r#"type="wobbly""#),
+        &["not a valid URDF"],
+    );
+    refuse(
+        &GOOD.replace(
+            r#"<parent link="a"/><child link="b"/>"#,
+            r#"<parent link="a"/><child link="c"/>"#,
+        ),
+        &["joint `j2`", "child link `c` does not exist"],
+    );
+    refuse(
+        &GOOD.replace(r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 0 0"/>"#),
+        &["joint `j2`", "axis"],
+    );
+    refuse(
+        "<robot name=\"x\"><link name=\"l\"/></robot>",
+        &["no moving joint"],
+    );
+    refuse("this is not xml", &["not a valid URDF"]);
+    // A branch: a second moving joint on link `a`.
+    let branch = GOOD.replace(
+        "</robot>",
+        r#"  <joint name="j3" type="revolute"><parent link="a"/><child link="c"/>
+    <axis xyz="1 0 0"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+  <link name="c"><inertial><mass value="1"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+</robot>"#,
+    );
+    refuse(&branch, &["link `a`", "branches", "`j2`", "`j3`"]);
+    // A cycle: no root.
+    let cycle = GOOD.replace(
+        r#"<parent link="base"/><child link="a"/>"#,
+        r#"<parent link="b"/><child link="a"/>"#,
+    );
+    refuse(
+        &cycle,
+        &["`a`", "`b`", "not connected to the root link `base`"],
+    );
+}
+
+#[test]
+fn a_fixed_branch_without_moving_joints_is_merged_not_refused() {
+    let text = GOOD.replace(
+        "</robot>",
+        r#"  <joint name="camera_mount" type="fixed"><parent link="a"/><child link="camera"/>
+    <origin xyz="0.1 0 0"/></joint>
+  <link name="camera"><inertial><mass value="0.25"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+</robot>"#,
+    );
+    let arm = UrdfArm::from_urdf("arm.urdf", &text).unwrap();
+    assert!((arm.links[0].mass - 1.25).abs() < 1e-12);
+    // Centre of mass of 1 kg at (0, 0, 0.2) and 0.25 kg at (0.1, 0, 0).
+    assert!((arm.links[0].com - Vector3::new(0.02, 0.0, 0.16)).amax() < 1e-12);
+}
+
+#[test]
+fn mangled_files_never_panic() {
+    // Random byte edits and truncations of a valid file: every outcome is Ok or an Err, no panic.
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let bytes = GOOD.as_bytes();
+    let alphabet = b"<>/=\" -.0123456789abcdefghijklmnopqrstuvwxyz";
+    for _ in 0..2000 {
+        let mut b = bytes.to_vec();
+        match rng.gen_range(0..3) {
+            0 => b.truncate(rng.gen_range(0..bytes.len())),
+            1 => {
+                for _ in 0..rng.gen_range(1..6) {
+                    let i = rng.gen_range(0..b.len());
+                    b[i] = alphabet[rng.gen_range(0..alphabet.len())];
+                }
+            }
+            _ => {
+                let i = rng.gen_range(0..b.len());
+                let j = rng.gen_range(i..b.len());
+                b.drain(i..j);
+            }
+        }
+        let text = String::from_utf8_lossy(&b);
+        if let Ok(arm) = UrdfArm::from_urdf("fuzz.urdf", &text) {
+            let _ = arm.chain::<2>(G);
+        }
+    }
+}
