@@ -303,7 +303,7 @@ impl UrdfArm {
                     }));
                 }
                 let axis = Vector3::from(j.axis.xyz.0);
-                if !(axis.norm() > 0.0) || !axis.iter().all(|x| x.is_finite()) {
+                if !axis.iter().all(|x| x.is_finite()) || axis.norm() == 0.0 {
                     return Err(loader.fail(format!(
                         "joint `{}`: axis must be a non-zero vector",
                         j.name

@@ -195,7 +195,8 @@ impl<const N: usize> Chain<N> {
     fn composite(k: &Kinematics<N>) -> [Matrix6<f64>; N] {
         let mut ic = k.body;
         for i in (0..N.saturating_sub(1)).rev() {
-            ic[i] = ic[i] + ic[i + 1];
+            let next = ic[i + 1];
+            ic[i] += next;
         }
         ic
     }
