@@ -43,6 +43,19 @@ pub mod linalg;
 pub mod model;
 pub mod signal;
 
+/// `(sin x, cos x)`: the platform's fast version with `std`, `libm` without.
+#[inline]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
+    #[cfg(feature = "std")]
+    {
+        x.sin_cos()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        (libm::sin(x), libm::cos(x))
+    }
+}
+
 /// A column vector of the `N` joint coordinates (or torques).
 pub type Vector<const N: usize> = nalgebra::SVector<f64, N>;
 /// An `N x N` matrix (inertia, Coriolis, gains).

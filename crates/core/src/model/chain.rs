@@ -20,9 +20,9 @@
 //!
 //! Reference: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, chapters 2 and 5.
 
-use nalgebra::{Isometry3, Matrix3, Matrix6, Translation3, Unit, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3, Vector6};
 
-use super::spatial::{cross_force, cross_motion, inertia};
+use super::spatial::{cross_force, cross_motion, skew, SpatialInertia};
 use super::RobotModel;
 use crate::{Matrix, Vector};
 
@@ -72,8 +72,35 @@ impl Link {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Chain<const N: usize> {
     links: [Link; N],
+    /// The constant parts of each link, in the form the algorithms use.
+    fixed: [Fixed; N],
     /// Gravity acceleration in the root frame [m/s^2].
     gravity: Vector3<f64>,
+}
+
+/// What never changes in a link, precomputed: origin as a rotation matrix and translation, the
+/// axis with its cross-product matrix and its square (Rodrigues' formula), the body inertia.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Fixed {
+    rot: Matrix3<f64>,
+    trans: Vector3<f64>,
+    axis: Vector3<f64>,
+    k: Matrix3<f64>,
+    k2: Matrix3<f64>,
+}
+
+impl Fixed {
+    fn of(l: &Link) -> Self {
+        let axis = l.axis.into_inner();
+        let k = skew(&axis);
+        Self {
+            rot: *l.origin.rotation.to_rotation_matrix().matrix(),
+            trans: l.origin.translation.vector,
+            axis,
+            k,
+            k2: k * k,
+        }
+    }
 }
 
 /// Why a chain was refused.
@@ -116,7 +143,10 @@ impl core::error::Error for ChainError {}
 /// Forward kinematics in the root frame: twists and body inertias.
 struct Kinematics<const N: usize> {
     s: [Vector6<f64>; N],
-    body: [Matrix6<f64>; N],
+    /// Centres of mass in the root frame.
+    com: [Vector3<f64>; N],
+    /// Body inertias in the root frame (left zero when not asked for).
+    body: [SpatialInertia; N],
 }
 
 impl<const N: usize> Chain<N> {
@@ -140,7 +170,12 @@ impl<const N: usize> Chain<N> {
                 return Err(ChainError::Inertia { index });
             }
         }
-        Ok(Self { links, gravity })
+        let fixed = core::array::from_fn(|i| Fixed::of(&links[i]));
+        Ok(Self {
+            links,
+            fixed,
+            gravity,
+        })
     }
 
     /// The links, root to tip.
@@ -169,34 +204,46 @@ impl<const N: usize> Chain<N> {
     }
 
     fn kinematics(&self, q: &Vector<N>) -> Kinematics<N> {
+        self.kinematics_with(q, true)
+    }
+
+    fn kinematics_with(&self, q: &Vector<N>, inertias: bool) -> Kinematics<N> {
         let mut s = [Vector6::zeros(); N];
-        let mut body = [Matrix6::zeros(); N];
-        let mut pose = Isometry3::identity();
-        for (i, l) in self.links.iter().enumerate() {
-            let joint = pose * l.origin;
-            let axis = joint.rotation * l.axis.into_inner();
-            let p = joint.translation.vector;
-            s[i] = match l.kind {
+        let mut com = [Vector3::zeros(); N];
+        let mut body = [SpatialInertia::ZERO; N];
+        let (mut rot, mut pos) = (Matrix3::identity(), Vector3::zeros());
+        for i in 0..N {
+            let (l, f) = (&self.links[i], &self.fixed[i]);
+            // The joint frame, then the joint's own motion.
+            pos += rot * f.trans;
+            rot *= f.rot;
+            let a = rot * f.axis;
+            match l.kind {
                 JointKind::Revolute => {
-                    let v = p.cross(&axis);
-                    Vector6::new(axis[0], axis[1], axis[2], v[0], v[1], v[2])
+                    let v = pos.cross(&a);
+                    s[i] = Vector6::new(a[0], a[1], a[2], v[0], v[1], v[2]);
+                    let (sn, cs) = crate::sin_cos(q[i]);
+                    rot *= Matrix3::identity() + f.k * sn + f.k2 * (1.0 - cs);
                 }
-                JointKind::Prismatic => Vector6::new(0.0, 0.0, 0.0, axis[0], axis[1], axis[2]),
-            };
-            pose = joint * l.motion(q[i]);
-            let r = pose.rotation.to_rotation_matrix();
-            let c = pose * nalgebra::Point3::from(l.com);
-            body[i] = inertia(l.mass, &c.coords, &(r * l.inertia * r.transpose()));
+                JointKind::Prismatic => {
+                    s[i] = Vector6::new(0.0, 0.0, 0.0, a[0], a[1], a[2]);
+                    pos += a * q[i];
+                }
+            }
+            com[i] = pos + rot * l.com;
+            if inertias {
+                body[i] =
+                    SpatialInertia::new(l.mass, &com[i], &(rot * l.inertia * rot.transpose()));
+            }
         }
-        Kinematics { s, body }
+        Kinematics { s, com, body }
     }
 
     /// Composite inertias `Ic_i = sum_{b >= i} I_b`.
-    fn composite(k: &Kinematics<N>) -> [Matrix6<f64>; N] {
+    fn composite(k: &Kinematics<N>) -> [SpatialInertia; N] {
         let mut ic = k.body;
         for i in (0..N.saturating_sub(1)).rev() {
-            let next = ic[i + 1];
-            ic[i] += next;
+            ic[i] = ic[i].add(&ic[i + 1]);
         }
         ic
     }
@@ -220,7 +267,7 @@ impl<const N: usize> Chain<N> {
         for i in 0..N {
             v += k.s[i] * qd[i];
             a += k.s[i] * qdd[i] + cross_motion(&v, &k.s[i]) * qd[i];
-            f[i] = k.body[i] * a + cross_force(&v, &(k.body[i] * v));
+            f[i] = k.body[i].mul(&a) + cross_force(&v, &k.body[i].mul(&v));
         }
         let mut tau = Vector::<N>::zeros();
         let mut total = Vector6::zeros();
@@ -240,7 +287,7 @@ impl<const N: usize> Chain<N> {
         let ic = Self::composite(k);
         let mut m = Matrix::<N>::zeros();
         for j in 0..N {
-            let f = ic[j] * k.s[j];
+            let f = ic[j].mul(&k.s[j]);
             for i in 0..=j {
                 m[(i, j)] = k.s[i].dot(&f);
                 m[(j, i)] = m[(i, j)];
@@ -249,25 +296,28 @@ impl<const N: usize> Chain<N> {
         m
     }
 
-    /// `dM/dq_k` for every `k`, from one forward-kinematics pass.
+    /// `dM/dq_k` for every `k`, from one forward-kinematics pass. With `x[k][i] = S_k x S_i` and
+    /// `y[k][j] = Ic_k S_j`, and `m . (s x* f) = -(s x m) . f`:
+    /// `dM_ij/dq_k = -x[k][i] . y[j][j]` for `i <= k < j`, and
+    /// `-x[k][i] . y[k][j] - y[k][i] . x[k][j]` for `k >= j >= i`.
     fn mass_matrix_gradient(&self, k: &Kinematics<N>) -> [Matrix<N>; N] {
         let ic = Self::composite(k);
-        // f[j][k] = Ic_k S_j (k >= j), and Ic_j S_j for the middle case.
+        let mut x = [[Vector6::zeros(); N]; N];
+        let mut y = [[Vector6::zeros(); N]; N];
+        for kk in 0..N {
+            for i in 0..=kk {
+                x[kk][i] = cross_motion(&k.s[kk], &k.s[i]);
+                y[kk][i] = ic[kk].mul(&k.s[i]);
+            }
+        }
         let mut out = [Matrix::<N>::zeros(); N];
         for (kk, dm) in out.iter_mut().enumerate() {
-            let sk = &k.s[kk];
             for j in 0..N {
-                for i in 0..=j {
-                    let value = if kk < i {
-                        0.0
-                    } else if kk < j {
-                        // i <= k < j
-                        k.s[i].dot(&cross_force(sk, &(ic[j] * k.s[j])))
+                for i in 0..=j.min(kk) {
+                    let value = if kk < j {
+                        -x[kk][i].dot(&y[j][j])
                     } else {
-                        // k >= max(i, j) = j
-                        let ic_sj = ic[kk] * k.s[j];
-                        k.s[i].dot(&cross_force(sk, &ic_sj))
-                            - k.s[i].dot(&(ic[kk] * cross_motion(sk, &k.s[j])))
+                        -x[kk][i].dot(&y[kk][j]) - y[kk][i].dot(&x[kk][j])
                     };
                     dm[(i, j)] = value;
                     dm[(j, i)] = value;
@@ -307,9 +357,19 @@ impl<const N: usize> Chain<N> {
         v
     }
 
-    /// Gravity torque `G(q)`.
+    /// Gravity torque `G(q) = -S_i . sum_{b >= i} (c_b x m_b g, m_b g)`: RNEA at rest, which
+    /// needs only masses and centres of mass.
     pub fn gravity_torque(&self, q: &Vector<N>) -> Vector<N> {
-        self.rnea(q, &Vector::zeros(), &Vector::zeros())
+        let k = self.kinematics_with(q, false);
+        let mut tau = Vector::<N>::zeros();
+        let mut w = Vector6::zeros();
+        for i in (0..N).rev() {
+            let f = self.gravity * self.links[i].mass;
+            let n = k.com[i].cross(&f);
+            w += Vector6::new(n[0], n[1], n[2], f[0], f[1], f[2]);
+            tau[i] = -k.s[i].dot(&w);
+        }
+        tau
     }
 }
 
@@ -319,8 +379,12 @@ impl<const N: usize> RobotModel<N> for Chain<N> {
     }
 
     fn mass_matrix_dot(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
-        let c = self.coriolis(q, qd);
-        c + c.transpose()
+        let dm = self.mass_matrix_gradient(&self.kinematics(q));
+        let mut m_dot = Matrix::<N>::zeros();
+        for (kk, d) in dm.iter().enumerate() {
+            m_dot += d * qd[kk];
+        }
+        m_dot
     }
 
     fn coriolis_matrix(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {

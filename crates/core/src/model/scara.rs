@@ -12,8 +12,6 @@
 //! * Printed `C = [[-2 h q2', -h q2'], [h q1', 0]]`, as in (26): the same `C q'`, but `M' - 2C`
 //!   is not skew (SPEC pitfall 2). Selectable, to show the difference.
 
-use libm::{cos, sin};
-
 use super::RobotModel;
 use crate::error::{positive, Error};
 use crate::{Matrix, Vector};
@@ -116,7 +114,7 @@ impl Scara {
 
 impl RobotModel<2> for Scara {
     fn mass_matrix(&self, q: &Vector<2>) -> Matrix<2> {
-        let c2 = cos(q[1]);
+        let c2 = crate::sin_cos(q[1]).1;
         let m12 = self.b22 + self.g12 * c2;
         Matrix::<2>::new(
             self.a11 + self.b22 + 2.0 * self.g12 * c2,
@@ -127,12 +125,12 @@ impl RobotModel<2> for Scara {
     }
 
     fn mass_matrix_dot(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
-        let h = self.g12 * sin(q[1]);
+        let h = self.g12 * crate::sin_cos(q[1]).0;
         Matrix::<2>::new(-2.0 * h * qd[1], -h * qd[1], -h * qd[1], 0.0)
     }
 
     fn coriolis_matrix(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
-        let h = self.g12 * sin(q[1]);
+        let h = self.g12 * crate::sin_cos(q[1]).0;
         match self.coriolis {
             CoriolisForm::Christoffel => {
                 Matrix::<2>::new(-h * qd[1], -h * (qd[0] + qd[1]), h * qd[0], 0.0)

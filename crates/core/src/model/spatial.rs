@@ -32,18 +32,91 @@ pub fn cross_force(m: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
     join(w.cross(&n) + v.cross(&fl), w.cross(&fl))
 }
 
-/// The spatial inertia, about the frame origin, of a body of mass `m` whose centre of mass is at
-/// `c` and whose rotational inertia about the centre of mass is `ic` (all in this frame):
-/// `[[ic + m [c]x [c]x^T, m [c]x], [m [c]x^T, m 1]]`.
-pub fn inertia(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Matrix6<f64> {
-    let cx = skew(c);
-    let mut out = Matrix6::zeros();
-    out.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(ic + cx * cx.transpose() * m));
-    out.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * m));
-    out.fixed_view_mut::<3, 3>(3, 0)
-        .copy_from(&(cx.transpose() * m));
-    out.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(Matrix3::identity() * m));
-    out
+/// A spatial inertia about the frame origin, stored compactly: mass `m`, first moment
+/// `h = m c` and rotational inertia about the origin `ib = ic + m [c]x [c]x^T`, that is the matrix
+/// `[[ib, [h]x], [[h]x^T, m 1]]`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpatialInertia {
+    /// Mass [kg].
+    pub m: f64,
+    /// First moment of mass `m c` [kg m].
+    pub h: Vector3<f64>,
+    /// Rotational inertia about the origin [kg m^2].
+    pub ib: Matrix3<f64>,
+}
+
+impl SpatialInertia {
+    /// No body.
+    pub const ZERO: SpatialInertia = SpatialInertia {
+        m: 0.0,
+        h: Vector3::new(0.0, 0.0, 0.0),
+        ib: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+    };
+
+    /// A body of mass `m` with centre of mass `c` and rotational inertia `ic` about it.
+    pub fn new(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
+        Self {
+            m,
+            h: c * m,
+            ib: ic + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m,
+        }
+    }
+
+    /// The union of two bodies.
+    pub fn add(&self, o: &Self) -> Self {
+        Self {
+            m: self.m + o.m,
+            h: self.h + o.h,
+            ib: self.ib + o.ib,
+        }
+    }
+
+    /// The momentum `I v` of motion `v`: `(ib w + h x v, m v - h x w)`.
+    pub fn mul(&self, v: &Vector6<f64>) -> Vector6<f64> {
+        let (w, lin) = split(v);
+        join(
+            self.ib * w + self.h.cross(&lin),
+            lin * self.m - self.h.cross(&w),
+        )
+    }
+
+    /// The 6x6 matrix.
+    pub fn matrix(&self) -> Matrix6<f64> {
+        let hx = skew(&self.h);
+        let mut out = Matrix6::zeros();
+        out.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.ib);
+        out.fixed_view_mut::<3, 3>(0, 3).copy_from(&hx);
+        out.fixed_view_mut::<3, 3>(3, 0).copy_from(&hx.transpose());
+        out.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * self.m));
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn compact_inertia_equals_the_6x6_form() {
+        let c = Vector3::new(0.3, -0.1, 0.2);
+        let ic = Matrix3::new(0.2, 0.01, 0.0, 0.01, 0.3, 0.02, 0.0, 0.02, 0.1);
+        let i = SpatialInertia::new(2.0, &c, &ic);
+        let cx = skew(&c);
+        let mut full = Matrix6::zeros();
+        full.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(ic + cx * cx.transpose() * 2.0));
+        full.fixed_view_mut::<3, 3>(0, 3).copy_from(&(cx * 2.0));
+        full.fixed_view_mut::<3, 3>(3, 0)
+            .copy_from(&(cx.transpose() * 2.0));
+        full.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * 2.0));
+        assert!((i.matrix() - full).amax() < 1e-15);
+        let v = Vector6::new(0.1, -0.4, 0.7, 1.0, 0.2, -0.3);
+        assert!((i.mul(&v) - full * v).amax() < 1e-15);
+        // Power: m . (s x* f) = -(s x m) . f
+        let s = Vector6::new(0.3, 0.1, -0.2, 0.5, -0.5, 0.1);
+        let f = full * v;
+        assert!((v.dot(&cross_force(&s, &f)) + cross_motion(&s, &v).dot(&f)).abs() < 1e-15);
+    }
 }

@@ -1,0 +1,58 @@
+//! Rigid-body dynamics of the shipped URDF arms (Puma 560, 6 joints; Panda-like, 7 joints):
+//! `M` (CRBA), `C` (Christoffel), `g`, RNEA, and one USDE + controller (15) sample.
+//! The same calls in Pinocchio: `bench/pinocchio/run.sh` (see BENCHMARKS.md).
+//!
+//! `cargo bench -p usde-urdf --bench dynamics`
+
+use std::path::PathBuf;
+
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use nalgebra::Vector3;
+use usde_core::prelude::*;
+use usde_urdf::UrdfArm;
+
+fn bench_arm<const N: usize>(c: &mut Criterion, name: &str, file: &str) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../models")
+        .join(file);
+    let chain = UrdfArm::from_file(&path)
+        .unwrap()
+        .chain::<N>(Vector3::new(0.0, 0.0, -9.81))
+        .unwrap();
+    // The same fixed states as the Pinocchio bench: q_i = 0.1 i, q'_i = 0.2 - 0.05 i, q''_i = 0.3.
+    let q = Vector::<N>::from_fn(|i, _| 0.1 * (i + 1) as f64);
+    let qd = Vector::<N>::from_fn(|i, _| 0.2 - 0.05 * (i + 1) as f64);
+    let qdd = Vector::<N>::repeat(0.3);
+    c.bench_function(&format!("{name}/M (crba)"), |b| {
+        b.iter(|| chain.crba(black_box(&q)))
+    });
+    c.bench_function(&format!("{name}/C (coriolis)"), |b| {
+        b.iter(|| chain.coriolis(black_box(&q), black_box(&qd)))
+    });
+    c.bench_function(&format!("{name}/g (gravity)"), |b| {
+        b.iter(|| chain.gravity_torque(black_box(&q)))
+    });
+    c.bench_function(&format!("{name}/rnea"), |b| {
+        b.iter(|| chain.rnea(black_box(&q), black_box(&qd), black_box(&qdd)))
+    });
+    let control = SampledLoop::new(
+        Usde::new(0.02).unwrap(),
+        UsdeControl::new(Matrix::<N>::identity() * 5.0, Matrix::identity()).unwrap(),
+        1.25e-3,
+    )
+    .unwrap();
+    let mut state = control.init_state(&chain, &Measurement::new(q, qd));
+    let r = Reference::hold(Vector::<N>::repeat(0.5));
+    let y = Measurement::new(q, qd);
+    c.bench_function(&format!("{name}/usde+(15) step"), |b| {
+        b.iter(|| control.step(&chain, &mut state, black_box(&y), &r))
+    });
+}
+
+fn arms(c: &mut Criterion) {
+    bench_arm::<6>(c, "puma560", "puma560.urdf");
+    bench_arm::<7>(c, "panda", "panda-like.urdf");
+}
+
+criterion_group!(benches, arms);
+criterion_main!(benches);
