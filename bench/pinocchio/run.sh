@@ -4,6 +4,7 @@
 # Pinocchio's C++ headers and libraries come from the `pin` wheel on PyPI (under its
 # cmeel.prefix/); the wheel lacks Eigen and the urdfdom headers, which `cmeel-eigen` and
 # `cmeel-urdfdom-headers` provide. The C++ build takes minutes: this is kept out of CI.
+# No -march=native: the bench must use the same Eigen alignment (SSE2) as the wheel's library.
 #
 #   bench/pinocchio/run.sh
 set -euo pipefail
@@ -14,9 +15,10 @@ if [ ! -x "$VENV/bin/python" ]; then python3 -m venv "$VENV"; fi
 PREFIX=$("$VENV/bin/python" -c "import cmeel, pathlib; print(pathlib.Path(cmeel.__file__).parent.parent / 'cmeel.prefix')")
 OUT=target/pinocchio-bench
 mkdir -p "$OUT"
+if [ ! -x "$OUT/bench" ] || [ bench/pinocchio/bench.cpp -nt "$OUT/bench" ]; then
 echo "building the Pinocchio bench (a few minutes)..." >&2
 rm -f "$OUT/bench"
-g++ -std=c++17 -O3 -DNDEBUG -march=native \
+g++ -std=c++17 -O3 -DNDEBUG \
   -DBOOST_MPL_LIMIT_LIST_SIZE=30 -DBOOST_MPL_LIMIT_VECTOR_SIZE=30 -DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS \
   -DBOOST_FUSION_INVOKE_MAX_ARITY=12 -DPINOCCHIO_ENABLE_TEMPLATE_INSTANTIATION -DPINOCCHIO_WITH_URDFDOM \
   -DPINOCCHIO_URDFDOM_HEADERS_MAJOR_VERSION=3 -DPINOCCHIO_URDFDOM_HEADERS_MINOR_VERSION=0 -DPINOCCHIO_URDFDOM_HEADERS_PATCH_VERSION=0 \
@@ -25,6 +27,7 @@ g++ -std=c++17 -O3 -DNDEBUG -march=native \
   -L"$PREFIX/lib" -Wl,-rpath,"$PREFIX/lib" -lpinocchio_default -lpinocchio_parsers \
   -lboost_filesystem -lboost_serialization -lurdfdom_model -lconsole_bridge 2>&1 | grep -E "error" || true
 [ -x "$OUT/bench" ] || { echo "the C++ build failed" >&2; exit 1; }
+fi
 echo "== Pinocchio $("$VENV/bin/python" -c 'import pinocchio; print(pinocchio.__version__)')"
 "$OUT/bench" puma560 models/puma560.urdf panda models/panda-like.urdf
 echo "== usde"

@@ -114,8 +114,12 @@ def random_chain_urdf(seed):
         child = f"l{k}"
         xyz = " ".join(repr(rng.uniform(-0.5, 0.5)) for _ in range(3))
         rpy = " ".join(repr(x) for x in random_rotation(rng))
-        axis = np.array([rng.uniform(-1, 1) for _ in range(3)])
-        axis /= np.linalg.norm(axis)
+        if rng.random() < 0.5:  # along a coordinate axis, either sign, as in most URDFs
+            axis = np.zeros(3)
+            axis[rng.randrange(3)] = rng.choice([-1.0, 1.0])
+        else:
+            axis = np.array([rng.uniform(-1, 1) for _ in range(3)])
+            axis /= np.linalg.norm(axis)
         body = [f'  <joint name="j{k}" type="{kind}">',
                 f'    <parent link="{link}"/>', f'    <child link="{child}"/>',
                 f'    <origin xyz="{xyz}" rpy="{rpy}"/>']

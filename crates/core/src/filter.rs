@@ -42,6 +42,27 @@ impl LowPass {
     }
 }
 
+/// What the sampled USDE and MUDE cache for a period `Ts`: the exact filter and the gain
+/// `(1 - a)/Ts` that replaces `1/k` (it tends to `1/k` as `Ts -> 0`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SampledFilter {
+    /// The exact discrete filter.
+    pub filter: DiscreteLowPass,
+    /// `(1 - a) / Ts` [1/s].
+    pub gain: f64,
+}
+
+impl LowPass {
+    /// The exact filter for period `ts` with the matching gain `(1 - a)/Ts`.
+    pub fn sampled(&self, ts: f64) -> Result<SampledFilter, Error> {
+        let filter = self.discrete(ts)?;
+        Ok(SampledFilter {
+            filter,
+            gain: (1.0 - filter.a()) / ts,
+        })
+    }
+}
+
 /// `x[n+1] = a x[n] + (1 - a) u[n]`, `a = exp(-Ts/k)`: the exact sampled form of [`LowPass`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DiscreteLowPass {

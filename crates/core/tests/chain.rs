@@ -25,7 +25,14 @@ fn random_link(rng: &mut ChaCha8Rng) -> Link {
             JointKind::Prismatic
         },
         origin: Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(r)),
-        axis: Unit::new_normalize(axis),
+        // Half of the axes along a coordinate axis (either sign), as in most URDFs.
+        axis: if rng.gen_bool(0.5) {
+            let mut e = Vector3::zeros();
+            e[rng.gen_range(0..3)] = if rng.gen_bool(0.5) { 1.0 } else { -1.0 };
+            Unit::new_unchecked(e)
+        } else {
+            Unit::new_normalize(axis)
+        },
         mass: rng.gen_range(0.2..5.0),
         com,
         inertia,
@@ -110,7 +117,7 @@ fn check_chain<const N: usize>(seed: u64) {
 
 #[test]
 fn random_chains_satisfy_the_identities_of_mechanics() {
-    for seed in 0..5 {
+    for seed in 0..12 {
         check_chain::<1>(seed);
         check_chain::<2>(seed);
         check_chain::<3>(seed);

@@ -97,6 +97,23 @@ impl<S: StateVector, const N: usize> Joint<S, N> {
     }
 }
 
+/// One classical RK4 step of `x' = rate(t, x)`.
+fn rk4<S: StateVector, const N: usize>(
+    x: &Joint<S, N>,
+    t: f64,
+    h: f64,
+    rate: impl Fn(f64, &Joint<S, N>) -> Joint<S, N>,
+) -> Joint<S, N> {
+    let k1 = rate(t, x);
+    let k2 = rate(t + h / 2.0, &x.add(h / 2.0, &k1));
+    let k3 = rate(t + h / 2.0, &x.add(h / 2.0, &k2));
+    let k4 = rate(t + h, &x.add(h, &k3));
+    x.add(h / 6.0, &k1)
+        .add(h / 3.0, &k2)
+        .add(h / 3.0, &k3)
+        .add(h / 6.0, &k4)
+}
+
 /// Runs `control` on `plant` in continuous time. The loop's estimator and controller use
 /// `model` (the controller's model, which may differ from the plant's); the arm starts at rest.
 /// `progress` is called with the number of output samples written since its last call.
@@ -151,21 +168,7 @@ where
     let mut trace = Trace::with_capacity(N, steps / every + 1);
     trace.push(&record(0.0, &x));
     for i in 0..steps {
-        let t = i as f64 * h;
-        let k1 = rate(t, &x);
-        let k2 = rate(t + h / 2.0, &x.add(h / 2.0, &k1));
-        let k3 = rate(t + h / 2.0, &x.add(h / 2.0, &k2));
-        let k4 = rate(t + h, &x.add(h, &k3));
-        x = Joint {
-            q: x.q + (k1.q + (k2.q + k3.q) * 2.0 + k4.q) * (h / 6.0),
-            qd: x.qd + (k1.qd + (k2.qd + k3.qd) * 2.0 + k4.qd) * (h / 6.0),
-            est: x
-                .est
-                .add_scaled(h / 6.0, &k1.est)
-                .add_scaled(h / 3.0, &k2.est)
-                .add_scaled(h / 3.0, &k3.est)
-                .add_scaled(h / 6.0, &k4.est),
-        };
+        x = rk4(&x, i as f64 * h, h, rate);
         let t_next = (i + 1) as f64 * h;
         if !healthy(&x.q, &x.qd) || !x.est.is_finite() {
             return Err(SimError::Diverged { t: t_next });
@@ -230,18 +233,17 @@ where
         if n == ticks {
             break;
         }
+        // The plant alone under the held torque (its state: q, q'; no estimator state).
+        let rate = |t: f64, x: &Joint<(), N>| Joint {
+            q: x.qd,
+            qd: accel(t, &x.q, &x.qd, &out.tau),
+            est: (),
+        };
+        let mut x = Joint { q, qd, est: () };
         for s in 0..timing.substeps.max(1) {
-            let t0 = t + s as f64 * h;
-            let (k1q, k1v) = (qd, accel(t0, &q, &qd, &out.tau));
-            let (q2, v2) = (q + k1q * (h / 2.0), qd + k1v * (h / 2.0));
-            let (k2q, k2v) = (v2, accel(t0 + h / 2.0, &q2, &v2, &out.tau));
-            let (q3, v3) = (q + k2q * (h / 2.0), qd + k2v * (h / 2.0));
-            let (k3q, k3v) = (v3, accel(t0 + h / 2.0, &q3, &v3, &out.tau));
-            let (q4, v4) = (q + k3q * h, qd + k3v * h);
-            let (k4q, k4v) = (v4, accel(t0 + h, &q4, &v4, &out.tau));
-            q += (k1q + (k2q + k3q) * 2.0 + k4q) * (h / 6.0);
-            qd += (k1v + (k2v + k3v) * 2.0 + k4v) * (h / 6.0);
+            x = rk4(&x, t + s as f64 * h, h, rate);
         }
+        (q, qd) = (x.q, x.qd);
         if !healthy(&q, &qd) || !state.estimator.is_finite() {
             return Err(SimError::Diverged { t: t + ts });
         }

@@ -24,7 +24,7 @@
 
 use super::{state_vector, Estimator, Quantity};
 use crate::error::Error;
-use crate::filter::{DiscreteLowPass, LowPass};
+use crate::filter::{LowPass, SampledFilter};
 use crate::model::RobotModel;
 use crate::signal::Measurement;
 use crate::Vector;
@@ -66,16 +66,9 @@ pub struct MudeState<const N: usize> {
 }
 state_vector!(MudeState { f_f, h_f, tau_f });
 
-/// Cached sampled coefficients of the MUDE.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MudeCoefficients {
-    filter: DiscreteLowPass,
-    gain: f64,
-}
-
 impl<const N: usize> Estimator<N> for Mude {
     type State = MudeState<N>;
-    type Coefficients = MudeCoefficients;
+    type Coefficients = SampledFilter;
     const QUANTITY: Quantity = Quantity::Disturbance;
     const NAME: &'static str = "mude";
 
@@ -113,17 +106,13 @@ impl<const N: usize> Estimator<N> for Mude {
         }
     }
 
-    fn coefficients(&self, ts: f64) -> Result<MudeCoefficients, Error> {
-        let filter = self.filter.discrete(ts)?;
-        Ok(MudeCoefficients {
-            filter,
-            gain: (1.0 - filter.a()) / ts,
-        })
+    fn coefficients(&self, ts: f64) -> Result<SampledFilter, Error> {
+        self.filter.sampled(ts)
     }
 
     fn step<R: RobotModel<N>>(
         &self,
-        c: &MudeCoefficients,
+        c: &SampledFilter,
         model: &R,
         state: &mut MudeState<N>,
         y: &Measurement<N>,

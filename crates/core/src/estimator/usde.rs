@@ -26,7 +26,7 @@
 
 use super::{state_vector, Estimator, Quantity};
 use crate::error::Error;
-use crate::filter::{DiscreteLowPass, LowPass};
+use crate::filter::{LowPass, SampledFilter};
 use crate::model::RobotModel;
 use crate::signal::Measurement;
 use crate::Vector;
@@ -67,16 +67,9 @@ pub struct UsdeState<const N: usize> {
 }
 state_vector!(UsdeState { f_f, tau_f });
 
-/// Cached sampled coefficients: the exact filter and the gain `(1-a)/Ts` that replaces `1/k`.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct UsdeCoefficients {
-    filter: DiscreteLowPass,
-    gain: f64,
-}
-
 impl<const N: usize> Estimator<N> for Usde {
     type State = UsdeState<N>;
-    type Coefficients = UsdeCoefficients;
+    type Coefficients = SampledFilter;
     const QUANTITY: Quantity = Quantity::LumpedDynamics;
     const NAME: &'static str = "usde";
 
@@ -111,17 +104,13 @@ impl<const N: usize> Estimator<N> for Usde {
         }
     }
 
-    fn coefficients(&self, ts: f64) -> Result<UsdeCoefficients, Error> {
-        let filter = self.filter.discrete(ts)?;
-        Ok(UsdeCoefficients {
-            filter,
-            gain: (1.0 - filter.a()) / ts,
-        })
+    fn coefficients(&self, ts: f64) -> Result<SampledFilter, Error> {
+        self.filter.sampled(ts)
     }
 
     fn step<R: RobotModel<N>>(
         &self,
-        c: &UsdeCoefficients,
+        c: &SampledFilter,
         model: &R,
         state: &mut UsdeState<N>,
         y: &Measurement<N>,

@@ -82,23 +82,33 @@ pub struct Chain<const N: usize> {
 /// axis with its cross-product matrix and its square (Rodrigues' formula), the body inertia.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Fixed {
-    rot: Matrix3<f64>,
+    /// The origin's rotation, `None` when it is the identity.
+    rot: Option<Matrix3<f64>>,
     trans: Vector3<f64>,
     axis: Vector3<f64>,
     k: Matrix3<f64>,
     k2: Matrix3<f64>,
+    /// `Some((c, sign))` when the axis is `sign` times coordinate axis `c` (most URDF joints):
+    /// the joint rotation then touches two columns only.
+    aligned: Option<(usize, f64)>,
 }
 
 impl Fixed {
     fn of(l: &Link) -> Self {
         let axis = l.axis.into_inner();
         let k = skew(&axis);
+        let rot = *l.origin.rotation.to_rotation_matrix().matrix();
+        let aligned = (0..3).find_map(|c| {
+            let others = (0..3).filter(|&o| o != c).all(|o| axis[o] == 0.0);
+            (others && axis[c].abs() == 1.0).then_some((c, axis[c]))
+        });
         Self {
-            rot: *l.origin.rotation.to_rotation_matrix().matrix(),
+            rot: (rot != Matrix3::identity()).then_some(rot),
             trans: l.origin.translation.vector,
             axis,
             k,
             k2: k * k,
+            aligned,
         }
     }
 }
@@ -216,14 +226,29 @@ impl<const N: usize> Chain<N> {
             let (l, f) = (&self.links[i], &self.fixed[i]);
             // The joint frame, then the joint's own motion.
             pos += rot * f.trans;
-            rot *= f.rot;
-            let a = rot * f.axis;
+            if let Some(r) = &f.rot {
+                rot *= r;
+            }
+            let a = match f.aligned {
+                Some((c, sign)) => rot.column(c) * sign,
+                None => rot * f.axis,
+            };
             match l.kind {
                 JointKind::Revolute => {
                     let v = pos.cross(&a);
                     s[i] = Vector6::new(a[0], a[1], a[2], v[0], v[1], v[2]);
                     let (sn, cs) = crate::sin_cos(q[i]);
-                    rot *= Matrix3::identity() + f.k * sn + f.k2 * (1.0 - cs);
+                    match f.aligned {
+                        Some((c, sign)) => {
+                            // Rotation by q about +-e_c: mixes the two other columns.
+                            let (u, w) = ((c + 1) % 3, (c + 2) % 3);
+                            let sn = sn * sign;
+                            let (cu, cw) = (rot.column(u).into_owned(), rot.column(w).into_owned());
+                            rot.set_column(u, &(cu * cs + cw * sn));
+                            rot.set_column(w, &(cw * cs - cu * sn));
+                        }
+                        None => rot *= Matrix3::identity() + f.k * sn + f.k2 * (1.0 - cs),
+                    }
                 }
                 JointKind::Prismatic => {
                     s[i] = Vector6::new(0.0, 0.0, 0.0, a[0], a[1], a[2]);
