@@ -284,3 +284,88 @@ fn every_shipped_scenario_loads_and_the_extra_ones_run_together() {
         "{stderr}"
     );
 }
+
+#[test]
+fn dynamics_prints_the_terms_and_refuses_bad_input_in_one_line() {
+    let urdf = repo().join("models/puma560.urdf");
+    let u = urdf.to_str().unwrap();
+    let o = usde(&[
+        "dynamics",
+        "--urdf",
+        u,
+        "--q",
+        "0,0.5,-0.3,0,0.2,0",
+        "--qd",
+        "0.1,-1,0,0,0,0.3",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in ["M", "C", "Mdot"] {
+        let rows = json[key].as_array().unwrap();
+        assert_eq!(rows.len(), 6);
+        assert!(rows.iter().all(|r| r.as_array().unwrap().len() == 6));
+    }
+    assert_eq!(json["g"].as_array().unwrap().len(), 6);
+    // tau at zero acceleration is C q' + g.
+    let tau: Vec<f64> = serde_json::from_value(json["tau"].clone()).unwrap();
+    let g: Vec<f64> = serde_json::from_value(json["g"].clone()).unwrap();
+    let c: Vec<Vec<f64>> = serde_json::from_value(json["C"].clone()).unwrap();
+    let qd = [0.1, -1.0, 0.0, 0.0, 0.0, 0.3];
+    for i in 0..6 {
+        let cq: f64 = (0..6).map(|j| c[i][j] * qd[j]).sum();
+        assert!((tau[i] - cq - g[i]).abs() < 1e-12, "row {i}");
+    }
+    let bad = |args: &[&str], expect: &str| {
+        let o = usde(args);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "accepted {args:?}");
+        assert!(
+            !stderr.contains("panicked") && stderr.lines().count() == 1,
+            "{stderr}"
+        );
+        assert!(stderr.contains(expect), "{expect:?} not in {stderr}");
+    };
+    bad(
+        &["dynamics", "--urdf", u, "--q", "0,0", "--qd", "0,0,0,0,0,0"],
+        "--q: needs 6 values",
+    );
+    bad(
+        &[
+            "dynamics",
+            "--urdf",
+            u,
+            "--q",
+            "0,0,0,0,0,0",
+            "--qd",
+            "0,0,0,0,0,nan",
+        ],
+        "--qd: value 6 is not finite",
+    );
+    bad(
+        &[
+            "dynamics",
+            "--urdf",
+            "/nonexistent.urdf",
+            "--q",
+            "0",
+            "--qd",
+            "0",
+        ],
+        "/nonexistent.urdf",
+    );
+    let tmp = tempfile::tempdir().unwrap();
+    let broken = tmp.path().join("broken.urdf");
+    fs::write(&broken, "<robot name=\"x\"><link name=\"a\"/><joint name=\"j\" type=\"revolute\"><parent link=\"a\"/><child link=\"b\"/></joint></robot>").unwrap();
+    bad(
+        &[
+            "dynamics",
+            "--urdf",
+            broken.to_str().unwrap(),
+            "--q",
+            "0",
+            "--qd",
+            "0",
+        ],
+        "broken.urdf",
+    );
+}
