@@ -56,6 +56,32 @@ pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `sin x`, as [`sin_cos`].
+#[inline]
+pub(crate) fn sin(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.sin()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sin(x)
+    }
+}
+
+/// `cos x`, as [`sin_cos`].
+#[inline]
+pub(crate) fn cos(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.cos()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::cos(x)
+    }
+}
+
 /// A column vector of the `N` joint coordinates (or torques).
 pub type Vector<const N: usize> = nalgebra::SVector<f64, N>;
 /// An `N x N` matrix (inertia, Coriolis, gains).

@@ -114,7 +114,7 @@ impl Scara {
 
 impl RobotModel<2> for Scara {
     fn mass_matrix(&self, q: &Vector<2>) -> Matrix<2> {
-        let c2 = crate::sin_cos(q[1]).1;
+        let c2 = crate::cos(q[1]);
         let m12 = self.b22 + self.g12 * c2;
         Matrix::<2>::new(
             self.a11 + self.b22 + 2.0 * self.g12 * c2,
@@ -125,12 +125,12 @@ impl RobotModel<2> for Scara {
     }
 
     fn mass_matrix_dot(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
-        let h = self.g12 * crate::sin_cos(q[1]).0;
+        let h = self.g12 * crate::sin(q[1]);
         Matrix::<2>::new(-2.0 * h * qd[1], -h * qd[1], -h * qd[1], 0.0)
     }
 
     fn coriolis_matrix(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
-        let h = self.g12 * crate::sin_cos(q[1]).0;
+        let h = self.g12 * crate::sin(q[1]);
         match self.coriolis {
             CoriolisForm::Christoffel => {
                 Matrix::<2>::new(-h * qd[1], -h * (qd[0] + qd[1]), h * qd[0], 0.0)
