@@ -5,10 +5,12 @@
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 /// `[a]x`, the cross-product matrix.
+#[inline]
 pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
     Matrix3::new(0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0)
 }
 
+#[inline]
 fn split(m: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
     (
         m.fixed_rows::<3>(0).into_owned(),
@@ -16,17 +18,20 @@ fn split(m: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
     )
 }
 
+#[inline]
 fn join(a: Vector3<f64>, b: Vector3<f64>) -> Vector6<f64> {
     Vector6::new(a[0], a[1], a[2], b[0], b[1], b[2])
 }
 
 /// Motion cross motion, `m x n = (w x wn, w x vn + v x wn)`.
+#[inline]
 pub fn cross_motion(m: &Vector6<f64>, n: &Vector6<f64>) -> Vector6<f64> {
     let ((w, v), (wn, vn)) = (split(m), split(n));
     join(w.cross(&wn), w.cross(&vn) + v.cross(&wn))
 }
 
 /// Motion cross force, `m x* f = (w x n + v x f, w x f)`.
+#[inline]
 pub fn cross_force(m: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
     let ((w, v), (n, fl)) = (split(m), split(f));
     join(w.cross(&n) + v.cross(&fl), w.cross(&fl))
@@ -54,6 +59,7 @@ impl SpatialInertia {
     };
 
     /// A body of mass `m` with centre of mass `c` and rotational inertia `ic` about it.
+    #[inline]
     pub fn new(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
         Self {
             m,
@@ -63,6 +69,7 @@ impl SpatialInertia {
     }
 
     /// The union of two bodies.
+    #[inline]
     pub fn add(&self, o: &Self) -> Self {
         Self {
             m: self.m + o.m,
@@ -72,6 +79,7 @@ impl SpatialInertia {
     }
 
     /// The momentum `I v` of motion `v`: `(ib w + h x v, m v - h x w)`.
+    #[inline]
     pub fn mul(&self, v: &Vector6<f64>) -> Vector6<f64> {
         let (w, lin) = split(v);
         join(
@@ -81,6 +89,7 @@ impl SpatialInertia {
     }
 
     /// The 6x6 matrix.
+    #[inline]
     pub fn matrix(&self) -> Matrix6<f64> {
         let hx = skew(&self.h);
         let mut out = Matrix6::zeros();
