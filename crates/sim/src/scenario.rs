@@ -117,7 +117,7 @@ struct File {
     controllers: Vec<ControllerKind>,
     plant: PlantSpec,
     #[serde(default)]
-    controller_model: Option<ControllerModel>,
+    controller_model: Option<ModelOverride>,
     reference: ReferenceSpec,
     gains: Gains,
     execution: Execution,
@@ -153,30 +153,18 @@ struct PlantSpec {
     #[serde(default)]
     coriolis: CoriolisName,
     #[serde(default)]
-    params: ScaraOverride,
+    params: ModelOverride,
     #[serde(default)]
     friction: Option<FrictionSpec>,
     #[serde(default)]
     disturbance: Vec<AdditiveSpec>,
 }
 
-/// Table I, with any field overridden.
+/// A model's parameters, changed: Table I with any field overridden (SCARA), or the URDF arm
+/// with its last link's mass and inertia scaled (a payload).
 #[derive(Debug, Clone, Copy, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ScaraOverride {
-    l1: Option<f64>,
-    l2: Option<f64>,
-    m1: Option<f64>,
-    m2: Option<f64>,
-    m3: Option<f64>,
-    m4: Option<f64>,
-}
-
-/// The controllers' model, where it differs from the plant: Table I with overrides (SCARA), or
-/// the URDF arm with its last link's mass scaled (a payload the controllers assume).
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct ControllerModel {
+struct ModelOverride {
     l1: Option<f64>,
     l2: Option<f64>,
     m1: Option<f64>,
@@ -186,24 +174,11 @@ struct ControllerModel {
     last_mass_scale: Option<f64>,
 }
 
-impl ControllerModel {
-    fn scara(&self) -> ScaraOverride {
-        ScaraOverride {
-            l1: self.l1,
-            l2: self.l2,
-            m1: self.m1,
-            m2: self.m2,
-            m3: self.m3,
-            m4: self.m4,
-        }
-    }
-}
-
-impl ScaraOverride {
-    fn is_empty(&self) -> bool {
+impl ModelOverride {
+    fn has_scara_fields(&self) -> bool {
         [self.l1, self.l2, self.m1, self.m2, self.m3, self.m4]
             .iter()
-            .all(Option::is_none)
+            .any(Option::is_some)
     }
 
     fn apply(&self, base: ScaraParams) -> ScaraParams {
@@ -392,7 +367,9 @@ enum Arm {
     Urdf {
         arm: UrdfArm,
         gravity: Vector3<f64>,
-        last_mass_scale: f64,
+        /// Last-link mass scale of the plant and of the controllers' model.
+        plant_scale: f64,
+        controller_scale: f64,
     },
 }
 
@@ -445,7 +422,10 @@ impl Scenario {
         read: &dyn Fn(&str) -> Result<String, String>,
     ) -> Result<Arm, ScenarioError> {
         let p = &file.plant;
-        let cm = file.controller_model.unwrap_or_default();
+        let overrides = [
+            ("plant.params", Some(p.params)),
+            ("controller_model", file.controller_model),
+        ];
         match p.model {
             ModelName::Scara => {
                 if p.urdf.is_some() || p.gravity.is_some() {
@@ -456,23 +436,25 @@ impl Scenario {
                     };
                     return Err(check.fail(field, "only applies to `model = \"urdf\"`"));
                 }
-                if cm.last_mass_scale.is_some() {
-                    return Err(check.fail(
-                        "controller_model.last_mass_scale",
-                        "only applies to `model = \"urdf\"` (use m1 to m4 for the SCARA)",
-                    ));
+                for (field, o) in overrides {
+                    if o.is_some_and(|o| o.last_mass_scale.is_some()) {
+                        return Err(check.fail(
+                            &format!("{field}.last_mass_scale"),
+                            "only applies to `model = \"urdf\"` (set m4 for the SCARA)",
+                        ));
+                    }
                 }
                 let form = match p.coriolis {
                     CoriolisName::Christoffel => CoriolisForm::Christoffel,
                     CoriolisName::Printed => CoriolisForm::Printed,
                 };
-                let scara = |field: &str, o: &ScaraOverride| {
+                let scara = |field: &str, o: &ModelOverride| {
                     Scara::new(o.apply(ScaraParams::PAPER), form)
                         .map_err(|e| check.fail(field, e.to_string()))
                 };
                 let plant = scara("plant.params", &p.params)?;
                 let controller = match &file.controller_model {
-                    Some(o) => scara("controller_model", &o.scara())?,
+                    Some(o) => scara("controller_model", o)?,
                     None => plant,
                 };
                 Ok(Arm::Scara { plant, controller })
@@ -481,15 +463,18 @@ impl Scenario {
                 let Some(path) = &p.urdf else {
                     return Err(check.fail("plant.urdf", "is required with `model = \"urdf\"`"));
                 };
-                if !p.params.is_empty() || !cm.scara().is_empty() {
-                    return Err(check.fail(
-                        if p.params.is_empty() {
-                            "controller_model"
-                        } else {
-                            "plant.params"
-                        },
-                        "SCARA parameters only apply to `model = \"scara\"`",
-                    ));
+                let mut scale = [1.0; 2];
+                for (k, (field, o)) in overrides.iter().enumerate() {
+                    let Some(o) = o else { continue };
+                    if o.has_scara_fields() {
+                        return Err(check.fail(field, "l1 to m4 only apply to `model = \"scara\"`"));
+                    }
+                    if let Some(x) = o.last_mass_scale {
+                        scale[k] = check.positive(&format!("{field}.last_mass_scale"), x)?;
+                    }
+                }
+                if file.controller_model.is_none() {
+                    scale[1] = scale[0]; // the controllers know the plant
                 }
                 if matches!(p.coriolis, CoriolisName::Printed) {
                     return Err(check.fail("plant.coriolis", "`printed` only applies to the SCARA"));
@@ -502,14 +487,11 @@ impl Scenario {
                     None => Vector3::new(0.0, 0.0, -9.81),
                     Some(g) => Vector3::from(check.vector::<3>("plant.gravity", g, false)?),
                 };
-                let last_mass_scale = match cm.last_mass_scale {
-                    None => 1.0,
-                    Some(x) => check.positive("controller_model.last_mass_scale", x)?,
-                };
                 Ok(Arm::Urdf {
                     arm,
                     gravity: g,
-                    last_mass_scale,
+                    plant_scale: scale[0],
+                    controller_scale: scale[1],
                 })
             }
         }
@@ -807,12 +789,14 @@ impl Scenario {
             Arm::Urdf {
                 arm,
                 gravity,
-                last_mass_scale,
+                plant_scale,
+                controller_scale,
             } => with_dof!(arm.dof(), N => {
-                let chain = arm
+                let file_chain = arm
                     .chain::<N>(*gravity)
                     .map_err(|e| check.fail("plant.urdf", e.to_string()))?;
-                let model = chain.with_last_mass_scaled(*last_mass_scale);
+                let chain = file_chain.with_last_mass_scaled(*plant_scale);
+                let model = file_chain.with_last_mass_scaled(*controller_scale);
                 let setup = self.setup::<N, _>(&check, chain)?;
                 self.run_setup(&check, &setup, &model, kind, progress)?
             }, return Err(check.fail("plant.urdf", "unsupported number of joints").into())),
