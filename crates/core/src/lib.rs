@@ -11,6 +11,8 @@
 //! * [`estimator::Gmo`]: the generalized momentum observer of De Luca et al. (not in the paper).
 //! * [`controller::UsdeControl`] (eq. 15) and [`controller::MudeControl`] (eq. 23, also used
 //!   with the NDO, the GMO and, with no estimate, as PD).
+//! * Models: the paper's [`model::Scara`] (eq. 26) and [`model::Chain`], any serial arm (what a
+//!   URDF becomes, see `usde-urdf`): CRBA, RNEA, gravity, the Christoffel Coriolis matrix, `M'`.
 //!
 //! Every estimator runs in continuous time (its state has a derivative, integrated together with
 //! the plant by a simulator) or sampled, with an exact discretization ([`estimator::Sampled`]).
