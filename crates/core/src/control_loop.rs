@@ -43,7 +43,7 @@ pub struct SampledLoop<E: Estimator<N>, C: Controller<N>, const N: usize> {
 }
 
 impl<E: Estimator<N>, C: Controller<N>, const N: usize> SampledLoop<E, C, N> {
-    /// Composes `estimator` and `controller` at sample period `ts` [s].
+    /// Composes `estimator` and `controller` at sample period `ts` \[s\].
     pub fn new(estimator: E, controller: C, ts: f64) -> Result<Self, Error> {
         Ok(Self {
             estimator: Sampled::new(estimator, ts)?,
@@ -56,7 +56,7 @@ impl<E: Estimator<N>, C: Controller<N>, const N: usize> SampledLoop<E, C, N> {
         &self.estimator
     }
 
-    /// The sample period `Ts` [s].
+    /// The sample period `Ts` \[s\].
     pub fn period(&self) -> f64 {
         self.estimator.period()
     }

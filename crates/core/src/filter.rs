@@ -9,21 +9,21 @@
 use crate::error::{positive, Error};
 use crate::Vector;
 
-/// Filter constant `k > 0` [s] of `1/(k s + 1)`, eq. (6).
+/// Filter constant `k > 0` \[s\] of `1/(k s + 1)`, eq. (6).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LowPass {
     k: f64,
 }
 
 impl LowPass {
-    /// A filter with time constant `k` [s]; refuses `k <= 0` and non-finite `k`.
+    /// A filter with time constant `k` \[s\]; refuses `k <= 0` and non-finite `k`.
     pub fn new(k: f64) -> Result<Self, Error> {
         Ok(Self {
             k: positive("k", k)?,
         })
     }
 
-    /// The time constant `k` [s].
+    /// The time constant `k` \[s\].
     pub fn k(&self) -> f64 {
         self.k
     }

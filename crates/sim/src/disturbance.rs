@@ -66,7 +66,7 @@ pub enum Additive<const N: usize> {
     Sine {
         /// Amplitude per joint [N m].
         amplitude: Vector<N>,
-        /// Frequency [Hz].
+        /// Frequency \[Hz\].
         frequency: f64,
     },
     /// A constant torque [N m].

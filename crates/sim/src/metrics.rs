@@ -7,15 +7,15 @@ use usde_core::estimator::Quantity;
 
 use crate::trace::Trace;
 
-/// Start of the window of `rms_est_err` [s].
+/// Start of the window of `rms_est_err` \[s\].
 pub const ESTIMATION_WINDOW_START: f64 = 1.0;
 
 /// The metrics of one run, per joint.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Metrics {
-    /// RMS of the tracking error `e = q - q_d` over the whole run [rad].
+    /// RMS of the tracking error `e = q - q_d` over the whole run \[rad\].
     pub rmse_e: Vec<f64>,
-    /// Largest `|e|` over the last half of the run [rad].
+    /// Largest `|e|` over the last half of the run \[rad\].
     pub max_abs_e_late: Vec<f64>,
     /// RMS of the estimation error over `[1 s, end]`, or `None` without an estimator [N m].
     pub rms_est_err: Option<Vec<f64>>,

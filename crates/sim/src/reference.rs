@@ -8,7 +8,7 @@ use usde_core::Vector;
 pub enum Trajectory<const N: usize> {
     /// `q_d = amplitude sin(omega t)`; the paper's simulation uses amplitude 1 rad, omega 1 rad/s.
     Sine {
-        /// Amplitude per joint [rad].
+        /// Amplitude per joint \[rad\].
         amplitude: Vector<N>,
         /// Angular frequency [rad/s].
         omega: f64,
@@ -16,11 +16,11 @@ pub enum Trajectory<const N: usize> {
     /// A step to `target` at `start`, smoothed by `1/(smoothing s + 1)^2`, which also gives
     /// `q_d'` and `q_d''` in closed form.
     Step {
-        /// Final position per joint [rad].
+        /// Final position per joint \[rad\].
         target: Vector<N>,
-        /// Time of the step [s].
+        /// Time of the step \[s\].
         start: f64,
-        /// Time constant of the double low-pass [s].
+        /// Time constant of the double low-pass \[s\].
         smoothing: f64,
     },
 }

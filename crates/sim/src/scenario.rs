@@ -737,7 +737,7 @@ impl Scenario {
         &self.file.controllers
     }
 
-    /// Run length [s].
+    /// Run length \[s\].
     pub fn duration(&self) -> f64 {
         self.file.duration
     }

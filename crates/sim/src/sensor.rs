@@ -18,9 +18,9 @@ use usde_core::Vector;
 pub enum Velocity {
     /// The true velocity.
     Exact,
-    /// Backward difference of measured positions, low-pass filtered with this constant [s].
+    /// Backward difference of measured positions, low-pass filtered with this constant \[s\].
     BackwardDifference {
-        /// Time constant of the low-pass [s]; the test-rig: 0.002.
+        /// Time constant of the low-pass \[s\]; the test-rig: 0.002.
         filter: f64,
     },
 }
@@ -28,9 +28,9 @@ pub enum Velocity {
 /// Sensor parameters.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SensorModel {
-    /// Position quantization step [rad], if any.
+    /// Position quantization step \[rad\], if any.
     pub quantization: Option<f64>,
-    /// Standard deviation of the position noise [rad].
+    /// Standard deviation of the position noise \[rad\].
     pub noise_std: f64,
     /// Velocity source.
     pub velocity: Velocity,

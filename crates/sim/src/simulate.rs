@@ -33,7 +33,7 @@ use crate::trace::{Sample, Trace};
 pub enum SimError {
     /// The state became non-finite or left `|q| <= 1e3`.
     Diverged {
-        /// Time at which it was detected [s].
+        /// Time at which it was detected \[s\].
         t: f64,
     },
 }
@@ -54,9 +54,9 @@ impl std::error::Error for SimError {}
 /// Timing of a continuous run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContinuousTiming {
-    /// Run length [s].
+    /// Run length \[s\].
     pub duration: f64,
-    /// RK4 step [s].
+    /// RK4 step \[s\].
     pub step: f64,
     /// Steps between output samples.
     pub output_every: usize,
@@ -65,7 +65,7 @@ pub struct ContinuousTiming {
 /// Timing of a sampled run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SampledTiming {
-    /// Run length [s].
+    /// Run length \[s\].
     pub duration: f64,
     /// RK4 sub-steps of the plant per period.
     pub substeps: usize,

@@ -10,7 +10,7 @@ use usde_core::Vector;
 pub struct Trace {
     /// Number of joints.
     pub joints: usize,
-    /// Output times [s].
+    /// Output times \[s\].
     pub t: Vec<f64>,
     /// True joint positions `q`.
     pub q: Vec<Vec<f64>>,

@@ -35,7 +35,7 @@ impl<const N: usize> Gmo<N> {
         })
     }
 
-    /// `K_O = I / k`: the bandwidth of a USDE or MUDE with filter constant `k` [s].
+    /// `K_O = I / k`: the bandwidth of a USDE or MUDE with filter constant `k` \[s\].
     ///
     /// ```
     /// let gmo = usde_core::estimator::Gmo::<2>::with_filter_constant(0.01).unwrap();

@@ -105,7 +105,7 @@ pub trait Estimator<const N: usize>: Clone + Send + Sync {
         tau: &Vector<N>,
     ) -> Self::State;
 
-    /// The coefficients of the sampled form for period `ts` [s].
+    /// The coefficients of the sampled form for period `ts` \[s\].
     fn coefficients(&self, ts: f64) -> Result<Self::Coefficients, Error>;
 
     /// Sampled: one tick from `y[n]` and the torque `tau[n-1]` held over the last period.
@@ -128,7 +128,7 @@ pub struct Sampled<E: Estimator<N>, const N: usize> {
 }
 
 impl<E: Estimator<N>, const N: usize> Sampled<E, N> {
-    /// Discretizes `estimator` for period `ts` [s]; refuses `ts <= 0`.
+    /// Discretizes `estimator` for period `ts` \[s\]; refuses `ts <= 0`.
     pub fn new(estimator: E, ts: f64) -> Result<Self, Error> {
         let ts = positive("Ts", ts)?;
         let coefficients = estimator.coefficients(ts)?;
@@ -139,7 +139,7 @@ impl<E: Estimator<N>, const N: usize> Sampled<E, N> {
         })
     }
 
-    /// The sample period `Ts` [s].
+    /// The sample period `Ts` \[s\].
     pub fn period(&self) -> f64 {
         self.ts
     }

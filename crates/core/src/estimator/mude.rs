@@ -36,7 +36,7 @@ pub struct Mude {
 }
 
 impl Mude {
-    /// A MUDE with filter constant `k > 0` [s], eq. (18).
+    /// A MUDE with filter constant `k > 0` \[s\], eq. (18).
     ///
     /// ```
     /// assert!(usde_core::estimator::Mude::new(0.3).is_ok());
@@ -48,7 +48,7 @@ impl Mude {
         })
     }
 
-    /// The filter constant `k` [s].
+    /// The filter constant `k` \[s\].
     pub fn k(&self) -> f64 {
         self.filter.k()
     }

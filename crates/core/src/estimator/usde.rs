@@ -38,7 +38,7 @@ pub struct Usde {
 }
 
 impl Usde {
-    /// A USDE with filter constant `k > 0` [s], eq. (6); the paper uses 0.01 in simulation and 0.3
+    /// A USDE with filter constant `k > 0` \[s\], eq. (6); the paper uses 0.01 in simulation and 0.3
     /// on the test-rig (Remark 2: smaller `k`, smaller bias, more noise).
     ///
     /// ```
@@ -51,7 +51,7 @@ impl Usde {
         })
     }
 
-    /// The filter constant `k` [s].
+    /// The filter constant `k` \[s\].
     pub fn k(&self) -> f64 {
         self.filter.k()
     }

@@ -29,9 +29,9 @@ use crate::{Matrix, Vector};
 /// How a joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum JointKind {
-    /// Rotation about the axis by `q` [rad] (URDF `revolute` and `continuous`).
+    /// Rotation about the axis by `q` \[rad\] (URDF `revolute` and `continuous`).
     Revolute,
-    /// Translation along the axis by `q` [m].
+    /// Translation along the axis by `q` \[m\].
     Prismatic,
 }
 
@@ -44,9 +44,9 @@ pub struct Link {
     pub origin: Isometry3<f64>,
     /// Unit joint axis in the joint frame (URDF `axis`).
     pub axis: Unit<Vector3<f64>>,
-    /// Mass of the body [kg], positive.
+    /// Mass of the body \[kg\], positive.
     pub mass: f64,
-    /// Centre of mass in the body (child) frame [m].
+    /// Centre of mass in the body (child) frame \[m\].
     pub com: Vector3<f64>,
     /// Rotational inertia about the centre of mass, body-frame axes [kg m^2], positive definite.
     pub inertia: Matrix3<f64>,
@@ -370,7 +370,7 @@ impl<const N: usize> Chain<N> {
         })
     }
 
-    /// Potential energy `V(q) = -sum_b m_b g . c_b(q)` [J], zero at the root origin; `G = dV/dq`.
+    /// Potential energy `V(q) = -sum_b m_b g . c_b(q)` \[J\], zero at the root origin; `G = dV/dq`.
     pub fn potential_energy(&self, q: &Vector<N>) -> f64 {
         let mut pose = Isometry3::identity();
         let mut v = 0.0;

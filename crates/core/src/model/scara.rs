@@ -29,17 +29,17 @@ pub enum CoriolisForm {
 /// Physical parameters of Table I.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ScaraParams {
-    /// Length of link 1 `l1` [m].
+    /// Length of link 1 `l1` \[m\].
     pub l1: f64,
-    /// Length of link 2 `l2` [m].
+    /// Length of link 2 `l2` \[m\].
     pub l2: f64,
-    /// Mass of link 1 `m1` [kg].
+    /// Mass of link 1 `m1` \[kg\].
     pub m1: f64,
-    /// Mass of joint 2 `m2` [kg].
+    /// Mass of joint 2 `m2` \[kg\].
     pub m2: f64,
-    /// Mass of link 2 `m3` [kg].
+    /// Mass of link 2 `m3` \[kg\].
     pub m3: f64,
-    /// Mass of the actuator `m4` [kg].
+    /// Mass of the actuator `m4` \[kg\].
     pub m4: f64,
 }
 

@@ -42,7 +42,7 @@ pub fn cross_force(m: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
 /// `[[ib, [h]x], [[h]x^T, m 1]]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpatialInertia {
-    /// Mass [kg].
+    /// Mass \[kg\].
     pub m: f64,
     /// First moment of mass `m c` [kg m].
     pub h: Vector3<f64>,
