@@ -333,7 +333,9 @@ where
             .draw()
             .map_err(e)?;
         for s in &panel.series {
-            let style = s.color.stroke_width(if s.dashed { 1 } else { 2 });
+            // One pixel: plotters joins thick polylines with unlimited miters, which spike far
+            // out of the panel at the sharp reversals of noisy (min-max decimated) signals.
+            let style = s.color.stroke_width(1);
             let legend_color = s.color;
             let drawn = if s.dashed {
                 chart
