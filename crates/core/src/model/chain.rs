@@ -68,6 +68,16 @@ impl Link {
     }
 }
 
+/// `R I R^T` for a symmetric `I`, computing the six distinct entries only.
+#[inline]
+fn congruence(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+    let a = r * i;
+    let e =
+        |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
 /// A serial chain of `N` moving joints on a fixed base, with gravity.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Chain<const N: usize> {
@@ -257,8 +267,7 @@ impl<const N: usize> Chain<N> {
             }
             com[i] = pos + rot * l.com;
             if inertias {
-                body[i] =
-                    SpatialInertia::new(l.mass, &com[i], &(rot * l.inertia * rot.transpose()));
+                body[i] = SpatialInertia::new(l.mass, &com[i], &congruence(&rot, &l.inertia));
             }
         }
         Kinematics { s, com, body }
@@ -268,7 +277,8 @@ impl<const N: usize> Chain<N> {
     fn composite(k: &Kinematics<N>) -> [SpatialInertia; N] {
         let mut ic = k.body;
         for i in (0..N.saturating_sub(1)).rev() {
-            ic[i] = ic[i].add(&ic[i + 1]);
+            let next = ic[i + 1];
+            ic[i].accumulate(&next);
         }
         ic
     }
@@ -309,7 +319,11 @@ impl<const N: usize> Chain<N> {
     }
 
     fn crba_at(k: &Kinematics<N>) -> Matrix<N> {
-        let ic = Self::composite(k);
+        let mut ic = k.body;
+        for i in (0..N.saturating_sub(1)).rev() {
+            let next = ic[i + 1];
+            ic[i].accumulate(&next);
+        }
         let mut m = Matrix::<N>::zeros();
         for j in 0..N {
             let f = ic[j].mul(&k.s[j]);

@@ -61,11 +61,30 @@ impl SpatialInertia {
     /// A body of mass `m` with centre of mass `c` and rotational inertia `ic` about it.
     #[inline]
     pub fn new(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
-        Self {
-            m,
-            h: c * m,
-            ib: ic + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m,
-        }
+        // ib = ic + m (|c|^2 1 - c c^T)
+        let h = c * m;
+        let (xx, yy, zz) = (h[0] * c[0], h[1] * c[1], h[2] * c[2]);
+        let (xy, xz, yz) = (h[0] * c[1], h[0] * c[2], h[1] * c[2]);
+        let ib = Matrix3::new(
+            ic[(0, 0)] + yy + zz,
+            ic[(0, 1)] - xy,
+            ic[(0, 2)] - xz,
+            ic[(1, 0)] - xy,
+            ic[(1, 1)] + xx + zz,
+            ic[(1, 2)] - yz,
+            ic[(2, 0)] - xz,
+            ic[(2, 1)] - yz,
+            ic[(2, 2)] + xx + yy,
+        );
+        Self { m, h, ib }
+    }
+
+    /// Adds another body to this one, in place.
+    #[inline]
+    pub fn accumulate(&mut self, o: &Self) {
+        self.m += o.m;
+        self.h += o.h;
+        self.ib += o.ib;
     }
 
     /// The union of two bodies.
