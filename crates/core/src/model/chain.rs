@@ -92,8 +92,8 @@ pub struct Chain<const N: usize> {
 /// axis with its cross-product matrix and its square (Rodrigues' formula), the body inertia.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Fixed {
-    /// The origin's rotation, `None` when it is the identity.
-    rot: Option<Matrix3<f64>>,
+    /// The origin's rotation.
+    rot: OriginRotation,
     trans: Vector3<f64>,
     axis: Vector3<f64>,
     k: Matrix3<f64>,
@@ -101,6 +101,53 @@ struct Fixed {
     /// `Some((c, sign))` when the axis is `sign` times coordinate axis `c` (most URDF joints):
     /// the joint rotation then touches two columns only.
     aligned: Option<(usize, f64)>,
+}
+
+/// The rotation of a joint origin, in the cheapest form that is exact to rounding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum OriginRotation {
+    Identity,
+    /// About coordinate axis `c`, by an angle of this cosine and sine (URDF `rpy` with a single
+    /// non-zero angle, as in every Denavit-Hartenberg chain).
+    Axis {
+        c: usize,
+        cos: f64,
+        sin: f64,
+    },
+    General(Matrix3<f64>),
+}
+
+impl OriginRotation {
+    fn of(r: &Matrix3<f64>) -> Self {
+        if *r == Matrix3::identity() {
+            return OriginRotation::Identity;
+        }
+        for c in 0..3 {
+            let (u, w) = ((c + 1) % 3, (c + 2) % 3);
+            let planar = r[(c, c)] == 1.0
+                && [r[(c, u)], r[(c, w)], r[(u, c)], r[(w, c)]] == [0.0; 4]
+                && r[(w, w)] == r[(u, u)]
+                && r[(u, w)] == -r[(w, u)];
+            if planar {
+                return OriginRotation::Axis {
+                    c,
+                    cos: r[(u, u)],
+                    sin: r[(w, u)],
+                };
+            }
+        }
+        OriginRotation::General(*r)
+    }
+}
+
+/// `rot * R(e_c, angle)` for a rotation about coordinate axis `c`: only the two other columns
+/// change (6 products per column pair instead of a 27-product matrix multiplication).
+#[inline]
+fn rotate_about_axis(rot: &mut Matrix3<f64>, c: usize, cos: f64, sin: f64) {
+    let (u, w) = ((c + 1) % 3, (c + 2) % 3);
+    let (cu, cw) = (rot.column(u).into_owned(), rot.column(w).into_owned());
+    rot.set_column(u, &(cu * cos + cw * sin));
+    rot.set_column(w, &(cw * cos - cu * sin));
 }
 
 impl Fixed {
@@ -113,7 +160,7 @@ impl Fixed {
             (others && axis[c].abs() == 1.0).then_some((c, axis[c]))
         });
         Self {
-            rot: (rot != Matrix3::identity()).then_some(rot),
+            rot: OriginRotation::of(&rot),
             trans: l.origin.translation.vector,
             axis,
             k,
@@ -236,8 +283,10 @@ impl<const N: usize> Chain<N> {
             let (l, f) = (&self.links[i], &self.fixed[i]);
             // The joint frame, then the joint's own motion.
             pos += rot * f.trans;
-            if let Some(r) = &f.rot {
-                rot *= r;
+            match f.rot {
+                OriginRotation::Identity => {}
+                OriginRotation::Axis { c, cos, sin } => rotate_about_axis(&mut rot, c, cos, sin),
+                OriginRotation::General(r) => rot *= r,
             }
             let a = match f.aligned {
                 Some((c, sign)) => rot.column(c) * sign,
@@ -249,14 +298,7 @@ impl<const N: usize> Chain<N> {
                     s[i] = Vector6::new(a[0], a[1], a[2], v[0], v[1], v[2]);
                     let (sn, cs) = crate::sin_cos(q[i]);
                     match f.aligned {
-                        Some((c, sign)) => {
-                            // Rotation by q about +-e_c: mixes the two other columns.
-                            let (u, w) = ((c + 1) % 3, (c + 2) % 3);
-                            let sn = sn * sign;
-                            let (cu, cw) = (rot.column(u).into_owned(), rot.column(w).into_owned());
-                            rot.set_column(u, &(cu * cs + cw * sn));
-                            rot.set_column(w, &(cw * cs - cu * sn));
-                        }
+                        Some((c, sign)) => rotate_about_axis(&mut rot, c, cs, sn * sign),
                         None => rot *= Matrix3::identity() + f.k * sn + f.k2 * (1.0 - cs),
                     }
                 }
