@@ -186,3 +186,39 @@ fn every_pair_steps_without_allocating() {
     // The counter works: a Vec allocates.
     assert!(count(|| drop(std::hint::black_box(vec![1u8; 16]))) > 0);
 }
+
+/// Bounded time: no step contains a loop whose length depends on the data except the NDO's
+/// scaling and squaring, which is capped at 64 squarings. On adversarial samples (NaN, infinite,
+/// huge), every pair's step still returns, without panicking, and without allocating.
+#[test]
+fn steps_return_on_non_finite_and_huge_samples() {
+    fn run<E: Estimator<2>, C: Controller<2>>(e: E, c: C) {
+        let arm = Scara::paper();
+        let lp = SampledLoop::new(e, c, 1.25e-3).unwrap();
+        let zero = Measurement::new(Vector::zeros(), Vector::zeros());
+        let mut state = lp.init_state(&arm, &zero);
+        let r = Reference::hold(Vector::zeros());
+        let n = count(|| {
+            for x in [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e300, -1e300, 0.0] {
+                let y = Measurement::new(Vector::<2>::new(x, 0.3), Vector::<2>::new(-x, x));
+                let _ = lp.step(&arm, &mut state, &y, &r);
+            }
+        });
+        assert_eq!(n, 0);
+    }
+    let k = Matrix::<2>::identity() * 5.0;
+    let eta = Matrix::<2>::identity();
+    let mc = MudeControl::new(k, eta).unwrap();
+    run(NoEstimator, mc);
+    run(Ndo::new(50.0).unwrap(), mc);
+    run(
+        Ndo::new(50.0).unwrap().with_scheme(NdoScheme::ForwardEuler),
+        mc,
+    );
+    run(Usde::new(0.01).unwrap(), UsdeControl::new(k, eta).unwrap());
+    run(Mude::new(0.01).unwrap(), mc);
+    run(Gmo::<2>::with_filter_constant(0.01).unwrap(), mc);
+    // The exponential's loop is capped even for an infinite or NaN norm: these calls return.
+    let _ = usde_core::linalg::expm(&Matrix::<2>::from_element(f64::INFINITY));
+    let _ = usde_core::linalg::expm(&Matrix::<2>::from_element(f64::NAN));
+}
