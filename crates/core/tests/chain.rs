@@ -83,6 +83,7 @@ fn check_chain<const N: usize>(seed: u64) {
         let c = chain.coriolis(&q, &qd);
         assert!((c * qd + g - chain.rnea(&q, &qd, &Vector::zeros())).amax() < 1e-10 * scale * 4.0);
         let m_dot = chain.mass_matrix_dot(&q, &qd);
+        assert_eq!(chain.mass_and_mass_dot(&q, &qd), (m, m_dot));
         let h = 1e-6;
         let fd = (chain.crba(&(q + qd * h)) - chain.crba(&(q - qd * h))) / (2.0 * h);
         assert!((m_dot - fd).amax() < 1e-6 * scale, "N = {N}: M' vs dM/dt");

@@ -70,8 +70,7 @@ impl<const N: usize> Controller<N> for UsdeControl<N> {
         eps_hat: &Vector<N>,
     ) -> Vector<N> {
         let t = self.tracking.errors(y, r);
-        let m = model.mass_matrix(&y.q);
-        let m_dot = model.mass_matrix_dot(&y.q, &y.qd);
+        let (m, m_dot) = model.mass_and_mass_dot(&y.q, &y.qd);
         -self.k1 * t.s - eps_hat + m * t.qr_dot + m_dot * (t.qr + t.s * 0.5)
     }
 }

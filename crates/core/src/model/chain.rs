@@ -16,7 +16,8 @@
 //!   `dM_ij/dq_k = 0` for `k < min(i, j)`, `S_i^T (S_k x* Ic_j S_j)` for `i <= k < j`, and
 //!   `S_i^T (S_k x* Ic_k S_j - Ic_k (S_k x S_j))` for `k >= max(i, j)`. This is the `C` for which
 //!   `M' - 2C` is skew (Property 1) and the one Pinocchio's `computeCoriolisMatrix` returns;
-//! * `M' = C + C^T`.
+//! * `M'` in `O(n^2)` from the twists' and the inertias' rates (see `mass_and_rate`), equal to
+//!   `C + C^T` (tested).
 //!
 //! Reference: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, chapters 2 and 5.
 
@@ -377,6 +378,58 @@ impl<const N: usize> Chain<N> {
         m
     }
 
+    /// `M` and `M'` in `O(n^2)`: with `v_j` the twist of body `j`, `S_j' = v_j x S_j`, and the
+    /// rate of each body inertia under its own motion (`m' = 0`, `h' = m (v_O + w x c)`,
+    /// `ib' = [w] ic - ic [w] + m (2 c.c' 1 - c' c^T - c c'^T)`), summed into composite rates
+    /// `Bc_j`: `M'_ij = S_i'.(Ic_j S_j) + S_i.(Bc_j S_j + Ic_j S_j')` for `i <= j`.
+    fn mass_and_rate(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>) {
+        let k = self.kinematics(q);
+        let mut ic = k.body;
+        let mut rate = [SpatialInertia::ZERO; N];
+        let mut v = Vector6::zeros();
+        let mut s_dot = [Vector6::zeros(); N];
+        for b in 0..N {
+            v += k.s[b] * qd[b];
+            s_dot[b] = cross_motion(&v, &k.s[b]);
+            let (w, v_o) = (
+                v.fixed_rows::<3>(0).into_owned(),
+                v.fixed_rows::<3>(3).into_owned(),
+            );
+            let (m, c) = (self.links[b].mass, k.com[b]);
+            let c_dot = v_o + w.cross(&c);
+            let i_c = ic[b].ib - (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+            let wx = skew(&w);
+            let ib_dot = wx * i_c - i_c * wx
+                + (Matrix3::identity() * (2.0 * c.dot(&c_dot))
+                    - c_dot * c.transpose()
+                    - c * c_dot.transpose())
+                    * m;
+            rate[b] = SpatialInertia {
+                m: 0.0,
+                h: c_dot * m,
+                ib: ib_dot,
+            };
+        }
+        for j in (0..N.saturating_sub(1)).rev() {
+            let (next, next_rate) = (ic[j + 1], rate[j + 1]);
+            ic[j].accumulate(&next);
+            rate[j].accumulate(&next_rate);
+        }
+        let mut m = Matrix::<N>::zeros();
+        let mut m_dot = Matrix::<N>::zeros();
+        for j in 0..N {
+            let f = ic[j].mul(&k.s[j]);
+            let g = rate[j].mul(&k.s[j]) + ic[j].mul(&s_dot[j]);
+            for i in 0..=j {
+                m[(i, j)] = k.s[i].dot(&f);
+                m[(j, i)] = m[(i, j)];
+                m_dot[(i, j)] = s_dot[i].dot(&f) + k.s[i].dot(&g);
+                m_dot[(j, i)] = m_dot[(i, j)];
+            }
+        }
+        (m, m_dot)
+    }
+
     /// `dM/dq_k` for every `k`, from one forward-kinematics pass. With `x[k][i] = S_k x S_i` and
     /// `y[k][j] = Ic_k S_j`, and `m . (s x* f) = -(s x m) . f`:
     /// `dM_ij/dq_k = -x[k][i] . y[j][j]` for `i <= k < j`, and
@@ -460,12 +513,11 @@ impl<const N: usize> RobotModel<N> for Chain<N> {
     }
 
     fn mass_matrix_dot(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
-        let dm = self.mass_matrix_gradient(&self.kinematics(q));
-        let mut m_dot = Matrix::<N>::zeros();
-        for (kk, d) in dm.iter().enumerate() {
-            m_dot += d * qd[kk];
-        }
-        m_dot
+        self.mass_and_mass_dot(q, qd).1
+    }
+
+    fn mass_and_mass_dot(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>) {
+        self.mass_and_rate(q, qd)
     }
 
     fn coriolis_matrix(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {

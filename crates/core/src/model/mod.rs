@@ -37,6 +37,11 @@ pub trait RobotModel<const N: usize>: Send + Sync {
         (self.mass_matrix(q), self.bias(q, qd))
     }
 
+    /// `M(q)` and `M'(q, q')` together (what controller (15) needs every sample).
+    fn mass_and_mass_dot(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>) {
+        (self.mass_matrix(q), self.mass_matrix_dot(q, qd))
+    }
+
     /// `F = M(q) q'` of eq. (2): the generalized momentum.
     fn momentum(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
         self.mass_matrix(q) * qd
@@ -69,6 +74,9 @@ impl<const N: usize, R: RobotModel<N> + ?Sized> RobotModel<N> for &R {
     }
     fn mass_and_bias(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Vector<N>) {
         (**self).mass_and_bias(q, qd)
+    }
+    fn mass_and_mass_dot(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>) {
+        (**self).mass_and_mass_dot(q, qd)
     }
     fn h(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
         (**self).h(q, qd)
