@@ -481,6 +481,8 @@ impl<const N: usize> Chain<N> {
 
     /// Potential energy `V(q) = -sum_b m_b g . c_b(q)` \[J\], zero at the root origin; `G = dV/dq`.
     pub fn potential_energy(&self, q: &Vector<N>) -> f64 {
+        // Deliberately through isometries and `Link::motion`, not the fast kinematics: the test
+        // `G = dV/dq` then checks one forward kinematics against another.
         let mut pose = Isometry3::identity();
         let mut v = 0.0;
         for (i, l) in self.links.iter().enumerate() {
@@ -538,7 +540,7 @@ impl<const N: usize> RobotModel<N> for Chain<N> {
     }
 
     fn h(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
-        // H = -M' q' + C q' + G = -C^T q' + G (Property 1).
-        -self.coriolis(q, qd).transpose() * qd + self.gravity_torque(q)
+        // H = -M' q' + (C q' + G): M' in O(n^2), the bias by RNEA; no O(n^3) Coriolis matrix.
+        self.bias(q, qd) - self.mass_and_rate(q, qd).1 * qd
     }
 }
