@@ -1,103 +1,472 @@
 //! An estimator and a controller composed into one loop, with the order within a tick fixed:
 //!
-//! 1. measure `y[n]`;
-//! 2. the estimator updates from `y[n]` and `tau[n-1]` (the torque held over the last period);
-//! 3. the controller computes `tau[n]` from `y[n]`, the reference and the estimate;
-//! 4. the plant advances under `tau[n]`, held until `n + 1`.
+//! 1. measure `y[n]` (and, if the drive reports it, the torque it applied over the last period)
+//!    and the period `dt[n]` since the last tick;
+//! 2. the model's one dynamics pass fills the loop's [`Data`] at `y[n]`;
+//! 3. the estimator updates from `y[n]` and the torque applied since the last sample;
+//! 4. the controller computes `tau[n]` from the same [`Data`], the reference and the estimate;
+//!    `tau[n]` is clamped to the torque limits;
+//! 5. the drive applies `tau[n]` until `n + 1`.
 //!
 //! The torque does not feed through to the estimate within a tick, so there is no algebraic
 //! loop. [`SampledLoop::step`] is what goes into a real-time loop: it allocates nothing, locks
-//! nothing and prints nothing. [`ContinuousLoop`] is the same composition in continuous time,
-//! for a simulator that integrates the estimator state with the plant.
+//! nothing, prints nothing, never panics, and runs in bounded time.
+//!
+//! **On hardware** (SPEC section 7):
+//!
+//! * *Bad samples.* A NaN or infinite `q`, `q'`, applied torque or `dt`, a non-positive `dt`, or
+//!   `|q_i|`, `|q'_i|` beyond the bounds given at construction: the estimator is left untouched,
+//!   the [`Status`] says what was wrong, and the torque follows the [`OnReject`] policy (hold the
+//!   last command, or zero). A rejected tick is as if it had not happened, except that its
+//!   period and the torque applied during it count toward the interval that the next accepted
+//!   sample closes; so after bad samples the loop goes on exactly as a loop that never saw them
+//!   and whose next period was their sum (tested bit for bit). If the estimate or the torque
+//!   comes out non-finite, the estimator's memory is rolled back and the tick is rejected too.
+//! * *The torque actually applied.* The estimator is fed the torque applied over the last
+//!   interval, never the unclamped command (it would integrate the clipping as a disturbance and
+//!   wind up): the drive's report when the input carries one, else the loop's own clamped
+//!   command. Torque limits are per joint ([`SampledLoop::with_torque_limits`]).
+//! * *A measured period.* Every tick takes its `dt`; the estimators' coefficients follow
+//!   `a = exp(-h/k)` with `h` the length of the interval since the last accepted sample, and
+//!   their realizations stay exact when `h` changes.
+//! * *Velocity from position.* [`Velocity::FromPosition`]: the backward difference of the
+//!   measured positions through a first-order low-pass, `v[n] = a v[n-1] + (1 - a) (q[n] -
+//!   q[n-1])/h`, `a = exp(-h/T_v)`, zero at the first sample (the arm starts at rest).
+//!
+//! [`ContinuousLoop`] is the same composition in continuous time, for a simulator that
+//! integrates the estimator state with the plant.
+
+use core::fmt;
 
 use crate::controller::Controller;
-use crate::error::Error;
-use crate::estimator::{Estimator, Sampled};
-use crate::model::RobotModel;
+use crate::error::{positive, positive_entries, Error};
+use crate::estimator::Estimator;
+use crate::model::{Data, RobotModel};
 use crate::signal::{Measurement, Reference};
-use crate::Vector;
+use crate::{all_finite, Real, Vector};
 
-/// What one tick produces.
+/// What a tick receives.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopOutput<const N: usize> {
-    /// The torque `tau[n]` to apply (and hold) until the next tick.
-    pub tau: Vector<N>,
-    /// The estimator's output at `n` (`eps_hat` or `d_hat`).
-    pub estimate: Vector<N>,
+pub struct Input<const N: usize, T = f64> {
+    /// Measured joint positions `q[n]`.
+    pub q: Vector<N, T>,
+    /// Measured joint velocities `q'[n]` (ignored with [`Velocity::FromPosition`]).
+    pub qd: Vector<N, T>,
+    /// Time since the last tick \[s\] (for the first tick, the nominal period).
+    pub dt: T,
+    /// The torque the drive applied over the last period, if it reports one; else the loop
+    /// assumes its own clamped command was applied.
+    pub tau_applied: Option<Vector<N, T>>,
 }
 
-/// The state of a sampled loop: the estimator's state and the torque of the last tick.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopState<S, const N: usize> {
-    /// The estimator's state.
-    pub estimator: S,
-    /// `tau[n-1]`, zero before the first tick.
-    pub tau_prev: Vector<N>,
-}
-
-/// A sampled estimator and a controller.
-#[derive(Debug, Clone, Copy)]
-pub struct SampledLoop<E: Estimator<N>, C: Controller<N>, const N: usize> {
-    estimator: Sampled<E, N>,
-    controller: C,
-}
-
-impl<E: Estimator<N>, C: Controller<N>, const N: usize> SampledLoop<E, C, N> {
-    /// Composes `estimator` and `controller` at sample period `ts` \[s\].
-    pub fn new(estimator: E, controller: C, ts: f64) -> Result<Self, Error> {
-        Ok(Self {
-            estimator: Sampled::new(estimator, ts)?,
-            controller,
-        })
-    }
-
-    /// The sampled estimator.
-    pub fn estimator(&self) -> &Sampled<E, N> {
-        &self.estimator
-    }
-
-    /// The sample period `Ts` \[s\].
-    pub fn period(&self) -> f64 {
-        self.estimator.period()
-    }
-
-    /// The state before the first tick, for the first measurement `y0`.
-    pub fn init_state<R: RobotModel<N>>(
-        &self,
-        model: &R,
-        y0: &Measurement<N>,
-    ) -> LoopState<E::State, N> {
-        LoopState {
-            estimator: self.estimator.initial_state(model, y0),
-            tau_prev: Vector::zeros(),
+impl<T: Real, const N: usize> Input<N, T> {
+    /// A sample of positions and velocities, `dt` after the last one.
+    pub fn new(q: Vector<N, T>, qd: Vector<N, T>, dt: T) -> Self {
+        Self {
+            q,
+            qd,
+            dt,
+            tau_applied: None,
         }
     }
 
-    /// One tick (steps 2 and 3 above).
-    pub fn step<R: RobotModel<N>>(
+    /// A sample of positions only (for a loop with [`Velocity::FromPosition`]).
+    pub fn position(q: Vector<N, T>, dt: T) -> Self {
+        Self::new(q, Vector::zeros(), dt)
+    }
+
+    /// A measurement, `dt` after the last one.
+    pub fn measured(y: &Measurement<N, T>, dt: T) -> Self {
+        Self::new(y.q, y.qd, dt)
+    }
+
+    /// The same input with the torque the drive reports having applied over the last period.
+    pub fn with_applied(self, tau: Vector<N, T>) -> Self {
+        Self {
+            tau_applied: Some(tau),
+            ..self
+        }
+    }
+}
+
+/// Which measured signal a [`Status`] is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Signal {
+    /// Joint positions `q`.
+    Position,
+    /// Joint velocities `q'` (measured, or differentiated from positions).
+    Velocity,
+    /// The applied torque reported by the drive.
+    AppliedTorque,
+}
+
+impl fmt::Display for Signal {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Signal::Position => "q",
+            Signal::Velocity => "qd",
+            Signal::AppliedTorque => "tau_applied",
+        })
+    }
+}
+
+/// What became of a tick.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Status {
+    /// The sample was used.
+    #[default]
+    Ok,
+    /// A NaN or infinite entry of `signal` at `joint` (0-based).
+    NotFinite {
+        /// The signal.
+        signal: Signal,
+        /// The joint.
+        joint: usize,
+    },
+    /// `|signal[joint]|` beyond its bound.
+    OutOfBounds {
+        /// The signal.
+        signal: Signal,
+        /// The joint.
+        joint: usize,
+    },
+    /// `dt` is NaN, infinite, zero or negative (this tick's time is not counted).
+    BadPeriod,
+    /// The estimate or the torque came out non-finite (the estimator was rolled back).
+    NonFiniteOutput,
+}
+
+impl Status {
+    /// Whether the sample was used.
+    pub fn is_ok(&self) -> bool {
+        *self == Status::Ok
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Status::Ok => f.write_str("ok"),
+            Status::NotFinite { signal, joint } => {
+                write!(f, "{signal}[{joint}] is not finite")
+            }
+            Status::OutOfBounds { signal, joint } => {
+                write!(f, "|{signal}[{joint}]| is beyond its bound")
+            }
+            Status::BadPeriod => f.write_str("dt is not a finite positive period"),
+            Status::NonFiniteOutput => f.write_str("the estimate or the torque is not finite"),
+        }
+    }
+}
+
+/// The torque a rejected tick returns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum OnReject {
+    /// The last command (what a drive that misses a command does anyway).
+    #[default]
+    Hold,
+    /// Zero torque.
+    Zero,
+}
+
+/// Where the loop's velocity comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Velocity<T = f64> {
+    /// The input's `qd`.
+    #[default]
+    Measured,
+    /// The backward difference of the positions through a low-pass of this time constant \[s\]
+    /// (the paper's test-rig: 0.002).
+    FromPosition {
+        /// Time constant `T_v > 0` \[s\].
+        filter: T,
+    },
+}
+
+/// What one tick produces.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopOutput<const N: usize, T = f64> {
+    /// The torque `tau[n]` to apply (and hold) until the next tick, within the torque limits.
+    pub tau: Vector<N, T>,
+    /// The estimator's output at `n` (`eps_hat` or `d_hat`); the last good one if rejected.
+    pub estimate: Vector<N, T>,
+    /// Whether the sample was used, or why not.
+    pub status: Status,
+}
+
+/// What the sampled loop keeps between ticks, apart from the estimator's memory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopMemory<const N: usize, T = f64> {
+    /// Time since the last accepted sample, including rejected ticks \[s\].
+    pub elapsed: T,
+    /// The average torque applied over `elapsed`.
+    pub tau_bar: Vector<N, T>,
+    /// The last command returned (clamped; the policy's torque on a rejected tick).
+    pub tau: Vector<N, T>,
+    /// The last good estimate.
+    pub estimate: Vector<N, T>,
+    /// Whether a sample has been accepted.
+    pub started: bool,
+    /// Position at the last accepted sample.
+    pub q: Vector<N, T>,
+    /// Velocity at the last accepted sample.
+    pub qd: Vector<N, T>,
+    /// `(h, exp(-h/T_v))` of the velocity filter's last interval.
+    velocity_pole: (T, T),
+}
+
+/// The state of a sampled loop: the estimator's memory, the loop's own, and the model workspace.
+#[derive(Debug, Clone, Copy)]
+pub struct LoopState<M, const N: usize, T, K> {
+    /// The estimator's sampled memory.
+    pub estimator: M,
+    /// The loop's memory.
+    pub memory: LoopMemory<N, T>,
+    /// The model workspace, filled once per tick.
+    pub data: Data<N, T, K>,
+}
+
+/// A sampled estimator and a controller, with the hardware semantics of the module doc.
+#[derive(Debug, Clone, Copy)]
+pub struct SampledLoop<E, C, const N: usize, T = f64> {
+    estimator: E,
+    controller: C,
+    period: T,
+    torque_limits: Vector<N, T>,
+    q_bounds: Vector<N, T>,
+    qd_bounds: Vector<N, T>,
+    on_reject: OnReject,
+    velocity: Velocity<T>,
+}
+
+impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLoop<E, C, N, T> {
+    /// Composes `estimator` and `controller` at the nominal sample period `period` \[s\] (the
+    /// first tick's interval; later ticks bring their own `dt`). No torque limits, no bounds,
+    /// measured velocity, and [`OnReject::Hold`] until set otherwise.
+    pub fn new(estimator: E, controller: C, period: T) -> Result<Self, Error> {
+        let inf = Vector::repeat(T::of(f64::INFINITY));
+        Ok(Self {
+            estimator,
+            controller,
+            period: positive("Ts", period)?,
+            torque_limits: inf,
+            q_bounds: inf,
+            qd_bounds: inf,
+            on_reject: OnReject::default(),
+            velocity: Velocity::Measured,
+        })
+    }
+
+    /// Per-joint torque limits `|tau_i| <= limit_i` (positive; infinity for none), e.g. a URDF's
+    /// `effort` limits.
+    pub fn with_torque_limits(self, limits: Vector<N, T>) -> Result<Self, Error> {
+        Ok(Self {
+            torque_limits: positive_entries("torque_limits", limits)?,
+            ..self
+        })
+    }
+
+    /// Per-joint bounds on `|q_i|` and `|q'_i|` (positive; infinity for none): a sample beyond
+    /// them is rejected.
+    pub fn with_bounds(self, q: Vector<N, T>, qd: Vector<N, T>) -> Result<Self, Error> {
+        Ok(Self {
+            q_bounds: positive_entries("q_bounds", q)?,
+            qd_bounds: positive_entries("qd_bounds", qd)?,
+            ..self
+        })
+    }
+
+    /// The torque a rejected tick returns.
+    pub fn with_on_reject(self, on_reject: OnReject) -> Self {
+        Self { on_reject, ..self }
+    }
+
+    /// Where velocity comes from; a filter constant must be positive.
+    pub fn with_velocity(self, velocity: Velocity<T>) -> Result<Self, Error> {
+        if let Velocity::FromPosition { filter } = velocity {
+            positive("velocity_filter", filter)?;
+        }
+        Ok(Self { velocity, ..self })
+    }
+
+    /// The estimator.
+    pub fn estimator(&self) -> &E {
+        &self.estimator
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.controller
+    }
+
+    /// The nominal sample period \[s\].
+    pub fn period(&self) -> T {
+        self.period
+    }
+
+    /// The torque limits.
+    pub fn torque_limits(&self) -> &Vector<N, T> {
+        &self.torque_limits
+    }
+
+    /// The state before the first tick, with a workspace for `model`.
+    pub fn init_state<R: RobotModel<N, T>>(
         &self,
         model: &R,
-        state: &mut LoopState<E::State, N>,
-        y: &Measurement<N>,
-        r: &Reference<N>,
-    ) -> LoopOutput<N> {
+    ) -> LoopState<E::Memory, N, T, R::Kinematics> {
+        LoopState {
+            estimator: self.estimator.memory(),
+            memory: LoopMemory {
+                elapsed: T::zero(),
+                tau_bar: Vector::zeros(),
+                tau: Vector::zeros(),
+                estimate: Vector::zeros(),
+                started: false,
+                q: Vector::zeros(),
+                qd: Vector::zeros(),
+                velocity_pole: (T::zero(), T::zero()),
+            },
+            data: model.data(),
+        }
+    }
+
+    /// Back to the state before the first tick (keeps the workspace).
+    pub fn reset<R: RobotModel<N, T>>(
+        &self,
+        model: &R,
+        state: &mut LoopState<E::Memory, N, T, R::Kinematics>,
+    ) {
+        *state = self.init_state(model);
+    }
+
+    fn reject<K>(
+        &self,
+        state: &mut LoopState<E::Memory, N, T, K>,
+        status: Status,
+    ) -> LoopOutput<N, T> {
+        let mem = &mut state.memory;
+        if self.on_reject == OnReject::Zero {
+            mem.tau = Vector::zeros();
+        }
+        LoopOutput {
+            tau: mem.tau,
+            estimate: mem.estimate,
+            status,
+        }
+    }
+
+    /// One tick (steps 2 to 4 of the module doc). Never panics; allocates nothing.
+    pub fn step<R: RobotModel<N, T>>(
+        &self,
+        model: &R,
+        state: &mut LoopState<E::Memory, N, T, R::Kinematics>,
+        input: &Input<N, T>,
+        r: &Reference<N, T>,
+    ) -> LoopOutput<N, T> {
+        let dt = input.dt;
+        if !(dt.is_finite() && dt > T::zero()) {
+            return self.reject(state, Status::BadPeriod);
+        }
+        // The torque applied over the last period, and the interval since the last sample.
+        let mem = &mut state.memory;
+        let (applied, applied_status) = match &input.tau_applied {
+            Some(t) => match first_not_finite(t) {
+                None => (*t, Status::Ok),
+                Some(joint) => (
+                    mem.tau,
+                    Status::NotFinite {
+                        signal: Signal::AppliedTorque,
+                        joint,
+                    },
+                ),
+            },
+            None => (mem.tau, Status::Ok),
+        };
+        let elapsed = mem.elapsed + dt;
+        mem.tau_bar += (applied - mem.tau_bar) * (dt / elapsed);
+        mem.elapsed = elapsed;
+        if !applied_status.is_ok() {
+            return self.reject(state, applied_status);
+        }
+        if let Some(status) = check(&input.q, &self.q_bounds, Signal::Position) {
+            return self.reject(state, status);
+        }
+        let qd = match self.velocity {
+            Velocity::Measured => input.qd,
+            Velocity::FromPosition { filter } => {
+                if mem.started {
+                    if mem.velocity_pole.0 != elapsed {
+                        mem.velocity_pole = (elapsed, (-elapsed / filter).exp());
+                    }
+                    let a = mem.velocity_pole.1;
+                    mem.qd * a + (input.q - mem.q) / elapsed * (T::one() - a)
+                } else {
+                    Vector::zeros()
+                }
+            }
+        };
+        if let Some(status) = check(&qd, &self.qd_bounds, Signal::Velocity) {
+            return self.reject(state, status);
+        }
+        // The one dynamics pass, then the estimator and the controller on it.
+        model.update(&mut state.data, &input.q, &qd, E::NEEDS.or(C::NEEDS));
+        let saved = state.estimator;
+        let h = state.memory.elapsed;
+        let tau_bar = state.memory.tau_bar;
         let estimate = self
             .estimator
-            .step(model, &mut state.estimator, y, &state.tau_prev);
-        let tau = self.controller.torque(model, y, r, &estimate);
-        state.tau_prev = tau;
-        LoopOutput { tau, estimate }
+            .step(&mut state.estimator, &state.data.terms, h, &tau_bar);
+        let tau = self.controller.torque(model, &state.data, r, &estimate);
+        if !(all_finite(&estimate) && all_finite(&tau)) {
+            state.estimator = saved;
+            return self.reject(state, Status::NonFiniteOutput);
+        }
+        let tau = tau.zip_map(&self.torque_limits, |t, l| t.max(-l).min(l));
+        let mem = &mut state.memory;
+        mem.elapsed = T::zero();
+        mem.tau_bar = Vector::zeros();
+        mem.tau = tau;
+        mem.estimate = estimate;
+        mem.started = true;
+        mem.q = input.q;
+        mem.qd = qd;
+        LoopOutput {
+            tau,
+            estimate,
+            status: Status::Ok,
+        }
     }
+}
+
+fn first_not_finite<T: Real, const N: usize>(v: &Vector<N, T>) -> Option<usize> {
+    v.iter().position(|x| !x.is_finite())
+}
+
+/// `None` if every entry is finite and within its bound, else the status naming the first joint.
+fn check<T: Real, const N: usize>(
+    v: &Vector<N, T>,
+    bounds: &Vector<N, T>,
+    signal: Signal,
+) -> Option<Status> {
+    for joint in 0..N {
+        if !v[joint].is_finite() {
+            return Some(Status::NotFinite { signal, joint });
+        }
+        if v[joint].abs() > bounds[joint] {
+            return Some(Status::OutOfBounds { signal, joint });
+        }
+    }
+    None
 }
 
 /// A continuous-time estimator and a controller.
 #[derive(Debug, Clone, Copy)]
-pub struct ContinuousLoop<E: Estimator<N>, C: Controller<N>, const N: usize> {
+pub struct ContinuousLoop<E, C> {
     estimator: E,
     controller: C,
 }
 
-impl<E: Estimator<N>, C: Controller<N>, const N: usize> ContinuousLoop<E, C, N> {
+impl<E, C> ContinuousLoop<E, C> {
     /// Composes `estimator` and `controller`.
     pub fn new(estimator: E, controller: C) -> Self {
         Self {
@@ -111,32 +480,54 @@ impl<E: Estimator<N>, C: Controller<N>, const N: usize> ContinuousLoop<E, C, N> 
         &self.estimator
     }
 
-    /// The estimator state at `t = 0`.
-    pub fn init_state<R: RobotModel<N>>(&self, model: &R, y0: &Measurement<N>) -> E::State {
-        self.estimator.initial_state(model, y0)
-    }
-
-    /// Torque and estimate at one instant.
-    pub fn output<R: RobotModel<N>>(
+    /// The estimator state at `t = 0` for the first measurement `y0`.
+    pub fn init_state<T: Real, const N: usize, R: RobotModel<N, T>>(
         &self,
         model: &R,
-        state: &E::State,
-        y: &Measurement<N>,
-        r: &Reference<N>,
-    ) -> LoopOutput<N> {
-        let estimate = self.estimator.estimate(model, state, y);
-        let tau = self.controller.torque(model, y, r, &estimate);
-        LoopOutput { tau, estimate }
+        y0: &Measurement<N, T>,
+    ) -> E::State
+    where
+        E: Estimator<N, T>,
+    {
+        let mut data = model.data();
+        model.update(&mut data, &y0.q, &y0.qd, E::NEEDS);
+        self.estimator.initial_state(&data.terms)
     }
 
-    /// The estimator state's rate under torque `tau`.
-    pub fn derivative<R: RobotModel<N>>(
+    /// Torque and estimate at one instant; fills `data` at `y` (reuse it for
+    /// [`ContinuousLoop::derivative`] at the same instant).
+    pub fn output<T: Real, const N: usize, R: RobotModel<N, T>>(
         &self,
         model: &R,
+        data: &mut Data<N, T, R::Kinematics>,
         state: &E::State,
-        y: &Measurement<N>,
-        tau: &Vector<N>,
-    ) -> E::State {
-        self.estimator.derivative(model, state, y, tau)
+        y: &Measurement<N, T>,
+        r: &Reference<N, T>,
+    ) -> LoopOutput<N, T>
+    where
+        E: Estimator<N, T>,
+        C: Controller<N, T>,
+    {
+        model.update(data, &y.q, &y.qd, E::NEEDS.or(C::NEEDS));
+        let estimate = self.estimator.estimate(state, &data.terms);
+        let tau = self.controller.torque(model, data, r, &estimate);
+        LoopOutput {
+            tau,
+            estimate,
+            status: Status::Ok,
+        }
+    }
+
+    /// The estimator state's rate under torque `tau`, at the instant `data` was filled for.
+    pub fn derivative<T: Real, const N: usize, K>(
+        &self,
+        data: &Data<N, T, K>,
+        state: &E::State,
+        tau: &Vector<N, T>,
+    ) -> E::State
+    where
+        E: Estimator<N, T>,
+    {
+        self.estimator.derivative(state, &data.terms, tau)
     }
 }

@@ -3,6 +3,8 @@
 
 use core::fmt;
 
+use crate::{Matrix, Real, Vector};
+
 /// Why a set of parameters was refused.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Error {
@@ -56,33 +58,58 @@ impl fmt::Display for Error {
 impl core::error::Error for Error {}
 
 /// Checks that `value` is finite and strictly positive.
-pub fn positive(name: &'static str, value: f64) -> Result<f64, Error> {
+pub fn positive<T: Real>(name: &'static str, value: T) -> Result<T, Error> {
     if !value.is_finite() {
         return Err(Error::NotFinite { name });
     }
-    if value <= 0.0 {
-        return Err(Error::NonPositive { name, value });
+    if value <= T::zero() {
+        return Err(Error::NonPositive {
+            name,
+            value: value.to_f64(),
+        });
     }
     Ok(value)
 }
 
-/// Checks that a matrix is finite, symmetric and positive definite (by a Cholesky factorization).
-pub fn positive_definite<const N: usize>(
+/// Checks that every entry of a vector is finite and strictly positive (a bound, a limit).
+pub fn positive_entries<T: Real, const N: usize>(
     name: &'static str,
-    m: crate::Matrix<N>,
-) -> Result<crate::Matrix<N>, Error> {
-    if m.iter().any(|x| !x.is_finite()) {
+    v: Vector<N, T>,
+) -> Result<Vector<N, T>, Error> {
+    for &x in v.iter() {
+        if x.is_nan() {
+            return Err(Error::NotFinite { name });
+        }
+        if x <= T::zero() {
+            return Err(Error::NonPositive {
+                name,
+                value: x.to_f64(),
+            });
+        }
+    }
+    Ok(v)
+}
+
+/// Checks that a matrix is finite, symmetric and positive definite (by a Cholesky factorization).
+pub fn positive_definite<T: Real, const N: usize>(
+    name: &'static str,
+    m: Matrix<N, T>,
+) -> Result<Matrix<N, T>, Error> {
+    if !crate::all_finite(&m) {
         return Err(Error::NotFinite { name });
     }
-    let scale = m.amax().max(1.0);
-    if (m - m.transpose()).amax() > 1e-12 * scale || m.cholesky().is_none() {
+    let scale = m.amax().max(T::one());
+    if (m - m.transpose()).amax() > T::of(1e-12) * scale || m.cholesky().is_none() {
         return Err(Error::NotPositiveDefinite { name });
     }
     Ok(m)
 }
 
 /// Builds a diagonal matrix from a slice, checking its length and that every entry is positive.
-pub fn diagonal<const N: usize>(name: &'static str, d: &[f64]) -> Result<crate::Matrix<N>, Error> {
+pub fn diagonal<T: Real, const N: usize>(
+    name: &'static str,
+    d: &[T],
+) -> Result<Matrix<N, T>, Error> {
     if d.len() != N {
         return Err(Error::DimensionMismatch {
             name,
@@ -93,7 +120,7 @@ pub fn diagonal<const N: usize>(name: &'static str, d: &[f64]) -> Result<crate::
     for &x in d {
         positive(name, x)?;
     }
-    Ok(crate::Matrix::<N>::from_diagonal(
-        &crate::Vector::<N>::from_column_slice(d),
+    Ok(Matrix::<N, T>::from_diagonal(
+        &Vector::<N, T>::from_column_slice(d),
     ))
 }

@@ -1,82 +1,79 @@
 //! The first-order low-pass filter `1/(k s + 1)` of eqs. (6) and (18): `k x' + x = u`, `x(0) = 0`.
 //!
 //! Continuous time: [`LowPass::rate`] gives `x' = (u - x)/k`, integrated by the caller.
-//! Sampled, with `u` held constant over each period `Ts` (zero-order hold), the exact solution is
-//! `x[n+1] = a x[n] + (1 - a) u[n]` with `a = exp(-Ts/k)` ([`LowPass::discrete`]). It is exact
-//! for a held input (the torque) and stable for any `Ts > 0`, unlike forward Euler, which needs
-//! `Ts < 2k`.
+//! Sampled, with `u` held constant over an interval of length `h` (zero-order hold), the exact
+//! solution is `x[n+1] = a x[n] + (1 - a) u[n]` with `a = exp(-h/k)`. It is exact for a held
+//! input (the torque) and stable for any `h > 0`, unlike forward Euler, which needs `h < 2k`.
+//! The interval may change from tick to tick (a measured period): [`Pole`] recomputes `a` only
+//! when `h` changes, so a fixed-period loop pays for one `exp` in all.
 
 use crate::error::{positive, Error};
-use crate::Vector;
+use crate::{Real, Vector};
 
 /// Filter constant `k > 0` \[s\] of `1/(k s + 1)`, eq. (6).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LowPass {
-    k: f64,
+pub struct LowPass<T = f64> {
+    k: T,
 }
 
-impl LowPass {
+impl<T: Real> LowPass<T> {
     /// A filter with time constant `k` \[s\]; refuses `k <= 0` and non-finite `k`.
-    pub fn new(k: f64) -> Result<Self, Error> {
+    pub fn new(k: T) -> Result<Self, Error> {
         Ok(Self {
             k: positive("k", k)?,
         })
     }
 
     /// The time constant `k` \[s\].
-    pub fn k(&self) -> f64 {
+    pub fn k(&self) -> T {
         self.k
     }
 
     /// `x' = (u - x) / k`.
-    pub fn rate<const N: usize>(&self, x: &Vector<N>, u: &Vector<N>) -> Vector<N> {
+    pub fn rate<const N: usize>(&self, x: &Vector<N, T>, u: &Vector<N, T>) -> Vector<N, T> {
         (u - x) / self.k
     }
 
-    /// The exact zero-order-hold discretization for sample period `ts`.
-    pub fn discrete(&self, ts: f64) -> Result<DiscreteLowPass, Error> {
-        let ts = positive("Ts", ts)?;
-        Ok(DiscreteLowPass {
-            a: libm::exp(-ts / self.k),
-        })
+    /// The pole `a = exp(-h/k)` of the exact filter over an interval `h` \[s\].
+    pub fn pole(&self, h: T) -> T {
+        (-h / self.k).exp()
     }
 }
 
-/// What the sampled USDE and MUDE cache for a period `Ts`: the exact filter and the gain
-/// `(1 - a)/Ts` that replaces `1/k` (it tends to `1/k` as `Ts -> 0`).
+/// The pole `a = exp(-h/k)` of the last interval `h`, with `(1 - a)/h`, the sampled stand-in for
+/// `1/k` (it tends to `1/k` as `h -> 0`). Kept in an estimator's sampled memory; recomputed only
+/// when `h` changes.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SampledFilter {
-    /// The exact discrete filter.
-    pub filter: DiscreteLowPass,
-    /// `(1 - a) / Ts` [1/s].
-    pub gain: f64,
+pub struct Pole<T = f64> {
+    h: T,
+    a: T,
+    gain: T,
 }
 
-impl LowPass {
-    /// The exact filter for period `ts` with the matching gain `(1 - a)/Ts`.
-    pub fn sampled(&self, ts: f64) -> Result<SampledFilter, Error> {
-        let filter = self.discrete(ts)?;
-        Ok(SampledFilter {
-            filter,
-            gain: (1.0 - filter.a()) / ts,
-        })
+impl<T: Real> Pole<T> {
+    /// Not yet computed for any interval.
+    pub fn new() -> Self {
+        Self {
+            h: T::zero(),
+            a: T::zero(),
+            gain: T::zero(),
+        }
+    }
+
+    /// `(a, (1 - a)/h)` for filter `filter` over the interval `h > 0`.
+    #[inline]
+    pub fn at(&mut self, filter: &LowPass<T>, h: T) -> (T, T) {
+        if h != self.h {
+            self.h = h;
+            self.a = filter.pole(h);
+            self.gain = (T::one() - self.a) / h;
+        }
+        (self.a, self.gain)
     }
 }
 
-/// `x[n+1] = a x[n] + (1 - a) u[n]`, `a = exp(-Ts/k)`: the exact sampled form of [`LowPass`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DiscreteLowPass {
-    a: f64,
-}
-
-impl DiscreteLowPass {
-    /// The pole `a = exp(-Ts/k)`, in `(0, 1)`.
-    pub fn a(&self) -> f64 {
-        self.a
-    }
-
-    /// One update: returns `a x + (1 - a) u`.
-    pub fn next<const N: usize>(&self, x: &Vector<N>, u: &Vector<N>) -> Vector<N> {
-        x * self.a + u * (1.0 - self.a)
+impl<T: Real> Default for Pole<T> {
+    fn default() -> Self {
+        Self::new()
     }
 }

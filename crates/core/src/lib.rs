@@ -15,9 +15,13 @@
 //!   URDF becomes, see `usde-urdf`): CRBA, RNEA, gravity, the Christoffel Coriolis matrix, `M'`.
 //!
 //! Every estimator runs in continuous time (its state has a derivative, integrated together with
-//! the plant by a simulator) or sampled, with an exact discretization ([`estimator::Sampled`]).
-//! Parameters are validated at construction and kept apart from state; the per-sample step
-//! allocates nothing. The crate is `#![no_std]` without its default `std` feature.
+//! the plant by a simulator) or sampled, with a realization that is exact on a measured,
+//! jittering period ([`control_loop::SampledLoop`], the step for hardware: bad samples, applied
+//! torque, torque limits, velocity from position). A model is constant and shared; each loop
+//! keeps a [`model::Data`] workspace that one dynamics pass fills per tick. Parameters are
+//! validated at construction and kept apart from state; the per-sample step allocates nothing.
+//! Everything is generic over the scalar ([`Real`]: `f64` or `f32`). The crate is `#![no_std]`
+//! without its default `std` feature.
 //!
 //! ```
 //! use usde_core::prelude::*;
@@ -26,11 +30,11 @@
 //! let usde = Usde::new(0.01).unwrap();
 //! let control = UsdeControl::<2>::new(Matrix::<2>::identity() * 5.0, Matrix::identity()).unwrap();
 //! // A 1 kHz loop: one call per sample, no allocation inside.
-//! let mut rt = SampledLoop::new(usde, control, 1e-3).unwrap();
-//! let mut state = rt.init_state(&scara, &Measurement::new(Vector::zeros(), Vector::zeros()));
-//! let y = Measurement::new(Vector::<2>::new(0.1, 0.0), Vector::zeros());
-//! let out = rt.step(&scara, &mut state, &y, &Reference::hold(Vector::zeros()));
-//! assert!(out.tau.iter().all(|t| t.is_finite()));
+//! let rt = SampledLoop::new(usde, control, 1e-3).unwrap();
+//! let mut state = rt.init_state(&scara);
+//! let input = Input::new(Vector::<2>::new(0.1, 0.0), Vector::zeros(), 1e-3);
+//! let out = rt.step(&scara, &mut state, &input, &Reference::hold(Vector::zeros()));
+//! assert!(out.status.is_ok() && out.tau.iter().all(|t| t.is_finite()));
 //! ```
 #![cfg_attr(not(feature = "std"), no_std)]
 #![forbid(unsafe_code)]
@@ -45,49 +49,60 @@ pub mod linalg;
 pub mod model;
 pub mod signal;
 
-/// `(sin x, cos x)`: the platform's fast version with `std`, `libm` without.
-#[inline]
-pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
-    #[cfg(feature = "std")]
-    {
-        x.sin_cos()
+/// The scalar of every model, estimator, controller and loop: `f64` for studies, `f32` for small
+/// targets. Math functions come from nalgebra's `RealField` (the platform's with `std`, `libm`
+/// without).
+pub trait Real:
+    nalgebra::RealField + Copy + Default + core::fmt::Debug + core::fmt::Display + Send + Sync + 'static
+{
+    /// The nearest value to an `f64` constant or parameter.
+    fn of(x: f64) -> Self;
+    /// As `f64` (for error messages and comparisons across scalars).
+    fn to_f64(self) -> f64;
+    /// Whether this is NaN.
+    fn is_nan(self) -> bool;
+}
+
+impl Real for f64 {
+    #[inline]
+    fn of(x: f64) -> Self {
+        x
     }
-    #[cfg(not(feature = "std"))]
-    {
-        (libm::sin(x), libm::cos(x))
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self
+    }
+    #[inline]
+    fn is_nan(self) -> bool {
+        f64::is_nan(self)
     }
 }
 
-/// `sin x`, as [`sin_cos`].
-#[inline]
-pub(crate) fn sin(x: f64) -> f64 {
-    #[cfg(feature = "std")]
-    {
-        x.sin()
+impl Real for f32 {
+    #[inline]
+    fn of(x: f64) -> Self {
+        x as f32
     }
-    #[cfg(not(feature = "std"))]
-    {
-        libm::sin(x)
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self as f64
     }
-}
-
-/// `cos x`, as [`sin_cos`].
-#[inline]
-pub(crate) fn cos(x: f64) -> f64 {
-    #[cfg(feature = "std")]
-    {
-        x.cos()
-    }
-    #[cfg(not(feature = "std"))]
-    {
-        libm::cos(x)
+    #[inline]
+    fn is_nan(self) -> bool {
+        f32::is_nan(self)
     }
 }
 
 /// A column vector of the `N` joint coordinates (or torques).
-pub type Vector<const N: usize> = nalgebra::SVector<f64, N>;
+pub type Vector<const N: usize, T = f64> = nalgebra::SVector<T, N>;
 /// An `N x N` matrix (inertia, Coriolis, gains).
-pub type Matrix<const N: usize> = nalgebra::SMatrix<f64, N, N>;
+pub type Matrix<const N: usize, T = f64> = nalgebra::SMatrix<T, N, N>;
+
+/// Whether every entry is finite (neither NaN nor infinite).
+#[inline]
+pub fn all_finite<T: Real, const R: usize, const C: usize>(m: &nalgebra::SMatrix<T, R, C>) -> bool {
+    m.iter().all(|x| x.is_finite())
+}
 
 /// The README's examples, compiled and run as doc tests.
 #[cfg(doctest)]
@@ -96,13 +111,16 @@ pub struct ReadmeDoctests;
 
 /// The names most users want, in one import.
 pub mod prelude {
-    pub use crate::control_loop::{ContinuousLoop, LoopOutput, LoopState, SampledLoop};
+    pub use crate::control_loop::{
+        ContinuousLoop, Input, LoopOutput, LoopState, OnReject, SampledLoop, Signal, Status,
+        Velocity,
+    };
     pub use crate::controller::{Controller, MudeControl, UsdeControl};
     pub use crate::error::Error;
     pub use crate::estimator::{
-        Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, Sampled, StateVector, Usde,
+        Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, StateVector, Usde,
     };
-    pub use crate::model::{CoriolisForm, RobotModel, Scara, ScaraParams};
+    pub use crate::model::{CoriolisForm, Data, Needs, RobotModel, Scara, ScaraParams, Terms};
     pub use crate::signal::{Measurement, Reference};
     pub use crate::{Matrix, Vector};
 }

@@ -1,25 +1,26 @@
 //! The two matrix functions the sampled NDO needs, for fixed-size matrices and without heap or
 //! `std` (nalgebra offers neither for const-generic sizes in `no_std`).
 
-use crate::Matrix;
+use crate::{Matrix, Real};
 
 /// `exp(A)` by scaling and squaring with a degree-16 Taylor polynomial: `A` is scaled by `2^-s`
 /// until its 1-norm is below 1/2, where the truncation error is below `2^-16 / 16! ~ 1e-18`
 /// relative, then squared `s` times.
-pub fn expm<const N: usize>(a: &Matrix<N>) -> Matrix<N> {
+pub fn expm<T: Real, const N: usize>(a: &Matrix<N, T>) -> Matrix<N, T> {
     let norm = one_norm(a);
+    let half = T::of(0.5);
     let mut s = 0u32;
-    let mut scale = 1.0;
-    while norm * scale > 0.5 && s < 64 {
-        scale *= 0.5;
+    let mut scale = T::one();
+    while norm * scale > half && s < 64 {
+        scale *= half;
         s += 1;
     }
     let x = a * scale;
     // Horner: I + x (I + x/2 (I + x/3 (...)))
-    let id = Matrix::<N>::identity();
+    let id = Matrix::<N, T>::identity();
     let mut e = id;
     for k in (1..=16).rev() {
-        e = id + x * e / k as f64;
+        e = id + x * e / T::of(k as f64);
     }
     for _ in 0..s {
         e = e * e;
@@ -30,31 +31,42 @@ pub fn expm<const N: usize>(a: &Matrix<N>) -> Matrix<N> {
 /// The spectral radius `max |lambda(A)|`, by repeated squaring: `||A^(2^j)||^(2^-j)` with the
 /// powers renormalized at every step. 40 squarings give a relative accuracy near `1e-12` on a
 /// well-conditioned eigenbasis.
-pub fn spectral_radius<const N: usize>(a: &Matrix<N>) -> f64 {
+pub fn spectral_radius<T: Real, const N: usize>(a: &Matrix<N, T>) -> T {
     let n0 = one_norm(a);
-    if n0 == 0.0 || !n0.is_finite() {
+    if n0 == T::zero() || !n0.is_finite() {
         return n0;
     }
+    let two = T::of(2.0);
     let mut p = a / n0;
-    let mut log_norm = libm::log(n0); // ln ||A^(2^j)|| with p = A^(2^j) / ||A^(2^j)||
-    let mut exponent = 1.0; // 2^j
+    let mut log_norm = n0.ln(); // ln ||A^(2^j)|| with p = A^(2^j) / ||A^(2^j)||
+    let mut exponent = T::one(); // 2^j
     for _ in 0..40 {
         let sq = p * p;
         let n = one_norm(&sq);
-        if n == 0.0 || !n.is_finite() {
+        if n == T::zero() || !n.is_finite() {
             break;
         }
         p = sq / n;
-        log_norm = 2.0 * log_norm + libm::log(n);
-        exponent *= 2.0;
+        log_norm = two * log_norm + n.ln();
+        exponent *= two;
     }
-    libm::exp(log_norm / exponent)
+    (log_norm / exponent).exp()
 }
 
-fn one_norm<const N: usize>(a: &Matrix<N>) -> f64 {
-    a.column_iter()
-        .map(|c| c.iter().map(|x| x.abs()).sum::<f64>())
-        .fold(0.0, f64::max)
+/// The 1-norm (largest column sum); NaN if any entry is NaN.
+fn one_norm<T: Real, const N: usize>(a: &Matrix<N, T>) -> T {
+    let mut worst = T::zero();
+    for c in a.column_iter() {
+        let mut sum = T::zero();
+        for x in c.iter() {
+            sum += x.abs();
+        }
+        if sum.is_nan() {
+            return sum;
+        }
+        worst = worst.max(sum);
+    }
+    worst
 }
 
 #[cfg(test)]
@@ -63,7 +75,7 @@ mod tests {
 
     #[test]
     fn expm_of_diagonal_and_rotation() {
-        let d = Matrix::<2>::new(-3.0, 0.0, 0.0, 0.5);
+        let d = Matrix::<2, f64>::new(-3.0, 0.0, 0.0, 0.5);
         let e = expm(&d);
         assert!((e[(0, 0)] / libm::exp(-3.0) - 1.0).abs() < 1e-14);
         assert!((e[(1, 1)] / libm::exp(0.5) - 1.0).abs() < 1e-14);

@@ -95,6 +95,10 @@ fn chain_dynamics_calls_do_not_allocate() {
             sink += chain.gravity(&q)[2];
             sink += chain.rnea(&q, &qd, &qd)[4];
             sink += chain.mass_and_bias(&q, &qd).1[5];
+            let mut data = chain.data();
+            chain.update(&mut data, &q, &qd, Needs::ALL);
+            sink +=
+                chain.passivity_torque(&data, &qd, &q)[1] + chain.inertia_torque(&data, &q, &qd)[2];
             sink += chain.h(&q, &qd)[6];
         }
     });
@@ -113,23 +117,52 @@ fn check<E: Estimator<2>, C: Controller<2>>(name: &str, e: E, c: C) {
     check_on(name, &Scara::paper(), e, c);
 }
 
+/// Counts the allocations of 5000 ticks: sampled (with a jittered period, the drive's applied
+/// torque every other tick, torque limits, bounds, velocity from position, and a bad sample
+/// every 100 ticks) and continuous.
 fn check_on<R: RobotModel<2>, E: Estimator<2>, C: Controller<2>>(name: &str, arm: &R, e: E, c: C) {
-    let sampled = SampledLoop::new(e.clone(), c.clone(), 1.25e-3).unwrap();
+    let sampled = SampledLoop::new(e.clone(), c.clone(), 1.25e-3)
+        .unwrap()
+        .with_torque_limits(Vector::repeat(20.0))
+        .unwrap()
+        .with_bounds(Vector::repeat(10.0), Vector::repeat(50.0))
+        .unwrap();
+    let differentiating = sampled
+        .clone()
+        .with_velocity(Velocity::FromPosition { filter: 0.002 })
+        .unwrap();
     let continuous = ContinuousLoop::new(e, c);
     let (y0, _) = measurement(0);
-    let mut state = sampled.init_state(&arm, &y0);
+    let mut state = sampled.init_state(&arm);
+    let mut state2 = differentiating.init_state(&arm);
+    let mut data = arm.data();
     let mut cstate = continuous.init_state(&arm, &y0);
     let mut sink = 0.0;
+    let mut rejected = 0;
     let n = count(|| {
         for i in 0..5000 {
             let (y, r) = measurement(i);
-            let out = sampled.step(&arm, &mut state, &y, &r);
-            let cout = continuous.output(&arm, &cstate, &y, &r);
-            let rate = continuous.derivative(&arm, &cstate, &y, &cout.tau);
+            let dt = 1.25e-3 * (1.0 + 0.2 * ((i % 7) as f64 / 3.0 - 1.0));
+            let mut input = Input::measured(&y, dt);
+            if i % 2 == 1 {
+                input = input.with_applied(state.memory.tau * 0.9);
+            }
+            if i % 100 == 99 {
+                input.q[1] = f64::NAN;
+            }
+            let out = sampled.step(&arm, &mut state, &input, &r);
+            let out2 = differentiating.step(&arm, &mut state2, &input, &r);
+            rejected += usize::from(!out.status.is_ok()) + usize::from(!out2.status.is_ok());
+            let cout = continuous.output(&arm, &mut data, &cstate, &y, &r);
+            let rate = continuous.derivative(&data, &cstate, &cout.tau);
             cstate = cstate.add_scaled(1e-4, &rate);
-            sink += out.tau[0] + cout.estimate[1];
+            sink += out.tau[0] + out2.tau[1] + cout.estimate[1];
         }
     });
+    assert_eq!(
+        rejected, 100,
+        "{name}: the bad samples were not all rejected"
+    );
     assert!(sink.is_finite());
     assert_eq!(n, 0, "{name}: {n} allocations in 5000 ticks");
 }
@@ -183,6 +216,31 @@ fn every_pair_steps_without_allocating() {
         Gmo::<2>::with_filter_constant(0.01).unwrap(),
         mude_control,
     );
+    // In f32, on the SCARA.
+    let (k32, eta32) = (
+        Matrix::<2, f32>::identity() * 5.0,
+        Matrix::<2, f32>::identity(),
+    );
+    let lp = SampledLoop::new(
+        Usde::new(0.01_f32).unwrap(),
+        UsdeControl::new(k32, eta32).unwrap(),
+        1e-3_f32,
+    )
+    .unwrap();
+    let arm = Scara::<f32>::paper();
+    let mut state = lp.init_state(&arm);
+    let n = count(|| {
+        for i in 0..1000 {
+            let t = i as f32 * 1e-3;
+            let input = Input::new(
+                Vector::<2, f32>::repeat(t.sin()),
+                Vector::repeat(t.cos()),
+                1e-3,
+            );
+            let _ = lp.step(&arm, &mut state, &input, &Reference::hold(Vector::zeros()));
+        }
+    });
+    assert_eq!(n, 0, "f32: {n} allocations");
     // The counter works: a Vec allocates.
     assert!(count(|| drop(std::hint::black_box(vec![1u8; 16]))) > 0);
 }
@@ -195,16 +253,21 @@ fn steps_return_on_non_finite_and_huge_samples() {
     fn run<E: Estimator<2>, C: Controller<2>>(e: E, c: C) {
         let arm = Scara::paper();
         let lp = SampledLoop::new(e, c, 1.25e-3).unwrap();
-        let zero = Measurement::new(Vector::zeros(), Vector::zeros());
-        let mut state = lp.init_state(&arm, &zero);
+        let mut state = lp.init_state(&arm);
         let r = Reference::hold(Vector::zeros());
+        let mut statuses = [Status::Ok; 6];
         let n = count(|| {
-            for x in [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e300, -1e300, 0.0] {
-                let y = Measurement::new(Vector::<2>::new(x, 0.3), Vector::<2>::new(-x, x));
-                let _ = lp.step(&arm, &mut state, &y, &r);
+            for (i, x) in [f64::NAN, f64::INFINITY, -f64::INFINITY, 1e300, -1e300, 0.0]
+                .into_iter()
+                .enumerate()
+            {
+                let input = Input::new(Vector::<2>::new(x, 0.3), Vector::<2>::new(-x, x), x);
+                statuses[i] = lp.step(&arm, &mut state, &input, &r).status;
             }
         });
         assert_eq!(n, 0);
+        // NaN and infinite periods, a huge state that overflows, a zero period: all rejected.
+        assert!(statuses.iter().all(|s| !s.is_ok()), "{statuses:?}");
     }
     let k = Matrix::<2>::identity() * 5.0;
     let eta = Matrix::<2>::identity();

@@ -1,10 +1,12 @@
 //! The URDF-style chain dynamics against mechanics: CRBA against RNEA, Christoffel symbols from
-//! numerical `dM/dq`, Property 1, `M' = dM/dt`, `G = dV/dq`, and the SCARA closed form (26).
+//! numerical `dM/dq`, Property 1, `M' = dM/dt`, `G = dV/dq`, the one-pass tick
+//! (`F`, `H`, `beta`, and the O(n) recursions of controllers (15) and (23)) against the matrices,
+//! and the SCARA closed form (26).
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use usde_core::model::{Chain, JointKind, Link, RobotModel, Scara, ScaraParams};
+use usde_core::model::{Chain, JointKind, Link, Needs, RobotModel, Scara, ScaraParams};
 use usde_core::{Matrix, Vector};
 
 fn random_link(rng: &mut ChaCha8Rng) -> Link {
@@ -59,6 +61,79 @@ fn dm_dq<const N: usize>(c: &Chain<N>, q: &Vector<N>, k: usize) -> Matrix<N> {
     (c.crba(&(q + e)) - c.crba(&(q - e))) / (2.0 * h)
 }
 
+/// The largest absolute entry, or infinity if any entry is NaN or infinite.
+fn err<const R: usize, const C: usize>(m: nalgebra::SMatrix<f64, R, C>) -> f64 {
+    if m.iter().all(|x| x.is_finite()) {
+        m.amax()
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// The one-pass tick against the matrices: `F = M q'` and `H = G - S'.h` in O(n), `beta`,
+/// and the O(n) recursions of controllers (23) and (15) for random `v`, `a`, `u`.
+fn check_tick<const N: usize>(
+    chain: &Chain<N>,
+    q: &Vector<N>,
+    qd: &Vector<N>,
+    rng: &mut ChaCha8Rng,
+) {
+    let m = chain.crba(q);
+    let m_dot = chain.mass_matrix_dot(q, qd);
+    let c = chain.coriolis(q, qd);
+    let g = chain.gravity(q);
+    let scale = m.amax().max(1.0) * (1.0 + qd.amax()).powi(2);
+    let mut data = chain.data();
+    chain.update(&mut data, q, qd, Needs::ALL);
+    let t = &data.terms;
+    assert_eq!((t.q, t.qd), (*q, *qd));
+    assert!(
+        err(t.momentum - m * qd) < 1e-12 * scale,
+        "N = {N}: F = M q'"
+    );
+    assert!(
+        err(t.h - ((c - m_dot) * qd + g)) < 1e-11 * scale,
+        "N = {N}: H"
+    );
+    assert!(
+        err(t.beta - (g - c.transpose() * qd)) < 1e-11 * scale,
+        "N = {N}: beta"
+    );
+    assert_eq!((t.mass, t.mass_dot), (m, m_dot));
+    assert!(err(t.bias - (c * qd + g)) < 1e-11 * scale, "N = {N}: bias");
+    for _ in 0..3 {
+        let (v, a) = random_state::<N>(rng);
+        let (u, _) = random_state::<N>(rng);
+        let passivity = chain.passivity_torque(&data, &v, &a);
+        let s = scale * (1.0 + v.amax() + a.amax());
+        assert!(
+            err(passivity - (m * a + c * v + g)) < 1e-11 * s,
+            "N = {N}: M a + C v + G, off by {:e}",
+            err(passivity - (m * a + c * v + g))
+        );
+        let inertia = chain.inertia_torque(&data, &a, &u);
+        let s = scale * (1.0 + u.amax() + a.amax());
+        assert!(
+            err(inertia - (m * a + m_dot * u)) < 1e-11 * s,
+            "N = {N}: M a + M' u, off by {:e}",
+            err(inertia - (m * a + m_dot * u))
+        );
+    }
+    // Only what is asked for: a momentum-only pass leaves M untouched.
+    let mut lean = chain.data();
+    chain.update(
+        &mut lean,
+        q,
+        qd,
+        Needs {
+            momentum: true,
+            ..Needs::NONE
+        },
+    );
+    assert_eq!(lean.terms.momentum, t.momentum);
+    assert_eq!(lean.terms.mass, Matrix::<N>::zeros());
+}
+
 fn check_chain<const N: usize>(seed: u64) {
     let chain = random_chain::<N>(seed);
     let mut rng = ChaCha8Rng::seed_from_u64(seed + 100);
@@ -83,7 +158,7 @@ fn check_chain<const N: usize>(seed: u64) {
         let c = chain.coriolis(&q, &qd);
         assert!((c * qd + g - chain.rnea(&q, &qd, &Vector::zeros())).amax() < 1e-10 * scale * 4.0);
         let m_dot = chain.mass_matrix_dot(&q, &qd);
-        assert_eq!(chain.mass_and_mass_dot(&q, &qd), (m, m_dot));
+        check_tick(&chain, &q, &qd, &mut rng);
         let h = 1e-6;
         let fd = (chain.crba(&(q + qd * h)) - chain.crba(&(q - qd * h))) / (2.0 * h);
         assert!((m_dot - fd).amax() < 1e-6 * scale, "N = {N}: M' vs dM/dt");

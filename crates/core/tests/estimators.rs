@@ -1,15 +1,29 @@
 //! The estimators against the paper's identities: Lemma 2 (and its MUDE twin, eq. 19) in
 //! continuous time and exactly in sampled time, exact recovery of constants, and the GMO = MUDE
 //! equivalence. The signals are a known smooth arm motion with a known torque, so the true
-//! `eps` and `d` are computed in closed form from `F' = M q'' + M' q'`.
+//! `eps` and `d` are computed in closed form from `F' = M q'' + M' q'`. Every residual goes
+//! through [`err`], so a NaN fails the check instead of being skipped by `f64::max`.
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use usde_core::estimator::{Estimator, Gmo, Mude, Ndo, NdoScheme, Sampled, StateVector, Usde};
+use usde_core::estimator::{Estimator, Gmo, Mude, Ndo, NdoScheme, StateVector, Usde};
 use usde_core::filter::LowPass;
-use usde_core::model::{RobotModel, Scara};
+use usde_core::model::{Needs, RobotModel, Scara, Terms};
 use usde_core::signal::Measurement;
 use usde_core::Vector;
+
+/// The largest absolute entry, or infinity if any entry is NaN or infinite.
+fn err<const N: usize>(v: Vector<N>) -> f64 {
+    if v.iter().all(|x| x.is_finite()) {
+        v.amax()
+    } else {
+        f64::INFINITY
+    }
+}
+
+fn terms_at(arm: &Scara, y: &Measurement<2>) -> Terms<2> {
+    arm.terms(&y.q, &y.qd, Needs::ALL)
+}
 
 /// A smooth motion `q(t)` with `q'`, `q''`, starting at rest (`q'(0) = 0`, so `F(0) = 0` and
 /// Lemma 2 holds from `t = 0`, as in the paper's zero initial conditions).
@@ -47,10 +61,13 @@ fn integrate<E: Estimator<2>>(
     mut check: impl FnMut(f64, Vector<2>, Vector<2>),
 ) {
     let h = 1e-4;
-    let mut s = est.initial_state(arm, &y(0.0));
+    let mut s = est.initial_state(&terms_at(arm, &y(0.0)));
     let mut x = Vector::<2>::zeros();
     let rate = |t: f64, s: &E::State, x: &Vector<2>| {
-        (est.derivative(arm, s, &y(t), &tau(t)), (u(t) - x) / k)
+        (
+            est.derivative(s, &terms_at(arm, &y(t)), &tau(t)),
+            (u(t) - x) / k,
+        )
     };
     let steps = (t_end / h).round() as usize;
     for i in 0..steps {
@@ -74,7 +91,7 @@ fn integrate<E: Estimator<2>>(
             .add_scaled(h / 6.0, &a4);
         x += (b1 + (b2 + b3) * 2.0 + b4) * (h / 6.0);
         let t1 = t + h;
-        check(t1, est.estimate(arm, &s, &y(t1)), x);
+        check(t1, est.estimate(&s, &terms_at(arm, &y(t1))), x);
     }
 }
 
@@ -92,7 +109,7 @@ fn lemma_2_usde_equals_filtered_eps_in_continuous_time() {
         eps,
         2.0,
         |_, eps_hat, eps_f| {
-            worst = worst.max((eps_hat - eps_f).amax());
+            worst = worst.max(err(eps_hat - eps_f));
         },
     );
     assert!(worst < 1e-9, "eps_hat - eps_f reached {worst}");
@@ -108,7 +125,7 @@ fn lemma_2_fails_for_a_wrong_gain() {
     let eps = |t: f64| f_dot(&arm, t) - torque(t);
     let mut worst = 0.0_f64;
     integrate(&wrong, &arm, k, torque, eps, 2.0, |_, e, x| {
-        worst = worst.max((e - x).amax())
+        worst = worst.max(err(e - x))
     });
     assert!(worst > 1e-3);
 }
@@ -130,7 +147,7 @@ fn eq_19_mude_equals_filtered_d_in_continuous_time() {
         d,
         2.0,
         |_, d_hat, d_f| {
-            worst = worst.max((d_hat - d_f).amax());
+            worst = worst.max(err(d_hat - d_f));
         },
     );
     assert!(worst < 1e-9, "d_hat - d_f reached {worst}");
@@ -153,7 +170,7 @@ fn gmo_with_k_o_equal_i_over_k_is_the_mude_in_continuous_time() {
         d,
         2.0,
         |_, r, d_f| {
-            worst = worst.max((r - d_f).amax());
+            worst = worst.max(err(r - d_f));
         },
     );
     assert!(worst < 1e-8, "GMO r - MUDE d_f reached {worst}");
@@ -178,7 +195,7 @@ fn constant_lumped_term_and_constant_disturbance_recovered_in_continuous_time() 
             last = eps_hat;
         },
     );
-    assert!((last - e).amax() < 1e-9, "USDE {last:?} vs {e:?}");
+    assert!(err(last - e) < 1e-9, "USDE {last:?} vs {e:?}");
     // tau chosen so that d = F' + H - tau is the constant e.
     let tau_mude = |t: f64| {
         let (q, qd, _) = motion(t);
@@ -198,7 +215,7 @@ fn for_each_d_estimator(arm: &Scara, k: f64, tau: impl Fn(f64) -> Vector<2> + Co
         1.0,
         |_, x, _| last = x,
     );
-    assert!((last - d).amax() < 1e-9, "MUDE {last:?}");
+    assert!(err(last - d) < 1e-9, "MUDE {last:?}");
     integrate(
         &Ndo::new(50.0).unwrap(),
         arm,
@@ -208,7 +225,7 @@ fn for_each_d_estimator(arm: &Scara, k: f64, tau: impl Fn(f64) -> Vector<2> + Co
         1.0,
         |_, x, _| last = x,
     );
-    assert!((last - d).amax() < 1e-9, "NDO {last:?}");
+    assert!(err(last - d) < 1e-9, "NDO {last:?}");
 }
 
 /// Random measurements and torques: the discrete identities are algebraic, they hold for any
@@ -223,91 +240,165 @@ fn random_sequence(n: usize) -> Vec<(Measurement<2>, Vector<2>)> {
         .collect()
 }
 
-#[test]
-fn discrete_lemma_2_holds_to_rounding() {
-    // eps_hat[n] = a eps_hat[n-1] + (1 - a) ((F[n] - F[n-1]) / Ts - tau[n-1])
+/// Periods of 1 ms +- 20 %, seeded.
+fn jittered_periods(n: usize) -> Vec<f64> {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    (0..n).map(|_| 1e-3 * rng.gen_range(0.8..1.2)).collect()
+}
+
+/// The USDE sampled over `periods` on `seq`; checks at every sample after the first
+/// `eps_hat[n] = a eps_hat[n-1] + (1 - a) ((F[n] - F[n-1]) / h - tau[n-1])`, `a = exp(-h/k)`,
+/// and returns the worst relative residual.
+fn lemma_2_residual(k: f64, seq: &[(Measurement<2>, Vector<2>)], periods: &[f64]) -> f64 {
     let arm = Scara::paper();
-    let (k, ts) = (0.3, 1.25e-3);
-    let usde = Sampled::new(Usde::new(k).unwrap(), ts).unwrap();
-    let a = (-ts / k).exp();
-    let seq = random_sequence(2000);
-    let mut s = usde.initial_state(&arm, &seq[0].0);
+    let usde = Usde::new(k).unwrap();
+    let mut m = Estimator::<2>::memory(&usde);
     let mut prev: Option<(Vector<2>, Vector<2>, Vector<2>)> = None; // (eps_hat, F, tau)
     let mut worst = 0.0_f64;
-    for (y, tau) in &seq {
+    for ((y, tau), &h) in seq.iter().zip(periods) {
         let tau_prev = prev.map_or(Vector::zeros(), |p| p.2);
-        let eps_hat = usde.step(&arm, &mut s, y, &tau_prev);
-        let f = arm.momentum(&y.q, &y.qd);
+        let t = terms_at(&arm, y);
+        let eps_hat = usde.step(&mut m, &t, h, &tau_prev);
         if let Some((e_prev, f_prev, t_prev)) = prev {
-            let eps_bar = (f - f_prev) / ts - t_prev;
+            let a = (-h / k).exp();
+            let eps_bar = (t.momentum - f_prev) / h - t_prev;
             let rhs = e_prev * a + eps_bar * (1.0 - a);
-            worst = worst.max((eps_hat - rhs).amax() / (1.0 + eps_hat.amax()));
+            worst = worst.max(err(eps_hat - rhs) / (1.0 + eps_hat.amax()));
         }
-        prev = Some((eps_hat, f, *tau));
+        prev = Some((eps_hat, t.momentum, *tau));
     }
+    worst
+}
+
+#[test]
+fn discrete_lemma_2_holds_to_rounding() {
+    let seq = random_sequence(2000);
+    let worst = lemma_2_residual(0.3, &seq, &[1.25e-3; 2000]);
     assert!(worst < 1e-12, "discrete Lemma 2 residual {worst}");
 }
 
 #[test]
-fn discrete_mude_identity_holds_to_rounding() {
-    // d_hat[n] = a d_hat[n-1] + (1 - a) ((F[n] - F[n-1]) / Ts + H[n-1] - tau[n-1])
-    let arm = Scara::paper();
-    let (k, ts) = (0.3, 1.25e-3);
-    let mude = Sampled::new(Mude::new(k).unwrap(), ts).unwrap();
-    let a = (-ts / k).exp();
+fn discrete_lemma_2_holds_to_rounding_on_jittered_periods() {
     let seq = random_sequence(2000);
-    let mut s = mude.initial_state(&arm, &seq[0].0);
+    let worst = lemma_2_residual(0.3, &seq, &jittered_periods(2000));
+    assert!(
+        worst < 1e-12,
+        "discrete Lemma 2 residual on 1 ms +- 20 %: {worst}"
+    );
+}
+
+#[test]
+fn the_filtered_momentum_form_is_not_exact_when_the_period_changes() {
+    // SPEC section 7: eps_hat = (1 - a)/h (F - F_f) - tau_f with the gain following h breaks
+    // the discrete Lemma 2 (the F_f terms stop cancelling); this is why the estimator keeps
+    // eps_hat and F[n-1] instead. Same check as above, on that realization.
+    let arm = Scara::paper();
+    let k = 0.3;
+    let seq = random_sequence(2000);
+    let periods = jittered_periods(2000);
+    let (mut f_f, mut tau_f) = (Vector::<2>::zeros(), Vector::<2>::zeros());
+    let mut prev: Option<(Vector<2>, Vector<2>, Vector<2>)> = None;
+    let mut worst = 0.0_f64;
+    for ((y, tau), &h) in seq.iter().zip(&periods) {
+        let a = (-h / k).exp();
+        let tau_prev = prev.map_or(Vector::zeros(), |p| p.2);
+        tau_f = tau_f * a + tau_prev * (1.0 - a);
+        let f = arm.momentum(&y.q, &y.qd);
+        let eps_hat = (f - f_f) * ((1.0 - a) / h) - tau_f;
+        f_f = f_f * a + f * (1.0 - a);
+        if let Some((e_prev, f_prev, t_prev)) = prev {
+            let rhs = e_prev * a + ((f - f_prev) / h - t_prev) * (1.0 - a);
+            worst = worst.max(err(eps_hat - rhs) / (1.0 + eps_hat.amax()));
+        }
+        prev = Some((eps_hat, f, *tau));
+    }
+    assert!(
+        worst > 1e-4,
+        "the F_f form was expected to break, residual {worst}"
+    );
+}
+
+fn mude_identity_residual(periods: &[f64]) -> f64 {
+    // d_hat[n] = a d_hat[n-1] + (1 - a) ((F[n] - F[n-1]) / h + H[n-1] - tau[n-1])
+    let arm = Scara::paper();
+    let k = 0.3;
+    let mude = Mude::new(k).unwrap();
+    let seq = random_sequence(periods.len());
+    let mut m = Estimator::<2>::memory(&mude);
     let mut prev: Option<(Vector<2>, Vector<2>, Vector<2>, Vector<2>)> = None;
     let mut worst = 0.0_f64;
-    for (y, tau) in &seq {
+    for ((y, tau), &h) in seq.iter().zip(periods) {
         let tau_prev = prev.map_or(Vector::zeros(), |p| p.3);
-        let d_hat = mude.step(&arm, &mut s, y, &tau_prev);
-        let f = arm.momentum(&y.q, &y.qd);
-        let h = arm.h(&y.q, &y.qd);
+        let t = terms_at(&arm, y);
+        let d_hat = mude.step(&mut m, &t, h, &tau_prev);
         if let Some((d_prev, f_prev, h_prev, t_prev)) = prev {
-            let rhs = d_prev * a + ((f - f_prev) / ts + h_prev - t_prev) * (1.0 - a);
-            worst = worst.max((d_hat - rhs).amax() / (1.0 + d_hat.amax()));
+            let a = (-h / k).exp();
+            let rhs = d_prev * a + ((t.momentum - f_prev) / h + h_prev - t_prev) * (1.0 - a);
+            worst = worst.max(err(d_hat - rhs) / (1.0 + d_hat.amax()));
         }
-        prev = Some((d_hat, f, h, *tau));
+        prev = Some((d_hat, t.momentum, t.h, *tau));
     }
+    worst
+}
+
+#[test]
+fn discrete_mude_identity_holds_to_rounding() {
+    let worst = mude_identity_residual(&[1.25e-3; 2000]);
     assert!(worst < 1e-12, "discrete MUDE identity residual {worst}");
+    let worst = mude_identity_residual(&jittered_periods(2000));
+    assert!(
+        worst < 1e-12,
+        "discrete MUDE identity residual, jittered: {worst}"
+    );
 }
 
 #[test]
 fn sampled_usde_recovers_a_constant_exactly() {
     // Torques such that the interval average of eps is exactly e: the estimate reaches e to
-    // rounding once a^n has died out.
+    // rounding once a^n has died out, on a fixed and on a jittered period.
     let arm = Scara::paper();
-    let (k, ts) = (0.01, 1e-3);
-    let usde = Sampled::new(Usde::new(k).unwrap(), ts).unwrap();
+    let k = 0.01;
+    let usde = Usde::new(k).unwrap();
     let e = Vector::<2>::new(-0.4, 2.5);
-    let ys: Vec<Measurement<2>> = (0..400).map(|n| y(n as f64 * ts)).collect();
-    let mut s = usde.initial_state(&arm, &ys[0]);
-    let mut tau_prev = Vector::zeros();
-    let mut eps_hat = Vector::zeros();
-    for n in 0..ys.len() {
-        eps_hat = usde.step(&arm, &mut s, &ys[n], &tau_prev);
-        if n + 1 < ys.len() {
-            let df = arm.momentum(&ys[n + 1].q, &ys[n + 1].qd) - arm.momentum(&ys[n].q, &ys[n].qd);
-            tau_prev = df / ts - e; // F' = tau + eps, tau held
+    for periods in [vec![1e-3; 400], jittered_periods(400)] {
+        let mut t = 0.0;
+        let ys: Vec<Measurement<2>> = periods
+            .iter()
+            .map(|h| {
+                let here = y(t);
+                t += h;
+                here
+            })
+            .collect();
+        let mut m = Estimator::<2>::memory(&usde);
+        let mut tau_prev = Vector::zeros();
+        let mut eps_hat = Vector::zeros();
+        for n in 0..ys.len() {
+            // The interval that ends at sample n is periods[n - 1] long.
+            let h = if n == 0 { periods[0] } else { periods[n - 1] };
+            eps_hat = usde.step(&mut m, &terms_at(&arm, &ys[n]), h, &tau_prev);
+            if n + 1 < ys.len() {
+                let df =
+                    arm.momentum(&ys[n + 1].q, &ys[n + 1].qd) - arm.momentum(&ys[n].q, &ys[n].qd);
+                tau_prev = df / periods[n] - e; // F' = tau + eps, tau held
+            }
         }
+        assert!(err(eps_hat - e) < 1e-11, "{eps_hat:?}");
     }
-    assert!((eps_hat - e).amax() < 1e-11, "{eps_hat:?}");
 }
 
 #[test]
 fn sampled_coefficients_tend_to_continuous_ones() {
-    // (1 - a)/Ts -> 1/k as Ts -> 0, and the exact filter matches the ODE for a held input.
-    let k = 0.05;
+    // (1 - a)/h -> 1/k as h -> 0, and the exact filter matches the ODE for a held input.
+    let k: f64 = 0.05;
     let lp = LowPass::new(k).unwrap();
-    for ts in [1e-2, 1e-3, 1e-4] {
-        let a = lp.discrete(ts).unwrap().a();
-        assert!(((1.0 - a) / ts - 1.0 / k).abs() < 0.6 * ts / (k * k));
+    for h in [1e-2, 1e-3, 1e-4] {
+        let a = lp.pole(h);
+        assert!(((1.0 - a) / h - 1.0 / k).abs() < 0.6 * h / (k * k));
     }
-    // x(Ts) for x(0) = 0, u = 1: 1 - exp(-Ts/k).
-    let d = lp.discrete(0.02).unwrap();
-    let x = d.next(&Vector::<1>::zeros(), &Vector::<1>::new(1.0));
-    assert!((x[0] - (1.0 - (-0.02_f64 / k).exp())).abs() < 1e-16);
+    // x(h) for x(0) = 0, u = 1: 1 - exp(-h/k).
+    let a = lp.pole(0.02);
+    assert!((a - (-0.02_f64 / k).exp()).abs() < 1e-16);
 }
 
 #[test]
@@ -359,14 +450,19 @@ fn parameters_are_validated() {
         Error::NotPositiveDefinite { name: "eta" }
     );
     assert_eq!(
-        diagonal::<2>("K", &[5.0, 5.0, 5.0]).unwrap_err(),
+        diagonal::<f64, 2>("K", &[5.0, 5.0, 5.0]).unwrap_err(),
         Error::DimensionMismatch {
             name: "K",
             expected: 2,
             got: 3
         }
     );
-    assert!(Sampled::<Usde, 2>::new(Usde::new(0.1).unwrap(), -1e-3).is_err());
+    assert!(usde_core::control_loop::SampledLoop::new(
+        Usde::new(0.1).unwrap(),
+        UsdeControl::<2>::new(Matrix::identity(), Matrix::identity()).unwrap(),
+        -1e-3
+    )
+    .is_err());
 }
 
 #[test]
@@ -378,8 +474,8 @@ fn ndo_exponential_scheme_stays_stable_where_euler_diverges() {
     let ts = 1.25e-3;
     let d = Vector::<2>::new(0.3, -0.2);
     let run = |scheme: NdoScheme| {
-        let ndo = Sampled::new(Ndo::new(150.0).unwrap().with_scheme(scheme), ts).unwrap();
-        let mut s = ndo.initial_state(&arm, &y(0.0));
+        let ndo = Ndo::new(150.0).unwrap().with_scheme(scheme);
+        let mut m = Estimator::<2>::memory(&ndo);
         let mut worst = 0.0_f64;
         let mut last = Vector::zeros();
         for n in 0..2000 {
@@ -392,10 +488,10 @@ fn ndo_exponential_scheme_stays_stable_where_euler_diverges() {
                 let (q, qd, _) = motion(tp);
                 f_dot(&arm, tp) + arm.h(&q, &qd) - d
             };
-            last = ndo.step(&arm, &mut s, &y(t), &tau_prev);
+            last = ndo.step(&mut m, &terms_at(&arm, &y(t)), ts, &tau_prev);
             worst = worst.max(last.amax());
         }
-        (worst, (last - d).amax())
+        (worst, err(last - d))
     };
     let (euler_peak, _) = run(NdoScheme::ForwardEuler);
     let (exp_peak, exp_err) = run(NdoScheme::Exponential);

@@ -151,7 +151,7 @@ fn gmo_identity_h_equals_minus_ct_qdot_plus_g() {
 
 #[test]
 fn bad_parameters_are_refused_by_name() {
-    let e = Scara::new(
+    let e = Scara::<f64>::new(
         ScaraParams {
             m3: -1.0,
             ..ScaraParams::PAPER
@@ -160,7 +160,7 @@ fn bad_parameters_are_refused_by_name() {
     )
     .unwrap_err();
     assert_eq!(e.to_string(), "`m3` must be positive, got -1");
-    let e = Scara::new(
+    let e = Scara::<f64>::new(
         ScaraParams {
             l1: f64::NAN,
             ..ScaraParams::PAPER

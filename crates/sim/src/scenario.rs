@@ -7,11 +7,11 @@ use std::fmt;
 
 use nalgebra::Vector3;
 use serde::Deserialize;
-use usde_core::control_loop::{ContinuousLoop, SampledLoop};
+use usde_core::control_loop::{self, ContinuousLoop, SampledLoop};
 use usde_core::controller::{Controller, MudeControl, UsdeControl};
 use usde_core::estimator::{Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, Usde};
 use usde_core::model::{CoriolisForm, RobotModel, Scara, ScaraParams};
-use usde_core::{Matrix, Vector};
+use usde_core::{Matrix, Real, Vector};
 use usde_urdf::{with_dof, UrdfArm, MAX_DOF};
 
 use crate::disturbance::{Additive, Friction, FrictionSign};
@@ -258,13 +258,26 @@ enum Execution {
     Continuous {
         step: f64,
         output_every: f64,
+        #[serde(default)]
+        scalar: ScalarName,
     },
     Sampled {
         period: f64,
         substeps: usize,
         #[serde(default)]
         output_every: Option<f64>,
+        #[serde(default)]
+        scalar: ScalarName,
     },
+}
+
+/// The scalar the controllers compute in (the plant is always `f64`).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum ScalarName {
+    #[default]
+    F64,
+    F32,
 }
 
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
@@ -633,7 +646,9 @@ impl Scenario {
             Ok(n as usize)
         };
         match self.file.execution {
-            Execution::Continuous { step, output_every } => {
+            Execution::Continuous {
+                step, output_every, ..
+            } => {
                 let step = check.positive("execution.step", step)?;
                 if step > duration {
                     return Err(check.fail("execution.step", "is longer than the run"));
@@ -649,6 +664,7 @@ impl Scenario {
                 period,
                 substeps,
                 output_every,
+                ..
             } => {
                 let period = check.positive("execution.period", period)?;
                 if period > duration {
@@ -781,10 +797,21 @@ impl Scenario {
         let check = Check {
             source: &self.source,
         };
+        let f32_model = |e: String| check.fail("execution.scalar", e);
         let trace = match &self.arm {
             Arm::Scara { plant, controller } => {
                 let setup = self.setup::<2, _>(&check, *plant)?;
-                self.run_setup(&check, &setup, controller, kind, progress)?
+                match self.scalar() {
+                    ScalarName::F64 => {
+                        self.run_setup(&check, &setup, controller, kind, progress)?
+                    }
+                    ScalarName::F32 => {
+                        let model =
+                            Scara::<f32>::new(controller.params(), controller.coriolis_form())
+                                .map_err(|e| f32_model(e.to_string()))?;
+                        self.run_setup(&check, &setup, &model, kind, progress)?
+                    }
+                }
             }
             Arm::Urdf {
                 arm,
@@ -798,7 +825,13 @@ impl Scenario {
                 let chain = file_chain.with_last_mass_scaled(*plant_scale);
                 let model = file_chain.with_last_mass_scaled(*controller_scale);
                 let setup = self.setup::<N, _>(&check, chain)?;
-                self.run_setup(&check, &setup, &model, kind, progress)?
+                match self.scalar() {
+                    ScalarName::F64 => self.run_setup(&check, &setup, &model, kind, progress)?,
+                    ScalarName::F32 => {
+                        let model = model.cast::<f32>().map_err(|e| f32_model(e.to_string()))?;
+                        self.run_setup(&check, &setup, &model, kind, progress)?
+                    }
+                }
             }, return Err(check.fail("plant.urdf", "unsupported number of joints").into())),
         };
         let metrics = Metrics::of(&trace, kind.quantity());
@@ -809,40 +842,59 @@ impl Scenario {
         })
     }
 
-    fn run_setup<P: RobotModel<N>, R: RobotModel<N>, const N: usize>(
+    fn scalar(&self) -> ScalarName {
+        match self.file.execution {
+            Execution::Continuous { scalar, .. } | Execution::Sampled { scalar, .. } => scalar,
+        }
+    }
+
+    fn run_setup<P, R, T, const N: usize>(
         &self,
         check: &Check,
         s: &Setup<P, N>,
         model: &R,
         kind: ControllerKind,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<Trace, RunError> {
+    ) -> Result<Trace, RunError>
+    where
+        P: RobotModel<N>,
+        T: Real,
+        R: RobotModel<N, T>,
+    {
         let core = |field: &'static str| {
             move |e: usde_core::error::Error| check.fail(field, e.to_string())
         };
-        let mude_control = MudeControl::new(s.k_s, s.eta).map_err(core("gains.K"))?;
-        let usde_control = UsdeControl::new(s.k_s, s.eta).map_err(core("gains.K"))?;
+        let (k_s, eta) = (s.k_s.map(T::of), s.eta.map(T::of));
+        let k = T::of(s.k);
+        let mude_control = MudeControl::new(k_s, eta).map_err(core("gains.K"))?;
+        let usde_control = UsdeControl::new(k_s, eta).map_err(core("gains.K"))?;
         match kind {
             ControllerKind::Pd => {
                 self.execute(check, s, model, NoEstimator, mude_control, progress)
             }
-            ControllerKind::Ndo => self.execute(check, s, model, s.ndo, mude_control, progress),
+            ControllerKind::Ndo => {
+                let ndo = Ndo::new(T::of(s.ndo.sigma()))
+                    .map_err(core("gains.sigma"))?
+                    .with_scheme(s.ndo.scheme());
+                self.execute(check, s, model, ndo, mude_control, progress)
+            }
             ControllerKind::Usde => {
-                let usde = Usde::new(s.k).map_err(core("gains.k"))?;
+                let usde = Usde::new(k).map_err(core("gains.k"))?;
                 self.execute(check, s, model, usde, usde_control, progress)
             }
             ControllerKind::Mude => {
-                let mude = Mude::new(s.k).map_err(core("gains.k"))?;
+                let mude = Mude::new(k).map_err(core("gains.k"))?;
                 self.execute(check, s, model, mude, mude_control, progress)
             }
             ControllerKind::Gmo => {
-                let gmo = Gmo::<N>::with_filter_constant(s.k).map_err(core("gains.k"))?;
+                let gmo = Gmo::<N, T>::with_filter_constant(k).map_err(core("gains.k"))?;
                 self.execute(check, s, model, gmo, mude_control, progress)
             }
         }
     }
 
-    fn execute<P, R, E, C, const N: usize>(
+    #[allow(clippy::too_many_arguments)]
+    fn execute<P, R, E, C, T, const N: usize>(
         &self,
         check: &Check,
         s: &Setup<P, N>,
@@ -853,9 +905,10 @@ impl Scenario {
     ) -> Result<Trace, RunError>
     where
         P: RobotModel<N>,
-        R: RobotModel<N>,
-        E: Estimator<N>,
-        C: Controller<N>,
+        T: Real,
+        R: RobotModel<N, T>,
+        E: Estimator<N, T>,
+        C: Controller<N, T>,
     {
         let trace = match self.timing(check)? {
             Timing::Continuous(timing) => {
@@ -863,9 +916,18 @@ impl Scenario {
                 simulate::continuous(&s.plant, model, &control, &s.reference, timing, progress)?
             }
             Timing::Sampled(period, timing) => {
-                let control = SampledLoop::new(estimator, controller, period)
-                    .map_err(|e| check.fail("execution.period", e.to_string()))?;
                 let sensor = self.sensor(check)?;
+                let control = SampledLoop::new(estimator, controller, T::of(period))
+                    .map_err(|e| check.fail("execution.period", e.to_string()))?
+                    .with_velocity(match sensor.loop_velocity() {
+                        control_loop::Velocity::Measured => control_loop::Velocity::Measured,
+                        control_loop::Velocity::FromPosition { filter } => {
+                            control_loop::Velocity::FromPosition {
+                                filter: T::of(filter),
+                            }
+                        }
+                    })
+                    .map_err(|e| check.fail("sensor.velocity_filter", e.to_string()))?;
                 simulate::sampled(
                     &s.plant,
                     model,

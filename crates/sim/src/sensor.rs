@@ -2,10 +2,10 @@
 //!
 //! Position: the true `q`, plus seeded Gaussian noise (std `noise_std`), then quantized to a
 //! step of `quantization` (an encoder: `2 pi / 2^17` rad on the paper's test-rig).
-//! Velocity: either exact, or the backward difference of the measured positions through a
-//! first-order low-pass of time constant `velocity_filter`, discretized exactly:
-//! `v[n] = a v[n-1] + (1 - a) (q_m[n] - q_m[n-1]) / Ts`, `a = exp(-Ts / velocity_filter)`
-//! (the first difference is taken as zero: the arm starts at rest).
+//! Velocity: the sensor reports the true `q'`; with `Velocity::BackwardDifference` the loop
+//! ignores it and differentiates the measured positions itself (the core's
+//! `usde_core::control_loop::Velocity::FromPosition`: backward difference through a first-order
+//! low-pass of time constant `velocity_filter`, exactly as a drive would).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -48,25 +48,35 @@ impl SensorModel {
     };
 }
 
-/// A sensor's state: its noise generator and the last measured position and velocity.
+impl SensorModel {
+    /// The loop's velocity source for this sensor.
+    pub fn loop_velocity(&self) -> usde_core::control_loop::Velocity<f64> {
+        match self.velocity {
+            Velocity::Exact => usde_core::control_loop::Velocity::Measured,
+            Velocity::BackwardDifference { filter } => {
+                usde_core::control_loop::Velocity::FromPosition { filter }
+            }
+        }
+    }
+}
+
+/// A sensor's state: its noise generator.
 #[derive(Debug, Clone)]
 pub struct Sensor<const N: usize> {
     model: SensorModel,
-    ts: f64,
     rng: ChaCha8Rng,
     noise: Normal<f64>,
-    last: Option<(Vector<N>, Vector<N>)>,
+    _joints: core::marker::PhantomData<[(); N]>,
 }
 
 impl<const N: usize> Sensor<N> {
-    /// A sensor sampled every `ts` seconds.
-    pub fn new(model: SensorModel, ts: f64) -> Self {
+    /// A sensor.
+    pub fn new(model: SensorModel) -> Self {
         Self {
             model,
-            ts,
             rng: ChaCha8Rng::seed_from_u64(model.seed),
             noise: Normal::new(0.0, model.noise_std.max(0.0)).expect("std is non-negative"),
-            last: None,
+            _joints: core::marker::PhantomData,
         }
     }
 
@@ -81,17 +91,6 @@ impl<const N: usize> Sensor<N> {
         if let Some(step) = self.model.quantization {
             qm = qm.map(|x| (x / step).round() * step);
         }
-        let vm = match self.model.velocity {
-            Velocity::Exact => *qd,
-            Velocity::BackwardDifference { filter } => match self.last {
-                None => Vector::zeros(),
-                Some((q_prev, v_prev)) => {
-                    let a = (-self.ts / filter).exp();
-                    v_prev * a + (qm - q_prev) / self.ts * (1.0 - a)
-                }
-            },
-        };
-        self.last = Some((qm, vm));
-        Measurement::new(qm, vm)
+        Measurement::new(qm, *qd)
     }
 }

@@ -16,12 +16,12 @@
 
 use std::fmt;
 
-use usde_core::control_loop::{ContinuousLoop, SampledLoop};
+use usde_core::control_loop::{ContinuousLoop, Input, SampledLoop, Status};
 use usde_core::controller::Controller;
 use usde_core::estimator::{Estimator, StateVector};
 use usde_core::model::RobotModel;
 use usde_core::signal::Measurement;
-use usde_core::Vector;
+use usde_core::{Real, Vector};
 
 use crate::plant::Plant;
 use crate::reference::Trajectory;
@@ -36,6 +36,13 @@ pub enum SimError {
         /// Time at which it was detected \[s\].
         t: f64,
     },
+    /// The sampled loop rejected a tick (its estimate or torque was not finite).
+    Rejected {
+        /// Time of the tick \[s\].
+        t: f64,
+        /// Why.
+        status: Status,
+    },
 }
 
 impl fmt::Display for SimError {
@@ -45,6 +52,9 @@ impl fmt::Display for SimError {
                 f,
                 "the run diverged at t = {t:.4} s (state not finite or |q| > 1e3 rad)"
             ),
+            SimError::Rejected { t, status } => {
+                write!(f, "the loop rejected the tick at t = {t:.4} s: {status}")
+            }
         }
     }
 }
@@ -87,50 +97,56 @@ struct Joint<S, const N: usize> {
     est: S,
 }
 
-impl<S: StateVector, const N: usize> Joint<S, N> {
-    fn add(&self, h: f64, r: &Self) -> Self {
+impl<S, const N: usize> Joint<S, N> {
+    fn add<T: Real>(&self, h: f64, r: &Self) -> Self
+    where
+        S: StateVector<T>,
+    {
         Self {
             q: self.q + r.q * h,
             qd: self.qd + r.qd * h,
-            est: self.est.add_scaled(h, &r.est),
+            est: self.est.add_scaled(T::of(h), &r.est),
         }
     }
 }
 
 /// One classical RK4 step of `x' = rate(t, x)`.
-fn rk4<S: StateVector, const N: usize>(
+fn rk4<T: Real, S: StateVector<T>, const N: usize>(
     x: &Joint<S, N>,
     t: f64,
     h: f64,
     rate: impl Fn(f64, &Joint<S, N>) -> Joint<S, N>,
 ) -> Joint<S, N> {
     let k1 = rate(t, x);
-    let k2 = rate(t + h / 2.0, &x.add(h / 2.0, &k1));
-    let k3 = rate(t + h / 2.0, &x.add(h / 2.0, &k2));
-    let k4 = rate(t + h, &x.add(h, &k3));
-    x.add(h / 6.0, &k1)
-        .add(h / 3.0, &k2)
-        .add(h / 3.0, &k3)
-        .add(h / 6.0, &k4)
+    let k2 = rate(t + h / 2.0, &x.add::<T>(h / 2.0, &k1));
+    let k3 = rate(t + h / 2.0, &x.add::<T>(h / 2.0, &k2));
+    let k4 = rate(t + h, &x.add::<T>(h, &k3));
+    x.add::<T>(h / 6.0, &k1)
+        .add::<T>(h / 3.0, &k2)
+        .add::<T>(h / 3.0, &k3)
+        .add::<T>(h / 6.0, &k4)
 }
 
 /// Runs `control` on `plant` in continuous time. The loop's estimator and controller use
 /// `model` (the controller's model, which may differ from the plant's); the arm starts at rest.
-/// `progress` is called with the number of output samples written since its last call.
-pub fn continuous<P, R, E, C, const N: usize>(
+/// `progress` is called with the number of output samples written since its last call. The loop
+/// may run in another scalar than the plant, as for [`sampled`].
+pub fn continuous<P, R, E, C, T, const N: usize>(
     plant: &Plant<P, N>,
     model: &R,
-    control: &ContinuousLoop<E, C, N>,
+    control: &ContinuousLoop<E, C>,
     reference: &Trajectory<N>,
     timing: ContinuousTiming,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<Trace, SimError>
 where
     P: RobotModel<N>,
-    R: RobotModel<N>,
-    E: Estimator<N>,
-    C: Controller<N>,
+    T: Real,
+    R: RobotModel<N, T>,
+    E: Estimator<N, T>,
+    C: Controller<N, T>,
 {
+    let wide = |v: &Vector<N, T>| v.map(|x| x.to_f64());
     let h = timing.step;
     let steps = (timing.duration / h).round() as usize;
     let every = timing.output_every.max(1);
@@ -139,29 +155,34 @@ where
     let mut x = Joint {
         q: q0,
         qd: Vector::zeros(),
-        est: control.init_state(model, &y0),
+        est: control.init_state(model, &y0.cast::<T>()),
     };
     let rate = |t: f64, x: &Joint<E::State, N>| -> Joint<E::State, N> {
-        let y = Measurement::new(x.q, x.qd);
-        let out = control.output(model, &x.est, &y, &reference.at(t));
-        let d = plant.disturbance(t, &x.qd, &out.tau);
+        let y = Measurement::new(x.q, x.qd).cast::<T>();
+        let mut data = model.data();
+        let out = control.output(model, &mut data, &x.est, &y, &reference.at(t).cast());
+        let tau = wide(&out.tau);
+        let d = plant.disturbance(t, &x.qd, &tau);
         Joint {
             q: x.qd,
-            qd: plant.acceleration(&x.q, &x.qd, &(out.tau + d)),
-            est: control.derivative(model, &x.est, &y, &out.tau),
+            qd: plant.acceleration(&x.q, &x.qd, &(tau + d)),
+            est: control.derivative(&data, &x.est, &out.tau),
         }
     };
     let record = |t: f64, x: &Joint<E::State, N>| -> Sample<N> {
         let r = reference.at(t);
-        let out = control.output(model, &x.est, &Measurement::new(x.q, x.qd), &r);
+        let mut data = model.data();
+        let y = Measurement::new(x.q, x.qd).cast::<T>();
+        let out = control.output(model, &mut data, &x.est, &y, &r.cast());
+        let (tau, estimate) = (wide(&out.tau), wide(&out.estimate));
         Sample {
             t,
             q: x.q,
             qd: x.qd,
             q_ref: r.q,
-            tau: out.tau,
-            estimate: out.estimate,
-            d: plant.disturbance(t, &x.qd, &out.tau),
+            tau,
+            estimate,
+            d: plant.disturbance(t, &x.qd, &tau),
             h: plant.model.h(&x.q, &x.qd),
         }
     };
@@ -182,11 +203,14 @@ where
 }
 
 /// Runs `control` on `plant` as a sampled-data loop with sensor `sensor`. See the module doc
-/// for the order within a tick; `progress` as for [`continuous`].
-pub fn sampled<P, R, E, C, const N: usize>(
+/// for the order within a tick; `progress` as for [`continuous`]. The loop and its model may run
+/// in another scalar than the plant (`T = f32`): measurements are rounded to `T` on the way in
+/// and torques widened on the way out.
+#[allow(clippy::too_many_arguments)]
+pub fn sampled<P, R, E, C, T, const N: usize>(
     plant: &Plant<P, N>,
     model: &R,
-    control: &SampledLoop<E, C, N>,
+    control: &SampledLoop<E, C, N, T>,
     sensor: SensorModel,
     reference: &Trajectory<N>,
     timing: SampledTiming,
@@ -194,36 +218,46 @@ pub fn sampled<P, R, E, C, const N: usize>(
 ) -> Result<Trace, SimError>
 where
     P: RobotModel<N>,
-    R: RobotModel<N>,
-    E: Estimator<N>,
-    C: Controller<N>,
+    T: Real,
+    R: RobotModel<N, T>,
+    E: Estimator<N, T>,
+    C: Controller<N, T>,
 {
-    let ts = control.period();
+    let ts = control.period().to_f64();
     let ticks = (timing.duration / ts).round() as usize;
     let every = timing.output_every.max(1);
     let h = ts / timing.substeps.max(1) as f64;
-    let mut sensor = Sensor::<N>::new(sensor, ts);
+    let mut sensor = Sensor::<N>::new(sensor);
     let mut q = Vector::<N>::zeros();
     let mut qd = Vector::<N>::zeros();
-    let mut state = control.init_state(model, &Measurement::new(q, qd));
+    let mut state = control.init_state(model);
     let mut trace = Trace::with_capacity(N, ticks / every + 1);
     let accel = |t: f64, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>| {
         plant.acceleration(q, qd, &(tau + plant.disturbance(t, qd, tau)))
     };
+    let period = control.period();
+    let wide = |v: &Vector<N, T>| v.map(|x| x.to_f64());
     for n in 0..=ticks {
         let t = n as f64 * ts;
-        let y = sensor.measure(&q, &qd);
+        let y = sensor.measure(&q, &qd).cast::<T>();
         let r = reference.at(t);
-        let out = control.step(model, &mut state, &y, &r);
+        let out = control.step(model, &mut state, &Input::measured(&y, period), &r.cast());
+        if !out.status.is_ok() {
+            return Err(SimError::Rejected {
+                t,
+                status: out.status,
+            });
+        }
+        let tau = wide(&out.tau);
         if n % every == 0 {
             trace.push(&Sample {
                 t,
                 q,
                 qd,
                 q_ref: r.q,
-                tau: out.tau,
-                estimate: out.estimate,
-                d: plant.disturbance(t, &qd, &out.tau),
+                tau,
+                estimate: wide(&out.estimate),
+                d: plant.disturbance(t, &qd, &tau),
                 h: plant.model.h(&q, &qd),
             });
             if n > 0 {
@@ -236,15 +270,15 @@ where
         // The plant alone under the held torque (its state: q, q'; no estimator state).
         let rate = |t: f64, x: &Joint<(), N>| Joint {
             q: x.qd,
-            qd: accel(t, &x.q, &x.qd, &out.tau),
+            qd: accel(t, &x.q, &x.qd, &tau),
             est: (),
         };
         let mut x = Joint { q, qd, est: () };
         for s in 0..timing.substeps.max(1) {
-            x = rk4(&x, t + s as f64 * h, h, rate);
+            x = rk4::<f64, _, N>(&x, t + s as f64 * h, h, rate);
         }
         (q, qd) = (x.q, x.qd);
-        if !healthy(&q, &qd) || !state.estimator.is_finite() {
+        if !healthy(&q, &qd) {
             return Err(SimError::Diverged { t: t + ts });
         }
     }

@@ -103,11 +103,23 @@ fn gmo_and_mude_agree_in_continuous_time_and_part_when_sampled() {
     );
 }
 
+/// The largest of `values`, or infinity if any is NaN or infinite (`f64::max` skips NaN).
+fn finite_max(values: impl IntoIterator<Item = f64>) -> f64 {
+    values.into_iter().fold(0.0, |worst, x| {
+        if x.is_finite() {
+            worst.max(x)
+        } else {
+            f64::INFINITY
+        }
+    })
+}
+
 fn max_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
-    a.iter()
-        .zip(b)
-        .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs()))
-        .fold(0.0, f64::max)
+    finite_max(
+        a.iter()
+            .zip(b)
+            .flat_map(|(x, y)| x.iter().zip(y).map(|(p, q)| (p - q).abs())),
+    )
 }
 
 fn rms_diff(a: &[Vec<f64>], b: &[Vec<f64>]) -> f64 {
@@ -226,6 +238,10 @@ fn sampled_converges_to_continuous_as_the_period_shrinks() {
 struct ConstantInertia;
 
 impl RobotModel<2> for ConstantInertia {
+    type Kinematics = ();
+    fn data(&self) -> Data<2, f64, ()> {
+        Data::new(())
+    }
     fn mass_matrix(&self, _q: &Vector<2>) -> Matrix<2> {
         Matrix::<2>::new(2.0, 0.3, 0.3, 1.0)
     }
@@ -261,9 +277,7 @@ fn constant_terms_are_recovered_exactly_while_tracking_in_both_modes() {
     let k = 0.01;
     let last_error = |tr: &Trace, truth: Vector<2>| {
         let i = tr.len() - 1;
-        (0..2)
-            .map(|j| (tr.estimate[j][i] - truth[j]).abs())
-            .fold(0.0, f64::max)
+        finite_max((0..2).map(|j| (tr.estimate[j][i] - truth[j]).abs()))
     };
     let timing = ContinuousTiming {
         duration: 1.0,
@@ -371,7 +385,8 @@ fn discrete_lemma_2_on_the_simulated_plant() {
         let tau = col(&tr.tau, n - 1);
         let eps_bar = (arm.momentum(&q1, &v1) - arm.momentum(&q0, &v0)) / ts - tau;
         let rhs = col(&tr.estimate, n - 1) * a + eps_bar * (1.0 - a);
-        identity = identity.max((col(&tr.estimate, n) - rhs).amax());
+        identity = finite_max([identity, (col(&tr.estimate, n) - rhs).amax()]);
+        assert!(rhs.iter().all(|x| x.is_finite()));
         let eps = |q: &Vector<2>, v: &Vector<2>| friction.torque(v, &tau) - arm.h(q, v);
         let trapezoid = (eps(&q0, &v0) + eps(&q1, &v1)) / 2.0;
         avg_err += (eps_bar - trapezoid).norm_squared();

@@ -1,5 +1,6 @@
 //! Rigid-body dynamics of the shipped URDF arms (Puma 560, 6 joints; Panda-like, 7 joints):
-//! `M` (CRBA), `C` (Christoffel), `g`, RNEA, and one USDE + controller (15) sample.
+//! `M` (CRBA), `C` (Christoffel), `g`, RNEA, and one tick of USDE + controller (15) and of
+//! MUDE + controller (23) (one dynamics pass each).
 //! The same calls in Pinocchio: `bench/pinocchio/run.sh` (see BENCHMARKS.md).
 //!
 //! `cargo bench -p usde-urdf --bench dynamics`
@@ -35,17 +36,28 @@ fn bench_arm<const N: usize>(c: &mut Criterion, name: &str, file: &str) {
     c.bench_function(&format!("{name}/rnea"), |b| {
         b.iter(|| chain.rnea(black_box(&q), black_box(&qd), black_box(&qdd)))
     });
-    let control = SampledLoop::new(
+    let (k, eta) = (Matrix::<N>::identity() * 5.0, Matrix::<N>::identity());
+    let r = Reference::hold(Vector::<N>::repeat(0.5));
+    let input = Input::new(q, qd, 1.25e-3);
+    let usde = SampledLoop::new(
         Usde::new(0.02).unwrap(),
-        UsdeControl::new(Matrix::<N>::identity() * 5.0, Matrix::identity()).unwrap(),
+        UsdeControl::new(k, eta).unwrap(),
         1.25e-3,
     )
     .unwrap();
-    let mut state = control.init_state(&chain, &Measurement::new(q, qd));
-    let r = Reference::hold(Vector::<N>::repeat(0.5));
-    let y = Measurement::new(q, qd);
+    let mut state = usde.init_state(&chain);
     c.bench_function(&format!("{name}/usde+(15) step"), |b| {
-        b.iter(|| control.step(&chain, &mut state, black_box(&y), &r))
+        b.iter(|| usde.step(&chain, &mut state, black_box(&input), &r))
+    });
+    let mude = SampledLoop::new(
+        Mude::new(0.02).unwrap(),
+        MudeControl::new(k, eta).unwrap(),
+        1.25e-3,
+    )
+    .unwrap();
+    let mut state = mude.init_state(&chain);
+    c.bench_function(&format!("{name}/mude+(23) step"), |b| {
+        b.iter(|| mude.step(&chain, &mut state, black_box(&input), &r))
     });
 }
 

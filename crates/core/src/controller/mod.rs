@@ -4,45 +4,51 @@
 //! With `e = q - q_d`, the sliding variable `S = e' + eta e` (eq. 14) and `q_r = q_d' - eta e`:
 //!
 //! * [`UsdeControl`], eq. (15): `tau = -K1 S - eps_hat + M q_r' + M' q_r + M' S / 2`. Uses only
-//!   `M` and `M'` (no `C`, no `G`); pair it with the [`crate::estimator::Usde`].
-//! * [`MudeControl`], eq. (23): `tau = -K2 S - d_hat + M q_r' + C q_r + G`. Pair it with the
-//!   MUDE, the NDO or the GMO; with [`crate::estimator::NoEstimator`] it is the PD baseline.
+//!   `M` and `M'` (no `C`, no `G`), through `M a + M' u` with `a = q_r'`, `u = q_r + S/2`
+//!   ([`RobotModel::inertia_torque`]); pair it with the [`crate::estimator::Usde`].
+//! * [`MudeControl`], eq. (23): `tau = -K2 S - d_hat + M q_r' + C q_r + G`, through
+//!   [`RobotModel::passivity_torque`]. Pair it with the MUDE, the NDO or the GMO; with
+//!   [`crate::estimator::NoEstimator`] it is the PD baseline.
 //!
-//! Both are static laws (no state). The estimate enters additively and nothing in the torque
-//! feeds back into the estimate within a sample, so there is no algebraic loop.
+//! Both are static laws (no state) that read the tick's [`Data`] (the model never recomputes
+//! kinematics for them). The estimate enters additively and nothing in the torque feeds back
+//! into the estimate within a sample, so there is no algebraic loop.
 
 mod tracking;
 
-pub use tracking::Tracking;
+pub use tracking::{Tracking, TrackingErrors};
 
 use crate::error::{positive_definite, Error};
-use crate::model::RobotModel;
-use crate::signal::{Measurement, Reference};
-use crate::{Matrix, Vector};
+use crate::model::{Data, Needs, RobotModel};
+use crate::signal::Reference;
+use crate::{Matrix, Real, Vector};
 
-/// A control law `tau = f(model, y, reference, estimate)`.
-pub trait Controller<const N: usize>: Clone + Send + Sync {
+/// A control law `tau = f(model terms, reference, estimate)`.
+pub trait Controller<const N: usize, T: Real = f64>: Clone + Send + Sync {
     /// Short lower-case name.
     const NAME: &'static str;
+    /// The terms it reads from the tick (beyond the kinematics its model functions reuse).
+    const NEEDS: Needs;
 
-    /// The torque for measurement `y`, reference `r` and the estimator's output `estimate`.
-    fn torque<R: RobotModel<N>>(
+    /// The torque at the tick in `data` (updated for this sample), for reference `r` and the
+    /// estimator's output `estimate`.
+    fn torque<R: RobotModel<N, T>>(
         &self,
         model: &R,
-        y: &Measurement<N>,
-        r: &Reference<N>,
-        estimate: &Vector<N>,
-    ) -> Vector<N>;
+        data: &Data<N, T, R::Kinematics>,
+        r: &Reference<N, T>,
+        estimate: &Vector<N, T>,
+    ) -> Vector<N, T>;
 }
 
 /// The USDE-based composite controller of eq. (15). Needs only `M` and `M'`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct UsdeControl<const N: usize> {
-    k1: Matrix<N>,
-    tracking: Tracking<N>,
+pub struct UsdeControl<const N: usize, T = f64> {
+    k1: Matrix<N, T>,
+    tracking: Tracking<N, T>,
 }
 
-impl<const N: usize> UsdeControl<N> {
+impl<T: Real, const N: usize> UsdeControl<N, T> {
     /// Gains `K1` (eq. 15) and `eta` (eq. 14), both symmetric positive definite (the paper:
     /// diagonal, `K1 = diag(5, 5)`, `eta = I`).
     ///
@@ -51,7 +57,7 @@ impl<const N: usize> UsdeControl<N> {
     /// assert!(UsdeControl::<2>::new(Matrix::identity() * 5.0, Matrix::identity()).is_ok());
     /// assert!(UsdeControl::<2>::new(-Matrix::identity(), Matrix::identity()).is_err());
     /// ```
-    pub fn new(k1: Matrix<N>, eta: Matrix<N>) -> Result<Self, Error> {
+    pub fn new(k1: Matrix<N, T>, eta: Matrix<N, T>) -> Result<Self, Error> {
         Ok(Self {
             k1: positive_definite("K1", k1)?,
             tracking: Tracking::new(eta)?,
@@ -59,37 +65,38 @@ impl<const N: usize> UsdeControl<N> {
     }
 }
 
-impl<const N: usize> Controller<N> for UsdeControl<N> {
+impl<T: Real, const N: usize> Controller<N, T> for UsdeControl<N, T> {
     const NAME: &'static str = "usde-control";
+    const NEEDS: Needs = Needs::NONE;
 
-    fn torque<R: RobotModel<N>>(
+    fn torque<R: RobotModel<N, T>>(
         &self,
         model: &R,
-        y: &Measurement<N>,
-        r: &Reference<N>,
-        eps_hat: &Vector<N>,
-    ) -> Vector<N> {
-        let t = self.tracking.errors(y, r);
-        let (m, m_dot) = model.mass_and_mass_dot(&y.q, &y.qd);
-        -self.k1 * t.s - eps_hat + m * t.qr_dot + m_dot * (t.qr + t.s * 0.5)
+        data: &Data<N, T, R::Kinematics>,
+        r: &Reference<N, T>,
+        eps_hat: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        let t = self.tracking.errors(&data.terms.q, &data.terms.qd, r);
+        let u = t.qr + t.s * T::of(0.5);
+        -(self.k1 * t.s) - eps_hat + model.inertia_torque(data, &t.qr_dot, &u)
     }
 }
 
 /// The MUDE-based composite controller of eq. (23); also the NDO-, GMO-based and PD controllers.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MudeControl<const N: usize> {
-    k2: Matrix<N>,
-    tracking: Tracking<N>,
+pub struct MudeControl<const N: usize, T = f64> {
+    k2: Matrix<N, T>,
+    tracking: Tracking<N, T>,
 }
 
-impl<const N: usize> MudeControl<N> {
+impl<T: Real, const N: usize> MudeControl<N, T> {
     /// Gains `K2` (eq. 23) and `eta` (eq. 14), both symmetric positive definite.
     ///
     /// ```
     /// use usde_core::{controller::MudeControl, Matrix};
     /// assert!(MudeControl::<2>::new(Matrix::identity() * 5.0, Matrix::identity()).is_ok());
     /// ```
-    pub fn new(k2: Matrix<N>, eta: Matrix<N>) -> Result<Self, Error> {
+    pub fn new(k2: Matrix<N, T>, eta: Matrix<N, T>) -> Result<Self, Error> {
         Ok(Self {
             k2: positive_definite("K2", k2)?,
             tracking: Tracking::new(eta)?,
@@ -97,19 +104,18 @@ impl<const N: usize> MudeControl<N> {
     }
 }
 
-impl<const N: usize> Controller<N> for MudeControl<N> {
+impl<T: Real, const N: usize> Controller<N, T> for MudeControl<N, T> {
     const NAME: &'static str = "mude-control";
+    const NEEDS: Needs = Needs::NONE;
 
-    fn torque<R: RobotModel<N>>(
+    fn torque<R: RobotModel<N, T>>(
         &self,
         model: &R,
-        y: &Measurement<N>,
-        r: &Reference<N>,
-        d_hat: &Vector<N>,
-    ) -> Vector<N> {
-        let t = self.tracking.errors(y, r);
-        let m = model.mass_matrix(&y.q);
-        let c = model.coriolis_matrix(&y.q, &y.qd);
-        -self.k2 * t.s - d_hat + m * t.qr_dot + c * t.qr + model.gravity(&y.q)
+        data: &Data<N, T, R::Kinematics>,
+        r: &Reference<N, T>,
+        d_hat: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        let t = self.tracking.errors(&data.terms.q, &data.terms.qd, r);
+        -(self.k2 * t.s) - d_hat + model.passivity_torque(data, &t.qr, &t.qr_dot)
     }
 }

@@ -2,40 +2,45 @@
 //! `q_r' = q_d'' - eta e'`.
 
 use crate::error::{positive_definite, Error};
-use crate::signal::{Measurement, Reference};
-use crate::{Matrix, Vector};
+use crate::signal::Reference;
+use crate::{Matrix, Real, Vector};
 
 /// The gain `eta` of eq. (14).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Tracking<const N: usize> {
-    eta: Matrix<N>,
+pub struct Tracking<const N: usize, T = f64> {
+    eta: Matrix<N, T>,
 }
 
 /// The error signals of one sample.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TrackingErrors<const N: usize> {
+pub struct TrackingErrors<const N: usize, T = f64> {
     /// `e = q - q_d`.
-    pub e: Vector<N>,
+    pub e: Vector<N, T>,
     /// `S = e' + eta e`.
-    pub s: Vector<N>,
+    pub s: Vector<N, T>,
     /// `q_r = q_d' - eta e`.
-    pub qr: Vector<N>,
+    pub qr: Vector<N, T>,
     /// `q_r' = q_d'' - eta e'`.
-    pub qr_dot: Vector<N>,
+    pub qr_dot: Vector<N, T>,
 }
 
-impl<const N: usize> Tracking<N> {
+impl<T: Real, const N: usize> Tracking<N, T> {
     /// `eta`, symmetric positive definite (the paper: diagonal, `I`).
-    pub fn new(eta: Matrix<N>) -> Result<Self, Error> {
+    pub fn new(eta: Matrix<N, T>) -> Result<Self, Error> {
         Ok(Self {
             eta: positive_definite("eta", eta)?,
         })
     }
 
-    /// The errors for measurement `y` and reference `r`.
-    pub fn errors(&self, y: &Measurement<N>, r: &Reference<N>) -> TrackingErrors<N> {
-        let e = y.q - r.q;
-        let e_dot = y.qd - r.qd;
+    /// The errors at the measured `(q, q')` for reference `r`.
+    pub fn errors(
+        &self,
+        q: &Vector<N, T>,
+        qd: &Vector<N, T>,
+        r: &Reference<N, T>,
+    ) -> TrackingErrors<N, T> {
+        let e = q - r.q;
+        let e_dot = qd - r.qd;
         TrackingErrors {
             e,
             s: e_dot + self.eta * e,

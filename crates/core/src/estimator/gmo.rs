@@ -1,35 +1,36 @@
 //! The generalized momentum observer (GMO) of De Luca et al. (2003, 2006): the estimator most
 //! used on industrial arms. Not in the paper; the fifth baseline.
 //!
-//! With the momentum `p = M q'` and, by Property 1, `p' = tau + d + C^T q' - G`:
+//! With the momentum `p = M q'` and, by Property 1, `p' = tau + d + C^T q' - G = tau + d - beta`
+//! (De Luca's `beta = G - C^T q'`):
 //!
 //! ```text
-//! r = K_O (p(t) - p(0) - integral_0^t (tau + C^T q' - G + r) ds),   so   r' = K_O (d - r)
+//! r = K_O (p(t) - p(0) - integral_0^t (tau - beta + r) ds),   so   r' = K_O (d - r)
 //! ```
 //!
-//! Needs `M`, the Christoffel `C` (through `C^T q'`) and `G`. In continuous time with the exact
+//! Reads `F = M q'` and `beta` (from `M`, the Christoffel `C` and `G`). In continuous time with the exact
 //! model and `K_O = I/k` it coincides with the MUDE: by Property 1, `H = -C^T q' + G`, and both
 //! are `d` through `1/(k s + 1)`.
 //!
-//! **Sampled.** As run on industrial controllers: the integral by forward Euler,
-//! `I[n] = I[n-1] + Ts (tau[n-1] + C^T q'[n-1] - G[n-1] + r[n-1])`, and
-//! `r[n] = K_O (p[n] - p(0) - I[n])`.
+//! **Sampled.** As run on industrial controllers: the integral by forward Euler over the
+//! interval `h` since the last sample, with the average applied torque `tau_bar`,
+//! `I[n] = I[n-1] + h (tau_bar - beta[n-1] + r[n-1])`, and `r[n] = K_O (p[n] - p[0] - I[n])`;
+//! `p[0]` is the momentum at the first sample, where `r = 0`.
 
 use super::{state_vector, Estimator, Quantity};
 use crate::error::{positive, positive_definite, Error};
-use crate::model::RobotModel;
-use crate::signal::Measurement;
-use crate::{Matrix, Vector};
+use crate::model::{Needs, Terms};
+use crate::{Matrix, Real, Vector};
 
 /// GMO parameters: the observer gain `K_O`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Gmo<const N: usize> {
-    k_o: Matrix<N>,
+pub struct Gmo<const N: usize, T = f64> {
+    k_o: Matrix<N, T>,
 }
 
-impl<const N: usize> Gmo<N> {
+impl<T: Real, const N: usize> Gmo<N, T> {
     /// A GMO with a symmetric positive definite gain `K_O` [1/s].
-    pub fn new(k_o: Matrix<N>) -> Result<Self, Error> {
+    pub fn new(k_o: Matrix<N, T>) -> Result<Self, Error> {
         Ok(Self {
             k_o: positive_definite("K_O", k_o)?,
         })
@@ -41,104 +42,99 @@ impl<const N: usize> Gmo<N> {
     /// let gmo = usde_core::estimator::Gmo::<2>::with_filter_constant(0.01).unwrap();
     /// assert_eq!(gmo.k_o()[(0, 0)], 100.0);
     /// ```
-    pub fn with_filter_constant(k: f64) -> Result<Self, Error> {
+    pub fn with_filter_constant(k: T) -> Result<Self, Error> {
         let k = positive("k", k)?;
-        Self::new(Matrix::<N>::identity() / k)
+        Self::new(Matrix::<N, T>::identity() / k)
     }
 
     /// The gain `K_O`.
-    pub fn k_o(&self) -> &Matrix<N> {
+    pub fn k_o(&self) -> &Matrix<N, T> {
         &self.k_o
     }
-
-    fn residual<R: RobotModel<N>>(
-        &self,
-        model: &R,
-        state: &GmoState<N>,
-        y: &Measurement<N>,
-    ) -> Vector<N> {
-        self.k_o * (model.momentum(&y.q, &y.qd) - state.p0 - state.integral)
-    }
-
-    /// `C^T q' - G`, the model part of the integrand.
-    fn model_part<R: RobotModel<N>>(&self, model: &R, y: &Measurement<N>) -> Vector<N> {
-        model.coriolis_matrix(&y.q, &y.qd).transpose() * y.qd - model.gravity(&y.q)
-    }
 }
 
-/// GMO state.
+/// GMO continuous state.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GmoState<const N: usize> {
+pub struct GmoState<const N: usize, T = f64> {
     /// Initial momentum `p(0) = M(q(0)) q'(0)`; constant.
-    pub p0: Vector<N>,
-    /// The integral of `tau + C^T q' - G + r`.
-    pub integral: Vector<N>,
-    /// Sampled only: `C^T q' - G + r` at the last sample.
-    pub last: Vector<N>,
+    pub p0: Vector<N, T>,
+    /// The integral of `tau - beta + r`.
+    pub integral: Vector<N, T>,
 }
-state_vector!(GmoState { p0, integral, last });
+state_vector!(GmoState { p0, integral });
 
-/// Cached sampled coefficients of the GMO.
+/// GMO sampled memory.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GmoCoefficients {
-    ts: f64,
+pub struct GmoMemory<const N: usize, T = f64> {
+    /// Whether a sample has been taken (`p0` is set).
+    pub started: bool,
+    /// The momentum at the first sample.
+    pub p0: Vector<N, T>,
+    /// The integral of `tau - beta + r`.
+    pub integral: Vector<N, T>,
+    /// `r - beta` at the last sample.
+    pub last: Vector<N, T>,
 }
 
-impl<const N: usize> Estimator<N> for Gmo<N> {
-    type State = GmoState<N>;
-    type Coefficients = GmoCoefficients;
+impl<T: Real, const N: usize> Estimator<N, T> for Gmo<N, T> {
+    type State = GmoState<N, T>;
+    type Memory = GmoMemory<N, T>;
     const QUANTITY: Quantity = Quantity::Disturbance;
     const NAME: &'static str = "gmo";
+    const NEEDS: Needs = Needs {
+        momentum: true,
+        beta: true,
+        ..Needs::NONE
+    };
 
-    fn initial_state<R: RobotModel<N>>(&self, model: &R, y: &Measurement<N>) -> GmoState<N> {
+    fn initial_state(&self, terms: &Terms<N, T>) -> GmoState<N, T> {
         GmoState {
-            p0: model.momentum(&y.q, &y.qd),
+            p0: terms.momentum,
+            integral: Vector::zeros(),
+        }
+    }
+
+    fn estimate(&self, state: &GmoState<N, T>, terms: &Terms<N, T>) -> Vector<N, T> {
+        self.k_o * (terms.momentum - state.p0 - state.integral)
+    }
+
+    fn derivative(
+        &self,
+        state: &GmoState<N, T>,
+        terms: &Terms<N, T>,
+        tau: &Vector<N, T>,
+    ) -> GmoState<N, T> {
+        let r = self.estimate(state, terms);
+        GmoState {
+            p0: Vector::zeros(),
+            integral: tau - terms.beta + r,
+        }
+    }
+
+    fn memory(&self) -> GmoMemory<N, T> {
+        GmoMemory {
+            started: false,
+            p0: Vector::zeros(),
             integral: Vector::zeros(),
             last: Vector::zeros(),
         }
     }
 
-    fn estimate<R: RobotModel<N>>(
+    fn step(
         &self,
-        model: &R,
-        state: &GmoState<N>,
-        y: &Measurement<N>,
-    ) -> Vector<N> {
-        self.residual(model, state, y)
-    }
-
-    fn derivative<R: RobotModel<N>>(
-        &self,
-        model: &R,
-        state: &GmoState<N>,
-        y: &Measurement<N>,
-        tau: &Vector<N>,
-    ) -> GmoState<N> {
-        let r = self.residual(model, state, y);
-        GmoState {
-            p0: Vector::zeros(),
-            integral: tau + self.model_part(model, y) + r,
-            last: Vector::zeros(),
+        m: &mut GmoMemory<N, T>,
+        terms: &Terms<N, T>,
+        h: T,
+        tau_bar: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        if m.started {
+            m.integral += (tau_bar + m.last) * h;
+        } else {
+            m.started = true;
+            m.p0 = terms.momentum;
         }
-    }
-
-    fn coefficients(&self, ts: f64) -> Result<GmoCoefficients, Error> {
-        Ok(GmoCoefficients {
-            ts: positive("Ts", ts)?,
-        })
-    }
-
-    fn step<R: RobotModel<N>>(
-        &self,
-        c: &GmoCoefficients,
-        model: &R,
-        state: &mut GmoState<N>,
-        y: &Measurement<N>,
-        tau_prev: &Vector<N>,
-    ) -> Vector<N> {
-        state.integral += (tau_prev + state.last) * c.ts;
-        let r = self.residual(model, state, y);
-        state.last = self.model_part(model, y) + r;
+        let r = self.k_o * (terms.momentum - m.p0 - m.integral);
+        m.last = r - terms.beta;
         r
     }
 }

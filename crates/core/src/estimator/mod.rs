@@ -1,37 +1,39 @@
 //! Estimators of the unknown dynamics, behind one interface.
 //!
-//! | type | estimates | needs | law |
+//! | type | estimates | reads | law |
 //! |---|---|---|---|
-//! | [`Usde`] | `eps = d - H` | `M` | eqs. (6), (9) |
-//! | [`Mude`] | `d` | `M, C, G` | eqs. (18), (20) |
-//! | [`Ndo`] | `d` | `M^-1, C, G` | Chen et al., paper section V |
-//! | [`Gmo`] | `d` | `M, C, G` | De Luca et al. (2003) |
+//! | [`Usde`] | `eps = d - H` | `F = M q'` | eqs. (6), (9) |
+//! | [`Mude`] | `d` | `F`, `H` | eqs. (18), (20) |
+//! | [`Ndo`] | `d` | `M` (for `M^-1`), `C q' + G` | Chen et al., paper section V |
+//! | [`Gmo`] | `d` | `F`, `beta = G - C^T q'` | De Luca et al. (2003) |
 //! | [`NoEstimator`] | nothing (zero) | | PD control |
 //!
-//! Each is its parameters (`&self`: validated once, shareable across threads); what changes
-//! with time lives in its [`Estimator::State`].
+//! Each is its parameters (`&self`: validated once, shareable across threads). It reads the
+//! model terms of the tick ([`Terms`]) that the loop's one dynamics pass filled for it (it
+//! declares them in [`Estimator::NEEDS`]); it never calls the model itself.
 //!
-//! **Continuous time.** [`Estimator::estimate`] reads the state and the measurement;
-//! [`Estimator::derivative`] gives the state's rate, to be integrated together with the plant.
+//! **Continuous time.** [`Estimator::State`] is what an integrator advances:
+//! [`Estimator::estimate`] reads it, [`Estimator::derivative`] gives its rate.
 //!
-//! **Sampled.** [`Sampled`] caches the coefficients of period `Ts`, and
-//! [`Sampled::step`] runs one tick: it takes the measurement `y[n]` and the torque `tau[n-1]`
-//! held over the last period, and returns the estimate at `n`. The step allocates nothing.
+//! **Sampled.** [`Estimator::Memory`] is what only a sampled loop keeps (Drake keeps discrete
+//! state apart from continuous state likewise). [`Estimator::step`] runs one tick from the
+//! terms at `y[n]`, the length `h` of the interval since the last sample (measured, so it may
+//! jitter) and the average torque `tau_bar` applied over it, and returns the estimate at `n`.
+//! Every realization is exact for a changing `h` (see each module). The step allocates nothing
+//! and runs in bounded time.
 
 mod gmo;
 mod mude;
 mod ndo;
 mod usde;
 
-pub use gmo::{Gmo, GmoState};
-pub use mude::{Mude, MudeState};
-pub use ndo::{Ndo, NdoScheme, NdoState};
-pub use usde::{Usde, UsdeState};
+pub use gmo::{Gmo, GmoMemory, GmoState};
+pub use mude::{Mude, MudeMemory, MudeState};
+pub use ndo::{Ndo, NdoMemory, NdoScheme, NdoState};
+pub use usde::{Usde, UsdeMemory, UsdeState};
 
-use crate::error::{positive, Error};
-use crate::model::RobotModel;
-use crate::signal::Measurement;
-use crate::Vector;
+use crate::model::{Needs, Terms};
+use crate::{Real, Vector};
 
 /// What an estimator's output stands for.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -45,15 +47,15 @@ pub enum Quantity {
 }
 
 /// A state that a fixed-step integrator can advance: `x + h * rate`.
-pub trait StateVector: Clone + core::fmt::Debug + Send + Sync {
+pub trait StateVector<T: Real = f64>: Clone + core::fmt::Debug + Send + Sync {
     /// Returns `self + h * rate`.
-    fn add_scaled(&self, h: f64, rate: &Self) -> Self;
+    fn add_scaled(&self, h: T, rate: &Self) -> Self;
     /// Whether every entry is finite.
     fn is_finite(&self) -> bool;
 }
 
-impl StateVector for () {
-    fn add_scaled(&self, _h: f64, _rate: &Self) -> Self {}
+impl<T: Real> StateVector<T> for () {
+    fn add_scaled(&self, _h: T, _rate: &Self) -> Self {}
     fn is_finite(&self) -> bool {
         true
     }
@@ -62,12 +64,12 @@ impl StateVector for () {
 /// Implements [`StateVector`] for a struct whose fields are all nalgebra matrices or vectors.
 macro_rules! state_vector {
     ($ty:ident { $($field:ident),+ }) => {
-        impl<const N: usize> $crate::estimator::StateVector for $ty<N> {
-            fn add_scaled(&self, h: f64, rate: &Self) -> Self {
+        impl<T: $crate::Real, const N: usize> $crate::estimator::StateVector<T> for $ty<N, T> {
+            fn add_scaled(&self, h: T, rate: &Self) -> Self {
                 Self { $($field: self.$field + rate.$field * h),+ }
             }
             fn is_finite(&self) -> bool {
-                true $(&& self.$field.iter().all(|x| x.is_finite()))+
+                true $(&& $crate::all_finite(&self.$field))+
             }
         }
     };
@@ -75,128 +77,70 @@ macro_rules! state_vector {
 pub(crate) use state_vector;
 
 /// An estimator of unknown robot dynamics, usable in continuous time and sampled.
-pub trait Estimator<const N: usize>: Clone + Send + Sync {
-    /// What changes every sample: filter states, observer states.
-    type State: StateVector;
-    /// What [`Sampled`] caches for a fixed period `Ts`.
-    type Coefficients: Copy + core::fmt::Debug + Send + Sync;
+pub trait Estimator<const N: usize, T: Real = f64>: Clone + Send + Sync {
+    /// Continuous time: the filter or observer states an integrator advances.
+    type State: StateVector<T>;
+    /// Sampled: what the estimator keeps from one tick to the next.
+    type Memory: Copy + core::fmt::Debug + Send + Sync;
     /// What the estimate stands for.
     const QUANTITY: Quantity;
     /// Short lower-case name (`usde`, `mude`, `ndo`, `gmo`, `none`).
     const NAME: &'static str;
+    /// The model terms it reads from each tick.
+    const NEEDS: Needs;
 
-    /// The state at `t = 0` for the first measurement (the paper's zero initial conditions).
-    fn initial_state<R: RobotModel<N>>(&self, model: &R, y: &Measurement<N>) -> Self::State;
+    /// Continuous time: the state at `t = 0` for the first sample's terms (the paper's zero
+    /// initial conditions).
+    fn initial_state(&self, terms: &Terms<N, T>) -> Self::State;
 
-    /// Continuous time: the estimate from the state and the current measurement.
-    fn estimate<R: RobotModel<N>>(
-        &self,
-        model: &R,
-        state: &Self::State,
-        y: &Measurement<N>,
-    ) -> Vector<N>;
+    /// Continuous time: the estimate from the state and the current terms.
+    fn estimate(&self, state: &Self::State, terms: &Terms<N, T>) -> Vector<N, T>;
 
     /// Continuous time: the rate of the state under torque `tau`.
-    fn derivative<R: RobotModel<N>>(
+    fn derivative(
         &self,
-        model: &R,
         state: &Self::State,
-        y: &Measurement<N>,
-        tau: &Vector<N>,
+        terms: &Terms<N, T>,
+        tau: &Vector<N, T>,
     ) -> Self::State;
 
-    /// The coefficients of the sampled form for period `ts` \[s\].
-    fn coefficients(&self, ts: f64) -> Result<Self::Coefficients, Error>;
+    /// Sampled: the memory before the first sample.
+    fn memory(&self) -> Self::Memory;
 
-    /// Sampled: one tick from `y[n]` and the torque `tau[n-1]` held over the last period.
-    fn step<R: RobotModel<N>>(
+    /// Sampled: one tick. `terms` are at `y[n]`; `h > 0` is the time since the last sample (for
+    /// the first sample, the nominal period: the filters start from zero as if at rest over it);
+    /// `tau_bar` is the average torque applied over that interval.
+    fn step(
         &self,
-        coefficients: &Self::Coefficients,
-        model: &R,
-        state: &mut Self::State,
-        y: &Measurement<N>,
-        tau_prev: &Vector<N>,
-    ) -> Vector<N>;
-}
-
-/// An estimator discretized for a fixed sample period `Ts`.
-#[derive(Debug, Clone, Copy)]
-pub struct Sampled<E: Estimator<N>, const N: usize> {
-    estimator: E,
-    coefficients: E::Coefficients,
-    ts: f64,
-}
-
-impl<E: Estimator<N>, const N: usize> Sampled<E, N> {
-    /// Discretizes `estimator` for period `ts` \[s\]; refuses `ts <= 0`.
-    pub fn new(estimator: E, ts: f64) -> Result<Self, Error> {
-        let ts = positive("Ts", ts)?;
-        let coefficients = estimator.coefficients(ts)?;
-        Ok(Self {
-            estimator,
-            coefficients,
-            ts,
-        })
-    }
-
-    /// The sample period `Ts` \[s\].
-    pub fn period(&self) -> f64 {
-        self.ts
-    }
-
-    /// The continuous-time parameters.
-    pub fn estimator(&self) -> &E {
-        &self.estimator
-    }
-
-    /// The state before the first tick.
-    pub fn initial_state<R: RobotModel<N>>(&self, model: &R, y: &Measurement<N>) -> E::State {
-        self.estimator.initial_state(model, y)
-    }
-
-    /// One tick: the estimate at `n` from `y[n]` and `tau[n-1]` (zero at `n = 0`).
-    pub fn step<R: RobotModel<N>>(
-        &self,
-        model: &R,
-        state: &mut E::State,
-        y: &Measurement<N>,
-        tau_prev: &Vector<N>,
-    ) -> Vector<N> {
-        self.estimator
-            .step(&self.coefficients, model, state, y, tau_prev)
-    }
+        memory: &mut Self::Memory,
+        terms: &Terms<N, T>,
+        h: T,
+        tau_bar: &Vector<N, T>,
+    ) -> Vector<N, T>;
 }
 
 /// No estimate at all (`d_hat = 0`): with [`crate::controller::MudeControl`] this is PD control.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct NoEstimator;
 
-impl<const N: usize> Estimator<N> for NoEstimator {
+impl<T: Real, const N: usize> Estimator<N, T> for NoEstimator {
     type State = ();
-    type Coefficients = ();
+    type Memory = ();
     const QUANTITY: Quantity = Quantity::Nothing;
     const NAME: &'static str = "none";
+    const NEEDS: Needs = Needs::NONE;
 
-    fn initial_state<R: RobotModel<N>>(&self, _model: &R, _y: &Measurement<N>) {}
+    fn initial_state(&self, _: &Terms<N, T>) {}
 
-    fn estimate<R: RobotModel<N>>(&self, _: &R, _: &(), _: &Measurement<N>) -> Vector<N> {
+    fn estimate(&self, _: &(), _: &Terms<N, T>) -> Vector<N, T> {
         Vector::zeros()
     }
 
-    fn derivative<R: RobotModel<N>>(&self, _: &R, _: &(), _: &Measurement<N>, _: &Vector<N>) {}
+    fn derivative(&self, _: &(), _: &Terms<N, T>, _: &Vector<N, T>) {}
 
-    fn coefficients(&self, _ts: f64) -> Result<(), Error> {
-        Ok(())
-    }
+    fn memory(&self) {}
 
-    fn step<R: RobotModel<N>>(
-        &self,
-        _: &(),
-        _: &R,
-        _: &mut (),
-        _: &Measurement<N>,
-        _: &Vector<N>,
-    ) -> Vector<N> {
+    fn step(&self, _: &mut (), _: &Terms<N, T>, _: T, _: &Vector<N, T>) -> Vector<N, T> {
         Vector::zeros()
     }
 }

@@ -9,70 +9,90 @@
 //!
 //! Lemma 4: `d~' = -d~/k + d'`, so a constant `d` is recovered exactly (Remark 3).
 //!
-//! **Sampled.** As for the USDE: `a = exp(-Ts/k)`, `1/k -> (1-a)/Ts`, and every filter is the
-//! exact filter of the previous sample (`F[n-1]`, `H[n-1]`, held `tau[n-1]`):
+//! **Sampled, on a measured period.** As for the USDE: over the interval `h` since the last
+//! sample, `a = exp(-h/k)`, the average applied torque `tau_bar`, and `H` held at its value of
+//! the last sample (the exact filter of a held input):
 //!
 //! ```text
-//! d_hat[n] = (1-a)/Ts (F[n] - F_f[n]) + H_f[n] - tau_f[n]
-//! d_hat[n] = a d_hat[n-1] + (1-a) (d_bar[n-1] - (H_bar[n-1] - H[n-1]))
+//! d_hat[n] = a d_hat[n-1] + (1-a) ((F[n] - F[n-1])/h + H[n-1] - tau_bar)
+//!          = a d_hat[n-1] + (1-a) (d_bar - (H_bar - H[n-1]))
 //! ```
 //!
-//! where bars are averages over `[t_{n-1}, t_n]` (because `F' = tau + d - H`). The identity is
-//! exact to rounding; unlike the USDE, `H` is not held, so the MUDE carries the bias
-//! `H_bar - H[n-1]`, about `Ts H'/2`, which vanishes when `H` is constant (at rest, or a constant
-//! gravity load) and falls linearly with `Ts`.
+//! where bars are averages over the interval (because `F' = tau + d - H`). For a constant `h`
+//! it equals (20) with every filter the exact filter of the previous sample,
+//! `d_hat[n] = (1-a)/Ts (F[n] - F_f[n]) + H_f[n] - tau_f[n]`, and it stays exact when `h`
+//! changes. Unlike the USDE, `H` is not held, so the MUDE carries the bias `H_bar - H[n-1]`,
+//! about `h H'/2`, which vanishes when `H` is constant (at rest, or a constant gravity load) and
+//! falls linearly with `h`.
 
 use super::{state_vector, Estimator, Quantity};
 use crate::error::Error;
-use crate::filter::{LowPass, SampledFilter};
-use crate::model::RobotModel;
-use crate::signal::Measurement;
-use crate::Vector;
+use crate::filter::{LowPass, Pole};
+use crate::model::{Needs, Terms};
+use crate::{Real, Vector};
 
 /// MUDE parameters: the filter constant `k`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Mude {
-    filter: LowPass,
+pub struct Mude<T = f64> {
+    filter: LowPass<T>,
 }
 
-impl Mude {
+impl<T: Real> Mude<T> {
     /// A MUDE with filter constant `k > 0` \[s\], eq. (18).
     ///
     /// ```
     /// assert!(usde_core::estimator::Mude::new(0.3).is_ok());
     /// assert!(usde_core::estimator::Mude::new(f64::NAN).is_err());
     /// ```
-    pub fn new(k: f64) -> Result<Self, Error> {
+    pub fn new(k: T) -> Result<Self, Error> {
         Ok(Self {
             filter: LowPass::new(k)?,
         })
     }
 
     /// The filter constant `k` \[s\].
-    pub fn k(&self) -> f64 {
+    pub fn k(&self) -> T {
         self.filter.k()
     }
 }
 
-/// MUDE state: `F_f`, `H_f` and `tau_f` of eq. (18).
+/// MUDE continuous state: `F_f`, `H_f` and `tau_f` of eq. (18).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MudeState<const N: usize> {
+pub struct MudeState<const N: usize, T = f64> {
     /// Filtered momentum `F_f`.
-    pub f_f: Vector<N>,
+    pub f_f: Vector<N, T>,
     /// Filtered `H_f`.
-    pub h_f: Vector<N>,
+    pub h_f: Vector<N, T>,
     /// Filtered torque `tau_f`.
-    pub tau_f: Vector<N>,
+    pub tau_f: Vector<N, T>,
 }
 state_vector!(MudeState { f_f, h_f, tau_f });
 
-impl<const N: usize> Estimator<N> for Mude {
-    type State = MudeState<N>;
-    type Coefficients = SampledFilter;
+/// MUDE sampled memory: the last estimate, momentum and `H`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MudeMemory<const N: usize, T = f64> {
+    /// `d_hat[n-1]`.
+    pub d_hat: Vector<N, T>,
+    /// `F[n-1]`.
+    pub f_prev: Vector<N, T>,
+    /// `H[n-1]`.
+    pub h_prev: Vector<N, T>,
+    /// The pole of the last interval.
+    pub pole: Pole<T>,
+}
+
+impl<T: Real, const N: usize> Estimator<N, T> for Mude<T> {
+    type State = MudeState<N, T>;
+    type Memory = MudeMemory<N, T>;
     const QUANTITY: Quantity = Quantity::Disturbance;
     const NAME: &'static str = "mude";
+    const NEEDS: Needs = Needs {
+        momentum: true,
+        h: true,
+        ..Needs::NONE
+    };
 
-    fn initial_state<R: RobotModel<N>>(&self, _model: &R, _y: &Measurement<N>) -> MudeState<N> {
+    fn initial_state(&self, _terms: &Terms<N, T>) -> MudeState<N, T> {
         MudeState {
             f_f: Vector::zeros(),
             h_f: Vector::zeros(),
@@ -80,50 +100,44 @@ impl<const N: usize> Estimator<N> for Mude {
         }
     }
 
-    fn estimate<R: RobotModel<N>>(
-        &self,
-        model: &R,
-        state: &MudeState<N>,
-        y: &Measurement<N>,
-    ) -> Vector<N> {
-        let f = model.momentum(&y.q, &y.qd);
-        (f - state.f_f) / self.k() + state.h_f - state.tau_f
+    fn estimate(&self, state: &MudeState<N, T>, terms: &Terms<N, T>) -> Vector<N, T> {
+        (terms.momentum - state.f_f) / self.k() + state.h_f - state.tau_f
     }
 
-    fn derivative<R: RobotModel<N>>(
+    fn derivative(
         &self,
-        model: &R,
-        state: &MudeState<N>,
-        y: &Measurement<N>,
-        tau: &Vector<N>,
-    ) -> MudeState<N> {
-        let f = model.momentum(&y.q, &y.qd);
-        let h = model.h(&y.q, &y.qd);
+        state: &MudeState<N, T>,
+        terms: &Terms<N, T>,
+        tau: &Vector<N, T>,
+    ) -> MudeState<N, T> {
         MudeState {
-            f_f: self.filter.rate(&state.f_f, &f),
-            h_f: self.filter.rate(&state.h_f, &h),
+            f_f: self.filter.rate(&state.f_f, &terms.momentum),
+            h_f: self.filter.rate(&state.h_f, &terms.h),
             tau_f: self.filter.rate(&state.tau_f, tau),
         }
     }
 
-    fn coefficients(&self, ts: f64) -> Result<SampledFilter, Error> {
-        self.filter.sampled(ts)
+    fn memory(&self) -> MudeMemory<N, T> {
+        MudeMemory {
+            d_hat: Vector::zeros(),
+            f_prev: Vector::zeros(),
+            h_prev: Vector::zeros(),
+            pole: Pole::new(),
+        }
     }
 
-    fn step<R: RobotModel<N>>(
+    fn step(
         &self,
-        c: &SampledFilter,
-        model: &R,
-        state: &mut MudeState<N>,
-        y: &Measurement<N>,
-        tau_prev: &Vector<N>,
-    ) -> Vector<N> {
-        state.tau_f = c.filter.next(&state.tau_f, tau_prev);
-        let f = model.momentum(&y.q, &y.qd);
-        let h = model.h(&y.q, &y.qd);
-        let d_hat = (f - state.f_f) * c.gain + state.h_f - state.tau_f;
-        state.f_f = c.filter.next(&state.f_f, &f);
-        state.h_f = c.filter.next(&state.h_f, &h);
-        d_hat
+        m: &mut MudeMemory<N, T>,
+        terms: &Terms<N, T>,
+        h: T,
+        tau_bar: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        let (a, _) = m.pole.at(&self.filter, h);
+        let d_bar = (terms.momentum - m.f_prev) / h + m.h_prev - tau_bar;
+        m.d_hat = m.d_hat * a + d_bar * (T::one() - a);
+        m.f_prev = terms.momentum;
+        m.h_prev = terms.h;
+        m.d_hat
     }
 }

@@ -10,116 +10,130 @@
 //! with no acceleration and no `M^-1`. Lemma 2: `eps_hat = eps_f`, the output of the same filter
 //! fed with `eps`; Theorem 1 bounds the error by `sqrt(eps~(0)^2 e^{-t/k} + k^2 lambda^2)`.
 //!
-//! **Sampled, exactly.** With `a = exp(-Ts/k)`, filters `F_f[n+1] = a F_f[n] + (1-a) F[n]`,
-//! `tau_f[n] = a tau_f[n-1] + (1-a) tau[n-1]` (exact for the held torque), and `1/k` replaced by
-//! `(1-a)/Ts`:
+//! **Sampled, exactly, on a measured period.** Over the interval `h` since the last sample,
+//! `a = exp(-h/k)`, and the torque applied over it averages `tau_bar` (the held torque when it
+//! was held). Because `F' = tau + eps`, `eps_bar = (F[n] - F[n-1])/h - tau_bar` is exactly the
+//! average of `eps` over the interval, and the estimator is the discrete Lemma 2 itself:
 //!
 //! ```text
-//! eps_hat[n] = (1-a)/Ts (F[n] - F_f[n]) - tau_f[n]
+//! eps_hat[n] = a eps_hat[n-1] + (1 - a) ((F[n] - F[n-1])/h - tau_bar)
 //! ```
 //!
-//! Subtracting `a eps_hat[n-1]` gives the discrete Lemma 2, exact to rounding:
-//! `eps_hat[n] = a eps_hat[n-1] + (1-a) eps_bar[n-1]`, where
-//! `eps_bar[n-1] = (F[n] - F[n-1])/Ts - tau[n-1]` is, because `F' = tau + eps` and `tau` is held,
-//! exactly the average of `eps` over `[t_{n-1}, t_n]`. A constant `eps` is recovered exactly
-//! once the transient `a^n` has died out. `(1-a)/Ts -> 1/k` as `Ts -> 0`.
+//! For a constant `h = Ts` this equals (9) sampled with the exact filters
+//! `F_f[n+1] = a F_f[n] + (1-a) F[n]`, `tau_f[n] = a tau_f[n-1] + (1-a) tau[n-1]` and `1/k`
+//! replaced by `(1-a)/Ts`, that is `eps_hat[n] = (1-a)/Ts (F[n] - F_f[n]) - tau_f[n]`; but
+//! unlike that form it stays exact when `h` changes (the `F_f` terms stop cancelling when the
+//! gain `(1-a)/h` changes, SPEC section 7). The memory starts at zero (`F_f(0) = 0`), so the
+//! first sample gives `(1-a)/h F[0]`, as (9) does. A constant `eps` is recovered exactly once
+//! the transient `a^n` has died out. `(1-a)/h -> 1/k` as `h -> 0`.
 
 use super::{state_vector, Estimator, Quantity};
 use crate::error::Error;
-use crate::filter::{LowPass, SampledFilter};
-use crate::model::RobotModel;
-use crate::signal::Measurement;
-use crate::Vector;
+use crate::filter::{LowPass, Pole};
+use crate::model::{Needs, Terms};
+use crate::{Real, Vector};
 
 /// USDE parameters: the filter constant `k`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Usde {
-    filter: LowPass,
+pub struct Usde<T = f64> {
+    filter: LowPass<T>,
 }
 
-impl Usde {
+impl<T: Real> Usde<T> {
     /// A USDE with filter constant `k > 0` \[s\], eq. (6); the paper uses 0.01 in simulation and 0.3
     /// on the test-rig (Remark 2: smaller `k`, smaller bias, more noise).
     ///
     /// ```
     /// assert!(usde_core::estimator::Usde::new(0.01).is_ok());
     /// assert!(usde_core::estimator::Usde::new(0.0).is_err());
+    /// assert!(usde_core::estimator::Usde::new(0.01_f32).is_ok());
     /// ```
-    pub fn new(k: f64) -> Result<Self, Error> {
+    pub fn new(k: T) -> Result<Self, Error> {
         Ok(Self {
             filter: LowPass::new(k)?,
         })
     }
 
     /// The filter constant `k` \[s\].
-    pub fn k(&self) -> f64 {
+    pub fn k(&self) -> T {
         self.filter.k()
     }
 }
 
-/// USDE state: the filtered momentum `F_f` and filtered torque `tau_f` of eq. (6).
+/// USDE continuous state: the filtered momentum `F_f` and filtered torque `tau_f` of eq. (6).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct UsdeState<const N: usize> {
+pub struct UsdeState<const N: usize, T = f64> {
     /// `F_f`, the filtered `F = M q'`.
-    pub f_f: Vector<N>,
+    pub f_f: Vector<N, T>,
     /// `tau_f`, the filtered torque.
-    pub tau_f: Vector<N>,
+    pub tau_f: Vector<N, T>,
 }
 state_vector!(UsdeState { f_f, tau_f });
 
-impl<const N: usize> Estimator<N> for Usde {
-    type State = UsdeState<N>;
-    type Coefficients = SampledFilter;
+/// USDE sampled memory: the last estimate and the last momentum.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UsdeMemory<const N: usize, T = f64> {
+    /// `eps_hat[n-1]`.
+    pub eps_hat: Vector<N, T>,
+    /// `F[n-1]`.
+    pub f_prev: Vector<N, T>,
+    /// The pole of the last interval.
+    pub pole: Pole<T>,
+}
+
+impl<T: Real, const N: usize> Estimator<N, T> for Usde<T> {
+    type State = UsdeState<N, T>;
+    type Memory = UsdeMemory<N, T>;
     const QUANTITY: Quantity = Quantity::LumpedDynamics;
     const NAME: &'static str = "usde";
+    const NEEDS: Needs = Needs {
+        momentum: true,
+        ..Needs::NONE
+    };
 
-    fn initial_state<R: RobotModel<N>>(&self, _model: &R, _y: &Measurement<N>) -> UsdeState<N> {
+    fn initial_state(&self, _terms: &Terms<N, T>) -> UsdeState<N, T> {
         UsdeState {
             f_f: Vector::zeros(),
             tau_f: Vector::zeros(),
         }
     }
 
-    fn estimate<R: RobotModel<N>>(
-        &self,
-        model: &R,
-        state: &UsdeState<N>,
-        y: &Measurement<N>,
-    ) -> Vector<N> {
-        let f = model.momentum(&y.q, &y.qd);
-        (f - state.f_f) / self.k() - state.tau_f
+    fn estimate(&self, state: &UsdeState<N, T>, terms: &Terms<N, T>) -> Vector<N, T> {
+        (terms.momentum - state.f_f) / self.k() - state.tau_f
     }
 
-    fn derivative<R: RobotModel<N>>(
+    fn derivative(
         &self,
-        model: &R,
-        state: &UsdeState<N>,
-        y: &Measurement<N>,
-        tau: &Vector<N>,
-    ) -> UsdeState<N> {
-        let f = model.momentum(&y.q, &y.qd);
+        state: &UsdeState<N, T>,
+        terms: &Terms<N, T>,
+        tau: &Vector<N, T>,
+    ) -> UsdeState<N, T> {
         UsdeState {
-            f_f: self.filter.rate(&state.f_f, &f),
+            f_f: self.filter.rate(&state.f_f, &terms.momentum),
             tau_f: self.filter.rate(&state.tau_f, tau),
         }
     }
 
-    fn coefficients(&self, ts: f64) -> Result<SampledFilter, Error> {
-        self.filter.sampled(ts)
+    fn memory(&self) -> UsdeMemory<N, T> {
+        UsdeMemory {
+            eps_hat: Vector::zeros(),
+            f_prev: Vector::zeros(),
+            pole: Pole::new(),
+        }
     }
 
-    fn step<R: RobotModel<N>>(
+    fn step(
         &self,
-        c: &SampledFilter,
-        model: &R,
-        state: &mut UsdeState<N>,
-        y: &Measurement<N>,
-        tau_prev: &Vector<N>,
-    ) -> Vector<N> {
-        state.tau_f = c.filter.next(&state.tau_f, tau_prev);
-        let f = model.momentum(&y.q, &y.qd);
-        let eps_hat = (f - state.f_f) * c.gain - state.tau_f;
-        state.f_f = c.filter.next(&state.f_f, &f);
-        eps_hat
+        m: &mut UsdeMemory<N, T>,
+        terms: &Terms<N, T>,
+        h: T,
+        tau_bar: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        let (a, _) = m.pole.at(&self.filter, h);
+        let f = terms.momentum;
+        let eps_bar = (f - m.f_prev) / h - tau_bar;
+        m.eps_hat = m.eps_hat * a + eps_bar * (T::one() - a);
+        m.f_prev = f;
+        m.eps_hat
     }
 }

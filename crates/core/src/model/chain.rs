@@ -19,13 +19,31 @@
 //! * `M'` in `O(n^2)` from the twists' and the inertias' rates (see `mass_and_rate`), equal to
 //!   `C + C^T` (tested).
 //!
+//! **One pass per tick** ([`RobotModel::update`]): forward kinematics, the body twists
+//! `v_i = v_{i-1} + S_i q'_i` and `S_i' = v_i x S_i`, then only what is asked for. In `O(n)`,
+//! with the composite momenta `h_i = sum_{b >= i} I_b v_b`:
+//!
+//! * `F_i = (M q')_i = S_i . h_i`;
+//! * `H_i = G_i - S_i' . h_i` (because `M' q' = C q' + S'^T h`), which is also `beta = G - C^T q'`;
+//! * controller (23)'s `M a + C(q, q') v + G` ([`RobotModel::passivity_torque`]): with
+//!   `V_b = sum_{j <= b} S_j v_j` and `A_b = a_0 + sum_{j <= b} (S_j a_j + S_j' v_j)`,
+//!   `f_b = I_b A_b + 1/2 (v_b x* I_b V_b - I_b (v_b x V_b) + V_b x* I_b v_b)`,
+//!   `tau_i = S_i . sum_{b >= i} f_b`. The symmetric split of the inertia rate
+//!   `I_b' = v_b x* I_b - I_b v_b x` (plus the skew term in `I_b v_b`) is the one whose `C` is the
+//!   Christoffel matrix (Echeandia and Wensing, 2021); tested against the matrix;
+//! * controller (15)'s `M a + M' u` ([`RobotModel::inertia_torque`]): with `V_b`, `A_b` as above
+//!   (no gravity) for `u`, `f_b = I_b A_b + v_b x* I_b V_b - I_b (v_b x V_b)` and
+//!   `tau_i = S_i . sum_{b >= i} f_b + S_i' . sum_{b >= i} I_b V_b`.
+//!
 //! Reference: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, chapters 2 and 5.
 
-use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3, Vector6};
+use nalgebra::{
+    Isometry3, Matrix3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
+};
 
 use super::spatial::{cross_force, cross_motion, skew, SpatialInertia};
-use super::RobotModel;
-use crate::{Matrix, Vector};
+use super::{Data, Needs, RobotModel};
+use crate::{Matrix, Real, Vector};
 
 /// How a joint moves.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,25 +55,36 @@ pub enum JointKind {
 }
 
 /// One moving joint and the body it carries (fixed joints already merged).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Link {
+#[derive(Debug, Clone, Copy)]
+pub struct Link<T = f64> {
     /// Joint type.
     pub kind: JointKind,
     /// Pose of the joint frame in the previous body's frame at `q = 0` (URDF `origin`).
-    pub origin: Isometry3<f64>,
+    pub origin: Isometry3<T>,
     /// Unit joint axis in the joint frame (URDF `axis`).
-    pub axis: Unit<Vector3<f64>>,
+    pub axis: Unit<Vector3<T>>,
     /// Mass of the body \[kg\], positive.
-    pub mass: f64,
+    pub mass: T,
     /// Centre of mass in the body (child) frame \[m\].
-    pub com: Vector3<f64>,
+    pub com: Vector3<T>,
     /// Rotational inertia about the centre of mass, body-frame axes [kg m^2], positive definite.
-    pub inertia: Matrix3<f64>,
+    pub inertia: Matrix3<T>,
 }
 
-impl Link {
+impl<T: Real> PartialEq for Link<T> {
+    fn eq(&self, o: &Self) -> bool {
+        self.kind == o.kind
+            && self.origin == o.origin
+            && self.axis == o.axis
+            && self.mass == o.mass
+            && self.com == o.com
+            && self.inertia == o.inertia
+    }
+}
+
+impl<T: Real> Link<T> {
     /// The joint's own motion at coordinate `q`: rotation about or translation along the axis.
-    pub fn motion(&self, q: f64) -> Isometry3<f64> {
+    pub fn motion(&self, q: T) -> Isometry3<T> {
         match self.kind {
             JointKind::Revolute => Isometry3::from_parts(
                 Translation3::identity(),
@@ -67,11 +96,28 @@ impl Link {
             ),
         }
     }
+
+    /// The same link in another scalar.
+    pub fn cast<U: Real>(&self) -> Link<U> {
+        let c = |x: T| U::of(x.to_f64());
+        let quat = self.origin.rotation.coords.map(c);
+        Link {
+            kind: self.kind,
+            origin: Isometry3::from_parts(
+                Translation3::from(self.origin.translation.vector.map(c)),
+                UnitQuaternion::from_quaternion(Quaternion::from(quat)),
+            ),
+            axis: Unit::new_normalize(self.axis.into_inner().map(c)),
+            mass: c(self.mass),
+            com: self.com.map(c),
+            inertia: self.inertia.map(c),
+        }
+    }
 }
 
 /// `R I R^T` for a symmetric `I`, computing the six distinct entries only.
 #[inline]
-fn congruence(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
+fn congruence<T: Real>(r: &Matrix3<T>, i: &Matrix3<T>) -> Matrix3<T> {
     let a = r * i;
     let e =
         |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
@@ -80,53 +126,54 @@ fn congruence(r: &Matrix3<f64>, i: &Matrix3<f64>) -> Matrix3<f64> {
 }
 
 /// A serial chain of `N` moving joints on a fixed base, with gravity.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Chain<const N: usize> {
-    links: [Link; N],
+#[derive(Debug, Clone, Copy)]
+pub struct Chain<const N: usize, T = f64> {
+    links: [Link<T>; N],
     /// The constant parts of each link, in the form the algorithms use.
-    fixed: [Fixed; N],
+    fixed: [Fixed<T>; N],
     /// Gravity acceleration in the root frame [m/s^2].
-    gravity: Vector3<f64>,
+    gravity: Vector3<T>,
 }
 
 /// What never changes in a link, precomputed: origin as a rotation matrix and translation, the
 /// axis with its cross-product matrix and its square (Rodrigues' formula), the body inertia.
 #[derive(Debug, Clone, Copy, PartialEq)]
-struct Fixed {
+struct Fixed<T> {
     /// The origin's rotation.
-    rot: OriginRotation,
-    trans: Vector3<f64>,
-    axis: Vector3<f64>,
-    k: Matrix3<f64>,
-    k2: Matrix3<f64>,
+    rot: OriginRotation<T>,
+    trans: Vector3<T>,
+    axis: Vector3<T>,
+    k: Matrix3<T>,
+    k2: Matrix3<T>,
     /// `Some((c, sign))` when the axis is `sign` times coordinate axis `c` (most URDF joints):
     /// the joint rotation then touches two columns only.
-    aligned: Option<(usize, f64)>,
+    aligned: Option<(usize, T)>,
 }
 
 /// The rotation of a joint origin, in the cheapest form that is exact to rounding.
 #[derive(Debug, Clone, Copy, PartialEq)]
-enum OriginRotation {
+enum OriginRotation<T> {
     Identity,
     /// About coordinate axis `c`, by an angle of this cosine and sine (URDF `rpy` with a single
     /// non-zero angle, as in every Denavit-Hartenberg chain).
     Axis {
         c: usize,
-        cos: f64,
-        sin: f64,
+        cos: T,
+        sin: T,
     },
-    General(Matrix3<f64>),
+    General(Matrix3<T>),
 }
 
-impl OriginRotation {
-    fn of(r: &Matrix3<f64>) -> Self {
+impl<T: Real> OriginRotation<T> {
+    fn of(r: &Matrix3<T>) -> Self {
         if *r == Matrix3::identity() {
             return OriginRotation::Identity;
         }
+        let zero = T::zero();
         for c in 0..3 {
             let (u, w) = ((c + 1) % 3, (c + 2) % 3);
-            let planar = r[(c, c)] == 1.0
-                && [r[(c, u)], r[(c, w)], r[(u, c)], r[(w, c)]] == [0.0; 4]
+            let planar = r[(c, c)] == T::one()
+                && [r[(c, u)], r[(c, w)], r[(u, c)], r[(w, c)]] == [zero; 4]
                 && r[(w, w)] == r[(u, u)]
                 && r[(u, w)] == -r[(w, u)];
             if planar {
@@ -144,21 +191,21 @@ impl OriginRotation {
 /// `rot * R(e_c, angle)` for a rotation about coordinate axis `c`: only the two other columns
 /// change (6 products per column pair instead of a 27-product matrix multiplication).
 #[inline]
-fn rotate_about_axis(rot: &mut Matrix3<f64>, c: usize, cos: f64, sin: f64) {
+fn rotate_about_axis<T: Real>(rot: &mut Matrix3<T>, c: usize, cos: T, sin: T) {
     let (u, w) = ((c + 1) % 3, (c + 2) % 3);
     let (cu, cw) = (rot.column(u).into_owned(), rot.column(w).into_owned());
     rot.set_column(u, &(cu * cos + cw * sin));
     rot.set_column(w, &(cw * cos - cu * sin));
 }
 
-impl Fixed {
-    fn of(l: &Link) -> Self {
+impl<T: Real> Fixed<T> {
+    fn of(l: &Link<T>) -> Self {
         let axis = l.axis.into_inner();
         let k = skew(&axis);
         let rot = *l.origin.rotation.to_rotation_matrix().matrix();
         let aligned = (0..3).find_map(|c| {
-            let others = (0..3).filter(|&o| o != c).all(|o| axis[o] == 0.0);
-            (others && axis[c].abs() == 1.0).then_some((c, axis[c]))
+            let others = (0..3).filter(|&o| o != c).all(|o| axis[o] == T::zero());
+            (others && axis[c].abs() == T::one()).then_some((c, axis[c]))
         });
         Self {
             rot: OriginRotation::of(&rot),
@@ -208,20 +255,48 @@ impl core::fmt::Display for ChainError {
 
 impl core::error::Error for ChainError {}
 
-/// Forward kinematics in the root frame: twists and body inertias.
-struct Kinematics<const N: usize> {
-    s: [Vector6<f64>; N],
-    /// Centres of mass in the root frame.
-    com: [Vector3<f64>; N],
-    /// Body inertias in the root frame (left zero when not asked for).
-    body: [SpatialInertia; N],
+/// One tick's kinematics of a chain, in the root frame: what [`Chain`]'s tick-level functions
+/// reuse (a field of the loop's [`Data`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainKinematics<const N: usize, T = f64> {
+    /// Unit joint twists `S_i`.
+    s: [Vector6<T>; N],
+    /// Their rates `S_i' = v_i x S_i`.
+    s_dot: [Vector6<T>; N],
+    /// Body twists `v_i`.
+    v: [Vector6<T>; N],
+    /// Centres of mass.
+    com: [Vector3<T>; N],
+    /// Body spatial inertias.
+    body: [SpatialInertia<T>; N],
+    /// Composite momenta `h_i = sum_{b >= i} I_b v_b` (filled when `F`, `H` or `beta` is asked).
+    hc: [Vector6<T>; N],
 }
 
-impl<const N: usize> Chain<N> {
+impl<T: Real, const N: usize> ChainKinematics<N, T> {
+    fn zeros() -> Self {
+        Self {
+            s: [Vector6::zeros(); N],
+            s_dot: [Vector6::zeros(); N],
+            v: [Vector6::zeros(); N],
+            com: [Vector3::zeros(); N],
+            body: [SpatialInertia::zero(); N],
+            hc: [Vector6::zeros(); N],
+        }
+    }
+}
+
+impl<T: Real, const N: usize> PartialEq for Chain<N, T> {
+    fn eq(&self, o: &Self) -> bool {
+        self.links == o.links && self.gravity == o.gravity
+    }
+}
+
+impl<T: Real, const N: usize> Chain<N, T> {
     /// A chain from its links (root to tip) and the gravity vector in the root frame.
-    pub fn new(links: [Link; N], gravity: Vector3<f64>) -> Result<Self, ChainError> {
+    pub fn new(links: [Link<T>; N], gravity: Vector3<T>) -> Result<Self, ChainError> {
         for (index, l) in links.iter().enumerate() {
-            if !(l.mass.is_finite() && l.mass > 0.0) {
+            if !(l.mass.is_finite() && l.mass > T::zero()) {
                 return Err(ChainError::Mass { index });
             }
             let finite = l.origin.translation.vector.iter().all(|x| x.is_finite())
@@ -233,7 +308,9 @@ impl<const N: usize> Chain<N> {
             }
             let i = l.inertia;
             let asym = (i - i.transpose()).amax();
-            if !i.iter().all(|x| x.is_finite()) || asym > 1e-12 * i.amax() || i.cholesky().is_none()
+            if !i.iter().all(|x| x.is_finite())
+                || asym > T::of(1e-12) * i.amax()
+                || i.cholesky().is_none()
             {
                 return Err(ChainError::Inertia { index });
             }
@@ -247,23 +324,23 @@ impl<const N: usize> Chain<N> {
     }
 
     /// The links, root to tip.
-    pub fn links(&self) -> &[Link; N] {
+    pub fn links(&self) -> &[Link<T>; N] {
         &self.links
     }
 
     /// Gravity in the root frame [m/s^2].
-    pub fn gravity_vector(&self) -> Vector3<f64> {
+    pub fn gravity_vector(&self) -> Vector3<T> {
         self.gravity
     }
 
     /// The same chain with another gravity vector.
-    pub fn with_gravity(self, gravity: Vector3<f64>) -> Self {
+    pub fn with_gravity(self, gravity: Vector3<T>) -> Self {
         Self { gravity, ..self }
     }
 
     /// The same chain with the mass of the last body scaled by `factor` (a payload), its centre
     /// of mass and rotational inertia scaled alike.
-    pub fn with_last_mass_scaled(mut self, factor: f64) -> Self {
+    pub fn with_last_mass_scaled(mut self, factor: T) -> Self {
         if let Some(l) = self.links.last_mut() {
             l.mass *= factor;
             l.inertia *= factor;
@@ -271,15 +348,15 @@ impl<const N: usize> Chain<N> {
         self
     }
 
-    fn kinematics(&self, q: &Vector<N>) -> Kinematics<N> {
-        self.kinematics_with(q, true)
+    /// The same chain in another scalar (an `f32` controller's model of an `f64` description).
+    pub fn cast<U: Real>(&self) -> Result<Chain<N, U>, ChainError> {
+        let links = core::array::from_fn(|i| self.links[i].cast::<U>());
+        Chain::new(links, self.gravity.map(|x| U::of(x.to_f64())))
     }
 
-    fn kinematics_with(&self, q: &Vector<N>, inertias: bool) -> Kinematics<N> {
-        let mut s = [Vector6::zeros(); N];
-        let mut com = [Vector3::zeros(); N];
-        let mut body = [SpatialInertia::ZERO; N];
-        let (mut rot, mut pos) = (Matrix3::identity(), Vector3::zeros());
+    /// Forward kinematics into `k`: twists, centres of mass and (if `inertias`) body inertias.
+    fn kinematics_into(&self, k: &mut ChainKinematics<N, T>, q: &Vector<N, T>, inertias: bool) {
+        let (mut rot, mut pos) = (Matrix3::<T>::identity(), Vector3::<T>::zeros());
         for i in 0..N {
             let (l, f) = (&self.links[i], &self.fixed[i]);
             // The joint frame, then the joint's own motion.
@@ -296,58 +373,68 @@ impl<const N: usize> Chain<N> {
             match l.kind {
                 JointKind::Revolute => {
                     let v = pos.cross(&a);
-                    s[i] = Vector6::new(a[0], a[1], a[2], v[0], v[1], v[2]);
-                    let (sn, cs) = crate::sin_cos(q[i]);
+                    k.s[i] = Vector6::new(a[0], a[1], a[2], v[0], v[1], v[2]);
+                    let (sn, cs) = q[i].sin_cos();
                     match f.aligned {
                         Some((c, sign)) => rotate_about_axis(&mut rot, c, cs, sn * sign),
-                        None => rot *= Matrix3::identity() + f.k * sn + f.k2 * (1.0 - cs),
+                        None => rot *= Matrix3::identity() + f.k * sn + f.k2 * (T::one() - cs),
                     }
                 }
                 JointKind::Prismatic => {
-                    s[i] = Vector6::new(0.0, 0.0, 0.0, a[0], a[1], a[2]);
+                    let z = T::zero();
+                    k.s[i] = Vector6::new(z, z, z, a[0], a[1], a[2]);
                     pos += a * q[i];
                 }
             }
-            com[i] = pos + rot * l.com;
+            k.com[i] = pos + rot * l.com;
             if inertias {
-                body[i] = SpatialInertia::new(l.mass, &com[i], &congruence(&rot, &l.inertia));
+                k.body[i] = SpatialInertia::new(l.mass, &k.com[i], &congruence(&rot, &l.inertia));
             }
         }
-        Kinematics { s, com, body }
     }
 
-    /// Composite inertias `Ic_i = sum_{b >= i} I_b`.
-    fn composite(k: &Kinematics<N>) -> [SpatialInertia; N] {
-        let mut ic = k.body;
-        for i in (0..N.saturating_sub(1)).rev() {
-            let next = ic[i + 1];
-            ic[i].accumulate(&next);
+    fn kinematics(&self, q: &Vector<N, T>) -> ChainKinematics<N, T> {
+        let mut k = ChainKinematics::zeros();
+        self.kinematics_into(&mut k, q, true);
+        k
+    }
+
+    /// Body twists `v_i` and `S_i' = v_i x S_i` into `k`.
+    fn velocities_into(k: &mut ChainKinematics<N, T>, qd: &Vector<N, T>) {
+        let mut v = Vector6::zeros();
+        for i in 0..N {
+            v += k.s[i] * qd[i];
+            k.v[i] = v;
+            k.s_dot[i] = cross_motion(&v, &k.s[i]);
         }
-        ic
+    }
+
+    /// The linear part of the base acceleration that stands for gravity, `a_0 = (0, -g)`.
+    fn base_acceleration(&self) -> Vector6<T> {
+        let (z, g) = (T::zero(), self.gravity);
+        Vector6::new(z, z, z, -g[0], -g[1], -g[2])
     }
 
     /// Inverse dynamics (RNEA): `tau = M q'' + C q' + G`.
-    pub fn rnea(&self, q: &Vector<N>, qd: &Vector<N>, qdd: &Vector<N>) -> Vector<N> {
+    pub fn rnea(&self, q: &Vector<N, T>, qd: &Vector<N, T>, qdd: &Vector<N, T>) -> Vector<N, T> {
         self.rnea_at(&self.kinematics(q), qd, qdd)
     }
 
-    fn rnea_at(&self, k: &Kinematics<N>, qd: &Vector<N>, qdd: &Vector<N>) -> Vector<N> {
+    fn rnea_at(
+        &self,
+        k: &ChainKinematics<N, T>,
+        qd: &Vector<N, T>,
+        qdd: &Vector<N, T>,
+    ) -> Vector<N, T> {
         let mut v = Vector6::zeros();
-        let mut a = Vector6::new(
-            0.0,
-            0.0,
-            0.0,
-            -self.gravity[0],
-            -self.gravity[1],
-            -self.gravity[2],
-        );
+        let mut a = self.base_acceleration();
         let mut f = [Vector6::zeros(); N];
         for i in 0..N {
             v += k.s[i] * qd[i];
             a += k.s[i] * qdd[i] + cross_motion(&v, &k.s[i]) * qd[i];
             f[i] = k.body[i].mul(&a) + cross_force(&v, &k.body[i].mul(&v));
         }
-        let mut tau = Vector::<N>::zeros();
+        let mut tau = Vector::<N, T>::zeros();
         let mut total = Vector6::zeros();
         for i in (0..N).rev() {
             total += f[i];
@@ -357,17 +444,23 @@ impl<const N: usize> Chain<N> {
     }
 
     /// The mass matrix by the composite-rigid-body algorithm.
-    pub fn crba(&self, q: &Vector<N>) -> Matrix<N> {
+    pub fn crba(&self, q: &Vector<N, T>) -> Matrix<N, T> {
         Self::crba_at(&self.kinematics(q))
     }
 
-    fn crba_at(k: &Kinematics<N>) -> Matrix<N> {
+    /// Composite inertias `Ic_i = sum_{b >= i} I_b`.
+    fn composite(k: &ChainKinematics<N, T>) -> [SpatialInertia<T>; N] {
         let mut ic = k.body;
         for i in (0..N.saturating_sub(1)).rev() {
             let next = ic[i + 1];
             ic[i].accumulate(&next);
         }
-        let mut m = Matrix::<N>::zeros();
+        ic
+    }
+
+    fn crba_at(k: &ChainKinematics<N, T>) -> Matrix<N, T> {
+        let ic = Self::composite(k);
+        let mut m = Matrix::<N, T>::zeros();
         for j in 0..N {
             let f = ic[j].mul(&k.s[j]);
             for i in 0..=j {
@@ -378,19 +471,17 @@ impl<const N: usize> Chain<N> {
         m
     }
 
-    /// `M` and `M'` in `O(n^2)`: with `v_j` the twist of body `j`, `S_j' = v_j x S_j`, and the
-    /// rate of each body inertia under its own motion (`m' = 0`, `h' = m (v_O + w x c)`,
-    /// `ib' = [w] ic - ic [w] + m (2 c.c' 1 - c' c^T - c c'^T)`), summed into composite rates
-    /// `Bc_j`: `M'_ij = S_i'.(Ic_j S_j) + S_i.(Bc_j S_j + Ic_j S_j')` for `i <= j`.
-    fn mass_and_rate(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>) {
-        let k = self.kinematics(q);
+    /// `M` and `M'` in `O(n^2)` from kinematics with velocities: with `v_j` the twist of body
+    /// `j`, `S_j' = v_j x S_j`, and the rate of each body inertia under its own motion
+    /// (`m' = 0`, `h' = m (v_O + w x c)`, `ib' = [w] ic - ic [w] + m (2 c.c' 1 - c' c^T - c c'^T)`),
+    /// summed into composite rates `Bc_j`: `M'_ij = S_i'.(Ic_j S_j) + S_i.(Bc_j S_j + Ic_j S_j')`
+    /// for `i <= j`.
+    fn mass_and_rate_at(&self, k: &ChainKinematics<N, T>) -> (Matrix<N, T>, Matrix<N, T>) {
         let mut ic = k.body;
-        let mut rate = [SpatialInertia::ZERO; N];
-        let mut v = Vector6::zeros();
-        let mut s_dot = [Vector6::zeros(); N];
+        let mut rate = [SpatialInertia::zero(); N];
+        let two = T::of(2.0);
         for b in 0..N {
-            v += k.s[b] * qd[b];
-            s_dot[b] = cross_motion(&v, &k.s[b]);
+            let v = &k.v[b];
             let (w, v_o) = (
                 v.fixed_rows::<3>(0).into_owned(),
                 v.fixed_rows::<3>(3).into_owned(),
@@ -400,12 +491,12 @@ impl<const N: usize> Chain<N> {
             let i_c = ic[b].ib - (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
             let wx = skew(&w);
             let ib_dot = wx * i_c - i_c * wx
-                + (Matrix3::identity() * (2.0 * c.dot(&c_dot))
+                + (Matrix3::identity() * (two * c.dot(&c_dot))
                     - c_dot * c.transpose()
                     - c * c_dot.transpose())
                     * m;
             rate[b] = SpatialInertia {
-                m: 0.0,
+                m: T::zero(),
                 h: c_dot * m,
                 ib: ib_dot,
             };
@@ -415,15 +506,15 @@ impl<const N: usize> Chain<N> {
             ic[j].accumulate(&next);
             rate[j].accumulate(&next_rate);
         }
-        let mut m = Matrix::<N>::zeros();
-        let mut m_dot = Matrix::<N>::zeros();
+        let mut m = Matrix::<N, T>::zeros();
+        let mut m_dot = Matrix::<N, T>::zeros();
         for j in 0..N {
             let f = ic[j].mul(&k.s[j]);
-            let g = rate[j].mul(&k.s[j]) + ic[j].mul(&s_dot[j]);
+            let g = rate[j].mul(&k.s[j]) + ic[j].mul(&k.s_dot[j]);
             for i in 0..=j {
                 m[(i, j)] = k.s[i].dot(&f);
                 m[(j, i)] = m[(i, j)];
-                m_dot[(i, j)] = s_dot[i].dot(&f) + k.s[i].dot(&g);
+                m_dot[(i, j)] = k.s_dot[i].dot(&f) + k.s[i].dot(&g);
                 m_dot[(j, i)] = m_dot[(i, j)];
             }
         }
@@ -434,7 +525,7 @@ impl<const N: usize> Chain<N> {
     /// `y[k][j] = Ic_k S_j`, and `m . (s x* f) = -(s x m) . f`:
     /// `dM_ij/dq_k = -x[k][i] . y[j][j]` for `i <= k < j`, and
     /// `-x[k][i] . y[k][j] - y[k][i] . x[k][j]` for `k >= j >= i`.
-    fn mass_matrix_gradient(&self, k: &Kinematics<N>) -> [Matrix<N>; N] {
+    fn mass_matrix_gradient(&self, k: &ChainKinematics<N, T>) -> [Matrix<N, T>; N] {
         let ic = Self::composite(k);
         let mut x = [[Vector6::zeros(); N]; N];
         let mut y = [[Vector6::zeros(); N]; N];
@@ -444,7 +535,7 @@ impl<const N: usize> Chain<N> {
                 y[kk][i] = ic[kk].mul(&k.s[i]);
             }
         }
-        let mut out = [Matrix::<N>::zeros(); N];
+        let mut out = [Matrix::<N, T>::zeros(); N];
         for (kk, dm) in out.iter_mut().enumerate() {
             for j in 0..N {
                 for i in 0..=j.min(kk) {
@@ -462,29 +553,29 @@ impl<const N: usize> Chain<N> {
     }
 
     /// The Coriolis matrix from the Christoffel symbols (see the module doc).
-    pub fn coriolis(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
+    pub fn coriolis(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> Matrix<N, T> {
         let k = self.kinematics(q);
         let dm = self.mass_matrix_gradient(&k);
-        let mut m_dot = Matrix::<N>::zeros();
+        let mut m_dot = Matrix::<N, T>::zeros();
         for (kk, d) in dm.iter().enumerate() {
             m_dot += d * qd[kk];
         }
         // C_ij = 1/2 (M'_ij + sum_k (dM_ik/dq_j - dM_jk/dq_i) q'_k)
-        Matrix::<N>::from_fn(|i, j| {
+        Matrix::<N, T>::from_fn(|i, j| {
             let mut c = m_dot[(i, j)];
             for kk in 0..N {
                 c += (dm[j][(i, kk)] - dm[i][(j, kk)]) * qd[kk];
             }
-            0.5 * c
+            c * T::of(0.5)
         })
     }
 
     /// Potential energy `V(q) = -sum_b m_b g . c_b(q)` \[J\], zero at the root origin; `G = dV/dq`.
-    pub fn potential_energy(&self, q: &Vector<N>) -> f64 {
+    pub fn potential_energy(&self, q: &Vector<N, T>) -> T {
         // Deliberately through isometries and `Link::motion`, not the fast kinematics: the test
         // `G = dV/dq` then checks one forward kinematics against another.
         let mut pose = Isometry3::identity();
-        let mut v = 0.0;
+        let mut v = T::zero();
         for (i, l) in self.links.iter().enumerate() {
             pose = pose * l.origin * l.motion(q[i]);
             let c = pose * nalgebra::Point3::from(l.com);
@@ -495,9 +586,14 @@ impl<const N: usize> Chain<N> {
 
     /// Gravity torque `G(q) = -S_i . sum_{b >= i} (c_b x m_b g, m_b g)`: RNEA at rest, which
     /// needs only masses and centres of mass.
-    pub fn gravity_torque(&self, q: &Vector<N>) -> Vector<N> {
-        let k = self.kinematics_with(q, false);
-        let mut tau = Vector::<N>::zeros();
+    pub fn gravity_torque(&self, q: &Vector<N, T>) -> Vector<N, T> {
+        let mut k = ChainKinematics::zeros();
+        self.kinematics_into(&mut k, q, false);
+        self.gravity_at(&k)
+    }
+
+    fn gravity_at(&self, k: &ChainKinematics<N, T>) -> Vector<N, T> {
+        let mut tau = Vector::<N, T>::zeros();
         let mut w = Vector6::zeros();
         for i in (0..N).rev() {
             let f = self.gravity * self.links[i].mass;
@@ -509,38 +605,133 @@ impl<const N: usize> Chain<N> {
     }
 }
 
-impl<const N: usize> RobotModel<N> for Chain<N> {
-    fn mass_matrix(&self, q: &Vector<N>) -> Matrix<N> {
+impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
+    type Kinematics = ChainKinematics<N, T>;
+
+    fn mass_matrix(&self, q: &Vector<N, T>) -> Matrix<N, T> {
         self.crba(q)
     }
 
-    fn mass_matrix_dot(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
-        self.mass_and_mass_dot(q, qd).1
+    fn mass_matrix_dot(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> Matrix<N, T> {
+        let mut k = self.kinematics(q);
+        Self::velocities_into(&mut k, qd);
+        self.mass_and_rate_at(&k).1
     }
 
-    fn mass_and_mass_dot(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Matrix<N>) {
-        self.mass_and_rate(q, qd)
-    }
-
-    fn coriolis_matrix(&self, q: &Vector<N>, qd: &Vector<N>) -> Matrix<N> {
+    fn coriolis_matrix(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> Matrix<N, T> {
         self.coriolis(q, qd)
     }
 
-    fn gravity(&self, q: &Vector<N>) -> Vector<N> {
+    fn gravity(&self, q: &Vector<N, T>) -> Vector<N, T> {
         self.gravity_torque(q)
     }
 
-    fn bias(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
+    fn data(&self) -> Data<N, T, ChainKinematics<N, T>> {
+        Data::new(ChainKinematics::zeros())
+    }
+
+    fn update(
+        &self,
+        data: &mut Data<N, T, ChainKinematics<N, T>>,
+        q: &Vector<N, T>,
+        qd: &Vector<N, T>,
+        needs: Needs,
+    ) {
+        let k = &mut data.kinematics;
+        let t = &mut data.terms;
+        t.q = *q;
+        t.qd = *qd;
+        self.kinematics_into(k, q, true);
+        Self::velocities_into(k, qd);
+        if needs.momentum || needs.h || needs.beta {
+            let mut hc = Vector6::zeros();
+            for i in (0..N).rev() {
+                hc += k.body[i].mul(&k.v[i]);
+                k.hc[i] = hc;
+                t.momentum[i] = k.s[i].dot(&hc);
+            }
+            if needs.h || needs.beta {
+                let g = self.gravity_at(k);
+                for i in 0..N {
+                    t.h[i] = g[i] - k.s_dot[i].dot(&k.hc[i]);
+                }
+                t.beta = t.h;
+            }
+        }
+        if needs.mass_dot {
+            (t.mass, t.mass_dot) = self.mass_and_rate_at(k);
+        } else if needs.mass {
+            t.mass = Self::crba_at(k);
+        }
+        if needs.bias {
+            t.bias = self.rnea_at(k, qd, &Vector::zeros());
+        }
+    }
+
+    fn passivity_torque(
+        &self,
+        data: &Data<N, T, ChainKinematics<N, T>>,
+        v_r: &Vector<N, T>,
+        a_r: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        let k = &data.kinematics;
+        let half = T::of(0.5);
+        let mut vv = Vector6::zeros();
+        let mut acc = self.base_acceleration();
+        let mut f = [Vector6::zeros(); N];
+        for i in 0..N {
+            vv += k.s[i] * v_r[i];
+            acc += k.s[i] * a_r[i] + k.s_dot[i] * v_r[i];
+            let body = &k.body[i];
+            let v = &k.v[i];
+            let sym = cross_force(v, &body.mul(&vv)) - body.mul(&cross_motion(v, &vv))
+                + cross_force(&vv, &body.mul(v));
+            f[i] = body.mul(&acc) + sym * half;
+        }
+        let mut tau = Vector::<N, T>::zeros();
+        let mut total = Vector6::zeros();
+        for i in (0..N).rev() {
+            total += f[i];
+            tau[i] = k.s[i].dot(&total);
+        }
+        tau
+    }
+
+    fn inertia_torque(
+        &self,
+        data: &Data<N, T, ChainKinematics<N, T>>,
+        a: &Vector<N, T>,
+        u: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        let k = &data.kinematics;
+        let mut vv = Vector6::zeros();
+        let mut acc = Vector6::zeros();
+        let mut f = [Vector6::zeros(); N];
+        let mut m = [Vector6::zeros(); N];
+        for i in 0..N {
+            vv += k.s[i] * u[i];
+            acc += k.s[i] * a[i] + k.s_dot[i] * u[i];
+            let body = &k.body[i];
+            let v = &k.v[i];
+            m[i] = body.mul(&vv);
+            f[i] = body.mul(&acc) + cross_force(v, &m[i]) - body.mul(&cross_motion(v, &vv));
+        }
+        let mut tau = Vector::<N, T>::zeros();
+        let (mut total, mut hc) = (Vector6::zeros(), Vector6::zeros());
+        for i in (0..N).rev() {
+            total += f[i];
+            hc += m[i];
+            tau[i] = k.s[i].dot(&total) + k.s_dot[i].dot(&hc);
+        }
+        tau
+    }
+
+    fn bias(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> Vector<N, T> {
         self.rnea(q, qd, &Vector::zeros())
     }
 
-    fn mass_and_bias(&self, q: &Vector<N>, qd: &Vector<N>) -> (Matrix<N>, Vector<N>) {
+    fn mass_and_bias(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> (Matrix<N, T>, Vector<N, T>) {
         let k = self.kinematics(q);
         (Self::crba_at(&k), self.rnea_at(&k, qd, &Vector::zeros()))
-    }
-
-    fn h(&self, q: &Vector<N>, qd: &Vector<N>) -> Vector<N> {
-        // H = -M' q' + (C q' + G): M' in O(n^2), the bias by RNEA; no O(n^3) Coriolis matrix.
-        self.bias(q, qd) - self.mass_and_rate(q, qd).1 * qd
     }
 }

@@ -12,9 +12,9 @@
 //! * Printed `C = [[-2 h q2', -h q2'], [h q1', 0]]`, as in (26): the same `C q'`, but `M' - 2C`
 //!   is not skew (SPEC pitfall 2). Selectable, to show the difference.
 
-use super::RobotModel;
+use super::{Data, Needs, RobotModel};
 use crate::error::{positive, Error};
-use crate::{Matrix, Vector};
+use crate::{Matrix, Real, Vector};
 
 /// Which Coriolis matrix the SCARA returns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -55,25 +55,35 @@ impl ScaraParams {
     };
 }
 
-/// The SCARA model of eq. (26).
+/// The SCARA model of eq. (26), in scalar `T` (parameters are given in `f64` and rounded once).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Scara {
+pub struct Scara<T = f64> {
     params: ScaraParams,
     /// `alpha l1^2`
-    a11: f64,
+    a11: T,
     /// `beta l2^2`
-    b22: f64,
+    b22: T,
     /// `gamma l1 l2`
-    g12: f64,
+    g12: T,
     coriolis: CoriolisForm,
 }
 
-impl Scara {
+/// What one SCARA tick keeps: `sin q2` and `cos q2`, from which every term follows.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ScaraKinematics<T = f64> {
+    /// `sin q2`.
+    pub s2: T,
+    /// `cos q2`.
+    pub c2: T,
+}
+
+impl<T: Real> Scara<T> {
     /// A SCARA with the given parameters; every length and mass must be positive.
     ///
     /// ```
     /// use usde_core::model::{CoriolisForm, Scara, ScaraParams};
-    /// let arm = Scara::new(ScaraParams { m4: 1.8, ..ScaraParams::PAPER }, CoriolisForm::Christoffel)?;
+    /// let arm = Scara::<f64>::new(ScaraParams { m4: 1.8, ..ScaraParams::PAPER }, CoriolisForm::Christoffel)?;
+    /// let small = Scara::<f32>::new(ScaraParams::PAPER, CoriolisForm::Christoffel)?;
     /// # Ok::<(), usde_core::error::Error>(())
     /// ```
     pub fn new(params: ScaraParams, coriolis: CoriolisForm) -> Result<Self, Error> {
@@ -89,9 +99,9 @@ impl Scara {
         let gamma = p.m3 / 2.0 + p.m4;
         Ok(Self {
             params,
-            a11: alpha * p.l1 * p.l1,
-            b22: beta * p.l2 * p.l2,
-            g12: gamma * p.l1 * p.l2,
+            a11: T::of(alpha * p.l1 * p.l1),
+            b22: T::of(beta * p.l2 * p.l2),
+            g12: T::of(gamma * p.l1 * p.l2),
             coriolis,
         })
     }
@@ -110,36 +120,108 @@ impl Scara {
     pub fn coriolis_form(&self) -> CoriolisForm {
         self.coriolis
     }
-}
 
-impl RobotModel<2> for Scara {
-    fn mass_matrix(&self, q: &Vector<2>) -> Matrix<2> {
-        let c2 = crate::cos(q[1]);
+    #[inline]
+    fn mass_at(&self, c2: T) -> Matrix<2, T> {
         let m12 = self.b22 + self.g12 * c2;
-        Matrix::<2>::new(
-            self.a11 + self.b22 + 2.0 * self.g12 * c2,
+        let two = T::of(2.0);
+        Matrix::<2, T>::new(
+            self.a11 + self.b22 + two * self.g12 * c2,
             m12,
             m12,
             self.b22,
         )
     }
 
-    fn mass_matrix_dot(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
-        let h = self.g12 * crate::sin(q[1]);
-        Matrix::<2>::new(-2.0 * h * qd[1], -h * qd[1], -h * qd[1], 0.0)
+    #[inline]
+    fn mass_dot_at(&self, s2: T, qd: &Vector<2, T>) -> Matrix<2, T> {
+        let h = self.g12 * s2;
+        let two = T::of(2.0);
+        Matrix::<2, T>::new(-two * h * qd[1], -h * qd[1], -h * qd[1], T::zero())
     }
 
-    fn coriolis_matrix(&self, q: &Vector<2>, qd: &Vector<2>) -> Matrix<2> {
-        let h = self.g12 * crate::sin(q[1]);
+    #[inline]
+    fn coriolis_at(&self, s2: T, qd: &Vector<2, T>) -> Matrix<2, T> {
+        let h = self.g12 * s2;
         match self.coriolis {
             CoriolisForm::Christoffel => {
-                Matrix::<2>::new(-h * qd[1], -h * (qd[0] + qd[1]), h * qd[0], 0.0)
+                Matrix::<2, T>::new(-h * qd[1], -h * (qd[0] + qd[1]), h * qd[0], T::zero())
             }
-            CoriolisForm::Printed => Matrix::<2>::new(-2.0 * h * qd[1], -h * qd[1], h * qd[0], 0.0),
+            CoriolisForm::Printed => {
+                Matrix::<2, T>::new(-T::of(2.0) * h * qd[1], -h * qd[1], h * qd[0], T::zero())
+            }
+        }
+    }
+}
+
+impl<T: Real> RobotModel<2, T> for Scara<T> {
+    type Kinematics = ScaraKinematics<T>;
+
+    fn mass_matrix(&self, q: &Vector<2, T>) -> Matrix<2, T> {
+        self.mass_at(q[1].cos())
+    }
+
+    fn mass_matrix_dot(&self, q: &Vector<2, T>, qd: &Vector<2, T>) -> Matrix<2, T> {
+        self.mass_dot_at(q[1].sin(), qd)
+    }
+
+    fn coriolis_matrix(&self, q: &Vector<2, T>, qd: &Vector<2, T>) -> Matrix<2, T> {
+        self.coriolis_at(q[1].sin(), qd)
+    }
+
+    fn gravity(&self, _q: &Vector<2, T>) -> Vector<2, T> {
+        Vector::zeros()
+    }
+
+    fn data(&self) -> Data<2, T, ScaraKinematics<T>> {
+        Data::new(ScaraKinematics::default())
+    }
+
+    fn update(
+        &self,
+        data: &mut Data<2, T, ScaraKinematics<T>>,
+        q: &Vector<2, T>,
+        qd: &Vector<2, T>,
+        needs: Needs,
+    ) {
+        let (s2, c2) = q[1].sin_cos();
+        data.kinematics = ScaraKinematics { s2, c2 };
+        let t = &mut data.terms;
+        t.q = *q;
+        t.qd = *qd;
+        if needs.mass || needs.momentum {
+            t.mass = self.mass_at(c2);
+            t.momentum = t.mass * qd;
+        }
+        if needs.mass_dot || needs.h {
+            t.mass_dot = self.mass_dot_at(s2, qd);
+        }
+        if needs.h || needs.beta || needs.bias {
+            let c = self.coriolis_at(s2, qd);
+            // G = 0: the arm moves in the horizontal plane.
+            t.bias = c * qd;
+            t.beta = -(c.transpose() * qd);
+            t.h = t.bias - t.mass_dot * qd;
         }
     }
 
-    fn gravity(&self, _q: &Vector<2>) -> Vector<2> {
-        Vector::zeros()
+    fn passivity_torque(
+        &self,
+        data: &Data<2, T, ScaraKinematics<T>>,
+        v: &Vector<2, T>,
+        a: &Vector<2, T>,
+    ) -> Vector<2, T> {
+        let k = data.kinematics;
+        self.mass_at(k.c2) * a + self.coriolis_at(k.s2, &data.terms.qd) * v
+    }
+
+    fn inertia_torque(
+        &self,
+        data: &Data<2, T, ScaraKinematics<T>>,
+        a: &Vector<2, T>,
+        u: &Vector<2, T>,
+    ) -> Vector<2, T> {
+        let k = data.kinematics;
+        self.mass_at(k.c2) * a + self.mass_dot_at(k.s2, &data.terms.qd) * u
     }
 }

@@ -4,14 +4,17 @@
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
+use crate::Real;
+
 /// `[a]x`, the cross-product matrix.
 #[inline]
-pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
-    Matrix3::new(0.0, -a[2], a[1], a[2], 0.0, -a[0], -a[1], a[0], 0.0)
+pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
+    let z = T::zero();
+    Matrix3::new(z, -a[2], a[1], a[2], z, -a[0], -a[1], a[0], z)
 }
 
 #[inline]
-fn split(m: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
+fn split<T: Real>(m: &Vector6<T>) -> (Vector3<T>, Vector3<T>) {
     (
         m.fixed_rows::<3>(0).into_owned(),
         m.fixed_rows::<3>(3).into_owned(),
@@ -19,20 +22,20 @@ fn split(m: &Vector6<f64>) -> (Vector3<f64>, Vector3<f64>) {
 }
 
 #[inline]
-fn join(a: Vector3<f64>, b: Vector3<f64>) -> Vector6<f64> {
+fn join<T: Real>(a: Vector3<T>, b: Vector3<T>) -> Vector6<T> {
     Vector6::new(a[0], a[1], a[2], b[0], b[1], b[2])
 }
 
 /// Motion cross motion, `m x n = (w x wn, w x vn + v x wn)`.
 #[inline]
-pub fn cross_motion(m: &Vector6<f64>, n: &Vector6<f64>) -> Vector6<f64> {
+pub fn cross_motion<T: Real>(m: &Vector6<T>, n: &Vector6<T>) -> Vector6<T> {
     let ((w, v), (wn, vn)) = (split(m), split(n));
     join(w.cross(&wn), w.cross(&vn) + v.cross(&wn))
 }
 
 /// Motion cross force, `m x* f = (w x n + v x f, w x f)`.
 #[inline]
-pub fn cross_force(m: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
+pub fn cross_force<T: Real>(m: &Vector6<T>, f: &Vector6<T>) -> Vector6<T> {
     let ((w, v), (n, fl)) = (split(m), split(f));
     join(w.cross(&n) + v.cross(&fl), w.cross(&fl))
 }
@@ -41,26 +44,29 @@ pub fn cross_force(m: &Vector6<f64>, f: &Vector6<f64>) -> Vector6<f64> {
 /// `h = m c` and rotational inertia about the origin `ib = ic + m [c]x [c]x^T`, that is the matrix
 /// `[[ib, [h]x], [[h]x^T, m 1]]`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SpatialInertia {
+pub struct SpatialInertia<T = f64> {
     /// Mass \[kg\].
-    pub m: f64,
+    pub m: T,
     /// First moment of mass `m c` [kg m].
-    pub h: Vector3<f64>,
+    pub h: Vector3<T>,
     /// Rotational inertia about the origin [kg m^2].
-    pub ib: Matrix3<f64>,
+    pub ib: Matrix3<T>,
 }
 
-impl SpatialInertia {
+impl<T: Real> SpatialInertia<T> {
     /// No body.
-    pub const ZERO: SpatialInertia = SpatialInertia {
-        m: 0.0,
-        h: Vector3::new(0.0, 0.0, 0.0),
-        ib: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-    };
+    #[inline]
+    pub fn zero() -> Self {
+        Self {
+            m: T::zero(),
+            h: Vector3::zeros(),
+            ib: Matrix3::zeros(),
+        }
+    }
 
     /// A body of mass `m` with centre of mass `c` and rotational inertia `ic` about it.
     #[inline]
-    pub fn new(m: f64, c: &Vector3<f64>, ic: &Matrix3<f64>) -> Self {
+    pub fn new(m: T, c: &Vector3<T>, ic: &Matrix3<T>) -> Self {
         // ib = ic + m (|c|^2 1 - c c^T)
         let h = c * m;
         let (xx, yy, zz) = (h[0] * c[0], h[1] * c[1], h[2] * c[2]);
@@ -99,7 +105,7 @@ impl SpatialInertia {
 
     /// The momentum `I v` of motion `v`: `(ib w + h x v, m v - h x w)`.
     #[inline]
-    pub fn mul(&self, v: &Vector6<f64>) -> Vector6<f64> {
+    pub fn mul(&self, v: &Vector6<T>) -> Vector6<T> {
         let (w, lin) = split(v);
         join(
             self.ib * w + self.h.cross(&lin),
@@ -109,7 +115,7 @@ impl SpatialInertia {
 
     /// The 6x6 matrix.
     #[inline]
-    pub fn matrix(&self) -> Matrix6<f64> {
+    pub fn matrix(&self) -> Matrix6<T> {
         let hx = skew(&self.h);
         let mut out = Matrix6::zeros();
         out.fixed_view_mut::<3, 3>(0, 0).copy_from(&self.ib);
@@ -127,7 +133,7 @@ mod tests {
 
     #[test]
     fn compact_inertia_equals_the_6x6_form() {
-        let c = Vector3::new(0.3, -0.1, 0.2);
+        let c = Vector3::<f64>::new(0.3, -0.1, 0.2);
         let ic = Matrix3::new(0.2, 0.01, 0.0, 0.01, 0.3, 0.02, 0.0, 0.02, 0.1);
         let i = SpatialInertia::new(2.0, &c, &ic);
         let cx = skew(&c);
