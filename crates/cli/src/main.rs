@@ -18,7 +18,7 @@ use usde_sim::Scenario;
 
 /// The scenarios `usde reproduce` runs, from the repository's `scenarios/` folder, built into the
 /// binary: the paper's three, then the arms with gravity from URDF.
-const SHIPPED: [(&str, &str); 7] = [
+const SHIPPED: [(&str, &str); 8] = [
     (
         "scenarios/paper-sim.toml",
         include_str!("../../../scenarios/paper-sim.toml"),
@@ -46,6 +46,10 @@ const SHIPPED: [(&str, &str); 7] = [
     (
         "scenarios/gravity-panda-payload.toml",
         include_str!("../../../scenarios/gravity-panda-payload.toml"),
+    ),
+    (
+        "scenarios/saturation-step.toml",
+        include_str!("../../../scenarios/saturation-step.toml"),
     ),
 ];
 
@@ -90,7 +94,8 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run the shipped scenarios (paper-sim, paper-exp-sine, paper-exp-step, and the arms with
-    /// gravity: gravity-2r, gravity-puma560, gravity-panda, gravity-panda-payload) and write
+    /// gravity: gravity-2r, gravity-puma560, gravity-panda, gravity-panda-payload, and a drive
+    /// that saturates: saturation-step) and write
     /// CSVs, metrics.json, metrics.md and the figures (SVG and PNG) into DIR.
     Reproduce {
         /// Output folder; created if missing. Nothing is left half-written if a run fails.

@@ -52,6 +52,7 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
         ("gravity-puma560", 6),
         ("gravity-panda", 7),
         ("gravity-panda-payload", 7),
+        ("saturation-step", 2),
     ] {
         let controllers = &json["scenarios"][scenario]["controllers"];
         for c in ["pd", "ndo", "usde", "mude", "gmo"] {

@@ -15,9 +15,19 @@ pub struct Plant<P, const N: usize> {
     pub friction: Option<Friction<N>>,
     /// Additive disturbances.
     pub additive: Vec<Additive<N>>,
+    /// The drive's torque limits `|tau_i| <= limit_i`, if it saturates (sampled runs).
+    pub torque_limits: Option<Vector<N>>,
 }
 
 impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
+    /// The torque the drive applies for the command `tau`: clamped to its limits.
+    pub fn applied(&self, tau: &Vector<N>) -> Vector<N> {
+        match &self.torque_limits {
+            Some(l) => tau.zip_map(l, |t, l| t.clamp(-l, l)),
+            None => *tau,
+        }
+    }
+
     /// The total disturbance `d` at time `t`, velocity `qd`, under torque `tau`.
     pub fn disturbance(&self, t: f64, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
         let mut d = match &self.friction {

@@ -268,7 +268,30 @@ enum Execution {
         output_every: Option<f64>,
         #[serde(default)]
         scalar: ScalarName,
+        #[serde(default)]
+        torque_limits: Option<LimitsSpec>,
+        #[serde(default)]
+        torque_feedback: FeedbackName,
     },
+}
+
+/// The drive's torque limits: one per joint, or `"urdf"` for the file's `effort` limits.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum LimitsSpec {
+    Values(Vec<f64>),
+    Named(String),
+}
+
+/// What the estimator is fed when the drive saturates.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum FeedbackName {
+    /// The loop knows the limits, clamps its command and gets the drive's report.
+    #[default]
+    Applied,
+    /// The naive loop: it knows no limits and feeds its unclamped command (winds up).
+    Commanded,
 }
 
 /// The scalar the controllers compute in (the plant is always `f64`).
@@ -623,6 +646,7 @@ impl Scenario {
                 model,
                 friction,
                 additive,
+                torque_limits: self.torque_limits::<N>(check)?,
             },
             reference,
             eta,
@@ -630,6 +654,49 @@ impl Scenario {
             k,
             ndo,
         })
+    }
+
+    /// The drive's torque limits, if the scenario sets any.
+    fn torque_limits<const N: usize>(
+        &self,
+        check: &Check,
+    ) -> Result<Option<Vector<N>>, ScenarioError> {
+        let field = "execution.torque_limits";
+        let Execution::Sampled {
+            torque_limits: Some(spec),
+            ..
+        } = &self.file.execution
+        else {
+            return Ok(None);
+        };
+        match spec {
+            LimitsSpec::Values(v) => Ok(Some(check.vector(field, v, true)?)),
+            LimitsSpec::Named(name) if name == "urdf" => match &self.arm {
+                Arm::Urdf { arm, .. } => {
+                    let limits = arm
+                        .torque_limits::<N>()
+                        .ok_or_else(|| check.fail(field, "joint count mismatch"))?;
+                    if limits.iter().all(|l| l.is_infinite()) {
+                        return Err(check.fail(field, "the URDF gives no `effort` limit"));
+                    }
+                    Ok(Some(limits))
+                }
+                Arm::Scara { .. } => Err(check.fail(field, "`\"urdf\"` needs a URDF plant")),
+            },
+            LimitsSpec::Named(other) => Err(check.fail(
+                field,
+                format!("expected a list of limits or \"urdf\", got {other:?}"),
+            )),
+        }
+    }
+
+    fn feedback(&self) -> FeedbackName {
+        match self.file.execution {
+            Execution::Sampled {
+                torque_feedback, ..
+            } => torque_feedback,
+            Execution::Continuous { .. } => FeedbackName::Applied,
+        }
     }
 
     fn timing(&self, check: &Check) -> Result<Timing, ScenarioError> {
@@ -730,6 +797,7 @@ impl Scenario {
             noise_std,
             velocity,
             seed: s.seed,
+            applied_torque: false,
         })
     }
 
@@ -916,9 +984,18 @@ impl Scenario {
                 simulate::continuous(&s.plant, model, &control, &s.reference, timing, progress)?
             }
             Timing::Sampled(period, timing) => {
-                let sensor = self.sensor(check)?;
-                let control = SampledLoop::new(estimator, controller, T::of(period))
-                    .map_err(|e| check.fail("execution.period", e.to_string()))?
+                let mut sensor = self.sensor(check)?;
+                let mut control = SampledLoop::new(estimator, controller, T::of(period))
+                    .map_err(|e| check.fail("execution.period", e.to_string()))?;
+                if let (Some(limits), FeedbackName::Applied) =
+                    (&s.plant.torque_limits, self.feedback())
+                {
+                    control = control
+                        .with_torque_limits(limits.map(T::of))
+                        .map_err(|e| check.fail("execution.torque_limits", e.to_string()))?;
+                    sensor.applied_torque = true;
+                }
+                let control = control
                     .with_velocity(match sensor.loop_velocity() {
                         control_loop::Velocity::Measured => control_loop::Velocity::Measured,
                         control_loop::Velocity::FromPosition { filter } => {

@@ -36,6 +36,9 @@ pub struct SensorModel {
     pub velocity: Velocity,
     /// Seed of the noise.
     pub seed: u64,
+    /// Whether the drive reports the torque it applied over the last period (the loop then
+    /// feeds that to its estimator).
+    pub applied_torque: bool,
 }
 
 impl SensorModel {
@@ -45,6 +48,7 @@ impl SensorModel {
         noise_std: 0.0,
         velocity: Velocity::Exact,
         seed: 0,
+        applied_torque: false,
     };
 }
 

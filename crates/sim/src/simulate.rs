@@ -7,8 +7,10 @@
 //!
 //! **Sampled** ([`sampled`]): every period `Ts`, the sensor measures `y[n]`, the
 //! [`SampledLoop`] ticks (estimator from `y[n]` and `tau[n-1]`, then the controller), and the
-//! plant advances over `[t_n, t_n + Ts]` under the held `tau[n]` with `substeps` RK4 steps (the
-//! friction, which depends on `q'`, is evaluated at every stage).
+//! plant advances over `[t_n, t_n + Ts]` under the held `tau[n]`, clamped by the drive's torque
+//! limits if it has any, with `substeps` RK4 steps (the friction, which depends on `q'`, is
+//! evaluated at every stage). If the sensor says so, the drive reports the applied torque to the
+//! loop at the next tick.
 //!
 //! Both record, at each output time, the true state, the reference, the torque, the estimate and
 //! the true `d` and `H` (so `eps = d - H`) from the plant itself. A non-finite state or
@@ -227,6 +229,7 @@ where
     let ticks = (timing.duration / ts).round() as usize;
     let every = timing.output_every.max(1);
     let h = ts / timing.substeps.max(1) as f64;
+    let report = sensor.applied_torque;
     let mut sensor = Sensor::<N>::new(sensor);
     let mut q = Vector::<N>::zeros();
     let mut qd = Vector::<N>::zeros();
@@ -237,11 +240,16 @@ where
     };
     let period = control.period();
     let wide = |v: &Vector<N, T>| v.map(|x| x.to_f64());
+    let mut applied = Vector::<N>::zeros();
     for n in 0..=ticks {
         let t = n as f64 * ts;
         let y = sensor.measure(&q, &qd).cast::<T>();
         let r = reference.at(t);
-        let out = control.step(model, &mut state, &Input::measured(&y, period), &r.cast());
+        let mut input = Input::measured(&y, period);
+        if report {
+            input = input.with_applied(applied.map(T::of));
+        }
+        let out = control.step(model, &mut state, &input, &r.cast());
         if !out.status.is_ok() {
             return Err(SimError::Rejected {
                 t,
@@ -249,6 +257,7 @@ where
             });
         }
         let tau = wide(&out.tau);
+        applied = plant.applied(&tau);
         if n % every == 0 {
             trace.push(&Sample {
                 t,
@@ -257,7 +266,7 @@ where
                 q_ref: r.q,
                 tau,
                 estimate: wide(&out.estimate),
-                d: plant.disturbance(t, &qd, &tau),
+                d: plant.disturbance(t, &qd, &applied),
                 h: plant.model.h(&q, &qd),
             });
             if n > 0 {
@@ -270,7 +279,7 @@ where
         // The plant alone under the held torque (its state: q, q'; no estimator state).
         let rate = |t: f64, x: &Joint<(), N>| Joint {
             q: x.qd,
-            qd: accel(t, &x.q, &x.qd, &tau),
+            qd: accel(t, &x.q, &x.qd, &applied),
             est: (),
         };
         let mut x = Joint { q, qd, est: () };

@@ -47,35 +47,60 @@ fn paper_sim_pd_is_clearly_worse_than_every_estimator() {
     }
 }
 
+/// Theorem 1 from `t0`: `|eps~(t)| <= sqrt(|eps~(t0)|^2 e^{-(t - t0)/k} + k^2 lambda^2)` with
+/// `lambda = sup |eps'|` over `[t0, end]` (the theorem holds from any start time; from
+/// `t0 = 0.5 s` the start-up transient does not inflate `lambda`). Returns the smallest
+/// `1 - |eps~| / bound` over `[t0, end]`: negative if the bound is violated, NaN-safe.
+fn theorem_1_margin(tr: &Trace, estimate: &[Vec<f64>], k: f64, t0: f64) -> f64 {
+    let norm = |i: usize, a: &[Vec<f64>], b: &[Vec<f64>]| {
+        ((a[0][i] - b[0][i]).powi(2) + (a[1][i] - b[1][i]).powi(2)).sqrt()
+    };
+    let start = tr.t.iter().position(|&t| t >= t0).unwrap();
+    let lambda = finite_max(
+        (start + 1..tr.len())
+            .map(|i| norm(i, &tr.eps, &shifted(&tr.eps)) / (tr.t[i] - tr.t[i - 1])),
+    );
+    let e0 = norm(start, &tr.eps, estimate);
+    assert!(
+        lambda > 0.0 && lambda.is_finite() && e0.is_finite(),
+        "lambda {lambda}, e0 {e0}"
+    );
+    let mut margin = f64::INFINITY;
+    for i in start..tr.len() {
+        let err = norm(i, &tr.eps, estimate);
+        let bound = (e0 * e0 * (-(tr.t[i] - t0) / k).exp() + k * k * lambda * lambda).sqrt();
+        let m = 1.0 - err / bound;
+        margin = if m.is_nan() {
+            f64::NEG_INFINITY
+        } else {
+            margin.min(m)
+        };
+    }
+    margin
+}
+
 #[test]
 fn theorem_1_bound_holds_on_paper_sim() {
-    // |eps~(t)| <= sqrt(|eps~(0)|^2 e^{-t/k} + k^2 lambda^2), lambda = sup |eps'|.
     let s = scenario(PAPER_SIM, &[]);
     let tr = run(&s, ControllerKind::Usde).trace;
     let k = 0.01;
-    let norm = |i: usize, a: &Vec<Vec<f64>>, b: &Vec<Vec<f64>>| {
-        ((a[0][i] - b[0][i]).powi(2) + (a[1][i] - b[1][i]).powi(2)).sqrt()
-    };
-    let lambda = (1..tr.len())
-        .map(|i| norm(i, &tr.eps, &shifted(&tr.eps)) / (tr.t[i] - tr.t[i - 1]))
-        .fold(0.0, f64::max);
-    let e0 = norm(0, &tr.eps, &tr.estimate);
-    let mut tightest = f64::MAX;
-    for i in 0..tr.len() {
-        let err = norm(i, &tr.eps, &tr.estimate);
-        let bound = (e0 * e0 * (-tr.t[i] / k).exp() + k * k * lambda * lambda).sqrt();
-        assert!(
-            err <= bound,
-            "t = {}: |eps~| = {err} > bound {bound}",
-            tr.t[i]
-        );
-        tightest = tightest.min(bound - err);
-    }
+    let margin = theorem_1_margin(&tr, &tr.estimate, k, 0.5);
+    println!("Theorem 1 on paper-sim over [0.5 s, 20 s]: smallest 1 - |eps~|/bound = {margin:.3}");
     assert!(
-        lambda > 0.0 && e0 > 0.0,
-        "a bound on nothing: lambda {lambda}, eps~(0) {e0}"
+        margin > 0.1,
+        "the USDE's error comes within {margin} of Theorem 1's bound"
     );
-    println!("Theorem 1 on paper-sim: tightest margin {tightest:.3e} N m");
+    // An "estimator" that returns half of eps violates it: the check can fail.
+    let half: Vec<Vec<f64>> = tr
+        .eps
+        .iter()
+        .map(|c| c.iter().map(|x| 0.5 * x).collect())
+        .collect();
+    let margin_half = theorem_1_margin(&tr, &half, k, 0.5);
+    assert!(
+        margin_half < 0.0,
+        "0.5 eps passed Theorem 1 with margin {margin_half}"
+    );
 }
 
 /// `a` shifted by one sample (a[i-1] at i), for finite differences.
@@ -90,7 +115,8 @@ fn gmo_and_mude_agree_in_continuous_time_and_part_when_sampled() {
     let s = scenario(PAPER_SIM, &[("duration = 20.0", "duration = 8.0")]);
     let (g, m) = (run(&s, ControllerKind::Gmo), run(&s, ControllerKind::Mude));
     let cont = max_diff(&g.trace.estimate, &m.trace.estimate);
-    assert!(cont < 1e-6, "continuous GMO - MUDE = {cont}");
+    // The README claims 5e-13 N m: test what is claimed.
+    assert!(cont < 5e-13, "continuous GMO - MUDE = {cont}");
 
     let s = scenario(EXP_SINE, &[("duration = 10.0", "duration = 8.0")]);
     let (g, m) = (run(&s, ControllerKind::Gmo), run(&s, ControllerKind::Mude));
@@ -261,6 +287,7 @@ fn constant_plant(d: Vector<2>) -> Plant<ConstantInertia, 2> {
         model: ConstantInertia,
         friction: None,
         additive: vec![Additive::Constant { value: d }],
+        torque_limits: None,
     }
 }
 

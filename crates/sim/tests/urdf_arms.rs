@@ -26,6 +26,7 @@ fn energy_balance_on_a_frictionless_puma_run() {
         model: chain,
         friction: None,
         additive: vec![],
+        torque_limits: None,
     };
     let k = Matrix::<6>::from_diagonal(&Vector::<6>::from_column_slice(&[
         25.0, 17.0, 3.0, 0.02, 0.01, 0.001,

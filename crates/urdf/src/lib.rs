@@ -54,6 +54,8 @@ pub struct UrdfArm {
     pub joint_names: Vec<String>,
     /// The moving links, root to tip.
     pub links: Vec<Link>,
+    /// Each moving joint's `<limit effort>` [N m or N], if the file gives a positive one.
+    pub effort_limits: Vec<Option<f64>>,
 }
 
 /// Mass, centre of mass and rotational inertia about the centre of mass, in one frame.
@@ -286,6 +288,7 @@ impl UrdfArm {
         }
 
         let mut joint_names = Vec::new();
+        let mut effort_limits = Vec::new();
         let mut links = Vec::new();
         let mut start = root;
         let mut incoming: Option<(&urdf_rs::Joint, Isometry3<f64>)> = None;
@@ -314,6 +317,8 @@ impl UrdfArm {
                     _ => JointKind::Revolute,
                 };
                 joint_names.push(j.name.clone());
+                let effort = j.limit.effort;
+                effort_limits.push((effort.is_finite() && effort > 0.0).then_some(effort));
                 links.push(Link {
                     kind,
                     origin,
@@ -350,12 +355,22 @@ impl UrdfArm {
             name: robot.name.clone(),
             joint_names,
             links,
+            effort_limits,
         })
     }
 
     /// Number of moving joints.
     pub fn dof(&self) -> usize {
         self.links.len()
+    }
+
+    /// The torque limits for a loop ([`usde_core::control_loop::SampledLoop::with_torque_limits`]):
+    /// each joint's `effort`, infinity where the file gives none. `None` if `N` is not
+    /// [`UrdfArm::dof`].
+    pub fn torque_limits<const N: usize>(&self) -> Option<usde_core::Vector<N>> {
+        (self.effort_limits.len() == N).then(|| {
+            usde_core::Vector::<N>::from_fn(|i, _| self.effort_limits[i].unwrap_or(f64::INFINITY))
+        })
     }
 
     /// The chain with `N` joints and gravity `gravity` in the root frame [m/s^2].
