@@ -61,6 +61,9 @@ pub trait Real:
     fn to_f64(self) -> f64;
     /// Whether this is NaN.
     fn is_nan(self) -> bool;
+    /// `(sin x, cos x)` from one argument reduction (libm's `sincos`, the same on every
+    /// platform, with or without `std`).
+    fn sincos(self) -> (Self, Self);
 }
 
 impl Real for f64 {
@@ -76,6 +79,10 @@ impl Real for f64 {
     fn is_nan(self) -> bool {
         f64::is_nan(self)
     }
+    #[inline]
+    fn sincos(self) -> (Self, Self) {
+        libm::sincos(self)
+    }
 }
 
 impl Real for f32 {
@@ -90,6 +97,10 @@ impl Real for f32 {
     #[inline]
     fn is_nan(self) -> bool {
         f32::is_nan(self)
+    }
+    #[inline]
+    fn sincos(self) -> (Self, Self) {
+        libm::sincosf(self)
     }
 }
 

@@ -41,7 +41,7 @@ use nalgebra::{
     Isometry3, Matrix3, Quaternion, Translation3, Unit, UnitQuaternion, Vector3, Vector6,
 };
 
-use super::spatial::{cross_force, cross_motion, skew, SpatialInertia};
+use super::spatial::{cross_force, cross_motion, mat_vec, skew, SpatialInertia};
 use super::{Data, Needs, RobotModel};
 use crate::{Matrix, Real, Vector};
 
@@ -118,7 +118,12 @@ impl<T: Real> Link<T> {
 /// `R I R^T` for a symmetric `I`, computing the six distinct entries only.
 #[inline]
 fn congruence<T: Real>(r: &Matrix3<T>, i: &Matrix3<T>) -> Matrix3<T> {
-    let a = r * i;
+    // a = r i, row by row: a[p] = i r[p] (i symmetric).
+    let row = |p: usize| mat_vec(i, &Vector3::new(r[(p, 0)], r[(p, 1)], r[(p, 2)]));
+    let (a0, a1, a2) = (row(0), row(1), row(2));
+    let a = Matrix3::new(
+        a0[0], a0[1], a0[2], a1[0], a1[1], a1[2], a2[0], a2[1], a2[2],
+    );
     let e =
         |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
     let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
@@ -189,13 +194,34 @@ impl<T: Real> OriginRotation<T> {
 }
 
 /// `rot * R(e_c, angle)` for a rotation about coordinate axis `c`: only the two other columns
-/// change (6 products per column pair instead of a 27-product matrix multiplication).
-#[inline]
+/// change (6 products per column pair instead of a 27-product matrix multiplication). Each axis
+/// has its own straight-line code (the column indices are constants).
+#[inline(always)]
 fn rotate_about_axis<T: Real>(rot: &mut Matrix3<T>, c: usize, cos: T, sin: T) {
-    let (u, w) = ((c + 1) % 3, (c + 2) % 3);
-    let (cu, cw) = (rot.column(u).into_owned(), rot.column(w).into_owned());
-    rot.set_column(u, &(cu * cos + cw * sin));
-    rot.set_column(w, &(cw * cos - cu * sin));
+    match c {
+        0 => rotate_columns::<T, 1, 2>(rot, cos, sin),
+        1 => rotate_columns::<T, 2, 0>(rot, cos, sin),
+        _ => rotate_columns::<T, 0, 1>(rot, cos, sin),
+    }
+}
+
+#[inline(always)]
+fn rotate_columns<T: Real, const U: usize, const W: usize>(rot: &mut Matrix3<T>, cos: T, sin: T) {
+    for r in 0..3 {
+        let (u, w) = (rot[(r, U)], rot[(r, W)]);
+        rot[(r, U)] = u * cos + w * sin;
+        rot[(r, W)] = w * cos - u * sin;
+    }
+}
+
+/// Column `c` of `rot`, times `sign`.
+#[inline(always)]
+fn signed_column<T: Real>(rot: &Matrix3<T>, c: usize, sign: T) -> Vector3<T> {
+    match c {
+        0 => Vector3::new(rot[(0, 0)], rot[(1, 0)], rot[(2, 0)]) * sign,
+        1 => Vector3::new(rot[(0, 1)], rot[(1, 1)], rot[(2, 1)]) * sign,
+        _ => Vector3::new(rot[(0, 2)], rot[(1, 2)], rot[(2, 2)]) * sign,
+    }
 }
 
 impl<T: Real> Fixed<T> {
@@ -360,21 +386,21 @@ impl<T: Real, const N: usize> Chain<N, T> {
         for i in 0..N {
             let (l, f) = (&self.links[i], &self.fixed[i]);
             // The joint frame, then the joint's own motion.
-            pos += rot * f.trans;
+            pos += mat_vec(&rot, &f.trans);
             match f.rot {
                 OriginRotation::Identity => {}
                 OriginRotation::Axis { c, cos, sin } => rotate_about_axis(&mut rot, c, cos, sin),
                 OriginRotation::General(r) => rot *= r,
             }
             let a = match f.aligned {
-                Some((c, sign)) => rot.column(c) * sign,
-                None => rot * f.axis,
+                Some((c, sign)) => signed_column(&rot, c, sign),
+                None => mat_vec(&rot, &f.axis),
             };
             match l.kind {
                 JointKind::Revolute => {
                     let v = pos.cross(&a);
                     k.s[i] = Vector6::new(a[0], a[1], a[2], v[0], v[1], v[2]);
-                    let (sn, cs) = q[i].sin_cos();
+                    let (sn, cs) = q[i].sincos();
                     match f.aligned {
                         Some((c, sign)) => rotate_about_axis(&mut rot, c, cs, sn * sign),
                         None => rot *= Matrix3::identity() + f.k * sn + f.k2 * (T::one() - cs),
@@ -386,7 +412,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
                     pos += a * q[i];
                 }
             }
-            k.com[i] = pos + rot * l.com;
+            k.com[i] = pos + mat_vec(&rot, &l.com);
             if inertias {
                 k.body[i] = SpatialInertia::new(l.mass, &k.com[i], &congruence(&rot, &l.inertia));
             }

@@ -184,7 +184,7 @@ impl<T: Real> RobotModel<2, T> for Scara<T> {
         qd: &Vector<2, T>,
         needs: Needs,
     ) {
-        let (s2, c2) = q[1].sin_cos();
+        let (s2, c2) = q[1].sincos();
         data.kinematics = ScaraKinematics { s2, c2 };
         let t = &mut data.terms;
         t.q = *q;

@@ -6,6 +6,16 @@ use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 
 use crate::Real;
 
+/// `r v` for a 3x3 matrix, written out (nalgebra's generic product is slower at this size).
+#[inline(always)]
+pub fn mat_vec<T: Real>(r: &Matrix3<T>, v: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        r[(0, 0)] * v[0] + r[(0, 1)] * v[1] + r[(0, 2)] * v[2],
+        r[(1, 0)] * v[0] + r[(1, 1)] * v[1] + r[(1, 2)] * v[2],
+        r[(2, 0)] * v[0] + r[(2, 1)] * v[1] + r[(2, 2)] * v[2],
+    )
+}
+
 /// `[a]x`, the cross-product matrix.
 #[inline]
 pub fn skew<T: Real>(a: &Vector3<T>) -> Matrix3<T> {
@@ -108,7 +118,7 @@ impl<T: Real> SpatialInertia<T> {
     pub fn mul(&self, v: &Vector6<T>) -> Vector6<T> {
         let (w, lin) = split(v);
         join(
-            self.ib * w + self.h.cross(&lin),
+            mat_vec(&self.ib, &w) + self.h.cross(&lin),
             lin * self.m - self.h.cross(&w),
         )
     }
