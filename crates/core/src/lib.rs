@@ -42,6 +42,8 @@
 
 pub mod control_loop;
 pub mod controller;
+#[cfg(feature = "alloc")]
+pub mod dynamic;
 pub mod error;
 pub mod estimator;
 pub mod filter;

@@ -23,7 +23,12 @@ fn ticks<const N: usize, R: RobotModel<N, f32>, E: Estimator<N, f32>, C: Control
 ) -> Result<LoopOutput<N, f32>, Error> {
     let lp = SampledLoop::new(e, c, 1e-3_f32)?;
     let mut state = lp.init_state(model);
-    let mut out = lp.step(model, &mut state, &Input::new(Vector::zeros(), Vector::zeros(), 1e-3), r);
+    let mut out = lp.step(
+        model,
+        &mut state,
+        &Input::new(Vector::zeros(), Vector::zeros(), 1e-3),
+        r,
+    );
     for input in inputs {
         out = lp.step(model, &mut state, input, r);
     }
@@ -35,19 +40,37 @@ fn all_pairs<const N: usize, R: RobotModel<N, f32>>(
     inputs: &[Input<N, f32>],
     r: &Reference<N, f32>,
 ) -> Result<[LoopOutput<N, f32>; 5], Error> {
-    let (k, eta) = (Matrix::<N, f32>::identity() * 5.0, Matrix::<N, f32>::identity());
+    let (k, eta) = (
+        Matrix::<N, f32>::identity() * 5.0,
+        Matrix::<N, f32>::identity(),
+    );
     let mc = MudeControl::new(k, eta)?;
     Ok([
-        ticks(model, Usde::new(0.02_f32)?, UsdeControl::new(k, eta)?, inputs, r)?,
+        ticks(
+            model,
+            Usde::new(0.02_f32)?,
+            UsdeControl::new(k, eta)?,
+            inputs,
+            r,
+        )?,
         ticks(model, Mude::new(0.02_f32)?, mc, inputs, r)?,
-        ticks(model, Gmo::<N, f32>::with_filter_constant(0.02)?, mc, inputs, r)?,
+        ticks(
+            model,
+            Gmo::<N, f32>::with_filter_constant(0.02)?,
+            mc,
+            inputs,
+            r,
+        )?,
         ticks(model, Ndo::new(50.0_f32)?, mc, inputs, r)?,
         ticks(model, NoEstimator, mc, inputs, r)?,
     ])
 }
 
 /// The five pairs on the paper's SCARA in `f32`, over `inputs`.
-pub fn scara(inputs: &[Input<2, f32>], r: &Reference<2, f32>) -> Result<[LoopOutput<2, f32>; 5], Error> {
+pub fn scara(
+    inputs: &[Input<2, f32>],
+    r: &Reference<2, f32>,
+) -> Result<[LoopOutput<2, f32>; 5], Error> {
     all_pairs(&Scara::<f32>::paper(), inputs, r)
 }
 

@@ -364,6 +364,21 @@ impl UrdfArm {
         self.links.len()
     }
 
+    /// The arm as a [`usde_core::dynamic::DynArm`] (sized at run time, for bindings), with
+    /// gravity `gravity` in the root frame [m/s^2].
+    pub fn dyn_arm(&self, gravity: Vector3<f64>) -> Result<usde_core::dynamic::DynArm, UrdfError> {
+        use usde_core::dynamic::{ArmError, DynArm};
+        DynArm::chain(&self.links, gravity.into()).map_err(|e| UrdfError {
+            file: self.name.clone(),
+            message: match e {
+                ArmError::Chain(c) => {
+                    format!("{c} (joint `{}`)", self.joint_names[chain_index(&c)])
+                }
+                other => other.to_string(),
+            },
+        })
+    }
+
     /// The torque limits for a loop ([`usde_core::control_loop::SampledLoop::with_torque_limits`]):
     /// each joint's `effort`, infinity where the file gives none. `None` if `N` is not
     /// [`UrdfArm::dof`].

@@ -1,0 +1,110 @@
+//! The Rust loop on the inputs of `examples/c/scara_loop.c` (`reference scara`) and of
+//! `examples/cpp/ros2_like_controller.cpp` (`reference urdf ARM.urdf`), printing the same lines,
+//! so that .ci/run can compare the C and C++ programs' torques with it bit for bit. It uses
+//! `usde_core::control_loop::SampledLoop` directly, not the C ABI.
+
+use usde_core::prelude::*;
+
+/// The inputs both C programs compute: a jittering period and a smooth motion (each program
+/// then corrupts one position at tick 1500).
+fn input<const N: usize>(n: usize, t: &mut f64) -> Input<N> {
+    let dt = if n == 0 {
+        1e-3
+    } else {
+        1e-3 + 1e-4 * ((n * 7) % 5) as f64 - 2e-4
+    };
+    *t += dt;
+    let t = *t;
+    let mut q = Vector::<N>::zeros();
+    let mut qd = Vector::<N>::zeros();
+    q[0] = 0.4 * t - 0.05 * t * t;
+    qd[0] = 0.4 - 0.1 * t;
+    if N > 1 {
+        q[1] = 0.3 * t * t - 0.2 * t;
+        qd[1] = 0.6 * t - 0.2;
+    }
+    Input::new(q, qd, dt)
+}
+
+/// The reference both C programs follow: the same motion, 0.01 rad ahead.
+fn reference<const N: usize>(i: &Input<N>) -> Reference<N> {
+    let mut r = Reference {
+        q: i.q.map(|x| x + 0.01),
+        qd: i.qd,
+        qdd: Vector::zeros(),
+    };
+    r.qdd[0] = -0.1;
+    if N > 1 {
+        r.qdd[1] = 0.6;
+    }
+    r
+}
+
+fn code(s: Status) -> i32 {
+    match s {
+        Status::Ok => 0,
+        Status::NotFinite { .. } => 1,
+        Status::OutOfBounds { .. } => 2,
+        Status::BadPeriod => 3,
+        Status::NonFiniteOutput => 4,
+    }
+}
+
+/// One line per tick: the tick, each torque's IEEE 754 bits in hex, the status code (what the
+/// C programs print, so that equal lines mean equal torques bit for bit).
+fn print<const N: usize>(n: usize, out: &LoopOutput<N>) {
+    let bits: Vec<String> = out
+        .tau
+        .iter()
+        .map(|x| format!("{:016x}", x.to_bits()))
+        .collect();
+    println!("{n} {} {}", bits.join(" "), code(out.status));
+}
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let args: Vec<String> = std::env::args().collect();
+    let (k, eta) = (Matrix::<2>::identity() * 5.0, Matrix::<2>::identity());
+    let mut t = 0.0;
+    match args.get(1).map(String::as_str) {
+        Some("scara") => {
+            let arm = Scara::paper();
+            let lp = SampledLoop::new(Usde::new(0.02)?, UsdeControl::new(k, eta)?, 1e-3)?
+                .with_torque_limits(Vector::repeat(12.0))?
+                .with_bounds(Vector::repeat(3.2), Vector::repeat(f64::INFINITY))?;
+            let mut state = lp.init_state(&arm);
+            let mut tau = Vector::<2>::zeros();
+            for n in 0..3000 {
+                let mut i = input::<2>(n, &mut t);
+                let r = reference(&i);
+                if n % 3 == 2 {
+                    i = i.with_applied(tau * 0.5);
+                }
+                if n == 1500 {
+                    i.q[1] = f64::NAN;
+                }
+                let out = lp.step(&arm, &mut state, &i, &r);
+                tau = out.tau;
+                print(n, &out);
+            }
+        }
+        Some("urdf") => {
+            let path = args.get(2).ok_or("usage: reference urdf ARM.urdf")?;
+            let urdf = usde_urdf::UrdfArm::from_file(std::path::Path::new(path))?;
+            let arm = urdf.chain::<2>(nalgebra::Vector3::new(0.0, 0.0, -9.81))?;
+            let lp = SampledLoop::new(Mude::new(0.02)?, MudeControl::new(k, eta)?, 1e-3)?
+                .with_torque_limits(Vector::<2>::new(50.0, 30.0))?;
+            let mut state = lp.init_state(&arm);
+            for n in 0..3000 {
+                let mut i = input::<2>(n, &mut t);
+                let r = reference(&i);
+                if n == 1500 {
+                    i.q[0] = f64::NAN;
+                }
+                let out = lp.step(&arm, &mut state, &i, &r);
+                print(n, &out);
+            }
+        }
+        _ => return Err("usage: reference scara | reference urdf ARM.urdf".into()),
+    }
+    Ok(())
+}

@@ -1,0 +1,224 @@
+//! The C ABI called as C would call it: results, NULL handling, error messages, statuses,
+//! dimension checks, and the step against the Rust loop.
+
+use std::ffi::CString;
+use std::ptr::{null, null_mut};
+
+use usde_ffi::*;
+
+fn last_error() -> String {
+    let n = unsafe { usde_last_error(null_mut(), 0) };
+    let mut buf = vec![0 as std::ffi::c_char; n + 1];
+    unsafe { usde_last_error(buf.as_mut_ptr(), buf.len()) };
+    unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+fn config(estimator: usde_estimator) -> usde_controller_config {
+    let mut cfg = std::mem::MaybeUninit::uninit();
+    assert_eq!(
+        unsafe { usde_controller_config_default(estimator, cfg.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    unsafe { cfg.assume_init() }
+}
+
+fn scara() -> *mut usde_arm {
+    let mut arm = null_mut();
+    assert_eq!(unsafe { usde_arm_new_scara(&mut arm) }, usde_result::Ok);
+    arm
+}
+
+#[test]
+fn null_pointers_and_bad_parameters_are_errors_with_messages() {
+    assert_eq!(
+        unsafe { usde_arm_new_scara(null_mut()) },
+        usde_result::NullPointer
+    );
+    assert!(last_error().contains("`out` is NULL"), "{}", last_error());
+    let arm = scara();
+    let mut dof = 0;
+    assert_eq!(unsafe { usde_arm_dof(arm, &mut dof) }, usde_result::Ok);
+    assert_eq!(dof, 2);
+    let mut cfg = config(usde_estimator::Usde);
+    cfg.k = -1.0;
+    let mut ctl = null_mut();
+    assert_eq!(
+        unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
+        usde_result::InvalidArgument
+    );
+    assert!(
+        last_error().contains("`k` must be positive"),
+        "{}",
+        last_error()
+    );
+    assert!(ctl.is_null());
+    cfg.k = 0.02;
+    let limits = [1.0, 0.0];
+    cfg.torque_limits = limits.as_ptr();
+    assert_eq!(
+        unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
+        usde_result::InvalidArgument
+    );
+    assert!(last_error().contains("torque_limits"), "{}", last_error());
+    let missing = CString::new("/no/such/arm.urdf").unwrap();
+    let mut other = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(missing.as_ptr(), null(), null(), &mut other) },
+        usde_result::Urdf
+    );
+    assert!(
+        last_error().contains("/no/such/arm.urdf"),
+        "{}",
+        last_error()
+    );
+    // A short buffer gets a truncated, NUL-terminated message and the full length back.
+    let mut small = [1 as std::ffi::c_char; 8];
+    let n = unsafe { usde_last_error(small.as_mut_ptr(), small.len()) };
+    assert!(n > 8 && small[7] == 0);
+    unsafe { usde_arm_free(arm) };
+    unsafe { usde_arm_free(null_mut()) };
+    unsafe { usde_controller_free(null_mut()) };
+}
+
+#[test]
+fn a_step_through_the_abi_equals_the_rust_loop_bit_for_bit() {
+    use usde_core::prelude::*;
+    let arm = scara();
+    let cfg = config(usde_estimator::Mude);
+    let mut ctl = null_mut();
+    assert_eq!(
+        unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
+        usde_result::Ok
+    );
+    unsafe { usde_arm_free(arm) }; // the controller keeps its own copy
+    let model = Scara::paper();
+    let (k, eta) = (Matrix::<2>::identity() * 5.0, Matrix::<2>::identity());
+    let lp = SampledLoop::new(
+        Mude::new(0.02).unwrap(),
+        MudeControl::new(k, eta).unwrap(),
+        1e-3,
+    )
+    .unwrap();
+    let mut state = lp.init_state(&model);
+    let q_d = [0.5, -0.25];
+    let zero = [0.0; 2];
+    for n in 0..500 {
+        let t = n as f64 * 1e-3;
+        let mut q = [0.3 * t, -0.2 * t * t];
+        let qd = [0.3, -0.4 * t];
+        if n == 200 {
+            q[0] = f64::INFINITY;
+        }
+        let mut tau = [0.0; 2];
+        let mut status = usde_status {
+            code: usde_status_code::Ok,
+            signal: usde_signal::None,
+            joint: 0,
+        };
+        let r = unsafe {
+            usde_controller_step(
+                ctl,
+                q.as_ptr(),
+                qd.as_ptr(),
+                1e-3,
+                null(),
+                q_d.as_ptr(),
+                zero.as_ptr(),
+                zero.as_ptr(),
+                tau.as_mut_ptr(),
+                &mut status,
+            )
+        };
+        assert_eq!(r, usde_result::Ok);
+        let input = Input::new(Vector::from(q), Vector::from(qd), 1e-3);
+        let out = lp.step(
+            &model,
+            &mut state,
+            &input,
+            &Reference::hold(Vector::from(q_d)),
+        );
+        assert_eq!(tau, [out.tau[0], out.tau[1]], "tick {n}");
+        if n == 200 {
+            assert_eq!(status.code, usde_status_code::NotFinite);
+            assert_eq!((status.signal, status.joint), (usde_signal::Position, 0));
+        } else {
+            assert_eq!(status.code, usde_status_code::Ok);
+        }
+    }
+    let mut est = [0.0; 2];
+    assert_eq!(
+        unsafe { usde_controller_estimate(ctl, est.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    assert_eq!(est, [state.memory.estimate[0], state.memory.estimate[1]]);
+    // qd may be NULL only when the controller differentiates positions.
+    let mut tau = [0.0; 2];
+    let r = unsafe {
+        usde_controller_step(
+            ctl,
+            q_d.as_ptr(),
+            null(),
+            1e-3,
+            null(),
+            q_d.as_ptr(),
+            zero.as_ptr(),
+            zero.as_ptr(),
+            tau.as_mut_ptr(),
+            null_mut(),
+        )
+    };
+    assert_eq!(r, usde_result::NullPointer);
+    assert_eq!(unsafe { usde_controller_reset(ctl) }, usde_result::Ok);
+    unsafe { usde_controller_free(ctl) };
+}
+
+#[test]
+fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
+    let path = CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/puma560.urdf"
+    ))
+    .unwrap();
+    let mut arm = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
+        usde_result::Ok
+    );
+    let mut dof = 0;
+    unsafe { usde_arm_dof(arm, &mut dof) };
+    assert_eq!(dof, 6);
+    let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
+    let qd = [0.1; 6];
+    let qdd = [0.3; 6];
+    let (mut m, mut tau) = ([0.0; 36], [0.0; 6]);
+    let r = unsafe {
+        usde_arm_dynamics(
+            arm,
+            q.as_ptr(),
+            qd.as_ptr(),
+            qdd.as_ptr(),
+            m.as_mut_ptr(),
+            null_mut(),
+            null_mut(),
+            tau.as_mut_ptr(),
+        )
+    };
+    assert_eq!(r, usde_result::Ok);
+    let chain = usde_urdf::UrdfArm::from_file(std::path::Path::new(path.to_str().unwrap()))
+        .unwrap()
+        .chain::<6>(nalgebra::Vector3::new(0.0, 0.0, -9.81))
+        .unwrap();
+    let v = |a: [f64; 6]| usde_core::Vector::<6>::from(a);
+    // M qdd + C qd + G against the RNEA: the same to rounding.
+    let expected = chain.rnea(&v(q), &v(qd), &v(qdd));
+    let worst = (v(tau) - expected).amax();
+    assert!(
+        worst.is_finite() && worst < 1e-12 * expected.amax(),
+        "{tau:?} vs {expected}"
+    );
+    let mass = chain.crba(&v(q));
+    assert_eq!(m[6 + 2], mass[(1, 2)]);
+    unsafe { usde_arm_free(arm) };
+}
