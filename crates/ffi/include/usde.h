@@ -145,8 +145,9 @@ enum usde_result usde_controller_config_default(enum usde_estimator estimator,
 enum usde_result usde_arm_new_scara(struct usde_arm **out);
 
 // A serial arm from the URDF file `path` (fixed joints merged; 1 to 8 moving joints), with
-// gravity `gravity[3]` in its root frame [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip`
-// must be NULL: the whole chain is the arm (choosing a sub-chain comes with chain selection).
+// gravity `gravity[3]` in its root frame [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is
+// NULL or the name of the chain's tip link (the link its last moving joint carries), checked;
+// choosing another link as the tip (a sub-chain of a tree) is not supported yet.
 //
 // # Safety
 // `path` (and `tip` if not NULL) are NUL-terminated strings; `gravity` is NULL or points to 3

@@ -303,8 +303,9 @@ pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_res
 }
 
 /// A serial arm from the URDF file `path` (fixed joints merged; 1 to 8 moving joints), with
-/// gravity `gravity[3]` in its root frame [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip`
-/// must be NULL: the whole chain is the arm (choosing a sub-chain comes with chain selection).
+/// gravity `gravity[3]` in its root frame [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is
+/// NULL or the name of the chain's tip link (the link its last moving joint carries), checked;
+/// choosing another link as the tip (a sub-chain of a tree) is not supported yet.
 ///
 /// # Safety
 /// `path` (and `tip` if not NULL) are NUL-terminated strings; `gravity` is NULL or points to 3
@@ -323,12 +324,6 @@ pub unsafe extern "C" fn usde_arm_new_urdf(
         if path.is_null() {
             return Err(null("path"));
         }
-        if !tip.is_null() {
-            return Err(Failure(
-                usde_result::InvalidArgument,
-                "`tip` must be NULL: choosing a sub-chain is not supported yet".to_string(),
-            ));
-        }
         // SAFETY: path is a NUL-terminated string (caller's promise).
         let path = unsafe { CStr::from_ptr(path) }
             .to_str()
@@ -340,6 +335,19 @@ pub unsafe extern "C" fn usde_arm_new_urdf(
         };
         let urdf = usde_urdf::UrdfArm::from_file(Path::new(path))
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
+        if !tip.is_null() {
+            // SAFETY: tip is a NUL-terminated string (caller's promise).
+            let tip = unsafe { CStr::from_ptr(tip) }.to_string_lossy();
+            if tip != urdf.tip.as_str() {
+                return Err(Failure(
+                    usde_result::InvalidArgument,
+                    format!(
+                        "{path}: tip `{tip}`: the chain ends at link `{}`; choosing another tip is not supported yet",
+                        urdf.tip
+                    ),
+                ));
+            }
+        }
         let arm = urdf
             .dyn_arm(g.into())
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;

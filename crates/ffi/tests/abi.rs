@@ -189,6 +189,22 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
     let mut dof = 0;
     unsafe { usde_arm_dof(arm, &mut dof) };
     assert_eq!(dof, 6);
+    // The tip, if given, is checked against the chain's.
+    let urdf = usde_urdf::UrdfArm::from_file(std::path::Path::new(path.to_str().unwrap())).unwrap();
+    let tip = CString::new(urdf.tip.clone()).unwrap();
+    let mut same = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), tip.as_ptr(), null(), &mut same) },
+        usde_result::Ok
+    );
+    unsafe { usde_arm_free(same) };
+    let wrong = CString::new("no_such_link").unwrap();
+    let mut none = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), wrong.as_ptr(), null(), &mut none) },
+        usde_result::InvalidArgument
+    );
+    assert!(last_error().contains("no_such_link") && last_error().contains(&urdf.tip));
     let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
     let qd = [0.1; 6];
     let qdd = [0.3; 6];

@@ -56,6 +56,8 @@ pub struct UrdfArm {
     pub links: Vec<Link>,
     /// Each moving joint's `<limit effort>` [N m or N], if the file gives a positive one.
     pub effort_limits: Vec<Option<f64>>,
+    /// The link the last moving joint carries (the chain's tip; links fixed to it are merged).
+    pub tip: String,
 }
 
 /// Mass, centre of mass and rotational inertia about the centre of mass, in one frame.
@@ -356,6 +358,7 @@ impl UrdfArm {
             joint_names,
             links,
             effort_limits,
+            tip: start.to_string(),
         })
     }
 

@@ -1,0 +1,104 @@
+//! `usde_controller_step` allocates nothing (a counting allocator, per thread), for every
+//! estimator, with bad samples and applied-torque reports mixed in; building does allocate.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::ptr::{null, null_mut};
+
+use usde_ffi::*;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn count(f: impl FnOnce()) -> usize {
+    let before = ALLOCATIONS.with(Cell::get);
+    f();
+    ALLOCATIONS.with(Cell::get) - before
+}
+
+#[test]
+fn the_c_step_allocates_nothing() {
+    let path = std::ffi::CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/panda-like.urdf"
+    ))
+    .unwrap();
+    let mut arm = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
+        usde_result::Ok
+    );
+    for estimator in [
+        usde_estimator::Usde,
+        usde_estimator::Mude,
+        usde_estimator::Ndo,
+        usde_estimator::Gmo,
+        usde_estimator::Pd,
+    ] {
+        let mut cfg = std::mem::MaybeUninit::uninit();
+        unsafe { usde_controller_config_default(estimator, cfg.as_mut_ptr()) };
+        let mut cfg = unsafe { cfg.assume_init() };
+        let limits = [80.0; 7];
+        cfg.torque_limits = limits.as_ptr();
+        let mut ctl = null_mut();
+        let built = count(|| {
+            assert_eq!(
+                unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
+                usde_result::Ok
+            );
+        });
+        assert!(built > 0, "the counter counts");
+        let (zero, q_d) = ([0.0; 7], [0.3; 7]);
+        let mut tau = [0.0; 7];
+        let mut status = usde_status {
+            code: usde_status_code::Ok,
+            signal: usde_signal::None,
+            joint: 0,
+        };
+        let n = count(|| {
+            for i in 0..2000 {
+                let t = i as f64 * 1e-3;
+                let mut q = [0.1 * t; 7];
+                let qd = [0.1; 7];
+                if i % 100 == 7 {
+                    q[3] = f64::NAN;
+                }
+                let applied = if i % 2 == 0 { tau.as_ptr() } else { null() };
+                let r = unsafe {
+                    usde_controller_step(
+                        ctl,
+                        q.as_ptr(),
+                        qd.as_ptr(),
+                        1e-3,
+                        applied,
+                        q_d.as_ptr(),
+                        zero.as_ptr(),
+                        zero.as_ptr(),
+                        tau.as_mut_ptr(),
+                        &mut status,
+                    )
+                };
+                assert_eq!(r, usde_result::Ok);
+            }
+        });
+        assert_eq!(n, 0, "{estimator:?}: {n} allocations in 2000 steps");
+        unsafe { usde_controller_free(ctl) };
+    }
+    unsafe { usde_arm_free(arm) };
+}
