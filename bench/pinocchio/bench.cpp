@@ -1,6 +1,9 @@
 // Pinocchio's timing of the calls usde benchmarks (crates/urdf/benches/dynamics.rs), on the same
-// URDF files and the same states: q_i = 0.1 i, q'_i = 0.2 - 0.05 i, q''_i = 0.3 (i from 1).
-// Built and run by run.sh against the headers and libraries of the `pin` wheel from PyPI.
+// models and the same states: q_i = 0.1 i, q'_i = 0.2 - 0.05 i, q''_i = 0.3 (i from 1).
+// Built and run by run.sh. By default header-only with -O3 -march=native, reading each model as
+// the wheel's Python `pin` wrote it with saveToText (the native build cannot link the wheel's
+// URDF parser: Eigen's alignment differs); with USDE_BENCH_WHEEL, against the wheel's compiled
+// libraries, reading the URDF.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -12,7 +15,11 @@
 #include <pinocchio/algorithm/crba.hpp>
 #include <pinocchio/algorithm/rnea.hpp>
 #include <pinocchio/algorithm/joint-configuration.hpp>
+#ifdef USDE_BENCH_WHEEL
 #include <pinocchio/parsers/urdf.hpp>
+#else
+#include <pinocchio/serialization.hpp>
+#endif
 
 using namespace pinocchio;
 
@@ -41,7 +48,11 @@ int main(int argc, char** argv) {
   for (int a = 1; a + 1 < argc; a += 2) {
     std::string name = argv[a], file = argv[a + 1];
     Model model;
+#ifdef USDE_BENCH_WHEEL
     pinocchio::urdf::buildModel(file, model);
+#else
+    model.loadFromText(file);
+#endif
     Data data(model);
     Eigen::VectorXd q(model.nq), v(model.nv), acc(model.nv);
     for (int i = 0; i < model.nv; ++i) {

@@ -7,6 +7,9 @@ use std::cell::Cell;
 
 use usde_core::prelude::*;
 
+mod common;
+use common::two_link_chain;
+
 struct Counting;
 
 thread_local! {
@@ -48,20 +51,6 @@ fn measurement(n: usize) -> (Measurement<2>, Reference<2>) {
             qdd: Vector::<2>::new(-t.sin(), -t.sin()),
         },
     )
-}
-
-fn two_link_chain() -> usde_core::model::Chain<2> {
-    use nalgebra::{Isometry3, Matrix3, Vector3};
-    use usde_core::model::{Chain, JointKind, Link};
-    let link = |x: f64| Link {
-        kind: JointKind::Revolute,
-        origin: Isometry3::translation(x, 0.0, 0.0),
-        axis: Vector3::y_axis(),
-        mass: 1.5,
-        com: Vector3::new(0.2, 0.0, 0.05),
-        inertia: Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.015)),
-    };
-    Chain::new([link(0.0), link(0.4)], Vector3::new(0.0, 0.0, -9.81)).unwrap()
 }
 
 #[test]

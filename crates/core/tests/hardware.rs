@@ -2,8 +2,9 @@
 //! and the loop goes on bit for bit as if they had not happened; the reject policies; the
 //! statuses; the applied torque fed to the estimator; velocity differentiated in the loop.
 
-use usde_core::model::{Chain, JointKind, Link};
 use usde_core::prelude::*;
+
+mod common;
 
 /// A smooth, known motion sampled at the given tick times, with a jittered period.
 fn inputs(n: usize) -> Vec<(Input<2>, Reference<2>)> {
@@ -179,26 +180,13 @@ fn check_bit_identical<R: RobotModel<2>, E: Estimator<2>, C: Controller<2>>(
     assert!(with_bad.iter().all(|o| o.tau.iter().all(|t| t.is_finite())));
 }
 
-fn chain() -> Chain<2> {
-    use nalgebra::{Isometry3, Matrix3, Vector3};
-    let link = |x: f64| Link {
-        kind: JointKind::Revolute,
-        origin: Isometry3::translation(x, 0.0, 0.0),
-        axis: Vector3::y_axis(),
-        mass: 1.5,
-        com: Vector3::new(0.2, 0.0, 0.05),
-        inertia: Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.015)),
-    };
-    Chain::new([link(0.0), link(0.4)], Vector3::new(0.0, 0.0, -9.81)).unwrap()
-}
-
 #[test]
 fn after_bad_samples_the_loop_goes_on_bit_for_bit_as_if_they_had_not_happened() {
     let (k, eta) = (Matrix::<2>::identity() * 5.0, Matrix::<2>::identity());
     let mc = MudeControl::new(k, eta).unwrap();
     let uc = UsdeControl::new(k, eta).unwrap();
     let arm = Scara::paper();
-    let chain = chain();
+    let chain = common::two_link_chain();
     for velocity in [Velocity::Measured, Velocity::FromPosition { filter: 0.002 }] {
         check_bit_identical("usde", &arm, Usde::new(0.02).unwrap(), uc, velocity);
         check_bit_identical("mude", &arm, Mude::new(0.02).unwrap(), mc, velocity);

@@ -1,0 +1,17 @@
+//! Shared by the core's integration tests.
+
+use nalgebra::{Isometry3, Matrix3, Vector3};
+use usde_core::model::{Chain, JointKind, Link};
+
+/// Two revolute links about y with offset centres of mass, under gravity: a small URDF-style arm.
+pub fn two_link_chain() -> Chain<2> {
+    let link = |x: f64| Link {
+        kind: JointKind::Revolute,
+        origin: Isometry3::translation(x, 0.0, 0.0),
+        axis: Vector3::y_axis(),
+        mass: 1.5,
+        com: Vector3::new(0.2, 0.0, 0.05),
+        inertia: Matrix3::from_diagonal(&Vector3::new(0.01, 0.02, 0.015)),
+    };
+    Chain::new([link(0.0), link(0.4)], Vector3::new(0.0, 0.0, -9.81)).unwrap()
+}
