@@ -308,7 +308,7 @@ impl Config {
 }
 
 /// One sampled loop, its model and its state, behind sizes known at run time.
-trait Stepper: Send {
+trait Stepper: Send + Sync {
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,

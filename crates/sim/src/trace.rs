@@ -28,6 +28,10 @@ pub struct Trace {
     pub d: Vec<Vec<f64>>,
     /// True `H = -M' q' + C q' + G` (eq. 2), from the plant.
     pub h: Vec<Vec<f64>>,
+    /// Reference velocity `q_d'`, per joint.
+    pub qd_ref: Vec<Vec<f64>>,
+    /// Reference acceleration `q_d''`, per joint.
+    pub qdd_ref: Vec<Vec<f64>>,
 }
 
 /// One output sample, as the simulator produces it.
@@ -37,6 +41,8 @@ pub struct Sample<const N: usize> {
     pub(crate) q: Vector<N>,
     pub(crate) qd: Vector<N>,
     pub(crate) q_ref: Vector<N>,
+    pub(crate) qd_ref: Vector<N>,
+    pub(crate) qdd_ref: Vector<N>,
     pub(crate) tau: Vector<N>,
     pub(crate) estimate: Vector<N>,
     pub(crate) d: Vector<N>,
@@ -58,6 +64,8 @@ impl Trace {
             eps: col(),
             d: col(),
             h: col(),
+            qd_ref: col(),
+            qdd_ref: col(),
         }
     }
 
@@ -72,6 +80,8 @@ impl Trace {
             self.d[j].push(s.d[j]);
             self.h[j].push(s.h[j]);
             self.eps[j].push(s.d[j] - s.h[j]);
+            self.qd_ref[j].push(s.qd_ref[j]);
+            self.qdd_ref[j].push(s.qdd_ref[j]);
         }
     }
 
@@ -103,10 +113,10 @@ impl Trace {
         }
     }
 
-    /// Writes the trace as CSV with a header row: `t, q1.., qd1.., q_ref1.., tau1..,
-    /// estimate1.., eps1.., d1.., h1..` (SI units).
-    pub fn write_csv<W: Write>(&self, mut w: W) -> io::Result<()> {
-        let groups: [(&str, &Vec<Vec<f64>>); 8] = [
+    /// The columns, named and ordered as in the CSV: `t, q1.., qd1.., q_ref1.., tau1..,
+    /// estimate1.., eps1.., d1.., h1.., qd_ref1.., qdd_ref1..` (SI units).
+    pub fn columns(&self) -> Vec<(String, &[f64])> {
+        let groups: [(&str, &Vec<Vec<f64>>); 10] = [
             ("q", &self.q),
             ("qd", &self.qd),
             ("q_ref", &self.q_ref),
@@ -115,20 +125,29 @@ impl Trace {
             ("eps", &self.eps),
             ("d", &self.d),
             ("h", &self.h),
+            ("qd_ref", &self.qd_ref),
+            ("qdd_ref", &self.qdd_ref),
         ];
-        write!(w, "t")?;
-        for (name, _) in &groups {
-            for j in 1..=self.joints {
-                write!(w, ",{name}{j}")?;
+        let mut out = vec![("t".to_string(), self.t.as_slice())];
+        for (name, cols) in groups {
+            for (j, col) in cols.iter().enumerate() {
+                out.push((format!("{name}{}", j + 1), col.as_slice()));
             }
         }
-        writeln!(w)?;
+        out
+    }
+
+    /// Writes the trace as CSV with a header row, the columns of [`Trace::columns`].
+    pub fn write_csv<W: Write>(&self, mut w: W) -> io::Result<()> {
+        let columns = self.columns();
+        let names: Vec<&str> = columns.iter().map(|(n, _)| n.as_str()).collect();
+        writeln!(w, "{}", names.join(","))?;
         for i in 0..self.len() {
-            write!(w, "{}", self.t[i])?;
-            for (_, cols) in &groups {
-                for col in cols.iter() {
-                    write!(w, ",{}", col[i])?;
+            for (k, (_, col)) in columns.iter().enumerate() {
+                if k > 0 {
+                    write!(w, ",")?;
                 }
+                write!(w, "{}", col[i])?;
             }
             writeln!(w)?;
         }

@@ -1,0 +1,17 @@
+"""usde: the unknown system dynamics estimators of Na et al. (USDE, MUDE), the NDO, the GMO and
+their composite controllers, for robot arms, from Python.
+
+    import usde
+    arm = usde.Arm.scara()                       # or usde.Arm.from_urdf("arm.urdf")
+    ctl = usde.Controller(arm, "usde", k=0.02, period=1e-3, torque_limits=[12.0, 12.0])
+    tau = ctl.step(q, qd, q_d, qd_d, qdd_d, dt=1e-3)   # one real-time tick, numpy in and out
+    ctl.status                                   # "ok", or why the sample was rejected
+    res = usde.simulate("scenarios/paper-sim.toml")
+    res["usde"].metrics, res["usde"].to_pandas()
+
+Everything runs in the Rust core: this package converts arguments and adds no logic.
+"""
+
+from ._usde import Arm, Controller, RunResult, simulate, __version__
+
+__all__ = ["Arm", "Controller", "RunResult", "simulate", "__version__"]

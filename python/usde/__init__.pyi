@@ -1,0 +1,115 @@
+"""Type stubs of usde (the extension module usde._usde)."""
+
+from os import PathLike
+from typing import Any, Mapping, Sequence
+
+import numpy as np
+import numpy.typing as npt
+
+__version__: str
+
+ArrayLike = npt.NDArray[np.float64] | Sequence[float]
+
+class Arm:
+    """A robot arm: the paper's SCARA or a serial arm from a URDF."""
+
+    @staticmethod
+    def scara() -> Arm:
+        """The paper's SCARA (eq. 26, Table I; Christoffel Coriolis matrix; no gravity)."""
+    @staticmethod
+    def from_urdf(
+        path: str | PathLike[str],
+        tip: str | None = None,
+        root: str | None = None,
+        lock: Mapping[str, float] | None = None,
+        gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+    ) -> Arm:
+        """A serial arm from a URDF file (fixed joints merged), gravity [m/s^2] in its root
+        frame. `tip` may name the chain's tip link (checked); `root` and `lock` raise
+        NotImplementedError (chain selection is not supported yet). OSError if the file cannot
+        be read, ValueError if it is not a valid serial arm."""
+    @property
+    def dof(self) -> int:
+        """Number of joints."""
+    @property
+    def joint_names(self) -> list[str]:
+        """The joints' names, root to tip."""
+    def mass_matrix(self, q: ArrayLike) -> npt.NDArray[np.float64]:
+        """The inertia matrix M(q), dof x dof."""
+    def coriolis(self, q: ArrayLike, qd: ArrayLike) -> npt.NDArray[np.float64]:
+        """The Christoffel Coriolis matrix C(q, qd) (M' - 2C skew-symmetric)."""
+    def gravity(self, q: ArrayLike) -> npt.NDArray[np.float64]:
+        """The gravity torque G(q)."""
+    def rnea(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> npt.NDArray[np.float64]:
+        """Inverse dynamics M(q) qdd + C(q, qd) qd + G(q)."""
+
+class Controller:
+    """One estimator + controller loop with the hardware semantics of the core's SampledLoop:
+    bad samples (NaN, infinite, out of bounds, a bad dt) leave the estimator untouched and the
+    torque follows `on_reject`; the estimator is fed the applied torque; dt is measured."""
+
+    def __init__(
+        self,
+        arm: Arm,
+        kind: str,
+        k: float = 0.02,
+        K: ArrayLike | None = None,
+        eta: ArrayLike | None = None,
+        period: float = 1e-3,
+        sigma: float = 50.0,
+        torque_limits: ArrayLike | None = None,
+        q_bounds: ArrayLike | None = None,
+        qd_bounds: ArrayLike | None = None,
+        on_reject: str = "hold",
+        velocity_filter: float | None = None,
+        ndo_scheme: str = "exponential",
+    ) -> None:
+        """`kind`: "usde" (with controller 15), "mude", "ndo", "gmo" (with controller 23) or
+        "pd". `k` [s]: filter constant (the GMO's K_O = I/k). `K`, `eta`: diagonal gains
+        (default 5 and 1 per joint). `period` [s]: the nominal period. `sigma` [1/s]: the NDO's.
+        `torque_limits`, `q_bounds`, `qd_bounds`: per joint, None for none. `on_reject`: "hold"
+        or "zero". `velocity_filter` [s]: differentiate positions (None: measured velocity).
+        ValueError names the refused parameter."""
+    def step(
+        self,
+        q: ArrayLike,
+        qd: ArrayLike | None,
+        q_d: ArrayLike,
+        qd_d: ArrayLike | None = None,
+        qdd_d: ArrayLike | None = None,
+        dt: float | None = None,
+        tau_applied: ArrayLike | None = None,
+    ) -> npt.NDArray[np.float64]:
+        """One tick: measured q, qd (may be None with velocity_filter), the reference, the time
+        dt [s] since the last tick (None: the nominal period), the torque the drive applied over
+        the last period (None: the controller's own clamped command). Returns the torque."""
+    @property
+    def estimate(self) -> npt.NDArray[np.float64]:
+        """The last good estimate: eps_hat (USDE) or d_hat (the others); zero for PD."""
+    @property
+    def status(self) -> str:
+        """"ok", or why the last sample was rejected."""
+    @property
+    def dof(self) -> int: ...
+    @property
+    def kind(self) -> str: ...
+    def reset(self) -> None:
+        """Back to the state before the first tick."""
+
+class RunResult:
+    """One controller's run of a scenario."""
+
+    @property
+    def metrics(self) -> dict[str, list[float] | None]:
+        """As in metrics.json: rmse_e, max_abs_e_late, rms_est_err and rms_truth (None for PD)."""
+    @property
+    def columns(self) -> dict[str, npt.NDArray[np.float64]]:
+        """The trace, named as the CLI's CSV columns."""
+    @property
+    def controller(self) -> str: ...
+    def to_pandas(self) -> Any:
+        """The trace as a pandas DataFrame with the CLI's CSV columns."""
+
+def simulate(scenario: str | PathLike[str] | Mapping[str, Any]) -> dict[str, RunResult]:
+    """Runs a scenario (a TOML file's path, TOML text, or a dict of its fields) with each of its
+    controllers. ValueError carries the CLI's one-line message; OSError if a file is unreadable."""

@@ -1,0 +1,152 @@
+"""The Python package `usde` (crates/python): simulate equals `usde run` bit for bit, a Python
+loop of Controller.step equals the Rust sampled loop bit for bit, the arm's dynamics against
+Pinocchio, and bad inputs raise with the CLI's messages. Needs `pip install .` (.ci/run does it)."""
+
+import os
+import pathlib
+import subprocess
+import tomllib
+
+import numpy as np
+import pandas as pd
+import pinocchio as pin
+import pytest
+
+import usde
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+USDE_BIN = os.environ.get("USDE_BIN", str(ROOT / "target" / "release" / "usde"))
+KINDS = ["pd", "ndo", "usde", "mude", "gmo"]
+
+
+def test_simulate_equals_usde_run_to_the_last_bit(tmp_path):
+    scenario = ROOT / "scenarios" / "paper-exp-step.toml"
+    subprocess.run([USDE_BIN, "run", str(scenario), "--out", str(tmp_path)], check=True,
+                   capture_output=True)
+    res = usde.simulate(str(scenario))
+    assert sorted(res) == sorted(KINDS)
+    import json
+    metrics = json.loads((tmp_path / "metrics.json").read_text())["scenarios"]["paper-exp-step"]
+    for kind in KINDS:
+        cli = pd.read_csv(tmp_path / "paper-exp-step" / f"{kind}.csv")
+        ours = res[kind].to_pandas()
+        assert list(ours.columns) == list(cli.columns)
+        # Bit for bit: the CSV prints each value's shortest round-trip form.
+        assert np.array_equal(ours.to_numpy(), cli.to_numpy()), kind
+        assert res[kind].metrics == metrics["controllers"][kind], kind
+
+
+def test_a_python_loop_of_controller_step_equals_the_rust_sampled_loop():
+    # paper-exp-sine with exact sensors: the loop sees the recorded state at every tick.
+    spec = tomllib.loads((ROOT / "scenarios" / "paper-exp-sine.toml").read_text())
+    del spec["sensor"]
+    spec["duration"] = 2.0
+    res = usde.simulate(spec)
+    g = spec["gains"]
+    period = spec["execution"]["period"]
+    arm = usde.Arm.scara()
+    for kind in KINDS:
+        cols = res[kind].columns
+        ctl = usde.Controller(arm, kind, k=g["k"], K=g["K"], eta=g["eta"], sigma=g["sigma"],
+                              period=period)
+        n = len(cols["t"])
+        assert n == round(spec["duration"] / period) + 1
+        for i in range(n):
+            col = lambda name: np.array([cols[f"{name}1"][i], cols[f"{name}2"][i]])
+            tau = ctl.step(col("q"), col("qd"), col("q_ref"), col("qd_ref"), col("qdd_ref"),
+                           dt=period)
+            assert ctl.status == "ok"
+            assert np.array_equal(tau, col("tau")), (kind, i, tau, col("tau"))
+            assert np.array_equal(ctl.estimate, col("estimate")), (kind, i)
+
+
+def test_hardware_semantics_from_python():
+    arm = usde.Arm.scara()
+    ctl = usde.Controller(arm, "usde", torque_limits=[2.0, 2.0], q_bounds=[3.0, 3.0])
+    tau = ctl.step([0.5, -0.5], [0.0, 0.0], [0.0, 0.0])
+    assert ctl.status == "ok" and np.all(np.abs(tau) <= 2.0)
+    held = ctl.step([np.nan, 0.0], [0.0, 0.0], [0.0, 0.0])
+    assert ctl.status == "q[0] is not finite" and np.array_equal(held, tau)
+    ctl.step([4.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+    assert ctl.status == "|q[0]| is beyond its bound"
+    ctl.step([0.5, -0.5], [0.0, 0.0], [0.0, 0.0], dt=-1.0)
+    assert ctl.status == "dt is not a finite positive period"
+    ctl.step([0.5, -0.5], [0.0, 0.0], [0.0, 0.0], dt=1.1e-3, tau_applied=[1.0, -1.0])
+    assert ctl.status == "ok"
+    ctl.reset()
+    assert np.array_equal(ctl.estimate, [0.0, 0.0])
+    diff = usde.Controller(arm, "mude", velocity_filter=0.002)
+    diff.step([0.1, 0.2], None, [0.0, 0.0])
+    assert diff.status == "ok"
+    with pytest.raises(ValueError, match="`qd` is required"):
+        ctl.step([0.1, 0.2], None, [0.0, 0.0])
+
+
+def test_the_arms_dynamics_match_pinocchio():
+    path = ROOT / "models" / "puma560.urdf"
+    arm = usde.Arm.from_urdf(path)
+    model = pin.buildModelFromUrdf(str(path))
+    data = model.createData()
+    assert arm.dof == model.nv == 6
+    assert arm.joint_names == [model.names[i] for i in range(1, model.njoints)]
+    rng = np.random.default_rng(3)
+    q, qd, qdd = rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6), rng.uniform(-1, 1, 6)
+    m = pin.crba(model, data, q)
+    m = np.triu(m) + np.triu(m, 1).T
+    assert np.allclose(arm.mass_matrix(q), m, rtol=1e-12, atol=1e-12)
+    assert np.allclose(arm.coriolis(q, qd), pin.computeCoriolisMatrix(model, data, q, qd),
+                       rtol=1e-12, atol=1e-12)
+    assert np.allclose(arm.gravity(q), pin.computeGeneralizedGravity(model, data, q),
+                       rtol=1e-12, atol=1e-12)
+    assert np.allclose(arm.rnea(q, qd, qdd), pin.rnea(model, data, q, qd, qdd),
+                       rtol=1e-12, atol=1e-12)
+    tip = arm.joint_names  # noqa: F841 (names exist)
+
+
+def test_bad_inputs_raise_with_one_line_messages(tmp_path):
+    arm = usde.Arm.scara()
+    with pytest.raises(ValueError, match="unknown estimator"):
+        usde.Controller(arm, "kalman")
+    with pytest.raises(ValueError, match="`k` must be positive, got 0"):
+        usde.Controller(arm, "usde", k=0.0)
+    with pytest.raises(ValueError, match="`K` needs 2 entries, got 3"):
+        usde.Controller(arm, "usde", K=[1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="`K` must be positive"):
+        usde.Controller(arm, "usde", K=[1.0, -2.0])
+    with pytest.raises(ValueError, match="on_reject"):
+        usde.Controller(arm, "usde", on_reject="panic")
+    ctl = usde.Controller(arm, "usde")
+    with pytest.raises(ValueError, match="`q` needs 2 entries, got 3"):
+        ctl.step([0.0, 0.0, 0.0], [0.0, 0.0], [0.0, 0.0])
+    with pytest.raises(OSError):
+        usde.Arm.from_urdf(tmp_path / "missing.urdf")
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'/></robot>")
+    with pytest.raises(ValueError, match="no moving joint"):
+        usde.Arm.from_urdf(bad)
+    with pytest.raises(NotImplementedError):
+        usde.Arm.from_urdf(ROOT / "models" / "puma560.urdf", root="base")
+    text = (ROOT / "scenarios" / "paper-sim.toml").read_text().replace("k = 0.01", "k = 0.0")
+    with pytest.raises(ValueError) as e:
+        usde.simulate(text)
+    assert str(e.value).count("\n") == 0 and "`gains.k`: must be positive" in str(e.value)
+    with pytest.raises(OSError):
+        usde.simulate(str(tmp_path / "nothing.toml"))
+    with pytest.raises(ValueError, match="unknown field"):
+        usde.simulate({"name": "x", "nonsense": 1})
+
+
+def test_help_teaches_the_arguments():
+    doc = usde.Controller.__doc__
+    for word in ["kind", "usde", "mude", "torque_limits", "on_reject", "velocity_filter", "[s]"]:
+        assert word in doc, word
+    assert (pathlib.Path(usde.__file__).parent / "__init__.pyi").exists()
+
+
+def test_the_readme_loop_runs(monkeypatch, capsys):
+    readme = (ROOT / "README.md").read_text()
+    section = readme.split("## Use it from Python", 1)[1]
+    code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(ROOT)
+    exec(compile(code, "README.md", "exec"), {})
+    assert capsys.readouterr().out.startswith("ok [")
