@@ -9,6 +9,9 @@ use rand_chacha::ChaCha8Rng;
 use usde_core::model::{Chain, JointKind, Link, Needs, RobotModel, Scara, ScaraParams};
 use usde_core::{Matrix, Vector};
 
+mod common;
+use common::err;
+
 fn random_link(rng: &mut ChaCha8Rng) -> Link {
     let mut v = |s: f64| {
         Vector3::new(
@@ -59,15 +62,6 @@ fn dm_dq<const N: usize>(c: &Chain<N>, q: &Vector<N>, k: usize) -> Matrix<N> {
     let mut e = Vector::<N>::zeros();
     e[k] = h;
     (c.crba(&(q + e)) - c.crba(&(q - e))) / (2.0 * h)
-}
-
-/// The largest absolute entry, or infinity if any entry is NaN or infinite.
-fn err<const R: usize, const C: usize>(m: nalgebra::SMatrix<f64, R, C>) -> f64 {
-    if m.iter().all(|x| x.is_finite()) {
-        m.amax()
-    } else {
-        f64::INFINITY
-    }
 }
 
 /// The one-pass tick against the matrices: `F = M q'` and `H = G - S'.h` in O(n), `beta`,
@@ -148,7 +142,7 @@ fn check_chain<const N: usize>(seed: u64) {
             e[j] = 1.0;
             let col = chain.rnea(&q, &Vector::zeros(), &e) - g;
             assert!(
-                (col - m.column(j)).amax() < 1e-10 * scale,
+                err(col - m.column(j)) < 1e-10 * scale,
                 "N = {N}, column {j}"
             );
         }
@@ -156,14 +150,14 @@ fn check_chain<const N: usize>(seed: u64) {
         assert!((m - m.transpose()).amax() == 0.0 && m.cholesky().is_some());
         // C q' + G = RNEA(q, q', 0), Property 1, M' = C + C^T = dM/dt.
         let c = chain.coriolis(&q, &qd);
-        assert!((c * qd + g - chain.rnea(&q, &qd, &Vector::zeros())).amax() < 1e-10 * scale * 4.0);
+        assert!(err(c * qd + g - chain.rnea(&q, &qd, &Vector::zeros())) < 1e-10 * scale * 4.0);
         let m_dot = chain.mass_matrix_dot(&q, &qd);
         check_tick(&chain, &q, &qd, &mut rng);
         let h = 1e-6;
         let fd = (chain.crba(&(q + qd * h)) - chain.crba(&(q - qd * h))) / (2.0 * h);
-        assert!((m_dot - fd).amax() < 1e-6 * scale, "N = {N}: M' vs dM/dt");
+        assert!(err(m_dot - fd) < 1e-6 * scale, "N = {N}: M' vs dM/dt");
         let n = m_dot - c * 2.0;
-        assert!((n + n.transpose()).amax() < 1e-10 * scale);
+        assert!(err(n + n.transpose()) < 1e-10 * scale);
         // C from the Christoffel symbols of numerical dM/dq.
         let d: Vec<Matrix<N>> = (0..N).map(|k| dm_dq(&chain, &q, k)).collect();
         let christoffel = Matrix::<N>::from_fn(|i, j| {
@@ -172,7 +166,7 @@ fn check_chain<const N: usize>(seed: u64) {
                 .sum()
         });
         assert!(
-            (c - christoffel).amax() < 1e-6 * scale,
+            err(c - christoffel) < 1e-6 * scale,
             "N = {N}: C vs Christoffel"
         );
         // G = dV/dq.
@@ -187,7 +181,7 @@ fn check_chain<const N: usize>(seed: u64) {
         }
         // H = -M' q' + C q' + G.
         let h_direct = (c - m_dot) * qd + g;
-        assert!((chain.h(&q, &qd) - h_direct).amax() < 1e-10 * scale * 4.0);
+        assert!(err(chain.h(&q, &qd) - h_direct) < 1e-10 * scale * 4.0);
     }
 }
 
@@ -251,11 +245,11 @@ fn scara_chain_equals_the_closed_form() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     for _ in 0..200 {
         let (q, qd) = random_state::<2>(&mut rng);
-        assert!((chain.mass_matrix(&q) - closed.mass_matrix(&q)).amax() < 1e-12);
-        assert!((chain.coriolis_matrix(&q, &qd) - closed.coriolis_matrix(&q, &qd)).amax() < 1e-12);
-        assert!((chain.mass_matrix_dot(&q, &qd) - closed.mass_matrix_dot(&q, &qd)).amax() < 1e-12);
-        assert!(chain.gravity(&q).amax() < 1e-12);
-        assert!((chain.h(&q, &qd) - closed.h(&q, &qd)).amax() < 1e-12);
+        assert!(err(chain.mass_matrix(&q) - closed.mass_matrix(&q)) < 1e-12);
+        assert!(err(chain.coriolis_matrix(&q, &qd) - closed.coriolis_matrix(&q, &qd)) < 1e-12);
+        assert!(err(chain.mass_matrix_dot(&q, &qd) - closed.mass_matrix_dot(&q, &qd)) < 1e-12);
+        assert!(err(chain.gravity(&q)) < 1e-12);
+        assert!(err(chain.h(&q, &qd) - closed.h(&q, &qd)) < 1e-12);
     }
 }
 

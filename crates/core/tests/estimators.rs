@@ -489,7 +489,7 @@ fn ndo_exponential_scheme_stays_stable_where_euler_diverges() {
                 f_dot(&arm, tp) + arm.h(&q, &qd) - d
             };
             last = ndo.step(&mut m, &terms_at(&arm, &y(t)), ts, &tau_prev);
-            worst = worst.max(last.amax());
+            worst = worst.max(err(last));
         }
         (worst, err(last - d))
     };

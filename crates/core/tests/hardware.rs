@@ -5,6 +5,7 @@
 use usde_core::prelude::*;
 
 mod common;
+use common::err;
 
 /// A smooth, known motion sampled at the given tick times, with a jittered period.
 fn inputs(n: usize) -> Vec<(Input<2>, Reference<2>)> {
@@ -278,7 +279,7 @@ fn zero_policy_returns_zero_and_the_estimator_sees_the_zero_it_applied() {
     input.dt = dt20 + dt21;
     let expected = lp.step(&arm, &mut direct, &input, &seq[21].1);
     assert!(
-        (out.estimate - expected.estimate).amax() < 1e-9,
+        err(out.estimate - expected.estimate) < 1e-9,
         "{:?} vs {:?}",
         out.estimate,
         expected.estimate
@@ -326,7 +327,7 @@ fn the_estimator_is_fed_the_reported_torque_not_the_command() {
     let pole = (-seq[1].0.dt / 0.02_f64).exp();
     let expected = a.estimate - delta * (1.0 - pole);
     assert!(
-        (b.estimate - expected).amax() < 1e-12,
+        err(b.estimate - expected) < 1e-12,
         "{:?} vs {expected:?}",
         b.estimate
     );

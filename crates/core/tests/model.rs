@@ -5,6 +5,9 @@ use rand_chacha::ChaCha8Rng;
 use usde_core::model::{CoriolisForm, RobotModel, Scara, ScaraParams};
 use usde_core::{Matrix, Vector};
 
+mod common;
+use common::err;
+
 fn random_states(n: usize) -> Vec<(Vector<2>, Vector<2>, Vector<2>)> {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     (0..n)
@@ -32,10 +35,7 @@ fn property_1_holds_for_the_christoffel_form() {
     let arm = Scara::paper();
     for (q, qd, x) in random_states(200) {
         let n = arm.mass_matrix_dot(&q, &qd) - 2.0 * arm.coriolis_matrix(&q, &qd);
-        assert!(
-            (n + n.transpose()).amax() < 1e-14,
-            "M' - 2C not skew at {q:?}"
-        );
+        assert!(err(n + n.transpose()) < 1e-14, "M' - 2C not skew at {q:?}");
         assert!((x.transpose() * n * x)[0].abs() < 1e-13);
     }
 }
@@ -46,9 +46,9 @@ fn printed_form_gives_the_same_c_qdot_but_is_not_skew() {
     let mut worst = 0.0_f64;
     for (q, qd, _) in random_states(200) {
         let (ca, cb) = (a.coriolis_matrix(&q, &qd), b.coriolis_matrix(&q, &qd));
-        assert!((ca * qd - cb * qd).amax() < 1e-14);
+        assert!(err(ca * qd - cb * qd) < 1e-14);
         let n = b.mass_matrix_dot(&q, &qd) - 2.0 * cb;
-        worst = worst.max((n + n.transpose()).amax());
+        worst = worst.max(err(n + n.transpose()));
     }
     assert!(
         worst > 0.1,
@@ -67,7 +67,7 @@ fn christoffel_matrix_equals_the_symbols_of_m() {
                 .map(|k| 0.5 * (d[k][(i, j)] + d[j][(i, k)] - d[i][(j, k)]) * qd[k])
                 .sum()
         });
-        assert!((c - arm.coriolis_matrix(&q, &qd)).amax() < 1e-8);
+        assert!(err(c - arm.coriolis_matrix(&q, &qd)) < 1e-8);
     }
 }
 
@@ -77,7 +77,7 @@ fn m_dot_is_the_time_derivative_of_m() {
     for (q, qd, _) in random_states(50) {
         let h = 1e-6;
         let fd = (arm.mass_matrix(&(q + qd * h)) - arm.mass_matrix(&(q - qd * h))) / (2.0 * h);
-        assert!((fd - arm.mass_matrix_dot(&q, &qd)).amax() < 1e-8);
+        assert!(err(fd - arm.mass_matrix_dot(&q, &qd)) < 1e-8);
     }
 }
 
@@ -114,7 +114,7 @@ fn f_is_m_qdot_with_the_typo_of_27_corrected() {
     let mut typo_differs = false;
     for (q, qd, _) in random_states(50) {
         let f = arm.momentum(&q, &qd);
-        assert!((f - arm.mass_matrix(&q) * qd).amax() < 1e-15);
+        assert!(err(f - arm.mass_matrix(&q) * qd) < 1e-15);
         let c2 = q[1].cos();
         let f1 = (a11 + b22 + 2.0 * g12 * c2) * qd[0] + (b22 + g12 * c2) * qd[1];
         assert!((f[0] - f1).abs() < 1e-14);
@@ -133,7 +133,7 @@ fn h_equals_27() {
             let h = arm.h(&q, &qd);
             let expected =
                 Vector::<2>::new(0.0, g12 * q[1].sin() * (qd[0] * qd[0] + qd[0] * qd[1]));
-            assert!((h - expected).amax() < 1e-14, "{h:?} vs {expected:?}");
+            assert!(err(h - expected) < 1e-14, "{h:?} vs {expected:?}");
         }
     }
 }
@@ -144,8 +144,8 @@ fn gmo_identity_h_equals_minus_ct_qdot_plus_g() {
     let arm = Scara::paper();
     for (q, qd, _) in random_states(100) {
         let c = arm.coriolis_matrix(&q, &qd);
-        assert!((arm.mass_matrix_dot(&q, &qd) - c - c.transpose()).amax() < 1e-14);
-        assert!((arm.h(&q, &qd) - (-c.transpose() * qd + arm.gravity(&q))).amax() < 1e-14);
+        assert!(err(arm.mass_matrix_dot(&q, &qd) - c - c.transpose()) < 1e-14);
+        assert!(err(arm.h(&q, &qd) - (-c.transpose() * qd + arm.gravity(&q))) < 1e-14);
     }
 }
 

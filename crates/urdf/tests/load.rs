@@ -18,6 +18,15 @@ fn model(name: &str) -> PathBuf {
 
 const G: Vector3<f64> = Vector3::new(0.0, 0.0, -9.81);
 
+/// The largest absolute entry, or infinity if any entry is NaN or infinite (`amax` skips NaN).
+fn err<const R: usize, const C: usize>(m: nalgebra::SMatrix<f64, R, C>) -> f64 {
+    if m.iter().all(|x| x.is_finite()) {
+        m.amax()
+    } else {
+        f64::INFINITY
+    }
+}
+
 #[test]
 fn shipped_models_load_with_their_joints() {
     let scara = UrdfArm::from_file(&model("scara.urdf")).unwrap();
@@ -43,11 +52,11 @@ fn scara_urdf_equals_the_closed_form_26() {
     for _ in 0..500 {
         let q = Vector::<2>::new(rng.gen_range(-4.0..4.0), rng.gen_range(-4.0..4.0));
         let qd = Vector::<2>::new(rng.gen_range(-4.0..4.0), rng.gen_range(-4.0..4.0));
-        assert!((arm.mass_matrix(&q) - closed.mass_matrix(&q)).amax() < 1e-12);
-        assert!((arm.coriolis_matrix(&q, &qd) - closed.coriolis_matrix(&q, &qd)).amax() < 1e-12);
-        assert!((arm.mass_matrix_dot(&q, &qd) - closed.mass_matrix_dot(&q, &qd)).amax() < 1e-12);
-        assert!((arm.gravity(&q) - closed.gravity(&q)).amax() < 1e-12);
-        assert!((arm.h(&q, &qd) - closed.h(&q, &qd)).amax() < 1e-12);
+        assert!(err(arm.mass_matrix(&q) - closed.mass_matrix(&q)) < 1e-12);
+        assert!(err(arm.coriolis_matrix(&q, &qd) - closed.coriolis_matrix(&q, &qd)) < 1e-12);
+        assert!(err(arm.mass_matrix_dot(&q, &qd) - closed.mass_matrix_dot(&q, &qd)) < 1e-12);
+        assert!(err(arm.gravity(&q) - closed.gravity(&q)) < 1e-12);
+        assert!(err(arm.h(&q, &qd) - closed.h(&q, &qd)) < 1e-12);
     }
 }
 
@@ -184,7 +193,7 @@ fn a_fixed_branch_without_moving_joints_is_merged_not_refused() {
     let arm = UrdfArm::from_urdf("arm.urdf", &text).unwrap();
     assert!((arm.links[0].mass - 1.25).abs() < 1e-12);
     // Centre of mass of 1 kg at (0, 0, 0.2) and 0.25 kg at (0.1, 0, 0).
-    assert!((arm.links[0].com - Vector3::new(0.02, 0.0, 0.16)).amax() < 1e-12);
+    assert!(err(arm.links[0].com - Vector3::new(0.02, 0.0, 0.16)) < 1e-12);
 }
 
 #[test]

@@ -3,7 +3,19 @@
 use nalgebra::{Isometry3, Matrix3, Vector3};
 use usde_core::model::{Chain, JointKind, Link};
 
+/// The largest absolute entry, or infinity if any entry is NaN or infinite (`amax` skips NaN,
+/// so a residual check must not use it alone).
+#[allow(dead_code)]
+pub fn err<const R: usize, const C: usize>(m: nalgebra::SMatrix<f64, R, C>) -> f64 {
+    if m.iter().all(|x| x.is_finite()) {
+        m.amax()
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Two revolute links about y with offset centres of mass, under gravity: a small URDF-style arm.
+#[allow(dead_code)]
 pub fn two_link_chain() -> Chain<2> {
     let link = |x: f64| Link {
         kind: JointKind::Revolute,
