@@ -70,10 +70,14 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
             }
             let csv = fs::read_to_string(out.join(scenario).join(format!("{c}.csv"))).unwrap();
             assert!(csv.starts_with("t,q1,q2,"), "{scenario}/{c}.csv");
-            assert_eq!(
-                csv.lines().next().unwrap().split(',').count(),
-                1 + 8 * joints
-            );
+            let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+            let mut expected = vec!["t".to_string()];
+            for group in [
+                "q", "qd", "q_ref", "tau", "estimate", "eps", "d", "h", "qd_ref", "qdd_ref",
+            ] {
+                expected.extend((1..=joints).map(|j| format!("{group}{j}")));
+            }
+            assert_eq!(header, expected, "{scenario}/{c}.csv");
         }
         for fig in [
             "fig4-disturbance",
