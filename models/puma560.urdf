@@ -25,7 +25,10 @@
     <inertial>
       <origin xyz="0 0.0 0.0" rpy="1.5707963267948966 0 0"/>
       <mass value="1.0"/>
-      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.35" iyz="0" izz="0.001"/>
+      <!-- Only the moment about the joint axis (0.35, the published I_zz) enters the dynamics of
+           link 1, which turns about that axis alone; the two others are set to 0.18 so that the
+           inertia is physically realizable (A + B >= C, as MuJoCo's compiler demands). -->
+      <inertia ixx="0.18" ixy="0" ixz="0" iyy="0.35" iyz="0" izz="0.18"/>
     </inertial>
   </link>
   <joint name="joint_2" type="revolute">

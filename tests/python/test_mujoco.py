@@ -1,0 +1,80 @@
+"""MuJoCo (PyPI `mujoco`) against usde: MuJoCo's own URDF importer reads the shipped arms, and its
+inertia matrix (`mj_fullM`) and bias forces (`qfrc_bias` = C q' + G) equal usde's on random
+states. Where MuJoCo's compiler would alter an inertia, `load` refuses unless asked."""
+
+import pathlib
+
+import numpy as np
+import pytest
+
+import usde
+import usde.mujoco as umj
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+ARMS = ["vertical-2r", "panda-like", "scara"]
+
+
+def worst_differences(path, model, data):
+    """The largest relative differences of M and C q' + G between MuJoCo and usde."""
+    import mujoco
+    arm = usde.Arm.from_urdf(path, gravity=tuple(model.opt.gravity))
+    assert model.nv == arm.dof
+    assert [model.joint(i).name for i in range(model.njnt)] == arm.joint_names
+    rng = np.random.default_rng(11)
+    worst_m = worst_b = 0.0
+    for _ in range(50):
+        q, qd = rng.uniform(-2, 2, arm.dof), rng.uniform(-2, 2, arm.dof)
+        data.qpos[:], data.qvel[:] = q, qd
+        mujoco.mj_forward(model, data)
+        m = arm.mass_matrix(q)
+        bias = arm.rnea(q, qd, np.zeros(arm.dof))
+        worst_m = max(worst_m, np.abs(umj.mass_matrix(model, data) - m).max() / np.abs(m).max())
+        worst_b = max(worst_b, np.abs(data.qfrc_bias - bias).max() / max(np.abs(bias).max(), 1.0))
+    return worst_m, worst_b
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_mujoco_and_usde_have_the_same_dynamics(name):
+    path = ROOT / "models" / f"{name}.urdf"
+    worst_m, worst_b = worst_differences(path, *umj.load(path))
+    assert np.isfinite(worst_m) and worst_m < 1e-12, worst_m
+    assert np.isfinite(worst_b) and worst_b < 1e-12, worst_b
+
+
+def test_the_puma_in_mujoco_needs_link_3_balanced(tmp_path):
+    # The published Puma 560 link 3 moments (0.066, 0.086, 0.0125 kg m^2) violate the triangle
+    # inequality, which MuJoCo's compiler enforces: it refuses the file, or with balanceinertia
+    # sets the three moments to their mean. With that mean in the URDF, MuJoCo and usde agree.
+    path = ROOT / "models" / "puma560.urdf"
+    with pytest.raises(ValueError, match="link_3"):
+        umj.load(path)
+    text = path.read_text()
+    published = 'ixx="0.066" ixy="0" ixz="0" iyy="0.086" iyz="0" izz="0.0125"'
+    assert text.count(published) == 1
+    mean = (0.066 + 0.086 + 0.0125) / 3
+    balanced = tmp_path / "puma560-balanced.urdf"
+    balanced.write_text(text.replace(
+        published, f'ixx="{mean!r}" ixy="0" ixz="0" iyy="{mean!r}" iyz="0" izz="{mean!r}"'))
+    with pytest.warns(UserWarning):
+        model, data = umj.load(path, balance_inertia=True)
+    assert np.allclose(model.body("link_3").inertia, mean, rtol=1e-15)
+    worst_m, worst_b = worst_differences(balanced, model, data)
+    assert np.isfinite(worst_m) and worst_m < 1e-12, worst_m
+    assert np.isfinite(worst_b) and worst_b < 1e-12, worst_b
+    # ... and the balancing does change the published arm's dynamics.
+    changed_m, _ = worst_differences(path, model, data)
+    assert changed_m > 1e-4, changed_m
+
+
+def test_an_unrealizable_inertia_is_refused_unless_balanced(tmp_path):
+    text = (ROOT / "models" / "vertical-2r.urdf").read_text()
+    bad = tmp_path / "bad.urdf"
+    # Break the triangle inequality on the first link: ixx + iyy < izz.
+    import re
+    bad.write_text(re.sub(r'<inertia ixx="[^"]*" ([^/]*)iyy="[^"]*" ([^/]*)izz="[^"]*"',
+                          r'<inertia ixx="0.001" \1iyy="0.001" \2izz="1.0"', text, count=1))
+    with pytest.raises(ValueError, match="MuJoCo refused"):
+        umj.load(bad)
+    with pytest.warns(UserWarning, match="balanceinertia"):
+        model, _ = umj.load(bad, balance_inertia=True)
+    assert model.nv == 2
