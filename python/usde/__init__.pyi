@@ -38,6 +38,8 @@ class Arm:
         """The inertia matrix M(q), dof x dof."""
     def coriolis(self, q: ArrayLike, qd: ArrayLike) -> npt.NDArray[np.float64]:
         """The Christoffel Coriolis matrix C(q, qd) (M' - 2C skew-symmetric)."""
+    def mass_matrix_dot(self, q: ArrayLike, qd: ArrayLike) -> npt.NDArray[np.float64]:
+        """The time derivative M'(q, qd) of the inertia matrix."""
     def gravity(self, q: ArrayLike) -> npt.NDArray[np.float64]:
         """The gravity torque G(q)."""
     def rnea(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> npt.NDArray[np.float64]:

@@ -1,5 +1,11 @@
 """MuJoCo (PyPI `mujoco`, extra `usde[mujoco]`) as an independent plant for usde's controllers.
 
+`run(model, data, arm, controller, reference, duration)` closes the loop: every control period
+the controller reads MuJoCo's `qpos`, `qvel` and computes a torque, which MuJoCo integrates,
+held, over its own time steps, with whatever the MuJoCo model adds (joint `damping`,
+`frictionloss`, `armature`, a disturbance through `qfrc_applied`). It records the ground truth
+of what the estimators estimate, from MuJoCo's forces at each sample (see `run`).
+
 `load(path)` reads a URDF with MuJoCo's own URDF importer, visual geometry discarded and fixed
 links kept as bodies (`fusestatic="false"`), so that MuJoCo's model is the same rigid-body model
 as usde's `Arm.from_urdf(path)`: tests/python/test_mujoco.py checks that MuJoCo's `mj_fullM`
@@ -19,7 +25,7 @@ import warnings
 import mujoco
 import numpy as np
 
-__all__ = ["load", "mass_matrix"]
+__all__ = ["load", "mass_matrix", "run"]
 
 
 def load(path: str | os.PathLike[str], *, balance_inertia: bool = False) -> tuple[mujoco.MjModel, mujoco.MjData]:
@@ -46,3 +52,52 @@ def mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
     m = np.zeros((model.nv, model.nv))
     mujoco.mj_fullM(model, data, m)
     return m
+
+
+def run(model: mujoco.MjModel, data: mujoco.MjData, arm, controller, reference, duration: float,
+        *, period: float = 1e-3, disturbance=None) -> dict[str, np.ndarray]:
+    """Closes the loop for `duration` [s] at the control `period` [s] (a whole number of MuJoCo
+    time steps), from the current state of `data`.
+
+    `arm` is the controllers' model (`usde.Arm`, the rigid bodies MuJoCo has, without its
+    damping, friction, armature or disturbance); `reference(t)` returns `(q_d, qd_d, qdd_d)`;
+    `disturbance(t)`, if given, returns a joint torque added through `qfrc_applied`.
+
+    Returns arrays over the samples: `t`, `q`, `qd`, `q_ref`, `tau`, `estimate`, and the truth
+    `d` and `eps`. MuJoCo integrates `(M + A) qacc + bias = tau + dist + qfrc_passive +
+    qfrc_constraint` (A the armature, dist the disturbance); against the controllers' rigid
+    model `M qacc + C qd + G = tau + d` this is exactly
+    `d = dist + qfrc_passive + qfrc_constraint - A qacc` and the USDE's lumped term is
+    `eps = d - H` with `H = -M' qd + qfrc_bias` (eq. 2), all at the sample, under the torque
+    applied from it (`qacc`, `qfrc_passive`, `qfrc_constraint` from `mj_forward`).
+    """
+    steps = round(period / model.opt.timestep)
+    if steps < 1 or abs(steps * model.opt.timestep - period) > 1e-12 * period:
+        raise ValueError(f"`period` {period} is not a whole number of MuJoCo steps ({model.opt.timestep})")
+    n = round(duration / period) + 1
+    nv = model.nv
+    out = {k: np.zeros((n, nv)) for k in ["q", "qd", "q_ref", "tau", "estimate", "d", "eps"]}
+    out["t"] = np.zeros(n)
+    armature = np.array(model.dof_armature)
+    no_dist = np.zeros(nv)
+    for i in range(n):
+        t = data.time
+        q, qd = np.array(data.qpos), np.array(data.qvel)
+        q_d, qd_d, qdd_d = reference(t)
+        tau = controller.step(q, qd, q_d, qd_d, qdd_d, dt=period)
+        dist = no_dist if disturbance is None else np.asarray(disturbance(t), dtype=float)
+        data.qfrc_applied[:] = tau + dist
+        mujoco.mj_forward(model, data)
+        d = dist + data.qfrc_passive + data.qfrc_constraint - armature * data.qacc
+        h = -arm.mass_matrix_dot(q, qd) @ qd + data.qfrc_bias
+        for key, value in [("q", q), ("qd", qd), ("q_ref", q_d), ("tau", tau),
+                           ("estimate", controller.estimate), ("d", d), ("eps", d - h)]:
+            out[key][i] = value
+        out["t"][i] = t
+        if i == n - 1:
+            break
+        for s in range(steps):
+            if disturbance is not None and s > 0:
+                data.qfrc_applied[:] = tau + np.asarray(disturbance(data.time), dtype=float)
+            mujoco.mj_step(model, data)
+    return out

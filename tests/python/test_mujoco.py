@@ -78,3 +78,45 @@ def test_an_unrealizable_inertia_is_refused_unless_balanced(tmp_path):
     with pytest.warns(UserWarning, match="balanceinertia"):
         model, _ = umj.load(bad, balance_inertia=True)
     assert model.nv == 2
+
+
+def load_example():
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("vertical_2r", ROOT / "examples" / "mujoco" / "vertical_2r.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_mujocos_equation_of_motion_as_run_reads_it():
+    # At recorded samples, with MuJoCo's own forces: (M + A) qacc + bias = tau + dist +
+    # qfrc_passive + qfrc_constraint, i.e. M qacc + C qd + G = tau + d with run's d.
+    import mujoco
+    ex = load_example()
+    r = ex.simulate("usde", 1.0)
+    model, data = umj.load(ex.URDF)
+    model.opt.timestep = 2.5e-4
+    model.dof_damping[:] = ex.DAMPING
+    model.dof_frictionloss[:] = ex.FRICTIONLOSS
+    model.dof_armature[:] = ex.ARMATURE
+    arm = usde.Arm.from_urdf(ex.URDF)
+    for i in [10, 333, 700, 1000]:
+        data.qpos[:], data.qvel[:] = r["q"][i], r["qd"][i]
+        data.qfrc_applied[:] = r["tau"][i] + ex.disturbance(r["t"][i])
+        mujoco.mj_forward(model, data)
+        lhs = arm.mass_matrix(r["q"][i]) @ data.qacc + data.qfrc_bias
+        assert np.allclose(lhs, r["tau"][i] + r["d"][i], rtol=1e-9, atol=1e-9), i
+    # Damping, dry friction and the disturbance are all in d: it is far from zero.
+    assert np.all(np.sqrt(np.mean(r["d"] ** 2, axis=0)) > 0.2)
+
+
+def test_the_estimators_close_the_loop_in_mujoco():
+    ex = load_example()
+    runs = {kind: ex.simulate(kind, 4.0) for kind in ["pd", "ndo", "usde", "mude"]}
+    rows = ex.summary(runs)
+    for kind in ["ndo", "usde", "mude"]:
+        rmse, est = rows[kind]
+        assert np.all(np.isfinite(rmse)) and np.all(rmse < 0.5 * rows["pd"][0]), (kind, rmse)
+        assert np.all(est < 0.10), (kind, est)
+    # The USDE, which knows only M, follows MuJoCo's lumped term within 5 %.
+    assert np.all(rows["usde"][1] < 0.05), rows["usde"][1]

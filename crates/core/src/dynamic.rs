@@ -189,6 +189,23 @@ impl DynArm {
     }
 }
 
+impl DynArm {
+    /// `M'(q, q')` into a row-major slice of `dof^2` entries.
+    pub fn mass_matrix_dot(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        with_arm!(self, model, N => {
+            let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
+            check_len("Mdot", out, N * N)?;
+            let m_dot = model.mass_matrix_dot(&q, &qd);
+            for i in 0..N {
+                for j in 0..N {
+                    out[i * N + j] = m_dot[(i, j)];
+                }
+            }
+            Ok(())
+        })
+    }
+}
+
 fn check_len(name: &'static str, s: &[f64], n: usize) -> Result<(), Error> {
     if s.len() == n {
         Ok(())

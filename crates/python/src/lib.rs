@@ -131,6 +131,22 @@ impl Arm {
         Ok(self.terms(py, &q, &qd, &vec![0.0; n])?.1)
     }
 
+    /// The time derivative `M'(q, qd)` of the inertia matrix.
+    fn mass_matrix_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+        qd: Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.arm.dof();
+        let (q, qd) = (floats("q", Some(q), n)?, floats("qd", Some(qd), n)?);
+        let mut out = vec![0.0; n * n];
+        self.arm
+            .mass_matrix_dot(&q, &qd, &mut out)
+            .map_err(value_error)?;
+        out.into_pyarray(py).reshape([n, n]).map_err(value_error)
+    }
+
     /// The gravity torque `G(q)`.
     fn gravity<'py>(
         &self,
