@@ -112,6 +112,12 @@ class RunResult:
     def to_pandas(self) -> Any:
         """The trace as a pandas DataFrame with the CLI's CSV columns."""
 
-def simulate(scenario: str | PathLike[str] | Mapping[str, Any]) -> dict[str, RunResult]:
+def simulate(
+    scenario: str | PathLike[str] | Mapping[str, Any],
+    max_steps: float = 2e8,
+    max_samples: float = 2e7,
+) -> dict[str, RunResult]:
     """Runs a scenario (a TOML file's path, TOML text, or a dict of its fields) with each of its
-    controllers. ValueError carries the CLI's one-line message; OSError if a file is unreadable."""
+    controllers. A run costing more than `max_steps` plant steps or `max_samples` recorded
+    samples per controller is refused before it starts. ValueError carries the CLI's one-line
+    message; OSError if a file is unreadable (or larger than 16 MiB)."""

@@ -134,6 +134,12 @@ def test_bad_inputs_raise_with_one_line_messages(tmp_path):
         usde.simulate(str(tmp_path / "nothing.toml"))
     with pytest.raises(ValueError, match="unknown field"):
         usde.simulate({"name": "x", "nonsense": 1})
+    long = (ROOT / "scenarios" / "paper-exp-sine.toml").read_text().replace(
+        "duration = 10.0", "duration = 1e12")
+    with pytest.raises(ValueError, match="`duration`.*budget"):
+        usde.simulate(long)
+    with pytest.raises(ValueError, match="budget is 1e3"):
+        usde.simulate(ROOT / "scenarios" / "paper-exp-sine.toml", max_steps=1e3)
 
 
 def test_help_teaches_the_arguments():

@@ -91,6 +91,26 @@ struct Cli {
     command: Command,
 }
 
+/// The most one controller's run may cost; a scenario beyond it is refused before it starts.
+#[derive(Debug, clap::Args)]
+struct BudgetArgs {
+    /// Plant integration steps per controller.
+    #[arg(long, value_name = "N", default_value_t = usde_sim::Budget::default().steps)]
+    max_steps: f64,
+    /// Recorded output samples per controller.
+    #[arg(long, value_name = "N", default_value_t = usde_sim::Budget::default().samples)]
+    max_samples: f64,
+}
+
+impl BudgetArgs {
+    fn budget(&self) -> usde_sim::Budget {
+        usde_sim::Budget {
+            steps: self.max_steps,
+            samples: self.max_samples,
+        }
+    }
+}
+
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Run the shipped scenarios (paper-sim, paper-exp-sine, paper-exp-step, and the arms with
@@ -101,6 +121,8 @@ enum Command {
         /// Output folder; created if missing. Nothing is left half-written if a run fails.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        #[command(flatten)]
+        budget: BudgetArgs,
     },
     /// Run scenario files and write their outputs into DIR (one folder per scenario, one
     /// metrics.json and metrics.md for all).
@@ -111,6 +133,8 @@ enum Command {
         /// Output folder; created if missing.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        #[command(flatten)]
+        budget: BudgetArgs,
     },
     /// Print M, the Christoffel C, g, Mdot and the inverse-dynamics tau of a URDF arm at one
     /// state, as JSON (SI units, joints root to tip).
@@ -182,19 +206,23 @@ fn run(cli: Cli) -> Result<()> {
             );
             return Ok(());
         }
-        Command::Reproduce { out } => {
+        Command::Reproduce { out, budget } => {
             let scenarios = SHIPPED
                 .iter()
                 .map(|(path, text)| Scenario::from_toml_with(path, text, &shipped_model))
                 .collect::<Result<Vec<_>, _>>()?;
+            for s in &scenarios {
+                s.check_budget(&budget.budget())?;
+            }
             (scenarios, out)
         }
-        Command::Run { files, out } => {
+        Command::Run { files, out, budget } => {
             let mut scenarios: Vec<Scenario> = Vec::new();
             for file in &files {
-                let text = std::fs::read_to_string(file)
+                let text = usde_urdf::read_text(file)
                     .with_context(|| format!("cannot read scenario {}", file.display()))?;
                 let s = Scenario::from_toml(&file.display().to_string(), &text)?;
+                s.check_budget(&budget.budget())?;
                 if let Some(other) = scenarios.iter().find(|o| o.name() == s.name()) {
                     bail!(
                         "{}: `name`: \"{}\" is also the name of {}; names must differ (they name folders)",

@@ -108,7 +108,7 @@ fn the_same_scenario_gives_identical_files_twice() {
     let tmp = tempfile::tempdir().unwrap();
     let file = tmp.path().join("short.toml");
     let text = scenario_text("paper-exp-sine.toml")
-        .replace("duration = 10.0", "duration = 1.0")
+        .replace("duration = 10.0", "duration = 1.5")
         .replace("seed = 1", "seed = 5\nnoise_std = 1e-4");
     fs::write(&file, text).unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
@@ -373,4 +373,46 @@ fn dynamics_prints_the_terms_and_refuses_bad_input_in_one_line() {
         ],
         "broken.urdf",
     );
+}
+
+#[test]
+fn unbounded_inputs_and_runs_beyond_the_budget_are_refused_and_leave_out_untouched() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    // Reading /dev/zero as a scenario stops at the size limit.
+    let o = usde(&["run", "/dev/zero", "--out", out.to_str().unwrap()]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("larger than 16 MiB"), "{err}");
+    // A run beyond the budget is refused before it starts, naming the field and the flag.
+    let text = scenario_text("paper-exp-sine.toml").replace("duration = 10.0", "duration = 1e12");
+    let file = tmp.path().join("long.toml");
+    fs::write(&file, text).unwrap();
+    let o = usde(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("`duration`") && err.contains("--max-steps") && err.lines().count() == 1,
+        "{err}"
+    );
+    assert!(!out.exists(), "--out was created for a refused run");
+    // The flag lowers (or raises) the budget.
+    let o = usde(&[
+        "run",
+        repo()
+            .join("scenarios/paper-exp-sine.toml")
+            .to_str()
+            .unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--max-steps",
+        "1000",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("the budget is 1e3"));
 }

@@ -526,9 +526,17 @@ impl RunResult {
 }
 
 /// Runs a scenario (a path to a TOML file, TOML text, or a dict of the same fields) with each of
-/// its controllers; returns {controller name: RunResult}. Errors are the CLI's one-line messages.
+/// its controllers; returns {controller name: RunResult}. A run that would cost more than
+/// `max_steps` plant steps or `max_samples` recorded samples per controller is refused before
+/// it starts. Errors are the CLI's one-line messages.
 #[pyfunction]
-fn simulate<'py>(py: Python<'py>, scenario: Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
+#[pyo3(signature = (scenario, max_steps=2e8, max_samples=2e7))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario: Bound<'py, PyAny>,
+    max_steps: f64,
+    max_samples: f64,
+) -> PyResult<Bound<'py, PyDict>> {
     let (source, text) = if let Ok(d) = scenario.downcast::<PyDict>() {
         let value = to_toml(d.as_any(), "")?;
         (
@@ -539,12 +547,12 @@ fn simulate<'py>(py: Python<'py>, scenario: Bound<'py, PyAny>) -> PyResult<Bound
         if s.contains('\n') || s.contains('=') {
             ("<text>".to_string(), s)
         } else {
-            let text = std::fs::read_to_string(&s)
+            let text = usde_urdf::read_text(Path::new(&s))
                 .map_err(|e| PyOSError::new_err(format!("{s}: cannot read: {e}")))?;
             (s, text)
         }
     } else if let Ok(p) = scenario.extract::<std::path::PathBuf>() {
-        let text = std::fs::read_to_string(&p)
+        let text = usde_urdf::read_text(&p)
             .map_err(|e| PyOSError::new_err(format!("{}: cannot read: {e}", p.display())))?;
         (p.display().to_string(), text)
     } else {
@@ -552,8 +560,12 @@ fn simulate<'py>(py: Python<'py>, scenario: Bound<'py, PyAny>) -> PyResult<Bound
             "`scenario`: expected a path, TOML text or a dict",
         ));
     };
-    let _ = Path::new(&source);
     let sc = usde_sim::Scenario::from_toml(&source, &text).map_err(value_error)?;
+    sc.check_budget(&usde_sim::Budget {
+        steps: max_steps,
+        samples: max_samples,
+    })
+    .map_err(value_error)?;
     let out = PyDict::new(py);
     for &kind in sc.controllers() {
         let run = py

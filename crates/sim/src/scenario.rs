@@ -409,6 +409,35 @@ enum Arm {
     },
 }
 
+/// What one controller's run of a scenario costs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Work {
+    /// Plant integration steps (RK4 steps in continuous time, sub-steps when sampled).
+    pub steps: f64,
+    /// Recorded output samples.
+    pub samples: f64,
+}
+
+/// The most a run may cost; [`Scenario::check_budget`] refuses a scenario beyond it, before it
+/// starts. The default (2e8 steps, about a minute of one core; 2e7 samples, a few GB of trace
+/// for a 7-joint arm) can be raised with the CLI's `--max-steps` and `--max-samples`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Budget {
+    /// Plant integration steps per controller.
+    pub steps: f64,
+    /// Recorded samples per controller.
+    pub samples: f64,
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        Self {
+            steps: 2e8,
+            samples: 2e7,
+        }
+    }
+}
+
 /// A validated scenario.
 #[derive(Debug, Clone)]
 pub struct Scenario {
@@ -426,7 +455,7 @@ impl Scenario {
             .map(|p| p.to_path_buf())
             .unwrap_or_default();
         Self::from_toml_with(source, text, &|path: &str| {
-            std::fs::read_to_string(dir.join(path)).map_err(|e| e.to_string())
+            usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string())
         })
     }
 
@@ -553,6 +582,14 @@ impl Scenario {
         if file.controllers.is_empty() {
             return Err(check.fail("controllers", "must list at least one controller"));
         }
+        for (i, c) in file.controllers.iter().enumerate() {
+            if file.controllers[..i].contains(c) {
+                return Err(check.fail(
+                    "controllers",
+                    format!("`{}` is listed twice (each names an output file)", c.name()),
+                ));
+            }
+        }
         let arm = Self::arm(check, &file, read)?;
         let scenario = Self {
             source: check.source.to_string(),
@@ -571,7 +608,7 @@ impl Scenario {
                 }, return Err(check.fail("plant.urdf", format!("{} moving joints; 1 to {MAX_DOF} are supported", arm.dof()))))
             }
         }
-        scenario.timing(check)?;
+        scenario.metric_windows(check)?;
         scenario.sensor(check)?;
         Ok(scenario)
     }
@@ -754,6 +791,105 @@ impl Scenario {
                 ))
             }
         }
+    }
+
+    /// The output interval [s]: the time between two recorded samples.
+    fn output_interval(timing: &Timing) -> f64 {
+        match timing {
+            Timing::Continuous(t) => t.step * t.output_every as f64,
+            Timing::Sampled(ts, t) => ts * t.output_every as f64,
+        }
+    }
+
+    /// Every metric needs samples: at least two in the second half (late max |e|) and two in
+    /// [1 s, end] (estimation error).
+    fn metric_windows(&self, check: &Check) -> Result<(), ScenarioError> {
+        let timing = self.timing(check)?;
+        let dt = Self::output_interval(&timing);
+        let start = crate::metrics::ESTIMATION_WINDOW_START;
+        let d = self.file.duration;
+        if d < start + dt {
+            return Err(check.fail(
+                "duration",
+                format!(
+                    "{d} s is too short: the estimation error is measured over [{start} s, end], \
+                     which needs at least two output samples ({dt} s apart)"
+                ),
+            ));
+        }
+        if d / 2.0 < dt {
+            return Err(check.fail(
+                "execution.output_every",
+                format!(
+                    "{dt} s between samples leaves fewer than two in the second half of the run"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// What one controller's run costs: plant integration steps and recorded samples.
+    pub fn work(&self) -> Work {
+        let check = Check {
+            source: &self.source,
+        };
+        match self.timing(&check) {
+            Ok(Timing::Continuous(t)) => {
+                let steps = t.duration / t.step;
+                Work {
+                    steps,
+                    samples: steps / t.output_every as f64,
+                }
+            }
+            Ok(Timing::Sampled(ts, t)) => {
+                let ticks = t.duration / ts;
+                Work {
+                    steps: ticks * t.substeps as f64,
+                    samples: ticks / t.output_every as f64,
+                }
+            }
+            Err(_) => Work {
+                steps: f64::INFINITY,
+                samples: f64::INFINITY,
+            },
+        }
+    }
+
+    /// Refuses a scenario whose runs would cost more than `budget`, naming the field to change.
+    pub fn check_budget(&self, budget: &Budget) -> Result<(), ScenarioError> {
+        let check = Check {
+            source: &self.source,
+        };
+        let w = self.work();
+        let field = match self.file.execution {
+            Execution::Continuous { .. } => "execution.step",
+            Execution::Sampled { .. } => "execution.substeps",
+        };
+        if w.steps.is_nan() || w.steps > budget.steps {
+            return Err(check.fail(
+                if self.file.duration > 1e6 {
+                    "duration"
+                } else {
+                    field
+                },
+                format!(
+                    "the run needs {:.3e} plant steps per controller ({} s); the budget is {:.0e} \
+                     (raise it with --max-steps)",
+                    w.steps, self.file.duration, budget.steps
+                ),
+            ));
+        }
+        if w.samples.is_nan() || w.samples > budget.samples {
+            return Err(check.fail(
+                "execution.output_every",
+                format!(
+                    "the run records {:.3e} samples per controller; the budget is {:.0e} (record \
+                     less often, or raise it with --max-samples)",
+                    w.samples, budget.samples
+                ),
+            ));
+        }
+        Ok(())
     }
 
     fn sensor(&self, check: &Check) -> Result<SensorModel, ScenarioError> {

@@ -54,3 +54,68 @@ fn urdf_scenario_fields_are_checked() {
     .unwrap_err();
     assert!(e.contains("`plant.urdf`: only applies"), "{e}");
 }
+
+const EXP_SINE: &str = include_str!("../../../scenarios/paper-exp-sine.toml");
+
+#[test]
+fn a_controller_listed_twice_is_refused() {
+    let e = load(&EXP_SINE.replace(
+        "controllers = [\"pd\", \"ndo\", \"usde\", \"mude\", \"gmo\"]",
+        "controllers = [\"usde\", \"pd\", \"usde\"]",
+    ))
+    .unwrap_err();
+    assert!(e.contains("`controllers`: `usde` is listed twice"), "{e}");
+}
+
+#[test]
+fn every_metric_window_holds_samples() {
+    for d in ["0.5", "1.0"] {
+        let e = load(&EXP_SINE.replace("duration = 10.0", &format!("duration = {d}"))).unwrap_err();
+        assert!(e.contains("`duration`") && e.contains("[1 s, end]"), "{e}");
+    }
+    assert!(load(&EXP_SINE.replace("duration = 10.0", "duration = 1.01")).is_ok());
+    let e =
+        load(&EXP_SINE.replace("substeps = 10", "substeps = 10\noutput_every = 6.0")).unwrap_err();
+    assert!(
+        e.contains("`execution.output_every`") && e.contains("second half"),
+        "{e}"
+    );
+}
+
+#[test]
+fn runs_beyond_the_budget_are_refused_before_they_start() {
+    use usde_sim::Budget;
+    let budget = Budget::default();
+    let s = load(EXP_SINE).unwrap();
+    assert_eq!(s.work().steps, 80_000.0);
+    assert!(s.check_budget(&budget).is_ok());
+    let cases = [
+        ("duration = 10.0", "duration = 1e12", "`duration`"),
+        (
+            "substeps = 10",
+            "substeps = 1000000000000",
+            "`execution.substeps`",
+        ),
+        ("period = 1.25e-3", "period = 1e-12", "`execution.substeps`"),
+    ];
+    for (from, to, field) in cases {
+        let s = load(&EXP_SINE.replace(from, to)).unwrap();
+        let e = s.check_budget(&budget).unwrap_err().to_string();
+        assert!(e.contains(field) && e.contains("--max-steps"), "{to}: {e}");
+        assert!(!e.contains('\n'));
+    }
+    let continuous = load(&SCARA.replace("step = 1e-4", "step = 1e-12")).unwrap();
+    let e = continuous.check_budget(&budget).unwrap_err().to_string();
+    assert!(e.contains("`execution.step`"), "{e}");
+    // Recording every tick of a long run: too many samples, though the steps fit a raised budget.
+    let s = load(&EXP_SINE.replace("duration = 10.0", "duration = 40000.0")).unwrap();
+    let raised = Budget {
+        steps: 1e12,
+        ..budget
+    };
+    let e = s.check_budget(&raised).unwrap_err().to_string();
+    assert!(
+        e.contains("`execution.output_every`") && e.contains("--max-samples"),
+        "{e}"
+    );
+}

@@ -196,10 +196,30 @@ impl<'a> Loader<'a> {
     }
 }
 
+/// The largest input file usde reads (a URDF, a scenario) [bytes]: 16 MiB.
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
+
+/// The text of the file at `path`, refused (without reading on) beyond [`MAX_FILE_BYTES`], so
+/// that `/dev/zero` or a runaway file is an error, not gigabytes of memory.
+pub fn read_text(path: &Path) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > MAX_FILE_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {} MiB", MAX_FILE_BYTES >> 20),
+        ));
+    }
+    Ok(text)
+}
+
 impl UrdfArm {
     /// Reads and converts the URDF file at `path`.
     pub fn from_file(path: &Path) -> Result<Self, UrdfError> {
-        let text = std::fs::read_to_string(path).map_err(|e| UrdfError {
+        let text = read_text(path).map_err(|e| UrdfError {
             file: path.display().to_string(),
             message: format!("cannot read: {e}"),
         })?;
