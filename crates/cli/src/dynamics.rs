@@ -70,5 +70,21 @@ pub fn run(
             tau: chain.rnea(&q, &qd, &qdd).iter().copied().collect(),
         }
     }, bail!("{}: {} moving joints; 1 to {MAX_DOF} are supported", urdf.display(), arm.dof()));
+    // JSON has no NaN or infinity (serde_json would print null): refuse rather than mislead.
+    let named: [(&str, Vec<f64>); 5] = [
+        ("M", terms.m.concat()),
+        ("C", terms.c.concat()),
+        ("g", terms.g.clone()),
+        ("Mdot", terms.m_dot.concat()),
+        ("tau", terms.tau.clone()),
+    ];
+    for (name, values) in &named {
+        if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+            bail!(
+                "{}: `{name}` is not finite at these --q/--qd/--qdd (entry {i} overflowed in double precision)",
+                urdf.display()
+            );
+        }
+    }
     Ok(serde_json::to_string(&terms)?)
 }

@@ -14,12 +14,15 @@ pub struct Staging {
     dir: PathBuf,
     files: Vec<PathBuf>,
     committed: bool,
+    /// Whether `out` was created by this invocation (then a failure removes it too).
+    created_out: bool,
 }
 
 impl Staging {
     /// Creates `out` (if needed) and a fresh staging folder inside it, so that an unwritable
     /// `--out` fails before any simulation runs.
     pub fn create(out: &Path) -> Result<Self> {
+        let created_out = !out.exists();
         fs::create_dir_all(out)
             .with_context(|| format!("--out {}: cannot create the folder", out.display()))?;
         let dir = out.join(format!(".usde-staging-{}", std::process::id()));
@@ -30,6 +33,7 @@ impl Staging {
             dir,
             files: Vec::new(),
             committed: false,
+            created_out,
         })
     }
 
@@ -54,8 +58,34 @@ impl Staging {
         write_file(&path, write)
     }
 
-    /// Moves every staged file into `--out`; returns how many.
+    /// Moves every staged file into `--out`; returns how many. Every destination is checked
+    /// first (a folder where a file goes, a file where a folder goes), so that a clash moves
+    /// nothing.
     pub fn commit(mut self) -> Result<usize> {
+        for rel in &self.files {
+            let to = self.out.join(rel);
+            if to.is_dir() {
+                anyhow::bail!(
+                    "--out {}: {} is a folder; nothing was written",
+                    self.out.display(),
+                    to.display()
+                );
+            }
+            let mut parent = to.parent();
+            while let Some(p) = parent {
+                if p == self.out {
+                    break;
+                }
+                if p.exists() && !p.is_dir() {
+                    anyhow::bail!(
+                        "--out {}: {} is a file, not a folder; nothing was written",
+                        self.out.display(),
+                        p.display()
+                    );
+                }
+                parent = p.parent();
+            }
+        }
         for rel in &self.files {
             let (from, to) = (self.dir.join(rel), self.out.join(rel));
             if let Some(parent) = to.parent() {
@@ -74,6 +104,10 @@ impl Drop for Staging {
     fn drop(&mut self) {
         if !self.committed {
             let _ = fs::remove_dir_all(&self.dir);
+            if self.created_out {
+                // Only our staging folder was in it: leave no empty --out behind.
+                let _ = fs::remove_dir(&self.out);
+            }
         }
     }
 }

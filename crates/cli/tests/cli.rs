@@ -416,3 +416,68 @@ fn unbounded_inputs_and_runs_beyond_the_budget_are_refused_and_leave_out_untouch
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("the budget is 1e3"));
 }
+
+#[test]
+fn a_diverging_run_says_when_and_where_and_a_clash_in_out_moves_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    // A period of 0.5 s cannot hold the arm: the run diverges.
+    let text = scenario_text("paper-exp-sine.toml")
+        .replace("period = 1.25e-3", "period = 0.5")
+        .replace("duration = 10.0", "duration = 20.0");
+    let file = tmp.path().join("diverging.toml");
+    fs::write(&file, text).unwrap();
+    let out = tmp.path().join("new-out");
+    let o = usde(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("diverged at t = ") && err.contains("on joint "),
+        "{err}"
+    );
+    assert!(
+        !out.exists(),
+        "a failed run left the --out folder it created"
+    );
+    // A folder where metrics.json goes: refused before anything is moved.
+    let out = tmp.path().join("clash");
+    fs::create_dir_all(out.join("metrics.json")).unwrap();
+    let step = repo().join("scenarios/paper-exp-step.toml");
+    let o = usde(&[
+        "run",
+        step.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is a folder; nothing was written"));
+    let left: Vec<_> = fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("metrics.json")]);
+}
+
+#[test]
+fn dynamics_refuses_to_print_non_finite_values() {
+    let urdf = repo().join("models/vertical-2r.urdf");
+    let o = usde(&[
+        "dynamics",
+        "--urdf",
+        urdf.to_str().unwrap(),
+        "--q",
+        "0,0",
+        "--qd",
+        "1e200,1e200",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("is not finite") && !String::from_utf8_lossy(&o.stdout).contains("null"),
+        "{err}"
+    );
+}

@@ -37,6 +37,8 @@ pub enum SimError {
     Diverged {
         /// Time at which it was detected \[s\].
         t: f64,
+        /// The first joint (0-based) whose state was bad; `None` if only the estimator's was.
+        joint: Option<usize>,
     },
     /// The sampled loop rejected a tick (its estimate or torque was not finite).
     Rejected {
@@ -50,10 +52,14 @@ pub enum SimError {
 impl fmt::Display for SimError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            SimError::Diverged { t } => write!(
-                f,
-                "the run diverged at t = {t:.4} s (state not finite or |q| > 1e3 rad)"
-            ),
+            SimError::Diverged { t, joint } => match joint {
+                Some(j) => write!(
+                    f,
+                    "the run diverged at t = {t:.4} s on joint {} (q or q' not finite, or |q| > 1e3)",
+                    j + 1
+                ),
+                None => write!(f, "the run diverged at t = {t:.4} s (the estimator state is not finite)"),
+            },
             SimError::Rejected { t, status } => {
                 write!(f, "the loop rejected the tick at t = {t:.4} s: {status}")
             }
@@ -87,8 +93,9 @@ pub struct SampledTiming {
 
 const Q_LIMIT: f64 = 1e3;
 
-fn healthy<const N: usize>(q: &Vector<N>, qd: &Vector<N>) -> bool {
-    q.iter().chain(qd.iter()).all(|x| x.is_finite()) && q.amax() <= Q_LIMIT
+/// The first joint whose state is not finite or beyond `|q| <= 1e3`, if any.
+fn unhealthy<const N: usize>(q: &Vector<N>, qd: &Vector<N>) -> Option<usize> {
+    (0..N).find(|&j| !(q[j].is_finite() && qd[j].is_finite() && q[j].abs() <= Q_LIMIT))
 }
 
 /// The combined ODE state of a continuous run.
@@ -195,8 +202,9 @@ where
     for i in 0..steps {
         x = rk4(&x, i as f64 * h, h, rate);
         let t_next = (i + 1) as f64 * h;
-        if !healthy(&x.q, &x.qd) || !x.est.is_finite() {
-            return Err(SimError::Diverged { t: t_next });
+        let joint = unhealthy(&x.q, &x.qd);
+        if joint.is_some() || !x.est.is_finite() {
+            return Err(SimError::Diverged { t: t_next, joint });
         }
         if (i + 1) % every == 0 {
             trace.push(&record(t_next, &x));
@@ -291,8 +299,11 @@ where
             x = rk4::<f64, _, N>(&x, t + s as f64 * h, h, rate);
         }
         (q, qd) = (x.q, x.qd);
-        if !healthy(&q, &qd) {
-            return Err(SimError::Diverged { t: t + ts });
+        if let Some(joint) = unhealthy(&q, &qd) {
+            return Err(SimError::Diverged {
+                t: t + ts,
+                joint: Some(joint),
+            });
         }
     }
     Ok(trace)
