@@ -252,27 +252,98 @@ struct Gains {
     ndo_scheme: SchemeName,
 }
 
+/// `[execution]` as written: a plain table, so that a wrong value is reported with its field's
+/// path (an internally tagged enum would report only `execution`).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(tag = "mode", rename_all = "lowercase", deny_unknown_fields)]
+#[serde(deny_unknown_fields)]
+struct ExecutionSpec {
+    mode: ModeName,
+    #[serde(default)]
+    step: Option<f64>,
+    #[serde(default)]
+    output_every: Option<f64>,
+    #[serde(default)]
+    period: Option<f64>,
+    #[serde(default)]
+    substeps: Option<usize>,
+    #[serde(default)]
+    scalar: ScalarName,
+    #[serde(default)]
+    torque_limits: Option<LimitsSpec>,
+    #[serde(default)]
+    torque_feedback: Option<FeedbackName>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum ModeName {
+    Continuous,
+    Sampled,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(try_from = "ExecutionSpec")]
 enum Execution {
     Continuous {
         step: f64,
         output_every: f64,
-        #[serde(default)]
         scalar: ScalarName,
     },
     Sampled {
         period: f64,
         substeps: usize,
-        #[serde(default)]
         output_every: Option<f64>,
-        #[serde(default)]
         scalar: ScalarName,
-        #[serde(default)]
         torque_limits: Option<LimitsSpec>,
-        #[serde(default)]
         torque_feedback: FeedbackName,
     },
+}
+
+impl TryFrom<ExecutionSpec> for Execution {
+    type Error = String;
+
+    fn try_from(s: ExecutionSpec) -> Result<Self, String> {
+        let required = |name: &str, mode: &str| {
+            format!("`execution.{name}` is required with `mode = \"{mode}\"`")
+        };
+        match s.mode {
+            ModeName::Continuous => {
+                let sampled_only = [
+                    ("period", s.period.is_some()),
+                    ("substeps", s.substeps.is_some()),
+                    ("torque_limits", s.torque_limits.is_some()),
+                    ("torque_feedback", s.torque_feedback.is_some()),
+                ];
+                if let Some((name, _)) = sampled_only.iter().find(|(_, set)| *set) {
+                    return Err(format!(
+                        "`execution.{name}` only applies to `mode = \"sampled\"`"
+                    ));
+                }
+                Ok(Execution::Continuous {
+                    step: s.step.ok_or_else(|| required("step", "continuous"))?,
+                    output_every: s
+                        .output_every
+                        .ok_or_else(|| required("output_every", "continuous"))?,
+                    scalar: s.scalar,
+                })
+            }
+            ModeName::Sampled => {
+                if s.step.is_some() {
+                    return Err(
+                        "`execution.step` only applies to `mode = \"continuous\"`".to_string()
+                    );
+                }
+                Ok(Execution::Sampled {
+                    period: s.period.ok_or_else(|| required("period", "sampled"))?,
+                    substeps: s.substeps.ok_or_else(|| required("substeps", "sampled"))?,
+                    output_every: s.output_every,
+                    scalar: s.scalar,
+                    torque_limits: s.torque_limits,
+                    torque_feedback: s.torque_feedback.unwrap_or_default(),
+                })
+            }
+        }
+    }
 }
 
 /// The drive's torque limits: one per joint, or `"urdf"` for the file's `effort` limits.

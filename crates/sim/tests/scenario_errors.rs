@@ -119,3 +119,15 @@ fn runs_beyond_the_budget_are_refused_before_they_start() {
         "{e}"
     );
 }
+
+#[test]
+fn a_wrong_value_in_execution_names_its_field() {
+    let e = load(&EXP_SINE.replace("substeps = 10", "substeps = \"ten\"")).unwrap_err();
+    assert!(e.contains("`execution.substeps`: invalid type"), "{e}");
+    let e = load(&EXP_SINE.replace("substeps = 10", "substeps = 10\nstep = 1e-4")).unwrap_err();
+    assert!(e.contains("`execution.step` only applies"), "{e}");
+    let e = load(&EXP_SINE.replace("substeps = 10\n", "")).unwrap_err();
+    assert!(e.contains("`execution.substeps` is required"), "{e}");
+    let e = load(&SCARA.replace("step = 1e-4", "step = 1e-4\nperiod = 1e-3")).unwrap_err();
+    assert!(e.contains("`execution.period` only applies"), "{e}");
+}

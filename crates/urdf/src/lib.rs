@@ -161,39 +161,171 @@ impl<'a> Loader<'a> {
     /// Collects the body that starts at `link` (frame `at` in the body frame): its own inertial,
     /// those of links fixed to it, and the moving joints that leave it, with their origins in the
     /// body frame.
+    /// The rigid body made of `link` and everything fixed to it (iteratively: a file's depth
+    /// cannot reach the stack), its moving child joints into `moving`.
     fn body(
         &self,
-        link: &str,
+        link: &'a str,
         at: Isometry3<f64>,
         props: &mut MassProps,
         moving: &mut Vec<(&'a urdf_rs::Joint, Isometry3<f64>)>,
-        depth: usize,
     ) -> Result<(), UrdfError> {
-        if depth > 10_000 {
-            return Err(self.fail(format!("link `{link}`: the joints form a cycle")));
-        }
-        let l = self.links[link];
-        *props = props.add(&self.inertial(l, &at)?);
-        for j in self.children.get(link).into_iter().flatten() {
-            let origin = at * pose(&j.origin);
-            match j.joint_type {
-                urdf_rs::JointType::Fixed => {
-                    self.body(&j.child.link, origin, props, moving, depth + 1)?
-                }
-                urdf_rs::JointType::Revolute
-                | urdf_rs::JointType::Continuous
-                | urdf_rs::JointType::Prismatic => moving.push((j, origin)),
-                ref other => {
-                    return Err(self.fail(format!(
-                        "joint `{}`: type `{}` is not supported (revolute, continuous, prismatic, fixed)",
-                        j.name,
-                        format!("{other:?}").to_lowercase()
-                    )))
+        let mut seen = std::collections::HashSet::new();
+        let mut stack = vec![(link, at)];
+        while let Some((link, at)) = stack.pop() {
+            if !seen.insert(link) {
+                return Err(self.fail(format!(
+                    "link `{link}`: reached twice through fixed joints (a link has one parent)"
+                )));
+            }
+            let l = self.links[link];
+            *props = props.add(&self.inertial(l, &at)?);
+            // Fixed children are pushed in reverse, so that bodies merge in the file's order
+            // (depth first), as a recursion would.
+            let fixed_from = stack.len();
+            for j in self.children.get(link).into_iter().flatten() {
+                let origin = at * pose(&j.origin);
+                match j.joint_type {
+                    urdf_rs::JointType::Fixed => stack.push((&j.child.link, origin)),
+                    urdf_rs::JointType::Revolute
+                    | urdf_rs::JointType::Continuous
+                    | urdf_rs::JointType::Prismatic => moving.push((j, origin)),
+                    ref other => {
+                        return Err(self.fail(format!(
+                            "joint `{}`: type `{}` is not supported (revolute, continuous, prismatic, fixed)",
+                            j.name,
+                            format!("{other:?}").to_lowercase()
+                        )))
+                    }
                 }
             }
+            stack[fixed_from..].reverse();
         }
         Ok(())
     }
+}
+
+/// The deepest element nesting a URDF may have (the XML parser recurses per level).
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// The line where the element nesting of `xml` first exceeds `limit`, if it does. A scan of the
+/// tags only (comments, CDATA, declarations and processing instructions skipped), so that the
+/// parser is never handed a file that would exhaust its stack.
+fn too_deep(xml: &str, limit: usize) -> Option<usize> {
+    let b = xml.as_bytes();
+    let (mut i, mut depth, mut line) = (0, 0usize, 1);
+    let skip_to = |from: usize, end: &str| {
+        xml[from..]
+            .find(end)
+            .map_or(b.len(), |k| from + k + end.len())
+    };
+    while i < b.len() {
+        match b[i] {
+            b'\n' => {
+                line += 1;
+                i += 1;
+            }
+            b'<' if xml[i..].starts_with("<!--") => i = skip_to(i, "-->"),
+            b'<' if xml[i..].starts_with("<![CDATA[") => i = skip_to(i, "]]>"),
+            b'<' if b.get(i + 1).is_some_and(|c| *c == b'?' || *c == b'!') => i = skip_to(i, ">"),
+            b'<' if b.get(i + 1) == Some(&b'/') => {
+                depth = depth.saturating_sub(1);
+                i = skip_to(i, ">");
+            }
+            b'<' => {
+                let end = skip_to(i, ">");
+                if !xml[i..end].ends_with("/>") {
+                    depth += 1;
+                    if depth > limit {
+                        return Some(line);
+                    }
+                }
+                line += xml[i..end].matches('\n').count();
+                i = end;
+            }
+            _ => i += 1,
+        }
+    }
+    None
+}
+
+/// The attributes of URDF elements that hold numbers.
+const NUMERIC: [(&str, &[&str]); 6] = [
+    ("mass", &["value"]),
+    ("inertia", &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]),
+    ("origin", &["xyz", "rpy"]),
+    ("axis", &["xyz"]),
+    ("limit", &["lower", "upper", "effort", "velocity"]),
+    ("dynamics", &["damping", "friction"]),
+];
+
+/// On a parse failure, the first numeric attribute that is not a number, named with its link or
+/// joint, element, attribute and line (the parser's own message names none of them).
+fn bad_number(xml: &str) -> Option<String> {
+    let mut owners: Vec<(String, usize)> = Vec::new(); // ("link `x`", depth)
+    let mut depth = 0usize;
+    let mut rest = xml;
+    let mut offset = 0;
+    while let Some(start) = rest.find('<') {
+        let tag_end = rest[start..].find('>')? + start;
+        let tag = &rest[start + 1..tag_end];
+        let line = xml[..offset + start].matches('\n').count() + 1;
+        if tag.starts_with('/') {
+            depth = depth.saturating_sub(1);
+            while owners.last().is_some_and(|o| o.1 > depth) {
+                owners.pop();
+            }
+        } else if !tag.starts_with('!') && !tag.starts_with('?') {
+            let closed = tag.ends_with('/');
+            let body = tag.trim_end_matches('/');
+            let name = body.split_whitespace().next().unwrap_or("");
+            let attrs = attributes(body);
+            if !closed {
+                depth += 1;
+            }
+            if name == "link" || name == "joint" {
+                let n = attrs
+                    .iter()
+                    .find(|(k, _)| *k == "name")
+                    .map_or("?", |a| a.1);
+                owners.push((format!("{name} `{n}`"), depth));
+            }
+            if let Some((_, numeric)) = NUMERIC.iter().find(|(e, _)| *e == name) {
+                for (k, v) in &attrs {
+                    if numeric.contains(k)
+                        && v.split_whitespace().any(|x| x.parse::<f64>().is_err())
+                    {
+                        let owner = owners.last().map_or("robot", |o| o.0.as_str());
+                        return Some(format!(
+                            "{owner}: <{name} {k}=\"{v}\">: `{k}` is not a number (line {line})"
+                        ));
+                    }
+                }
+            }
+        }
+        offset += tag_end + 1;
+        rest = &rest[tag_end + 1..];
+    }
+    None
+}
+
+/// `key="value"` (or single-quoted) pairs of a start tag's text.
+fn attributes(tag: &str) -> Vec<(&str, &str)> {
+    let mut out = Vec::new();
+    let mut rest = tag;
+    while let Some(eq) = rest.find('=') {
+        let key = rest[..eq].split_whitespace().last().unwrap_or("");
+        let after = rest[eq + 1..].trim_start();
+        let Some(quote) = after.chars().next().filter(|c| *c == '"' || *c == '\'') else {
+            break;
+        };
+        let Some(close) = after[1..].find(quote) else {
+            break;
+        };
+        out.push((key, &after[1..1 + close]));
+        rest = &after[close + 2..];
+    }
+    out
 }
 
 /// The largest input file usde reads (a URDF, a scenario) [bytes]: 16 MiB.
@@ -228,9 +360,19 @@ impl UrdfArm {
 
     /// Converts URDF text; `file` names it in errors.
     pub fn from_urdf(file: &str, text: &str) -> Result<Self, UrdfError> {
+        if let Some(line) = too_deep(text, MAX_XML_DEPTH) {
+            return Err(UrdfError {
+                file: file.to_string(),
+                message: format!(
+                    "line {line}: elements nested deeper than {MAX_XML_DEPTH} (a URDF needs 5)"
+                ),
+            });
+        }
         let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError {
             file: file.to_string(),
-            message: format!("not a valid URDF: {}", e.to_string().replace('\n', " ")),
+            message: bad_number(text).unwrap_or_else(|| {
+                format!("not a valid URDF: {}", e.to_string().replace('\n', " "))
+            }),
         })?;
         let mut loader = Loader {
             file,
@@ -317,7 +459,7 @@ impl UrdfArm {
         loop {
             let mut props = MassProps::ZERO;
             let mut moving = Vec::new();
-            loader.body(start, Isometry3::identity(), &mut props, &mut moving, 0)?;
+            loader.body(start, Isometry3::identity(), &mut props, &mut moving)?;
             if let Some((j, origin)) = incoming {
                 if props.mass <= 0.0 {
                     let has_inertial = text_has_inertial(text, start);

@@ -224,3 +224,58 @@ fn mangled_files_never_panic() {
         }
     }
 }
+
+#[test]
+fn a_bad_number_names_its_link_element_and_attribute() {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/vertical-2r.urdf"
+    ))
+    .unwrap();
+    let heavy = text.replacen("<mass value=\"", "<mass value=\"heavy\" was=\"", 1);
+    let e = UrdfArm::from_urdf("arm.urdf", &heavy)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("link `")
+            && e.contains("<mass value=\"heavy\">")
+            && e.contains("`value` is not a number"),
+        "{e}"
+    );
+    let axis = text.replacen("<axis xyz=\"0 1 0\"", "<axis xyz=\"0 one 0\"", 1);
+    let e = UrdfArm::from_urdf("arm.urdf", &axis)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("joint `shoulder`") && e.contains("`xyz` is not a number"),
+        "{e}"
+    );
+}
+
+#[test]
+fn deep_files_are_errors_or_load_without_exhausting_the_stack() {
+    let inertial = r#"<inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial>"#;
+    // 50,000 nested elements: refused before the XML parser recurses into them.
+    let nested = format!(
+        "<robot name=\"n\"><link name=\"a\">{}{}</link></robot>",
+        "<visual>".repeat(50_000),
+        "</visual>".repeat(50_000)
+    );
+    let e = UrdfArm::from_urdf("deep.urdf", &nested)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("nested deeper than"), "{e}");
+    // 10,000 links fixed to one another and one moving joint: merged into one body, no recursion.
+    let n = 10_000;
+    let mut urdf = String::from("<robot name=\"long\">");
+    for i in 0..=n {
+        urdf += &format!("<link name=\"l{i}\">{inertial}</link>");
+    }
+    for i in 0..n - 1 {
+        urdf += &format!("<joint name=\"j{i}\" type=\"fixed\"><parent link=\"l{i}\"/><child link=\"l{}\"/></joint>", i + 1);
+    }
+    urdf += &format!("<joint name=\"m\" type=\"revolute\"><parent link=\"l{}\"/><child link=\"l{n}\"/><axis xyz=\"0 0 1\"/><limit effort=\"1\" velocity=\"1\" lower=\"-1\" upper=\"1\"/></joint></robot>", n - 1);
+    let arm = UrdfArm::from_urdf("long.urdf", &urdf).unwrap();
+    assert_eq!(arm.dof(), 1);
+    assert_eq!(arm.tip, format!("l{n}"));
+}
