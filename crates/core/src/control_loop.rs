@@ -41,6 +41,7 @@ use core::fmt;
 use crate::controller::Controller;
 use crate::error::{positive, positive_entries, Error};
 use crate::estimator::Estimator;
+use crate::filter::{LowPass, Pole};
 use crate::model::{Data, RobotModel};
 use crate::signal::{Measurement, Reference};
 use crate::{all_finite, Real, Vector};
@@ -211,8 +212,8 @@ pub struct LoopMemory<const N: usize, T = f64> {
     pub q: Vector<N, T>,
     /// Velocity at the last accepted sample.
     pub qd: Vector<N, T>,
-    /// `(h, exp(-h/T_v))` of the velocity filter's last interval.
-    velocity_pole: (T, T),
+    /// The velocity filter's pole for the last interval.
+    velocity_pole: Pole<T>,
 }
 
 /// The state of a sampled loop: the estimator's memory, the loop's own, and the model workspace.
@@ -236,7 +237,8 @@ pub struct SampledLoop<E, C, const N: usize, T = f64> {
     q_bounds: Vector<N, T>,
     qd_bounds: Vector<N, T>,
     on_reject: OnReject,
-    velocity: Velocity<T>,
+    /// The low-pass of the differentiated positions, if velocity comes from position.
+    velocity_filter: Option<LowPass<T>>,
 }
 
 impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLoop<E, C, N, T> {
@@ -253,7 +255,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
             q_bounds: inf,
             qd_bounds: inf,
             on_reject: OnReject::default(),
-            velocity: Velocity::Measured,
+            velocity_filter: None,
         })
     }
 
@@ -283,10 +285,16 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
 
     /// Where velocity comes from; a filter constant must be positive.
     pub fn with_velocity(self, velocity: Velocity<T>) -> Result<Self, Error> {
-        if let Velocity::FromPosition { filter } = velocity {
-            positive("velocity_filter", filter)?;
-        }
-        Ok(Self { velocity, ..self })
+        let velocity_filter = match velocity {
+            Velocity::Measured => None,
+            Velocity::FromPosition { filter } => {
+                Some(LowPass::new(positive("velocity_filter", filter)?)?)
+            }
+        };
+        Ok(Self {
+            velocity_filter,
+            ..self
+        })
     }
 
     /// The estimator.
@@ -324,7 +332,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
                 started: false,
                 q: Vector::zeros(),
                 qd: Vector::zeros(),
-                velocity_pole: (T::zero(), T::zero()),
+                velocity_pole: Pole::new(),
             },
             data: model.data(),
         }
@@ -391,19 +399,13 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         if let Some(status) = check(&input.q, &self.q_bounds, Signal::Position) {
             return self.reject(state, status);
         }
-        let qd = match self.velocity {
-            Velocity::Measured => input.qd,
-            Velocity::FromPosition { filter } => {
-                if mem.started {
-                    if mem.velocity_pole.0 != elapsed {
-                        mem.velocity_pole = (elapsed, (-elapsed / filter).exp());
-                    }
-                    let a = mem.velocity_pole.1;
-                    mem.qd * a + (input.q - mem.q) / elapsed * (T::one() - a)
-                } else {
-                    Vector::zeros()
-                }
+        let qd = match &self.velocity_filter {
+            None => input.qd,
+            Some(filter) if mem.started => {
+                let a = mem.velocity_pole.at(filter, elapsed);
+                mem.qd * a + (input.q - mem.q) / elapsed * (T::one() - a)
             }
+            Some(_) => Vector::zeros(),
         };
         if let Some(status) = check(&qd, &self.qd_bounds, Signal::Velocity) {
             return self.reject(state, status);

@@ -40,14 +40,12 @@ impl<T: Real> LowPass<T> {
     }
 }
 
-/// The pole `a = exp(-h/k)` of the last interval `h`, with `(1 - a)/h`, the sampled stand-in for
-/// `1/k` (it tends to `1/k` as `h -> 0`). Kept in an estimator's sampled memory; recomputed only
-/// when `h` changes.
+/// The pole `a = exp(-h/k)` of the last interval `h`. Kept in a sampled memory (an estimator's,
+/// the loop's velocity filter); recomputed only when `h` changes.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pole<T = f64> {
     h: T,
     a: T,
-    gain: T,
 }
 
 impl<T: Real> Pole<T> {
@@ -56,19 +54,17 @@ impl<T: Real> Pole<T> {
         Self {
             h: T::zero(),
             a: T::zero(),
-            gain: T::zero(),
         }
     }
 
-    /// `(a, (1 - a)/h)` for filter `filter` over the interval `h > 0`.
+    /// `a = exp(-h/k)` for filter `filter` over the interval `h > 0`.
     #[inline]
-    pub fn at(&mut self, filter: &LowPass<T>, h: T) -> (T, T) {
+    pub fn at(&mut self, filter: &LowPass<T>, h: T) -> T {
         if h != self.h {
             self.h = h;
             self.a = filter.pole(h);
-            self.gain = (T::one() - self.a) / h;
         }
-        (self.a, self.gain)
+        self.a
     }
 }
 

@@ -66,26 +66,24 @@ impl SensorModel {
 
 /// A sensor's state: its noise generator.
 #[derive(Debug, Clone)]
-pub struct Sensor<const N: usize> {
+pub struct Sensor {
     model: SensorModel,
     rng: ChaCha8Rng,
     noise: Normal<f64>,
-    _joints: core::marker::PhantomData<[(); N]>,
 }
 
-impl<const N: usize> Sensor<N> {
+impl Sensor {
     /// A sensor.
     pub fn new(model: SensorModel) -> Self {
         Self {
             model,
             rng: ChaCha8Rng::seed_from_u64(model.seed),
             noise: Normal::new(0.0, model.noise_std.max(0.0)).expect("std is non-negative"),
-            _joints: core::marker::PhantomData,
         }
     }
 
     /// Measures the true state `(q, qd)`.
-    pub fn measure(&mut self, q: &Vector<N>, qd: &Vector<N>) -> Measurement<N> {
+    pub fn measure<const N: usize>(&mut self, q: &Vector<N>, qd: &Vector<N>) -> Measurement<N> {
         let mut qm = *q;
         if self.model.noise_std > 0.0 {
             for x in qm.iter_mut() {

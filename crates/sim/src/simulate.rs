@@ -240,7 +240,7 @@ where
     let every = timing.output_every.max(1);
     let h = ts / timing.substeps.max(1) as f64;
     let report = sensor.applied_torque;
-    let mut sensor = Sensor::<N>::new(sensor);
+    let mut sensor = Sensor::new(sensor);
     let mut q = Vector::<N>::zeros();
     let mut qd = Vector::<N>::zeros();
     let mut state = control.init_state(model);

@@ -133,7 +133,7 @@ impl<T: Real, const N: usize> Estimator<N, T> for Mude<T> {
         h: T,
         tau_bar: &Vector<N, T>,
     ) -> Vector<N, T> {
-        let (a, _) = m.pole.at(&self.filter, h);
+        let a = m.pole.at(&self.filter, h);
         let d_bar = (terms.momentum - m.f_prev) / h + m.h_prev - tau_bar;
         m.d_hat = m.d_hat * a + d_bar * (T::one() - a);
         m.f_prev = terms.momentum;

@@ -129,7 +129,7 @@ impl<T: Real, const N: usize> Estimator<N, T> for Usde<T> {
         h: T,
         tau_bar: &Vector<N, T>,
     ) -> Vector<N, T> {
-        let (a, _) = m.pole.at(&self.filter, h);
+        let a = m.pole.at(&self.filter, h);
         let f = terms.momentum;
         let eps_bar = (f - m.f_prev) / h - tau_bar;
         m.eps_hat = m.eps_hat * a + eps_bar * (T::one() - a);

@@ -177,8 +177,12 @@ pub trait RobotModel<const N: usize, T: Real = f64>: Send + Sync {
             let c = self.coriolis_matrix(q, qd);
             let g = self.gravity(q);
             t.bias = c * qd + g;
-            t.beta = g - c.transpose() * qd;
-            t.h = t.bias - t.mass_dot * qd;
+            if needs.beta {
+                t.beta = g - c.transpose() * qd;
+            }
+            if needs.h {
+                t.h = t.bias - t.mass_dot * qd;
+            }
         }
     }
 

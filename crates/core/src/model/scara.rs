@@ -200,8 +200,12 @@ impl<T: Real> RobotModel<2, T> for Scara<T> {
             let c = self.coriolis_at(s2, qd);
             // G = 0: the arm moves in the horizontal plane.
             t.bias = c * qd;
-            t.beta = -(c.transpose() * qd);
-            t.h = t.bias - t.mass_dot * qd;
+            if needs.beta {
+                t.beta = -(c.transpose() * qd);
+            }
+            if needs.h {
+                t.h = t.bias - t.mass_dot * qd;
+            }
         }
     }
 
