@@ -170,3 +170,30 @@ fn bad_parameters_are_refused_by_name() {
     .unwrap_err();
     assert!(e.to_string().contains("`l1`"));
 }
+
+#[test]
+fn a_tick_computes_only_what_is_asked() {
+    use usde_core::model::Needs;
+    let arm = Scara::paper();
+    let (q, qd) = (Vector::<2>::new(0.3, 1.1), Vector::<2>::new(-0.7, 0.4));
+    let mut data = arm.data();
+    arm.update(
+        &mut data,
+        &q,
+        &qd,
+        Needs {
+            bias: true,
+            ..Needs::NONE
+        },
+    );
+    let t = data.terms;
+    assert!(err(t.bias - arm.coriolis_matrix(&q, &qd) * qd) < 1e-15);
+    assert_eq!(
+        (t.h, t.beta, t.momentum),
+        (Vector::zeros(), Vector::zeros(), Vector::zeros())
+    );
+    assert_eq!((t.mass, t.mass_dot), (Matrix::zeros(), Matrix::zeros()));
+    arm.update(&mut data, &q, &qd, Needs::ALL);
+    let h = (arm.coriolis_matrix(&q, &qd) - arm.mass_matrix_dot(&q, &qd)) * qd;
+    assert!(err(data.terms.h - h) < 1e-15 && err(data.terms.beta - h) < 1e-15);
+}
