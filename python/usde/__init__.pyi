@@ -118,6 +118,6 @@ def simulate(
     max_samples: float = 2e7,
 ) -> dict[str, RunResult]:
     """Runs a scenario (a TOML file's path, TOML text, or a dict of its fields) with each of its
-    controllers. A run costing more than `max_steps` plant steps or `max_samples` recorded
+    controllers (a string with a newline or `=` is TOML text; pass such a path as a Path). A run costing more than `max_steps` plant steps or `max_samples` recorded
     samples per controller is refused before it starts. ValueError carries the CLI's one-line
     message; OSError if a file is unreadable (or larger than 16 MiB)."""

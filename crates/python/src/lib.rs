@@ -526,7 +526,8 @@ impl RunResult {
 }
 
 /// Runs a scenario (a path to a TOML file, TOML text, or a dict of the same fields) with each of
-/// its controllers; returns {controller name: RunResult}. A run that would cost more than
+/// its controllers (a string with a newline or `=` is read as TOML text; pass a path holding `=`
+/// as a `pathlib.Path`); returns {controller name: RunResult}. A run that would cost more than
 /// `max_steps` plant steps or `max_samples` recorded samples per controller is refused before
 /// it starts. Errors are the CLI's one-line messages.
 #[pyfunction]
