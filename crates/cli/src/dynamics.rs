@@ -1,6 +1,7 @@
 //! `usde dynamics`: the rigid-body terms of any URDF arm at one state, as JSON (SPEC section 6):
-//! `{"M": [[..]], "C": [[..]], "g": [..], "Mdot": [[..]], "tau": [..]}`, with `C` the Christoffel
-//! form and `tau` the inverse dynamics at `--qdd` (zero when absent).
+//! `{"joints": [..], "chain": {"root", "tip", "held"}, "M": [[..]], "C": [[..]], "g": [..],
+//! "Mdot": [[..]], "tau": [..]}`, with `C` the Christoffel form and `tau` the inverse dynamics at
+//! `--qdd` (zero when absent); `held` maps every joint off the arm to the value it is held at.
 
 use std::path::Path;
 
@@ -9,10 +10,28 @@ use nalgebra::Vector3;
 use serde::Serialize;
 use usde_core::model::RobotModel;
 use usde_core::{Matrix, Vector};
-use usde_urdf::{with_dof, UrdfArm, MAX_DOF};
+use usde_urdf::{with_dof, Selection, UrdfArm, MAX_DOF};
+
+/// The state the terms are asked at, as the flags gave it.
+pub struct State {
+    pub q: Vec<f64>,
+    pub qd: Option<Vec<f64>>,
+    pub qdd: Option<Vec<f64>>,
+    pub gravity: Vec<f64>,
+}
+
+/// The chain that was used.
+#[derive(Serialize)]
+struct ChainUsed {
+    root: String,
+    tip: String,
+    held: serde_json::Map<String, serde_json::Value>,
+}
 
 #[derive(Serialize)]
 struct Terms {
+    joints: Vec<String>,
+    chain: ChainUsed,
     #[serde(rename = "M")]
     m: Vec<Vec<f64>>,
     #[serde(rename = "C")]
@@ -27,42 +46,64 @@ fn rows<const N: usize>(m: &Matrix<N>) -> Vec<Vec<f64>> {
     (0..N).map(|i| m.row(i).iter().copied().collect()).collect()
 }
 
-/// Checks a flag's list: its length and that every entry is finite.
-fn vector<const N: usize>(flag: &str, v: &[f64]) -> Result<Vector<N>> {
+/// Checks a flag's list: its length (one per joint in `names`) and that every entry is finite.
+fn vector<const N: usize>(flag: &str, v: &[f64], names: &[String]) -> Result<Vector<N>> {
     if v.len() != N {
         bail!(
-            "{flag}: needs {N} values (one per moving joint), got {}",
+            "{flag}: needs {N} values, one per arm joint ({}), got {}",
+            names.join(", "),
             v.len()
         );
     }
     if let Some(i) = v.iter().position(|x| !x.is_finite()) {
-        bail!("{flag}: value {} is not finite ({})", i + 1, v[i]);
+        bail!(
+            "{flag}: value {} ({}) is not finite ({})",
+            i + 1,
+            names[i],
+            v[i]
+        );
     }
     Ok(Vector::<N>::from_column_slice(v))
 }
 
-/// Computes the terms and returns them as JSON.
+/// Computes the terms and returns them as JSON, with the loader's warnings (refused instead if
+/// `strict`).
 pub fn run(
     urdf: &Path,
-    q: &[f64],
-    qd: &[f64],
-    qdd: Option<&[f64]>,
-    gravity: &[f64],
-) -> Result<String> {
-    let arm = UrdfArm::from_file(urdf)?;
+    selection: &Selection,
+    strict: bool,
+    state: &State,
+) -> Result<(String, Vec<String>)> {
+    let mut arm = UrdfArm::from_file_with(urdf, selection)?;
+    if strict {
+        arm = arm.strict()?;
+    }
+    let gravity = &state.gravity;
     if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
         bail!("--gravity: needs three finite values x,y,z [m/s^2]");
     }
     let g = Vector3::new(gravity[0], gravity[1], gravity[2]);
+    let chain_used = ChainUsed {
+        root: arm.root.clone(),
+        tip: arm.tip.clone(),
+        held: arm
+            .held
+            .iter()
+            .map(|(name, v)| (name.clone(), serde_json::json!(v)))
+            .collect(),
+    };
     let terms = with_dof!(arm.dof(), N => {
         let chain = arm.chain::<N>(g)?;
-        let q = vector::<N>("--q", q)?;
-        let qd = vector::<N>("--qd", qd)?;
-        let qdd = match qdd {
-            Some(a) => vector::<N>("--qdd", a)?,
-            None => Vector::<N>::zeros(),
+        let q = vector::<N>("--q", &state.q, &arm.joint_names)?;
+        let or_zero = |flag: &str, v: &Option<Vec<f64>>| match v {
+            Some(v) => vector::<N>(flag, v, &arm.joint_names),
+            None => Ok(Vector::<N>::zeros()),
         };
+        let qd = or_zero("--qd", &state.qd)?;
+        let qdd = or_zero("--qdd", &state.qdd)?;
         Terms {
+            joints: arm.joint_names.clone(),
+            chain: chain_used,
             m: rows(&chain.mass_matrix(&q)),
             c: rows(&chain.coriolis_matrix(&q, &qd)),
             g: chain.gravity(&q).iter().copied().collect(),
@@ -86,5 +127,5 @@ pub fn run(
             );
         }
     }
-    Ok(serde_json::to_string(&terms)?)
+    Ok((serde_json::to_string(&terms)?, arm.warnings))
 }

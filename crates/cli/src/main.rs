@@ -137,39 +137,77 @@ enum Command {
         budget: BudgetArgs,
     },
     /// Print M, the Christoffel C, g, Mdot and the inverse-dynamics tau of a URDF arm at one
-    /// state, as JSON (SI units, joints root to tip).
+    /// state, as JSON (SI units, joints root to tip, named in "joints"; the chain used in
+    /// "chain").
     Dynamics {
-        /// The arm, in URDF (a serial chain; fixed joints are merged).
+        /// The robot, in URDF. A tree is fine: the arm is the path from --root to --tip, and
+        /// every other joint is held (see --lock) with its links carried.
         #[arg(long, value_name = "FILE")]
         urdf: PathBuf,
-        /// Joint positions, comma-separated [rad or m].
+        #[command(flatten)]
+        chain: ChainArgs,
+        /// Joint positions, separated by commas or spaces [rad or m].
+        #[arg(long, value_name = "LIST", allow_hyphen_values = true, value_parser = numbers)]
+        q: Numbers,
+        /// Joint velocities, as --q; zero when absent [rad/s or m/s].
+        #[arg(long, value_name = "LIST", allow_hyphen_values = true, value_parser = numbers)]
+        qd: Option<Numbers>,
+        /// Joint accelerations for tau, as --q; zero when absent.
+        #[arg(long, value_name = "LIST", allow_hyphen_values = true, value_parser = numbers)]
+        qdd: Option<Numbers>,
+        /// Gravity in the frame of the file's root link [m/s^2].
         #[arg(
             long,
-            value_delimiter = ',',
+            value_name = "LIST",
             allow_hyphen_values = true,
-            required = true
-        )]
-        q: Vec<f64>,
-        /// Joint velocities, comma-separated [rad/s or m/s].
-        #[arg(
-            long,
-            value_delimiter = ',',
-            allow_hyphen_values = true,
-            required = true
-        )]
-        qd: Vec<f64>,
-        /// Joint accelerations for tau, comma-separated; zero when absent.
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
-        qdd: Option<Vec<f64>>,
-        /// Gravity in the root link's frame [m/s^2].
-        #[arg(
-            long,
-            value_delimiter = ',',
-            allow_hyphen_values = true,
+            value_parser = numbers,
             default_value = "0,0,-9.81"
         )]
-        gravity: Vec<f64>,
+        gravity: Numbers,
     },
+}
+
+/// Which arm of a URDF tree (the flags of `usde dynamics`).
+#[derive(Debug, clap::Args)]
+struct ChainArgs {
+    /// The link the arm starts from; the file's root link when absent.
+    #[arg(long, value_name = "LINK")]
+    root: Option<String>,
+    /// The link the arm ends at; needed when the tree has several ends of moving joints.
+    #[arg(long, value_name = "LINK")]
+    tip: Option<String>,
+    /// Hold a joint off the arm (or on its path) at VALUE instead of 0 [rad or m]; repeatable.
+    #[arg(long, value_name = "JOINT=VALUE", allow_hyphen_values = true, value_parser = usde_urdf::Selection::parse_lock)]
+    lock: Vec<(String, f64)>,
+    /// Refuse an implausible inertia or lock (a warning otherwise).
+    #[arg(long)]
+    strict: bool,
+}
+
+impl ChainArgs {
+    fn selection(&self) -> usde_urdf::Selection {
+        usde_urdf::Selection {
+            root: self.root.clone(),
+            tip: self.tip.clone(),
+            lock: self.lock.clone(),
+        }
+    }
+}
+
+/// A list of numbers from one flag.
+#[derive(Debug, Clone)]
+struct Numbers(Vec<f64>);
+
+/// Parses numbers separated by commas and/or spaces (`"0, -1.5, 2"` or `"0 -1.5 2"`).
+fn numbers(text: &str) -> Result<Numbers, String> {
+    text.split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|s| !s.is_empty())
+        .map(|s| {
+            s.parse::<f64>()
+                .map_err(|_| format!("`{s}` is not a number"))
+        })
+        .collect::<Result<Vec<_>, _>>()
+        .map(Numbers)
 }
 
 fn main() -> ExitCode {
@@ -195,15 +233,23 @@ fn run(cli: Cli) -> Result<()> {
     let (scenarios, out) = match cli.command {
         Command::Dynamics {
             urdf,
+            chain,
             q,
             qd,
             qdd,
             gravity,
         } => {
-            println!(
-                "{}",
-                dynamics::run(&urdf, &q, &qd, qdd.as_deref(), &gravity)?
-            );
+            let state = dynamics::State {
+                q: q.0,
+                qd: qd.map(|v| v.0),
+                qdd: qdd.map(|v| v.0),
+                gravity: gravity.0,
+            };
+            let (json, warnings) = dynamics::run(&urdf, &chain.selection(), chain.strict, &state)?;
+            for w in warnings {
+                eprintln!("warning: {w}");
+            }
+            println!("{json}");
             return Ok(());
         }
         Command::Reproduce { out, budget } => {

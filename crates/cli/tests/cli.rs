@@ -344,7 +344,7 @@ fn dynamics_prints_the_terms_and_refuses_bad_input_in_one_line() {
             "--qd",
             "0,0,0,0,0,nan",
         ],
-        "--qd: value 6 is not finite",
+        "--qd: value 6 (joint_6) is not finite",
     );
     bad(
         &[
@@ -372,6 +372,92 @@ fn dynamics_prints_the_terms_and_refuses_bad_input_in_one_line() {
             "0",
         ],
         "broken.urdf",
+    );
+}
+
+/// A robot with a gripper: `j1`, `j2` to `b`, and on `a` a finger joint `jf` with its mimic `jm`.
+const GRIPPER: &str = r#"<?xml version="1.0"?>
+<robot name="gripper">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="40" velocity="1"/></joint>
+  <link name="a"><inertial><origin xyz="0.1 0 0"/><mass value="2"/>
+    <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="20" velocity="1"/></joint>
+  <link name="b"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.05"/></inertial></link>
+  <joint name="jf" type="prismatic"><parent link="a"/><child link="f1"/>
+    <origin xyz="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="0" upper="0.04" effort="5" velocity="1"/></joint>
+  <link name="f1"><inertial><mass value="0.1"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="jm" type="prismatic"><parent link="a"/><child link="f2"/>
+    <origin xyz="0.1 0 0"/><axis xyz="0 0 1"/><mimic joint="jf" multiplier="-1"/></joint>
+  <link name="f2"><inertial><mass value="0.1"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+</robot>
+"#;
+
+#[test]
+fn dynamics_chooses_a_chain_in_a_tree_and_names_its_joints() {
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("gripper.urdf");
+    fs::write(&path, GRIPPER).unwrap();
+    let u = path.to_str().unwrap();
+    // Several ends and no tip: the error lists them.
+    let o = usde(&["dynamics", "--urdf", u, "--q", "0 0"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("choose the arm's tip among `b`, `f1`, `f2`"),
+        "{err}"
+    );
+    // With a tip, spaces in --q, no --qd: the JSON names the joints and the chain.
+    let o = usde(&[
+        "dynamics",
+        "--urdf",
+        u,
+        "--tip",
+        "b",
+        "--lock",
+        "jf=0.02",
+        "--q",
+        "0.1, -0.2",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // Link b's moments (0.01, 0.01, 0.05) break the triangle inequality: a warning.
+    assert!(
+        err.contains("warning: link `b`: inertia breaks the triangle inequality"),
+        "{err}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(json["joints"], serde_json::json!(["j1", "j2"]));
+    assert_eq!(json["chain"]["tip"], "b");
+    assert_eq!(json["chain"]["root"], "base");
+    assert_eq!(
+        json["chain"]["held"],
+        serde_json::json!({"jf": 0.02, "jm": -0.02})
+    );
+    // At rest, C and Mdot vanish and tau is g.
+    assert_eq!(json["C"], serde_json::json!([[0.0, 0.0], [0.0, 0.0]]));
+    assert_eq!(json["tau"], json["g"]);
+    // --strict refuses the implausible inertia.
+    let o = usde(&[
+        "dynamics", "--urdf", u, "--tip", "b", "--strict", "--q", "0,0",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("triangle inequality") && err.contains("strict"),
+        "{err}"
+    );
+    // A bad lock is named.
+    let o = usde(&[
+        "dynamics", "--urdf", u, "--tip", "b", "--lock", "jf", "--q", "0,0",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("expected JOINT=VALUE"),
+        "{err}"
     );
 }
 

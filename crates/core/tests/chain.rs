@@ -260,9 +260,28 @@ fn bad_links_are_refused() {
     let g = Vector3::new(0.0, 0.0, -9.81);
     use usde_core::model::ChainError;
     assert_eq!(
-        Chain::new([good, Link { mass: 0.0, ..good }], g).unwrap_err(),
+        Chain::new([good, Link { mass: -1.0, ..good }], g).unwrap_err(),
         ChainError::Mass { index: 1 }
     );
+    // A massless link that keeps a rotational inertia (the classic Puma 560 link 1) is fine, and
+    // so is a flat (semidefinite) inertia; a last body with nothing to move is not.
+    Chain::new([Link { mass: 0.0, ..good }, good], g).unwrap();
+    let rod = Link {
+        inertia: Matrix3::from_diagonal(&Vector3::new(0.2, 0.2, 0.0)),
+        ..good
+    };
+    Chain::new([good, rod], g).unwrap();
+    let nothing = Link {
+        mass: 0.0,
+        inertia: Matrix3::zeros(),
+        ..good
+    };
+    assert_eq!(
+        Chain::new([good, nothing], g).unwrap_err(),
+        ChainError::Singular { index: 1 }
+    );
+    // A first body with nothing in it is fine: its joint still moves the second.
+    Chain::new([nothing, good], g).unwrap();
     let bad = Link {
         inertia: Matrix3::from_diagonal(&Vector3::new(1.0, -1.0, 1.0)),
         ..good

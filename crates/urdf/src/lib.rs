@@ -1,29 +1,48 @@
 //! # usde-urdf
 //!
-//! Loads a serial arm from a URDF file (parsed by `urdf-rs`) into the [`Chain`] of `usde-core`.
+//! Loads a robot arm from a URDF file (parsed by `urdf-rs`) into the [`Chain`] of `usde-core`.
 //!
+//! * **The arm is a path in the tree** ([`Selection`]), in the manner of KDL's `getChain` but
+//!   physically complete: the moving joints on the path from the root link to the tip link are the
+//!   arm's joints. Every other joint (fingers, a second arm, a head, wheels, whatever hangs beyond
+//!   the tip) is *held*: at 0, or at the value the selection locks it at, and its links stay on
+//!   the robot as rigid bodies merged into their parents, as Pinocchio's `buildReducedModel`
+//!   does. A mimic joint that is held follows its master (`q = multiplier q_master + offset`); one
+//!   whose master is an arm joint (a coupled joint) is refused. Without a tip, the tree must have
+//!   one end of moving joints (a serial arm, possibly on a fixed tree); several are an error that
+//!   lists them.
 //! * `revolute` and `continuous` joints become revolute joints (a continuous joint's coordinate
 //!   is its angle), `prismatic` joints prismatic; joint origins and axes exactly as URDF defines
 //!   them (`rpy` is roll about x, then pitch about y, then yaw about z, in fixed axes).
-//! * `fixed` joints are merged: the child link's inertial joins its parent body, and whatever
-//!   hangs on the child is re-attached to the parent with the composed transform.
+//!   `floating`, `planar` and `spherical` joints can only be held (at their zero pose).
 //! * Link inertials are moved from their own `origin` (position and rotation) into the body
-//!   frame and summed with the parallel-axis theorem.
-//! * The root link (the one that is no joint's child) is the fixed base; its inertial, and those
-//!   of links fixed to it, do not move and are ignored.
+//!   frame and summed with the parallel-axis theorem. The rules are those of the mature
+//!   libraries: masses must not be negative; the *merged* bodies must have positive
+//!   semidefinite inertias (a zero-inertia dummy frame is fine) and the mass matrix must stay
+//!   positive definite (a massless link is fine if its joint still moves something); an inertia
+//!   that no mass distribution has (the triangle inequality) is a warning
+//!   ([`UrdfArm::warnings`]), an error with [`UrdfArm::strict`].
+//! * The file's root link is the fixed base: its inertial, and those of everything held to it,
+//!   do not move and are ignored. Gravity and joint poses are in the frame of that link.
 //!
-//! Errors name the file and the link or joint: a missing inertial, zero or negative mass, an
-//! inertia that is not positive definite, a branching tree (two moving joints after one body),
-//! an unknown or unsupported joint type, a dangling parent or child, no moving joint at all.
+//! Errors name the file and the link or joint: a negative mass, a singular mass matrix, a
+//! coupled mimic joint, a tree with several ends and no tip, a tip that is not below the root, an
+//! unknown joint type, a dangling parent or child, a cycle, no moving joint at all.
 
-use std::collections::HashMap;
+mod inertia;
+mod xml;
+
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
-use usde_core::model::{Chain, JointKind, Link};
+use usde_core::model::{Chain, ChainError, JointKind, Link};
 
-/// The most moving joints a chain may have here (the simulator and CLI are instantiated for
+use inertia::MassProps;
+pub use xml::MAX_XML_DEPTH;
+
+/// The most moving joints an arm may have here (the simulator and CLI are instantiated for
 /// 1 to `MAX_DOF` joints).
 pub const MAX_DOF: usize = 8;
 
@@ -44,57 +63,71 @@ impl fmt::Display for UrdfError {
 
 impl std::error::Error for UrdfError {}
 
-/// A serial arm read from URDF, with runtime size; turn it into a [`Chain`] with
-/// [`UrdfArm::chain`].
+/// Which path of a URDF tree is the arm, and where the other joints are held.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Selection {
+    /// The link the arm starts from (its base); the file's root link if `None`.
+    pub root: Option<String>,
+    /// The link the arm ends at; if `None`, the one end of the moving joints below the root.
+    pub tip: Option<String>,
+    /// Joints held at a value [rad or m] instead of 0. A joint named here that lies on the
+    /// root-to-tip path is held too (it is not an arm joint).
+    pub lock: Vec<(String, f64)>,
+}
+
+impl Selection {
+    /// A selection by tip alone.
+    pub fn tip(tip: impl Into<String>) -> Self {
+        Self {
+            tip: Some(tip.into()),
+            ..Self::default()
+        }
+    }
+
+    /// Parses `JOINT=VALUE` (as `--lock` takes it).
+    pub fn parse_lock(text: &str) -> Result<(String, f64), String> {
+        let (name, value) = text
+            .split_once('=')
+            .ok_or_else(|| format!("`{text}`: expected JOINT=VALUE"))?;
+        let name = name.trim();
+        let value: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| format!("`{text}`: `{}` is not a number", value.trim()))?;
+        if name.is_empty() {
+            return Err(format!("`{text}`: the joint name is empty"));
+        }
+        if !value.is_finite() {
+            return Err(format!("`{text}`: the value must be finite"));
+        }
+        Ok((name.to_string(), value))
+    }
+}
+
+/// An arm read from URDF, with runtime size; turn it into a [`Chain`] with [`UrdfArm::chain`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct UrdfArm {
     /// The robot's name.
     pub name: String,
-    /// The moving joints' names, root to tip.
+    /// The arm's joints' names, root to tip.
     pub joint_names: Vec<String>,
-    /// The moving links, root to tip.
+    /// The moving bodies, root to tip (each with everything held to it merged in).
     pub links: Vec<Link>,
-    /// Each moving joint's `<limit effort>` [N m or N], if the file gives a positive one.
+    /// Each arm joint's `<limit effort>` [N m or N], if the file gives a positive one.
     pub effort_limits: Vec<Option<f64>>,
-    /// The link the last moving joint carries (the chain's tip; links fixed to it are merged).
+    /// Each arm joint's `<dynamics damping>` [N m s/rad or N s/m], 0 where the file gives none.
+    pub damping: Vec<f64>,
+    /// Each arm joint's `<dynamics friction>` (Coulomb) [N m or N], 0 where the file gives none.
+    pub friction: Vec<f64>,
+    /// The link the arm starts from.
+    pub root: String,
+    /// The link the last arm joint carries (the chain's tip).
     pub tip: String,
-}
-
-/// Mass, centre of mass and rotational inertia about the centre of mass, in one frame.
-#[derive(Debug, Clone, Copy)]
-struct MassProps {
-    mass: f64,
-    com: Vector3<f64>,
-    inertia: Matrix3<f64>,
-}
-
-impl MassProps {
-    const ZERO: MassProps = MassProps {
-        mass: 0.0,
-        com: Vector3::new(0.0, 0.0, 0.0),
-        inertia: Matrix3::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
-    };
-
-    /// The union of two bodies (parallel-axis theorem).
-    fn add(&self, o: &MassProps) -> MassProps {
-        let mass = self.mass + o.mass;
-        if mass == 0.0 {
-            return MassProps {
-                inertia: self.inertia + o.inertia,
-                ..MassProps::ZERO
-            };
-        }
-        let com = (self.com * self.mass + o.com * o.mass) / mass;
-        let shift = |p: &MassProps| {
-            let d = p.com - com;
-            p.inertia + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * p.mass
-        };
-        MassProps {
-            mass,
-            com,
-            inertia: shift(self) + shift(o),
-        }
-    }
+    /// Every other revolute, continuous or prismatic joint, held at its value, in file order.
+    pub held: Vec<(String, f64)>,
+    /// What is implausible but loadable (an inertia that breaks the triangle inequality, a lock
+    /// outside the joint's limits), one line each, naming the link or joint.
+    pub warnings: Vec<String>,
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -106,18 +139,347 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
-struct Loader<'a> {
-    file: &'a str,
-    links: HashMap<&'a str, &'a urdf_rs::Link>,
-    children: HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
+/// Whether a joint type has one coordinate (can be an arm joint).
+fn one_dof(j: &urdf_rs::Joint) -> bool {
+    matches!(
+        j.joint_type,
+        urdf_rs::JointType::Revolute
+            | urdf_rs::JointType::Continuous
+            | urdf_rs::JointType::Prismatic
+    )
 }
 
-impl<'a> Loader<'a> {
+fn type_name(j: &urdf_rs::Joint) -> String {
+    format!("{:?}", j.joint_type).to_lowercase()
+}
+
+fn quoted<'s>(names: impl IntoIterator<Item = &'s str>) -> String {
+    names
+        .into_iter()
+        .map(|n| format!("`{n}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The file's kinematic tree, checked: one root, every link reached once.
+struct Tree<'a> {
+    file: &'a str,
+    links: HashMap<&'a str, &'a urdf_rs::Link>,
+    joints: HashMap<&'a str, &'a urdf_rs::Joint>,
+    /// In file order.
+    joint_list: &'a [urdf_rs::Joint],
+    children: HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
+    /// The joint whose child each link is.
+    parent: HashMap<&'a str, &'a urdf_rs::Joint>,
+    root: &'a str,
+}
+
+/// The arm's joints and the values of every held joint.
+struct Chosen<'a> {
+    root: &'a str,
+    tip: &'a str,
+    arm: Vec<&'a urdf_rs::Joint>,
+    held: HashMap<&'a str, f64>,
+}
+
+impl<'a> Tree<'a> {
     fn fail(&self, message: impl Into<String>) -> UrdfError {
         UrdfError {
             file: self.file.to_string(),
             message: message.into(),
         }
+    }
+
+    fn new(file: &'a str, robot: &'a urdf_rs::Robot) -> Result<Self, UrdfError> {
+        let mut tree = Tree {
+            file,
+            links: HashMap::new(),
+            joints: HashMap::new(),
+            joint_list: &robot.joints,
+            children: HashMap::new(),
+            parent: HashMap::new(),
+            root: "",
+        };
+        for l in &robot.links {
+            if tree.links.insert(&l.name, l).is_some() {
+                return Err(tree.fail(format!("link `{}` is defined twice", l.name)));
+            }
+        }
+        for j in &robot.joints {
+            if tree.joints.insert(&j.name, j).is_some() {
+                return Err(tree.fail(format!("joint `{}` is defined twice", j.name)));
+            }
+            for (role, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+                if !tree.links.contains_key(name.as_str()) {
+                    return Err(tree.fail(format!(
+                        "joint `{}`: {role} link `{name}` does not exist",
+                        j.name
+                    )));
+                }
+            }
+            if let Some(other) = tree.parent.insert(&j.child.link, j) {
+                return Err(tree.fail(format!(
+                    "link `{}` is the child of both joint `{}` and joint `{}`",
+                    j.child.link, other.name, j.name
+                )));
+            }
+            tree.children.entry(&j.parent.link).or_default().push(j);
+        }
+        let roots: Vec<&str> = robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|n| !tree.parent.contains_key(n))
+            .collect();
+        tree.root = match roots.as_slice() {
+            [one] => one,
+            [] if robot.links.is_empty() => return Err(tree.fail("the robot has no links")),
+            [] => return Err(tree.fail("no root link: the joints form a cycle")),
+            many => {
+                return Err(tree.fail(format!(
+                    "{} root links ({}): a single tree is needed",
+                    many.len(),
+                    many.join(", ")
+                )))
+            }
+        };
+        // Every link must hang from the root (a cycle elsewhere would leave some unreachable).
+        let reached = tree.below(tree.root);
+        if reached.len() < robot.links.len() {
+            let reached: HashSet<&str> = reached.into_iter().collect();
+            let lost = robot
+                .links
+                .iter()
+                .map(|l| l.name.as_str())
+                .filter(|n| !reached.contains(n));
+            return Err(tree.fail(format!(
+                "links {} are not connected to the root link `{}` (the joints form a cycle)",
+                quoted(lost),
+                tree.root
+            )));
+        }
+        Ok(tree)
+    }
+
+    /// `link` and every link below it, parents before children (iterative: a file's depth cannot
+    /// reach the stack).
+    fn below(&self, link: &'a str) -> Vec<&'a str> {
+        let mut out = vec![link];
+        let mut seen = HashSet::from([link]);
+        let mut k = 0;
+        while k < out.len() {
+            for j in self.children.get(out[k]).into_iter().flatten() {
+                if seen.insert(j.child.link.as_str()) {
+                    out.push(&j.child.link);
+                }
+            }
+            k += 1;
+        }
+        out
+    }
+
+    fn link(&self, role: &str, name: &str) -> Result<&'a str, UrdfError> {
+        self.links
+            .get_key_value(name)
+            .map(|(k, _)| *k)
+            .ok_or_else(|| self.fail(format!("{role} link `{name}` does not exist")))
+    }
+
+    /// The joints from `root` down to `tip`, in that order.
+    fn path(&self, root: &str, tip: &'a str) -> Result<Vec<&'a urdf_rs::Joint>, UrdfError> {
+        if root == tip {
+            return Err(self.fail(format!("root and tip are the same link `{tip}`")));
+        }
+        let mut path = Vec::new();
+        let mut link = tip;
+        while link != root {
+            let Some(j) = self.parent.get(link) else {
+                return Err(self.fail(format!(
+                    "tip link `{tip}` does not hang below root link `{root}`"
+                )));
+            };
+            path.push(*j);
+            link = &j.parent.link;
+        }
+        path.reverse();
+        Ok(path)
+    }
+
+    /// The one end of the moving joints below `root` (joints in `locked` do not move): the child
+    /// link of the only moving joint with no moving joint below it.
+    fn default_tip(
+        &self,
+        root: &'a str,
+        locked: &HashMap<&str, f64>,
+    ) -> Result<&'a str, UrdfError> {
+        let moving = |j: &urdf_rs::Joint| one_dof(j) && !locked.contains_key(j.name.as_str());
+        let order = self.below(root);
+        let mut moves_below: HashMap<&str, bool> = HashMap::new();
+        for link in order.iter().rev() {
+            let any = self
+                .children
+                .get(link)
+                .into_iter()
+                .flatten()
+                .any(|j| moving(j) || moves_below[j.child.link.as_str()]);
+            moves_below.insert(link, any);
+        }
+        let ends: Vec<&'a str> = order
+            .iter()
+            .filter_map(|l| self.parent.get(l).filter(|j| *l != root && moving(j)))
+            .filter(|j| !moves_below[j.child.link.as_str()])
+            .map(|j| j.child.link.as_str())
+            .collect();
+        match ends.as_slice() {
+            [] => Err(self.fail(if root == self.root {
+                "no moving joint (revolute, continuous or prismatic)".to_string()
+            } else {
+                format!("no moving joint below root link `{root}`")
+            })),
+            [one] => Ok(one),
+            many => Err(self.fail(format!(
+                "the tree has {} ends of moving joints below link `{root}`; choose the arm's tip among {}",
+                many.len(),
+                quoted(many.iter().copied())
+            ))),
+        }
+    }
+
+    /// The arm's joints for `sel`, and the value of every other one-coordinate joint.
+    fn choose(&self, sel: &Selection) -> Result<Chosen<'a>, UrdfError> {
+        let mut lock: HashMap<&str, f64> = HashMap::new();
+        for (name, value) in &sel.lock {
+            let Some(j) = self.joints.get(name.as_str()) else {
+                return Err(self.fail(format!("lock: joint `{name}` does not exist")));
+            };
+            if !value.is_finite() {
+                return Err(self.fail(format!("lock: joint `{name}`: the value must be finite")));
+            }
+            if !one_dof(j) {
+                return Err(self.fail(format!(
+                    "lock: joint `{name}` is {}; only revolute, continuous and prismatic joints take a value (others are held at their zero pose)",
+                    type_name(j)
+                )));
+            }
+            if let Some(m) = &j.mimic {
+                return Err(self.fail(format!(
+                    "lock: joint `{name}` mimics joint `{}` and follows it; lock that one",
+                    m.joint
+                )));
+            }
+            if lock.insert(&j.name, *value).is_some() {
+                return Err(self.fail(format!("lock: joint `{name}` is locked twice")));
+            }
+        }
+        let root = match &sel.root {
+            Some(r) => self.link("root", r)?,
+            None => self.root,
+        };
+        let tip = match &sel.tip {
+            Some(t) => self.link("tip", t)?,
+            None => self.default_tip(root, &lock)?,
+        };
+        let mut arm = Vec::new();
+        for j in self.path(root, tip)? {
+            if lock.contains_key(j.name.as_str()) || j.mimic.is_some() {
+                continue;
+            }
+            match j.joint_type {
+                urdf_rs::JointType::Fixed => {}
+                _ if one_dof(j) => arm.push(j),
+                _ => {
+                    return Err(self.fail(format!(
+                        "joint `{}`: type `{}` is not supported between the root and the tip (revolute, continuous, prismatic, fixed); choose a root below it",
+                        j.name,
+                        type_name(j)
+                    )))
+                }
+            }
+        }
+        if arm.is_empty() {
+            return Err(self.fail(format!(
+                "no moving joint between root link `{root}` and tip link `{tip}`"
+            )));
+        }
+        let in_arm: HashSet<&str> = arm.iter().map(|j| j.name.as_str()).collect();
+        let mut held = HashMap::new();
+        for j in self.joint_list.iter().filter(|j| one_dof(j)) {
+            if !in_arm.contains(j.name.as_str()) {
+                held.insert(j.name.as_str(), self.held_value(j, &in_arm, &lock)?);
+            }
+        }
+        Ok(Chosen {
+            root,
+            tip,
+            arm,
+            held,
+        })
+    }
+
+    /// A held joint's value: its lock, 0, or (a mimic joint) `multiplier * master + offset`.
+    fn held_value(
+        &self,
+        j: &urdf_rs::Joint,
+        arm: &HashSet<&str>,
+        lock: &HashMap<&str, f64>,
+    ) -> Result<f64, UrdfError> {
+        let (mut j, mut scale, mut shift) = (j, 1.0, 0.0);
+        let start = &j.name;
+        for _ in 0..=self.joint_list.len() {
+            let Some(m) = &j.mimic else {
+                return Ok(scale * lock.get(j.name.as_str()).copied().unwrap_or(0.0) + shift);
+            };
+            let Some(master) = self.joints.get(m.joint.as_str()) else {
+                return Err(self.fail(format!(
+                    "joint `{}` mimics joint `{}`, which does not exist",
+                    j.name, m.joint
+                )));
+            };
+            if arm.contains(master.name.as_str()) {
+                return Err(self.fail(format!(
+                    "joint `{}` mimics joint `{}`, an arm joint: coupled joints are not supported; lock `{}` or choose a tip before it",
+                    j.name, master.name, master.name
+                )));
+            }
+            if !one_dof(master) {
+                return Err(self.fail(format!(
+                    "joint `{}` mimics joint `{}`, which is {}",
+                    j.name,
+                    master.name,
+                    type_name(master)
+                )));
+            }
+            let (a, b) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
+            shift += scale * b;
+            scale *= a;
+            j = master;
+        }
+        Err(self.fail(format!("joint `{start}`: its mimic masters form a cycle")))
+    }
+
+    /// The motion of a held joint at `value`.
+    fn held_motion(&self, j: &urdf_rs::Joint, value: f64) -> Result<Isometry3<f64>, UrdfError> {
+        if value == 0.0 {
+            return Ok(Isometry3::identity());
+        }
+        let axis = self.axis(j)?;
+        Ok(match j.joint_type {
+            urdf_rs::JointType::Prismatic => {
+                Isometry3::translation(axis[0] * value, axis[1] * value, axis[2] * value)
+            }
+            _ => Isometry3::rotation(axis.into_inner() * value),
+        })
+    }
+
+    fn axis(&self, j: &urdf_rs::Joint) -> Result<Unit<Vector3<f64>>, UrdfError> {
+        let axis = Vector3::from(j.axis.xyz.0);
+        if !axis.iter().all(|x| x.is_finite()) || axis.norm() == 0.0 {
+            return Err(self.fail(format!(
+                "joint `{}`: axis must be a non-zero vector",
+                j.name
+            )));
+        }
+        Ok(Unit::new_normalize(axis))
     }
 
     /// The inertial of `link` in the body frame, where the link frame sits at `at`.
@@ -137,18 +499,6 @@ impl<'a> Loader<'a> {
         if !tensor.iter().all(|x| x.is_finite()) {
             return Err(self.fail(format!("link `{name}`: inertia must be finite")));
         }
-        if m == 0.0 {
-            if tensor.amax() > 0.0 {
-                return Err(self.fail(format!("link `{name}`: zero mass with a non-zero inertia")));
-            }
-            return Ok(MassProps::ZERO);
-        }
-        if tensor.cholesky().is_none() {
-            return Err(self.fail(format!(
-                "link `{name}`: inertia (ixx {}, iyy {}, izz {}, ixy {}, ixz {}, iyz {}) is not positive definite",
-                t.ixx, t.iyy, t.izz, t.ixy, t.ixz, t.iyz
-            )));
-        }
         let frame = at * pose(&i.origin);
         let r = frame.rotation.to_rotation_matrix();
         Ok(MassProps {
@@ -158,176 +508,43 @@ impl<'a> Loader<'a> {
         })
     }
 
-    /// Collects the body that starts at `link` (frame `at` in the body frame): its own inertial,
-    /// those of links fixed to it, and the moving joints that leave it, with their origins in the
-    /// body frame.
-    /// The rigid body made of `link` and everything fixed to it (iteratively: a file's depth
-    /// cannot reach the stack), its moving child joints into `moving`.
+    /// The rigid body that starts at `link` (its frame at `at`): that link and everything held
+    /// to it, merged into `props` (not for the `base`, which does not move); its links into
+    /// `members`; the arm joints that leave it, with
+    /// their origins in the body frame, into `moving`.
     fn body(
         &self,
+        chosen: &Chosen<'a>,
         link: &'a str,
-        at: Isometry3<f64>,
+        base: bool,
         props: &mut MassProps,
+        members: &mut Vec<&'a str>,
         moving: &mut Vec<(&'a urdf_rs::Joint, Isometry3<f64>)>,
     ) -> Result<(), UrdfError> {
-        let mut seen = std::collections::HashSet::new();
-        let mut stack = vec![(link, at)];
+        let arm: HashSet<&str> = chosen.arm.iter().map(|j| j.name.as_str()).collect();
+        let mut stack = vec![(link, Isometry3::identity())];
         while let Some((link, at)) = stack.pop() {
-            if !seen.insert(link) {
-                return Err(self.fail(format!(
-                    "link `{link}`: reached twice through fixed joints (a link has one parent)"
-                )));
+            members.push(link);
+            if !base {
+                *props = props.add(&self.inertial(self.links[link], &at)?);
             }
-            let l = self.links[link];
-            *props = props.add(&self.inertial(l, &at)?);
-            // Fixed children are pushed in reverse, so that bodies merge in the file's order
+            // Held children are pushed in reverse, so that bodies merge in the file's order
             // (depth first), as a recursion would.
-            let fixed_from = stack.len();
+            let held_from = stack.len();
             for j in self.children.get(link).into_iter().flatten() {
                 let origin = at * pose(&j.origin);
-                match j.joint_type {
-                    urdf_rs::JointType::Fixed => stack.push((&j.child.link, origin)),
-                    urdf_rs::JointType::Revolute
-                    | urdf_rs::JointType::Continuous
-                    | urdf_rs::JointType::Prismatic => moving.push((j, origin)),
-                    ref other => {
-                        return Err(self.fail(format!(
-                            "joint `{}`: type `{}` is not supported (revolute, continuous, prismatic, fixed)",
-                            j.name,
-                            format!("{other:?}").to_lowercase()
-                        )))
-                    }
+                if arm.contains(j.name.as_str()) {
+                    moving.push((j, origin));
+                } else {
+                    let value = chosen.held.get(j.name.as_str()).copied().unwrap_or(0.0);
+                    stack.push((&j.child.link, origin * self.held_motion(j, value)?));
                 }
             }
-            stack[fixed_from..].reverse();
+            stack[held_from..].reverse();
         }
         Ok(())
     }
 }
-
-/// The deepest element nesting a URDF may have (the XML parser recurses per level).
-pub const MAX_XML_DEPTH: usize = 64;
-
-/// The line where the element nesting of `xml` first exceeds `limit`, if it does. A scan of the
-/// tags only (comments, CDATA, declarations and processing instructions skipped), so that the
-/// parser is never handed a file that would exhaust its stack.
-fn too_deep(xml: &str, limit: usize) -> Option<usize> {
-    let b = xml.as_bytes();
-    let (mut i, mut depth, mut line) = (0, 0usize, 1);
-    let skip_to = |from: usize, end: &str| {
-        xml[from..]
-            .find(end)
-            .map_or(b.len(), |k| from + k + end.len())
-    };
-    while i < b.len() {
-        match b[i] {
-            b'\n' => {
-                line += 1;
-                i += 1;
-            }
-            b'<' if xml[i..].starts_with("<!--") => i = skip_to(i, "-->"),
-            b'<' if xml[i..].starts_with("<![CDATA[") => i = skip_to(i, "]]>"),
-            b'<' if b.get(i + 1).is_some_and(|c| *c == b'?' || *c == b'!') => i = skip_to(i, ">"),
-            b'<' if b.get(i + 1) == Some(&b'/') => {
-                depth = depth.saturating_sub(1);
-                i = skip_to(i, ">");
-            }
-            b'<' => {
-                let end = skip_to(i, ">");
-                if !xml[i..end].ends_with("/>") {
-                    depth += 1;
-                    if depth > limit {
-                        return Some(line);
-                    }
-                }
-                line += xml[i..end].matches('\n').count();
-                i = end;
-            }
-            _ => i += 1,
-        }
-    }
-    None
-}
-
-/// The attributes of URDF elements that hold numbers.
-const NUMERIC: [(&str, &[&str]); 6] = [
-    ("mass", &["value"]),
-    ("inertia", &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]),
-    ("origin", &["xyz", "rpy"]),
-    ("axis", &["xyz"]),
-    ("limit", &["lower", "upper", "effort", "velocity"]),
-    ("dynamics", &["damping", "friction"]),
-];
-
-/// On a parse failure, the first numeric attribute that is not a number, named with its link or
-/// joint, element, attribute and line (the parser's own message names none of them).
-fn bad_number(xml: &str) -> Option<String> {
-    let mut owners: Vec<(String, usize)> = Vec::new(); // ("link `x`", depth)
-    let mut depth = 0usize;
-    let mut rest = xml;
-    let mut offset = 0;
-    while let Some(start) = rest.find('<') {
-        let tag_end = rest[start..].find('>')? + start;
-        let tag = &rest[start + 1..tag_end];
-        let line = xml[..offset + start].matches('\n').count() + 1;
-        if tag.starts_with('/') {
-            depth = depth.saturating_sub(1);
-            while owners.last().is_some_and(|o| o.1 > depth) {
-                owners.pop();
-            }
-        } else if !tag.starts_with('!') && !tag.starts_with('?') {
-            let closed = tag.ends_with('/');
-            let body = tag.trim_end_matches('/');
-            let name = body.split_whitespace().next().unwrap_or("");
-            let attrs = attributes(body);
-            if !closed {
-                depth += 1;
-            }
-            if name == "link" || name == "joint" {
-                let n = attrs
-                    .iter()
-                    .find(|(k, _)| *k == "name")
-                    .map_or("?", |a| a.1);
-                owners.push((format!("{name} `{n}`"), depth));
-            }
-            if let Some((_, numeric)) = NUMERIC.iter().find(|(e, _)| *e == name) {
-                for (k, v) in &attrs {
-                    if numeric.contains(k)
-                        && v.split_whitespace().any(|x| x.parse::<f64>().is_err())
-                    {
-                        let owner = owners.last().map_or("robot", |o| o.0.as_str());
-                        return Some(format!(
-                            "{owner}: <{name} {k}=\"{v}\">: `{k}` is not a number (line {line})"
-                        ));
-                    }
-                }
-            }
-        }
-        offset += tag_end + 1;
-        rest = &rest[tag_end + 1..];
-    }
-    None
-}
-
-/// `key="value"` (or single-quoted) pairs of a start tag's text.
-fn attributes(tag: &str) -> Vec<(&str, &str)> {
-    let mut out = Vec::new();
-    let mut rest = tag;
-    while let Some(eq) = rest.find('=') {
-        let key = rest[..eq].split_whitespace().last().unwrap_or("");
-        let after = rest[eq + 1..].trim_start();
-        let Some(quote) = after.chars().next().filter(|c| *c == '"' || *c == '\'') else {
-            break;
-        };
-        let Some(close) = after[1..].find(quote) else {
-            break;
-        };
-        out.push((key, &after[1..1 + close]));
-        rest = &after[close + 2..];
-    }
-    out
-}
-
 /// The largest input file usde reads (a URDF, a scenario) [bytes]: 16 MiB.
 pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
@@ -349,148 +566,150 @@ pub fn read_text(path: &Path) -> std::io::Result<String> {
 }
 
 impl UrdfArm {
-    /// Reads and converts the URDF file at `path`.
+    /// Reads and converts the URDF file at `path`, the whole tree as the arm.
     pub fn from_file(path: &Path) -> Result<Self, UrdfError> {
+        Self::from_file_with(path, &Selection::default())
+    }
+
+    /// Reads the URDF file at `path` and converts the arm `sel` chooses.
+    pub fn from_file_with(path: &Path, sel: &Selection) -> Result<Self, UrdfError> {
         let text = read_text(path).map_err(|e| UrdfError {
             file: path.display().to_string(),
             message: format!("cannot read: {e}"),
         })?;
-        Self::from_urdf(&path.display().to_string(), &text)
+        Self::load(&path.display().to_string(), &text, sel)
     }
 
-    /// Converts URDF text; `file` names it in errors.
+    /// Converts URDF text, the whole tree as the arm; `file` names it in errors.
     pub fn from_urdf(file: &str, text: &str) -> Result<Self, UrdfError> {
-        if let Some(line) = too_deep(text, MAX_XML_DEPTH) {
-            return Err(UrdfError {
-                file: file.to_string(),
-                message: format!(
-                    "line {line}: elements nested deeper than {MAX_XML_DEPTH} (a URDF needs 5)"
-                ),
-            });
-        }
-        let robot = urdf_rs::read_from_string(text).map_err(|e| UrdfError {
+        Self::load(file, text, &Selection::default())
+    }
+
+    /// Converts the arm `sel` chooses from URDF text; `file` names it in errors.
+    pub fn load(file: &str, text: &str, sel: &Selection) -> Result<Self, UrdfError> {
+        let fail = |message: String| UrdfError {
             file: file.to_string(),
-            message: bad_number(text).unwrap_or_else(|| {
-                format!("not a valid URDF: {}", e.to_string().replace('\n', " "))
-            }),
-        })?;
-        let mut loader = Loader {
-            file,
-            links: HashMap::new(),
-            children: HashMap::new(),
+            message,
         };
-        for l in &robot.links {
-            if loader.links.insert(&l.name, l).is_some() {
-                return Err(loader.fail(format!("link `{}` is defined twice", l.name)));
-            }
-        }
-        let mut is_child: HashMap<&str, &str> = HashMap::new();
-        for j in &robot.joints {
-            for (role, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
-                if !loader.links.contains_key(name.as_str()) {
-                    return Err(loader.fail(format!(
-                        "joint `{}`: {role} link `{name}` does not exist",
-                        j.name
-                    )));
-                }
-            }
-            if j.mimic.is_some() {
-                return Err(loader.fail(format!(
-                    "joint `{}`: mimic joints are not supported",
-                    j.name
-                )));
-            }
-            if let Some(other) = is_child.insert(&j.child.link, &j.name) {
-                return Err(loader.fail(format!(
-                    "link `{}` is the child of both joint `{other}` and joint `{}`",
-                    j.child.link, j.name
-                )));
-            }
-            loader.children.entry(&j.parent.link).or_default().push(j);
-        }
-        let roots: Vec<&str> = robot
-            .links
-            .iter()
-            .map(|l| l.name.as_str())
-            .filter(|n| !is_child.contains_key(n))
-            .collect();
-        let root = match roots.as_slice() {
-            [one] => *one,
-            [] => return Err(loader.fail("no root link: the joints form a cycle")),
-            many => {
-                return Err(loader.fail(format!(
-                    "{} root links ({}): a single tree is needed",
-                    many.len(),
-                    many.join(", ")
-                )))
-            }
-        };
-        // Every link must hang from the root (a cycle elsewhere would leave some unreachable).
-        let mut reached = std::collections::HashSet::from([root]);
-        let mut stack = vec![root];
-        while let Some(l) = stack.pop() {
-            for j in loader.children.get(l).into_iter().flatten() {
-                if reached.insert(j.child.link.as_str()) {
-                    stack.push(&j.child.link);
-                }
-            }
-        }
-        if reached.len() < robot.links.len() {
-            let lost: Vec<&str> = robot
-                .links
-                .iter()
-                .map(|l| l.name.as_str())
-                .filter(|n| !reached.contains(n))
-                .collect();
-            return Err(loader.fail(format!(
-                "links {} are not connected to the root link `{root}` (the joints form a cycle)",
-                lost.iter()
-                    .map(|n| format!("`{n}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+        if let Some(line) = xml::too_deep(text, MAX_XML_DEPTH) {
+            return Err(fail(format!(
+                "line {line}: elements nested deeper than {MAX_XML_DEPTH} (a URDF needs 5)"
             )));
         }
-
-        let mut joint_names = Vec::new();
-        let mut effort_limits = Vec::new();
-        let mut links = Vec::new();
-        let mut start = root;
+        let robot = urdf_rs::read_from_string(text).map_err(|e| {
+            fail(xml::bad_number(text).unwrap_or_else(|| {
+                format!("not a valid URDF: {}", e.to_string().replace('\n', " "))
+            }))
+        })?;
+        let tree = Tree::new(file, &robot)?;
+        let chosen = tree.choose(sel)?;
+        if chosen.arm.len() > MAX_DOF {
+            return Err(fail(format!(
+                "{} moving joints between root link `{}` and tip link `{}` ({}); at most {MAX_DOF} are supported: lock some (--lock JOINT=VALUE) or choose a shorter chain",
+                chosen.arm.len(),
+                chosen.root,
+                chosen.tip,
+                quoted(chosen.arm.iter().map(|j| j.name.as_str()))
+            )));
+        }
+        let mut arm = UrdfArm {
+            name: robot.name.clone(),
+            joint_names: Vec::new(),
+            links: Vec::new(),
+            effort_limits: Vec::new(),
+            damping: Vec::new(),
+            friction: Vec::new(),
+            root: chosen.root.to_string(),
+            tip: chosen.tip.to_string(),
+            held: robot
+                .joints
+                .iter()
+                .filter_map(|j| {
+                    chosen
+                        .held
+                        .get(j.name.as_str())
+                        .map(|v| (j.name.clone(), *v))
+                })
+                .collect(),
+            warnings: Vec::new(),
+        };
+        for (name, value) in &sel.lock {
+            let j = tree.joints[name.as_str()];
+            let (lo, hi) = (j.limit.lower, j.limit.upper);
+            if j.joint_type != urdf_rs::JointType::Continuous
+                && lo < hi
+                && !(lo..=hi).contains(value)
+            {
+                arm.warnings.push(format!(
+                    "joint `{name}`: locked at {value}, outside its limits [{lo}, {hi}]"
+                ));
+            }
+        }
+        // The bodies, from the file's root: the base (held to the world, ignored), then one per
+        // arm joint.
+        let mut start = tree.root;
         let mut incoming: Option<(&urdf_rs::Joint, Isometry3<f64>)> = None;
+        let mut members_of = Vec::new();
         loop {
             let mut props = MassProps::ZERO;
+            let mut members = Vec::new();
             let mut moving = Vec::new();
-            loader.body(start, Isometry3::identity(), &mut props, &mut moving)?;
+            tree.body(
+                &chosen,
+                start,
+                incoming.is_none(),
+                &mut props,
+                &mut members,
+                &mut moving,
+            )?;
             if let Some((j, origin)) = incoming {
-                if props.mass <= 0.0 {
-                    let has_inertial = text_has_inertial(text, start);
-                    return Err(loader.fail(if has_inertial {
-                        format!("link `{start}` (moved by joint `{}`): zero mass; every moving body needs a mass", j.name)
-                    } else {
-                        format!("link `{start}` (moved by joint `{}`): missing inertial", j.name)
-                    }));
+                for &l in &members {
+                    let link = tree.links[l];
+                    let t = &link.inertial.inertia;
+                    let tensor = Matrix3::new(
+                        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+                    );
+                    if let Some(why) = inertia::implausible(&tensor) {
+                        arm.warnings.push(format!("link `{l}`: {why}"));
+                    }
                 }
-                let axis = Vector3::from(j.axis.xyz.0);
-                if !axis.iter().all(|x| x.is_finite()) || axis.norm() == 0.0 {
-                    return Err(loader.fail(format!(
-                        "joint `{}`: axis must be a non-zero vector",
-                        j.name
+                if !inertia::semidefinite(&props.inertia) {
+                    return Err(fail(format!(
+                        "the body moved by joint `{}` (links {}): its inertia is not positive semidefinite",
+                        j.name,
+                        quoted(members.iter().copied())
                     )));
                 }
-                let kind = match j.joint_type {
-                    urdf_rs::JointType::Prismatic => JointKind::Prismatic,
-                    _ => JointKind::Revolute,
-                };
-                joint_names.push(j.name.clone());
+                let dynamics = j.dynamics.clone().unwrap_or_default();
+                for (what, x) in [
+                    ("damping", dynamics.damping),
+                    ("friction", dynamics.friction),
+                ] {
+                    if !(x.is_finite() && x >= 0.0) {
+                        return Err(fail(format!(
+                            "joint `{}`: <dynamics {what}> must be a non-negative number, got {x}",
+                            j.name
+                        )));
+                    }
+                }
                 let effort = j.limit.effort;
-                effort_limits.push((effort.is_finite() && effort > 0.0).then_some(effort));
-                links.push(Link {
-                    kind,
+                arm.joint_names.push(j.name.clone());
+                arm.effort_limits
+                    .push((effort.is_finite() && effort > 0.0).then_some(effort));
+                arm.damping.push(dynamics.damping);
+                arm.friction.push(dynamics.friction);
+                arm.links.push(Link {
+                    kind: match j.joint_type {
+                        urdf_rs::JointType::Prismatic => JointKind::Prismatic,
+                        _ => JointKind::Revolute,
+                    },
                     origin,
-                    axis: Unit::new_normalize(axis),
+                    axis: tree.axis(j)?,
                     mass: props.mass,
                     com: props.com,
                     inertia: props.inertia,
                 });
+                members_of.push(members);
             }
             match moving.as_slice() {
                 [] => break,
@@ -498,30 +717,43 @@ impl UrdfArm {
                     incoming = Some((j, *origin));
                     start = &j.child.link;
                 }
-                many => {
-                    return Err(loader.fail(format!(
-                        "link `{start}`: the tree branches into moving joints {}; a serial chain is needed",
-                        many.iter().map(|(j, _)| format!("`{}`", j.name)).collect::<Vec<_>>().join(" and ")
-                    )))
-                }
+                // The arm joints are one path, so a body has at most one.
+                _ => unreachable!("arm joints leave one body"),
             }
         }
-        if links.is_empty() {
-            return Err(loader.fail("no moving joint (revolute, continuous or prismatic)"));
+        // The mass matrix must stay positive definite: every joint must move something.
+        let checked = with_dof!(arm.dof(), N => {
+            match <[Link; N]>::try_from(arm.links.clone()) {
+                Ok(links) => Chain::new(links, Vector3::zeros()).err(),
+                Err(_) => None,
+            }
+        }, None);
+        if let Some(e) = checked {
+            let mut message = arm.chain_message(&e);
+            if let ChainError::Singular { index } = e {
+                let bare: Vec<&str> = members_of[index]
+                    .iter()
+                    .copied()
+                    .filter(|l| !xml::text_has_inertial(text, l))
+                    .collect();
+                if arm.links[index].mass == 0.0 && !bare.is_empty() {
+                    message += &format!(" (links {} have no <inertial>)", quoted(bare));
+                }
+            }
+            return Err(fail(message));
         }
-        if links.len() > MAX_DOF {
-            return Err(loader.fail(format!(
-                "{} moving joints; at most {MAX_DOF} are supported",
-                links.len()
-            )));
+        Ok(arm)
+    }
+
+    /// The same arm, or an error if anything was implausible (`--strict`).
+    pub fn strict(self) -> Result<Self, UrdfError> {
+        match self.warnings.as_slice() {
+            [] => Ok(self),
+            w => Err(UrdfError {
+                file: self.name.clone(),
+                message: format!("{} (refused as strict)", w.join("; ")),
+            }),
         }
-        Ok(Self {
-            name: robot.name.clone(),
-            joint_names,
-            links,
-            effort_limits,
-            tip: start.to_string(),
-        })
     }
 
     /// Number of moving joints.
@@ -536,9 +768,7 @@ impl UrdfArm {
         DynArm::chain(&self.links, gravity.into()).map_err(|e| UrdfError {
             file: self.name.clone(),
             message: match e {
-                ArmError::Chain(c) => {
-                    format!("{c} (joint `{}`)", self.joint_names[chain_index(&c)])
-                }
+                ArmError::Chain(c) => self.chain_message(&c),
                 other => other.to_string(),
             },
         })
@@ -564,46 +794,14 @@ impl UrdfArm {
             .clone()
             .try_into()
             .map_err(|_| fail(format!("has {} moving joints, not {N}", self.links.len())))?;
-        Chain::new(links, gravity).map_err(|e| {
-            fail(format!(
-                "{e} (joint `{}`)",
-                self.joint_names[chain_index(&e)]
-            ))
-        })
+        Chain::new(links, gravity).map_err(|e| fail(self.chain_message(&e)))
+    }
+
+    /// A chain error, with the joint named.
+    fn chain_message(&self, e: &ChainError) -> String {
+        format!("joint `{}`: {}", self.joint_names[e.index()], e.reason())
     }
 }
-
-fn chain_index(e: &usde_core::model::ChainError) -> usize {
-    use usde_core::model::ChainError::*;
-    match *e {
-        Mass { index } | Inertia { index } | NotFinite { index } => index,
-    }
-}
-
-/// Whether the `<link name="...">` element of `link` has an `<inertial>` child (urdf-rs fills a
-/// missing one with zeros, so the text is asked).
-fn text_has_inertial(text: &str, link: &str) -> bool {
-    for quote in ['"', '\''] {
-        let open = format!("name={quote}{link}{quote}");
-        let mut from = 0;
-        while let Some(pos) = text[from..].find(&open) {
-            let at = from + pos;
-            let head = text[..at].rfind('<').map(|s| &text[s..at]).unwrap_or("");
-            if head.trim_start_matches('<').trim().starts_with("link") {
-                let rest = &text[at..];
-                let tag_end = rest.find('>').unwrap_or(0);
-                if rest[..tag_end].ends_with('/') {
-                    return false; // <link name="..."/>
-                }
-                let end = rest.find("</link>").unwrap_or(rest.len());
-                return rest[..end].contains("<inertial");
-            }
-            from = at + open.len();
-        }
-    }
-    false
-}
-
 /// Runs `$body` with `$n` (a runtime joint count, 1 to [`MAX_DOF`]) bound as the const `$N`;
 /// evaluates `$otherwise` for any other count.
 #[macro_export]

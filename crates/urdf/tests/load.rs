@@ -8,7 +8,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use usde_core::model::{JointKind, RobotModel, Scara};
 use usde_core::Vector;
-use usde_urdf::UrdfArm;
+use usde_urdf::{Selection, UrdfArm};
 
 fn model(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -117,11 +117,12 @@ fn errors_name_the_link_or_joint() {
     );
     refuse(
         &no_inertial,
-        &["link `b`", "joint `j2`", "missing inertial"],
+        &["joint `j2`", "singular", "links `b` have no <inertial>"],
     );
+    // A prismatic joint moving a massless body moves nothing, whatever its rotational inertia.
     refuse(
         &GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="0"/>"#),
-        &["link `b`", "zero mass"],
+        &["joint `j2`", "singular"],
     );
     refuse(
         &GOOD.replace(r#"<mass value="0.5"/>"#, r#"<mass value="-2"/>"#),
@@ -129,16 +130,27 @@ fn errors_name_the_link_or_joint() {
     );
     refuse(
         &GOOD.replace(r#"ixx="0.002" ixy="0""#, r#"ixx="-0.002" ixy="0""#),
-        &["link `b`", "not positive definite"],
+        &["joint `j2`", "links `b`", "not positive semidefinite"],
     );
-    refuse(
-        &GOOD.replace(r#"type="prismatic""#, r#"type="floating""#),
-        &["joint `j2`", "`floating` is not supported"],
-    );
-    refuse(
-        &GOOD.replace(r#"type="prismatic""#, r#"type="planar""#),
-        &["joint `j2`", "not supported"],
-    );
+    // Beyond the end of the moving joints, a planar joint is held at its zero pose; asked to
+    // be part of the arm, it is refused.
+    for kind in ["planar", "floating"] {
+        let text = GOOD.replace(r#"type="prismatic""#, &format!("type=\"{kind}\""));
+        let held = UrdfArm::from_urdf("arm.urdf", &text).unwrap();
+        assert_eq!(held.joint_names, ["j1"]);
+        assert_eq!(held.tip, "a");
+        assert!(
+            (held.links[0].mass - 1.5).abs() < 1e-12,
+            "link b is carried"
+        );
+        let e = UrdfArm::load("arm.urdf", &text, &Selection::tip("b"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("joint `j2`") && e.contains(&format!("`{kind}` is not supported")),
+            "{e}"
+        );
+    }
     refuse(
         &GOOD.replace(r#"type="prismatic""#, r#"type="wobbly""#),
         &["not a valid URDF"],
@@ -168,7 +180,13 @@ fn errors_name_the_link_or_joint() {
     <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
 </robot>"#,
     );
-    refuse(&branch, &["link `a`", "branches", "`j2`", "`j3`"]);
+    refuse(
+        &branch,
+        &[
+            "2 ends of moving joints",
+            "choose the arm's tip among `b`, `c`",
+        ],
+    );
     // A cycle: no root.
     let cycle = GOOD.replace(
         r#"<parent link="base"/><child link="a"/>"#,

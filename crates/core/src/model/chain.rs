@@ -244,15 +244,57 @@ impl<T: Real> Fixed<T> {
     }
 }
 
+/// Whether the symmetric 3x3 `i` is positive semidefinite: every principal minor is
+/// non-negative, up to rounding at the scale of `i`.
+fn positive_semidefinite<T: Real>(i: &Matrix3<T>) -> bool {
+    let s = i.amax();
+    let tol = T::default_epsilon() * T::of(1e4); // 2e-12 in f64, 1e-3 in f32
+    let minor = |a: usize, b: usize| i[(a, a)] * i[(b, b)] - i[(a, b)] * i[(b, a)];
+    (0..3).all(|k| i[(k, k)] >= -tol * s)
+        && [(0, 1), (0, 2), (1, 2)]
+            .iter()
+            .all(|&(a, b)| minor(a, b) >= -tol * s * s)
+        && i.determinant() >= -tol * s * s * s
+}
+
+/// The first pivot at which the Cholesky factorization of `m` meets a non-positive (or, at the
+/// scale of `m`'s diagonal, vanishing) value: the joint whose row makes `m` singular.
+fn first_singular_pivot<T: Real, const N: usize>(m: &Matrix<N, T>) -> Option<usize> {
+    let scale = (0..N)
+        .map(|i| m[(i, i)].abs())
+        .fold(T::zero(), |a, b| if b > a { b } else { a });
+    let tol = T::default_epsilon() * T::of(16.0) * scale;
+    let mut l = Matrix::<N, T>::zeros();
+    for j in 0..N {
+        let mut d = m[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if !(d > tol) {
+            return Some(j);
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in j + 1..N {
+            let mut x = m[(i, j)];
+            for k in 0..j {
+                x -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = x / d;
+        }
+    }
+    None
+}
+
 /// Why a chain was refused.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ChainError {
-    /// Link `index` (0-based, root to tip) has a mass that is not finite and positive.
+    /// Link `index` (0-based, root to tip) has a mass that is negative or not finite.
     Mass {
         /// Index of the moving joint.
         index: usize,
     },
-    /// Link `index` has a rotational inertia that is not symmetric positive definite.
+    /// Link `index` has a rotational inertia that is not symmetric positive semidefinite.
     Inertia {
         /// Index of the moving joint.
         index: usize,
@@ -262,20 +304,45 @@ pub enum ChainError {
         /// Index of the moving joint.
         index: usize,
     },
+    /// `M(q)` is singular: joint `index` moves no mass or inertia that its motion acts on (a
+    /// massless last link, say). Massless links are accepted wherever `M(q)` stays positive
+    /// definite.
+    Singular {
+        /// Index of the moving joint.
+        index: usize,
+    },
+}
+
+impl ChainError {
+    /// The moving joint (0-based, root to tip) whose body or motion is at fault.
+    pub fn index(&self) -> usize {
+        match *self {
+            ChainError::Mass { index }
+            | ChainError::Inertia { index }
+            | ChainError::NotFinite { index }
+            | ChainError::Singular { index } => index,
+        }
+    }
+
+    /// What is wrong, without the index (for messages that name the joint themselves).
+    pub fn reason(&self) -> &'static str {
+        match self {
+            ChainError::Mass { .. } => "the mass of its body must be finite and not negative",
+            ChainError::Inertia { .. } => {
+                "the rotational inertia of its body must be symmetric positive semidefinite"
+            }
+            ChainError::NotFinite { .. } => "its pose, axis and centre of mass must be finite",
+            ChainError::Singular { .. } => {
+                "the mass matrix M(q) is singular: the bodies this joint moves have no mass or \
+                 inertia that its motion acts on"
+            }
+        }
+    }
 }
 
 impl core::fmt::Display for ChainError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ChainError::Mass { index } => write!(f, "body {index}: mass must be positive"),
-            ChainError::Inertia { index } => {
-                write!(
-                    f,
-                    "body {index}: inertia must be symmetric positive definite"
-                )
-            }
-            ChainError::NotFinite { index } => write!(f, "joint {index}: values must be finite"),
-        }
+        write!(f, "joint {}: {}", self.index(), self.reason())
     }
 }
 
@@ -322,7 +389,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
     /// A chain from its links (root to tip) and the gravity vector in the root frame.
     pub fn new(links: [Link<T>; N], gravity: Vector3<T>) -> Result<Self, ChainError> {
         for (index, l) in links.iter().enumerate() {
-            if !(l.mass.is_finite() && l.mass > T::zero()) {
+            if !(l.mass.is_finite() && l.mass >= T::zero()) {
                 return Err(ChainError::Mass { index });
             }
             let finite = l.origin.translation.vector.iter().all(|x| x.is_finite())
@@ -336,17 +403,31 @@ impl<T: Real, const N: usize> Chain<N, T> {
             let asym = (i - i.transpose()).amax();
             if !i.iter().all(|x| x.is_finite())
                 || asym > T::of(1e-12) * i.amax()
-                || i.cholesky().is_none()
+                || !positive_semidefinite(&i)
             {
                 return Err(ChainError::Inertia { index });
             }
         }
         let fixed = core::array::from_fn(|i| Fixed::of(&links[i]));
-        Ok(Self {
+        let chain = Self {
             links,
             fixed,
             gravity,
-        })
+        };
+        // Massless or flat bodies are fine as long as every joint still moves something: M(q)
+        // must be positive definite. Checked at the zero pose and at two generic ones (a
+        // singularity that only some poses have would need a pathological arm).
+        for pose in 0..3 {
+            let q = Vector::<N, T>::from_fn(|i, _| match pose {
+                0 => T::zero(),
+                1 => T::of(0.3 + 0.7 * i as f64),
+                _ => T::of(-1.1 + 0.45 * i as f64),
+            });
+            if let Some(index) = first_singular_pivot(&chain.crba(&q)) {
+                return Err(ChainError::Singular { index });
+            }
+        }
+        Ok(chain)
     }
 
     /// The links, root to tip.

@@ -1,0 +1,151 @@
+//! Text-level checks on URDF that the XML parser does not make: the nesting depth (before
+//! parsing, so that a hostile file cannot exhaust the parser's stack), the numeric attribute that
+//! broke a parse (named with its link or joint and line), and whether a link has an `<inertial>`
+//! (the parser fills a missing one with zeros).
+
+/// The deepest element nesting a URDF may have (the XML parser recurses per level).
+pub const MAX_XML_DEPTH: usize = 64;
+
+/// The line where the element nesting of `xml` first exceeds `limit`, if it does. A scan of the
+/// tags only (comments, CDATA, declarations and processing instructions skipped), so that the
+/// parser is never handed a file that would exhaust its stack.
+pub(crate) fn too_deep(xml: &str, limit: usize) -> Option<usize> {
+    let b = xml.as_bytes();
+    let (mut i, mut depth, mut line) = (0, 0usize, 1);
+    let skip_to = |from: usize, end: &str| {
+        xml[from..]
+            .find(end)
+            .map_or(b.len(), |k| from + k + end.len())
+    };
+    while i < b.len() {
+        match b[i] {
+            b'\n' => {
+                line += 1;
+                i += 1;
+            }
+            b'<' if xml[i..].starts_with("<!--") => i = skip_to(i, "-->"),
+            b'<' if xml[i..].starts_with("<![CDATA[") => i = skip_to(i, "]]>"),
+            b'<' if b.get(i + 1).is_some_and(|c| *c == b'?' || *c == b'!') => i = skip_to(i, ">"),
+            b'<' if b.get(i + 1) == Some(&b'/') => {
+                depth = depth.saturating_sub(1);
+                i = skip_to(i, ">");
+            }
+            b'<' => {
+                let end = skip_to(i, ">");
+                if !xml[i..end].ends_with("/>") {
+                    depth += 1;
+                    if depth > limit {
+                        return Some(line);
+                    }
+                }
+                line += xml[i..end].matches('\n').count();
+                i = end;
+            }
+            _ => i += 1,
+        }
+    }
+    None
+}
+
+/// The attributes of URDF elements that hold numbers.
+const NUMERIC: [(&str, &[&str]); 6] = [
+    ("mass", &["value"]),
+    ("inertia", &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"]),
+    ("origin", &["xyz", "rpy"]),
+    ("axis", &["xyz"]),
+    ("limit", &["lower", "upper", "effort", "velocity"]),
+    ("dynamics", &["damping", "friction"]),
+];
+
+/// On a parse failure, the first numeric attribute that is not a number, named with its link or
+/// joint, element, attribute and line (the parser's own message names none of them).
+pub(crate) fn bad_number(xml: &str) -> Option<String> {
+    let mut owners: Vec<(String, usize)> = Vec::new(); // ("link `x`", depth)
+    let mut depth = 0usize;
+    let mut rest = xml;
+    let mut offset = 0;
+    while let Some(start) = rest.find('<') {
+        let tag_end = rest[start..].find('>')? + start;
+        let tag = &rest[start + 1..tag_end];
+        let line = xml[..offset + start].matches('\n').count() + 1;
+        if tag.starts_with('/') {
+            depth = depth.saturating_sub(1);
+            while owners.last().is_some_and(|o| o.1 > depth) {
+                owners.pop();
+            }
+        } else if !tag.starts_with('!') && !tag.starts_with('?') {
+            let closed = tag.ends_with('/');
+            let body = tag.trim_end_matches('/');
+            let name = body.split_whitespace().next().unwrap_or("");
+            let attrs = attributes(body);
+            if !closed {
+                depth += 1;
+            }
+            if name == "link" || name == "joint" {
+                let n = attrs
+                    .iter()
+                    .find(|(k, _)| *k == "name")
+                    .map_or("?", |a| a.1);
+                owners.push((format!("{name} `{n}`"), depth));
+            }
+            if let Some((_, numeric)) = NUMERIC.iter().find(|(e, _)| *e == name) {
+                for (k, v) in &attrs {
+                    if numeric.contains(k)
+                        && v.split_whitespace().any(|x| x.parse::<f64>().is_err())
+                    {
+                        let owner = owners.last().map_or("robot", |o| o.0.as_str());
+                        return Some(format!(
+                            "{owner}: <{name} {k}=\"{v}\">: `{k}` is not a number (line {line})"
+                        ));
+                    }
+                }
+            }
+        }
+        offset += tag_end + 1;
+        rest = &rest[tag_end + 1..];
+    }
+    None
+}
+
+/// `key="value"` (or single-quoted) pairs of a start tag's text.
+fn attributes(tag: &str) -> Vec<(&str, &str)> {
+    let mut out = Vec::new();
+    let mut rest = tag;
+    while let Some(eq) = rest.find('=') {
+        let key = rest[..eq].split_whitespace().last().unwrap_or("");
+        let after = rest[eq + 1..].trim_start();
+        let Some(quote) = after.chars().next().filter(|c| *c == '"' || *c == '\'') else {
+            break;
+        };
+        let Some(close) = after[1..].find(quote) else {
+            break;
+        };
+        out.push((key, &after[1..1 + close]));
+        rest = &after[close + 2..];
+    }
+    out
+}
+
+/// Whether the `<link name="...">` element of `link` has an `<inertial>` child (urdf-rs fills a
+/// missing one with zeros, so the text is asked).
+pub(crate) fn text_has_inertial(text: &str, link: &str) -> bool {
+    for quote in ['"', '\''] {
+        let open = format!("name={quote}{link}{quote}");
+        let mut from = 0;
+        while let Some(pos) = text[from..].find(&open) {
+            let at = from + pos;
+            let head = text[..at].rfind('<').map(|s| &text[s..at]).unwrap_or("");
+            if head.trim_start_matches('<').trim().starts_with("link") {
+                let rest = &text[at..];
+                let tag_end = rest.find('>').unwrap_or(0);
+                if rest[..tag_end].ends_with('/') {
+                    return false; // <link name="..."/>
+                }
+                let end = rest.find("</link>").unwrap_or(rest.len());
+                return rest[..end].contains("<inertial");
+            }
+            from = at + open.len();
+        }
+    }
+    false
+}
