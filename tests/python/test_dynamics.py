@@ -1,7 +1,7 @@
 """`usde dynamics` against Pinocchio (PyPI `pin`), the independent dynamics oracle.
 
 On every shipped URDF and on seeded random chains (random axes, origins, masses, inertias and
-joint types, 1 to 8 moving joints, some fixed joints), the mass matrix M, the Christoffel
+joint types, 1 to 10 moving joints, some fixed joints), the mass matrix M, the Christoffel
 Coriolis matrix C, the gravity torque g, Mdot and the inverse-dynamics torque tau must agree with
 Pinocchio's to a relative error below 1e-9: max |ours - theirs| over the magnitude of the
 quantity, max |theirs|, floored at the scale the arm gives it (|M| |q'| for C and Mdot, |M| |q''|
@@ -9,79 +9,22 @@ for tau, |M| * 9.81 for g), so that a term that is zero by symmetry (C of a sing
 horizontal arm) is compared at that scale instead of at rounding noise.
 """
 
-import json
 import math
-import os
 import pathlib
 import random
-import subprocess
 
 import numpy as np
 import pinocchio as pin
 import pytest
 
+from oracle import compare_with, pinocchio_terms, relative, usde_dynamics
+
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-BIN = os.environ.get("USDE_BIN", str(ROOT / "target" / "release" / "usde"))
-TOL = 1e-9
 SHIPPED = sorted((ROOT / "models").glob("*.urdf"))
 
 
-def usde_dynamics(urdf, q, qd, qdd):
-    out = subprocess.run(
-        [BIN, "dynamics", "--urdf", str(urdf),
-         "--q", ",".join(repr(float(x)) for x in q),
-         "--qd", ",".join(repr(float(x)) for x in qd),
-         "--qdd", ",".join(repr(float(x)) for x in qdd)],
-        capture_output=True, text=True, check=True)
-    return {k: np.array(v) for k, v in json.loads(out.stdout).items()}
-
-
-def pinocchio_terms(model, angles, v, a):
-    """Pinocchio's M, C, g, Mdot, tau at joint angles `angles` (continuous joints take cos, sin)."""
-    q = np.zeros(model.nq)
-    for jid in range(1, model.njoints):
-        j = model.joints[jid]
-        x = angles[j.idx_v]
-        if j.nq == 2:
-            q[j.idx_q:j.idx_q + 2] = [math.cos(x), math.sin(x)]
-        else:
-            q[j.idx_q] = x
-    data = model.createData()
-    pin.crba(model, data, q)
-    m = np.triu(data.M) + np.triu(data.M, 1).T
-    c = pin.computeCoriolisMatrix(model, model.createData(), q, v).copy()
-    g = pin.computeGeneralizedGravity(model, model.createData(), q).copy()
-    tau = pin.rnea(model, model.createData(), q, v, a).copy()
-    return {"M": m, "C": c, "g": g, "Mdot": c + c.T, "tau": tau}
-
-
-def relative(ours, theirs, floor=1e-300):
-    scale = max(np.abs(theirs).max(), floor)
-    return np.abs(ours - theirs).max() / scale
-
-
-def floors(theirs, v, a):
-    m = np.abs(theirs["M"]).max()
-    vmax, amax = np.abs(v).max(), np.abs(a).max()
-    return {"M": m, "C": m * vmax, "Mdot": m * vmax, "g": m * 9.81, "tau": m * amax}
-
-
-def compare(urdf, seed, states=3):
-    model = pin.buildModelFromUrdf(str(urdf))
-    rng = np.random.default_rng(seed)
-    worst = {}
-    for _ in range(states):
-        q, v, a = (rng.uniform(-2, 2, model.nv) for _ in range(3))
-        ours = usde_dynamics(urdf, q, v, a)
-        theirs = pinocchio_terms(model, q, v, a)
-        floor = floors(theirs, v, a)
-        for key in ("M", "C", "g", "Mdot", "tau"):
-            assert ours[key].shape == theirs[key].shape, (urdf, key)
-            err = relative(ours[key], theirs[key], floor[key])
-            worst[key] = max(worst.get(key, 0.0), err)
-    bad = {k: e for k, e in worst.items() if not e < TOL}
-    assert not bad, f"{urdf.name}: relative errors above {TOL}: {bad}"
-    return worst
+def compare(urdf, seed):
+    return compare_with(urdf, pin.buildModelFromUrdf(str(urdf)), seed)
 
 
 @pytest.mark.parametrize("urdf", SHIPPED, ids=[p.stem for p in SHIPPED])
@@ -100,10 +43,10 @@ def random_inertia(rng):
 
 
 def random_chain_urdf(seed):
-    """A random serial chain: 1 to 8 moving joints (revolute, continuous, prismatic, with
+    """A random serial chain: 1 to 10 moving joints (revolute, continuous, prismatic, with
     arbitrary axes) and fixed joints in between, every link with a random inertial."""
     rng = random.Random(seed)
-    moving = rng.randint(1, 8)
+    moving = rng.randint(1, 10)
     parts = ['<?xml version="1.0"?>', f'<robot name="random-{seed}">', '  <link name="l0"/>']
     link, n_moving, k = "l0", 0, 0
     while n_moving < moving:
@@ -153,7 +96,7 @@ def test_random_chain_matches_pinocchio(seed, tmp_path):
 
 def test_random_chains_cover_every_size():
     sizes = {random_chain_urdf(seed)[1] for seed in range(40)}
-    assert sizes == set(range(1, 9)), sizes
+    assert sizes == set(range(1, 11)), sizes
 
 
 def test_mdot_is_the_time_derivative_of_pinocchios_m():
@@ -165,6 +108,6 @@ def test_mdot_is_the_time_derivative_of_pinocchios_m():
     h = 1e-6
     mp = pinocchio_terms(model, q + h * v, v, v)["M"]
     mm = pinocchio_terms(model, q - h * v, v, v)["M"]
-    ours = usde_dynamics(urdf, q, v, v)["Mdot"]
+    ours = usde_dynamics(urdf, q, v, v)[0]["Mdot"]
     assert relative(ours, (mp - mm) / (2 * h)) < 1e-7
     assert relative(ours, (mp - mm) / (2 * h)) > 0  # a real comparison, not of zeros

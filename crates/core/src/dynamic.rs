@@ -29,7 +29,7 @@ use crate::signal::Reference;
 use crate::{Matrix, Vector};
 
 /// The largest joint count a [`DynArm`] holds.
-pub const MAX_DOF: usize = 8;
+pub const MAX_DOF: usize = 10;
 
 /// An arm whose joint count is known at run time: the paper's SCARA or a serial chain of 1 to
 /// [`MAX_DOF`] joints. (Built once and copied into each controller, so the size of the largest
@@ -55,6 +55,10 @@ pub enum DynArm {
     C7(Chain<7>),
     #[doc(hidden)]
     C8(Chain<8>),
+    #[doc(hidden)]
+    C9(Chain<9>),
+    #[doc(hidden)]
+    C10(Chain<10>),
 }
 
 /// Why an arm could not be built from links.
@@ -119,6 +123,14 @@ macro_rules! with_arm {
                 const $n: usize = 8;
                 $body
             }
+            DynArm::C9($m) => {
+                const $n: usize = 9;
+                $body
+            }
+            DynArm::C10($m) => {
+                const $n: usize = 10;
+                $body
+            }
         }
     };
 }
@@ -144,6 +156,8 @@ impl DynArm {
             6 => DynArm::C6(make(links, gravity)?),
             7 => DynArm::C7(make(links, gravity)?),
             8 => DynArm::C8(make(links, gravity)?),
+            9 => DynArm::C9(make(links, gravity)?),
+            10 => DynArm::C10(make(links, gravity)?),
             n => return Err(ArmError::JointCount(n)),
         })
     }

@@ -144,7 +144,7 @@ enum usde_result usde_controller_config_default(enum usde_estimator estimator,
 // `out` is NULL or points to a writable `usde_arm *`.
 enum usde_result usde_arm_new_scara(struct usde_arm **out);
 
-// A serial arm from the URDF file `path` (fixed joints merged; 1 to 8 moving joints), with
+// A serial arm from the URDF file `path` (fixed joints merged; 1 to 10 moving joints), with
 // gravity `gravity[3]` in its root frame [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is
 // NULL or the name of the chain's tip link (the link its last moving joint carries), checked;
 // choosing another link as the tip (a sub-chain of a tree) is not supported yet.

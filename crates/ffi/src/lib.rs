@@ -302,7 +302,7 @@ pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_res
     })
 }
 
-/// A serial arm from the URDF file `path` (fixed joints merged; 1 to 8 moving joints), with
+/// A serial arm from the URDF file `path` (fixed joints merged; 1 to 10 moving joints), with
 /// gravity `gravity[3]` in its root frame [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is
 /// NULL or the name of the chain's tip link (the link its last moving joint carries), checked;
 /// choosing another link as the tip (a sub-chain of a tree) is not supported yet.

@@ -43,8 +43,9 @@ use inertia::MassProps;
 pub use xml::MAX_XML_DEPTH;
 
 /// The most moving joints an arm may have here (the simulator and CLI are instantiated for
-/// 1 to `MAX_DOF` joints).
-pub const MAX_DOF: usize = 8;
+/// 1 to `MAX_DOF` joints): a 7-joint arm on a lift and a two-joint torso. Longer chains can
+/// hold joints they do not need ([`Selection::lock`]).
+pub const MAX_DOF: usize = usde_core::dynamic::MAX_DOF;
 
 /// A URDF that could not be loaded.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -180,6 +181,8 @@ struct Chosen<'a> {
     tip: &'a str,
     arm: Vec<&'a urdf_rs::Joint>,
     held: HashMap<&'a str, f64>,
+    /// Mimic joints whose master does not exist.
+    warnings: Vec<String>,
 }
 
 impl<'a> Tree<'a> {
@@ -361,7 +364,7 @@ impl<'a> Tree<'a> {
                     type_name(j)
                 )));
             }
-            if let Some(m) = &j.mimic {
+            if let Some(m) = self.mimic(j) {
                 return Err(self.fail(format!(
                     "lock: joint `{name}` mimics joint `{}` and follows it; lock that one",
                     m.joint
@@ -381,7 +384,7 @@ impl<'a> Tree<'a> {
         };
         let mut arm = Vec::new();
         for j in self.path(root, tip)? {
-            if lock.contains_key(j.name.as_str()) || j.mimic.is_some() {
+            if lock.contains_key(j.name.as_str()) || self.mimic(j).is_some() {
                 continue;
             }
             match j.joint_type {
@@ -403,9 +406,16 @@ impl<'a> Tree<'a> {
         }
         let in_arm: HashSet<&str> = arm.iter().map(|j| j.name.as_str()).collect();
         let mut held = HashMap::new();
+        let mut warnings = Vec::new();
         for j in self.joint_list.iter().filter(|j| one_dof(j)) {
             if !in_arm.contains(j.name.as_str()) {
                 held.insert(j.name.as_str(), self.held_value(j, &in_arm, &lock)?);
+            }
+            if let Some(m) = j.mimic.as_ref().filter(|_| self.mimic(j).is_none()) {
+                warnings.push(format!(
+                    "joint `{}` mimics joint `{}`, which does not exist; it is taken as an independent joint",
+                    j.name, m.joint
+                ));
             }
         }
         Ok(Chosen {
@@ -413,7 +423,18 @@ impl<'a> Tree<'a> {
             tip,
             arm,
             held,
+            warnings,
         })
+    }
+
+    /// The joint's mimic element, if it names a joint of the file. (One that names no joint,
+    /// as some generated files do, is a warning, and the joint is independent.)
+    fn mimic(&self, j: &urdf_rs::Joint) -> Option<&'a urdf_rs::Mimic> {
+        let joint: &'a urdf_rs::Joint = self.joints.get(j.name.as_str())?;
+        joint
+            .mimic
+            .as_ref()
+            .filter(|m| self.joints.contains_key(m.joint.as_str()))
     }
 
     /// A held joint's value: its lock, 0, or (a mimic joint) `multiplier * master + offset`.
@@ -426,15 +447,10 @@ impl<'a> Tree<'a> {
         let (mut j, mut scale, mut shift) = (j, 1.0, 0.0);
         let start = &j.name;
         for _ in 0..=self.joint_list.len() {
-            let Some(m) = &j.mimic else {
+            let Some(m) = self.mimic(j) else {
                 return Ok(scale * lock.get(j.name.as_str()).copied().unwrap_or(0.0) + shift);
             };
-            let Some(master) = self.joints.get(m.joint.as_str()) else {
-                return Err(self.fail(format!(
-                    "joint `{}` mimics joint `{}`, which does not exist",
-                    j.name, m.joint
-                )));
-            };
+            let master = self.joints[m.joint.as_str()];
             if arm.contains(master.name.as_str()) {
                 return Err(self.fail(format!(
                     "joint `{}` mimics joint `{}`, an arm joint: coupled joints are not supported; lock `{}` or choose a tip before it",
@@ -631,7 +647,7 @@ impl UrdfArm {
                         .map(|v| (j.name.clone(), *v))
                 })
                 .collect(),
-            warnings: Vec::new(),
+            warnings: chosen.warnings.clone(),
         };
         for (name, value) in &sel.lock {
             let j = tree.joints[name.as_str()];
@@ -838,6 +854,14 @@ macro_rules! with_dof {
             }
             8 => {
                 const $N: usize = 8;
+                $body
+            }
+            9 => {
+                const $N: usize = 9;
+                $body
+            }
+            10 => {
+                const $N: usize = 10;
                 $body
             }
             _ => $otherwise,

@@ -237,11 +237,19 @@ fn selections_that_cannot_be_are_errors_naming_the_joint_or_link() {
     );
     let e = load(&cycle, &Selection::tip("b")).unwrap_err();
     assert!(e.contains("mimic masters form a cycle"), "{e}");
+    // A mimic of a joint the file does not have (some generated files name joints without
+    // their prefix) is an independent joint, with a warning; it can then be locked.
     let orphan = gripper(JF, &JM.replace(r#"joint="jf""#, r#"joint="ghost""#));
-    let e = load(&orphan, &Selection::tip("b")).unwrap_err();
-    assert!(
-        e.contains("joint `jm` mimics joint `ghost`, which does not exist"),
-        "{e}"
+    let sel = Selection {
+        tip: Some("b".into()),
+        lock: vec![("jm".into(), 0.03)],
+        ..Selection::default()
+    };
+    let arm = load(&orphan, &sel).unwrap();
+    assert_eq!(arm.held[1], ("jm".to_string(), 0.03));
+    assert_eq!(
+        arm.warnings,
+        ["joint `jm` mimics joint `ghost`, which does not exist; it is taken as an independent joint"]
     );
     // A lock outside the joint's limits loads, with a warning; strict refuses it.
     let sel = Selection {
