@@ -165,3 +165,37 @@ def test_every_tree_without_a_tip_names_its_candidates():
                           "--q", "0"], capture_output=True, text=True)
     assert out.returncode != 0
     assert "choose the arm's tip among `panda_leftfinger`, `panda_rightfinger`" in out.stderr
+
+
+@pytest.mark.parametrize("name", ["panda-hand", "ur5"])
+def test_closed_loop_on_the_real_panda_and_ur5(name, tmp_path):
+    """`usde run` on the shipped example scenarios, which name the package's files through
+    ${EXAMPLE_ROBOT_DATA}: the USDE, knowing only M(q), tracks better than PD on every joint and
+    settles within 5 mrad; the commands stay within the file's effort limits."""
+    import json
+    import os
+    import subprocess
+
+    import pandas as pd
+    from oracle import BIN, ROOT
+
+    env = dict(os.environ, EXAMPLE_ROBOT_DATA=str(ROBOTS))
+    scenario = ROOT / "examples" / "robots" / f"{name}.toml"
+    subprocess.run([BIN, "run", str(scenario), "--out", str(tmp_path)], env=env, check=True,
+                   capture_output=True)
+    m = json.loads((tmp_path / "metrics.json").read_text())["scenarios"][name]["controllers"]
+    pd_e, usde_e = np.array(m["pd"]["rmse_e"]), np.array(m["usde"]["rmse_e"])
+    assert np.all(usde_e < pd_e), (usde_e, pd_e)
+    assert np.max(m["usde"]["max_abs_e_late"]) < 5e-3, m["usde"]["max_abs_e_late"]
+    trace = pd.read_csv(tmp_path / name / "usde.csv")
+    limits = [float(j.find("limit").get("effort")) for j in ET.parse(
+        ROBOTS / ("panda_description/urdf/panda.urdf" if name == "panda-hand"
+                  else "ur_description/urdf/ur5_robot.urdf")).getroot().iter("joint")
+        if j.get("type") == "revolute" and j.find("mimic") is None]
+    tau = trace[[f"tau{i + 1}" for i in range(len(limits))]].abs().max().to_numpy()
+    assert np.all(tau <= np.array(limits)), (tau, limits)
+    # Without the variable, the error names it.
+    env.pop("EXAMPLE_ROBOT_DATA")
+    out = subprocess.run([BIN, "run", str(scenario), "--out", str(tmp_path / "again")], env=env,
+                         capture_output=True, text=True)
+    assert out.returncode != 0 and "EXAMPLE_ROBOT_DATA is not set" in out.stderr

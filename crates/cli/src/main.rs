@@ -133,6 +133,9 @@ enum Command {
         /// Output folder; created if missing.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
+        /// Refuse a scenario whose URDF has an implausible inertia or lock (a warning otherwise).
+        #[arg(long)]
+        strict: bool,
         #[command(flatten)]
         budget: BudgetArgs,
     },
@@ -262,12 +265,24 @@ fn run(cli: Cli) -> Result<()> {
             }
             (scenarios, out)
         }
-        Command::Run { files, out, budget } => {
+        Command::Run {
+            files,
+            out,
+            strict,
+            budget,
+        } => {
             let mut scenarios: Vec<Scenario> = Vec::new();
             for file in &files {
                 let text = usde_urdf::read_text(file)
                     .with_context(|| format!("cannot read scenario {}", file.display()))?;
                 let s = Scenario::from_toml(&file.display().to_string(), &text)?;
+                let warnings = s.warnings();
+                if strict && !warnings.is_empty() {
+                    bail!("{} (refused with --strict)", warnings.join("; "));
+                }
+                for w in warnings {
+                    eprintln!("warning: {w}");
+                }
                 s.check_budget(&budget.budget())?;
                 if let Some(other) = scenarios.iter().find(|o| o.name() == s.name()) {
                     bail!(

@@ -3,6 +3,7 @@
 //! [`Scenario::from_toml`] validates every field and names the bad one; [`Scenario::run`] runs
 //! one controller. See `scenarios/*.toml` in the repository for the shipped ones.
 
+use std::collections::BTreeMap;
 use std::fmt;
 
 use nalgebra::Vector3;
@@ -12,7 +13,7 @@ use usde_core::controller::{Controller, MudeControl, UsdeControl};
 use usde_core::estimator::{Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, Usde};
 use usde_core::model::{CoriolisForm, RobotModel, Scara, ScaraParams};
 use usde_core::{Matrix, Real, Vector};
-use usde_urdf::{with_dof, UrdfArm, MAX_DOF};
+use usde_urdf::{with_dof, Selection, UrdfArm, MAX_DOF};
 
 use crate::disturbance::{Additive, Friction, FrictionSign};
 use crate::metrics::Metrics;
@@ -150,19 +151,70 @@ struct PlantSpec {
     /// Gravity in the URDF root frame [m/s^2] (`model = "urdf"` only; default `[0, 0, -9.81]`).
     #[serde(default)]
     gravity: Option<Vec<f64>>,
+    /// Which arm of a URDF tree: the path from `root` to `tip`, other joints held at `lock` or 0.
+    #[serde(default)]
+    tip: Option<String>,
+    #[serde(default)]
+    root: Option<String>,
+    #[serde(default)]
+    lock: Option<BTreeMap<String, f64>>,
     #[serde(default)]
     coriolis: CoriolisName,
     #[serde(default)]
     params: ModelOverride,
     #[serde(default)]
-    friction: Option<FrictionSpec>,
+    friction: Option<FrictionChoice>,
     #[serde(default)]
     disturbance: Vec<AdditiveSpec>,
 }
 
+/// The arm chosen in a URDF tree (`plant.tip`, `plant.root`, `plant.lock`; the same in
+/// `controller_model`); `lock` maps a joint name to the value it is held at [rad or m].
+#[derive(Debug, Clone, Default)]
+struct ChainSpec {
+    tip: Option<String>,
+    root: Option<String>,
+    lock: Option<BTreeMap<String, f64>>,
+}
+
+impl ChainSpec {
+    fn is_set(&self) -> bool {
+        self.tip.is_some() || self.root.is_some() || self.lock.is_some()
+    }
+
+    /// This selection, with what `over` sets replacing it.
+    fn selection(&self, over: Option<&ChainSpec>) -> Selection {
+        let pick = |a: &Option<String>, b: Option<&Option<String>>| match b {
+            Some(Some(x)) => Some(x.clone()),
+            _ => a.clone(),
+        };
+        let lock = over
+            .and_then(|o| o.lock.as_ref())
+            .or(self.lock.as_ref())
+            .map(|l| l.iter().map(|(k, v)| (k.clone(), *v)).collect())
+            .unwrap_or_default();
+        Selection {
+            tip: pick(&self.tip, over.map(|o| &o.tip)),
+            root: pick(&self.root, over.map(|o| &o.root)),
+            lock,
+        }
+    }
+}
+
+/// `plant.friction`: the paper's (28)-(30) with given constants, or `"urdf"` for the file's
+/// `<dynamics damping friction>` (viscous `psi` and Coulomb `zeta`, `ell` = 0.1 rad/s, opposing
+/// motion).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum FrictionChoice {
+    Named(String),
+    Table(FrictionSpec),
+}
+
 /// A model's parameters, changed: Table I with any field overridden (SCARA), or the URDF arm
-/// with its last link's mass and inertia scaled (a payload).
-#[derive(Debug, Clone, Copy, Default, Deserialize)]
+/// with its last link's mass and inertia scaled (a payload), read from another file, or chosen
+/// or held otherwise in the tree.
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ModelOverride {
     l1: Option<f64>,
@@ -172,6 +224,35 @@ struct ModelOverride {
     m3: Option<f64>,
     m4: Option<f64>,
     last_mass_scale: Option<f64>,
+    /// Another URDF file for the controllers' model (its arm must have the plant's joints).
+    urdf: Option<String>,
+    tip: Option<String>,
+    root: Option<String>,
+    lock: Option<BTreeMap<String, f64>>,
+}
+
+impl PlantSpec {
+    fn chain(&self) -> ChainSpec {
+        ChainSpec {
+            tip: self.tip.clone(),
+            root: self.root.clone(),
+            lock: self.lock.clone(),
+        }
+    }
+}
+
+impl ModelOverride {
+    fn chain(&self) -> ChainSpec {
+        ChainSpec {
+            tip: self.tip.clone(),
+            root: self.root.clone(),
+            lock: self.lock.clone(),
+        }
+    }
+
+    fn has_urdf_fields(&self) -> bool {
+        self.urdf.is_some() || self.chain().is_set()
+    }
 }
 
 impl ModelOverride {
@@ -454,6 +535,30 @@ impl Check<'_> {
     }
 }
 
+/// The friction steepness used with `plant.friction = "urdf"` [rad/s] (the paper's).
+const URDF_FRICTION_ELL: f64 = 0.1;
+
+/// `path` with every `${NAME}` replaced by that environment variable (so that a scenario can
+/// name a file where the user keeps it, such as a package's robot descriptions).
+fn expand_env(path: &str) -> Result<String, String> {
+    let mut out = String::new();
+    let mut rest = path;
+    while let Some(start) = rest.find("${") {
+        out.push_str(&rest[..start]);
+        let after = &rest[start + 2..];
+        let end = after
+            .find('}')
+            .ok_or_else(|| format!("`{path}`: `${{` without its closing `}}`"))?;
+        let name = &after[..end];
+        let value = std::env::var(name)
+            .map_err(|_| format!("`{path}`: the environment variable {name} is not set"))?;
+        out.push_str(&value);
+        rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    Ok(out)
+}
+
 /// Everything a run needs, built and validated for an arm of `N` joints.
 struct Setup<P, const N: usize> {
     plant: Plant<P, N>,
@@ -472,7 +577,10 @@ enum Arm {
         controller: Scara,
     },
     Urdf {
-        arm: UrdfArm,
+        plant: UrdfArm,
+        /// The controllers' arm: the plant's, or read again with `controller_model`'s file or
+        /// selection (the same joints).
+        controller: UrdfArm,
         gravity: Vector3<f64>,
         /// Last-link mass scale of the plant and of the controllers' model.
         plant_scale: f64,
@@ -559,17 +667,31 @@ impl Scenario {
     ) -> Result<Arm, ScenarioError> {
         let p = &file.plant;
         let overrides = [
-            ("plant.params", Some(p.params)),
-            ("controller_model", file.controller_model),
+            ("plant.params", Some(&p.params)),
+            ("controller_model", file.controller_model.as_ref()),
         ];
+        if p.params.has_urdf_fields() {
+            return Err(check.fail(
+                "plant.params",
+                "urdf, tip, root and lock are set on `plant` itself (plant.urdf, plant.tip, ...)",
+            ));
+        }
         match p.model {
             ModelName::Scara => {
-                if p.urdf.is_some() || p.gravity.is_some() {
-                    let field = if p.urdf.is_some() {
-                        "plant.urdf"
-                    } else {
-                        "plant.gravity"
-                    };
+                let urdf_only = [
+                    ("plant.urdf", p.urdf.is_some()),
+                    ("plant.gravity", p.gravity.is_some()),
+                    ("plant.tip", p.tip.is_some()),
+                    ("plant.root", p.root.is_some()),
+                    ("plant.lock", p.lock.is_some()),
+                    (
+                        "controller_model",
+                        file.controller_model
+                            .as_ref()
+                            .is_some_and(ModelOverride::has_urdf_fields),
+                    ),
+                ];
+                if let Some((field, _)) = urdf_only.iter().find(|(_, set)| *set) {
                     return Err(check.fail(field, "only applies to `model = \"urdf\"`"));
                 }
                 for (field, o) in overrides {
@@ -615,16 +737,47 @@ impl Scenario {
                 if matches!(p.coriolis, CoriolisName::Printed) {
                     return Err(check.fail("plant.coriolis", "`printed` only applies to the SCARA"));
                 }
-                let text = read(path)
-                    .map_err(|e| check.fail("plant.urdf", format!("cannot read {path}: {e}")))?;
-                let arm = UrdfArm::from_urdf(path, &text)
-                    .map_err(|e| check.fail("plant.urdf", e.to_string()))?;
+                let load = |field: &str, path: &str, sel: &Selection| {
+                    let path = expand_env(path).map_err(|e| check.fail(field, e))?;
+                    let text = read(&path)
+                        .map_err(|e| check.fail(field, format!("cannot read {path}: {e}")))?;
+                    UrdfArm::load(&path, &text, sel).map_err(|e| check.fail(field, e.to_string()))
+                };
+                let chain = p.chain();
+                let plant = load("plant.urdf", path, &chain.selection(None))?;
+                let controller = match &file.controller_model {
+                    Some(o) if o.has_urdf_fields() => {
+                        let field = if o.urdf.is_some() {
+                            "controller_model.urdf"
+                        } else {
+                            "controller_model"
+                        };
+                        let other = o.chain();
+                        let arm = load(
+                            field,
+                            o.urdf.as_deref().unwrap_or(path),
+                            &chain.selection(Some(&other)),
+                        )?;
+                        if arm.joint_names != plant.joint_names {
+                            return Err(check.fail(
+                                field,
+                                format!(
+                                    "the controllers' arm has joints {:?}, the plant's {:?}; they must be the same",
+                                    arm.joint_names, plant.joint_names
+                                ),
+                            ));
+                        }
+                        arm
+                    }
+                    _ => plant.clone(),
+                };
                 let g = match &p.gravity {
                     None => Vector3::new(0.0, 0.0, -9.81),
                     Some(g) => Vector3::from(check.vector::<3>("plant.gravity", g, false)?),
                 };
                 Ok(Arm::Urdf {
-                    arm,
+                    plant,
+                    controller,
                     gravity: g,
                     plant_scale: scale[0],
                     controller_scale: scale[1],
@@ -672,9 +825,15 @@ impl Scenario {
             Arm::Scara { plant, .. } => {
                 scenario.setup::<2, _>(check, *plant)?;
             }
-            Arm::Urdf { arm, gravity, .. } => {
+            Arm::Urdf {
+                plant: arm,
+                controller,
+                gravity,
+                ..
+            } => {
                 with_dof!(arm.dof(), N => {
                     let chain = arm.chain::<N>(*gravity).map_err(|e| check.fail("plant.urdf", e.to_string()))?;
+                    controller.chain::<N>(*gravity).map_err(|e| check.fail("controller_model", e.to_string()))?;
                     scenario.setup::<N, _>(check, chain)?;
                 }, return Err(check.fail("plant.urdf", format!("{} moving joints; 1 to {MAX_DOF} are supported", arm.dof()))))
             }
@@ -692,7 +851,7 @@ impl Scenario {
         let f = &self.file;
         let friction = match &f.plant.friction {
             None => None,
-            Some(fr) => Some(Friction {
+            Some(FrictionChoice::Table(fr)) => Some(Friction {
                 ell: check.positive("plant.friction.ell", fr.ell)?,
                 zeta: check.vector("plant.friction.zeta", &fr.zeta, true)?,
                 psi: {
@@ -707,6 +866,34 @@ impl Scenario {
                     SignName::Physical => FrictionSign::Physical,
                 },
             }),
+            Some(FrictionChoice::Named(name)) if name == "urdf" => {
+                let Arm::Urdf { plant, .. } = &self.arm else {
+                    return Err(check.fail("plant.friction", "`\"urdf\"` needs a URDF plant"));
+                };
+                if plant
+                    .damping
+                    .iter()
+                    .chain(&plant.friction)
+                    .all(|&x| x == 0.0)
+                {
+                    return Err(check.fail(
+                        "plant.friction",
+                        "the URDF gives no <dynamics damping friction> on the arm's joints",
+                    ));
+                }
+                Some(Friction {
+                    ell: URDF_FRICTION_ELL,
+                    zeta: Vector::<N>::from_fn(|i, _| plant.friction[i]),
+                    psi: Vector::<N>::from_fn(|i, _| plant.damping[i]),
+                    sign: FrictionSign::Physical,
+                })
+            }
+            Some(FrictionChoice::Named(other)) => {
+                return Err(check.fail(
+                    "plant.friction",
+                    format!("expected a table (ell, zeta, psi) or \"urdf\", got {other:?}"),
+                ))
+            }
         };
         let mut additive = Vec::new();
         for (i, a) in f.plant.disturbance.iter().enumerate() {
@@ -780,7 +967,7 @@ impl Scenario {
         match spec {
             LimitsSpec::Values(v) => Ok(Some(check.vector(field, v, true)?)),
             LimitsSpec::Named(name) if name == "urdf" => match &self.arm {
-                Arm::Urdf { arm, .. } => {
+                Arm::Urdf { plant: arm, .. } => {
                     let limits = arm
                         .torque_limits::<N>()
                         .ok_or_else(|| check.fail(field, "joint count mismatch"))?;
@@ -1033,11 +1220,34 @@ impl Scenario {
         self.file.duration
     }
 
+    /// What is implausible but loadable in the scenario's URDF files (see
+    /// [`UrdfArm::warnings`]), each naming the field; `usde run --strict` refuses them.
+    pub fn warnings(&self) -> Vec<String> {
+        let Arm::Urdf {
+            plant, controller, ..
+        } = &self.arm
+        else {
+            return Vec::new();
+        };
+        let mut out: Vec<String> = plant
+            .warnings
+            .iter()
+            .map(|w| format!("{}: plant.urdf: {w}", self.source))
+            .collect();
+        for w in &controller.warnings {
+            let line = format!("{}: controller_model: {w}", self.source);
+            if !plant.warnings.contains(w) {
+                out.push(line);
+            }
+        }
+        out
+    }
+
     /// Number of joints of the arm.
     pub fn joints(&self) -> usize {
         match &self.arm {
             Arm::Scara { .. } => 2,
-            Arm::Urdf { arm, .. } => arm.dof(),
+            Arm::Urdf { plant, .. } => plant.dof(),
         }
     }
 
@@ -1089,16 +1299,20 @@ impl Scenario {
                 }
             }
             Arm::Urdf {
-                arm,
+                plant,
+                controller,
                 gravity,
                 plant_scale,
                 controller_scale,
-            } => with_dof!(arm.dof(), N => {
-                let file_chain = arm
+            } => with_dof!(plant.dof(), N => {
+                let chain = plant
                     .chain::<N>(*gravity)
-                    .map_err(|e| check.fail("plant.urdf", e.to_string()))?;
-                let chain = file_chain.with_last_mass_scaled(*plant_scale);
-                let model = file_chain.with_last_mass_scaled(*controller_scale);
+                    .map_err(|e| check.fail("plant.urdf", e.to_string()))?
+                    .with_last_mass_scaled(*plant_scale);
+                let model = controller
+                    .chain::<N>(*gravity)
+                    .map_err(|e| check.fail("controller_model", e.to_string()))?
+                    .with_last_mass_scaled(*controller_scale);
                 let setup = self.setup::<N, _>(&check, chain)?;
                 match self.scalar() {
                     ScalarName::F64 => self.run_setup(&check, &setup, &model, kind, progress)?,

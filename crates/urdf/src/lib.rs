@@ -308,14 +308,27 @@ impl<'a> Tree<'a> {
         Ok(path)
     }
 
-    /// The one end of the moving joints below `root` (joints in `locked` do not move): the child
-    /// link of the only moving joint with no moving joint below it.
+    /// The one end of the moving joints below `root` (joints in `locked`, and mimics of them, do
+    /// not move): the child link of the only moving joint with no moving joint below it.
     fn default_tip(
         &self,
         root: &'a str,
         locked: &HashMap<&str, f64>,
     ) -> Result<&'a str, UrdfError> {
-        let moving = |j: &urdf_rs::Joint| one_dof(j) && !locked.contains_key(j.name.as_str());
+        // A mimic joint moves if its master does.
+        let moving = |j: &urdf_rs::Joint| {
+            let mut j = j;
+            for _ in 0..=self.joint_list.len() {
+                if !one_dof(j) || locked.contains_key(j.name.as_str()) {
+                    return false;
+                }
+                match self.mimic(j) {
+                    Some(m) => j = self.joints[m.joint.as_str()],
+                    None => return true,
+                }
+            }
+            false // a cycle of mimics: refused when the held values are resolved
+        };
         let order = self.below(root);
         let mut moves_below: HashMap<&str, bool> = HashMap::new();
         for link in order.iter().rev() {

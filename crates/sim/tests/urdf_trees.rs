@@ -1,0 +1,186 @@
+//! Scenarios on URDF trees: `plant.tip`, `plant.root`, `plant.lock`, the same in
+//! `controller_model` (or another file there), `plant.friction = "urdf"` and `${VAR}` in paths.
+
+use usde_sim::{ControllerKind, Scenario};
+
+/// A 2-joint arm with a finger (`jf`) and its mimic (`jm`) on the first link; the joints have
+/// `<dynamics>`.
+const GRIPPER: &str = r#"<?xml version="1.0"?>
+<robot name="gripper">
+  <link name="base"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="a"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="40" velocity="1"/>
+    <dynamics damping="0.4" friction="0.3"/></joint>
+  <link name="a"><inertial><origin xyz="0.15 0 0"/><mass value="2"/>
+    <inertia ixx="0.02" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link>
+  <joint name="j2" type="revolute"><parent link="a"/><child link="b"/>
+    <origin xyz="0.3 0 0"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="20" velocity="1"/>
+    <dynamics damping="0.2" friction="0.1"/></joint>
+  <link name="b"><inertial><origin xyz="0.1 0 0"/><mass value="1"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>
+  <joint name="jf" type="prismatic"><parent link="a"/><child link="f1"/>
+    <origin xyz="0.1 0 0"/><axis xyz="1 0 0"/><limit lower="0" upper="0.3" effort="5" velocity="1"/></joint>
+  <link name="f1"><inertial><mass value="0.5"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+  <joint name="jm" type="prismatic"><parent link="a"/><child link="f2"/>
+    <origin xyz="0.1 0 0"/><axis xyz="1 0 0"/><mimic joint="jf"/></joint>
+  <link name="f2"><inertial><mass value="0.5"/>
+    <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/></inertial></link>
+</robot>
+"#;
+
+const SCENARIO: &str = r#"
+name = "tree"
+description = "a 2-joint arm with a gripper"
+duration = 2.0
+controllers = ["usde", "mude"]
+
+[plant]
+model = "urdf"
+urdf = "gripper.urdf"
+tip = "b"
+lock = { jf = 0.2 }
+friction = "urdf"
+
+[reference]
+kind = "sine"
+amplitude = [0.5, 0.5]
+omega = 2.0
+
+[gains]
+k = 0.01
+eta = [5.0, 5.0]
+K = [10.0, 5.0]
+sigma = 50.0
+
+[execution]
+mode = "continuous"
+step = 1e-4
+output_every = 1e-3
+"#;
+
+fn load(text: &str) -> Result<Scenario, String> {
+    let read = |path: &str| match path {
+        "gripper.urdf" | "/robots/gripper.urdf" => Ok(GRIPPER.to_string()),
+        "bare.urdf" => Ok(GRIPPER
+            .replace(r#"<dynamics damping="0.4" friction="0.3"/>"#, "")
+            .replace(r#"<dynamics damping="0.2" friction="0.1"/>"#, "")),
+        other => Err(format!("no file {other}")),
+    };
+    Scenario::from_toml_with("tree.toml", text, &read).map_err(|e| e.to_string())
+}
+
+fn rms_est_err(s: &Scenario, kind: ControllerKind) -> Vec<f64> {
+    let r = s.run(kind, &|_| {}).unwrap();
+    r.metrics.rms_est_err.unwrap().to_vec()
+}
+
+#[test]
+fn a_tree_scenario_runs_with_the_files_friction_and_its_held_fingers() {
+    let s = load(SCENARIO).unwrap();
+    assert_eq!(s.joints(), 2);
+    assert!(s.warnings().is_empty());
+    // The MUDE knows the rigid body exactly, so what it estimates is the friction from the file:
+    // it converges, and a plant without friction gives a different (smaller) d.
+    let with = rms_est_err(&s, ControllerKind::Mude);
+    assert!(with.iter().all(|e| e.is_finite() && *e < 0.05), "{with:?}");
+    let none = load(&SCENARIO.replace("friction = \"urdf\"\n", "")).unwrap();
+    let run = |s: &Scenario| s.run(ControllerKind::Mude, &|_| {}).unwrap();
+    let (a, b) = (run(&s), run(&none));
+    let d_rms = |r: &usde_sim::RunResult| {
+        let d = &r.trace.d[0];
+        (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
+    };
+    assert!(
+        d_rms(&a) > 0.1 && d_rms(&b) < 1e-12,
+        "{} {}",
+        d_rms(&a),
+        d_rms(&b)
+    );
+}
+
+#[test]
+fn a_locked_finger_and_its_mimic_are_no_end_of_the_tree() {
+    // With the finger locked (its mimic follows), `b` is the one end: no tip needed.
+    assert!(load(&SCENARIO.replace("tip = \"b\"\n", "")).is_ok());
+}
+
+#[test]
+fn the_controllers_model_can_hold_the_fingers_elsewhere() {
+    // The controllers believe the fingers closed (0) while the plant holds them at 0.2 m: a model
+    // mismatch the MUDE sees as a disturbance, so its estimate differs from the exact model's.
+    let exact = load(SCENARIO).unwrap();
+    let wrong = load(&format!(
+        "{SCENARIO}\n[controller_model]\nlock = {{ jf = 0.0 }}\n"
+    ))
+    .unwrap();
+    let (a, b) = (
+        exact.run(ControllerKind::Mude, &|_| {}).unwrap(),
+        wrong.run(ControllerKind::Mude, &|_| {}).unwrap(),
+    );
+    let diff = a.trace.estimate[0]
+        .iter()
+        .zip(&b.trace.estimate[0])
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(diff > 0.05, "{diff}");
+}
+
+#[test]
+fn tree_fields_that_cannot_be_are_named() {
+    let cases: [(String, &[&str]); 8] = [
+        (
+            SCENARIO
+                .replace("tip = \"b\"\n", "")
+                .replace("lock = { jf = 0.2 }\n", ""),
+            &["`plant.urdf`", "choose the arm's tip among `b`, `f1`, `f2`"],
+        ),
+        (
+            SCENARIO.replace("jf = 0.2", "jx = 0.2"),
+            &["`plant.urdf`", "lock: joint `jx` does not exist"],
+        ),
+        (
+            format!("{SCENARIO}\n[controller_model]\ntip = \"a\"\n"),
+            &["`controller_model`", "[\"j1\"]", "must be the same"],
+        ),
+        (
+            format!("{SCENARIO}\n[controller_model]\nurdf = \"missing.urdf\"\n"),
+            &["`controller_model.urdf`", "cannot read missing.urdf"],
+        ),
+        (
+            SCENARIO.replace("urdf = \"gripper.urdf\"", "urdf = \"bare.urdf\""),
+            &["`plant.friction`", "no <dynamics"],
+        ),
+        (
+            SCENARIO.replace("friction = \"urdf\"", "friction = \"file\""),
+            &["`plant.friction`", "\"file\""],
+        ),
+        (
+            SCENARIO.replace(
+                "urdf = \"gripper.urdf\"",
+                "urdf = \"${USDE_TEST_NOT_SET}/gripper.urdf\"",
+            ),
+            &["`plant.urdf`", "USDE_TEST_NOT_SET is not set"],
+        ),
+        (
+            SCENARIO
+                .replace("model = \"urdf\"", "model = \"scara\"")
+                .replace("urdf = \"gripper.urdf\"\n", "")
+                .replace("friction = \"urdf\"\n", ""),
+            &["`plant.tip`: only applies"],
+        ),
+    ];
+    for (text, expect) in cases {
+        let e = load(&text).unwrap_err();
+        for x in expect {
+            assert!(e.contains(x), "{x:?} not in {e:?}");
+        }
+    }
+    // ${VAR} is the user's folder.
+    std::env::set_var("USDE_TEST_ROBOTS", "/robots");
+    let s = SCENARIO.replace(
+        "urdf = \"gripper.urdf\"",
+        "urdf = \"${USDE_TEST_ROBOTS}/gripper.urdf\"",
+    );
+    assert!(load(&s).is_ok());
+}
