@@ -11,6 +11,9 @@
      inertial. Link 1's mass was not published (its centre of mass lies on the fixed axis 1, so
      its mass has no effect on the dynamics); we put 1 kg there, and give link 1 small inertias
      about its two other axes (it only ever turns about axis 1, so they have no effect either).
+     Link 3's published principal inertias (0.066, 0.086, 0.0125 kg m^2) break the triangle
+     inequality (0.066 + 0.0125 < 0.086: no mass distribution has them); they are kept as
+     published, so `usde dynamics` and `usde run` warn about link_3 (and refuse it when strict).
      The base is z-up, gravity -z. -->
 <robot name="puma560">
   <link name="base"/>

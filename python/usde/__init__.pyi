@@ -23,11 +23,18 @@ class Arm:
         root: str | None = None,
         lock: Mapping[str, float] | None = None,
         gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+        strict: bool = False,
     ) -> Arm:
-        """A serial arm from a URDF file (fixed joints merged), gravity [m/s^2] in its root
-        frame. `tip` may name the chain's tip link (checked); `root` and `lock` raise
-        NotImplementedError (chain selection is not supported yet). OSError if the file cannot
-        be read, ValueError if it is not a valid serial arm."""
+        """An arm from a URDF file, gravity [m/s^2] in the frame of the file's root link: the
+        path from link `root` (default: the file's root) to link `tip` (needed when the file is
+        a tree with several ends); every other joint is held at 0 or at `lock[joint]` (mimic
+        joints follow their master) and its links are carried. Implausible inertias are
+        UserWarnings, ValueErrors when `strict`. OSError if the file cannot be read, ValueError
+        if it is not a valid arm."""
+    @property
+    def chain(self) -> dict[str, Any] | None:
+        """For a URDF arm, `{"root": link, "tip": link, "held": {joint: value}}`; None for the
+        SCARA."""
     @property
     def dof(self) -> int:
         """Number of joints."""

@@ -100,7 +100,31 @@ def test_the_arms_dynamics_match_pinocchio():
                        rtol=1e-12, atol=1e-12)
     assert np.allclose(arm.rnea(q, qd, qdd), pin.rnea(model, data, q, qd, qdd),
                        rtol=1e-12, atol=1e-12)
-    tip = arm.joint_names  # noqa: F841 (names exist)
+    assert arm.chain == {"root": "base", "tip": "link_6", "held": {}}
+
+
+def test_a_tree_arm_from_python_is_the_clis():
+    """The Panda of example-robot-data with its hand, fingers held open: the same terms as
+    `usde dynamics` with the same flags, and the chain reported alike."""
+    import importlib.metadata
+    import json
+    import subprocess
+
+    robots = importlib.metadata.distribution("example-robot-data").locate_file(
+        "cmeel.prefix/share/example-robot-data/robots")
+    path = robots / "panda_description/urdf/panda.urdf"
+    arm = usde.Arm.from_urdf(path, tip="panda_hand", lock={"panda_finger_joint1": 0.03})
+    assert arm.dof == 7 and arm.joint_names[-1] == "panda_joint7"
+    assert arm.chain["held"] == {"panda_finger_joint1": 0.03, "panda_finger_joint2": 0.03}
+    q = np.linspace(-1.0, 1.0, 7)
+    bin_ = os.environ.get("USDE_BIN", str(ROOT / "target" / "release" / "usde"))
+    out = json.loads(subprocess.run(
+        [bin_, "dynamics", "--urdf", str(path), "--tip", "panda_hand",
+         "--lock", "panda_finger_joint1=0.03", "--q", ",".join(repr(float(x)) for x in q)],
+        capture_output=True, text=True, check=True).stdout)
+    assert np.array_equal(arm.mass_matrix(q), np.array(out["M"]))
+    assert np.array_equal(arm.gravity(q), np.array(out["g"]))
+    assert out["joints"] == arm.joint_names
 
 
 def test_bad_inputs_raise_with_one_line_messages(tmp_path):
@@ -124,8 +148,13 @@ def test_bad_inputs_raise_with_one_line_messages(tmp_path):
     bad.write_text("<robot name='x'><link name='a'/></robot>")
     with pytest.raises(ValueError, match="no moving joint"):
         usde.Arm.from_urdf(bad)
-    with pytest.raises(NotImplementedError):
-        usde.Arm.from_urdf(ROOT / "models" / "puma560.urdf", root="base")
+    with pytest.raises(ValueError, match="lock: joint `ghost` does not exist"):
+        usde.Arm.from_urdf(ROOT / "models" / "puma560.urdf", lock={"ghost": 0.0})
+    # The Puma's published link 3 inertia breaks the triangle inequality: a warning, or an error.
+    with pytest.warns(UserWarning, match="link `link_3`: inertia breaks the triangle inequality"):
+        usde.Arm.from_urdf(ROOT / "models" / "puma560.urdf")
+    with pytest.raises(ValueError, match="strict"):
+        usde.Arm.from_urdf(ROOT / "models" / "puma560.urdf", strict=True)
     text = (ROOT / "scenarios" / "paper-sim.toml").read_text().replace("k = 0.01", "k = 0.0")
     with pytest.raises(ValueError) as e:
         usde.simulate(text)

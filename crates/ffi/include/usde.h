@@ -144,10 +144,11 @@ enum usde_result usde_controller_config_default(enum usde_estimator estimator,
 // `out` is NULL or points to a writable `usde_arm *`.
 enum usde_result usde_arm_new_scara(struct usde_arm **out);
 
-// A serial arm from the URDF file `path` (fixed joints merged; 1 to 10 moving joints), with
-// gravity `gravity[3]` in its root frame [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is
-// NULL or the name of the chain's tip link (the link its last moving joint carries), checked;
-// choosing another link as the tip (a sub-chain of a tree) is not supported yet.
+// An arm from the URDF file `path` (1 to 10 moving joints), with gravity `gravity[3]` in the
+// frame of the file's root link [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is NULL or the
+// link the arm ends at (needed when the file is a tree with several ends, such as an arm with
+// fingers); every joint off the path to it is held at 0 and its links are carried. See
+// `usde_arm_new_urdf_chain` for a root and locks.
 //
 // # Safety
 // `path` (and `tip` if not NULL) are NUL-terminated strings; `gravity` is NULL or points to 3
@@ -156,6 +157,28 @@ enum usde_result usde_arm_new_urdf(const char *path,
                                    const char *tip,
                                    const double *gravity,
                                    struct usde_arm **out);
+
+// An arm from the URDF file `path`: the path from link `root` (NULL: the file's root link) to
+// link `tip` (NULL: the one end of the moving joints), the joints `lock_names[i]` held at
+// `lock_values[i]` (`n_lock` of them; every other joint off the path is held at 0, a mimic
+// joint follows its master), gravity as in `usde_arm_new_urdf`. With `strict`, an implausible
+// inertia (the triangle inequality) or a lock outside the joint's limits is refused; otherwise
+// it is accepted silently.
+//
+// # Safety
+// `path`, and `root`, `tip` if not NULL, are NUL-terminated strings; `lock_names` and
+// `lock_values` point to `n_lock` NUL-terminated strings and values (or are NULL when `n_lock`
+// is 0); `gravity` is NULL or points to 3 values; `out` is NULL or points to a writable
+// `usde_arm *`.
+enum usde_result usde_arm_new_urdf_chain(const char *path,
+                                         const char *root,
+                                         const char *tip,
+                                         const char *const *lock_names,
+                                         const double *lock_values,
+                                         uintptr_t n_lock,
+                                         bool strict,
+                                         const double *gravity,
+                                         struct usde_arm **out);
 
 // Frees an arm; NULL is fine.
 //

@@ -302,10 +302,11 @@ pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_res
     })
 }
 
-/// A serial arm from the URDF file `path` (fixed joints merged; 1 to 10 moving joints), with
-/// gravity `gravity[3]` in its root frame [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is
-/// NULL or the name of the chain's tip link (the link its last moving joint carries), checked;
-/// choosing another link as the tip (a sub-chain of a tree) is not supported yet.
+/// An arm from the URDF file `path` (1 to 10 moving joints), with gravity `gravity[3]` in the
+/// frame of the file's root link [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is NULL or the
+/// link the arm ends at (needed when the file is a tree with several ends, such as an arm with
+/// fingers); every joint off the path to it is held at 0 and its links are carried. See
+/// `usde_arm_new_urdf_chain` for a root and locks.
 ///
 /// # Safety
 /// `path` (and `tip` if not NULL) are NUL-terminated strings; `gravity` is NULL or points to 3
@@ -317,6 +318,47 @@ pub unsafe extern "C" fn usde_arm_new_urdf(
     gravity: *const f64,
     out: *mut *mut usde_arm,
 ) -> usde_result {
+    // SAFETY: the caller's promises, passed on (no locks).
+    unsafe {
+        usde_arm_new_urdf_chain(
+            path,
+            core::ptr::null(),
+            tip,
+            core::ptr::null(),
+            core::ptr::null(),
+            0,
+            false,
+            gravity,
+            out,
+        )
+    }
+}
+
+/// An arm from the URDF file `path`: the path from link `root` (NULL: the file's root link) to
+/// link `tip` (NULL: the one end of the moving joints), the joints `lock_names[i]` held at
+/// `lock_values[i]` (`n_lock` of them; every other joint off the path is held at 0, a mimic
+/// joint follows its master), gravity as in `usde_arm_new_urdf`. With `strict`, an implausible
+/// inertia (the triangle inequality) or a lock outside the joint's limits is refused; otherwise
+/// it is accepted silently.
+///
+/// # Safety
+/// `path`, and `root`, `tip` if not NULL, are NUL-terminated strings; `lock_names` and
+/// `lock_values` point to `n_lock` NUL-terminated strings and values (or are NULL when `n_lock`
+/// is 0); `gravity` is NULL or points to 3 values; `out` is NULL or points to a writable
+/// `usde_arm *`.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn usde_arm_new_urdf_chain(
+    path: *const c_char,
+    root: *const c_char,
+    tip: *const c_char,
+    lock_names: *const *const c_char,
+    lock_values: *const f64,
+    n_lock: usize,
+    strict: bool,
+    gravity: *const f64,
+    out: *mut *mut usde_arm,
+) -> usde_result {
     guard(|| {
         if out.is_null() {
             return Err(null("out"));
@@ -324,29 +366,51 @@ pub unsafe extern "C" fn usde_arm_new_urdf(
         if path.is_null() {
             return Err(null("path"));
         }
-        // SAFETY: path is a NUL-terminated string (caller's promise).
-        let path = unsafe { CStr::from_ptr(path) }
-            .to_str()
-            .map_err(|_| Failure(usde_result::InvalidArgument, "`path` is not UTF-8".into()))?;
+        let text = |what: &str, p: *const c_char| -> Result<Option<String>, Failure> {
+            if p.is_null() {
+                return Ok(None);
+            }
+            // SAFETY: p is a NUL-terminated string (caller's promise).
+            let s = unsafe { CStr::from_ptr(p) }.to_str().map_err(|_| {
+                Failure(
+                    usde_result::InvalidArgument,
+                    format!("`{what}` is not UTF-8"),
+                )
+            })?;
+            Ok(Some(s.to_string()))
+        };
+        let path = text("path", path)?.unwrap_or_default();
         // SAFETY: gravity is NULL or points to 3 values.
         let g = match unsafe { slice(gravity, 3) } {
             Some(g) => [g[0], g[1], g[2]],
             None => [0.0, 0.0, -9.81],
         };
-        let urdf = usde_urdf::UrdfArm::from_file(Path::new(path))
-            .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
-        if !tip.is_null() {
-            // SAFETY: tip is a NUL-terminated string (caller's promise).
-            let tip = unsafe { CStr::from_ptr(tip) }.to_string_lossy();
-            if tip != urdf.tip.as_str() {
-                return Err(Failure(
-                    usde_result::InvalidArgument,
-                    format!(
-                        "{path}: tip `{tip}`: the chain ends at link `{}`; choosing another tip is not supported yet",
-                        urdf.tip
-                    ),
-                ));
+        let mut lock = Vec::with_capacity(n_lock);
+        if n_lock > 0 {
+            if lock_names.is_null() {
+                return Err(null("lock_names"));
             }
+            // SAFETY: lock_values is NULL or points to n_lock values (caller's promise).
+            let values =
+                unsafe { slice(lock_values, n_lock) }.ok_or_else(|| null("lock_values"))?;
+            for (i, &value) in values.iter().enumerate() {
+                // SAFETY: lock_names points to n_lock pointers (caller's promise).
+                let name = text("lock_names", unsafe { *lock_names.add(i) })?
+                    .ok_or_else(|| null("lock_names[i]"))?;
+                lock.push((name, value));
+            }
+        }
+        let selection = usde_urdf::Selection {
+            root: text("root", root)?,
+            tip: text("tip", tip)?,
+            lock,
+        };
+        let mut urdf = usde_urdf::UrdfArm::from_file_with(Path::new(&path), &selection)
+            .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
+        if strict {
+            urdf = urdf
+                .strict()
+                .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
         }
         let arm = urdf
             .dyn_arm(g.into())

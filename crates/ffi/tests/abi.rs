@@ -189,7 +189,7 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
     let mut dof = 0;
     unsafe { usde_arm_dof(arm, &mut dof) };
     assert_eq!(dof, 6);
-    // The tip, if given, is checked against the chain's.
+    // The tip, if given, chooses the arm (here: the chain's own tip).
     let urdf = usde_urdf::UrdfArm::from_file(std::path::Path::new(path.to_str().unwrap())).unwrap();
     let tip = CString::new(urdf.tip.clone()).unwrap();
     let mut same = null_mut();
@@ -202,9 +202,99 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
     let mut none = null_mut();
     assert_eq!(
         unsafe { usde_arm_new_urdf(path.as_ptr(), wrong.as_ptr(), null(), &mut none) },
-        usde_result::InvalidArgument
+        usde_result::Urdf
     );
-    assert!(last_error().contains("no_such_link") && last_error().contains(&urdf.tip));
+    assert!(last_error().contains("tip link `no_such_link` does not exist"));
+    // A root, a tip and a lock: the wrist's last joint held at 0.3 leaves five joints, whose
+    // dynamics are the Rust loader's for the same selection.
+    let sel = usde_urdf::Selection {
+        root: None,
+        tip: Some(urdf.tip.clone()),
+        lock: vec![(urdf.joint_names[5].clone(), 0.3)],
+    };
+    let five =
+        usde_urdf::UrdfArm::from_file_with(std::path::Path::new(path.to_str().unwrap()), &sel)
+            .unwrap()
+            .chain::<5>(nalgebra::Vector3::new(0.0, 0.0, -9.81))
+            .unwrap();
+    let names = [CString::new(urdf.joint_names[5].clone()).unwrap()];
+    let name_ptrs = [names[0].as_ptr()];
+    let mut held = null_mut();
+    let r = unsafe {
+        usde_arm_new_urdf_chain(
+            path.as_ptr(),
+            null(),
+            tip.as_ptr(),
+            name_ptrs.as_ptr(),
+            [0.3].as_ptr(),
+            1,
+            false,
+            null(),
+            &mut held,
+        )
+    };
+    assert_eq!(r, usde_result::Ok, "{}", last_error());
+    // Strict, the published link 3 inertia of the Puma (the triangle inequality) is refused.
+    let mut strict = null_mut();
+    let r = unsafe {
+        usde_arm_new_urdf_chain(
+            path.as_ptr(),
+            null(),
+            null(),
+            null(),
+            null(),
+            0,
+            true,
+            null(),
+            &mut strict,
+        )
+    };
+    assert_eq!(r, usde_result::Urdf);
+    assert!(last_error().contains("link `link_3`") && last_error().contains("triangle"));
+    let mut dof = 0;
+    unsafe { usde_arm_dof(held, &mut dof) };
+    assert_eq!(dof, 5);
+    let q5 = [0.1, 0.2, 0.3, 0.4, 0.5];
+    let (mut m5, mut c5, mut g5, mut t5) = ([0.0; 25], [0.0; 25], [0.0; 5], [0.0; 5]);
+    let r = unsafe {
+        usde_arm_dynamics(
+            held,
+            q5.as_ptr(),
+            q5.as_ptr(),
+            q5.as_ptr(),
+            m5.as_mut_ptr(),
+            c5.as_mut_ptr(),
+            g5.as_mut_ptr(),
+            t5.as_mut_ptr(),
+        )
+    };
+    assert_eq!(r, usde_result::Ok);
+    use usde_core::model::RobotModel;
+    let expect = five.mass_matrix(&usde_core::Vector::<5>::from(q5));
+    for i in 0..5 {
+        for j in 0..5 {
+            assert_eq!(m5[i * 5 + j], expect[(i, j)]);
+        }
+    }
+    unsafe { usde_arm_free(held) };
+    // A lock of a joint the file does not have is named.
+    let ghost = [CString::new("ghost").unwrap()];
+    let ghost_ptrs = [ghost[0].as_ptr()];
+    let r = unsafe {
+        usde_arm_new_urdf_chain(
+            path.as_ptr(),
+            null(),
+            null(),
+            ghost_ptrs.as_ptr(),
+            [0.0].as_ptr(),
+            1,
+            false,
+            null(),
+            &mut held,
+        )
+    };
+    assert_eq!(r, usde_result::Urdf);
+    assert!(last_error().contains("lock: joint `ghost` does not exist"));
     let q = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6];
     let qd = [0.1; 6];
     let qdd = [0.3; 6];

@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
-use pyo3::exceptions::{PyNotImplementedError, PyOSError, PyValueError};
+use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
@@ -41,6 +41,8 @@ fn floats(name: &str, a: Option<Bound<'_, PyAny>>, n: usize) -> PyResult<Vec<f64
 struct Arm {
     arm: DynArm,
     names: Vec<String>,
+    /// Root, tip and held joints of a URDF arm.
+    chain: Option<(String, String, Vec<(String, f64)>)>,
 }
 
 #[pymethods]
@@ -51,41 +53,49 @@ impl Arm {
         Arm {
             arm: DynArm::scara(),
             names: vec!["joint1".into(), "joint2".into()],
+            chain: None,
         }
     }
 
-    /// A serial arm from the URDF file `path` (fixed joints merged), with `gravity` [m/s^2] in
-    /// its root frame. `tip` may name the chain's tip link (checked); `root` and `lock` (chain
-    /// selection in trees) are not supported yet.
+    /// An arm from the URDF file `path`, with `gravity` [m/s^2] in the frame of the file's root
+    /// link: the path from link `root` (default: the file's root) to link `tip` (needed when the
+    /// file is a tree with several ends); every other joint is held at 0 or at `lock[joint]`
+    /// (mimic joints follow their master) and its links are carried. Implausible inertias are
+    /// `UserWarning`s, errors when `strict`.
     #[staticmethod]
-    #[pyo3(signature = (path, tip=None, root=None, lock=None, gravity=(0.0, 0.0, -9.81)))]
+    #[pyo3(signature = (path, tip=None, root=None, lock=None, gravity=(0.0, 0.0, -9.81), strict=false))]
     fn from_urdf(
+        py: Python<'_>,
         path: std::path::PathBuf,
         tip: Option<String>,
         root: Option<String>,
-        lock: Option<Bound<'_, PyAny>>,
+        lock: Option<BTreeMap<String, f64>>,
         gravity: (f64, f64, f64),
+        strict: bool,
     ) -> PyResult<Self> {
-        if root.is_some() || lock.is_some() {
-            return Err(PyNotImplementedError::new_err(
-                "`root` and `lock` (chain selection) are not supported yet",
-            ));
-        }
-        let urdf = usde_urdf::UrdfArm::from_file(&path).map_err(|e| {
+        let selection = usde_urdf::Selection {
+            root,
+            tip,
+            lock: lock.unwrap_or_default().into_iter().collect(),
+        };
+        let mut urdf = usde_urdf::UrdfArm::from_file_with(&path, &selection).map_err(|e| {
             if path.exists() {
                 value_error(e)
             } else {
                 PyOSError::new_err(e.to_string())
             }
         })?;
-        if let Some(tip) = tip {
-            if tip != urdf.tip {
-                return Err(value_error(format!(
-                    "{}: tip `{tip}`: the chain ends at link `{}`; choosing another tip is not supported yet",
-                    path.display(),
-                    urdf.tip
-                )));
-            }
+        if strict {
+            urdf = urdf.strict().map_err(value_error)?;
+        }
+        for w in &urdf.warnings {
+            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+            PyErr::warn(
+                py,
+                &category,
+                &std::ffi::CString::new(format!("{}: {w}", path.display())).unwrap_or_default(),
+                1,
+            )?;
         }
         let arm = urdf
             .dyn_arm(nalgebra::Vector3::new(gravity.0, gravity.1, gravity.2))
@@ -93,7 +103,26 @@ impl Arm {
         Ok(Arm {
             arm,
             names: urdf.joint_names.clone(),
+            chain: Some((urdf.root.clone(), urdf.tip.clone(), urdf.held.clone())),
         })
+    }
+
+    /// The chain used, for a URDF arm: `{"root": link, "tip": link, "held": {joint: value}}`;
+    /// None for the SCARA.
+    #[getter]
+    fn chain<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some((root, tip, held)) = &self.chain else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("root", root)?;
+        d.set_item("tip", tip)?;
+        let h = PyDict::new(py);
+        for (name, v) in held {
+            h.set_item(name, v)?;
+        }
+        d.set_item("held", h)?;
+        Ok(Some(d))
     }
 
     /// Number of joints.
