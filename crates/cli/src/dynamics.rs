@@ -14,9 +14,13 @@ use usde_urdf::{with_dof, Selection, UrdfArm, MAX_DOF};
 
 /// The state the terms are asked at, as the flags gave it.
 pub struct State {
+    /// `--q`.
     pub q: Vec<f64>,
+    /// `--qd`, zero when absent.
     pub qd: Option<Vec<f64>>,
+    /// `--qdd`, zero when absent.
     pub qdd: Option<Vec<f64>>,
+    /// `--gravity`.
     pub gravity: Vec<f64>,
 }
 
@@ -66,15 +70,28 @@ fn vector<const N: usize>(flag: &str, v: &[f64], names: &[String]) -> Result<Vec
     Ok(Vector::<N>::from_column_slice(v))
 }
 
-/// Computes the terms and returns them as JSON, with the loader's warnings (refused instead if
-/// `strict`).
+/// Computes the terms of the URDF file `urdf` and returns them as JSON, with the loader's
+/// warnings (refused instead if `strict`).
 pub fn run(
     urdf: &Path,
     selection: &Selection,
     strict: bool,
     state: &State,
 ) -> Result<(String, Vec<String>)> {
-    let mut arm = UrdfArm::from_file_with(urdf, selection)?;
+    let text = usde_urdf::read_text(urdf)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", urdf.display()))?;
+    run_text(&urdf.display().to_string(), &text, selection, strict, state)
+}
+
+/// As [`run`], on URDF text; `file` names it in errors.
+pub fn run_text(
+    file: &str,
+    text: &str,
+    selection: &Selection,
+    strict: bool,
+    state: &State,
+) -> Result<(String, Vec<String>)> {
+    let mut arm = UrdfArm::load(file, text, selection)?;
     if strict {
         arm = arm.strict()?;
     }
@@ -110,7 +127,7 @@ pub fn run(
             m_dot: rows(&chain.mass_matrix_dot(&q, &qd)),
             tau: chain.rnea(&q, &qd, &qdd).iter().copied().collect(),
         }
-    }, bail!("{}: {} moving joints; 1 to {MAX_DOF} are supported", urdf.display(), arm.dof()));
+    }, bail!("{file}: {} moving joints; 1 to {MAX_DOF} are supported", arm.dof()));
     // JSON has no NaN or infinity (serde_json would print null): refuse rather than mislead.
     let named: [(&str, Vec<f64>); 5] = [
         ("M", terms.m.concat()),
@@ -122,8 +139,7 @@ pub fn run(
     for (name, values) in &named {
         if let Some(i) = values.iter().position(|x| !x.is_finite()) {
             bail!(
-                "{}: `{name}` is not finite at these --q/--qd/--qdd (entry {i} overflowed in double precision)",
-                urdf.display()
+                "{file}: `{name}` is not finite at these --q/--qd/--qdd (entry {i} overflowed in double precision)"
             );
         }
     }

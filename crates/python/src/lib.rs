@@ -42,8 +42,11 @@ struct Arm {
     arm: DynArm,
     names: Vec<String>,
     /// Root, tip and held joints of a URDF arm.
-    chain: Option<(String, String, Vec<(String, f64)>)>,
+    chain: Option<ChainUsed>,
 }
+
+/// The root link, the tip link and the held joints (name, value) of a URDF arm.
+type ChainUsed = (String, String, Vec<(String, f64)>);
 
 #[pymethods]
 impl Arm {

@@ -18,6 +18,6 @@ pub mod simulate;
 pub mod trace;
 
 pub use metrics::Metrics;
-pub use scenario::{Budget, ControllerKind, RunError, RunResult, Scenario, ScenarioError, Work};
+pub use scenario::{Budget, ControllerKind, RunResult, Scenario, ScenarioError, Work};
 pub use simulate::SimError;
 pub use trace::Trace;

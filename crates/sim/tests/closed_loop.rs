@@ -6,7 +6,7 @@ use usde_sim::plant::Plant;
 use usde_sim::reference::Trajectory;
 use usde_sim::sensor::SensorModel;
 use usde_sim::simulate::{self, ContinuousTiming, SampledTiming};
-use usde_sim::{ControllerKind, RunError, Scenario, Trace};
+use usde_sim::{ControllerKind, Scenario, Trace};
 
 const PAPER_SIM: &str = include_str!("../../../scenarios/paper-sim.toml");
 const EXP_SINE: &str = include_str!("../../../scenarios/paper-exp-sine.toml");
@@ -187,7 +187,7 @@ fn ndo_at_800_hz_is_stable_and_past_eulers_limit_only_the_exponential_scheme_is(
     };
     assert!(matches!(
         fast("forward-euler").run(ControllerKind::Ndo, &|_| {}),
-        Err(RunError::Sim(usde_sim::SimError::Diverged { .. }))
+        Err(usde_sim::SimError::Diverged { .. })
     ));
     let m = run(&fast("exponential"), ControllerKind::Ndo).metrics;
     assert!(m.rmse_e.iter().all(|e| *e < 0.1), "{m:?}");

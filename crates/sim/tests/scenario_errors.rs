@@ -131,3 +131,18 @@ fn a_wrong_value_in_execution_names_its_field() {
     let e = load(&SCARA.replace("step = 1e-4", "step = 1e-4\nperiod = 1e-3")).unwrap_err();
     assert!(e.contains("`execution.period` only applies"), "{e}");
 }
+
+#[test]
+fn what_a_run_builds_is_refused_at_load_not_at_run() {
+    // 1e-50 is a positive k in f64 but 0 in f32: the f32 USDE cannot be built. Loading builds
+    // every listed controller in the chosen scalar, so the scenario is refused there, naming
+    // the field, and `run` can only fail by diverging.
+    let f32_text = EXP_SINE.replace("substeps = 10", "substeps = 10\nscalar = \"f32\"");
+    assert!(load(&f32_text).is_ok());
+    let e = load(&f32_text.replace("k = 0.3", "k = 1e-50")).unwrap_err();
+    assert!(e.contains("`gains.k`") && e.contains("positive"), "{e}");
+    assert!(
+        load(&EXP_SINE.replace("k = 0.3", "k = 1e-50")).is_ok(),
+        "fine in f64"
+    );
+}

@@ -270,7 +270,8 @@ fn first_singular_pivot<T: Real, const N: usize>(m: &Matrix<N, T>) -> Option<usi
         for k in 0..j {
             d -= l[(j, k)] * l[(j, k)];
         }
-        if !(d > tol) {
+        // (NaN fails too.)
+        if d.partial_cmp(&tol) != Some(core::cmp::Ordering::Greater) {
             return Some(j);
         }
         let d = d.sqrt();

@@ -1,0 +1,649 @@
+//! The validated scenario: every field of the file checked once, at load, and kept as plain
+//! values (per-joint lists of checked length), so that a run builds its typed parts from them
+//! without checking again. The raw file ([`super::schema`]) is not kept.
+
+use nalgebra::Vector3;
+use usde_core::estimator::{Ndo, NdoScheme};
+use usde_core::model::{CoriolisForm, Scara, ScaraParams};
+use usde_urdf::{Selection, UrdfArm};
+
+use super::schema::*;
+use super::{ControllerKind, ScenarioError};
+use crate::disturbance::FrictionSign;
+use crate::sensor::{SensorModel, Velocity};
+use crate::simulate::{ContinuousTiming, SampledTiming};
+
+pub(crate) struct Check<'a> {
+    pub(crate) source: &'a str,
+}
+
+impl Check<'_> {
+    pub(crate) fn fail(&self, field: &str, message: impl Into<String>) -> ScenarioError {
+        ScenarioError {
+            source: self.source.to_string(),
+            field: field.to_string(),
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn positive(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
+        if !v.is_finite() {
+            return Err(self.fail(field, format!("must be finite, got {v}")));
+        }
+        if v <= 0.0 {
+            return Err(self.fail(field, format!("must be positive, got {v}")));
+        }
+        Ok(v)
+    }
+
+    pub(crate) fn finite(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(self.fail(field, format!("must be finite, got {v}")))
+        }
+    }
+
+    /// A per-joint list: `n` entries, each finite (or positive).
+    pub(crate) fn values(
+        &self,
+        field: &str,
+        v: &[f64],
+        n: usize,
+        positive: bool,
+    ) -> Result<Vec<f64>, ScenarioError> {
+        if v.len() != n {
+            return Err(self.fail(
+                field,
+                format!("needs {n} entries (one per joint), got {}", v.len()),
+            ));
+        }
+        for (i, &x) in v.iter().enumerate() {
+            let f = format!("{field}[{i}]");
+            if positive {
+                self.positive(&f, x)?;
+            } else {
+                self.finite(&f, x)?;
+            }
+        }
+        Ok(v.to_vec())
+    }
+}
+
+/// The friction steepness used with `plant.friction = "urdf"` [rad/s] (the paper's).
+const URDF_FRICTION_ELL: f64 = 0.1;
+
+/// `path` with every `${NAME}` replaced by that environment variable (so that a scenario can
+/// name a file where the user keeps it, such as a package's robot descriptions).
+fn expand_env(path: &str) -> Result<String, String> {
+    let mut out = String::new();
+    let mut rest = path;
+    while let Some(start) = rest.find("${") {
+        out.push_str(&rest[..start]);
+        let after = &rest[start + 2..];
+        let end = after
+            .find('}')
+            .ok_or_else(|| format!("`{path}`: `${{` without its closing `}}`"))?;
+        let name = &after[..end];
+        let value = std::env::var(name)
+            .map_err(|_| format!("`{path}`: the environment variable {name} is not set"))?;
+        out.push_str(&value);
+        rest = &after[end + 1..];
+    }
+    out.push_str(rest);
+    Ok(out)
+}
+
+/// The arm of a scenario: the plant's model and the controllers' model.
+#[derive(Debug, Clone)]
+#[allow(clippy::large_enum_variant)] // one per scenario
+pub(crate) enum Arm {
+    Scara {
+        plant: Scara,
+        controller: Scara,
+    },
+    Urdf {
+        plant: UrdfArm,
+        /// The controllers' arm: the plant's, or read again with `controller_model`'s file or
+        /// selection (the same joints).
+        controller: UrdfArm,
+        gravity: Vector3<f64>,
+        /// Last-link mass scale of the plant and of the controllers' model.
+        plant_scale: f64,
+        controller_scale: f64,
+    },
+}
+
+/// When the plant is stepped and the trace recorded.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Timing {
+    Continuous(ContinuousTiming),
+    Sampled(f64, SampledTiming),
+}
+
+/// A scenario, validated.
+#[derive(Debug, Clone)]
+pub(crate) struct Spec {
+    pub(crate) name: String,
+    pub(crate) description: String,
+    pub(crate) duration: f64,
+    pub(crate) controllers: Vec<ControllerKind>,
+    pub(crate) arm: Arm,
+    pub(crate) friction: Option<FrictionValues>,
+    pub(crate) additive: Vec<AdditiveValues>,
+    pub(crate) reference: ReferenceValues,
+    /// The filter constant `k` of the USDE, MUDE and GMO.
+    pub(crate) k: f64,
+    pub(crate) eta: Vec<f64>,
+    pub(crate) k_s: Vec<f64>,
+    pub(crate) ndo: Ndo,
+    pub(crate) timing: Timing,
+    /// The sensors of a sampled run (exact for a continuous one).
+    pub(crate) sensor: SensorModel,
+    pub(crate) torque_limits: Option<Vec<f64>>,
+    pub(crate) feedback: FeedbackName,
+    pub(crate) scalar: ScalarName,
+}
+
+/// The friction (28)-(30), checked.
+#[derive(Debug, Clone)]
+pub(crate) struct FrictionValues {
+    pub(crate) ell: f64,
+    pub(crate) zeta: Vec<f64>,
+    pub(crate) psi: Vec<f64>,
+    pub(crate) sign: FrictionSign,
+}
+
+/// An additive disturbance, checked.
+#[derive(Debug, Clone)]
+pub(crate) enum AdditiveValues {
+    Sine { amplitude: Vec<f64>, frequency: f64 },
+    Constant { value: Vec<f64> },
+}
+
+/// The reference, checked.
+#[derive(Debug, Clone)]
+pub(crate) enum ReferenceValues {
+    Sine {
+        amplitude: Vec<f64>,
+        omega: f64,
+    },
+    Step {
+        target: Vec<f64>,
+        start: f64,
+        smoothing: f64,
+    },
+}
+
+impl Spec {
+    /// Checks every field of `file`, naming the first bad one. `read` gives a URDF file's text.
+    pub(crate) fn new(
+        check: &Check,
+        file: File,
+        read: &dyn Fn(&str) -> Result<String, String>,
+    ) -> Result<Self, ScenarioError> {
+        if file.name.trim().is_empty()
+            || !file
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+        {
+            return Err(check.fail(
+                "name",
+                "must be non-empty and use only letters, digits, '-' and '_' (it names folders)",
+            ));
+        }
+        check.positive("duration", file.duration)?;
+        if file.controllers.is_empty() {
+            return Err(check.fail("controllers", "must list at least one controller"));
+        }
+        for (i, c) in file.controllers.iter().enumerate() {
+            if file.controllers[..i].contains(c) {
+                return Err(check.fail(
+                    "controllers",
+                    format!("`{}` is listed twice (each names an output file)", c.name()),
+                ));
+            }
+        }
+        let arm = Self::arm(check, &file, read)?;
+        let n = arm.dof();
+        let p = &file.plant;
+        let friction = match &p.friction {
+            None => None,
+            Some(FrictionChoice::Table(fr)) => Some(FrictionValues {
+                ell: check.positive("plant.friction.ell", fr.ell)?,
+                zeta: check.values("plant.friction.zeta", &fr.zeta, n, true)?,
+                psi: {
+                    let psi = check.values("plant.friction.psi", &fr.psi, n, false)?;
+                    if psi.iter().any(|&x| x < 0.0) {
+                        return Err(check.fail("plant.friction.psi", "must not be negative"));
+                    }
+                    psi
+                },
+                sign: match fr.sign {
+                    SignName::Paper => FrictionSign::Paper,
+                    SignName::Physical => FrictionSign::Physical,
+                },
+            }),
+            Some(FrictionChoice::Named(name)) if name == "urdf" => {
+                let Arm::Urdf { plant, .. } = &arm else {
+                    return Err(check.fail("plant.friction", "`\"urdf\"` needs a URDF plant"));
+                };
+                if plant
+                    .damping
+                    .iter()
+                    .chain(&plant.friction)
+                    .all(|&x| x == 0.0)
+                {
+                    return Err(check.fail(
+                        "plant.friction",
+                        "the URDF gives no <dynamics damping friction> on the arm's joints",
+                    ));
+                }
+                Some(FrictionValues {
+                    ell: URDF_FRICTION_ELL,
+                    zeta: plant.friction.clone(),
+                    psi: plant.damping.clone(),
+                    sign: FrictionSign::Physical,
+                })
+            }
+            Some(FrictionChoice::Named(other)) => {
+                return Err(check.fail(
+                    "plant.friction",
+                    format!("expected a table (ell, zeta, psi) or \"urdf\", got {other:?}"),
+                ))
+            }
+        };
+        let mut additive = Vec::new();
+        for (i, a) in p.disturbance.iter().enumerate() {
+            let field = format!("plant.disturbance[{i}]");
+            additive.push(match a {
+                AdditiveSpec::Sine {
+                    amplitude,
+                    frequency,
+                } => AdditiveValues::Sine {
+                    amplitude: check.values(&format!("{field}.amplitude"), amplitude, n, false)?,
+                    frequency: check.positive(&format!("{field}.frequency"), *frequency)?,
+                },
+                AdditiveSpec::Constant { value } => AdditiveValues::Constant {
+                    value: check.values(&format!("{field}.value"), value, n, false)?,
+                },
+            });
+        }
+        let reference = match &file.reference {
+            ReferenceSpec::Sine { amplitude, omega } => ReferenceValues::Sine {
+                amplitude: check.values("reference.amplitude", amplitude, n, false)?,
+                omega: check.positive("reference.omega", *omega)?,
+            },
+            ReferenceSpec::Step {
+                target,
+                start,
+                smoothing,
+            } => ReferenceValues::Step {
+                target: check.values("reference.target", target, n, false)?,
+                start: check.finite("reference.start", *start)?,
+                smoothing: check.positive("reference.smoothing", *smoothing)?,
+            },
+        };
+        let g = &file.gains;
+        let k = check.positive("gains.k", g.k)?;
+        let eta = check.values("gains.eta", &g.eta, n, true)?;
+        let k_s = check.values("gains.K", &g.k_s, n, true)?;
+        let ndo = Ndo::new(check.positive("gains.sigma", g.sigma)?)
+            .map_err(|e| check.fail("gains.sigma", e.to_string()))?
+            .with_scheme(match g.ndo_scheme {
+                SchemeName::Exponential => NdoScheme::Exponential,
+                SchemeName::ForwardEuler => NdoScheme::ForwardEuler,
+            });
+        let timing = Self::timing(check, &file)?;
+        let sensor = Self::sensor(check, &file)?;
+        let torque_limits = Self::torque_limits(check, &file, &arm)?;
+        let (feedback, scalar) = match file.execution {
+            Execution::Sampled {
+                torque_feedback,
+                scalar,
+                ..
+            } => (torque_feedback, scalar),
+            Execution::Continuous { scalar, .. } => (FeedbackName::Applied, scalar),
+        };
+        let spec = Spec {
+            name: file.name,
+            description: file.description,
+            duration: file.duration,
+            controllers: file.controllers,
+            arm,
+            friction,
+            additive,
+            reference,
+            k,
+            eta,
+            k_s,
+            ndo,
+            timing,
+            sensor,
+            torque_limits,
+            feedback,
+            scalar,
+        };
+        spec.metric_windows(check)?;
+        Ok(spec)
+    }
+
+    fn arm(
+        check: &Check,
+        file: &File,
+        read: &dyn Fn(&str) -> Result<String, String>,
+    ) -> Result<Arm, ScenarioError> {
+        let p = &file.plant;
+        let overrides = [
+            ("plant.params", Some(&p.params)),
+            ("controller_model", file.controller_model.as_ref()),
+        ];
+        if p.params.has_urdf_fields() {
+            return Err(check.fail(
+                "plant.params",
+                "urdf, tip, root and lock are set on `plant` itself (plant.urdf, plant.tip, ...)",
+            ));
+        }
+        match p.model {
+            ModelName::Scara => {
+                let urdf_only = [
+                    ("plant.urdf", p.urdf.is_some()),
+                    ("plant.gravity", p.gravity.is_some()),
+                    ("plant.tip", p.tip.is_some()),
+                    ("plant.root", p.root.is_some()),
+                    ("plant.lock", p.lock.is_some()),
+                    (
+                        "controller_model",
+                        file.controller_model
+                            .as_ref()
+                            .is_some_and(ModelOverride::has_urdf_fields),
+                    ),
+                ];
+                if let Some((field, _)) = urdf_only.iter().find(|(_, set)| *set) {
+                    return Err(check.fail(field, "only applies to `model = \"urdf\"`"));
+                }
+                for (field, o) in overrides {
+                    if o.is_some_and(|o| o.last_mass_scale.is_some()) {
+                        return Err(check.fail(
+                            &format!("{field}.last_mass_scale"),
+                            "only applies to `model = \"urdf\"` (set m4 for the SCARA)",
+                        ));
+                    }
+                }
+                let form = match p.coriolis {
+                    CoriolisName::Christoffel => CoriolisForm::Christoffel,
+                    CoriolisName::Printed => CoriolisForm::Printed,
+                };
+                let scara = |field: &str, o: &ModelOverride| {
+                    Scara::new(o.apply(ScaraParams::PAPER), form)
+                        .map_err(|e| check.fail(field, e.to_string()))
+                };
+                let plant = scara("plant.params", &p.params)?;
+                let controller = match &file.controller_model {
+                    Some(o) => scara("controller_model", o)?,
+                    None => plant,
+                };
+                Ok(Arm::Scara { plant, controller })
+            }
+            ModelName::Urdf => {
+                let Some(path) = &p.urdf else {
+                    return Err(check.fail("plant.urdf", "is required with `model = \"urdf\"`"));
+                };
+                let mut scale = [1.0; 2];
+                for (k, (field, o)) in overrides.iter().enumerate() {
+                    let Some(o) = o else { continue };
+                    if o.has_scara_fields() {
+                        return Err(check.fail(field, "l1 to m4 only apply to `model = \"scara\"`"));
+                    }
+                    if let Some(x) = o.last_mass_scale {
+                        scale[k] = check.positive(&format!("{field}.last_mass_scale"), x)?;
+                    }
+                }
+                if file.controller_model.is_none() {
+                    scale[1] = scale[0]; // the controllers know the plant
+                }
+                if matches!(p.coriolis, CoriolisName::Printed) {
+                    return Err(check.fail("plant.coriolis", "`printed` only applies to the SCARA"));
+                }
+                let load = |field: &str, path: &str, sel: &Selection| {
+                    let path = expand_env(path).map_err(|e| check.fail(field, e))?;
+                    let text = read(&path)
+                        .map_err(|e| check.fail(field, format!("cannot read {path}: {e}")))?;
+                    UrdfArm::load(&path, &text, sel).map_err(|e| check.fail(field, e.to_string()))
+                };
+                let chain = p.chain();
+                let plant = load("plant.urdf", path, &chain.selection(None))?;
+                let controller = match &file.controller_model {
+                    Some(o) if o.has_urdf_fields() => {
+                        let field = if o.urdf.is_some() {
+                            "controller_model.urdf"
+                        } else {
+                            "controller_model"
+                        };
+                        let other = o.chain();
+                        let arm = load(
+                            field,
+                            o.urdf.as_deref().unwrap_or(path),
+                            &chain.selection(Some(&other)),
+                        )?;
+                        if arm.joint_names != plant.joint_names {
+                            return Err(check.fail(
+                                field,
+                                format!(
+                                    "the controllers' arm has joints {:?}, the plant's {:?}; they must be the same",
+                                    arm.joint_names, plant.joint_names
+                                ),
+                            ));
+                        }
+                        arm
+                    }
+                    _ => plant.clone(),
+                };
+                let g = match &p.gravity {
+                    None => Vector3::new(0.0, 0.0, -9.81),
+                    Some(g) if g.len() != 3 => {
+                        return Err(check.fail(
+                            "plant.gravity",
+                            format!("needs 3 entries (x, y, z), got {}", g.len()),
+                        ))
+                    }
+                    Some(g) => {
+                        let g = check.values("plant.gravity", g, 3, false)?;
+                        Vector3::new(g[0], g[1], g[2])
+                    }
+                };
+                Ok(Arm::Urdf {
+                    plant,
+                    controller,
+                    gravity: g,
+                    plant_scale: scale[0],
+                    controller_scale: scale[1],
+                })
+            }
+        }
+    }
+
+    fn timing(check: &Check, file: &File) -> Result<Timing, ScenarioError> {
+        let duration = file.duration;
+        let steps_of = |field: &str, every: f64, unit: f64| -> Result<usize, ScenarioError> {
+            check.positive(field, every)?;
+            let n = (every / unit).round();
+            if n < 1.0 || ((n * unit) - every).abs() > 1e-9 * every {
+                return Err(check.fail(
+                    field,
+                    format!("must be a whole multiple of the step {unit}, got {every}"),
+                ));
+            }
+            Ok(n as usize)
+        };
+        match file.execution {
+            Execution::Continuous {
+                step, output_every, ..
+            } => {
+                let step = check.positive("execution.step", step)?;
+                if step > duration {
+                    return Err(check.fail("execution.step", "is longer than the run"));
+                }
+                let every = steps_of("execution.output_every", output_every, step)?;
+                Ok(Timing::Continuous(ContinuousTiming {
+                    duration,
+                    step,
+                    output_every: every,
+                }))
+            }
+            Execution::Sampled {
+                period,
+                substeps,
+                output_every,
+                ..
+            } => {
+                let period = check.positive("execution.period", period)?;
+                if period > duration {
+                    return Err(check.fail("execution.period", "is longer than the run"));
+                }
+                if substeps == 0 {
+                    return Err(check.fail("execution.substeps", "must be at least 1"));
+                }
+                let every = match output_every {
+                    None => 1,
+                    Some(e) => steps_of("execution.output_every", e, period)?,
+                };
+                Ok(Timing::Sampled(
+                    period,
+                    SampledTiming {
+                        duration,
+                        substeps,
+                        output_every: every,
+                    },
+                ))
+            }
+        }
+    }
+
+    fn sensor(check: &Check, file: &File) -> Result<SensorModel, ScenarioError> {
+        let Some(s) = &file.sensor else {
+            return Ok(SensorModel::EXACT);
+        };
+        if matches!(file.execution, Execution::Continuous { .. }) {
+            return Err(check.fail(
+                "sensor",
+                "sensor models need `execution.mode = \"sampled\"` (continuous runs see the exact state)",
+            ));
+        }
+        let quantization = match s.quantization {
+            None => None,
+            Some(q) => Some(check.positive("sensor.quantization", q)?),
+        };
+        let noise_std = check.finite("sensor.noise_std", s.noise_std)?;
+        if noise_std < 0.0 {
+            return Err(check.fail("sensor.noise_std", "must not be negative"));
+        }
+        let velocity = match (s.velocity, s.velocity_filter) {
+            (VelocityName::Exact, None) => Velocity::Exact,
+            (VelocityName::Exact, Some(_)) => {
+                return Err(check.fail(
+                    "sensor.velocity_filter",
+                    "only applies to `velocity = \"backward-difference\"`",
+                ))
+            }
+            (VelocityName::BackwardDifference, Some(f)) => Velocity::BackwardDifference {
+                filter: check.positive("sensor.velocity_filter", f)?,
+            },
+            (VelocityName::BackwardDifference, None) => {
+                return Err(check.fail(
+                    "sensor.velocity_filter",
+                    "is required with `velocity = \"backward-difference\"`",
+                ))
+            }
+        };
+        Ok(SensorModel {
+            quantization,
+            noise_std,
+            velocity,
+            seed: s.seed,
+            applied_torque: false,
+        })
+    }
+
+    /// The drive's torque limits, if the scenario sets any.
+    fn torque_limits(
+        check: &Check,
+        file: &File,
+        arm: &Arm,
+    ) -> Result<Option<Vec<f64>>, ScenarioError> {
+        let field = "execution.torque_limits";
+        let Execution::Sampled {
+            torque_limits: Some(spec),
+            ..
+        } = &file.execution
+        else {
+            return Ok(None);
+        };
+        match spec {
+            LimitsSpec::Values(v) => Ok(Some(check.values(field, v, arm.dof(), true)?)),
+            LimitsSpec::Named(name) if name == "urdf" => match arm {
+                Arm::Urdf { plant, .. } => {
+                    let limits: Vec<f64> = plant
+                        .effort_limits
+                        .iter()
+                        .map(|l| l.unwrap_or(f64::INFINITY))
+                        .collect();
+                    if limits.iter().all(|l| l.is_infinite()) {
+                        return Err(check.fail(field, "the URDF gives no `effort` limit"));
+                    }
+                    Ok(Some(limits))
+                }
+                Arm::Scara { .. } => Err(check.fail(field, "`\"urdf\"` needs a URDF plant")),
+            },
+            LimitsSpec::Named(other) => Err(check.fail(
+                field,
+                format!("expected a list of limits or \"urdf\", got {other:?}"),
+            )),
+        }
+    }
+
+    /// The time between two recorded samples [s].
+    pub(crate) fn output_interval(&self) -> f64 {
+        match &self.timing {
+            Timing::Continuous(t) => t.step * t.output_every as f64,
+            Timing::Sampled(ts, t) => ts * t.output_every as f64,
+        }
+    }
+
+    /// Every metric needs samples: at least two in the second half (late max |e|) and two in
+    /// [1 s, end] (estimation error).
+    fn metric_windows(&self, check: &Check) -> Result<(), ScenarioError> {
+        let dt = self.output_interval();
+        let start = crate::metrics::ESTIMATION_WINDOW_START;
+        let d = self.duration;
+        if d < start + dt {
+            return Err(check.fail(
+                "duration",
+                format!(
+                    "{d} s is too short: the estimation error is measured over [{start} s, end], \
+                     which needs at least two output samples ({dt} s apart)"
+                ),
+            ));
+        }
+        if d / 2.0 < dt {
+            return Err(check.fail(
+                "execution.output_every",
+                format!(
+                    "{dt} s between samples leaves fewer than two in the second half of the run"
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Arm {
+    /// Number of joints.
+    pub(crate) fn dof(&self) -> usize {
+        match self {
+            Arm::Scara { .. } => 2,
+            Arm::Urdf { plant, .. } => plant.dof(),
+        }
+    }
+}
