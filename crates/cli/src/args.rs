@@ -93,6 +93,75 @@ pub enum Command {
         )]
         gravity: Numbers,
     },
+    /// Estimate eps (USDE) or d (MUDE, GMO, NDO) from a recorded log, without closing a loop:
+    /// the log's samples go through the same real-time step a drive runs, with each interval's
+    /// torque as the applied torque. Writes estimate.csv, the figure estimate.svg/png and, with
+    /// --threshold, intervals.csv into DIR.
+    Estimate {
+        /// The arm: `scara` (the paper's, Table I) or a URDF file.
+        #[arg(long, value_name = "scara|FILE")]
+        arm: String,
+        #[command(flatten)]
+        chain: ChainArgs,
+        /// Gravity in the frame of the URDF's root link [m/s^2].
+        #[arg(
+            long,
+            value_name = "LIST",
+            allow_hyphen_values = true,
+            value_parser = numbers,
+            default_value = "0,0,-9.81"
+        )]
+        gravity: Numbers,
+        /// The log: CSV with a header, columns t [s], q1..qn, tau1..taun (the torque applied
+        /// until the next row) and optionally dq1..dqn or qd1..qdn.
+        #[arg(long, value_name = "LOG.csv")]
+        log: PathBuf,
+        /// The estimator.
+        #[arg(long, value_enum)]
+        estimator: LogEstimator,
+        /// Filter constant k [s] (USDE, MUDE; the GMO's K_O = I/k).
+        #[arg(long, default_value_t = 0.02)]
+        k: f64,
+        /// The NDO's sigma [1/s].
+        #[arg(long, default_value_t = 50.0)]
+        sigma: f64,
+        /// Differentiate the positions through a low-pass of this time constant [s] instead of
+        /// reading velocities (a log without velocity columns needs it).
+        #[arg(long, value_name = "SECONDS")]
+        velocity_filter: Option<f64>,
+        /// Mark the intervals where |estimate| of a joint exceeds this [N m or N] (contact or
+        /// collision detection).
+        #[arg(long, value_name = "VALUE")]
+        threshold: Option<f64>,
+        /// Output folder; created if missing. Nothing is left half-written on an error.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+/// The estimators `usde estimate` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum LogEstimator {
+    /// eps_hat, the lumped dynamics (knows only M).
+    Usde,
+    /// d_hat, the disturbance (knows M, C, G).
+    Mude,
+    /// d_hat, the generalized momentum observer (K_O = I/k).
+    Gmo,
+    /// d_hat, the nonlinear disturbance observer of Chen et al. (sigma).
+    Ndo,
+}
+
+impl LogEstimator {
+    /// `usde`, `mude`, `gmo` or `ndo`.
+    pub fn name(self) -> &'static str {
+        match self {
+            LogEstimator::Usde => "usde",
+            LogEstimator::Mude => "mude",
+            LogEstimator::Gmo => "gmo",
+            LogEstimator::Ndo => "ndo",
+        }
+    }
 }
 
 /// Which arm of a URDF tree (the flags of `usde dynamics`).

@@ -346,9 +346,11 @@ where
                     .draw_series(LineSeries::new(s.points.iter().copied(), style))
                     .map_err(e)?
             };
-            drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(2))
-            });
+            if !s.label.is_empty() {
+                drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(2))
+                });
+            }
         }
         chart
             .configure_series_labels()
@@ -374,4 +376,44 @@ pub fn render(fig: &Figure, svg_path: &Path, png_path: &Path) -> Result<()> {
     write_file(svg_path, |out| out.write_all(svg.as_bytes()))?;
     let root = BitMapBackend::new(png_path, (w, h)).into_drawing_area();
     draw(&root, fig)
+}
+
+/// The figure of `usde estimate`: one panel per joint with the estimate along the log and, if
+/// given, the threshold `±threshold` dashed.
+pub fn estimate_figure(
+    title: String,
+    quantity: &str,
+    t: &[f64],
+    estimate: &[Vec<f64>],
+    threshold: Option<f64>,
+) -> Figure {
+    let color = RGBColor(31, 119, 180);
+    let panels = estimate
+        .iter()
+        .enumerate()
+        .map(|(j, e)| {
+            let mut series = vec![series(format!("{quantity}{}", j + 1), color, t, e)];
+            if let (Some(th), Some(&t0), Some(&t1)) = (threshold, t.first(), t.last()) {
+                for (label, y) in [(format!("±{th}"), th), (String::new(), -th)] {
+                    series.push(Series {
+                        label,
+                        color: RGBColor(200, 40, 40),
+                        dashed: true,
+                        points: vec![(t0, y), (t1, y)],
+                    });
+                }
+            }
+            Panel {
+                title: format!("joint {}", j + 1),
+                y_label: format!("{quantity}{} [N m]", j + 1),
+                series,
+            }
+        })
+        .collect();
+    Figure {
+        stem: "estimate",
+        title,
+        cols: 1,
+        panels,
+    }
 }

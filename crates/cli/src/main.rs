@@ -3,6 +3,7 @@
 //! The binary is thin: it parses flags, runs scenarios through `usde-sim` and writes what they
 //! return (CSV, `metrics.json`, `metrics.md`, figures). No physics here.
 
+mod estimate;
 mod figures;
 mod jobs;
 mod output;
@@ -122,6 +123,34 @@ fn run(cli: Cli) -> Result<()> {
                 eprintln!("warning: {w}");
             }
             println!("{json}");
+            return Ok(());
+        }
+        Command::Estimate {
+            arm,
+            chain,
+            gravity,
+            log,
+            estimator,
+            k,
+            sigma,
+            velocity_filter,
+            threshold,
+            out,
+        } => {
+            let summary = estimate::run(&estimate::Request {
+                arm: &arm,
+                selection: chain.selection(),
+                strict: chain.strict,
+                gravity: &gravity.0,
+                log: &log,
+                estimator,
+                k,
+                sigma,
+                velocity_filter,
+                threshold,
+                out: &out,
+            })?;
+            println!("{summary}");
             return Ok(());
         }
         Command::Reproduce { out, budget } => {

@@ -4,12 +4,14 @@
 //! paper's friction disturbance (28)-(30) and additive disturbances; continuous execution (plant,
 //! filters and observer as one ODE) and sampled-data execution (zero-order-held torque, plant
 //! sub-steps, sensor models); references; the true `eps`, `d` and `H` recorded beside every
-//! estimate; the metrics of SPEC section 5; and scenarios as TOML data.
+//! estimate; the metrics of SPEC section 5; scenarios as TOML data; and estimation from a
+//! recorded log ([`offline`]).
 //!
 //! Results ([`Trace`], [`Metrics`]) are plain data, for the CLI and for bindings alike.
 
 pub mod disturbance;
 pub mod metrics;
+pub mod offline;
 pub mod plant;
 pub mod reference;
 pub mod scenario;

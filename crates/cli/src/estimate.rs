@@ -1,0 +1,162 @@
+//! `usde estimate`: the estimate of a recorded log (`usde_sim::offline`), written as
+//! `estimate.csv` (`t`, then `eps_hat<j>` or `d_hat<j>`, then the loop's `status`), the figure
+//! `estimate.svg`/`.png` and, with a threshold, `intervals.csv` (`joint`, `start`, `end`,
+//! `peak`), all or nothing.
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use usde_core::control_loop::{Status, Velocity};
+use usde_core::dynamic::{Config, DynArm, EstimatorKind};
+use usde_sim::offline::{self, Log};
+use usde_urdf::{Selection, UrdfArm};
+
+use crate::figures;
+use crate::output::Staging;
+use usde_cli::args::LogEstimator;
+
+/// What `usde estimate` was asked.
+pub struct Request<'a> {
+    pub arm: &'a str,
+    pub selection: Selection,
+    pub strict: bool,
+    pub gravity: &'a [f64],
+    pub log: &'a Path,
+    pub estimator: LogEstimator,
+    pub k: f64,
+    pub sigma: f64,
+    pub velocity_filter: Option<f64>,
+    pub threshold: Option<f64>,
+    pub out: &'a Path,
+}
+
+fn status_name(s: &Status) -> String {
+    match s {
+        Status::Ok => "ok".into(),
+        Status::NotFinite { signal, joint } => format!("not-finite:{signal:?}:{}", joint + 1),
+        Status::OutOfBounds { signal, joint } => format!("out-of-bounds:{signal:?}:{}", joint + 1),
+        Status::BadPeriod => "bad-period".into(),
+        Status::NonFiniteOutput => "non-finite-output".into(),
+    }
+}
+
+/// Runs the estimate and writes its files; returns a one-paragraph summary.
+pub fn run(r: &Request) -> Result<String> {
+    let (arm, names) = if r.arm == "scara" {
+        (
+            DynArm::scara(),
+            vec!["joint_1".to_string(), "joint_2".to_string()],
+        )
+    } else {
+        if r.gravity.len() != 3 || !r.gravity.iter().all(|x| x.is_finite()) {
+            bail!("--gravity: needs three finite values x,y,z [m/s^2]");
+        }
+        let mut urdf = UrdfArm::from_file_with(Path::new(r.arm), &r.selection)?;
+        if r.strict {
+            urdf = urdf.strict()?;
+        }
+        for w in &urdf.warnings {
+            eprintln!("warning: {w}");
+        }
+        let g = nalgebra::Vector3::new(r.gravity[0], r.gravity[1], r.gravity[2]);
+        (urdf.dyn_arm(g)?, urdf.joint_names.clone())
+    };
+    let n = arm.dof();
+    let text = usde_urdf::read_text(r.log)
+        .with_context(|| format!("cannot read the log {}", r.log.display()))?;
+    let log = Log::from_csv(&r.log.display().to_string(), text.as_bytes(), n)?;
+    let kind = match r.estimator {
+        LogEstimator::Usde => EstimatorKind::Usde,
+        LogEstimator::Mude => EstimatorKind::Mude,
+        LogEstimator::Gmo => EstimatorKind::Gmo,
+        LogEstimator::Ndo => EstimatorKind::Ndo,
+    };
+    let velocity = match (r.velocity_filter, &log.qd) {
+        (Some(filter), _) => Velocity::FromPosition { filter },
+        (None, Some(_)) => Velocity::Measured,
+        (None, None) => bail!(
+            "{}: the log has no velocity columns (dq1.. or qd1..): pass --velocity-filter SECONDS to differentiate the positions",
+            r.log.display()
+        ),
+    };
+    if let Some(th) = r.threshold {
+        if !(th.is_finite() && th > 0.0) {
+            bail!("--threshold: must be positive and finite, got {th}");
+        }
+    }
+    let config = Config {
+        k: r.k,
+        sigma: r.sigma,
+        velocity,
+        ..Config::new(kind, n, 1e-3)
+    };
+    let est = offline::estimate(&arm, &config, &log)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", r.log.display()))?;
+    let quantity = if kind == EstimatorKind::Usde {
+        "eps_hat"
+    } else {
+        "d_hat"
+    };
+    let intervals = r
+        .threshold
+        .map(|th| offline::above(&log.t, &est.estimate, th))
+        .unwrap_or_default();
+
+    figures::register_font()?;
+    let mut staging = Staging::create(r.out)?;
+    staging.write_with("estimate.csv", |w| {
+        write!(w, "t")?;
+        for j in 1..=n {
+            write!(w, ",{quantity}{j}")?;
+        }
+        writeln!(w, ",status")?;
+        for i in 0..log.len() {
+            write!(w, "{}", log.t[i])?;
+            for e in &est.estimate {
+                write!(w, ",{}", e[i])?;
+            }
+            writeln!(w, ",{}", status_name(&est.status[i]))?;
+        }
+        Ok(())
+    })?;
+    if r.threshold.is_some() {
+        staging.write_with("intervals.csv", |w| {
+            writeln!(w, "joint,start,end,peak")?;
+            for iv in &intervals {
+                writeln!(w, "{},{},{},{}", iv.joint + 1, iv.start, iv.end, iv.peak)?;
+            }
+            Ok(())
+        })?;
+    }
+    let fig = figures::estimate_figure(
+        format!("{} from {}", r.estimator.name(), r.log.display()),
+        quantity,
+        &log.t,
+        &est.estimate,
+        r.threshold,
+    );
+    let (svg, png) = (staging.path("estimate.svg")?, staging.path("estimate.png")?);
+    figures::render(&fig, &svg, &png)?;
+    let written = staging.commit()?;
+    let skipped = est.status.iter().filter(|s| !s.is_ok()).count();
+    let mut summary = format!(
+        "{} rows of {} joints ({}), {skipped} skipped; wrote {written} files to {}",
+        log.len(),
+        n,
+        names.join(", "),
+        r.out.display()
+    );
+    if let Some(th) = r.threshold {
+        summary += &format!("\n{} intervals with |{quantity}| > {th}", intervals.len());
+        for iv in &intervals {
+            summary += &format!(
+                "\n  joint {}: {:.4} s to {:.4} s, peak {:.4}",
+                iv.joint + 1,
+                iv.start,
+                iv.end,
+                iv.peak
+            );
+        }
+    }
+    Ok(summary)
+}

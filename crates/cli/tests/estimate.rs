@@ -1,0 +1,257 @@
+//! `usde estimate`: a log written by `usde run` gives back that closed loop's own estimate;
+//! thresholds mark intervals; bad logs are one-line errors that name the line or column.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn usde(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_usde"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// Column `name` of a CSV file.
+fn column(path: &Path, name: &str) -> Vec<f64> {
+    let text = fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let c = header
+        .iter()
+        .position(|h| *h == name)
+        .unwrap_or_else(|| panic!("no {name}"));
+    lines
+        .map(|l| l.split(',').nth(c).unwrap().parse().unwrap())
+        .collect()
+}
+
+/// The largest |a - b|, infinite on NaN or a length mismatch (`f64::max` skips NaN).
+fn worst(a: &[f64], b: &[f64]) -> f64 {
+    if a.len() != b.len() {
+        return f64::INFINITY;
+    }
+    a.iter().zip(b).fold(0.0, |m, (x, y)| {
+        let d = (x - y).abs();
+        if d.is_nan() || d > m {
+            if d.is_nan() {
+                f64::INFINITY
+            } else {
+                d
+            }
+        } else {
+            m
+        }
+    })
+}
+
+/// paper-exp-sine with exact encoders: the loop differentiates the (logged, exact) positions.
+fn run_log(dir: &Path) -> PathBuf {
+    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
+        .unwrap()
+        .replace(
+            "quantization = 4.793689962142629e-5   # 2 pi / 2^17 rad\n",
+            "",
+        )
+        .replace(
+            "controllers = [\"pd\", \"ndo\", \"usde\", \"mude\", \"gmo\"]",
+            "controllers = [\"usde\", \"mude\", \"ndo\"]",
+        );
+    let scenario = dir.join("sine.toml");
+    fs::write(&scenario, text).unwrap();
+    let out = dir.join("run");
+    let o = usde(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out.join("paper-exp-sine")
+}
+
+#[test]
+fn a_logged_run_gives_back_the_loops_own_estimate() {
+    let tmp = tempfile::tempdir().unwrap();
+    let logs = run_log(tmp.path());
+    for (name, quantity, extra) in [
+        ("usde", "eps_hat", vec!["--k", "0.3"]),
+        ("mude", "d_hat", vec!["--k", "0.3"]),
+        ("ndo", "d_hat", vec!["--sigma", "50"]),
+    ] {
+        let log = logs.join(format!("{name}.csv"));
+        let out = tmp.path().join(format!("est-{name}"));
+        let mut args = vec![
+            "estimate",
+            "--arm",
+            "scara",
+            "--log",
+            log.to_str().unwrap(),
+            "--estimator",
+            name,
+            "--velocity-filter",
+            "0.002",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = usde(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for j in 1..=2 {
+            let ours = column(&out.join("estimate.csv"), &format!("{quantity}{j}"));
+            let loops = column(&log, &format!("estimate{j}"));
+            let scale = loops.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            assert!(scale > 0.1, "{name}: a real estimate to compare");
+            let e = worst(&ours, &loops);
+            assert!(e < 1e-9 * scale, "{name} joint {j}: off by {e}");
+        }
+        assert!(out.join("estimate.png").exists() && out.join("estimate.svg").exists());
+    }
+    // A wrong k gives another estimate: the comparison can fail.
+    let log = logs.join("usde.csv");
+    let out = tmp.path().join("wrong-k");
+    let o = usde(&[
+        "estimate",
+        "--arm",
+        "scara",
+        "--log",
+        log.to_str().unwrap(),
+        "--estimator",
+        "usde",
+        "--k",
+        "0.05",
+        "--velocity-filter",
+        "0.002",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let e = worst(
+        &column(&out.join("estimate.csv"), "eps_hat1"),
+        &column(&log, "estimate1"),
+    );
+    assert!(e > 1e-3, "{e}");
+}
+
+#[test]
+fn a_threshold_marks_the_intervals_above_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let log = run_log(tmp.path()).join("mude.csv");
+    let out = tmp.path().join("est");
+    let o = usde(&[
+        "estimate",
+        "--arm",
+        "scara",
+        "--log",
+        log.to_str().unwrap(),
+        "--estimator",
+        "mude",
+        "--k",
+        "0.3",
+        "--velocity-filter",
+        "0.002",
+        "--threshold",
+        "0.9",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = fs::read_to_string(out.join("intervals.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert!(
+        !rows.is_empty(),
+        "d_hat of joint 2 (friction and the sine) passes 0.9"
+    );
+    let t = column(&out.join("estimate.csv"), "t");
+    for j in 1..=2 {
+        let d = column(&out.join("estimate.csv"), &format!("d_hat{j}"));
+        // Every sample above the threshold lies in one of this joint's intervals, and every
+        // interval's peak is its largest |d_hat|.
+        let mine: Vec<&Vec<f64>> = rows.iter().filter(|r| r[0] == j as f64).collect();
+        for (i, x) in d.iter().enumerate() {
+            let inside = mine.iter().any(|r| r[1] <= t[i] && t[i] <= r[2]);
+            assert_eq!(x.abs() > 0.9, inside, "joint {j} at t = {}", t[i]);
+        }
+        for r in &mine {
+            let peak = t
+                .iter()
+                .zip(&d)
+                .filter(|(ti, _)| r[1] <= **ti && **ti <= r[2])
+                .fold(0.0f64, |m, (_, x)| m.max(x.abs()));
+            assert_eq!(peak, r[3]);
+        }
+    }
+}
+
+#[test]
+fn bad_logs_are_one_line_errors_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let bad = |text: &str, extra: &[&str], expect: &str| {
+        let log = tmp.path().join("log.csv");
+        fs::write(&log, text).unwrap();
+        let mut args = vec![
+            "estimate",
+            "--arm",
+            "scara",
+            "--log",
+            log.to_str().unwrap(),
+            "--estimator",
+            "usde",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = usde(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.lines().count() == 1 && !err.contains("panicked"),
+            "{err}"
+        );
+        assert!(err.contains(expect), "{expect:?} not in {err}");
+        assert!(!out.exists(), "nothing written");
+    };
+    bad(
+        "t,q1,q2,tau1\n0,0,0,0\n",
+        &["--velocity-filter", "0.002"],
+        "no column `tau2`",
+    );
+    bad(
+        "t,q1,q2,tau1,tau2\n0,0,0,0,0\n0.001,0,0,0,0\n",
+        &[],
+        "no velocity columns",
+    );
+    bad(
+        "t,q1,q2,tau1,tau2\n0,0,0,0,0\n0.001,0,x,0,0\n",
+        &["--velocity-filter", "0.002"],
+        "line 3, column `q2`: `x` is not a number",
+    );
+    bad(
+        "t,q1,q2,tau1,tau2\n0,0,0,0,0\n",
+        &["--velocity-filter", "0.002"],
+        "at least two rows",
+    );
+    bad(
+        "t,q1,q2,tau1,tau2\n0,0,0,0,0\n0,0,0,0,0\n",
+        &["--velocity-filter", "0.002"],
+        "time never increases",
+    );
+    bad(
+        "t,q1,q2,dq1,dq2,tau1,tau2\n0,0,0,0,0,0,0\n0.001,0,0,0,0,0,0\n",
+        &["--k=-1"],
+        "k",
+    );
+    bad(
+        "t,q1,q2,dq1,dq2,tau1,tau2\n0,0,0,0,0,0,0\n0.001,0,0,0,0,0,0\n",
+        &["--threshold", "0"],
+        "--threshold",
+    );
+}

@@ -1,0 +1,239 @@
+//! Estimation from a log, without closing a loop: a recorded `t`, `q`, `tau` (and `q'` or not)
+//! is fed tick by tick to the same real-time loop a drive runs
+//! ([`usde_core::dynamic::DynController`]), with the torque of each interval as the applied
+//! torque, and its estimate (`eps_hat` of the USDE, `d_hat` of the MUDE, GMO and NDO) is
+//! collected. A log written by the sampled simulator therefore gives back that loop's own
+//! estimate. A bad sample (NaN, a non-increasing time) is skipped the way the loop skips it: its
+//! status is kept and the estimate holds.
+//!
+//! Log format: CSV with a header; `t` [s], `q1..qn`, `tau1..taun`, optionally `dq1..dqn` (or
+//! `qd1..qdn`, as `usde run` writes them); other columns are ignored.
+
+use std::io::Read;
+
+use usde_core::control_loop::{Status, Velocity};
+use usde_core::dynamic::{Config, DynArm, DynController};
+
+/// A log read from CSV, column-major (`q[j][i]` is joint `j` at row `i`).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Log {
+    /// Time [s].
+    pub t: Vec<f64>,
+    /// Positions.
+    pub q: Vec<Vec<f64>>,
+    /// Velocities, if the log has them.
+    pub qd: Option<Vec<Vec<f64>>>,
+    /// The torque applied from each row to the next.
+    pub tau: Vec<Vec<f64>>,
+}
+
+/// A log that could not be read, naming the file, the row or column and the problem.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct LogError(pub String);
+
+impl std::fmt::Display for LogError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for LogError {}
+
+impl Log {
+    /// Reads a log for an arm of `dof` joints; `name` names it in errors.
+    pub fn from_csv(name: &str, reader: impl Read, dof: usize) -> Result<Self, LogError> {
+        let fail = |m: String| LogError(format!("{name}: {m}"));
+        let mut csv = csv::ReaderBuilder::new()
+            .trim(csv::Trim::All)
+            .from_reader(reader);
+        let header = csv
+            .headers()
+            .map_err(|e| fail(format!("cannot read the header: {e}")))?
+            .clone();
+        let column = |c: &str| header.iter().position(|h| h == c);
+        let need = |c: String| {
+            column(&c).ok_or_else(|| {
+                fail(format!(
+                    "no column `{c}` (the log needs t, q1..q{dof}, tau1..tau{dof})"
+                ))
+            })
+        };
+        let t_col = need("t".into())?;
+        let q_cols = (1..=dof)
+            .map(|j| need(format!("q{j}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let tau_cols = (1..=dof)
+            .map(|j| need(format!("tau{j}")))
+            .collect::<Result<Vec<_>, _>>()?;
+        let qd_cols: Option<Vec<usize>> = ["dq", "qd"].iter().find_map(|p| {
+            (1..=dof)
+                .map(|j| column(&format!("{p}{j}")))
+                .collect::<Option<Vec<_>>>()
+        });
+        let mut log = Log {
+            t: Vec::new(),
+            q: vec![Vec::new(); dof],
+            qd: qd_cols.as_ref().map(|_| vec![Vec::new(); dof]),
+            tau: vec![Vec::new(); dof],
+        };
+        for (row, record) in csv.records().enumerate() {
+            let line = row + 2;
+            let record = record.map_err(|e| fail(format!("line {line}: {e}")))?;
+            let value = |c: usize| -> Result<f64, LogError> {
+                let text = record.get(c).unwrap_or("");
+                text.parse::<f64>().map_err(|_| {
+                    fail(format!(
+                        "line {line}, column `{}`: `{text}` is not a number",
+                        &header[c]
+                    ))
+                })
+            };
+            log.t.push(value(t_col)?);
+            for j in 0..dof {
+                log.q[j].push(value(q_cols[j])?);
+                log.tau[j].push(value(tau_cols[j])?);
+                if let (Some(cols), Some(qd)) = (&qd_cols, &mut log.qd) {
+                    qd[j].push(value(cols[j])?);
+                }
+            }
+        }
+        if log.t.len() < 2 {
+            return Err(fail("needs at least two rows".into()));
+        }
+        Ok(log)
+    }
+
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether it has no rows.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+}
+
+/// The estimate along a log.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimate {
+    /// `estimate[j][i]`: joint `j` after row `i`.
+    pub estimate: Vec<Vec<f64>>,
+    /// The loop's status at each row (`Status::Ok` when the sample was used).
+    pub status: Vec<Status>,
+}
+
+/// Runs the loop of `config` over `log` and collects its estimate. The nominal period is the
+/// log's median interval; the first row's interval is taken as that period. If the log has no
+/// velocities, `config.velocity` must differentiate positions (else an error).
+pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, LogError> {
+    let n = arm.dof();
+    if log.q.len() != n {
+        return Err(LogError(format!(
+            "the log has {} joints, the arm {n}",
+            log.q.len()
+        )));
+    }
+    if log.qd.is_none() && matches!(config.velocity, Velocity::Measured) {
+        return Err(LogError(
+            "the log has no velocity columns (dq1.. or qd1..): differentiate the positions instead"
+                .into(),
+        ));
+    }
+    let mut intervals: Vec<f64> = log
+        .t
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| *d > 0.0)
+        .collect();
+    if intervals.is_empty() {
+        return Err(LogError("the log's time never increases".into()));
+    }
+    intervals.sort_by(f64::total_cmp);
+    let period = intervals[intervals.len() / 2];
+    let cfg = Config {
+        period,
+        ..config.clone()
+    };
+    let mut loop_ = DynController::new(arm, &cfg).map_err(|e| LogError(e.to_string()))?;
+    let zeros = vec![0.0; n];
+    let (mut q, mut qd, mut applied, mut tau, mut est) = (
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    let mut out = Estimate {
+        estimate: vec![Vec::with_capacity(log.len()); n],
+        status: Vec::with_capacity(log.len()),
+    };
+    for i in 0..log.len() {
+        for j in 0..n {
+            q[j] = log.q[j][i];
+            qd[j] = log.qd.as_ref().map_or(0.0, |v| v[j][i]);
+            applied[j] = if i == 0 { 0.0 } else { log.tau[j][i - 1] };
+        }
+        let dt = if i == 0 {
+            period
+        } else {
+            log.t[i] - log.t[i - 1]
+        };
+        let status = loop_
+            .step(
+                &q,
+                &qd,
+                dt,
+                Some(&applied),
+                &zeros,
+                &zeros,
+                &zeros,
+                &mut tau,
+            )
+            .map_err(|e| LogError(e.to_string()))?;
+        loop_
+            .estimate(&mut est)
+            .map_err(|e| LogError(e.to_string()))?;
+        for j in 0..n {
+            out.estimate[j].push(est[j]);
+        }
+        out.status.push(status);
+    }
+    Ok(out)
+}
+
+/// An interval where `|estimate|` of a joint exceeds a threshold (a contact, a collision).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Interval {
+    /// Joint (0-based).
+    pub joint: usize,
+    /// First and last time above the threshold [s].
+    pub start: f64,
+    pub end: f64,
+    /// The largest `|estimate|` in it.
+    pub peak: f64,
+}
+
+/// The intervals where `|estimate[j]|` exceeds `threshold`, per joint in time order.
+pub fn above(t: &[f64], estimate: &[Vec<f64>], threshold: f64) -> Vec<Interval> {
+    let mut out = Vec::new();
+    for (joint, e) in estimate.iter().enumerate() {
+        let mut open: Option<Interval> = None;
+        for (i, &x) in e.iter().enumerate() {
+            if x.abs() > threshold {
+                let iv = open.get_or_insert(Interval {
+                    joint,
+                    start: t[i],
+                    end: t[i],
+                    peak: 0.0,
+                });
+                iv.end = t[i];
+                iv.peak = iv.peak.max(x.abs());
+            } else if let Some(iv) = open.take() {
+                out.push(iv);
+            }
+        }
+        out.extend(open);
+    }
+    out
+}
