@@ -93,6 +93,28 @@ pub enum Command {
         )]
         gravity: Numbers,
     },
+    /// Run a scenario over the grid of some of its numeric fields (times noise seeds), on all
+    /// cores, and write one tidy table (sweep.csv: a row per run, controller and joint, with
+    /// every swept value and metric) and a figure per swept field into DIR. Ctrl-C stops
+    /// starting runs and writes the table of the finished ones.
+    Sweep {
+        /// The scenario (TOML).
+        #[arg(value_name = "FILE.toml")]
+        scenario: PathBuf,
+        /// A field and its values: PATH=V1,V2,..., PATH=lin:LO:HI:N or PATH=log:LO:HI:N, with
+        /// PATH the field's TOML path (gains.k, sensor.noise_std, gains.K[1],
+        /// plant.disturbance[0].frequency); repeatable (the grid is their product).
+        #[arg(long = "set", value_name = "PATH=VALUES", required = true, value_parser = usde_sim::sweep::parse_axis)]
+        axes: Vec<usde_sim::sweep::Axis>,
+        /// Run every grid point with sensor seeds 0..N (the scenario needs a [sensor]).
+        #[arg(long, value_name = "N")]
+        seeds: Option<u64>,
+        /// Output folder; created if missing.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        #[command(flatten)]
+        budget: BudgetArgs,
+    },
     /// Estimate eps (USDE) or d (MUDE, GMO, NDO) from a recorded log, without closing a loop:
     /// the log's samples go through the same real-time step a drive runs, with each interval's
     /// torque as the applied torque. Writes estimate.csv, the figure estimate.svg/png and, with

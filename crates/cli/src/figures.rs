@@ -45,6 +45,8 @@ pub struct Series {
     color: RGBColor,
     dashed: bool,
     points: Vec<(f64, f64)>,
+    /// A shaded band `(x, low, high)` under the line (empty for none).
+    band: Vec<(f64, f64, f64)>,
 }
 
 pub struct Panel {
@@ -56,7 +58,8 @@ pub struct Panel {
 /// One figure, as data.
 pub struct Figure {
     /// File name without extension.
-    pub stem: &'static str,
+    pub stem: String,
+    x_label: String,
     title: String,
     cols: usize,
     panels: Vec<Panel>,
@@ -96,6 +99,7 @@ fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[f64]) -> Se
         color,
         dashed: false,
         points: decimate(t, y),
+        band: Vec::new(),
     }
 }
 
@@ -116,7 +120,8 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
     // Fig. 4: the disturbance, from the USDE run if there is one (it depends on the torque).
     let base = find(r, ControllerKind::Usde).unwrap_or(&r.runs[0]);
     figs.push(Figure {
-        stem: "fig4-disturbance",
+        stem: "fig4-disturbance".into(),
+        x_label: "t [s]".into(),
         title: format!(
             "{name}: disturbance d (eqs. 28-30, plus additive), {} run",
             base.controller.label()
@@ -166,7 +171,8 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
             });
         }
         figs.push(Figure {
-            stem: "fig5-lumped-estimate",
+            stem: "fig5-lumped-estimate".into(),
+            x_label: "t [s]".into(),
             title: format!("{name}: lumped dynamics eps and its USDE estimate (eq. 9)"),
             cols: 2,
             panels,
@@ -219,7 +225,8 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
             });
         }
         figs.push(Figure {
-            stem: "fig6-disturbance-estimate",
+            stem: "fig6-disturbance-estimate".into(),
+            x_label: "t [s]".into(),
             title: format!("{name}: disturbance d and its MUDE (eq. 20), NDO and GMO estimates"),
             cols: 2,
             panels,
@@ -253,13 +260,15 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
         });
     }
     figs.push(Figure {
-        stem: "fig7-tracking",
+        stem: "fig7-tracking".into(),
+        x_label: "t [s]".into(),
         title: format!("{name}: tracking, q against q_d"),
         cols: 1,
         panels: tracking,
     });
     figs.push(Figure {
-        stem: "fig8-tracking-error",
+        stem: "fig8-tracking-error".into(),
+        x_label: "t [s]".into(),
         title: format!("{name}: tracking errors"),
         cols: 1,
         panels: errors,
@@ -297,7 +306,16 @@ where
     let rows = fig.panels.len().div_ceil(fig.cols);
     let areas = body.split_evenly((rows, fig.cols));
     for (area, panel) in areas.iter().zip(&fig.panels) {
-        let all = panel.series.iter().flat_map(|s| s.points.iter());
+        let band_points: Vec<(f64, f64)> = panel
+            .series
+            .iter()
+            .flat_map(|s| s.band.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]))
+            .collect();
+        let all = panel
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .chain(band_points.iter());
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for &(x, y) in all {
             if x.is_finite() && y.is_finite() {
@@ -323,7 +341,7 @@ where
             .map_err(e)?;
         chart
             .configure_mesh()
-            .x_desc("t [s]")
+            .x_desc(fig.x_label.as_str())
             .y_label_formatter(&tick)
             .x_label_formatter(&tick)
             .y_desc(panel.y_label.as_str())
@@ -333,6 +351,20 @@ where
             .draw()
             .map_err(e)?;
         for s in &panel.series {
+            if !s.band.is_empty() {
+                let outline: Vec<(f64, f64)> = s
+                    .band
+                    .iter()
+                    .map(|&(x, _, hi)| (x, hi))
+                    .chain(s.band.iter().rev().map(|&(x, lo, _)| (x, lo)))
+                    .collect();
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        outline,
+                        s.color.mix(0.18).filled(),
+                    )))
+                    .map_err(e)?;
+            }
             // One pixel: plotters joins thick polylines with unlimited miters, which spike far
             // out of the panel at the sharp reversals of noisy (min-max decimated) signals.
             let style = s.color.stroke_width(1);
@@ -400,6 +432,7 @@ pub fn estimate_figure(
                         color: RGBColor(200, 40, 40),
                         dashed: true,
                         points: vec![(t0, y), (t1, y)],
+                        band: Vec::new(),
                     });
                 }
             }
@@ -411,9 +444,45 @@ pub fn estimate_figure(
         })
         .collect();
     Figure {
-        stem: "estimate",
+        stem: "estimate".into(),
+        x_label: "t [s]".into(),
         title,
         cols: 1,
         panels,
+    }
+}
+
+/// One line of a sweep figure: the mean of a metric against a swept value, with its band (the
+/// smallest and largest over seeds and the other axes).
+pub struct SweepLine {
+    pub controller: ControllerKind,
+    /// `(value, mean, low, high)`, by value.
+    pub points: Vec<(f64, f64, f64, f64)>,
+}
+
+/// The figure of one swept axis: a panel per metric, a line per controller.
+pub fn sweep_figure(axis: &str, panels: Vec<(String, Vec<SweepLine>)>) -> Figure {
+    Figure {
+        stem: format!("sweep-{}", axis.replace(['[', ']'], "_").replace('.', "-")),
+        x_label: axis.to_string(),
+        title: format!("sweep over {axis}: mean over joints, band over seeds and other axes"),
+        cols: 1,
+        panels: panels
+            .into_iter()
+            .map(|(metric, lines)| Panel {
+                title: metric.clone(),
+                y_label: metric,
+                series: lines
+                    .into_iter()
+                    .map(|l| Series {
+                        label: l.controller.label().to_string(),
+                        color: color(l.controller),
+                        dashed: false,
+                        points: l.points.iter().map(|p| (p.0, p.1)).collect(),
+                        band: l.points.iter().map(|p| (p.0, p.2, p.3)).collect(),
+                    })
+                    .collect(),
+            })
+            .collect(),
     }
 }

@@ -8,6 +8,7 @@ mod figures;
 mod jobs;
 mod output;
 mod report;
+mod sweep;
 
 use std::process::ExitCode;
 
@@ -123,6 +124,17 @@ fn run(cli: Cli) -> Result<()> {
                 eprintln!("warning: {w}");
             }
             println!("{json}");
+            return Ok(());
+        }
+        Command::Sweep {
+            scenario,
+            axes,
+            seeds,
+            out,
+            budget,
+        } => {
+            let summary = sweep::run(&scenario, &axes, seeds, &out, &budget.budget())?;
+            println!("{summary}");
             return Ok(());
         }
         Command::Estimate {

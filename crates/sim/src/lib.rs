@@ -17,6 +17,7 @@ pub mod reference;
 pub mod scenario;
 pub mod sensor;
 pub mod simulate;
+pub mod sweep;
 pub mod trace;
 
 pub use metrics::Metrics;

@@ -194,8 +194,8 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
         loop_
             .estimate(&mut est)
             .map_err(|e| LogError(e.to_string()))?;
-        for j in 0..n {
-            out.estimate[j].push(est[j]);
+        for (column, x) in out.estimate.iter_mut().zip(&est) {
+            column.push(*x);
         }
         out.status.push(status);
     }

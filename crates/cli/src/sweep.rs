@@ -1,0 +1,218 @@
+//! `usde sweep`: every grid point of `usde_sim::sweep` validated first, then run on all cores
+//! with one progress bar (ETA), keeping only metrics (the traces are dropped per run, so memory
+//! stays at one trace per core). Ctrl-C stops starting new points; the finished ones are
+//! written as a consistent table. Writes `sweep.csv` and a figure per axis, all or nothing.
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use usde_sim::sweep::{self, Axis, Point, Row, METRICS};
+use usde_sim::{Budget, ControllerKind, Scenario};
+
+use crate::figures::{self, SweepLine};
+use crate::output::Staging;
+
+/// The table, as CSV: a header, then one line per row; NaN (no estimate, PD) is empty.
+fn write_table(w: &mut dyn Write, axes: &[Axis], rows: &[Row]) -> std::io::Result<()> {
+    write!(w, "point,seed")?;
+    for a in axes {
+        write!(w, ",{}", a.path)?;
+    }
+    writeln!(w, ",controller,joint,{}", METRICS.join(","))?;
+    for r in rows {
+        write!(
+            w,
+            "{},{}",
+            r.point,
+            r.seed.map_or(String::new(), |s| s.to_string())
+        )?;
+        for v in &r.values {
+            write!(w, ",{v}")?;
+        }
+        write!(w, ",{},{}", r.controller.name(), r.joint)?;
+        for m in METRICS {
+            let x = r.metric(m);
+            if x.is_nan() {
+                write!(w, ",")?;
+            } else {
+                write!(w, ",{x}")?;
+            }
+        }
+        writeln!(w)?;
+    }
+    Ok(())
+}
+
+/// For axis `k` and a metric: per controller, the mean over joints of each run, then the mean,
+/// smallest and largest of those over the runs at each value of the axis.
+fn lines(axes: &[Axis], rows: &[Row], k: usize, metric: &str) -> Vec<SweepLine> {
+    // (controller, point) -> (value of axis k, sum over joints, joints)
+    let mut runs: BTreeMap<(ControllerKind, usize), (f64, f64, usize)> = BTreeMap::new();
+    for r in rows {
+        let x = r.metric(metric);
+        if x.is_nan() {
+            continue;
+        }
+        let e = runs
+            .entry((r.controller, r.point))
+            .or_insert((r.values[k], 0.0, 0));
+        e.1 += x;
+        e.2 += 1;
+    }
+    let mut by: BTreeMap<ControllerKind, Vec<(f64, f64)>> = BTreeMap::new();
+    for ((c, _), (v, sum, n)) in runs {
+        by.entry(c).or_default().push((v, sum / n as f64));
+    }
+    by.into_iter()
+        .map(|(controller, mut runs)| {
+            runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let mut points = Vec::new();
+            for v in axes[k].values.iter() {
+                let at: Vec<f64> = runs.iter().filter(|r| r.0 == *v).map(|r| r.1).collect();
+                if at.is_empty() {
+                    continue;
+                }
+                let mean = at.iter().sum::<f64>() / at.len() as f64;
+                let lo = at.iter().copied().fold(f64::INFINITY, f64::min);
+                let hi = at.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                points.push((*v, mean, lo, hi));
+            }
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+            points.dedup_by(|a, b| a.0 == b.0);
+            SweepLine { controller, points }
+        })
+        .collect()
+}
+
+/// Runs the sweep and writes its outputs; returns the summary line.
+pub fn run(
+    file: &Path,
+    axes: &[Axis],
+    seeds: Option<u64>,
+    out: &Path,
+    budget: &Budget,
+) -> Result<String> {
+    let text = usde_urdf::read_text(file)
+        .with_context(|| format!("cannot read scenario {}", file.display()))?;
+    let source = file.display().to_string();
+    let dir = file.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+    let read = |path: &str| usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string());
+    if seeds == Some(0) {
+        bail!("--seeds: must be at least 1");
+    }
+    for (i, a) in axes.iter().enumerate() {
+        if axes[..i].iter().any(|b| b.path == a.path) {
+            bail!("--set {}: the field is swept twice", a.path);
+        }
+        if seeds.is_some() && a.path == "sensor.seed" {
+            bail!("--set sensor.seed: the seed is swept by --seeds");
+        }
+    }
+    let points = sweep::grid(axes, seeds);
+    // Every point is validated before anything runs.
+    let mut scenarios: Vec<(Point, Scenario)> = Vec::with_capacity(points.len());
+    for p in points {
+        let s = sweep::scenario_at(&source, &text, &read, axes, &p)?;
+        if seeds.is_some() && !s.is_sampled() {
+            bail!("--seeds: {source} runs in continuous time, where no sensor noise is drawn");
+        }
+        s.check_budget(budget)?;
+        scenarios.push((p, s));
+    }
+    let total: u64 = scenarios
+        .iter()
+        .map(|(_, s)| s.output_samples() * s.controllers().len() as u64)
+        .sum();
+    let bar = ProgressBar::new(total);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {bar:40} {percent:>3}% (ETA {eta}) {msg}",
+        )
+        .expect("valid template"),
+    );
+    bar.set_message(format!("{} runs", scenarios.len()));
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = stop.clone();
+        // A second handler cannot be set (a test harness, a library caller): then Ctrl-C just
+        // ends the process as usual.
+        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
+    }
+    let queue = Mutex::new(scenarios.iter());
+    let done: Mutex<Vec<Row>> = Mutex::new(Vec::new());
+    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
+    let finished = std::sync::atomic::AtomicUsize::new(0);
+    let progress = |n: u64| bar.inc(n);
+    let workers = std::thread::available_parallelism()
+        .map(|c| c.get())
+        .unwrap_or(1)
+        .min(scenarios.len().max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                if stop.load(Ordering::SeqCst) || failure.lock().map_or(true, |f| f.is_some()) {
+                    break;
+                }
+                let next = queue.lock().ok().and_then(|mut q| q.next());
+                let Some((point, scenario)) = next else { break };
+                match sweep::run_point(scenario, axes, point, &progress) {
+                    Ok(rows) => {
+                        if let Ok(mut d) = done.lock() {
+                            d.extend(rows);
+                        }
+                        finished.fetch_add(1, Ordering::SeqCst);
+                    }
+                    Err(e) => {
+                        if let Ok(mut f) = failure.lock() {
+                            f.get_or_insert(anyhow!("{e}"));
+                        }
+                    }
+                }
+            });
+        }
+    });
+    bar.finish_and_clear();
+    if let Some(e) = failure
+        .into_inner()
+        .map_err(|_| anyhow!("a run panicked"))?
+    {
+        return Err(e);
+    }
+    let mut rows = done.into_inner().map_err(|_| anyhow!("a run panicked"))?;
+    // Point order, then the controllers in file order and joints: the same table whatever the
+    // order the cores finished in.
+    rows.sort_by_key(|r| (r.point, r.controller, r.joint));
+    let finished = finished.into_inner();
+    figures::register_font()?;
+    let mut staging = Staging::create(out)?;
+    staging.write_with("sweep.csv", |w| write_table(w, axes, &rows))?;
+    for (k, a) in axes.iter().enumerate() {
+        let panels = ["rmse_e", "max_abs_e_late", "rms_est_err"]
+            .iter()
+            .map(|m| (m.to_string(), lines(axes, &rows, k, m)))
+            .collect();
+        let fig = figures::sweep_figure(&a.path, panels);
+        let svg = staging.path(&format!("{}.svg", fig.stem))?;
+        let png = staging.path(&format!("{}.png", fig.stem))?;
+        figures::render(&fig, &svg, &png)?;
+    }
+    let written = staging.commit()?;
+    let interrupted = if finished < scenarios.len() {
+        format!(
+            " (interrupted: {finished} of {} points ran)",
+            scenarios.len()
+        )
+    } else {
+        String::new()
+    };
+    Ok(format!(
+        "{finished} points, {} rows; wrote {written} files to {}{interrupted}",
+        rows.len(),
+        out.display()
+    ))
+}

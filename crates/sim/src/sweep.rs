@@ -1,0 +1,434 @@
+//! Sweeps: a scenario over the cartesian grid of some of its numeric fields, each named by its
+//! TOML path (`gains.k`, `sensor.noise_std`, `plant.disturbance[0].frequency`, `gains.K[1]`),
+//! times a number of noise seeds (`sensor.seed`). Every grid point is a scenario of its own,
+//! validated like a file (an error names the `--set` and the value); its runs give one row per
+//! controller and joint with every metric. Running the points (in parallel, with progress) is
+//! the caller's: the CLI and the Python package.
+
+use std::fmt;
+
+use crate::scenario::{ControllerKind, Scenario, ScenarioError};
+use crate::SimError;
+
+/// One swept field and its values.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Axis {
+    /// The TOML path, dots between tables and `[i]` for an array entry.
+    pub path: String,
+    /// The values, in order.
+    pub values: Vec<f64>,
+}
+
+/// A sweep that cannot be set up, or a run that failed.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SweepError {
+    /// A `--set` that does not parse or names no field.
+    Set(String),
+    /// A grid point that is not a valid scenario.
+    Scenario(ScenarioError),
+    /// A run that diverged, with its grid point.
+    Run(String, SimError),
+}
+
+impl fmt::Display for SweepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SweepError::Set(m) => f.write_str(m),
+            SweepError::Scenario(e) => e.fmt(f),
+            SweepError::Run(at, e) => write!(f, "{at}: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for SweepError {}
+
+/// Parses `PATH=V1,V2,...`, `PATH=lin:LO:HI:N` (N values from LO to HI) or
+/// `PATH=log:LO:HI:N` (N values spaced evenly in log scale).
+pub fn parse_axis(text: &str) -> Result<Axis, SweepError> {
+    let fail = |m: String| SweepError::Set(format!("--set {text}: {m}"));
+    let (path, values) = text.split_once('=').ok_or_else(|| {
+        fail("expected PATH=V1,V2,... (or PATH=lin:LO:HI:N, PATH=log:LO:HI:N)".into())
+    })?;
+    let path = path.trim();
+    if path.is_empty() {
+        return Err(fail("the field path is empty".into()));
+    }
+    let number = |s: &str| -> Result<f64, SweepError> {
+        let x: f64 = s
+            .trim()
+            .parse()
+            .map_err(|_| fail(format!("`{}` is not a number", s.trim())))?;
+        if x.is_finite() {
+            Ok(x)
+        } else {
+            Err(fail(format!("`{}` is not finite", s.trim())))
+        }
+    };
+    let values = values.trim();
+    let values = if let Some(spec) = values
+        .strip_prefix("lin:")
+        .or_else(|| values.strip_prefix("log:"))
+    {
+        let parts: Vec<&str> = spec.split(':').collect();
+        let [lo, hi, n] = parts.as_slice() else {
+            return Err(fail("a range is lin:LO:HI:N or log:LO:HI:N".into()));
+        };
+        let (lo, hi) = (number(lo)?, number(hi)?);
+        let n: usize = n
+            .trim()
+            .parse()
+            .ok()
+            .filter(|n| (2..=10_000).contains(n))
+            .ok_or_else(|| {
+                fail(format!(
+                    "N must be a whole number from 2 to 10000, got `{n}`"
+                ))
+            })?;
+        let log = values.starts_with("log:");
+        if log && !(lo > 0.0 && hi > 0.0) {
+            return Err(fail("a log range needs positive ends".into()));
+        }
+        (0..n)
+            .map(|i| {
+                let s = i as f64 / (n - 1) as f64;
+                if i == 0 {
+                    lo
+                } else if i == n - 1 {
+                    hi
+                } else if log {
+                    (lo.ln() + s * (hi.ln() - lo.ln())).exp()
+                } else {
+                    lo + s * (hi - lo)
+                }
+            })
+            .collect()
+    } else {
+        values
+            .split(',')
+            .map(number)
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    if values.is_empty() {
+        return Err(fail("no values".into()));
+    }
+    Ok(Axis {
+        path: path.to_string(),
+        values,
+    })
+}
+
+/// One grid point: a value per axis, and the seed (if seeds are swept).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Point {
+    /// Index in the grid (row order of the table).
+    pub index: usize,
+    /// The value of each axis.
+    pub values: Vec<f64>,
+    /// `sensor.seed`, if swept.
+    pub seed: Option<u64>,
+}
+
+impl Point {
+    /// `gains.k=0.02, seed=3`, for messages.
+    pub fn describe(&self, axes: &[Axis]) -> String {
+        let mut parts: Vec<String> = axes
+            .iter()
+            .zip(&self.values)
+            .map(|(a, v)| format!("{}={v}", a.path))
+            .collect();
+        if let Some(s) = self.seed {
+            parts.push(format!("seed={s}"));
+        }
+        parts.join(", ")
+    }
+}
+
+/// The grid: every combination of the axes' values (the last axis varying fastest), each with
+/// seeds `0..seeds` if `seeds` is given.
+pub fn grid(axes: &[Axis], seeds: Option<u64>) -> Vec<Point> {
+    let mut points = vec![Vec::new()];
+    for a in axes {
+        points = points
+            .into_iter()
+            .flat_map(|p| {
+                a.values.iter().map(move |v| {
+                    let mut q = p.clone();
+                    q.push(*v);
+                    q
+                })
+            })
+            .collect();
+    }
+    let seeds: Vec<Option<u64>> = match seeds {
+        Some(n) => (0..n).map(Some).collect(),
+        None => vec![None],
+    };
+    points
+        .into_iter()
+        .flat_map(|values| seeds.iter().map(move |s| (values.clone(), *s)))
+        .enumerate()
+        .map(|(index, (values, seed))| Point {
+            index,
+            values,
+            seed,
+        })
+        .collect()
+}
+
+/// One step of a TOML path: a key, or a key and an array index.
+fn steps(path: &str) -> Result<Vec<(String, Option<usize>)>, String> {
+    path.split('.')
+        .map(|part| match part.split_once('[') {
+            None if !part.is_empty() => Ok((part.to_string(), None)),
+            Some((key, rest)) if !key.is_empty() => {
+                let i = rest
+                    .strip_suffix(']')
+                    .and_then(|i| i.parse().ok())
+                    .ok_or_else(|| format!("`{part}`: expected KEY[INDEX]"))?;
+                Ok((key.to_string(), Some(i)))
+            }
+            _ => Err(format!("`{part}` is not a field name")),
+        })
+        .collect()
+}
+
+/// `text` (a scenario file) with the field at `path` set to `value`. A missing key in an
+/// existing table is added (the scenario's own validation then says whether it is one); array
+/// entries must exist.
+pub fn set(text: &str, path: &str, value: f64) -> Result<String, String> {
+    let mut doc: toml::Table = text
+        .parse()
+        .map_err(|e| format!("the scenario is not TOML: {e}"))?;
+    set_in(&mut doc, &steps(path)?, value)?;
+    toml::to_string(&doc).map_err(|e| e.to_string())
+}
+
+fn set_in(
+    table: &mut toml::Table,
+    steps: &[(String, Option<usize>)],
+    value: f64,
+) -> Result<(), String> {
+    let Some(((key, index), rest)) = steps.split_first() else {
+        return Ok(());
+    };
+    let number = || {
+        if value.fract() == 0.0 && value.abs() < 9e15 && is_integer_field(key) {
+            toml::Value::Integer(value as i64)
+        } else {
+            toml::Value::Float(value)
+        }
+    };
+    match index {
+        None if rest.is_empty() => {
+            table.insert(key.clone(), number());
+            Ok(())
+        }
+        None => {
+            let next = table
+                .entry(key.clone())
+                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            let next = next
+                .as_table_mut()
+                .ok_or_else(|| format!("`{key}` is not a table"))?;
+            set_in(next, rest, value)
+        }
+        Some(i) => {
+            let array = table
+                .get_mut(key)
+                .and_then(|v| v.as_array_mut())
+                .ok_or_else(|| format!("`{key}` is not an array"))?;
+            let len = array.len();
+            let entry = array
+                .get_mut(*i)
+                .ok_or_else(|| format!("`{key}[{i}]`: the array has {len} entries"))?;
+            if rest.is_empty() {
+                *entry = number();
+                Ok(())
+            } else {
+                let next = entry
+                    .as_table_mut()
+                    .ok_or_else(|| format!("`{key}[{i}]` is not a table"))?;
+                set_in(next, rest, value)
+            }
+        }
+    }
+}
+
+/// The fields a scenario reads as whole numbers.
+fn is_integer_field(key: &str) -> bool {
+    matches!(key, "substeps" | "seed")
+}
+
+/// The scenario at one grid point: `text` with every axis (and the seed) set, validated.
+pub fn scenario_at(
+    source: &str,
+    text: &str,
+    read: &dyn Fn(&str) -> Result<String, String>,
+    axes: &[Axis],
+    point: &Point,
+) -> Result<Scenario, SweepError> {
+    let mut text = text.to_string();
+    for (a, v) in axes.iter().zip(&point.values) {
+        text = set(&text, &a.path, *v)
+            .map_err(|m| SweepError::Set(format!("--set {}: {m}", a.path)))?;
+    }
+    if let Some(seed) = point.seed {
+        text = set(&text, "sensor.seed", seed as f64).map_err(SweepError::Set)?;
+    }
+    let at = format!("{source} at {}", point.describe(axes));
+    Scenario::from_toml_with(&at, &text, read).map_err(SweepError::Scenario)
+}
+
+/// One row of the table: a run of one controller at one grid point, one joint.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Row {
+    /// The grid point's index.
+    pub point: usize,
+    /// Its seed, if swept.
+    pub seed: Option<u64>,
+    /// The value of each axis.
+    pub values: Vec<f64>,
+    /// The controller.
+    pub controller: ControllerKind,
+    /// The joint (1-based).
+    pub joint: usize,
+    /// SPEC section 5: RMS tracking error [rad or m].
+    pub rmse_e: f64,
+    /// Largest |e| over the last half.
+    pub max_abs_e_late: f64,
+    /// RMS estimation error over [1 s, end] (NaN for PD).
+    pub rms_est_err: f64,
+    /// RMS of the estimated quantity over the same window (NaN for PD).
+    pub rms_truth: f64,
+}
+
+/// The metric columns of a [`Row`], in table order.
+pub const METRICS: [&str; 4] = ["rmse_e", "max_abs_e_late", "rms_est_err", "rms_truth"];
+
+impl Row {
+    /// The metric named as in [`METRICS`].
+    pub fn metric(&self, name: &str) -> f64 {
+        match name {
+            "rmse_e" => self.rmse_e,
+            "max_abs_e_late" => self.max_abs_e_late,
+            "rms_est_err" => self.rms_est_err,
+            _ => self.rms_truth,
+        }
+    }
+}
+
+/// Runs every controller of `scenario` (the grid point `point`) and returns its rows; the traces
+/// are dropped as soon as their metrics are taken. `progress` is called with output samples done.
+pub fn run_point(
+    scenario: &Scenario,
+    axes: &[Axis],
+    point: &Point,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<Vec<Row>, SweepError> {
+    let mut rows = Vec::new();
+    for &kind in scenario.controllers() {
+        let m = scenario
+            .run(kind, progress)
+            .map_err(|e| {
+                SweepError::Run(format!("{} with {}", point.describe(axes), kind.name()), e)
+            })?
+            .metrics;
+        for j in 0..m.rmse_e.len() {
+            let pick = |v: &Option<Vec<f64>>| v.as_ref().map_or(f64::NAN, |v| v[j]);
+            rows.push(Row {
+                point: point.index,
+                seed: point.seed,
+                values: point.values.clone(),
+                controller: kind,
+                joint: j + 1,
+                rmse_e: m.rmse_e[j],
+                max_abs_e_late: m.max_abs_e_late[j],
+                rms_est_err: pick(&m.rms_est_err),
+                rms_truth: pick(&m.rms_truth),
+            });
+        }
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_parse_lists_and_ranges_and_name_what_is_wrong() {
+        assert_eq!(
+            parse_axis("gains.k=0.01, 0.02").unwrap().values,
+            [0.01, 0.02]
+        );
+        assert_eq!(
+            parse_axis("gains.k=lin:1:2:3").unwrap().values,
+            [1.0, 1.5, 2.0]
+        );
+        let log = parse_axis("gains.k=log:0.001:0.1:3").unwrap().values;
+        assert_eq!((log[0], log[2]), (0.001, 0.1));
+        assert!((log[1] - 0.01).abs() < 1e-15);
+        for (bad, expect) in [
+            ("gains.k", "expected PATH=V1"),
+            ("=1", "path is empty"),
+            ("gains.k=1,x", "`x` is not a number"),
+            ("gains.k=1,inf", "not finite"),
+            ("gains.k=log:0:1:3", "positive ends"),
+            ("gains.k=lin:0:1:1", "from 2 to 10000"),
+            ("gains.k=lin:0:1", "lin:LO:HI:N"),
+        ] {
+            let e = parse_axis(bad).unwrap_err().to_string();
+            assert!(
+                e.contains(expect) && e.starts_with(&format!("--set {bad}")),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn set_reaches_tables_arrays_and_missing_keys() {
+        let text =
+            "a = 1\n[gains]\nk = 0.3\nK = [1.0, 2.0]\n[[plant.disturbance]]\nfrequency = 3.0\n";
+        let out: toml::Table = set(text, "gains.K[1]", 5.0).unwrap().parse().unwrap();
+        assert_eq!(out["gains"]["K"][1].as_float(), Some(5.0));
+        let out: toml::Table = set(text, "plant.disturbance[0].frequency", 2.5)
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert_eq!(
+            out["plant"]["disturbance"][0]["frequency"].as_float(),
+            Some(2.5)
+        );
+        let out: toml::Table = set(text, "sensor.seed", 3.0).unwrap().parse().unwrap();
+        assert_eq!(
+            out["sensor"]["seed"].as_integer(),
+            Some(3),
+            "a new table, and a whole number"
+        );
+        assert!(set(text, "gains.K[2]", 1.0)
+            .unwrap_err()
+            .contains("the array has 2 entries"));
+        assert!(set(text, "a.b", 1.0)
+            .unwrap_err()
+            .contains("`a` is not a table"));
+        assert!(set(text, "gains..k", 1.0)
+            .unwrap_err()
+            .contains("not a field name"));
+    }
+
+    #[test]
+    fn the_grid_is_the_product_times_the_seeds() {
+        let axes = [
+            parse_axis("a=1,2").unwrap(),
+            parse_axis("b=10,20,30").unwrap(),
+        ];
+        let g = grid(&axes, Some(2));
+        assert_eq!(g.len(), 12);
+        assert_eq!((g[0].values.clone(), g[0].seed), (vec![1.0, 10.0], Some(0)));
+        assert_eq!(
+            (g[11].values.clone(), g[11].seed),
+            (vec![2.0, 30.0], Some(1))
+        );
+        assert!(g.iter().enumerate().all(|(i, p)| p.index == i));
+    }
+}
