@@ -115,6 +115,33 @@ pub enum Command {
         #[command(flatten)]
         budget: BudgetArgs,
     },
+    /// Choose one numeric field (the filter constant k, say) by a bounded one-dimensional
+    /// minimization (Brent's method, argmin): the objective is one controller's tracking RMSE
+    /// (mean over the joints), plus --chatter-weight times its torque chatter. Prints the
+    /// choice and draws the trade-off (tracking error, estimation error, chatter) into DIR.
+    Tune {
+        /// The scenario (TOML).
+        #[arg(value_name = "FILE.toml")]
+        scenario: PathBuf,
+        /// The field's TOML path (gains.k, gains.sigma, ...).
+        #[arg(long, value_name = "PATH")]
+        param: String,
+        /// The interval searched, LO..HI (log scale when both are positive).
+        #[arg(long, value_name = "LO..HI", allow_hyphen_values = true)]
+        range: String,
+        /// The controller whose runs are scored (the scenario must list it).
+        #[arg(long, value_enum, default_value = "usde")]
+        controller: TuneController,
+        /// Weight of the torque chatter (RMS of the torque's change between samples over
+        /// [1 s, end], mean over joints) in the objective [rad per N m].
+        #[arg(long, default_value_t = 0.0, value_name = "W")]
+        chatter_weight: f64,
+        /// Output folder; created if missing.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        #[command(flatten)]
+        budget: BudgetArgs,
+    },
     /// Estimate eps (USDE) or d (MUDE, GMO, NDO) from a recorded log, without closing a loop:
     /// the log's samples go through the same real-time step a drive runs, with each interval's
     /// torque as the applied torque. Writes estimate.csv, the figure estimate.svg/png and, with
@@ -159,6 +186,21 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+/// The controllers `usde tune` scores.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TuneController {
+    /// Controller (15) with the USDE.
+    Usde,
+    /// Controller (23) with the MUDE.
+    Mude,
+    /// Controller (23) with the NDO.
+    Ndo,
+    /// Controller (23) with the GMO.
+    Gmo,
+    /// Controller (23) without an estimate.
+    Pd,
 }
 
 /// The estimators `usde estimate` runs.

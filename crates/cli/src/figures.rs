@@ -486,3 +486,48 @@ pub fn sweep_figure(axis: &str, panels: Vec<(String, Vec<SweepLine>)>) -> Figure
             .collect(),
     }
 }
+
+/// The trade-off figure of `usde tune`: each panel a quantity against the tuned field, the
+/// choice marked by a dashed vertical line.
+pub fn tune_figure(
+    param: &str,
+    kind: ControllerKind,
+    chosen: f64,
+    panels: Vec<(String, Vec<(f64, f64)>)>,
+) -> Figure {
+    Figure {
+        stem: "tune".into(),
+        x_label: param.to_string(),
+        title: format!("{}: choosing {param} (the choice dashed)", kind.label()),
+        cols: 1,
+        panels: panels
+            .into_iter()
+            .map(|(title, points)| {
+                let finite = points.iter().map(|p| p.1).filter(|y| y.is_finite());
+                let lo = finite.clone().fold(f64::INFINITY, f64::min);
+                let hi = finite.fold(f64::NEG_INFINITY, f64::max);
+                let mut series = vec![Series {
+                    label: kind.label().to_string(),
+                    color: color(kind),
+                    dashed: false,
+                    points: points.into_iter().filter(|p| p.1.is_finite()).collect(),
+                    band: Vec::new(),
+                }];
+                if lo <= hi {
+                    series.push(Series {
+                        label: format!("{param} = {chosen:.4}"),
+                        color: RGBColor(200, 40, 40),
+                        dashed: true,
+                        points: vec![(chosen, lo), (chosen, hi)],
+                        band: Vec::new(),
+                    });
+                }
+                Panel {
+                    title: title.clone(),
+                    y_label: title.split(',').next().unwrap_or("").to_string(),
+                    series,
+                }
+            })
+            .collect(),
+    }
+}

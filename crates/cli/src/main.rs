@@ -9,6 +9,7 @@ mod jobs;
 mod output;
 mod report;
 mod sweep;
+mod tune;
 
 use std::process::ExitCode;
 
@@ -134,6 +135,35 @@ fn run(cli: Cli) -> Result<()> {
             budget,
         } => {
             let summary = sweep::run(&scenario, &axes, seeds, &out, &budget.budget())?;
+            println!("{summary}");
+            return Ok(());
+        }
+        Command::Tune {
+            scenario,
+            param,
+            range,
+            controller,
+            chatter_weight,
+            out,
+            budget,
+        } => {
+            use usde_cli::args::TuneController as T;
+            let kind = match controller {
+                T::Usde => usde_sim::ControllerKind::Usde,
+                T::Mude => usde_sim::ControllerKind::Mude,
+                T::Ndo => usde_sim::ControllerKind::Ndo,
+                T::Gmo => usde_sim::ControllerKind::Gmo,
+                T::Pd => usde_sim::ControllerKind::Pd,
+            };
+            let summary = tune::run(&tune::Request {
+                file: &scenario,
+                param: &param,
+                range: &range,
+                kind,
+                chatter_weight,
+                out: &out,
+                budget: &budget.budget(),
+            })?;
             println!("{summary}");
             return Ok(());
         }

@@ -1,0 +1,259 @@
+//! `usde tune`: one scenario field chosen by Brent's method (argmin) over a bounded interval,
+//! in log scale when the interval is positive. Each evaluation is a run of one controller at a
+//! value of the field (`usde_sim::sweep::scenario_at`); the objective is its tracking RMSE, mean
+//! over the joints, plus a weight times its torque chatter. The trade-off of Remark 2 (tracking
+//! error, estimation error and chatter against the field) is drawn from a log-spaced scan and the
+//! optimizer's own evaluations, with the choice marked. Writes `tune.csv` and `tune.svg`/`.png`.
+
+use std::cell::RefCell;
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Context, Result};
+use argmin::core::{CostFunction, Executor, State};
+use argmin::solver::brent::BrentOpt;
+use usde_sim::sweep::{self, Axis, Point};
+use usde_sim::{Budget, ControllerKind, Scenario};
+
+use crate::figures;
+use crate::output::Staging;
+
+/// One evaluation.
+#[derive(Debug, Clone, Copy)]
+struct Eval {
+    value: f64,
+    objective: f64,
+    rmse_e: f64,
+    rms_est_err: f64,
+    chatter: f64,
+}
+
+/// RMS over `[1 s, end]` of the torque's change between samples, mean over the joints [N m].
+fn chatter(t: &[f64], tau: &[Vec<f64>]) -> f64 {
+    let start = t
+        .partition_point(|&x| x < usde_sim::metrics::ESTIMATION_WINDOW_START)
+        .max(1);
+    let per_joint = tau.iter().map(|x| {
+        let d: Vec<f64> = (start..x.len()).map(|i| x[i] - x[i - 1]).collect();
+        (d.iter().map(|v| v * v).sum::<f64>() / d.len().max(1) as f64).sqrt()
+    });
+    per_joint.sum::<f64>() / tau.len() as f64
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+struct Problem<'a> {
+    source: &'a str,
+    text: &'a str,
+    read: &'a dyn Fn(&str) -> Result<String, String>,
+    param: &'a str,
+    kind: ControllerKind,
+    chatter_weight: f64,
+    log_scale: bool,
+    budget: &'a Budget,
+    evals: &'a RefCell<Vec<Eval>>,
+}
+
+impl Problem<'_> {
+    fn scenario(&self, value: f64) -> Result<Scenario> {
+        let axes = [Axis {
+            path: self.param.to_string(),
+            values: vec![value],
+        }];
+        let point = Point {
+            index: 0,
+            values: vec![value],
+            seed: None,
+        };
+        let s = sweep::scenario_at(self.source, self.text, self.read, &axes, &point)?;
+        s.check_budget(self.budget)?;
+        if !s.controllers().contains(&self.kind) {
+            bail!(
+                "{}: `controllers` does not list `{}`",
+                self.source,
+                self.kind.name()
+            );
+        }
+        Ok(s)
+    }
+
+    fn evaluate(&self, value: f64) -> Result<Eval> {
+        let s = self.scenario(value)?;
+        let r = s
+            .run(self.kind, &|_| {})
+            .map_err(|e| anyhow!("{} = {value}: {e}", self.param))?;
+        let rmse_e = mean(&r.metrics.rmse_e);
+        let chatter = chatter(&r.trace.t, &r.trace.tau);
+        let e = Eval {
+            value,
+            objective: rmse_e + self.chatter_weight * chatter,
+            rmse_e,
+            rms_est_err: r.metrics.rms_est_err.as_deref().map_or(f64::NAN, mean),
+            chatter,
+        };
+        self.evals.borrow_mut().push(e);
+        Ok(e)
+    }
+}
+
+impl CostFunction for Problem<'_> {
+    type Param = f64;
+    type Output = f64;
+
+    fn cost(&self, x: &f64) -> Result<f64, argmin::core::Error> {
+        let value = if self.log_scale { x.exp() } else { *x };
+        self.evaluate(value)
+            .map(|e| e.objective)
+            .map_err(|e| argmin::core::Error::msg(e.to_string()))
+    }
+}
+
+/// Parses `LO..HI`.
+fn range(text: &str) -> Result<(f64, f64)> {
+    let (lo, hi) = text
+        .split_once("..")
+        .ok_or_else(|| anyhow!("--range {text}: expected LO..HI"))?;
+    let parse = |s: &str| -> Result<f64> {
+        s.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|x| x.is_finite())
+            .ok_or_else(|| anyhow!("--range {text}: `{}` is not a finite number", s.trim()))
+    };
+    let (lo, hi) = (parse(lo)?, parse(hi)?);
+    if lo >= hi {
+        bail!("--range {text}: LO must be below HI");
+    }
+    Ok((lo, hi))
+}
+
+/// What `usde tune` was asked.
+pub struct Request<'a> {
+    pub file: &'a Path,
+    pub param: &'a str,
+    pub range: &'a str,
+    pub kind: ControllerKind,
+    pub chatter_weight: f64,
+    pub out: &'a Path,
+    pub budget: &'a Budget,
+}
+
+/// Runs the search and writes its outputs; returns the summary.
+pub fn run(r: &Request) -> Result<String> {
+    let (lo, hi) = range(r.range)?;
+    if !(r.chatter_weight.is_finite() && r.chatter_weight >= 0.0) {
+        bail!("--chatter-weight: must be finite and not negative");
+    }
+    let text = usde_urdf::read_text(r.file)
+        .with_context(|| format!("cannot read scenario {}", r.file.display()))?;
+    let source = r.file.display().to_string();
+    let dir = r.file.parent().map(|p| p.to_path_buf()).unwrap_or_default();
+    let read = move |path: &str| usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string());
+    let log_scale = lo > 0.0;
+    let evals = RefCell::new(Vec::new());
+    let problem = Problem {
+        source: &source,
+        text: &text,
+        read: &read,
+        param: r.param,
+        kind: r.kind,
+        chatter_weight: r.chatter_weight,
+        log_scale,
+        budget: r.budget,
+        evals: &evals,
+    };
+    // Both ends are valid scenarios before the search starts (a bad field is named here).
+    problem.scenario(lo)?;
+    problem.scenario(hi)?;
+    // The trade-off scan: 12 values, log-spaced when the range is positive.
+    let scan = sweep::parse_axis(&format!(
+        "{}={}:{lo}:{hi}:12",
+        r.param,
+        if log_scale { "log" } else { "lin" }
+    ))?;
+    for v in &scan.values {
+        problem.evaluate(*v)?;
+    }
+    let (a, b) = if log_scale {
+        (lo.ln(), hi.ln())
+    } else {
+        (lo, hi)
+    };
+    // Stop at a thousandth of the (log) interval: the objective is flat near its minimum,
+    // where the encoder noise decides the last digits.
+    let result = Executor::new(
+        problem,
+        BrentOpt::new(a, b).set_tolerance(1e-8, 1e-3 * (b - a)),
+    )
+    .configure(|s| s.max_iters(40))
+    .run()
+    .map_err(|e| anyhow!("{e}"))?;
+    let best = result
+        .state()
+        .get_best_param()
+        .copied()
+        .ok_or_else(|| anyhow!("the search found no value"))?;
+    let best = if log_scale { best.exp() } else { best };
+    let mut evals = evals.into_inner();
+    // The choice: the best evaluation seen (the optimizer's, or a scan point if better).
+    let chosen = *evals
+        .iter()
+        .min_by(|x, y| x.objective.total_cmp(&y.objective))
+        .ok_or_else(|| anyhow!("no evaluation"))?;
+    evals.sort_by(|x, y| x.value.total_cmp(&y.value));
+    evals.dedup_by(|x, y| x.value == y.value);
+
+    figures::register_font()?;
+    let mut staging = Staging::create(r.out)?;
+    staging.write_with("tune.csv", |w| {
+        writeln!(w, "{},objective,rmse_e,rms_est_err,chatter,chosen", r.param)?;
+        for e in &evals {
+            writeln!(
+                w,
+                "{},{},{},{},{},{}",
+                e.value,
+                e.objective,
+                e.rmse_e,
+                e.rms_est_err,
+                e.chatter,
+                u8::from(e.value == chosen.value)
+            )?;
+        }
+        Ok(())
+    })?;
+    let col = |f: fn(&Eval) -> f64| evals.iter().map(|e| (e.value, f(e))).collect::<Vec<_>>();
+    let fig = figures::tune_figure(
+        r.param,
+        r.kind,
+        chosen.value,
+        vec![
+            (
+                "tracking RMSE, mean over joints [rad]".into(),
+                col(|e| e.rmse_e),
+            ),
+            (
+                "estimation RMS error, mean over joints [N m]".into(),
+                col(|e| e.rms_est_err),
+            ),
+            (
+                "torque chatter: RMS of its change per sample [N m]".into(),
+                col(|e| e.chatter),
+            ),
+        ],
+    );
+    let (svg, png) = (staging.path("tune.svg")?, staging.path("tune.png")?);
+    figures::render(&fig, &svg, &png)?;
+    let written = staging.commit()?;
+    Ok(format!(
+        "{} = {:.6} for {} (tracking RMSE {:.4e} rad, estimation RMS error {:.4e} N m, chatter {:.4e} N m; Brent's last {best:.6}); {} runs; wrote {written} files to {}",
+        r.param,
+        chosen.value,
+        r.kind.name(),
+        chosen.rmse_e,
+        chosen.rms_est_err,
+        chosen.chatter,
+        evals.len(),
+        r.out.display()
+    ))
+}

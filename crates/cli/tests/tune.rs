@@ -1,0 +1,146 @@
+//! `usde tune`: the choice is at least as good as every scanned value, the chatter weight moves
+//! it the way Remark 2 says (a larger k, less chatter), and bad requests are named.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn usde(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_usde"))
+        .args(args)
+        .output()
+        .expect("the binary runs")
+}
+
+fn repo() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// (value, objective, chatter, chosen) per evaluation.
+fn evaluations(dir: &Path) -> Vec<(f64, f64, f64, bool)> {
+    fs::read_to_string(dir.join("tune.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let v: Vec<&str> = l.split(',').collect();
+            (
+                v[0].parse().unwrap(),
+                v[1].parse().unwrap(),
+                v[4].parse().unwrap(),
+                v[5] == "1",
+            )
+        })
+        .collect()
+}
+
+fn chosen(e: &[(f64, f64, f64, bool)]) -> (f64, f64, f64, bool) {
+    let c: Vec<_> = e.iter().filter(|x| x.3).copied().collect();
+    assert_eq!(c.len(), 1, "one choice");
+    c[0]
+}
+
+#[test]
+fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
+        .unwrap()
+        .replace("duration = 10.0", "duration = 4.0");
+    let scenario = tmp.path().join("sine.toml");
+    fs::write(&scenario, text).unwrap();
+    let tune = |out: &Path, weight: &str| {
+        let o = usde(&[
+            "tune",
+            scenario.to_str().unwrap(),
+            "--param",
+            "gains.k",
+            "--range",
+            "0.002..0.5",
+            "--chatter-weight",
+            weight,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let plain = tmp.path().join("plain");
+    let summary = tune(&plain, "0");
+    assert!(
+        summary.starts_with("gains.k = ") && summary.contains("for usde"),
+        "{summary}"
+    );
+    let e = evaluations(&plain);
+    assert!(e.len() >= 13, "12 scanned values and the search's");
+    let c = chosen(&e);
+    assert!((0.002..=0.5).contains(&c.0));
+    assert!(
+        e.iter().all(|x| c.1 <= x.1),
+        "the choice is the best evaluation"
+    );
+    assert!(plain.join("tune.png").exists());
+    // Chatter falls as k grows (Remark 2); weighting it moves the choice up.
+    let weighted = tmp.path().join("weighted");
+    tune(&weighted, "0.05");
+    let w = chosen(&evaluations(&weighted));
+    assert!(w.0 > 1.5 * c.0 && w.2 < c.2, "weighted {w:?} against {c:?}");
+}
+
+#[test]
+fn bad_requests_are_named() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let s = repo().join("scenarios/paper-exp-sine.toml");
+    let s = s.to_str().unwrap();
+    for (args, expect) in [
+        (
+            vec!["--param", "gains.k", "--range", "0.5..0.1"],
+            "LO must be below HI",
+        ),
+        (
+            vec!["--param", "gains.k", "--range", "0.1"],
+            "expected LO..HI",
+        ),
+        (
+            vec!["--param", "gains.kk", "--range", "0.1..0.2"],
+            "unknown field `kk`",
+        ),
+        (
+            vec!["--param", "gains.k", "--range", "-1..0.2"],
+            "`gains.k`: must be positive",
+        ),
+    ] {
+        let mut a = vec!["tune", s];
+        a.extend(args);
+        a.extend(["--out", out.to_str().unwrap()]);
+        let o = usde(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains(expect),
+            "{expect}: {err}"
+        );
+        assert!(!out.exists());
+    }
+    let only = tmp.path().join("only.toml");
+    fs::write(
+        &only,
+        fs::read_to_string(s).unwrap().replace(
+            "controllers = [\"pd\", \"ndo\", \"usde\", \"mude\", \"gmo\"]",
+            "controllers = [\"usde\"]",
+        ),
+    )
+    .unwrap();
+    let o = usde(&[
+        "tune",
+        only.to_str().unwrap(),
+        "--param",
+        "gains.sigma",
+        "--range",
+        "1..100",
+        "--controller",
+        "ndo",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("does not list `ndo`"));
+}
