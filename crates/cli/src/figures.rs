@@ -463,7 +463,7 @@ pub struct SweepLine {
 /// The figure of one swept axis: a panel per metric, a line per controller.
 pub fn sweep_figure(axis: &str, panels: Vec<(String, Vec<SweepLine>)>) -> Figure {
     Figure {
-        stem: format!("sweep-{}", axis.replace(['[', ']'], "_").replace('.', "-")),
+        stem: format!("sweep-{}", axis.replace(['[', ']'], "").replace('.', "-")),
         x_label: axis.to_string(),
         title: format!("sweep over {axis}: mean over joints, band over seeds and other axes"),
         cols: 1,
