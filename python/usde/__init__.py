@@ -8,10 +8,12 @@ their composite controllers, for robot arms, from Python.
     ctl.status                                   # "ok", or why the sample was rejected
     res = usde.simulate("scenarios/paper-sim.toml")
     res["usde"].metrics, res["usde"].to_pandas()
+    table = usde.sweep("scenarios/paper-exp-sine.toml", {"gains.k": [0.01, 0.02, 0.05]}, seeds=3)
 
 Everything runs in the Rust core: this package converts arguments and adds no logic.
 """
 
 from ._usde import Arm, Controller, RunResult, simulate, __version__
+from .sweep import sweep
 
-__all__ = ["Arm", "Controller", "RunResult", "simulate", "__version__"]
+__all__ = ["Arm", "Controller", "RunResult", "simulate", "sweep", "__version__"]

@@ -128,3 +128,18 @@ def simulate(
     controllers (a string with a newline or `=` is TOML text; pass such a path as a Path). A run costing more than `max_steps` plant steps or `max_samples` recorded
     samples per controller is refused before it starts. ValueError carries the CLI's one-line
     message; OSError if a file is unreadable (or larger than 16 MiB)."""
+
+def sweep(
+    scenario: str | PathLike[str] | Mapping[str, Any],
+    grid: Mapping[str, Sequence[float]],
+    seeds: int | None = None,
+    backend: str = "local",
+    chunks: int | None = None,
+    max_steps: float = 2e8,
+    max_samples: float = 2e7,
+) -> Any:
+    """Runs `scenario` at every point of the product of `grid` ({TOML path: values}), each with
+    sensor seeds 0..seeds-1 if given; returns a pandas DataFrame with the columns of `usde
+    sweep`'s sweep.csv. `backend`: "local" (all cores here) or "ray" (chunks of the grid as Ray
+    tasks on the cluster `ray.init` connected to; the same table)."""
+

@@ -7,12 +7,12 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
-use usde_sim::sweep::{self, Axis, Point, Row, METRICS};
-use usde_sim::{Budget, ControllerKind, Scenario};
+use usde_sim::sweep::{self, Axis, Row, METRICS};
+use usde_sim::{Budget, ControllerKind};
 
 use crate::figures::{self, SweepLine};
 use crate::output::Staging;
@@ -102,28 +102,7 @@ pub fn run(
     let source = file.display().to_string();
     let dir = file.parent().map(|p| p.to_path_buf()).unwrap_or_default();
     let read = |path: &str| usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string());
-    if seeds == Some(0) {
-        bail!("--seeds: must be at least 1");
-    }
-    for (i, a) in axes.iter().enumerate() {
-        if axes[..i].iter().any(|b| b.path == a.path) {
-            bail!("--set {}: the field is swept twice", a.path);
-        }
-        if seeds.is_some() && a.path == "sensor.seed" {
-            bail!("--set sensor.seed: the seed is swept by --seeds");
-        }
-    }
-    let points = sweep::grid(axes, seeds);
-    // Every point is validated before anything runs.
-    let mut scenarios: Vec<(Point, Scenario)> = Vec::with_capacity(points.len());
-    for p in points {
-        let s = sweep::scenario_at(&source, &text, &read, axes, &p)?;
-        if seeds.is_some() && !s.is_sampled() {
-            bail!("--seeds: {source} runs in continuous time, where no sensor noise is drawn");
-        }
-        s.check_budget(budget)?;
-        scenarios.push((p, s));
-    }
+    let scenarios = sweep::prepare(&source, &text, &read, axes, seeds, budget)?;
     let total: u64 = scenarios
         .iter()
         .map(|(_, s)| s.output_samples() * s.controllers().len() as u64)
@@ -143,51 +122,10 @@ pub fn run(
         // ends the process as usual.
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
     }
-    let queue = Mutex::new(scenarios.iter());
-    let done: Mutex<Vec<Row>> = Mutex::new(Vec::new());
-    let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
-    let finished = std::sync::atomic::AtomicUsize::new(0);
     let progress = |n: u64| bar.inc(n);
-    let workers = std::thread::available_parallelism()
-        .map(|c| c.get())
-        .unwrap_or(1)
-        .min(scenarios.len().max(1));
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| loop {
-                if stop.load(Ordering::SeqCst) || failure.lock().map_or(true, |f| f.is_some()) {
-                    break;
-                }
-                let next = queue.lock().ok().and_then(|mut q| q.next());
-                let Some((point, scenario)) = next else { break };
-                match sweep::run_point(scenario, axes, point, &progress) {
-                    Ok(rows) => {
-                        if let Ok(mut d) = done.lock() {
-                            d.extend(rows);
-                        }
-                        finished.fetch_add(1, Ordering::SeqCst);
-                    }
-                    Err(e) => {
-                        if let Ok(mut f) = failure.lock() {
-                            f.get_or_insert(anyhow!("{e}"));
-                        }
-                    }
-                }
-            });
-        }
-    });
+    let result = sweep::run_points(&scenarios, axes, &stop, &progress);
     bar.finish_and_clear();
-    if let Some(e) = failure
-        .into_inner()
-        .map_err(|_| anyhow!("a run panicked"))?
-    {
-        return Err(e);
-    }
-    let mut rows = done.into_inner().map_err(|_| anyhow!("a run panicked"))?;
-    // Point order, then the controllers in file order and joints: the same table whatever the
-    // order the cores finished in.
-    rows.sort_by_key(|r| (r.point, r.controller, r.joint));
-    let finished = finished.into_inner();
+    let (rows, finished) = result?;
     figures::register_font()?;
     let mut staging = Staging::create(out)?;
     staging.write_with("sweep.csv", |w| write_table(w, axes, &rows))?;

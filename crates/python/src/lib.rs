@@ -557,19 +557,8 @@ impl RunResult {
     }
 }
 
-/// Runs a scenario (a path to a TOML file, TOML text, or a dict of the same fields) with each of
-/// its controllers (a string with a newline or `=` is read as TOML text; pass a path holding `=`
-/// as a `pathlib.Path`); returns {controller name: RunResult}. A run that would cost more than
-/// `max_steps` plant steps or `max_samples` recorded samples per controller is refused before
-/// it starts. Errors are the CLI's one-line messages.
-#[pyfunction]
-#[pyo3(signature = (scenario, max_steps=2e8, max_samples=2e7))]
-fn simulate<'py>(
-    py: Python<'py>,
-    scenario: Bound<'py, PyAny>,
-    max_steps: f64,
-    max_samples: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+/// A scenario argument as (source name, TOML text): a path, TOML text or a dict.
+fn scenario_source(scenario: &Bound<'_, PyAny>) -> PyResult<(String, String)> {
     let (source, text) = if let Ok(d) = scenario.downcast::<PyDict>() {
         let value = to_toml(d.as_any(), "")?;
         (
@@ -593,6 +582,23 @@ fn simulate<'py>(
             "`scenario`: expected a path, TOML text or a dict",
         ));
     };
+    Ok((source, text))
+}
+
+/// Runs a scenario (a path to a TOML file, TOML text, or a dict of the same fields) with each of
+/// its controllers (a string with a newline or `=` is read as TOML text; pass a path holding `=`
+/// as a `pathlib.Path`); returns {controller name: RunResult}. A run that would cost more than
+/// `max_steps` plant steps or `max_samples` recorded samples per controller is refused before
+/// it starts. Errors are the CLI's one-line messages.
+#[pyfunction]
+#[pyo3(signature = (scenario, max_steps=2e8, max_samples=2e7))]
+fn simulate<'py>(
+    py: Python<'py>,
+    scenario: Bound<'py, PyAny>,
+    max_steps: f64,
+    max_samples: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (source, text) = scenario_source(&scenario)?;
     let sc = usde_sim::Scenario::from_toml(&source, &text).map_err(value_error)?;
     sc.check_budget(&usde_sim::Budget {
         steps: max_steps,
@@ -628,12 +634,79 @@ fn simulate<'py>(
     Ok(out)
 }
 
+/// The sweep of `scenario` (as `simulate` takes it) over `grid` (a list of (TOML path, values)),
+/// times `seeds` noise seeds: the rows of the grid points `points` (all if None), run on all
+/// cores, as columns {name: list} in the order of `usde sweep`'s sweep.csv. `usde.sweep` builds
+/// the DataFrame and the Ray backend from it.
+#[pyfunction]
+#[pyo3(signature = (scenario, grid, seeds=None, points=None, max_steps=2e8, max_samples=2e7))]
+fn _sweep<'py>(
+    py: Python<'py>,
+    scenario: Bound<'py, PyAny>,
+    grid: Vec<(String, Vec<f64>)>,
+    seeds: Option<u64>,
+    points: Option<Vec<usize>>,
+    max_steps: f64,
+    max_samples: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    use usde_sim::sweep;
+    let (source, text) = scenario_source(&scenario)?;
+    let axes: Vec<sweep::Axis> = grid
+        .into_iter()
+        .map(|(path, values)| sweep::Axis { path, values })
+        .collect();
+    let dir = Path::new(&source)
+        .parent()
+        .map(|p| p.to_path_buf())
+        .unwrap_or_default();
+    let read = |path: &str| usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string());
+    let budget = usde_sim::Budget {
+        steps: max_steps,
+        samples: max_samples,
+    };
+    let mut all =
+        sweep::prepare(&source, &text, &read, &axes, seeds, &budget).map_err(value_error)?;
+    if let Some(keep) = points {
+        let n = all.len();
+        if let Some(bad) = keep.iter().find(|&&i| i >= n) {
+            return Err(value_error(format!(
+                "`points`: {bad} is beyond the grid's {n} points"
+            )));
+        }
+        let keep: std::collections::BTreeSet<usize> = keep.into_iter().collect();
+        all.retain(|(p, _)| keep.contains(&p.index));
+    }
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let (rows, _) = py
+        .allow_threads(|| sweep::run_points(&all, &axes, &stop, &|_| {}))
+        .map_err(value_error)?;
+    let out = PyDict::new(py);
+    out.set_item("point", rows.iter().map(|r| r.point).collect::<Vec<_>>())?;
+    out.set_item("seed", rows.iter().map(|r| r.seed).collect::<Vec<_>>())?;
+    for (k, a) in axes.iter().enumerate() {
+        out.set_item(
+            &a.path,
+            rows.iter().map(|r| r.values[k]).collect::<Vec<_>>(),
+        )?;
+    }
+    out.set_item(
+        "controller",
+        rows.iter().map(|r| r.controller.name()).collect::<Vec<_>>(),
+    )?;
+    out.set_item("joint", rows.iter().map(|r| r.joint).collect::<Vec<_>>())?;
+    for m in sweep::METRICS {
+        out.set_item(m, rows.iter().map(|r| r.metric(m)).collect::<Vec<_>>())?;
+    }
+    Ok(out)
+}
+
 #[pymodule]
 fn _usde(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Arm>()?;
     m.add_class::<Controller>()?;
     m.add_class::<RunResult>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(_sweep, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

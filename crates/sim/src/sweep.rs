@@ -351,6 +351,100 @@ pub fn run_point(
     Ok(rows)
 }
 
+/// Every grid point of `axes` (times `seeds`) as a validated scenario within `budget`, before
+/// anything runs: the first bad point is the error, naming its `--set` and value.
+pub fn prepare(
+    source: &str,
+    text: &str,
+    read: &dyn Fn(&str) -> Result<String, String>,
+    axes: &[Axis],
+    seeds: Option<u64>,
+    budget: &crate::Budget,
+) -> Result<Vec<(Point, Scenario)>, SweepError> {
+    if seeds == Some(0) {
+        return Err(SweepError::Set("--seeds: must be at least 1".into()));
+    }
+    for (i, a) in axes.iter().enumerate() {
+        if axes[..i].iter().any(|b| b.path == a.path) {
+            return Err(SweepError::Set(format!(
+                "--set {}: the field is swept twice",
+                a.path
+            )));
+        }
+        if seeds.is_some() && a.path == "sensor.seed" {
+            return Err(SweepError::Set(
+                "--set sensor.seed: the seed is swept by --seeds".into(),
+            ));
+        }
+    }
+    let mut out = Vec::new();
+    for p in grid(axes, seeds) {
+        let s = scenario_at(source, text, read, axes, &p)?;
+        if seeds.is_some() && !s.is_sampled() {
+            return Err(SweepError::Set(format!(
+                "--seeds: {source} runs in continuous time, where no sensor noise is drawn"
+            )));
+        }
+        s.check_budget(budget).map_err(SweepError::Scenario)?;
+        out.push((p, s));
+    }
+    Ok(out)
+}
+
+/// Runs every `(point, scenario)` on all cores (each core takes the next point), returning the
+/// rows of the points that ran, sorted by point (then controller and joint), and how many points
+/// ran. Once `stop` is set no new point starts; the points already running finish, so the table
+/// holds whole points only. The first failing point stops the rest and is returned.
+pub fn run_points(
+    points: &[(Point, Scenario)],
+    axes: &[Axis],
+    stop: &std::sync::atomic::AtomicBool,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<(Vec<Row>, usize), SweepError> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    let queue = Mutex::new(points.iter());
+    let done: Mutex<Vec<Row>> = Mutex::new(Vec::new());
+    let failure: Mutex<Option<SweepError>> = Mutex::new(None);
+    let finished = AtomicUsize::new(0);
+    let workers = std::thread::available_parallelism()
+        .map(|c| c.get())
+        .unwrap_or(1)
+        .min(points.len().max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                if stop.load(Ordering::SeqCst) || failure.lock().map_or(true, |f| f.is_some()) {
+                    break;
+                }
+                let next = queue.lock().ok().and_then(|mut q| q.next());
+                let Some((point, scenario)) = next else { break };
+                match run_point(scenario, axes, point, progress) {
+                    Ok(rows) => {
+                        if let Ok(mut d) = done.lock() {
+                            d.extend(rows);
+                        }
+                        finished.fetch_add(1, Ordering::SeqCst);
+                    }
+                    Err(e) => {
+                        if let Ok(mut f) = failure.lock() {
+                            f.get_or_insert(e);
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let poisoned = || SweepError::Set("a run panicked".into());
+    if let Some(e) = failure.into_inner().map_err(|_| poisoned())? {
+        return Err(e);
+    }
+    let mut rows = done.into_inner().map_err(|_| poisoned())?;
+    // The same table whatever order the cores finished in.
+    rows.sort_by_key(|r| (r.point, r.controller, r.joint));
+    Ok((rows, finished.into_inner()))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
