@@ -20,6 +20,8 @@ struct MetricsFile<'a> {
 #[derive(Serialize)]
 struct ScenarioMetrics<'a> {
     controllers: BTreeMap<&'static str, &'a Metrics>,
+    /// What the runs used (units in the names).
+    parameters: usde_sim::Parameters,
 }
 
 /// Writes every output of `results` into `staging`.
@@ -55,6 +57,7 @@ pub fn write(staging: &mut Staging, results: &[ScenarioResult]) -> Result<()> {
                             .iter()
                             .map(|run| (run.controller.name(), &run.metrics))
                             .collect(),
+                        parameters: r.scenario.parameters(),
                     },
                 )
             })
@@ -81,11 +84,32 @@ pub fn markdown(results: &[ScenarioResult]) -> String {
          the RMS of the estimated quantity.\n\n",
     );
     for r in results {
+        let p = r.scenario.parameters();
+        let timing = match (p.period_s, p.step_s) {
+            (Some(ts), _) => format!(
+                "sampled at {ts} s, {} plant sub-steps",
+                p.substeps.unwrap_or(1)
+            ),
+            (None, Some(h)) => format!("continuous, RK4 step {h} s"),
+            _ => String::new(),
+        };
         let _ = writeln!(
             s,
-            "## {}\n\n{}\n",
+            "## {}\n\n{}\n\nRun with: {}; k = {} s, sigma = {} 1/s, K = [{}], eta = [{}]; {timing}; {} s, {}{}.\n",
             r.scenario.name(),
-            r.scenario.description()
+            r.scenario.description(),
+            p.model,
+            p.k_s,
+            p.sigma_per_s,
+            joined(&p.gains_k, |x| x.to_string()),
+            joined(&p.eta, |x| x.to_string()),
+            p.duration_s,
+            p.scalar,
+            match (p.quantization_rad, p.noise_std_rad) {
+                (Some(q), Some(n)) => format!(", encoder step {q:.3e} rad, noise {n} rad, seed {}", p.seed.unwrap_or(0)),
+                (None, Some(n)) if n > 0.0 => format!(", noise {n} rad, seed {}", p.seed.unwrap_or(0)),
+                _ => String::new(),
+            }
         );
         s.push_str("| controller | rmse_e | max_abs_e_late | rms_est_err | relative |\n");
         s.push_str("|---|---|---|---|---|\n");

@@ -255,3 +255,34 @@ fn bad_logs_are_one_line_errors_and_write_nothing() {
         "--threshold",
     );
 }
+
+#[test]
+fn metrics_record_the_parameters_actually_run() {
+    // A copy of paper-exp-sine with k = 0.05 keeps its description's "k = 0.3": the recorded
+    // parameters say 0.05.
+    let tmp = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
+        .unwrap()
+        .replace("k = 0.3", "k = 0.05")
+        .replace("duration = 10.0", "duration = 2.0");
+    let file = tmp.path().join("copy.toml");
+    fs::write(&file, text).unwrap();
+    let out = tmp.path().join("out");
+    assert!(usde(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap()
+    ])
+    .status
+    .success());
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let p = &json["scenarios"]["paper-exp-sine"]["parameters"];
+    assert_eq!(p["k_s"], 0.05);
+    assert_eq!(p["sigma_per_s"], 50.0);
+    assert_eq!(p["period_s"], 1.25e-3);
+    assert_eq!(p["joints"], serde_json::json!(["joint_1", "joint_2"]));
+    let md = fs::read_to_string(out.join("metrics.md")).unwrap();
+    assert!(md.contains("Run with: scara (Table I); k = 0.05 s"), "{md}");
+}

@@ -131,6 +131,45 @@ fn vector<const N: usize>(v: &[f64]) -> Vector<N> {
 /// A typed part rebuilt at run time from values that built it when the scenario loaded.
 const BUILT_AT_LOAD: &str = "built from the same values when the scenario loaded";
 
+/// The parameters a scenario's runs use, with their units in the names (`metrics.json`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Parameters {
+    /// The arm.
+    pub model: String,
+    /// Its joints, root to tip.
+    pub joints: Vec<String>,
+    /// Run length [s].
+    pub duration_s: f64,
+    /// The filter constant `k` of the USDE, MUDE and GMO [s].
+    pub k_s: f64,
+    /// The NDO's `sigma` [1/s].
+    pub sigma_per_s: f64,
+    /// The feedback gain `K` per joint.
+    pub gains_k: Vec<f64>,
+    /// `eta` per joint [1/s].
+    pub eta: Vec<f64>,
+    /// `continuous` or `sampled`.
+    pub mode: &'static str,
+    /// The RK4 step of a continuous run [s].
+    pub step_s: Option<f64>,
+    /// The control period of a sampled run [s].
+    pub period_s: Option<f64>,
+    /// Plant sub-steps per period.
+    pub substeps: Option<usize>,
+    /// The controllers' scalar.
+    pub scalar: &'static str,
+    /// The drive's torque limits [N m or N].
+    pub torque_limits: Option<Vec<f64>>,
+    /// Encoder step [rad].
+    pub quantization_rad: Option<f64>,
+    /// Position noise [rad] (sampled runs).
+    pub noise_std_rad: Option<f64>,
+    /// The velocity filter of backward-difference velocity [s].
+    pub velocity_filter_s: Option<f64>,
+    /// The noise seed (sampled runs).
+    pub seed: Option<u64>,
+}
+
 /// What one controller's run of a scenario costs.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Work {
@@ -313,6 +352,51 @@ impl Scenario {
             }
         }
         out
+    }
+
+    /// The parameters the runs use, as validated (what `metrics.json` records beside the
+    /// metrics, so that a copied scenario is reported with its own values, not its description's).
+    pub fn parameters(&self) -> Parameters {
+        let s = &self.spec;
+        let (mode, step_s, period_s, substeps) = match &s.timing {
+            Timing::Continuous(t) => ("continuous", Some(t.step), None, None),
+            Timing::Sampled(ts, t) => ("sampled", None, Some(*ts), Some(t.substeps)),
+        };
+        let sampled = matches!(s.timing, Timing::Sampled(..));
+        Parameters {
+            model: match &s.arm {
+                Arm::Scara { .. } => "scara (Table I)".into(),
+                Arm::Urdf { plant, .. } => format!(
+                    "urdf `{}` from link `{}` to link `{}`",
+                    plant.name, plant.root, plant.tip
+                ),
+            },
+            joints: match &s.arm {
+                Arm::Scara { .. } => vec!["joint_1".into(), "joint_2".into()],
+                Arm::Urdf { plant, .. } => plant.joint_names.clone(),
+            },
+            duration_s: s.duration,
+            k_s: s.k,
+            sigma_per_s: s.ndo.sigma(),
+            gains_k: s.k_s.clone(),
+            eta: s.eta.clone(),
+            mode,
+            step_s,
+            period_s,
+            substeps,
+            scalar: match s.scalar {
+                ScalarName::F64 => "f64",
+                ScalarName::F32 => "f32",
+            },
+            torque_limits: s.torque_limits.clone(),
+            quantization_rad: s.sensor.quantization,
+            noise_std_rad: sampled.then_some(s.sensor.noise_std),
+            velocity_filter_s: match s.sensor.velocity {
+                crate::sensor::Velocity::BackwardDifference { filter } => Some(filter),
+                crate::sensor::Velocity::Exact => None,
+            },
+            seed: sampled.then_some(s.sensor.seed),
+        }
     }
 
     /// Number of joints of the arm.
