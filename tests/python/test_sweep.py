@@ -1,4 +1,5 @@
-"""`usde.sweep` from Python: the local backend gives `usde sweep`'s sweep.csv, and the Ray
+"""`usde.sweep` from Python: the local backend gives `usde sweep`'s sweep.csv (and its
+sweep.parquet, read by pyarrow, holds the same table), and the Ray
 backend (a local Ray cluster with 2 worker CPUs, the grid split into chunks run as Ray tasks)
 gives the same table, row for row."""
 
@@ -42,6 +43,8 @@ def test_the_local_table_is_the_clis(local, scenario, tmp_path):
                    check=True, capture_output=True)
     cli = pd.read_csv(out / "sweep.csv")
     assert list(cli.columns) == list(local.columns)
+    # sweep.parquet, read by pyarrow (an independent reader), is the same table.
+    pd.testing.assert_frame_equal(pd.read_parquet(out / "sweep.parquet"), cli, check_dtype=False)
     pd.testing.assert_frame_equal(cli.drop(columns=["seed"]), local.drop(columns=["seed"]),
                                   check_dtype=False, rtol=1e-15, atol=0)
     assert (cli["seed"].to_numpy() == local["seed"].to_numpy()).all()

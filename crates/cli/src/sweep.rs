@@ -1,7 +1,8 @@
 //! `usde sweep`: every grid point of `usde_sim::sweep` validated first, then run on all cores
 //! with one progress bar (ETA), keeping only metrics (the traces are dropped per run, so memory
 //! stays at one trace per core). Ctrl-C stops starting new points; the finished ones are
-//! written as a consistent table. Writes `sweep.csv` and a figure per axis, all or nothing.
+//! written as a consistent table. Writes `sweep.csv`, the same table as `sweep.parquet`, and a
+//! figure per axis, all or nothing.
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -45,6 +46,100 @@ fn write_table(w: &mut dyn Write, axes: &[Axis], rows: &[Row]) -> std::io::Resul
         }
         writeln!(w)?;
     }
+    Ok(())
+}
+
+/// The table as Parquet (uncompressed, one row group): the columns of sweep.csv, `seed` and the
+/// metrics nullable (null where the CSV is empty).
+fn write_parquet(file: std::fs::File, axes: &[Axis], rows: &[Row]) -> Result<()> {
+    use parquet::basic::{ConvertedType, Repetition, Type as Physical};
+    use parquet::data_type::{ByteArray, ByteArrayType, DoubleType, Int64Type};
+    use parquet::file::properties::WriterProperties;
+    use parquet::file::writer::SerializedFileWriter;
+    use parquet::schema::types::Type;
+
+    let field = |name: &str, t: Physical, rep: Repetition| {
+        Type::primitive_type_builder(name, t)
+            .with_repetition(rep)
+            .build()
+            .map(std::sync::Arc::new)
+    };
+    let mut fields = vec![
+        field("point", Physical::INT64, Repetition::REQUIRED)?,
+        field("seed", Physical::INT64, Repetition::OPTIONAL)?,
+    ];
+    for a in axes {
+        fields.push(field(&a.path, Physical::DOUBLE, Repetition::REQUIRED)?);
+    }
+    fields.push(std::sync::Arc::new(
+        Type::primitive_type_builder("controller", Physical::BYTE_ARRAY)
+            .with_repetition(Repetition::REQUIRED)
+            .with_converted_type(ConvertedType::UTF8)
+            .build()?,
+    ));
+    fields.push(field("joint", Physical::INT64, Repetition::REQUIRED)?);
+    for m in METRICS {
+        fields.push(field(m, Physical::DOUBLE, Repetition::OPTIONAL)?);
+    }
+    let schema = std::sync::Arc::new(
+        Type::group_type_builder("sweep")
+            .with_fields(fields)
+            .build()?,
+    );
+    let props = std::sync::Arc::new(WriterProperties::builder().build());
+    let mut writer = SerializedFileWriter::new(file, schema, props)?;
+    let mut group = writer.next_row_group()?;
+    let mut index = 0;
+    while let Some(mut col) = group.next_column()? {
+        let n_axes = axes.len();
+        match index {
+            0 => {
+                let v: Vec<i64> = rows.iter().map(|r| r.point as i64).collect();
+                col.typed::<Int64Type>().write_batch(&v, None, None)?;
+            }
+            1 => {
+                let v: Vec<i64> = rows
+                    .iter()
+                    .filter_map(|r| r.seed.map(|s| s as i64))
+                    .collect();
+                let def: Vec<i16> = rows.iter().map(|r| i16::from(r.seed.is_some())).collect();
+                col.typed::<Int64Type>().write_batch(&v, Some(&def), None)?;
+            }
+            i if i < 2 + n_axes => {
+                let v: Vec<f64> = rows.iter().map(|r| r.values[i - 2]).collect();
+                col.typed::<DoubleType>().write_batch(&v, None, None)?;
+            }
+            i if i == 2 + n_axes => {
+                let v: Vec<ByteArray> = rows
+                    .iter()
+                    .map(|r| ByteArray::from(r.controller.name()))
+                    .collect();
+                col.typed::<ByteArrayType>().write_batch(&v, None, None)?;
+            }
+            i if i == 3 + n_axes => {
+                let v: Vec<i64> = rows.iter().map(|r| r.joint as i64).collect();
+                col.typed::<Int64Type>().write_batch(&v, None, None)?;
+            }
+            i => {
+                let m = METRICS[i - 4 - n_axes];
+                let v: Vec<f64> = rows
+                    .iter()
+                    .map(|r| r.metric(m))
+                    .filter(|x| !x.is_nan())
+                    .collect();
+                let def: Vec<i16> = rows
+                    .iter()
+                    .map(|r| i16::from(!r.metric(m).is_nan()))
+                    .collect();
+                col.typed::<DoubleType>()
+                    .write_batch(&v, Some(&def), None)?;
+            }
+        }
+        col.close()?;
+        index += 1;
+    }
+    group.close()?;
+    writer.close()?;
     Ok(())
 }
 
@@ -129,6 +224,10 @@ pub fn run(
     figures::register_font()?;
     let mut staging = Staging::create(out)?;
     staging.write_with("sweep.csv", |w| write_table(w, axes, &rows))?;
+    let parquet = staging.path("sweep.parquet")?;
+    let file = std::fs::File::create(&parquet)
+        .with_context(|| format!("cannot create {}", parquet.display()))?;
+    write_parquet(file, axes, &rows).context("writing sweep.parquet")?;
     for (k, a) in axes.iter().enumerate() {
         let panels = ["rmse_e", "max_abs_e_late", "rms_est_err"]
             .iter()

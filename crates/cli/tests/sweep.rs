@@ -78,6 +78,10 @@ fn each_row_is_what_usde_run_gives_for_its_values_and_seed() {
     // 2 x 2 values x 2 seeds, 5 controllers, 2 joints.
     assert_eq!(rows.len(), 8 * 5 * 2);
     assert!(out.join("sweep-gains-k.png").exists() && out.join("sweep-gains-sigma.svg").exists());
+    assert!(
+        out.join("sweep.parquet").exists(),
+        "tests/python/test_sweep.py reads it with pyarrow"
+    );
     // The point k = 0.1, sigma = 20, seed 1, by hand.
     let text = fs::read_to_string(&scenario)
         .unwrap()
