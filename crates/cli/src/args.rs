@@ -47,6 +47,8 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
         #[command(flatten)]
+        output: OutputArgs,
+        #[command(flatten)]
         budget: BudgetArgs,
     },
     /// Run scenario files and write their outputs into DIR (one folder per scenario, one
@@ -61,6 +63,8 @@ pub enum Command {
         /// Refuse a scenario whose URDF has an implausible inertia or lock (a warning otherwise).
         #[arg(long)]
         strict: bool,
+        #[command(flatten)]
+        output: OutputArgs,
         #[command(flatten)]
         budget: BudgetArgs,
     },
@@ -186,6 +190,24 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+/// What `reproduce` and `run` draw.
+#[derive(Debug, clap::Args)]
+pub struct OutputArgs {
+    /// Draw only these controllers in the figures (comma-separated: pd, ndo, usde, mude, gmo);
+    /// every controller still runs and has its CSV and metrics.
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = controller)]
+    pub controllers: Option<Vec<usde_sim::ControllerKind>>,
+}
+
+/// A controller by name.
+pub fn controller(name: &str) -> Result<usde_sim::ControllerKind, String> {
+    use usde_sim::ControllerKind as K;
+    [K::Pd, K::Ndo, K::Usde, K::Mude, K::Gmo]
+        .into_iter()
+        .find(|k| k.name() == name.trim())
+        .ok_or_else(|| format!("`{name}`: expected pd, ndo, usde, mude or gmo"))
 }
 
 /// The controllers `usde tune` scores.

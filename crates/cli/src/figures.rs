@@ -43,7 +43,8 @@ fn color(kind: ControllerKind) -> RGBColor {
 pub struct Series {
     label: String,
     color: RGBColor,
-    dashed: bool,
+    /// Dash length and gap [px], or a solid line.
+    dash: Option<(u32, u32)>,
     points: Vec<(f64, f64)>,
     /// A shaded band `(x, low, high)` under the line (empty for none).
     band: Vec<(f64, f64, f64)>,
@@ -52,6 +53,8 @@ pub struct Series {
 pub struct Panel {
     title: String,
     y_label: String,
+    /// The y-range is set by the points at `t >= range_from` (earlier ones are clipped).
+    range_from: f64,
     series: Vec<Series>,
 }
 
@@ -67,12 +70,17 @@ pub struct Figure {
 
 /// Min-max decimation: keeps the extremes of each bucket, so peaks survive.
 fn decimate(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
+    decimate_to(t, y, BUCKETS)
+}
+
+/// As [`decimate`], into `buckets` buckets.
+fn decimate_to(t: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
     let n = t.len().min(y.len());
-    if n <= 2 * BUCKETS {
+    if n <= 2 * buckets {
         return t.iter().copied().zip(y.iter().copied()).collect();
     }
-    let size = n.div_ceil(BUCKETS);
-    let mut out = Vec::with_capacity(2 * BUCKETS + 2);
+    let size = n.div_ceil(buckets);
+    let mut out = Vec::with_capacity(2 * buckets + 2);
     for start in (0..n).step_by(size) {
         let end = (start + size).min(n);
         let (mut lo, mut hi) = (start, start);
@@ -97,9 +105,46 @@ fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[f64]) -> Se
     Series {
         label: label.into(),
         color,
-        dashed: false,
+        dash: None,
         points: decimate(t, y),
         band: Vec::new(),
+    }
+}
+
+/// Each controller's line pattern, so that lines on top of each other can still be told apart.
+fn dash(kind: ControllerKind) -> Option<(u32, u32)> {
+    match kind {
+        ControllerKind::Pd => None,
+        ControllerKind::Ndo => Some((10, 5)),
+        ControllerKind::Usde => None,
+        ControllerKind::Mude => Some((5, 4)),
+        ControllerKind::Gmo => Some((2, 3)),
+    }
+}
+
+/// At most this many buckets for a dashed line: each of its segments is dashed on its own, so a
+/// noisy signal at full resolution would make megabytes of SVG.
+const DASHED_BUCKETS: usize = 250;
+
+/// A controller's line: its colour and dash pattern.
+fn line(kind: ControllerKind, label: impl Into<String>, t: &[f64], y: &[f64]) -> Series {
+    match dash(kind) {
+        None => series(label, color(kind), t, y),
+        Some(d) => Series {
+            label: label.into(),
+            color: color(kind),
+            dash: Some(d),
+            points: decimate_to(t, y, DASHED_BUCKETS),
+            band: Vec::new(),
+        },
+    }
+}
+
+/// The truth: a dashed black line, drawn after (on top of) the estimates.
+fn truth(label: impl Into<String>, t: &[f64], y: &[f64]) -> Series {
+    Series {
+        dash: Some((6, 4)),
+        ..series(label, TRUTH, t, y)
     }
 }
 
@@ -107,18 +152,39 @@ fn difference(a: &[f64], b: &[f64]) -> Vec<f64> {
     a.iter().zip(b).map(|(x, y)| x - y).collect()
 }
 
-fn find<'a>(r: &'a ScenarioResult<'_>, kind: ControllerKind) -> Option<&'a RunResult> {
-    r.runs.iter().find(|run| run.controller == kind)
-}
-
-/// The figures of one scenario, from the runs it has.
-pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
+/// The figures of one scenario, from the runs it has. Controllers are drawn in a fixed order
+/// (PD, NDO, USDE, MUDE, GMO), each with its colour and, in the tracking figures, its dash
+/// pattern; the truth is a dashed black line drawn last, on top. `only`, if given, limits the
+/// controllers drawn.
+pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figure> {
     let name = r.scenario.name();
     let joints = r.runs[0].trace.joints;
+    let duration = r.scenario.duration();
+    // Error panels take their range from t >= 1 s (when the run is long enough), so that the
+    // start-up transient does not flatten the rest (it is clipped, not hidden: the tracking
+    // figure shows it).
+    let settled = if duration > 2.0 * usde_sim::metrics::ESTIMATION_WINDOW_START {
+        usde_sim::metrics::ESTIMATION_WINDOW_START
+    } else {
+        0.0
+    };
+    let mut runs: Vec<&RunResult> = r
+        .runs
+        .iter()
+        .filter(|run| only.is_none_or(|o| o.contains(&run.controller)))
+        .collect();
+    runs.sort_by_key(|run| run.controller);
     let mut figs = Vec::new();
+    if runs.is_empty() {
+        return figs;
+    }
 
     // Fig. 4: the disturbance, from the USDE run if there is one (it depends on the torque).
-    let base = find(r, ControllerKind::Usde).unwrap_or(&r.runs[0]);
+    let base = runs
+        .iter()
+        .find(|run| run.controller == ControllerKind::Usde)
+        .copied()
+        .unwrap_or(runs[0]);
     figs.push(Figure {
         stem: "fig4-disturbance".into(),
         x_label: "t [s]".into(),
@@ -131,6 +197,7 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
             .map(|j| Panel {
                 title: format!("joint {}", j + 1),
                 y_label: format!("d{} [N m]", j + 1),
+                range_from: 0.0,
                 series: vec![series(
                     format!("d{}", j + 1),
                     TRUTH,
@@ -142,29 +209,30 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
     });
 
     // Fig. 5: eps and the USDE's estimate.
-    if let Some(u) = find(r, ControllerKind::Usde) {
+    if let Some(u) = runs
+        .iter()
+        .find(|run| run.controller == ControllerKind::Usde)
+    {
         let tr = &u.trace;
+        let k = ControllerKind::Usde;
         let mut panels = Vec::new();
         for j in 0..joints {
             panels.push(Panel {
                 title: format!("joint {}: eps = d - H and USDE estimate", j + 1),
                 y_label: format!("eps{} [N m]", j + 1),
+                range_from: 0.0,
                 series: vec![
-                    series("eps (true)", TRUTH, &tr.t, &tr.eps[j]),
-                    series(
-                        "USDE eps_hat",
-                        color(ControllerKind::Usde),
-                        &tr.t,
-                        &tr.estimate[j],
-                    ),
+                    series("USDE eps_hat", color(k), &tr.t, &tr.estimate[j]),
+                    truth("eps (true)", &tr.t, &tr.eps[j]),
                 ],
             });
             panels.push(Panel {
                 title: format!("joint {}: estimation error", j + 1),
                 y_label: "eps_hat - eps [N m]".into(),
+                range_from: settled,
                 series: vec![series(
                     "USDE",
-                    color(ControllerKind::Usde),
+                    color(k),
                     &tr.t,
                     &difference(&tr.estimate[j], &tr.eps[j]),
                 )],
@@ -180,26 +248,25 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
     }
 
     // Fig. 6: d and the disturbance observers.
-    let observers: Vec<&RunResult> = [
-        ControllerKind::Mude,
-        ControllerKind::Ndo,
-        ControllerKind::Gmo,
-    ]
-    .into_iter()
-    .filter_map(|k| find(r, k))
-    .collect();
+    let observers: Vec<&RunResult> = runs
+        .iter()
+        .filter(|run| {
+            matches!(
+                run.controller,
+                ControllerKind::Mude | ControllerKind::Ndo | ControllerKind::Gmo
+            )
+        })
+        .copied()
+        .collect();
     if let Some(first) = observers.first() {
         let mut panels = Vec::new();
         for j in 0..joints {
-            let mut est = vec![series(
-                "d (true, MUDE run)",
-                TRUTH,
-                &first.trace.t,
-                &first.trace.d[j],
-            )];
+            let mut est = Vec::new();
             let mut err = Vec::new();
             for run in &observers {
                 let (k, tr) = (run.controller, &run.trace);
+                // Solid lines here: estimates are noisy, and a dashed noisy line is neither
+                // readable nor small (each of its segments is dashed on its own).
                 est.push(series(
                     format!("{} d_hat", k.label()),
                     color(k),
@@ -213,14 +280,21 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
                     &difference(&tr.estimate[j], &tr.d[j]),
                 ));
             }
+            est.push(truth(
+                format!("d (true, {} run)", first.controller.label()),
+                &first.trace.t,
+                &first.trace.d[j],
+            ));
             panels.push(Panel {
                 title: format!("joint {}: d and its estimates", j + 1),
                 y_label: format!("d{} [N m]", j + 1),
+                range_from: 0.0,
                 series: est,
             });
             panels.push(Panel {
                 title: format!("joint {}: estimation errors", j + 1),
                 y_label: "d_hat - d [N m]".into(),
+                range_from: settled,
                 series: err,
             });
         }
@@ -233,31 +307,54 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
         });
     }
 
-    // Figs. 7 and 8: tracking.
+    // Figs. 7 and 8: tracking; fig. 8 beside each joint's errors the last half without PD
+    // (whose error would set the scale), so that the estimators can be compared.
+    let estimators: Vec<&RunResult> = runs
+        .iter()
+        .filter(|run| run.controller != ControllerKind::Pd)
+        .copied()
+        .collect();
+    let late = duration / 2.0;
     let mut tracking = Vec::new();
     let mut errors = Vec::new();
     for j in 0..joints {
-        let t0 = &r.runs[0].trace;
-        let mut s = vec![Series {
-            dashed: true,
-            ..series("q_d", TRUTH, &t0.t, &t0.q_ref[j])
-        }];
+        let t0 = &runs[0].trace;
+        let mut q = Vec::new();
         let mut e = Vec::new();
-        for run in &r.runs {
+        for run in &runs {
             let (k, tr) = (run.controller, &run.trace);
-            s.push(series(k.label(), color(k), &tr.t, &tr.q[j]));
-            e.push(series(k.label(), color(k), &tr.t, &tr.error(j)));
+            q.push(line(k, k.label(), &tr.t, &tr.q[j]));
+            e.push(line(k, k.label(), &tr.t, &tr.error(j)));
         }
+        q.push(truth("q_d", &t0.t, &t0.q_ref[j]));
         tracking.push(Panel {
             title: format!("joint {}", j + 1),
             y_label: format!("q{} [rad]", j + 1),
-            series: s,
+            range_from: 0.0,
+            series: q,
         });
         errors.push(Panel {
             title: format!("joint {}", j + 1),
             y_label: format!("e{} = q{} - q_d{} [rad]", j + 1, j + 1, j + 1),
+            range_from: settled,
             series: e,
         });
+        if !estimators.is_empty() {
+            let zoom = estimators
+                .iter()
+                .map(|run| {
+                    let (k, tr) = (run.controller, &run.trace);
+                    let from = tr.t.partition_point(|&t| t < late);
+                    line(k, k.label(), &tr.t[from..], &tr.error(j)[from..])
+                })
+                .collect();
+            errors.push(Panel {
+                title: format!("joint {}: last half, without PD", j + 1),
+                y_label: format!("e{} [rad]", j + 1),
+                range_from: 0.0,
+                series: zoom,
+            });
+        }
     }
     figs.push(Figure {
         stem: "fig7-tracking".into(),
@@ -269,8 +366,8 @@ pub fn figures(r: &ScenarioResult) -> Vec<Figure> {
     figs.push(Figure {
         stem: "fig8-tracking-error".into(),
         x_label: "t [s]".into(),
-        title: format!("{name}: tracking errors"),
-        cols: 1,
+        title: format!("{name}: tracking errors (right: the last half, without PD)"),
+        cols: if estimators.is_empty() { 1 } else { 2 },
         panels: errors,
     });
     figs
@@ -321,8 +418,10 @@ where
             if x.is_finite() && y.is_finite() {
                 x0 = x0.min(x);
                 x1 = x1.max(x);
-                y0 = y0.min(y);
-                y1 = y1.max(y);
+                if x >= panel.range_from {
+                    y0 = y0.min(y);
+                    y1 = y1.max(y);
+                }
             }
         }
         if x0 >= x1 {
@@ -369,9 +468,14 @@ where
             // out of the panel at the sharp reversals of noisy (min-max decimated) signals.
             let style = s.color.stroke_width(1);
             let legend_color = s.color;
-            let drawn = if s.dashed {
+            let drawn = if let Some((dash, gap)) = s.dash {
                 chart
-                    .draw_series(DashedLineSeries::new(s.points.iter().copied(), 6, 4, style))
+                    .draw_series(DashedLineSeries::new(
+                        s.points.iter().copied(),
+                        dash,
+                        gap,
+                        style,
+                    ))
                     .map_err(e)?
             } else {
                 chart
@@ -379,8 +483,19 @@ where
                     .map_err(e)?
             };
             if !s.label.is_empty() {
+                let dash = s.dash;
                 drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], legend_color.stroke_width(2))
+                    // The legend's sample shows the dash pattern: three strokes, touching for
+                    // a solid line.
+                    let style = legend_color.stroke_width(2);
+                    let (d, g) = match dash {
+                        None => (8, 0),
+                        Some((d, g)) => (d.clamp(1, 8) as i32, g.clamp(2, 6) as i32),
+                    };
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (d, 0)], style)
+                        + PathElement::new(vec![(d + g, 0), (2 * d + g, 0)], style)
+                        + PathElement::new(vec![(2 * (d + g), 0), (3 * d + 2 * g, 0)], style)
                 });
             }
         }
@@ -430,7 +545,7 @@ pub fn estimate_figure(
                     series.push(Series {
                         label,
                         color: RGBColor(200, 40, 40),
-                        dashed: true,
+                        dash: Some((6, 4)),
                         points: vec![(t0, y), (t1, y)],
                         band: Vec::new(),
                     });
@@ -439,6 +554,7 @@ pub fn estimate_figure(
             Panel {
                 title: format!("joint {}", j + 1),
                 y_label: format!("{quantity}{} [N m]", j + 1),
+                range_from: f64::NEG_INFINITY,
                 series,
             }
         })
@@ -472,12 +588,13 @@ pub fn sweep_figure(axis: &str, panels: Vec<(String, Vec<SweepLine>)>) -> Figure
             .map(|(metric, lines)| Panel {
                 title: metric.clone(),
                 y_label: metric,
+                range_from: f64::NEG_INFINITY,
                 series: lines
                     .into_iter()
                     .map(|l| Series {
                         label: l.controller.label().to_string(),
                         color: color(l.controller),
-                        dashed: false,
+                        dash: None,
                         points: l.points.iter().map(|p| (p.0, p.1)).collect(),
                         band: l.points.iter().map(|p| (p.0, p.2, p.3)).collect(),
                     })
@@ -509,7 +626,7 @@ pub fn tune_figure(
                 let mut series = vec![Series {
                     label: kind.label().to_string(),
                     color: color(kind),
-                    dashed: false,
+                    dash: None,
                     points: points.into_iter().filter(|p| p.1.is_finite()).collect(),
                     band: Vec::new(),
                 }];
@@ -517,7 +634,7 @@ pub fn tune_figure(
                     series.push(Series {
                         label: format!("{param} = {chosen:.4}"),
                         color: RGBColor(200, 40, 40),
-                        dashed: true,
+                        dash: Some((6, 4)),
                         points: vec![(chosen, lo), (chosen, hi)],
                         band: Vec::new(),
                     });
@@ -525,6 +642,7 @@ pub fn tune_figure(
                 Panel {
                     title: title.clone(),
                     y_label: title.split(',').next().unwrap_or("").to_string(),
+                    range_from: f64::NEG_INFINITY,
                     series,
                 }
             })

@@ -105,7 +105,7 @@ fn one_line(e: &anyhow::Error) -> String {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let (scenarios, out) = match cli.command {
+    let (scenarios, out, only) = match cli.command {
         Command::Dynamics {
             urdf,
             chain,
@@ -195,7 +195,11 @@ fn run(cli: Cli) -> Result<()> {
             println!("{summary}");
             return Ok(());
         }
-        Command::Reproduce { out, budget } => {
+        Command::Reproduce {
+            out,
+            output,
+            budget,
+        } => {
             let scenarios = SHIPPED
                 .iter()
                 .map(|(path, text)| Scenario::from_toml_with(path, text, &shipped_model))
@@ -203,12 +207,13 @@ fn run(cli: Cli) -> Result<()> {
             for s in &scenarios {
                 s.check_budget(&budget.budget())?;
             }
-            (scenarios, out)
+            (scenarios, out, output.controllers)
         }
         Command::Run {
             files,
             out,
             strict,
+            output,
             budget,
         } => {
             let mut scenarios: Vec<Scenario> = Vec::new();
@@ -234,13 +239,13 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 scenarios.push(s);
             }
-            (scenarios, out)
+            (scenarios, out, output.controllers)
         }
     };
     figures::register_font()?;
     let mut staging = output::Staging::create(&out)?;
     let results = jobs::run_all(&scenarios)?;
-    report::write(&mut staging, &results)?;
+    report::write(&mut staging, &results, only.as_deref())?;
     let written = staging.commit()?;
     eprintln!("wrote {written} files to {}", out.display());
     println!("{}", report::summary(&results));

@@ -25,7 +25,12 @@ struct ScenarioMetrics<'a> {
 }
 
 /// Writes every output of `results` into `staging`.
-pub fn write(staging: &mut Staging, results: &[ScenarioResult]) -> Result<()> {
+/// `only`, if given, limits the controllers the figures draw.
+pub fn write(
+    staging: &mut Staging,
+    results: &[ScenarioResult],
+    only: Option<&[usde_sim::ControllerKind]>,
+) -> Result<()> {
     // CSVs and figures are independent: plan their paths, then write them on every core.
     let mut tasks: Vec<Task<Result<()>>> = Vec::new();
     for r in results {
@@ -36,7 +41,7 @@ pub fn write(staging: &mut Staging, results: &[ScenarioResult]) -> Result<()> {
                 output::write_file(&path, |w| run.trace.write_csv(w))
             }));
         }
-        for fig in figures::figures(r) {
+        for fig in figures::figures(r, only) {
             let svg = staging.path(&format!("{name}/{}.svg", fig.stem))?;
             let png = staging.path(&format!("{name}/{}.png", fig.stem))?;
             tasks.push(Box::new(move || figures::render(&fig, &svg, &png)));
