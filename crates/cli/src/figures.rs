@@ -171,7 +171,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     let mut runs: Vec<&RunResult> = r
         .runs
         .iter()
-        .filter(|run| only.is_none_or(|o| o.contains(&run.controller)))
+        .filter(|run| only.map_or(true, |o| o.contains(&run.controller)))
         .collect();
     runs.sort_by_key(|run| run.controller);
     let mut figs = Vec::new();
