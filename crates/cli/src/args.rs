@@ -199,6 +199,12 @@ pub struct OutputArgs {
     /// every controller still runs and has its CSV and metrics.
     #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = controller)]
     pub controllers: Option<Vec<usde_sim::ControllerKind>>,
+    /// Write no figures (metrics.json and metrics.md are always written).
+    #[arg(long)]
+    pub no_figures: bool,
+    /// Write no per-run CSVs.
+    #[arg(long)]
+    pub no_csv: bool,
 }
 
 /// A controller by name.

@@ -105,7 +105,7 @@ fn one_line(e: &anyhow::Error) -> String {
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let (scenarios, out, only) = match cli.command {
+    let (scenarios, out, output) = match cli.command {
         Command::Dynamics {
             urdf,
             chain,
@@ -207,7 +207,7 @@ fn run(cli: Cli) -> Result<()> {
             for s in &scenarios {
                 s.check_budget(&budget.budget())?;
             }
-            (scenarios, out, output.controllers)
+            (scenarios, out, output)
         }
         Command::Run {
             files,
@@ -239,13 +239,21 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 scenarios.push(s);
             }
-            (scenarios, out, output.controllers)
+            (scenarios, out, output)
         }
     };
     figures::register_font()?;
     let mut staging = output::Staging::create(&out)?;
     let results = jobs::run_all(&scenarios)?;
-    report::write(&mut staging, &results, only.as_deref())?;
+    report::write(
+        &mut staging,
+        &results,
+        &report::Choice {
+            csv: !output.no_csv,
+            figures: !output.no_figures,
+            only: output.controllers.as_deref(),
+        },
+    )?;
     let written = staging.commit()?;
     eprintln!("wrote {written} files to {}", out.display());
     println!("{}", report::summary(&results));

@@ -24,24 +24,34 @@ struct ScenarioMetrics<'a> {
     parameters: usde_sim::Parameters,
 }
 
-/// Writes every output of `results` into `staging`.
-/// `only`, if given, limits the controllers the figures draw.
-pub fn write(
-    staging: &mut Staging,
-    results: &[ScenarioResult],
-    only: Option<&[usde_sim::ControllerKind]>,
-) -> Result<()> {
+/// What to write besides metrics.json and metrics.md.
+pub struct Choice<'a> {
+    /// The per-run CSVs.
+    pub csv: bool,
+    /// The figures.
+    pub figures: bool,
+    /// If given, the controllers the figures draw.
+    pub only: Option<&'a [usde_sim::ControllerKind]>,
+}
+
+/// Writes the outputs of `results` that `choice` asks for into `staging`.
+pub fn write(staging: &mut Staging, results: &[ScenarioResult], choice: &Choice) -> Result<()> {
     // CSVs and figures are independent: plan their paths, then write them on every core.
     let mut tasks: Vec<Task<Result<()>>> = Vec::new();
     for r in results {
         let name = r.scenario.name();
-        for run in &r.runs {
+        for run in r.runs.iter().filter(|_| choice.csv) {
             let path = staging.path(&format!("{name}/{}.csv", run.controller.name()))?;
             tasks.push(Box::new(move || {
                 output::write_file(&path, |w| run.trace.write_csv(w))
             }));
         }
-        for fig in figures::figures(r, only) {
+        let figs = if choice.figures {
+            figures::figures(r, choice.only)
+        } else {
+            Vec::new()
+        };
+        for fig in figs {
             let svg = staging.path(&format!("{name}/{}.svg", fig.stem))?;
             let png = staging.path(&format!("{name}/{}.png", fig.stem))?;
             tasks.push(Box::new(move || figures::render(&fig, &svg, &png)));

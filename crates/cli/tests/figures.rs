@@ -76,3 +76,34 @@ fn controllers_choose_what_is_drawn() {
             && String::from_utf8_lossy(&o.stderr).contains("expected pd, ndo, usde, mude or gmo")
     );
 }
+
+#[test]
+fn no_figures_and_no_csv_write_only_the_metrics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenario =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-exp-sine.toml");
+    let text = fs::read_to_string(&scenario)
+        .unwrap()
+        .replace("duration = 10.0", "duration = 2.0");
+    let file = tmp.path().join("s.toml");
+    fs::write(&file, text).unwrap();
+    let out = tmp.path().join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_usde"))
+        .args([
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--no-figures",
+            "--no-csv",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut names: Vec<String> = fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["metrics.json", "metrics.md"]);
+}
