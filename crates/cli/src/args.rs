@@ -98,8 +98,8 @@ pub enum Command {
         gravity: Numbers,
     },
     /// Run a scenario over the grid of some of its numeric fields (times noise seeds), on all
-    /// cores, and write one tidy table (sweep.csv: a row per run, controller and joint, with
-    /// every swept value and metric) and a figure per swept field into DIR. Ctrl-C stops
+    /// cores, and write one tidy table (sweep.csv and sweep.parquet: a row per run, controller
+    /// and joint, with every swept value and metric) and a figure per swept field into DIR. Ctrl-C stops
     /// starting runs and writes the table of the finished ones.
     Sweep {
         /// The scenario (TOML).

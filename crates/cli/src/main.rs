@@ -1,4 +1,5 @@
-//! `usde`: reproduce the paper, run scenario files, and (later) query dynamics.
+//! `usde`: reproduce the paper, run scenario files, query dynamics, sweep and tune scenarios,
+//! and estimate from logs.
 //!
 //! The binary is thin: it parses flags, runs scenarios through `usde-sim` and writes what they
 //! return (CSV, `metrics.json`, `metrics.md`, figures). No physics here.
