@@ -316,18 +316,13 @@ impl<'a> Tree<'a> {
         locked: &HashMap<&str, f64>,
     ) -> Result<&'a str, UrdfError> {
         // A mimic joint moves if its master does.
+        // A mimic joint moves if its master does (a cycle of mimics is refused later, when the
+        // held values are resolved).
         let moving = |j: &urdf_rs::Joint| {
-            let mut j = j;
-            for _ in 0..=self.joint_list.len() {
-                if !one_dof(j) || locked.contains_key(j.name.as_str()) {
-                    return false;
-                }
-                match self.mimic(j) {
-                    Some(m) => j = self.joints[m.joint.as_str()],
-                    None => return true,
-                }
-            }
-            false // a cycle of mimics: refused when the held values are resolved
+            one_dof(j)
+                && self
+                    .master(j)
+                    .is_some_and(|(m, _, _)| one_dof(m) && !locked.contains_key(m.name.as_str()))
         };
         let order = self.below(root);
         let mut moves_below: HashMap<&str, bool> = HashMap::new();
@@ -450,40 +445,50 @@ impl<'a> Tree<'a> {
             .filter(|m| self.joints.contains_key(m.joint.as_str()))
     }
 
+    /// The joint that `j` follows through its mimic masters (`j` itself if it mimics none), and
+    /// `(scale, shift)` with `q_j = scale * q_master + shift`; `None` for a cycle of mimics.
+    fn master(&self, j: &'a urdf_rs::Joint) -> Option<(&'a urdf_rs::Joint, f64, f64)> {
+        let (mut j, mut scale, mut shift) = (j, 1.0, 0.0);
+        for _ in 0..=self.joint_list.len() {
+            let Some(m) = self.mimic(j) else {
+                return Some((j, scale, shift));
+            };
+            shift += scale * m.offset.unwrap_or(0.0);
+            scale *= m.multiplier.unwrap_or(1.0);
+            j = self.joints[m.joint.as_str()];
+        }
+        None
+    }
+
     /// A held joint's value: its lock, 0, or (a mimic joint) `multiplier * master + offset`.
     fn held_value(
         &self,
-        j: &urdf_rs::Joint,
+        j: &'a urdf_rs::Joint,
         arm: &HashSet<&str>,
         lock: &HashMap<&str, f64>,
     ) -> Result<f64, UrdfError> {
-        let (mut j, mut scale, mut shift) = (j, 1.0, 0.0);
-        let start = &j.name;
-        for _ in 0..=self.joint_list.len() {
-            let Some(m) = self.mimic(j) else {
-                return Ok(scale * lock.get(j.name.as_str()).copied().unwrap_or(0.0) + shift);
-            };
-            let master = self.joints[m.joint.as_str()];
-            if arm.contains(master.name.as_str()) {
-                return Err(self.fail(format!(
-                    "joint `{}` mimics joint `{}`, an arm joint: coupled joints are not supported; lock `{}` or choose a tip before it",
-                    j.name, master.name, master.name
-                )));
-            }
-            if !one_dof(master) {
-                return Err(self.fail(format!(
-                    "joint `{}` mimics joint `{}`, which is {}",
-                    j.name,
-                    master.name,
-                    type_name(master)
-                )));
-            }
-            let (a, b) = (m.multiplier.unwrap_or(1.0), m.offset.unwrap_or(0.0));
-            shift += scale * b;
-            scale *= a;
-            j = master;
+        let Some((master, scale, shift)) = self.master(j) else {
+            return Err(self.fail(format!(
+                "joint `{}`: its mimic masters form a cycle",
+                j.name
+            )));
+        };
+        // An arm joint mimics nothing, so the chain ends at it if it reaches one.
+        if arm.contains(master.name.as_str()) {
+            return Err(self.fail(format!(
+                "joint `{}` mimics joint `{}`, an arm joint: coupled joints are not supported; lock `{}` or choose a tip before it",
+                j.name, master.name, master.name
+            )));
         }
-        Err(self.fail(format!("joint `{start}`: its mimic masters form a cycle")))
+        if !one_dof(master) {
+            return Err(self.fail(format!(
+                "joint `{}` mimics joint `{}`, which is {}",
+                j.name,
+                master.name,
+                type_name(master)
+            )));
+        }
+        Ok(scale * lock.get(master.name.as_str()).copied().unwrap_or(0.0) + shift)
     }
 
     /// The motion of a held joint at `value`.
