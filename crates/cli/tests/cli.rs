@@ -1,20 +1,12 @@
 //! The `usde` binary end to end: outputs, their schema, and clear one-line errors on bad input
 //! with nothing half-written.
 
+mod common;
+
+use common::{repo, usde};
+
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn usde(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_usde"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 fn scenario_text(name: &str) -> String {
     fs::read_to_string(repo().join("scenarios").join(name)).unwrap()

@@ -1,20 +1,12 @@
 //! `usde estimate`: a log written by `usde run` gives back that closed loop's own estimate;
 //! thresholds mark intervals; bad logs are one-line errors that name the line or column.
 
+mod common;
+
+use common::{repo, usde};
+
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn usde(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_usde"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
 
 /// Column `name` of a CSV file.
 fn column(path: &Path, name: &str) -> Vec<f64> {

@@ -1,31 +1,37 @@
-//! `--controllers` chooses what the figures draw; every controller still runs.
+//! `--controllers` chooses what the figures draw; every controller still runs. `--no-figures`
+//! and `--no-csv` leave only the metrics.
+
+mod common;
+
+use common::{scenario_copy, usde};
 
 use std::fs;
 use std::path::Path;
-use std::process::Command;
+
+/// paper-exp-sine, 2 s long, in `dir`.
+fn short(dir: &Path) -> String {
+    let file = scenario_copy(
+        dir,
+        "paper-exp-sine.toml",
+        "s.toml",
+        &[("duration = 10.0", "duration = 2.0")],
+    );
+    file.to_str().unwrap().to_string()
+}
 
 #[test]
 fn controllers_choose_what_is_drawn() {
     let tmp = tempfile::tempdir().unwrap();
-    let scenario =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-exp-sine.toml");
-    let text = fs::read_to_string(&scenario)
-        .unwrap()
-        .replace("duration = 10.0", "duration = 2.0");
-    let file = tmp.path().join("s.toml");
-    fs::write(&file, text).unwrap();
+    let file = short(tmp.path());
     let out = tmp.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_usde"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--controllers",
-            "pd,usde",
-        ])
-        .output()
-        .unwrap();
+    let o = usde(&[
+        "run",
+        &file,
+        "--out",
+        out.to_str().unwrap(),
+        "--controllers",
+        "pd,usde",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let dir = out.join("paper-exp-sine");
     // The USDE's figure is there, the observers' is not (none of them is drawn) ...
@@ -40,65 +46,43 @@ fn controllers_choose_what_is_drawn() {
             .count()
     };
     let all = tmp.path().join("all");
-    assert!(Command::new(env!("CARGO_BIN_EXE_usde"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            all.to_str().unwrap()
-        ])
-        .status()
-        .unwrap()
+    assert!(usde(&["run", &file, "--out", all.to_str().unwrap()])
+        .status
         .success());
-    assert!(
-        lines(&dir) < lines(&all.join("paper-exp-sine")),
-        "{} {}",
-        lines(&dir),
-        lines(&all.join("paper-exp-sine"))
-    );
+    let (some, every) = (lines(&dir), lines(&all.join("paper-exp-sine")));
+    assert!(some < every, "{some} {every}");
     // Every controller still ran.
     for c in ["pd", "ndo", "usde", "mude", "gmo"] {
         assert!(dir.join(format!("{c}.csv")).exists(), "{c}");
     }
-    let o = Command::new(env!("CARGO_BIN_EXE_usde"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--controllers",
-            "kalman",
-        ])
-        .output()
-        .unwrap();
+    let o = usde(&[
+        "run",
+        &file,
+        "--out",
+        out.to_str().unwrap(),
+        "--controllers",
+        "kalman",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        !o.status.success()
-            && String::from_utf8_lossy(&o.stderr).contains("expected pd, ndo, usde, mude or gmo")
+        !o.status.success() && err.contains("expected pd, ndo, usde, mude or gmo"),
+        "{err}"
     );
 }
 
 #[test]
 fn no_figures_and_no_csv_write_only_the_metrics() {
     let tmp = tempfile::tempdir().unwrap();
-    let scenario =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper-exp-sine.toml");
-    let text = fs::read_to_string(&scenario)
-        .unwrap()
-        .replace("duration = 10.0", "duration = 2.0");
-    let file = tmp.path().join("s.toml");
-    fs::write(&file, text).unwrap();
+    let file = short(tmp.path());
     let out = tmp.path().join("out");
-    let o = Command::new(env!("CARGO_BIN_EXE_usde"))
-        .args([
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--no-figures",
-            "--no-csv",
-        ])
-        .output()
-        .unwrap();
+    let o = usde(&[
+        "run",
+        &file,
+        "--out",
+        out.to_str().unwrap(),
+        "--no-figures",
+        "--no-csv",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let mut names: Vec<String> = fs::read_dir(&out)
         .unwrap()

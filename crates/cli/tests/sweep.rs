@@ -2,20 +2,13 @@
 //! those `usde run` gives for the same field values and seed; bad `--set`s are named before
 //! anything runs; Ctrl-C leaves a consistent partial table.
 
+mod common;
+
+use common::{repo, usde};
+
 use std::fs;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-
-fn usde(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_usde"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use std::process::{Command, Stdio};
 
 /// paper-exp-sine, 3 s long (for speed) and with encoder noise (so that seeds matter), written
 /// into `dir`.

@@ -1,20 +1,12 @@
 //! `usde tune`: the choice is at least as good as every scanned value, the chatter weight moves
 //! it the way Remark 2 says (a larger k, less chatter), and bad requests are named.
 
+mod common;
+
+use common::{repo, usde};
+
 use std::fs;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn usde(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_usde"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use std::path::Path;
 
 /// (value, objective, chatter, chosen) per evaluation.
 fn evaluations(dir: &Path) -> Vec<(f64, f64, f64, bool)> {
