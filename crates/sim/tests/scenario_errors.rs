@@ -145,4 +145,17 @@ fn what_a_run_builds_is_refused_at_load_not_at_run() {
         load(&EXP_SINE.replace("k = 0.3", "k = 1e-50")).is_ok(),
         "fine in f64"
     );
+    // Every kind is built, not only the listed ones, since `run` takes any kind: a scenario
+    // listing only the NDO is refused too, and one listing only PD runs the USDE.
+    let only = |list: &str, text: &str| {
+        text.replace(
+            "controllers = [\"pd\", \"ndo\", \"usde\", \"mude\", \"gmo\"]",
+            &format!("controllers = [{list}]"),
+        )
+    };
+    assert!(load(&only("\"ndo\"", &f32_text.replace("k = 0.3", "k = 1e-50"))).is_err());
+    let short = EXP_SINE.replace("duration = 10.0", "duration = 2.0");
+    let pd = load(&only("\"pd\"", &short)).unwrap();
+    assert_eq!(pd.controllers(), [usde_sim::ControllerKind::Pd]);
+    assert!(pd.run(usde_sim::ControllerKind::Usde, &|_| {}).is_ok());
 }

@@ -5,8 +5,8 @@
 //! Three stages, one per module: the file as written (`schema`, serde), the validated spec
 //! (`spec`: every field checked once, naming the bad one, and kept as plain values), and the run
 //! (here: [`Scenario::run`] builds one controller's typed parts from the spec and simulates).
-//! Loading also builds every listed controller once in the chosen scalar, so that a run can only
-//! fail by diverging.
+//! Loading also builds every controller once in the chosen scalar, so that a run can only fail
+//! by diverging.
 
 mod schema;
 mod spec;
@@ -241,9 +241,9 @@ impl Scenario {
             source: source.to_string(),
             spec: Spec::new(&check, file, read)?,
         };
-        // Build every listed controller once, in the chosen scalar: what a run builds again
-        // cannot fail then.
-        for &kind in &scenario.spec.controllers {
+        // Build every controller once (not only the listed ones: `run` takes any kind), in the
+        // chosen scalar: what a run builds again cannot fail then.
+        for kind in ControllerKind::ALL {
             scenario.build(kind, None)?;
         }
         Ok(scenario)
