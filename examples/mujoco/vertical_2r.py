@@ -47,7 +47,7 @@ def summary(runs):
     """Per controller: tracking RMSE per joint, relative RMS estimation error over [1 s, end]."""
     rows = {}
     for kind, r in runs.items():
-        rmse = np.sqrt(np.mean((r["q"] - r["q_ref"]) ** 2, axis=0))
+        rmse = np.sqrt(np.mean((r["q"] - r["q_d"]) ** 2, axis=0))
         late = r["t"] >= 1.0
         truth = r["eps"] if kind == "usde" else r["d"]
         est = None
@@ -70,7 +70,7 @@ def figure(runs, path):
         ax[0, j].set_title(f"joint {j + 1}: lumped term eps [N m]")
         for kind, style in [("pd", ":"), ("ndo", "-."), ("usde", "-"), ("mude", "--")]:
             r = runs[kind]
-            ax[1, j].plot(r["t"], r["q"][:, j] - r["q_ref"][:, j], ls=style, lw=1.4, label=kind.upper())
+            ax[1, j].plot(r["t"], r["q"][:, j] - r["q_d"][:, j], ls=style, lw=1.4, label=kind.upper())
         ax[1, j].set_title(f"joint {j + 1}: tracking error [rad]")
         ax[1, j].set_xlabel("t [s]")
         ax[1, j].set_ylim(-0.05, 0.05)

@@ -63,7 +63,7 @@ def run(model: mujoco.MjModel, data: mujoco.MjData, arm, controller, reference, 
     damping, friction, armature or disturbance); `reference(t)` returns `(q_d, qd_d, qdd_d)`;
     `disturbance(t)`, if given, returns a joint torque added through `qfrc_applied`.
 
-    Returns arrays over the samples: `t`, `q`, `qd`, `q_ref`, `tau`, `estimate`, and the truth
+    Returns arrays over the samples: `t`, `q`, `dq`, `q_d`, `tau`, `estimate`, and the truth
     `d` and `eps`. MuJoCo integrates `(M + A) qacc + bias = tau + dist + qfrc_passive +
     qfrc_constraint` (A the armature, dist the disturbance); against the controllers' rigid
     model `M qacc + C qd + G = tau + d` this is exactly
@@ -76,7 +76,7 @@ def run(model: mujoco.MjModel, data: mujoco.MjData, arm, controller, reference, 
         raise ValueError(f"`period` {period} is not a whole number of MuJoCo steps ({model.opt.timestep})")
     n = round(duration / period) + 1
     nv = model.nv
-    out = {k: np.zeros((n, nv)) for k in ["q", "qd", "q_ref", "tau", "estimate", "d", "eps"]}
+    out = {k: np.zeros((n, nv)) for k in ["q", "dq", "q_d", "tau", "estimate", "d", "eps"]}
     out["t"] = np.zeros(n)
     armature = np.array(model.dof_armature)
     no_dist = np.zeros(nv)
@@ -90,7 +90,7 @@ def run(model: mujoco.MjModel, data: mujoco.MjData, arm, controller, reference, 
         mujoco.mj_forward(model, data)
         d = dist + data.qfrc_passive + data.qfrc_constraint - armature * data.qacc
         h = -arm.mass_matrix_dot(q, qd) @ qd + data.qfrc_bias
-        for key, value in [("q", q), ("qd", qd), ("q_ref", q_d), ("tau", tau),
+        for key, value in [("q", q), ("dq", qd), ("q_d", q_d), ("tau", tau),
                            ("estimate", controller.estimate), ("d", d), ("eps", d - h)]:
             out[key][i] = value
         out["t"][i] = t

@@ -101,7 +101,7 @@ def test_mujocos_equation_of_motion_as_run_reads_it():
     model.dof_armature[:] = ex.ARMATURE
     arm = usde.Arm.from_urdf(ex.URDF)
     for i in [10, 333, 700, 1000]:
-        data.qpos[:], data.qvel[:] = r["q"][i], r["qd"][i]
+        data.qpos[:], data.qvel[:] = r["q"][i], r["dq"][i]
         data.qfrc_applied[:] = r["tau"][i] + ex.disturbance(r["t"][i])
         mujoco.mj_forward(model, data)
         lhs = arm.mass_matrix(r["q"][i]) @ data.qacc + data.qfrc_bias

@@ -21,7 +21,7 @@ KINDS = ["pd", "ndo", "usde", "mude", "gmo"]
 
 def test_simulate_equals_usde_run_to_the_last_bit(tmp_path):
     scenario = ROOT / "scenarios" / "paper-exp-step.toml"
-    subprocess.run([USDE_BIN, "run", str(scenario), "--out", str(tmp_path)], check=True,
+    subprocess.run([USDE_BIN, "run", str(scenario), "--full-csv", "--out", str(tmp_path)], check=True,
                    capture_output=True)
     res = usde.simulate(str(scenario))
     assert sorted(res) == sorted(KINDS)
@@ -53,7 +53,7 @@ def test_a_python_loop_of_controller_step_equals_the_rust_sampled_loop():
         assert n == round(spec["duration"] / period) + 1
         for i in range(n):
             col = lambda name: np.array([cols[f"{name}1"][i], cols[f"{name}2"][i]])
-            tau = ctl.step(col("q"), col("qd"), col("q_ref"), col("qd_ref"), col("qdd_ref"),
+            tau = ctl.step(col("q"), col("dq"), col("q_d"), col("dq_d"), col("ddq_d"),
                            dt=period)
             assert ctl.status == "ok"
             assert np.array_equal(tau, col("tau")), (kind, i, tau, col("tau"))

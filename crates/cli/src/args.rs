@@ -205,6 +205,24 @@ pub struct OutputArgs {
     /// Write no per-run CSVs.
     #[arg(long)]
     pub no_csv: bool,
+    /// Write a CSV row every SECONDS of simulated time (the first sample at or after each
+    /// multiple, and the last); metrics and figures always use every sample.
+    #[arg(long, value_name = "SECONDS", default_value_t = 0.02, allow_hyphen_values = true, value_parser = period, conflicts_with = "full_csv")]
+    pub csv_every: f64,
+    /// Write every output sample to the CSVs (bit for bit the run; large).
+    #[arg(long)]
+    pub full_csv: bool,
+}
+
+/// A positive, finite time [s].
+pub fn period(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err(format!(
+            "`{text}` must be a positive, finite time in seconds"
+        )),
+        Err(_) => Err(format!("`{text}` is not a number")),
+    }
 }
 
 /// A controller by name.

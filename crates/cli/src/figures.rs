@@ -8,8 +8,10 @@
 //! `fig7-tracking` (`q` against `q_d`) and `fig8-tracking-error` (`e = q - q_d`).
 
 use anyhow::{anyhow, Result};
-use plotters::coord::Shift;
+use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use usde_sim::{ControllerKind, RunResult};
 
 use std::path::Path;
@@ -19,8 +21,6 @@ use crate::output::write_file;
 
 const FONT: &str = "sans-serif";
 static DEJAVU: &[u8] = include_bytes!("../../../assets/fonts/DejaVuSans.ttf");
-/// At most this many min-max buckets per drawn line (the CSV keeps every sample).
-const BUCKETS: usize = 1500;
 const TRUTH: RGBColor = RGBColor(0, 0, 0);
 
 /// Registers the shipped font with plotters; call once before drawing.
@@ -45,10 +45,35 @@ pub struct Series {
     color: RGBColor,
     /// Dash length and gap [px], or a solid line.
     dash: Option<(u32, u32)>,
+    /// Markers on the line, and where.
+    marker: Option<(Marker, Place)>,
     points: Vec<(f64, f64)>,
     /// A shaded band `(x, low, high)` under the line (empty for none).
     band: Vec<(f64, f64, f64)>,
 }
+
+/// A marker shape: it tells lines apart without colour, and lines on top of each other show
+/// every marker.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Marker {
+    Triangle,
+    Circle,
+    Square,
+    Cross,
+}
+
+/// Where a line's markers sit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Place {
+    /// At [`MARKERS`] evenly spread x positions, shifted by this fraction of their spacing
+    /// (so that lines on top of each other put theirs in different places).
+    Spread(f64),
+    /// On every point (a sweep's grid values).
+    Points,
+}
+
+/// Markers per line in the time plots.
+const MARKERS: usize = 12;
 
 pub struct Panel {
     title: String,
@@ -63,39 +88,36 @@ pub struct Figure {
     /// File name without extension.
     pub stem: String,
     x_label: String,
+    /// A log-scale x axis (for positive values spanning decades).
+    log_x: bool,
     title: String,
     cols: usize,
     panels: Vec<Panel>,
 }
 
-/// Min-max decimation: keeps the extremes of each bucket, so peaks survive.
-fn decimate(t: &[f64], y: &[f64]) -> Vec<(f64, f64)> {
-    decimate_to(t, y, BUCKETS)
-}
-
-/// As [`decimate`], into `buckets` buckets.
-fn decimate_to(t: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
-    let n = t.len().min(y.len());
-    if n <= 2 * buckets {
-        return t.iter().copied().zip(y.iter().copied()).collect();
+/// Min-max decimation into `buckets` buckets of equal sample count: keeps the extremes of each
+/// bucket in time order, so peaks survive. With a bucket per pixel column the drawn line looks
+/// the same as the full one.
+fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
+    let n = points.len();
+    if n <= 2 * buckets.max(1) {
+        return points.to_vec();
     }
     let size = n.div_ceil(buckets);
     let mut out = Vec::with_capacity(2 * buckets + 2);
-    for start in (0..n).step_by(size) {
-        let end = (start + size).min(n);
-        let (mut lo, mut hi) = (start, start);
-        for i in start..end {
-            if y[i] < y[lo] {
+    for bucket in points.chunks(size) {
+        let (mut lo, mut hi) = (0, 0);
+        for (i, p) in bucket.iter().enumerate() {
+            if p.1 < bucket[lo].1 {
                 lo = i;
             }
-            if y[i] > y[hi] {
+            if p.1 > bucket[hi].1 {
                 hi = i;
             }
         }
-        let (a, b) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-        out.push((t[a], y[a]));
-        if b != a {
-            out.push((t[b], y[b]));
+        out.push(bucket[lo.min(hi)]);
+        if lo != hi {
+            out.push(bucket[lo.max(hi)]);
         }
     }
     out
@@ -106,37 +128,34 @@ fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[f64]) -> Se
         label: label.into(),
         color,
         dash: None,
-        points: decimate(t, y),
+        marker: None,
+        points: t.iter().copied().zip(y.iter().copied()).collect(),
         band: Vec::new(),
     }
 }
 
-/// Each controller's line pattern, so that lines on top of each other can still be told apart.
-fn dash(kind: ControllerKind) -> Option<(u32, u32)> {
-    match kind {
-        ControllerKind::Pd => None,
-        ControllerKind::Ndo => Some((10, 5)),
-        ControllerKind::Usde => None,
-        ControllerKind::Mude => Some((5, 4)),
-        ControllerKind::Gmo => Some((2, 3)),
-    }
+/// Each controller's marker and its place among the others' (PD's line has none), so that
+/// lines on top of each other can still be told apart.
+fn marker(kind: ControllerKind) -> Option<(Marker, Place)> {
+    let (m, rank) = match kind {
+        ControllerKind::Pd => return None,
+        ControllerKind::Ndo => (Marker::Triangle, 0.0),
+        ControllerKind::Usde => (Marker::Circle, 1.0),
+        ControllerKind::Mude => (Marker::Square, 2.0),
+        ControllerKind::Gmo => (Marker::Cross, 3.0),
+    };
+    Some((m, Place::Spread((rank + 0.5) / 4.0)))
 }
 
 /// At most this many buckets for a dashed line: each of its segments is dashed on its own, so a
 /// noisy signal at full resolution would make megabytes of SVG.
 const DASHED_BUCKETS: usize = 250;
 
-/// A controller's line: its colour and dash pattern.
+/// A controller's line: its colour and markers.
 fn line(kind: ControllerKind, label: impl Into<String>, t: &[f64], y: &[f64]) -> Series {
-    match dash(kind) {
-        None => series(label, color(kind), t, y),
-        Some(d) => Series {
-            label: label.into(),
-            color: color(kind),
-            dash: Some(d),
-            points: decimate_to(t, y, DASHED_BUCKETS),
-            band: Vec::new(),
-        },
+    Series {
+        marker: marker(kind),
+        ..series(label, color(kind), t, y)
     }
 }
 
@@ -188,6 +207,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     figs.push(Figure {
         stem: "fig4-disturbance".into(),
         x_label: "t [s]".into(),
+        log_x: false,
         title: format!(
             "{name}: disturbance d (eqs. 28-30, plus additive), {} run",
             base.controller.label()
@@ -241,6 +261,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
         figs.push(Figure {
             stem: "fig5-lumped-estimate".into(),
             x_label: "t [s]".into(),
+            log_x: false,
             title: format!("{name}: lumped dynamics eps and its USDE estimate (eq. 9)"),
             cols: 2,
             panels,
@@ -265,17 +286,15 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
             let mut err = Vec::new();
             for run in &observers {
                 let (k, tr) = (run.controller, &run.trace);
-                // Solid lines here: estimates are noisy, and a dashed noisy line is neither
-                // readable nor small (each of its segments is dashed on its own).
-                est.push(series(
+                est.push(line(
+                    k,
                     format!("{} d_hat", k.label()),
-                    color(k),
                     &tr.t,
                     &tr.estimate[j],
                 ));
-                err.push(series(
+                err.push(line(
+                    k,
                     k.label(),
-                    color(k),
                     &tr.t,
                     &difference(&tr.estimate[j], &tr.d[j]),
                 ));
@@ -301,6 +320,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
         figs.push(Figure {
             stem: "fig6-disturbance-estimate".into(),
             x_label: "t [s]".into(),
+            log_x: false,
             title: format!("{name}: disturbance d and its MUDE (eq. 20), NDO and GMO estimates"),
             cols: 2,
             panels,
@@ -326,7 +346,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
             q.push(line(k, k.label(), &tr.t, &tr.q[j]));
             e.push(line(k, k.label(), &tr.t, &tr.error(j)));
         }
-        q.push(truth("q_d", &t0.t, &t0.q_ref[j]));
+        q.push(truth("q_d", &t0.t, &t0.q_d[j]));
         tracking.push(Panel {
             title: format!("joint {}", j + 1),
             y_label: format!("q{} [rad]", j + 1),
@@ -359,6 +379,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     figs.push(Figure {
         stem: "fig7-tracking".into(),
         x_label: "t [s]".into(),
+        log_x: false,
         title: format!("{name}: tracking, q against q_d"),
         cols: 1,
         panels: tracking,
@@ -366,6 +387,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     figs.push(Figure {
         stem: "fig8-tracking-error".into(),
         x_label: "t [s]".into(),
+        log_x: false,
         title: format!("{name}: tracking errors (right: the last half, without PD)"),
         cols: if estimators.is_empty() { 1 } else { 2 },
         panels: errors,
@@ -388,9 +410,76 @@ fn tick(v: &f64) -> String {
     }
 }
 
+/// Width of the legend column right of each panel [px].
+const LEGEND_WIDTH: u32 = 190;
+
 fn size(fig: &Figure) -> (u32, u32) {
     let rows = fig.panels.len().div_ceil(fig.cols) as u32;
-    (if fig.cols == 1 { 1000 } else { 1400 }, 60 + 330 * rows)
+    (if fig.cols == 1 { 1000 } else { 1500 }, 60 + 330 * rows)
+}
+
+/// The sample of a line in a legend: three strokes in its dash pattern (touching for a solid
+/// line), starting at `(x, y)`.
+fn legend_sample(
+    x: i32,
+    y: i32,
+    color: RGBColor,
+    dash: Option<(u32, u32)>,
+) -> [PathElement<(i32, i32)>; 3] {
+    let style = color.stroke_width(2);
+    let (d, g) = match dash {
+        None => (8, 0),
+        Some((d, g)) => (d.clamp(1, 8) as i32, g.clamp(2, 6) as i32),
+    };
+    [0, 1, 2].map(|i| {
+        let x0 = x + i * (d + g);
+        PathElement::new(vec![(x0, y), (x0 + d, y)], style)
+    })
+}
+
+/// Draws one marker at `at`, in the coordinates of `area` (the data's or the pixels').
+fn draw_marker<DB, CT>(
+    area: &DrawingArea<DB, CT>,
+    marker: Marker,
+    at: CT::From,
+    color: RGBColor,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>>
+where
+    DB: DrawingBackend,
+    CT: CoordTranslate,
+    CT::From: Clone,
+{
+    let filled = color.filled();
+    let stroke = color.stroke_width(2);
+    match marker {
+        Marker::Triangle => area.draw(&TriangleMarker::new(at, 5, filled)),
+        Marker::Circle => area.draw(&Circle::new(at, 4, filled)),
+        Marker::Square => {
+            area.draw(&(EmptyElement::at(at) + Rectangle::new([(-4, -4), (4, 4)], filled)))
+        }
+        Marker::Cross => area.draw(&Cross::new(at, 4, stroke)),
+    }
+}
+
+/// Where a line's markers go: `MARKERS` points spread evenly over the x range (each the line's
+/// first point at or after its x), or every point.
+fn marker_points(points: &[(f64, f64)], place: Place) -> Vec<(f64, f64)> {
+    match place {
+        Place::Points => points.to_vec(),
+        Place::Spread(shift) => {
+            let (Some(first), Some(last)) = (points.first(), points.last()) else {
+                return Vec::new();
+            };
+            let span = last.0 - first.0;
+            (0..MARKERS)
+                .filter_map(|i| {
+                    let x = first.0 + span * (i as f64 + shift) / MARKERS as f64;
+                    points.get(points.partition_point(|p| p.0 < x)).copied()
+                })
+                .filter(|p| p.1.is_finite())
+                .collect()
+        }
+    }
 }
 
 fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
@@ -403,116 +492,170 @@ where
     let rows = fig.panels.len().div_ceil(fig.cols);
     let areas = body.split_evenly((rows, fig.cols));
     for (area, panel) in areas.iter().zip(&fig.panels) {
-        let band_points: Vec<(f64, f64)> = panel
-            .series
-            .iter()
-            .flat_map(|s| s.band.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]))
-            .collect();
-        let all = panel
-            .series
-            .iter()
-            .flat_map(|s| s.points.iter())
-            .chain(band_points.iter());
-        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for &(x, y) in all {
-            if x.is_finite() && y.is_finite() {
-                x0 = x0.min(x);
-                x1 = x1.max(x);
-                if x >= panel.range_from {
-                    y0 = y0.min(y);
-                    y1 = y1.max(y);
-                }
+        // The legend sits in its own column, outside the data.
+        let width = area.dim_in_pixel().0;
+        let (plot, legend) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
+        let (x, y) = panel_ranges(panel);
+        if fig.log_x && x.start > 0.0 {
+            let (bold, light) = log_ticks(x.start, x.end);
+            let x = x.log_scale().with_key_points(bold).with_light_points(light);
+            draw_panel(&plot, fig, panel, x, y)?;
+        } else {
+            draw_panel(&plot, fig, panel, x, y)?;
+        }
+        let labelled = panel.series.iter().filter(|s| !s.label.is_empty());
+        for (i, s) in labelled.enumerate() {
+            let y = 40 + 20 * i as i32;
+            for stroke in legend_sample(4, y, s.color, s.dash) {
+                legend.draw(&stroke).map_err(e)?;
             }
-        }
-        if x0 >= x1 {
-            (x0, x1) = (0.0, 1.0);
-        }
-        let pad = ((y1 - y0) * 0.06).max(1e-9);
-        if y0 > y1 {
-            (y0, y1) = (-1.0, 1.0);
-        }
-        let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, (FONT, 16))
-            .margin(8)
-            .x_label_area_size(36)
-            .y_label_area_size(70)
-            .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-            .map_err(e)?;
-        chart
-            .configure_mesh()
-            .x_desc(fig.x_label.as_str())
-            .y_label_formatter(&tick)
-            .x_label_formatter(&tick)
-            .y_desc(panel.y_label.as_str())
-            .label_style((FONT, 13))
-            .axis_desc_style((FONT, 14))
-            .light_line_style(RGBColor(235, 235, 235))
-            .draw()
-            .map_err(e)?;
-        for s in &panel.series {
-            if !s.band.is_empty() {
-                let outline: Vec<(f64, f64)> = s
-                    .band
-                    .iter()
-                    .map(|&(x, _, hi)| (x, hi))
-                    .chain(s.band.iter().rev().map(|&(x, lo, _)| (x, lo)))
-                    .collect();
-                chart
-                    .draw_series(std::iter::once(Polygon::new(
-                        outline,
-                        s.color.mix(0.18).filled(),
-                    )))
-                    .map_err(e)?;
+            if let Some((m, _)) = s.marker {
+                draw_marker(&legend, m, (17, y), s.color).map_err(e)?;
             }
-            // One pixel: plotters joins thick polylines with unlimited miters, which spike far
-            // out of the panel at the sharp reversals of noisy (min-max decimated) signals.
-            let style = s.color.stroke_width(1);
-            let legend_color = s.color;
-            let drawn = if let Some((dash, gap)) = s.dash {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        s.points.iter().copied(),
-                        dash,
-                        gap,
-                        style,
-                    ))
-                    .map_err(e)?
-            } else {
-                chart
-                    .draw_series(LineSeries::new(s.points.iter().copied(), style))
-                    .map_err(e)?
-            };
-            if !s.label.is_empty() {
-                let dash = s.dash;
-                drawn.label(s.label.as_str()).legend(move |(x, y)| {
-                    // The legend's sample shows the dash pattern: three strokes, touching for
-                    // a solid line.
-                    let style = legend_color.stroke_width(2);
-                    let (d, g) = match dash {
-                        None => (8, 0),
-                        Some((d, g)) => (d.clamp(1, 8) as i32, g.clamp(2, 6) as i32),
-                    };
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (d, 0)], style)
-                        + PathElement::new(vec![(d + g, 0), (2 * d + g, 0)], style)
-                        + PathElement::new(vec![(2 * (d + g), 0), (3 * d + 2 * g, 0)], style)
-                });
-            }
+            let text = (FONT, 13)
+                .into_font()
+                .color(&BLACK)
+                .pos(Pos::new(HPos::Left, VPos::Center));
+            legend
+                .draw(&Text::new(s.label.as_str(), (40, y), text))
+                .map_err(e)?;
         }
-        chart
-            .configure_series_labels()
-            .label_font((FONT, 13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(e)?;
     }
     root.present().map_err(e)?;
     Ok(())
 }
 
-/// Renders one figure to an SVG file and a PNG file.
+/// Ticks for a log axis over `[lo, hi]` (positive): labelled at 1, 2 and 5 times the powers
+/// of ten, light grid lines at the other whole multiples.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (mut bold, mut light) = (Vec::new(), Vec::new());
+    let first = lo.log10().floor() as i32;
+    let last = hi.log10().ceil() as i32;
+    for e in first..=last {
+        for m in 1..10 {
+            let v = f64::from(m) * 10f64.powi(e);
+            // A relative tolerance keeps the ends that rounding puts just outside.
+            if v < lo * (1.0 - 1e-9) || v > hi * (1.0 + 1e-9) {
+                continue;
+            }
+            if matches!(m, 1 | 2 | 5) {
+                bold.push(v);
+            } else {
+                light.push(v);
+            }
+        }
+    }
+    (bold, light)
+}
+
+/// The x range of a panel's points, and the y range of those at `t >= range_from` padded by 6 %.
+fn panel_ranges(panel: &Panel) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+    let bands = panel
+        .series
+        .iter()
+        .flat_map(|s| s.band.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]));
+    let all = panel
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .chain(bands);
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for (x, y) in all {
+        if x.is_finite() && y.is_finite() {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            if x >= panel.range_from {
+                y0 = y0.min(y);
+                y1 = y1.max(y);
+            }
+        }
+    }
+    if x0 >= x1 {
+        (x0, x1) = (0.0, 1.0);
+    }
+    let pad = ((y1 - y0) * 0.06).max(1e-9);
+    if y0 > y1 {
+        (y0, y1) = (-1.0, 1.0);
+    }
+    (x0..x1, (y0 - pad)..(y1 + pad))
+}
+
+/// One panel's chart: axes, mesh and lines (decimated to the plot's pixel columns), on a linear
+/// or a log x axis.
+fn draw_panel<DB, X>(
+    area: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    panel: &Panel,
+    x: X,
+    y: std::ops::Range<f64>,
+) -> Result<()>
+where
+    DB: DrawingBackend,
+    DB::ErrorType: 'static,
+    X: AsRangedCoord<Value = f64>,
+    X::CoordDescType: ValueFormatter<f64>,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e}", fig.stem);
+    let mut chart = ChartBuilder::on(area)
+        .caption(&panel.title, (FONT, 16))
+        .margin(8)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x, y)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .x_desc(fig.x_label.as_str())
+        .y_label_formatter(&tick)
+        .x_label_formatter(&tick)
+        .y_desc(panel.y_label.as_str())
+        .label_style((FONT, 13))
+        .axis_desc_style((FONT, 14))
+        .light_line_style(RGBColor(235, 235, 235))
+        .max_light_lines(2)
+        .draw()
+        .map_err(e)?;
+    let columns = chart.plotting_area().dim_in_pixel().0 as usize;
+    for s in &panel.series {
+        if !s.band.is_empty() {
+            let outline: Vec<(f64, f64)> = s
+                .band
+                .iter()
+                .map(|&(x, _, hi)| (x, hi))
+                .chain(s.band.iter().rev().map(|&(x, lo, _)| (x, lo)))
+                .collect();
+            chart
+                .draw_series(std::iter::once(Polygon::new(
+                    outline,
+                    s.color.mix(0.18).filled(),
+                )))
+                .map_err(e)?;
+        }
+        // One pixel: plotters joins thick polylines with unlimited miters, which spike far
+        // out of the panel at the sharp reversals of noisy (min-max decimated) signals.
+        let style = s.color.stroke_width(1);
+        if let Some((dash, gap)) = s.dash {
+            let points = decimate(&s.points, columns.min(DASHED_BUCKETS));
+            chart
+                .draw_series(DashedLineSeries::new(points, dash, gap, style))
+                .map_err(e)?;
+        } else {
+            let points = decimate(&s.points, columns);
+            chart
+                .draw_series(LineSeries::new(points, style))
+                .map_err(e)?;
+        }
+        if let Some((m, place)) = s.marker {
+            for p in marker_points(&s.points, place) {
+                draw_marker(chart.plotting_area(), m, p, s.color).map_err(e)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Renders one figure to an SVG file and a PNG file. The PNG is encoded with adaptive row
+/// filters: on these line drawings that makes it a third of plotters' own encoder's size.
 pub fn render(fig: &Figure, svg_path: &Path, png_path: &Path) -> Result<()> {
     let (w, h) = size(fig);
     let mut svg = String::new();
@@ -521,8 +664,23 @@ pub fn render(fig: &Figure, svg_path: &Path, png_path: &Path) -> Result<()> {
         draw(&root, fig)?;
     }
     write_file(svg_path, |out| out.write_all(svg.as_bytes()))?;
-    let root = BitMapBackend::new(png_path, (w, h)).into_drawing_area();
-    draw(&root, fig)
+    let mut rgb = vec![0u8; 3 * w as usize * h as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        draw(&root, fig)?;
+    }
+    write_file(png_path, |out| {
+        let mut png = png::Encoder::new(out, w, h);
+        png.set_color(png::ColorType::Rgb);
+        png.set_depth(png::BitDepth::Eight);
+        png.set_compression(png::Compression::Default);
+        png.set_adaptive_filter(png::AdaptiveFilterType::Adaptive);
+        let mut writer = png.write_header().map_err(std::io::Error::other)?;
+        writer
+            .write_image_data(&rgb)
+            .map_err(std::io::Error::other)?;
+        writer.finish().map_err(std::io::Error::other)
+    })
 }
 
 /// The figure of `usde estimate`: one panel per joint with the estimate along the log and, if
@@ -546,6 +704,7 @@ pub fn estimate_figure(
                         label,
                         color: RGBColor(200, 40, 40),
                         dash: Some((6, 4)),
+                        marker: None,
                         points: vec![(t0, y), (t1, y)],
                         band: Vec::new(),
                     });
@@ -562,6 +721,7 @@ pub fn estimate_figure(
     Figure {
         stem: "estimate".into(),
         x_label: "t [s]".into(),
+        log_x: false,
         title,
         cols: 1,
         panels,
@@ -577,10 +737,11 @@ pub struct SweepLine {
 }
 
 /// The figure of one swept axis: a panel per metric, a line per controller.
-pub fn sweep_figure(axis: &str, panels: Vec<(String, Vec<SweepLine>)>) -> Figure {
+pub fn sweep_figure(axis: &str, log_x: bool, panels: Vec<(String, Vec<SweepLine>)>) -> Figure {
     Figure {
         stem: format!("sweep-{}", axis.replace(['[', ']'], "").replace('.', "-")),
         x_label: axis.to_string(),
+        log_x,
         title: format!("sweep over {axis}: mean over joints, band over seeds and other axes"),
         cols: 1,
         panels: panels
@@ -595,6 +756,7 @@ pub fn sweep_figure(axis: &str, panels: Vec<(String, Vec<SweepLine>)>) -> Figure
                         label: l.controller.label().to_string(),
                         color: color(l.controller),
                         dash: None,
+                        marker: marker(l.controller).map(|(m, _)| (m, Place::Points)),
                         points: l.points.iter().map(|p| (p.0, p.1)).collect(),
                         band: l.points.iter().map(|p| (p.0, p.2, p.3)).collect(),
                     })
@@ -610,11 +772,13 @@ pub fn tune_figure(
     param: &str,
     kind: ControllerKind,
     chosen: f64,
+    log_x: bool,
     panels: Vec<(String, Vec<(f64, f64)>)>,
 ) -> Figure {
     Figure {
         stem: "tune".into(),
         x_label: param.to_string(),
+        log_x,
         title: format!("{}: choosing {param} (the choice dashed)", kind.label()),
         cols: 1,
         panels: panels
@@ -627,6 +791,7 @@ pub fn tune_figure(
                     label: kind.label().to_string(),
                     color: color(kind),
                     dash: None,
+                    marker: marker(kind).map(|(m, _)| (m, Place::Points)),
                     points: points.into_iter().filter(|p| p.1.is_finite()).collect(),
                     band: Vec::new(),
                 }];
@@ -635,6 +800,7 @@ pub fn tune_figure(
                         label: format!("{param} = {chosen:.4}"),
                         color: RGBColor(200, 40, 40),
                         dash: Some((6, 4)),
+                        marker: None,
                         points: vec![(chosen, lo), (chosen, hi)],
                         band: Vec::new(),
                     });
@@ -647,5 +813,61 @@ pub fn tune_figure(
                 }
             })
             .collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimation_keeps_each_buckets_extremes_in_time_order() {
+        let points: Vec<(f64, f64)> = (0..1000)
+            .map(|i| (i as f64, ((i * 7919) % 101) as f64))
+            .collect();
+        let out = decimate(&points, 100);
+        assert!(out.len() <= 200 && out.len() >= 100, "{}", out.len());
+        assert!(out.windows(2).all(|w| w[0].0 < w[1].0));
+        for bucket in points.chunks(10) {
+            let kept: Vec<_> = out
+                .iter()
+                .filter(|p| p.0 >= bucket[0].0 && p.0 <= bucket[9].0)
+                .collect();
+            let lo = bucket.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+            let hi = bucket.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max);
+            assert!(kept.iter().any(|p| p.1 == lo) && kept.iter().any(|p| p.1 == hi));
+        }
+        // Few points are kept as they are.
+        assert_eq!(decimate(&points[..150], 100), points[..150].to_vec());
+    }
+
+    #[test]
+    fn log_ticks_are_one_two_five_per_decade_within_the_range() {
+        let (bold, light) = log_ticks(0.003, 0.3);
+        assert_eq!(bold, [0.005, 0.01, 0.02, 0.05, 0.1, 0.2]);
+        assert_eq!(light.len(), 6 + 6 + 1, "{light:?}");
+        assert!(light[0] == 0.003 && (light[12] - 0.3).abs() < 1e-15);
+        // The ends count when rounding puts them a hair outside.
+        let (bold, _) = log_ticks(0.1 * (1.0 + 1e-12), 1.0 * (1.0 - 1e-12));
+        assert_eq!(bold, [0.1, 0.2, 0.5, 1.0]);
+    }
+
+    #[test]
+    fn markers_spread_over_the_line_and_shift_per_controller() {
+        let points: Vec<(f64, f64)> = (0..=1200).map(|i| (i as f64 / 100.0, 0.0)).collect();
+        let at = |k| match marker(k) {
+            Some((_, place)) => marker_points(&points, place),
+            None => Vec::new(),
+        };
+        let (ndo, usde) = (at(ControllerKind::Ndo), at(ControllerKind::Usde));
+        assert_eq!((ndo.len(), usde.len()), (MARKERS, MARKERS));
+        // The first sample at or after an eighth and three eighths of the spacing (1 s).
+        assert_eq!((ndo[0].0, usde[0].0), (0.13, 0.38));
+        assert!(ndo.iter().zip(&usde).all(|(a, b)| a.0 < b.0));
+        assert!(at(ControllerKind::Pd).is_empty());
+        assert_eq!(
+            marker_points(&points[..3], Place::Points),
+            points[..3].to_vec()
+        );
     }
 }

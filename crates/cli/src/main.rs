@@ -250,7 +250,13 @@ fn run(cli: Cli) -> Result<()> {
         &mut staging,
         &results,
         &report::Choice {
-            csv: !output.no_csv,
+            csv: if output.no_csv {
+                report::Csv::Off
+            } else if output.full_csv {
+                report::Csv::Full
+            } else {
+                report::Csv::Every(output.csv_every)
+            },
             figures: !output.no_figures,
             only: output.controllers.as_deref(),
         },

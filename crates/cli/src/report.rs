@@ -24,10 +24,21 @@ struct ScenarioMetrics<'a> {
     parameters: usde_sim::Parameters,
 }
 
+/// Which rows of each run the CSVs get.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Csv {
+    /// No CSVs.
+    Off,
+    /// A row every so many seconds of simulated time ([`usde_sim::Trace::rows`]).
+    Every(f64),
+    /// Every output sample.
+    Full,
+}
+
 /// What to write besides metrics.json and metrics.md.
 pub struct Choice<'a> {
     /// The per-run CSVs.
-    pub csv: bool,
+    pub csv: Csv,
     /// The figures.
     pub figures: bool,
     /// If given, the controllers the figures draw.
@@ -40,11 +51,18 @@ pub fn write(staging: &mut Staging, results: &[ScenarioResult], choice: &Choice)
     let mut tasks: Vec<Task<Result<()>>> = Vec::new();
     for r in results {
         let name = r.scenario.name();
-        for run in r.runs.iter().filter(|_| choice.csv) {
-            let path = staging.path(&format!("{name}/{}.csv", run.controller.name()))?;
-            tasks.push(Box::new(move || {
-                output::write_file(&path, |w| run.trace.write_csv(w))
-            }));
+        let every = match choice.csv {
+            Csv::Off => None,
+            Csv::Every(seconds) => Some(Some(seconds)),
+            Csv::Full => Some(None),
+        };
+        if let Some(every) = every {
+            for run in &r.runs {
+                let path = staging.path(&format!("{name}/{}.csv", run.controller.name()))?;
+                tasks.push(Box::new(move || {
+                    output::write_file(&path, |w| run.trace.write_csv(w, every))
+                }));
+            }
         }
         let figs = if choice.figures {
             figures::figures(r, choice.only)

@@ -233,7 +233,7 @@ pub fn run(
             .iter()
             .map(|m| (m.to_string(), lines(axes, &rows, k, m)))
             .collect();
-        let fig = figures::sweep_figure(&a.path, panels);
+        let fig = figures::sweep_figure(&a.path, a.is_log(), panels);
         let svg = staging.path(&format!("{}.svg", fig.stem))?;
         let png = staging.path(&format!("{}.png", fig.stem))?;
         figures::render(&fig, &svg, &png)?;

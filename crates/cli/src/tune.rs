@@ -227,6 +227,7 @@ pub fn run(r: &Request) -> Result<String> {
         r.param,
         r.kind,
         chosen.value,
+        log_scale,
         vec![
             (
                 "tracking RMSE, mean over joints [rad]".into(),

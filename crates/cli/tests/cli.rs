@@ -65,7 +65,7 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
             let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
             let mut expected = vec!["t".to_string()];
             for group in [
-                "q", "qd", "q_ref", "tau", "estimate", "eps", "d", "h", "qd_ref", "qdd_ref",
+                "q", "dq", "q_d", "tau", "estimate", "eps", "d", "h", "dq_d", "ddq_d",
             ] {
                 expected.extend((1..=joints).map(|j| format!("{group}{j}")));
             }
@@ -89,10 +89,78 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
     }
     let md = fs::read_to_string(out.join("metrics.md")).unwrap();
     assert!(md.contains("## paper-sim") && md.contains("| USDE |"));
+    // The default CSVs have a row every 20 ms (10 s of paper-exp-sine: 501 rows), so that the
+    // whole reproduction stays under 40 MB.
+    let rows = fs::read_to_string(out.join("paper-exp-sine/usde.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 1 + 501);
+    let bytes: u64 = files(&out)
+        .iter()
+        .map(|p| fs::metadata(p).unwrap().len())
+        .sum();
+    assert!(bytes <= 40_000_000, "reproduce wrote {bytes} bytes");
     // No staging folder is left behind.
     assert!(files(&out)
         .iter()
         .all(|p| !p.to_string_lossy().contains(".usde-staging")));
+}
+
+#[test]
+fn csv_every_keeps_rows_of_the_full_csv_bit_for_bit() {
+    let tmp = tempfile::tempdir().unwrap();
+    let file = tmp.path().join("short.toml");
+    fs::write(
+        &file,
+        scenario_text("paper-exp-sine.toml").replace("duration = 10.0", "duration = 1.5"),
+    )
+    .unwrap();
+    let csv = |flags: &[&str]| -> Vec<String> {
+        let out = tmp.path().join(flags.join("_"));
+        let mut args = vec![
+            "run",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(flags);
+        let o = usde(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        fs::read_to_string(out.join("paper-exp-sine/mude.csv"))
+            .unwrap()
+            .lines()
+            .map(String::from)
+            .collect()
+    };
+    // 1.25 ms samples: 1201 rows in full, every 8th at 10 ms, every 16th by default (20 ms).
+    let full = csv(&["--full-csv"]);
+    let every = csv(&["--csv-every", "0.01"]);
+    let default = csv(&[]);
+    assert_eq!((full.len(), every.len(), default.len()), (1202, 152, 77));
+    for (rows, step) in [(&every, 8), (&default, 16)] {
+        assert_eq!(rows[0], full[0]);
+        for (k, row) in rows[1..].iter().enumerate() {
+            assert_eq!(row, &full[1 + k * step], "row {k}");
+        }
+    }
+    // A period that is not a positive time is refused by name.
+    for bad in ["0", "-1", "nan", "x"] {
+        let o = usde(&[
+            "run",
+            file.to_str().unwrap(),
+            "--csv-every",
+            bad,
+            "--out",
+            tmp.path().join("bad").to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && stderr.contains("--csv-every"),
+            "{stderr}"
+        );
+    }
+    assert!(!tmp.path().join("bad").exists());
 }
 
 #[test]

@@ -56,9 +56,11 @@ fn run_log(dir: &Path) -> PathBuf {
     let scenario = dir.join("sine.toml");
     fs::write(&scenario, text).unwrap();
     let out = dir.join("run");
+    // Every sample: the estimators need the log at the loop's own period.
     let o = usde(&[
         "run",
         scenario.to_str().unwrap(),
+        "--full-csv",
         "--out",
         out.to_str().unwrap(),
     ]);

@@ -19,6 +19,20 @@ pub struct Axis {
     pub values: Vec<f64>,
 }
 
+impl Axis {
+    /// Whether the axis reads best on a log scale: all values positive and spanning at least a
+    /// factor of 20 (as a `log:` range usually does).
+    pub fn is_log(&self) -> bool {
+        let lo = self.values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = self
+            .values
+            .iter()
+            .copied()
+            .fold(f64::NEG_INFINITY, f64::max);
+        self.values.iter().all(|&v| v > 0.0) && hi >= 20.0 * lo
+    }
+}
+
 /// A sweep that cannot be set up, or a run that failed.
 #[derive(Debug, Clone, PartialEq)]
 pub enum SweepError {
@@ -477,6 +491,16 @@ mod tests {
                 "{e}"
             );
         }
+    }
+
+    #[test]
+    fn axes_spanning_a_factor_of_20_or_more_read_on_a_log_scale() {
+        let log = |t: &str| parse_axis(t).unwrap().is_log();
+        assert!(log("gains.k=log:0.001:0.1:5"));
+        assert!(log("gains.k=0.005,0.01,0.1"));
+        assert!(!log("gains.k=lin:0.01:0.1:5"));
+        assert!(!log("gains.k=-1,1,100"));
+        assert!(!log("gains.k=0,1,100"));
     }
 
     #[test]

@@ -15,9 +15,9 @@ pub struct Trace {
     /// True joint positions `q`.
     pub q: Vec<Vec<f64>>,
     /// True joint velocities `q'`.
-    pub qd: Vec<Vec<f64>>,
+    pub dq: Vec<Vec<f64>>,
     /// Desired positions `q_d`.
-    pub q_ref: Vec<Vec<f64>>,
+    pub q_d: Vec<Vec<f64>>,
     /// Applied torque `tau`.
     pub tau: Vec<Vec<f64>>,
     /// The estimator's output (`eps_hat` or `d_hat`; zero for PD).
@@ -29,9 +29,9 @@ pub struct Trace {
     /// True `H = -M' q' + C q' + G` (eq. 2), from the plant.
     pub h: Vec<Vec<f64>>,
     /// Reference velocity `q_d'`, per joint.
-    pub qd_ref: Vec<Vec<f64>>,
+    pub dq_d: Vec<Vec<f64>>,
     /// Reference acceleration `q_d''`, per joint.
-    pub qdd_ref: Vec<Vec<f64>>,
+    pub ddq_d: Vec<Vec<f64>>,
 }
 
 /// One output sample, as the simulator produces it.
@@ -39,10 +39,10 @@ pub struct Trace {
 pub struct Sample<const N: usize> {
     pub(crate) t: f64,
     pub(crate) q: Vector<N>,
-    pub(crate) qd: Vector<N>,
-    pub(crate) q_ref: Vector<N>,
-    pub(crate) qd_ref: Vector<N>,
-    pub(crate) qdd_ref: Vector<N>,
+    pub(crate) dq: Vector<N>,
+    pub(crate) q_d: Vector<N>,
+    pub(crate) dq_d: Vector<N>,
+    pub(crate) ddq_d: Vector<N>,
     pub(crate) tau: Vector<N>,
     pub(crate) estimate: Vector<N>,
     pub(crate) d: Vector<N>,
@@ -57,15 +57,15 @@ impl Trace {
             joints,
             t: Vec::with_capacity(capacity),
             q: col(),
-            qd: col(),
-            q_ref: col(),
+            dq: col(),
+            q_d: col(),
             tau: col(),
             estimate: col(),
             eps: col(),
             d: col(),
             h: col(),
-            qd_ref: col(),
-            qdd_ref: col(),
+            dq_d: col(),
+            ddq_d: col(),
         }
     }
 
@@ -73,15 +73,15 @@ impl Trace {
         self.t.push(s.t);
         for j in 0..N {
             self.q[j].push(s.q[j]);
-            self.qd[j].push(s.qd[j]);
-            self.q_ref[j].push(s.q_ref[j]);
+            self.dq[j].push(s.dq[j]);
+            self.q_d[j].push(s.q_d[j]);
             self.tau[j].push(s.tau[j]);
             self.estimate[j].push(s.estimate[j]);
             self.d[j].push(s.d[j]);
             self.h[j].push(s.h[j]);
             self.eps[j].push(s.d[j] - s.h[j]);
-            self.qd_ref[j].push(s.qd_ref[j]);
-            self.qdd_ref[j].push(s.qdd_ref[j]);
+            self.dq_d[j].push(s.dq_d[j]);
+            self.ddq_d[j].push(s.ddq_d[j]);
         }
     }
 
@@ -99,7 +99,7 @@ impl Trace {
     pub fn error(&self, j: usize) -> Vec<f64> {
         self.q[j]
             .iter()
-            .zip(&self.q_ref[j])
+            .zip(&self.q_d[j])
             .map(|(q, r)| q - r)
             .collect()
     }
@@ -113,20 +113,20 @@ impl Trace {
         }
     }
 
-    /// The columns, named and ordered as in the CSV: `t, q1.., qd1.., q_ref1.., tau1..,
-    /// estimate1.., eps1.., d1.., h1.., qd_ref1.., qdd_ref1..` (SI units).
+    /// The columns, named and ordered as in the CSV: `t, q1.., dq1.., q_d1.., tau1..,
+    /// estimate1.., eps1.., d1.., h1.., dq_d1.., ddq_d1..` (SI units).
     pub fn columns(&self) -> Vec<(String, &[f64])> {
         let groups: [(&str, &Vec<Vec<f64>>); 10] = [
             ("q", &self.q),
-            ("qd", &self.qd),
-            ("q_ref", &self.q_ref),
+            ("dq", &self.dq),
+            ("q_d", &self.q_d),
             ("tau", &self.tau),
             ("estimate", &self.estimate),
             ("eps", &self.eps),
             ("d", &self.d),
             ("h", &self.h),
-            ("qd_ref", &self.qd_ref),
-            ("qdd_ref", &self.qdd_ref),
+            ("dq_d", &self.dq_d),
+            ("ddq_d", &self.ddq_d),
         ];
         let mut out = vec![("t".to_string(), self.t.as_slice())];
         for (name, cols) in groups {
@@ -137,12 +137,39 @@ impl Trace {
         out
     }
 
-    /// Writes the trace as CSV with a header row, the columns of [`Trace::columns`].
-    pub fn write_csv<W: Write>(&self, mut w: W) -> io::Result<()> {
+    /// The samples kept when writing a row every `every` seconds: the first sample at or after
+    /// each multiple of `every` (to a millionth of `every`, so that float times on the grid
+    /// count), and the last sample. `None` keeps every sample.
+    pub fn rows(&self, every: Option<f64>) -> Vec<usize> {
+        let Some(every) = every else {
+            return (0..self.len()).collect();
+        };
+        let (Some(&t0), n) = (self.t.first(), self.len()) else {
+            return Vec::new();
+        };
+        let mut rows = Vec::with_capacity(n);
+        let mut next = t0;
+        for (i, &t) in self.t.iter().enumerate() {
+            if t >= next - 1e-6 * every {
+                rows.push(i);
+                // The next multiple of `every` after t, counted from the first sample.
+                next = t0 + ((t - t0) / every + 1e-6).floor() * every + every;
+            }
+        }
+        if rows.last() != Some(&(n - 1)) {
+            rows.push(n - 1);
+        }
+        rows
+    }
+
+    /// Writes the trace as CSV with a header row, the columns of [`Trace::columns`], a row per
+    /// sample of [`Trace::rows`]. Values are written in full (shortest round-trip), so a row
+    /// reads back bit for bit.
+    pub fn write_csv<W: Write>(&self, mut w: W, every: Option<f64>) -> io::Result<()> {
         let columns = self.columns();
         let names: Vec<&str> = columns.iter().map(|(n, _)| n.as_str()).collect();
         writeln!(w, "{}", names.join(","))?;
-        for i in 0..self.len() {
+        for i in self.rows(every) {
             for (k, (_, col)) in columns.iter().enumerate() {
                 if k > 0 {
                     write!(w, ",")?;
@@ -152,5 +179,77 @@ impl Trace {
             writeln!(w)?;
         }
         w.flush()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn times(period: f64, n: usize) -> Trace {
+        Trace {
+            t: (0..n).map(|i| i as f64 * period).collect(),
+            ..Trace::default()
+        }
+    }
+
+    #[test]
+    fn rows_keep_one_sample_per_period_and_the_last() {
+        // 800 Hz samples, a row every 20 ms: every 16th sample, then the last.
+        let tr = times(1.25e-3, 8001);
+        let rows = tr.rows(Some(0.02));
+        assert_eq!(rows.len(), 501);
+        assert!(
+            rows.iter().enumerate().all(|(k, &i)| i == 16 * k),
+            "{rows:?}"
+        );
+        // A period that does not divide the row period: the first sample at or after each
+        // multiple of 10 ms.
+        let tr = times(3e-3, 11);
+        assert_eq!(tr.rows(Some(0.01)), vec![0, 4, 7, 10]);
+        // The last sample is kept even off the grid.
+        let tr = times(1e-3, 26);
+        assert_eq!(tr.rows(Some(0.01)), vec![0, 10, 20, 25]);
+        // A row period below the sample period keeps every sample, and None too.
+        assert_eq!(tr.rows(Some(1e-4)), (0..26).collect::<Vec<_>>());
+        assert_eq!(tr.rows(None), (0..26).collect::<Vec<_>>());
+        assert!(Trace::default().rows(Some(0.01)).is_empty());
+    }
+
+    #[test]
+    fn a_decimated_csv_has_the_full_csvs_rows() {
+        let mut tr = times(1e-3, 101);
+        tr.joints = 1;
+        tr.q = vec![tr.t.iter().map(|t| (7.0 * t).sin() / 3.0).collect()];
+        for col in [
+            &mut tr.dq,
+            &mut tr.q_d,
+            &mut tr.tau,
+            &mut tr.estimate,
+            &mut tr.eps,
+            &mut tr.d,
+            &mut tr.h,
+            &mut tr.dq_d,
+            &mut tr.ddq_d,
+        ] {
+            *col = tr.q.clone();
+        }
+        let text = |every| {
+            let mut out = Vec::new();
+            tr.write_csv(&mut out, every).unwrap();
+            String::from_utf8(out).unwrap()
+        };
+        let full: Vec<String> = text(None).lines().map(String::from).collect();
+        let some: Vec<String> = text(Some(0.025)).lines().map(String::from).collect();
+        assert_eq!(full.len(), 102);
+        assert_eq!(some[0], full[0]);
+        assert!(full[0].starts_with("t,q1,dq1,q_d1,tau1,estimate1,eps1,d1,h1,dq_d1,ddq_d1"));
+        let kept: Vec<&String> = [0, 25, 50, 75, 100].iter().map(|i| &full[i + 1]).collect();
+        assert_eq!(some[1..].iter().collect::<Vec<_>>(), kept);
+        // Full precision: every value reads back bit for bit.
+        for (line, i) in some[1..].iter().zip([0, 25, 50, 75, 100]) {
+            let q: f64 = line.split(',').nth(1).unwrap().parse().unwrap();
+            assert_eq!(q.to_bits(), tr.q[0][i].to_bits());
+        }
     }
 }

@@ -405,9 +405,9 @@ fn discrete_lemma_2_on_the_simulated_plant() {
     for n in 1..tr.len() {
         let (q0, v0, q1, v1) = (
             col(&tr.q, n - 1),
-            col(&tr.qd, n - 1),
+            col(&tr.dq, n - 1),
             col(&tr.q, n),
-            col(&tr.qd, n),
+            col(&tr.dq, n),
         );
         let tau = col(&tr.tau, n - 1);
         let eps_bar = (arm.momentum(&q1, &v1) - arm.momentum(&q0, &v0)) / ts - tau;

@@ -47,10 +47,10 @@ fn energy_balance_on_a_frictionless_puma_run() {
     let tr = simulate::continuous(&plant, &chain, &control, &reference, timing, &|_| {}).unwrap();
     let col = |c: &Vec<Vec<f64>>, i: usize| Vector::<6>::from_fn(|j, _| c[j][i]);
     let energy = |i: usize| {
-        let (q, qd) = (col(&tr.q, i), col(&tr.qd, i));
+        let (q, qd) = (col(&tr.q, i), col(&tr.dq, i));
         0.5 * (qd.transpose() * chain.mass_matrix(&q) * qd)[0] + chain.potential_energy(&q)
     };
-    let power = |i: usize| col(&tr.qd, i).dot(&col(&tr.tau, i));
+    let power = |i: usize| col(&tr.dq, i).dot(&col(&tr.tau, i));
     let (mut work, mut scale) = (0.0, 0.0);
     for i in 1..tr.len() {
         let dt = tr.t[i] - tr.t[i - 1];
