@@ -395,18 +395,25 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     figs
 }
 
-/// Axis tick text: at most four significant digits, and never `-0`.
-fn tick(v: &f64) -> String {
-    let v = if v.abs() < 1e-12 { 0.0 } else { *v };
-    if v != 0.0 && v.abs() < 1e-3 {
-        return format!("{v:.1e}");
-    }
-    let s = format!("{:.4}", v);
-    let s = s.trim_end_matches('0').trim_end_matches('.');
-    if s == "-0" {
-        "0".into()
-    } else {
-        s.to_string()
+/// Axis tick text, one style per axis so that its ticks read alike: scientific (three
+/// significant digits) when the axis lies within ±0.01 or reaches 1e5, or when a log axis
+/// starts below 0.001; else decimals with at most four places. Never `-0`.
+fn ticks(lo: f64, hi: f64, log: bool) -> impl Fn(&f64) -> String {
+    let scale = lo.abs().max(hi.abs());
+    let scientific = scale < 1e-2 || scale >= 1e5 || (log && lo > 0.0 && lo < 1e-3);
+    move |v: &f64| {
+        let v = if v.abs() <= 1e-9 * scale { 0.0 } else { *v };
+        if v == 0.0 {
+            return "0".into();
+        }
+        if scientific {
+            let s = format!("{v:.2e}");
+            let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
+            let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+            return format!("{mantissa}e{exponent}");
+        }
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
     }
 }
 
@@ -498,10 +505,14 @@ where
         let (x, y) = panel_ranges(panel);
         if fig.log_x && x.start > 0.0 {
             let (bold, light) = log_ticks(x.start, x.end);
-            let x = x.log_scale().with_key_points(bold).with_light_points(light);
-            draw_panel(&plot, fig, panel, x, y)?;
+            let log = x
+                .clone()
+                .log_scale()
+                .with_key_points(bold)
+                .with_light_points(light);
+            draw_panel(&plot, fig, panel, log, &x, y)?;
         } else {
-            draw_panel(&plot, fig, panel, x, y)?;
+            draw_panel(&plot, fig, panel, x.clone(), &x, y)?;
         }
         let labelled = panel.series.iter().filter(|s| !s.label.is_empty());
         for (i, s) in labelled.enumerate() {
@@ -587,6 +598,7 @@ fn draw_panel<DB, X>(
     fig: &Figure,
     panel: &Panel,
     x: X,
+    x_span: &std::ops::Range<f64>,
     y: std::ops::Range<f64>,
 ) -> Result<()>
 where
@@ -596,6 +608,8 @@ where
     X::CoordDescType: ValueFormatter<f64>,
 {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e}", fig.stem);
+    let y_ticks = ticks(y.start, y.end, false);
+    let x_ticks = ticks(x_span.start, x_span.end, fig.log_x);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, (FONT, 16))
         .margin(8)
@@ -606,8 +620,8 @@ where
     chart
         .configure_mesh()
         .x_desc(fig.x_label.as_str())
-        .y_label_formatter(&tick)
-        .x_label_formatter(&tick)
+        .y_label_formatter(&y_ticks)
+        .x_label_formatter(&x_ticks)
         .y_desc(panel.y_label.as_str())
         .label_style((FONT, 13))
         .axis_desc_style((FONT, 14))
@@ -839,6 +853,25 @@ mod tests {
         }
         // Few points are kept as they are.
         assert_eq!(decimate(&points[..150], 100), points[..150].to_vec());
+    }
+
+    #[test]
+    fn an_axis_writes_its_ticks_in_one_style() {
+        let small = ticks(-0.008, 0.0006, false);
+        let text: Vec<String> = [-0.0075, -0.001, -5e-4, 0.0, 1e-15, 5e-4]
+            .iter()
+            .map(|v| small(v))
+            .collect();
+        assert_eq!(text, ["-7.5e-3", "-1e-3", "-5e-4", "0", "0", "5e-4"]);
+        let plain = ticks(-0.15, 0.06, false);
+        let text: Vec<String> = [-0.15, -0.0125, 0.0, 0.05, -0.0]
+            .iter()
+            .map(|v| plain(v))
+            .collect();
+        assert_eq!(text, ["-0.15", "-0.0125", "0", "0.05", "0"]);
+        assert_eq!(ticks(0.0, 2e5, false)(&1.5e5), "1.5e5");
+        assert_eq!(ticks(1e-4, 0.1, true)(&0.05), "5e-2");
+        assert_eq!(ticks(0.003, 0.3, true)(&0.005), "0.005");
     }
 
     #[test]
