@@ -140,6 +140,10 @@ pub enum Command {
         /// [1 s, end], mean over joints) in the objective [rad per N m].
         #[arg(long, default_value_t = 0.0, value_name = "W")]
         chatter_weight: f64,
+        /// Score every value by the mean over sensor seeds 0..N (the scenario needs a
+        /// [sensor]); N times the runs.
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=10_000))]
+        seeds: Option<u64>,
         /// Output folder; created if missing.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,

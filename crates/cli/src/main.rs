@@ -145,6 +145,7 @@ fn run(cli: Cli) -> Result<()> {
             range,
             controller,
             chatter_weight,
+            seeds,
             out,
             budget,
         } => {
@@ -162,6 +163,7 @@ fn run(cli: Cli) -> Result<()> {
                 range: &range,
                 kind,
                 chatter_weight,
+                seeds,
                 out: &out,
                 budget: &budget.budget(),
             })?;

@@ -1,7 +1,9 @@
 //! `usde tune`: one scenario field chosen by Brent's method (argmin) over a bounded interval,
 //! in log scale when the interval is positive. Each evaluation is a run of one controller at a
 //! value of the field (`usde_sim::sweep::scenario_at`); the objective is its tracking RMSE, mean
-//! over the joints, plus a weight times its torque chatter. The trade-off of Remark 2 (tracking
+//! over the joints, plus a weight times its torque chatter; with `--seeds N`, each of these is
+//! the mean over the sensor seeds `0..N` (the runs of one value share them, so noise does not
+//! move the choice from one value to the next). The trade-off of Remark 2 (tracking
 //! error, estimation error and chatter against the field) is drawn from a log-spaced scan and the
 //! optimizer's own evaluations, with the choice marked. Writes `tune.csv` and `tune.svg`/`.png`.
 
@@ -51,12 +53,14 @@ struct Problem<'a> {
     kind: ControllerKind,
     chatter_weight: f64,
     log_scale: bool,
+    /// Sensor seeds `0..N` per value, or the scenario's own seed.
+    seeds: Option<u64>,
     budget: &'a Budget,
     evals: &'a RefCell<Vec<Eval>>,
 }
 
 impl Problem<'_> {
-    fn scenario(&self, value: f64) -> Result<Scenario> {
+    fn scenario(&self, value: f64, seed: Option<u64>) -> Result<Scenario> {
         let axes = [Axis {
             path: self.param.to_string(),
             values: vec![value],
@@ -64,7 +68,7 @@ impl Problem<'_> {
         let point = Point {
             index: 0,
             values: vec![value],
-            seed: None,
+            seed,
         };
         let s = sweep::scenario_at(self.source, self.text, self.read, &axes, &point)?;
         s.check_budget(self.budget)?;
@@ -78,18 +82,34 @@ impl Problem<'_> {
         Ok(s)
     }
 
+    /// The seeds each value runs with.
+    fn seeds(&self) -> Vec<Option<u64>> {
+        match self.seeds {
+            Some(n) => (0..n).map(Some).collect(),
+            None => vec![None],
+        }
+    }
+
     fn evaluate(&self, value: f64) -> Result<Eval> {
-        let s = self.scenario(value)?;
-        let r = s
-            .run(self.kind, &|_| {})
-            .map_err(|e| anyhow!("{} = {value}: {e}", self.param))?;
-        let rmse_e = mean(&r.metrics.rmse_e);
-        let chatter = chatter(&r.trace.t, &r.trace.tau);
+        let (mut rmse_e, mut rms_est_err, mut chatter_sum) = (0.0, 0.0, 0.0);
+        let seeds = self.seeds();
+        for &seed in &seeds {
+            let s = self.scenario(value, seed)?;
+            let r = s.run(self.kind, &|_| {}).map_err(|e| {
+                let seed = seed.map_or(String::new(), |s| format!(", seed {s}"));
+                anyhow!("{} = {value}{seed}: {e}", self.param)
+            })?;
+            rmse_e += mean(&r.metrics.rmse_e);
+            rms_est_err += r.metrics.rms_est_err.as_deref().map_or(f64::NAN, mean);
+            chatter_sum += chatter(&r.trace.t, &r.trace.tau);
+        }
+        let n = seeds.len() as f64;
+        let (rmse_e, rms_est_err, chatter) = (rmse_e / n, rms_est_err / n, chatter_sum / n);
         let e = Eval {
             value,
             objective: rmse_e + self.chatter_weight * chatter,
             rmse_e,
-            rms_est_err: r.metrics.rms_est_err.as_deref().map_or(f64::NAN, mean),
+            rms_est_err,
             chatter,
         };
         self.evals.borrow_mut().push(e);
@@ -135,6 +155,7 @@ pub struct Request<'a> {
     pub range: &'a str,
     pub kind: ControllerKind,
     pub chatter_weight: f64,
+    pub seeds: Option<u64>,
     pub out: &'a Path,
     pub budget: &'a Budget,
 }
@@ -160,12 +181,15 @@ pub fn run(r: &Request) -> Result<String> {
         kind: r.kind,
         chatter_weight: r.chatter_weight,
         log_scale,
+        seeds: r.seeds,
         budget: r.budget,
         evals: &evals,
     };
     // Both ends are valid scenarios before the search starts (a bad field is named here).
-    problem.scenario(lo)?;
-    problem.scenario(hi)?;
+    for seed in problem.seeds() {
+        problem.scenario(lo, seed)?;
+        problem.scenario(hi, seed)?;
+    }
     // The trade-off scan: 12 values, log-spaced when the range is positive.
     let scan = sweep::parse_axis(&format!(
         "{}={}:{lo}:{hi}:12",
@@ -247,7 +271,7 @@ pub fn run(r: &Request) -> Result<String> {
     figures::render(&fig, &svg, &png)?;
     let written = staging.commit()?;
     Ok(format!(
-        "{} = {:.6} for {} (tracking RMSE {:.4e} rad, estimation RMS error {:.4e} N m, chatter {:.4e} N m; Brent's last {best:.6}); {} runs; wrote {written} files to {}",
+        "{} = {:.6} for {} (tracking RMSE {:.4e} rad, estimation RMS error {:.4e} N m, chatter {:.4e} N m; Brent's last {best:.6}); {} values{}; wrote {written} files to {}",
         r.param,
         chosen.value,
         r.kind.name(),
@@ -255,6 +279,7 @@ pub fn run(r: &Request) -> Result<String> {
         chosen.rms_est_err,
         chosen.chatter,
         evals.len(),
+        r.seeds.map_or(String::new(), |n| format!(" x {n} seeds")),
         r.out.display()
     ))
 }

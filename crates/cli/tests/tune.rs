@@ -79,6 +79,72 @@ fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
 }
 
 #[test]
+fn with_seeds_each_value_scores_the_mean_over_the_seeds_as_a_sweep_does() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
+        .unwrap()
+        .replace("duration = 10.0", "duration = 2.0")
+        .replace("seed = 1", "seed = 1\nnoise_std = 2e-4");
+    let scenario = tmp.path().join("noisy.toml");
+    fs::write(&scenario, text).unwrap();
+    let out = tmp.path().join("tune");
+    let o = usde(&[
+        "tune",
+        scenario.to_str().unwrap(),
+        "--param",
+        "gains.k",
+        "--range",
+        "0.01..0.1",
+        "--seeds",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(" x 3 seeds"));
+    let csv = fs::read_to_string(out.join("tune.csv")).unwrap();
+    let row: Vec<&str> = csv.lines().nth(5).unwrap().split(',').collect();
+    let (value, rmse_e): (&str, f64) = (row[0], row[2].parse().unwrap());
+    // The same value swept over the same seeds: the mean of its usde rows.
+    let sweep = tmp.path().join("sweep");
+    let set = format!("gains.k={value}");
+    let o = usde(&[
+        "sweep",
+        scenario.to_str().unwrap(),
+        "--set",
+        &set,
+        "--seeds",
+        "3",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let table = fs::read_to_string(sweep.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = table.lines().next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (controller, rmse) = (col("controller"), col("rmse_e"));
+    let usde_rows: Vec<f64> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|r| r[controller] == "usde")
+        .map(|r| r[rmse].parse().unwrap())
+        .collect();
+    assert_eq!(usde_rows.len(), 3 * 2, "3 seeds x 2 joints");
+    let mean = usde_rows.iter().sum::<f64>() / 6.0;
+    assert!(
+        (rmse_e - mean).abs() <= 1e-12 * mean,
+        "{rmse_e} against {mean}"
+    );
+    // Each seed is a different run: one seed alone scores otherwise.
+    let spread = usde_rows
+        .iter()
+        .step_by(2)
+        .fold(0.0f64, |m, x| m.max((x - usde_rows[0]).abs()));
+    assert!(spread > 1e-9, "the seeds gave the same run");
+}
+
+#[test]
 fn bad_requests_are_named() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
