@@ -146,13 +146,48 @@ pub struct Chain<const N: usize, T = f64> {
 struct Fixed<T> {
     /// The origin's rotation.
     rot: OriginRotation<T>,
-    trans: Vector3<T>,
+    /// The origin's translation, in the parent's frame.
+    trans: Offset<T>,
     axis: Vector3<T>,
     k: Matrix3<T>,
     k2: Matrix3<T>,
     /// `Some((c, sign))` when the axis is `sign` times coordinate axis `c` (most URDF joints):
     /// the joint rotation then touches two columns only.
     aligned: Option<(usize, T)>,
+}
+
+/// The translation of a joint origin, in the cheapest exact form: most URDF origins (and every
+/// Denavit-Hartenberg one) move along one axis of the parent's frame, or not at all.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Offset<T> {
+    Zero,
+    /// Along coordinate axis `c`, by this distance.
+    Axis(usize, T),
+    General(Vector3<T>),
+}
+
+impl<T: Real> Offset<T> {
+    fn of(p: &Vector3<T>) -> Self {
+        let nonzero: usize = p.iter().filter(|x| **x != T::zero()).count();
+        match nonzero {
+            0 => Offset::Zero,
+            1 => {
+                let c = (0..3).find(|&c| p[c] != T::zero()).unwrap_or(0);
+                Offset::Axis(c, p[c])
+            }
+            _ => Offset::General(*p),
+        }
+    }
+
+    /// `rot * p`.
+    #[inline(always)]
+    fn rotated(&self, rot: &Matrix3<T>) -> Vector3<T> {
+        match *self {
+            Offset::Zero => Vector3::zeros(),
+            Offset::Axis(c, d) => signed_column(rot, c, d),
+            Offset::General(p) => mat_vec(rot, &p),
+        }
+    }
 }
 
 /// The rotation of a joint origin, in the cheapest form that is exact to rounding.
@@ -214,7 +249,7 @@ fn rotate_columns<T: Real, const U: usize, const W: usize>(rot: &mut Matrix3<T>,
     }
 }
 
-/// Column `c` of `rot`, times `sign`.
+/// Column `c` of `rot`, times `sign` (or any factor).
 #[inline(always)]
 fn signed_column<T: Real>(rot: &Matrix3<T>, c: usize, sign: T) -> Vector3<T> {
     match c {
@@ -235,7 +270,7 @@ impl<T: Real> Fixed<T> {
         });
         Self {
             rot: OriginRotation::of(&rot),
-            trans: l.origin.translation.vector,
+            trans: Offset::of(&l.origin.translation.vector),
             axis,
             k,
             k2: k * k,
@@ -463,12 +498,40 @@ impl<T: Real, const N: usize> Chain<N, T> {
     }
 
     /// Forward kinematics into `k`: twists, centres of mass and (if `inertias`) body inertias.
+    #[inline(always)]
     fn kinematics_into(&self, k: &mut ChainKinematics<N, T>, q: &Vector<N, T>, inertias: bool) {
+        self.walk(q, |i, s, com, rot| {
+            k.s[i] = *s;
+            k.com[i] = *com;
+            if inertias {
+                k.body[i] = self.body_inertia(i, com, rot);
+            }
+        });
+    }
+
+    /// Body `i`'s spatial inertia in the root frame, from its centre of mass and rotation there.
+    #[inline(always)]
+    fn body_inertia(&self, i: usize, com: &Vector3<T>, rot: &Matrix3<T>) -> SpatialInertia<T> {
+        let l = &self.links[i];
+        SpatialInertia::new(l.mass, com, &congruence(rot, &l.inertia))
+    }
+
+    /// Forward kinematics, root to tip: calls `visit(i, S_i, c_i, R_i)` with body `i`'s unit
+    /// joint twist, centre of mass and rotation in the root frame.
+    #[inline(always)]
+    fn walk(
+        &self,
+        q: &Vector<N, T>,
+        mut visit: impl FnMut(usize, &Vector6<T>, &Vector3<T>, &Matrix3<T>),
+    ) {
+        // Every joint's sine and cosine first: they do not depend on the chain, and computed
+        // together they overlap (inside the walk they wait behind its products).
+        let sincos: [(T, T); N] = core::array::from_fn(|i| q[i].sincos());
         let (mut rot, mut pos) = (Matrix3::<T>::identity(), Vector3::<T>::zeros());
         for i in 0..N {
             let (l, f) = (&self.links[i], &self.fixed[i]);
             // The joint frame, then the joint's own motion.
-            pos += mat_vec(&rot, &f.trans);
+            pos += f.trans.rotated(&rot);
             match f.rot {
                 OriginRotation::Identity => {}
                 OriginRotation::Axis { c, cos, sin } => rotate_about_axis(&mut rot, c, cos, sin),
@@ -478,26 +541,24 @@ impl<T: Real, const N: usize> Chain<N, T> {
                 Some((c, sign)) => signed_column(&rot, c, sign),
                 None => mat_vec(&rot, &f.axis),
             };
-            match l.kind {
+            let s = match l.kind {
                 JointKind::Revolute => {
                     let v = pos.cross(&a);
-                    k.s[i] = Vector6::new(a[0], a[1], a[2], v[0], v[1], v[2]);
-                    let (sn, cs) = q[i].sincos();
+                    let (sn, cs) = sincos[i];
                     match f.aligned {
                         Some((c, sign)) => rotate_about_axis(&mut rot, c, cs, sn * sign),
                         None => rot *= Matrix3::identity() + f.k * sn + f.k2 * (T::one() - cs),
                     }
+                    Vector6::new(a[0], a[1], a[2], v[0], v[1], v[2])
                 }
                 JointKind::Prismatic => {
                     let z = T::zero();
-                    k.s[i] = Vector6::new(z, z, z, a[0], a[1], a[2]);
                     pos += a * q[i];
+                    Vector6::new(z, z, z, a[0], a[1], a[2])
                 }
-            }
-            k.com[i] = pos + mat_vec(&rot, &l.com);
-            if inertias {
-                k.body[i] = SpatialInertia::new(l.mass, &k.com[i], &congruence(&rot, &l.inertia));
-            }
+            };
+            let com = pos + mat_vec(&rot, &l.com);
+            visit(i, &s, &com, &rot);
         }
     }
 
@@ -525,7 +586,8 @@ impl<T: Real, const N: usize> Chain<N, T> {
 
     /// Inverse dynamics (RNEA): `tau = M q'' + C q' + G`.
     pub fn rnea(&self, q: &Vector<N, T>, qd: &Vector<N, T>, qdd: &Vector<N, T>) -> Vector<N, T> {
-        self.rnea_at(&self.kinematics(q), qd, qdd)
+        let (s, body) = self.twists_and_inertias(q);
+        self.rnea_from(&s, &body, qd, qdd)
     }
 
     fn rnea_at(
@@ -534,26 +596,63 @@ impl<T: Real, const N: usize> Chain<N, T> {
         qd: &Vector<N, T>,
         qdd: &Vector<N, T>,
     ) -> Vector<N, T> {
+        self.rnea_from(&k.s, &k.body, qd, qdd)
+    }
+
+    /// RNEA from the twists and body inertias.
+    fn rnea_from(
+        &self,
+        s: &[Vector6<T>; N],
+        body: &[SpatialInertia<T>; N],
+        qd: &Vector<N, T>,
+        qdd: &Vector<N, T>,
+    ) -> Vector<N, T> {
         let mut v = Vector6::zeros();
         let mut a = self.base_acceleration();
         let mut f = [Vector6::zeros(); N];
         for i in 0..N {
-            v += k.s[i] * qd[i];
-            a += k.s[i] * qdd[i] + cross_motion(&v, &k.s[i]) * qd[i];
-            f[i] = k.body[i].mul(&a) + cross_force(&v, &k.body[i].mul(&v));
+            v += s[i] * qd[i];
+            a += s[i] * qdd[i] + cross_motion(&v, &s[i]) * qd[i];
+            f[i] = body[i].mul(&a) + cross_force(&v, &body[i].mul(&v));
         }
         let mut tau = Vector::<N, T>::zeros();
         let mut total = Vector6::zeros();
         for i in (0..N).rev() {
             total += f[i];
-            tau[i] = k.s[i].dot(&total);
+            tau[i] = s[i].dot(&total);
         }
         tau
     }
 
-    /// The mass matrix by the composite-rigid-body algorithm.
+    /// The unit joint twists and body inertias in the root frame, and nothing else (the calls
+    /// that need no more skip filling a whole [`ChainKinematics`]).
+    fn twists_and_inertias(&self, q: &Vector<N, T>) -> ([Vector6<T>; N], [SpatialInertia<T>; N]) {
+        let mut s = [Vector6::zeros(); N];
+        let mut body = [SpatialInertia::zero(); N];
+        self.walk(q, |i, si, com, rot| {
+            s[i] = *si;
+            body[i] = self.body_inertia(i, com, rot);
+        });
+        (s, body)
+    }
+
+    /// The mass matrix by the composite-rigid-body algorithm: one forward pass for the twists
+    /// and body inertias, one backward pass summing the composite inertia `Ic_j` and filling
+    /// column `j` with `S_i . (Ic_j S_j)`, `i <= j`.
     pub fn crba(&self, q: &Vector<N, T>) -> Matrix<N, T> {
-        Self::crba_at(&self.kinematics(q))
+        let (s, body) = self.twists_and_inertias(q);
+        let mut m = Matrix::<N, T>::zeros();
+        let mut ic = SpatialInertia::zero();
+        for j in (0..N).rev() {
+            ic.accumulate(&body[j]);
+            let f = ic.mul(&s[j]);
+            for i in 0..=j {
+                let v = s[i].dot(&f);
+                m[(i, j)] = v;
+                m[(j, i)] = v;
+            }
+        }
+        m
     }
 
     /// Composite inertias `Ic_i = sum_{b >= i} I_b`.
@@ -695,19 +794,28 @@ impl<T: Real, const N: usize> Chain<N, T> {
     /// Gravity torque `G(q) = -S_i . sum_{b >= i} (c_b x m_b g, m_b g)`: RNEA at rest, which
     /// needs only masses and centres of mass.
     pub fn gravity_torque(&self, q: &Vector<N, T>) -> Vector<N, T> {
-        let mut k = ChainKinematics::zeros();
-        self.kinematics_into(&mut k, q, false);
-        self.gravity_at(&k)
+        let mut s = [Vector6::zeros(); N];
+        let mut com = [Vector3::zeros(); N];
+        self.walk(q, |i, si, ci, _| {
+            s[i] = *si;
+            com[i] = *ci;
+        });
+        self.gravity_from(&s, &com)
     }
 
     fn gravity_at(&self, k: &ChainKinematics<N, T>) -> Vector<N, T> {
+        self.gravity_from(&k.s, &k.com)
+    }
+
+    /// `G` from the twists and centres of mass.
+    fn gravity_from(&self, s: &[Vector6<T>; N], com: &[Vector3<T>; N]) -> Vector<N, T> {
         let mut tau = Vector::<N, T>::zeros();
         let mut w = Vector6::zeros();
         for i in (0..N).rev() {
             let f = self.gravity * self.links[i].mass;
-            let n = k.com[i].cross(&f);
+            let n = com[i].cross(&f);
             w += Vector6::new(n[0], n[1], n[2], f[0], f[1], f[2]);
-            tau[i] = -k.s[i].dot(&w);
+            tau[i] = -s[i].dot(&w);
         }
         tau
     }
