@@ -207,7 +207,7 @@ pub struct OutputArgs {
     #[arg(long)]
     pub no_figures: bool,
     /// Write no per-run CSVs.
-    #[arg(long)]
+    #[arg(long, conflicts_with_all = ["csv_every", "full_csv"])]
     pub no_csv: bool,
     /// Write a CSV row every SECONDS of simulated time (the first sample at or after each
     /// multiple, and the last); metrics and figures always use every sample.

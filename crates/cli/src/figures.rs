@@ -172,8 +172,8 @@ fn difference(a: &[f64], b: &[f64]) -> Vec<f64> {
 }
 
 /// The figures of one scenario, from the runs it has. Controllers are drawn in a fixed order
-/// (PD, NDO, USDE, MUDE, GMO), each with its colour and, in the tracking figures, its dash
-/// pattern; the truth is a dashed black line drawn last, on top. `only`, if given, limits the
+/// (PD, NDO, USDE, MUDE, GMO), each with its colour and, in the tracking and observer figures,
+/// its markers; the truth is a dashed black line drawn last, on top. `only`, if given, limits the
 /// controllers drawn.
 pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figure> {
     let name = r.scenario.name();

@@ -51,12 +51,11 @@ pub fn write(staging: &mut Staging, results: &[ScenarioResult], choice: &Choice)
     let mut tasks: Vec<Task<Result<()>>> = Vec::new();
     for r in results {
         let name = r.scenario.name();
-        let every = match choice.csv {
-            Csv::Off => None,
-            Csv::Every(seconds) => Some(Some(seconds)),
-            Csv::Full => Some(None),
-        };
-        if let Some(every) = every {
+        if choice.csv != Csv::Off {
+            let every = match choice.csv {
+                Csv::Every(seconds) => Some(seconds),
+                Csv::Off | Csv::Full => None,
+            };
             for run in &r.runs {
                 let path = staging.path(&format!("{name}/{}.csv", run.controller.name()))?;
                 tasks.push(Box::new(move || {
