@@ -68,12 +68,15 @@ enum Place {
     /// At [`MARKERS`] evenly spread x positions, shifted by this fraction of their spacing
     /// (so that lines on top of each other put theirs in different places).
     Spread(f64),
-    /// On every point (a sweep's grid values).
+    /// On every point (a sweep's grid values), or spread as above past [`MAX_POINT_MARKERS`].
     Points,
 }
 
 /// Markers per line in the time plots.
 const MARKERS: usize = 12;
+
+/// A line with more points than this gets spread markers instead of one on every point.
+const MAX_POINT_MARKERS: usize = 60;
 
 pub struct Panel {
     title: String,
@@ -469,10 +472,11 @@ where
 }
 
 /// Where a line's markers go: `MARKERS` points spread evenly over the x range (each the line's
-/// first point at or after its x), or every point.
+/// first point at or after its x), or every point of a line of at most `MAX_POINT_MARKERS`.
 fn marker_points(points: &[(f64, f64)], place: Place) -> Vec<(f64, f64)> {
     match place {
-        Place::Points => points.to_vec(),
+        Place::Points if points.len() <= MAX_POINT_MARKERS => points.to_vec(),
+        Place::Points => marker_points(points, Place::Spread(0.5)),
         Place::Spread(shift) => {
             let (Some(first), Some(last)) = (points.first(), points.last()) else {
                 return Vec::new();
