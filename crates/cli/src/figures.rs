@@ -403,7 +403,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
 /// starts below 0.001; else decimals with at most four places. Never `-0`.
 fn ticks(lo: f64, hi: f64, log: bool) -> impl Fn(&f64) -> String {
     let scale = lo.abs().max(hi.abs());
-    let scientific = scale < 1e-2 || scale >= 1e5 || (log && lo > 0.0 && lo < 1e-3);
+    let scientific = !(1e-2..1e5).contains(&scale) || (log && lo > 0.0 && lo < 1e-3);
     move |v: &f64| {
         let v = if v.abs() <= 1e-9 * scale { 0.0 } else { *v };
         if v == 0.0 {
@@ -864,13 +864,13 @@ mod tests {
         let small = ticks(-0.008, 0.0006, false);
         let text: Vec<String> = [-0.0075, -0.001, -5e-4, 0.0, 1e-15, 5e-4]
             .iter()
-            .map(|v| small(v))
+            .map(&small)
             .collect();
         assert_eq!(text, ["-7.5e-3", "-1e-3", "-5e-4", "0", "0", "5e-4"]);
         let plain = ticks(-0.15, 0.06, false);
         let text: Vec<String> = [-0.15, -0.0125, 0.0, 0.05, -0.0]
             .iter()
-            .map(|v| plain(v))
+            .map(&plain)
             .collect();
         assert_eq!(text, ["-0.15", "-0.0125", "0", "0.05", "0"]);
         assert_eq!(ticks(0.0, 2e5, false)(&1.5e5), "1.5e5");
