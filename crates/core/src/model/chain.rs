@@ -498,7 +498,6 @@ impl<T: Real, const N: usize> Chain<N, T> {
     }
 
     /// Forward kinematics into `k`: twists, centres of mass and (if `inertias`) body inertias.
-    #[inline(always)]
     fn kinematics_into(&self, k: &mut ChainKinematics<N, T>, q: &Vector<N, T>, inertias: bool) {
         self.walk(q, |i, s, com, rot| {
             k.s[i] = *s;
@@ -641,6 +640,11 @@ impl<T: Real, const N: usize> Chain<N, T> {
     /// column `j` with `S_i . (Ic_j S_j)`, `i <= j`.
     pub fn crba(&self, q: &Vector<N, T>) -> Matrix<N, T> {
         let (s, body) = self.twists_and_inertias(q);
+        Self::mass_from(&s, &body)
+    }
+
+    /// The CRBA's backward pass from the twists and body inertias.
+    fn mass_from(s: &[Vector6<T>; N], body: &[SpatialInertia<T>; N]) -> Matrix<N, T> {
         let mut m = Matrix::<N, T>::zeros();
         let mut ic = SpatialInertia::zero();
         for j in (0..N).rev() {
@@ -666,16 +670,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
     }
 
     fn crba_at(k: &ChainKinematics<N, T>) -> Matrix<N, T> {
-        let ic = Self::composite(k);
-        let mut m = Matrix::<N, T>::zeros();
-        for j in 0..N {
-            let f = ic[j].mul(&k.s[j]);
-            for i in 0..=j {
-                m[(i, j)] = k.s[i].dot(&f);
-                m[(j, i)] = m[(i, j)];
-            }
-        }
-        m
+        Self::mass_from(&k.s, &k.body)
     }
 
     /// `M` and `M'` in `O(n^2)` from kinematics with velocities: with `v_j` the twist of body
