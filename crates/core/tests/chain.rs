@@ -29,7 +29,11 @@ fn random_link(rng: &mut ChaCha8Rng) -> Link {
         } else {
             JointKind::Prismatic
         },
-        origin: Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(r)),
+        origin: if rng.gen_bool(0.5) {
+            Isometry3::from_parts(Translation3::from(t), UnitQuaternion::from_scaled_axis(r))
+        } else {
+            denavit_hartenberg_like(rng, t)
+        },
         // Half of the axes along a coordinate axis (either sign), as in most URDFs.
         axis: if rng.gen_bool(0.5) {
             let mut e = Vector3::zeros();
@@ -42,6 +46,29 @@ fn random_link(rng: &mut ChaCha8Rng) -> Link {
         com,
         inertia,
     }
+}
+
+/// An origin as URDFs from Denavit-Hartenberg tables write them: a rotation about one coordinate
+/// axis (often a quarter turn, or none) and an offset along none, one or two coordinate axes, so
+/// that the chain's cheap special forms are taken.
+fn denavit_hartenberg_like(rng: &mut ChaCha8Rng, t: Vector3<f64>) -> Isometry3<f64> {
+    let mut axis = Vector3::zeros();
+    axis[rng.gen_range(0..3)] = 1.0;
+    let angle = match rng.gen_range(0..4) {
+        0 => 0.0,
+        1 => core::f64::consts::FRAC_PI_2,
+        2 => -core::f64::consts::FRAC_PI_2,
+        _ => rng.gen_range(-3.0..3.0),
+    };
+    let mut offset = Vector3::zeros();
+    for _ in 0..rng.gen_range(0..3) {
+        let c = rng.gen_range(0..3);
+        offset[c] = t[c];
+    }
+    Isometry3::from_parts(
+        Translation3::from(offset),
+        UnitQuaternion::from_axis_angle(&Unit::new_unchecked(axis), angle),
+    )
 }
 
 fn random_chain<const N: usize>(seed: u64) -> Chain<N> {
@@ -93,7 +120,9 @@ fn check_tick<const N: usize>(
         err(t.beta - (g - c.transpose() * qd)) < 1e-11 * scale,
         "N = {N}: beta"
     );
-    assert_eq!((t.mass, t.mass_dot), (m, m_dot));
+    // The tick's M sums the body inertias in the root frame, `crba` in the bodies' own frames.
+    assert!(err(t.mass - m) < 1e-14 * scale, "N = {N}: the tick's M");
+    assert_eq!(t.mass_dot, m_dot);
     assert!(err(t.bias - (c * qd + g)) < 1e-11 * scale, "N = {N}: bias");
     for _ in 0..3 {
         let (v, a) = random_state::<N>(rng);

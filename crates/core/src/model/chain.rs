@@ -5,7 +5,9 @@
 //! world-frame spatial inertia `I_b` follow from forward kinematics. Then, with the composite
 //! inertia `Ic_i = sum_{b >= i} I_b`:
 //!
-//! * `M_ij = S_i^T Ic_max(i,j) S_j` (composite-rigid-body algorithm, CRBA);
+//! * `M_ij = S_i^T Ic_max(i,j) S_j` (composite-rigid-body algorithm, CRBA). [`Chain::crba`]
+//!   sums the composite inertias in the bodies' own frames instead (see there); the tick's `M`
+//!   reuses the root-frame body inertias it has already;
 //! * inverse dynamics by the recursive Newton-Euler algorithm (RNEA): `v_i = v_{i-1} + S_i q'_i`,
 //!   `a_i = a_{i-1} + S_i q''_i + v_i x S_i q'_i` with `a_0 = -g`, `f_b = I_b a_b + v_b x* I_b v_b`,
 //!   `tau_i = S_i^T sum_{b >= i} f_b`; `G(q)` is RNEA at `q' = q'' = 0`;
@@ -130,6 +132,134 @@ fn congruence<T: Real>(r: &Matrix3<T>, i: &Matrix3<T>) -> Matrix3<T> {
     Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
 }
 
+/// A spatial inertia given in a frame's axes, in the axes of its parent frame rotated from it by
+/// `R`: `R ib R^T`, `R h`.
+#[inline(always)]
+fn rotate_inertia<T: Real>(ic: &mut SpatialInertia<T>, r: &Matrix3<T>) {
+    ic.ib = congruence(r, &ic.ib);
+    ic.h = mat_vec(r, &ic.h);
+}
+
+/// A plane rotation's angle, with the products that rotating a symmetric matrix by it uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Planar<T> {
+    cos: T,
+    sin: T,
+    /// `sin^2`, `cos sin`, `2 cos sin` and `cos^2 - sin^2`.
+    ss: T,
+    cs: T,
+    cs2: T,
+    c2: T,
+}
+
+impl<T: Real> Planar<T> {
+    #[inline(always)]
+    fn new(cos: T, sin: T) -> Self {
+        let (ss, cs) = (sin * sin, cos * sin);
+        Self {
+            cos,
+            sin,
+            ss,
+            cs,
+            cs2: cs + cs,
+            c2: cos * cos - ss,
+        }
+    }
+}
+
+/// [`rotate_inertia`] for `R` the rotation about coordinate axis `c` by `angle`: only row and
+/// column `c` (a plane rotation) and the other 2x2 block change.
+#[inline(always)]
+fn rotate_inertia_about_axis<T: Real>(ic: &mut SpatialInertia<T>, c: usize, angle: &Planar<T>) {
+    match c {
+        0 => rotate_inertia_planar::<T, 0, 1, 2>(ic, angle),
+        1 => rotate_inertia_planar::<T, 1, 2, 0>(ic, angle),
+        _ => rotate_inertia_planar::<T, 2, 0, 1>(ic, angle),
+    }
+}
+
+#[inline(always)]
+fn rotate_inertia_planar<T: Real, const C: usize, const U: usize, const W: usize>(
+    ic: &mut SpatialInertia<T>,
+    p: &Planar<T>,
+) {
+    let ib = &mut ic.ib;
+    let (cu, cw) = (ib[(C, U)], ib[(C, W)]);
+    let (cu, cw) = (p.cos * cu - p.sin * cw, p.sin * cu + p.cos * cw);
+    // [[a, b], [b, d]] -> R [[a, b], [b, d]] R^T: a - y, d + y with
+    // y = a - (c^2 a - 2 c s b + s^2 d) = s^2 (a - d) + 2 c s b, and c s (a - d) + (c^2 - s^2) b.
+    let (a, b, d) = (ib[(U, U)], ib[(U, W)], ib[(W, W)]);
+    let diff = a - d;
+    let y = diff * p.ss + b * p.cs2;
+    let b = diff * p.cs + b * p.c2;
+    ib[(U, U)] = a - y;
+    ib[(W, W)] = d + y;
+    ib[(U, W)] = b;
+    ib[(W, U)] = b;
+    ib[(C, U)] = cu;
+    ib[(U, C)] = cu;
+    ib[(C, W)] = cw;
+    ib[(W, C)] = cw;
+    let (hu, hw) = (ic.h[U], ic.h[W]);
+    ic.h[U] = p.cos * hu - p.sin * hw;
+    ic.h[W] = p.sin * hu + p.cos * hw;
+}
+
+/// A spatial inertia about a frame's origin, about the origin of a parent frame with the same
+/// axes in which that origin sits at `p`: with `h' = h + m p`,
+/// `ib' = ib + 2 (p.h) 1 - (h p^T + p h^T) + m (|p|^2 1 - p p^T)`
+/// `= ib + p.(h + h') 1 - (h' p^T + p h^T)`.
+#[inline(always)]
+fn shift_inertia<T: Real>(ic: &mut SpatialInertia<T>, p: &Vector3<T>) {
+    let h = ic.h;
+    let h2 = h + p * ic.m;
+    let t = p.dot(&(h + h2));
+    let ib = &mut ic.ib;
+    let e = |k: usize, l: usize| h2[k] * p[l] + p[k] * h[l];
+    let (xy, xz, yz) = (
+        ib[(0, 1)] - e(0, 1),
+        ib[(0, 2)] - e(0, 2),
+        ib[(1, 2)] - e(1, 2),
+    );
+    ib[(0, 0)] += t - e(0, 0);
+    ib[(1, 1)] += t - e(1, 1);
+    ib[(2, 2)] += t - e(2, 2);
+    (ib[(0, 1)], ib[(1, 0)]) = (xy, xy);
+    (ib[(0, 2)], ib[(2, 0)]) = (xz, xz);
+    (ib[(1, 2)], ib[(2, 1)]) = (yz, yz);
+    ic.h = h2;
+}
+
+/// [`shift_inertia`] for `p = d e_c`: only the two other diagonal entries and row `c` change.
+#[inline(always)]
+fn shift_inertia_along_axis<T: Real>(ic: &mut SpatialInertia<T>, c: usize, d: T) {
+    match c {
+        0 => shift_inertia_axis::<T, 0, 1, 2>(ic, d),
+        1 => shift_inertia_axis::<T, 1, 2, 0>(ic, d),
+        _ => shift_inertia_axis::<T, 2, 0, 1>(ic, d),
+    }
+}
+
+#[inline(always)]
+fn shift_inertia_axis<T: Real, const C: usize, const U: usize, const W: usize>(
+    ic: &mut SpatialInertia<T>,
+    d: T,
+) {
+    let h = ic.h;
+    // (The composite mass is known early: m d and m d^2 wait for nothing.)
+    let md = ic.m * d;
+    let hc = h[C] + md;
+    let t = (h[C] + h[C]) * d + md * d;
+    ic.ib[(U, U)] += t;
+    ic.ib[(W, W)] += t;
+    let (cu, cw) = (ic.ib[(C, U)] - d * h[U], ic.ib[(C, W)] - d * h[W]);
+    ic.ib[(C, U)] = cu;
+    ic.ib[(U, C)] = cu;
+    ic.ib[(C, W)] = cw;
+    ic.ib[(W, C)] = cw;
+    ic.h[C] = hc;
+}
+
 /// A serial chain of `N` moving joints on a fixed base, with gravity.
 #[derive(Debug, Clone, Copy)]
 pub struct Chain<const N: usize, T = f64> {
@@ -154,6 +284,8 @@ struct Fixed<T> {
     /// `Some((c, sign))` when the axis is `sign` times coordinate axis `c` (most URDF joints):
     /// the joint rotation then touches two columns only.
     aligned: Option<(usize, T)>,
+    /// The body's spatial inertia about its own frame's origin, in its own axes.
+    body: SpatialInertia<T>,
 }
 
 /// The translation of a joint origin, in the cheapest exact form: most URDF origins (and every
@@ -194,12 +326,11 @@ impl<T: Real> Offset<T> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum OriginRotation<T> {
     Identity,
-    /// About coordinate axis `c`, by an angle of this cosine and sine (URDF `rpy` with a single
-    /// non-zero angle, as in every Denavit-Hartenberg chain).
+    /// About coordinate axis `c`, by a constant angle (URDF `rpy` with a single non-zero angle,
+    /// as in every Denavit-Hartenberg chain).
     Axis {
         c: usize,
-        cos: T,
-        sin: T,
+        angle: Planar<T>,
     },
     General(Matrix3<T>),
 }
@@ -219,8 +350,7 @@ impl<T: Real> OriginRotation<T> {
             if planar {
                 return OriginRotation::Axis {
                     c,
-                    cos: r[(u, u)],
-                    sin: r[(w, u)],
+                    angle: Planar::new(r[(u, u)], r[(w, u)]),
                 };
             }
         }
@@ -275,6 +405,7 @@ impl<T: Real> Fixed<T> {
             k,
             k2: k * k,
             aligned,
+            body: SpatialInertia::new(l.mass, &l.com, &l.inertia),
         }
     }
 }
@@ -499,7 +630,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
 
     /// Forward kinematics into `k`: twists, centres of mass and (if `inertias`) body inertias.
     fn kinematics_into(&self, k: &mut ChainKinematics<N, T>, q: &Vector<N, T>, inertias: bool) {
-        self.walk(q, |i, s, com, rot| {
+        self.walk(q, &Self::sincos(q), |i, s, com, rot, _| {
             k.s[i] = *s;
             k.com[i] = *com;
             if inertias {
@@ -515,17 +646,22 @@ impl<T: Real, const N: usize> Chain<N, T> {
         SpatialInertia::new(l.mass, com, &congruence(rot, &l.inertia))
     }
 
-    /// Forward kinematics, root to tip: calls `visit(i, S_i, c_i, R_i)` with body `i`'s unit
-    /// joint twist, centre of mass and rotation in the root frame.
+    /// Every joint's `(sin q_i, cos q_i)`. Computed together before a walk, the calls overlap
+    /// (inside the walk they wait behind its products).
+    #[inline(always)]
+    fn sincos(q: &Vector<N, T>) -> [(T, T); N] {
+        core::array::from_fn(|i| q[i].sincos())
+    }
+
+    /// Forward kinematics, root to tip: calls `visit(i, S_i, c_i, R_i, p_i)` with body `i`'s
+    /// unit joint twist, centre of mass, rotation and origin in the root frame.
     #[inline(always)]
     fn walk(
         &self,
         q: &Vector<N, T>,
-        mut visit: impl FnMut(usize, &Vector6<T>, &Vector3<T>, &Matrix3<T>),
+        sincos: &[(T, T); N],
+        mut visit: impl FnMut(usize, &Vector6<T>, &Vector3<T>, &Matrix3<T>, &Vector3<T>),
     ) {
-        // Every joint's sine and cosine first: they do not depend on the chain, and computed
-        // together they overlap (inside the walk they wait behind its products).
-        let sincos: [(T, T); N] = core::array::from_fn(|i| q[i].sincos());
         let (mut rot, mut pos) = (Matrix3::<T>::identity(), Vector3::<T>::zeros());
         for i in 0..N {
             let (l, f) = (&self.links[i], &self.fixed[i]);
@@ -533,7 +669,9 @@ impl<T: Real, const N: usize> Chain<N, T> {
             pos += f.trans.rotated(&rot);
             match f.rot {
                 OriginRotation::Identity => {}
-                OriginRotation::Axis { c, cos, sin } => rotate_about_axis(&mut rot, c, cos, sin),
+                OriginRotation::Axis { c, angle } => {
+                    rotate_about_axis(&mut rot, c, angle.cos, angle.sin)
+                }
                 OriginRotation::General(r) => rot *= r,
             }
             let a = match f.aligned {
@@ -557,7 +695,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
                 }
             };
             let com = pos + mat_vec(&rot, &l.com);
-            visit(i, &s, &com, &rot);
+            visit(i, &s, &com, &rot, &pos);
         }
     }
 
@@ -628,19 +766,127 @@ impl<T: Real, const N: usize> Chain<N, T> {
     fn twists_and_inertias(&self, q: &Vector<N, T>) -> ([Vector6<T>; N], [SpatialInertia<T>; N]) {
         let mut s = [Vector6::zeros(); N];
         let mut body = [SpatialInertia::zero(); N];
-        self.walk(q, |i, si, com, rot| {
+        self.walk(q, &Self::sincos(q), |i, si, com, rot, _| {
             s[i] = *si;
             body[i] = self.body_inertia(i, com, rot);
         });
         (s, body)
     }
 
-    /// The mass matrix by the composite-rigid-body algorithm: one forward pass for the twists
-    /// and body inertias, one backward pass summing the composite inertia `Ic_j` and filling
-    /// column `j` with `S_i . (Ic_j S_j)`, `i <= j`.
+    /// The mass matrix by the composite-rigid-body algorithm, `M_ij = S_i . (Ic_j S_j)` for
+    /// `i <= j`, with the composite inertias summed in the bodies' own frames.
+    ///
+    /// `Ic_j` is carried in body `j`'s frame, where body `j`'s inertia `I_j` is a constant:
+    /// `Ic_{j-1} = I_{j-1} + X_j Ic_j`, with `X_j` joint `j`'s motion and origin (tip to root).
+    /// For the usual URDF joint (an axis and an origin rotation along coordinate axes, an origin
+    /// offset along one) each step is two plane rotations and a one-axis shift, cheaper than
+    /// turning every body inertia into the root frame (`R I R^T`). In body `j`'s frame `S_j` is
+    /// the axis, so `Ic_j S_j` is a column of `Ic_j` and `M_jj` one of its entries; turned into
+    /// the root frame with body `j`'s pose, `Ic_j S_j` is dotted with `S_0 .. S_{j-1}`.
+    ///
+    /// The forward walk (twists and poses, root to tip) and the composite inertias (tip to root,
+    /// needing only the joints' sines and cosines) run in one loop, so that the processor
+    /// overlaps the two chains of dependent products.
     pub fn crba(&self, q: &Vector<N, T>) -> Matrix<N, T> {
-        let (s, body) = self.twists_and_inertias(q);
-        Self::mass_from(&s, &body)
+        let sincos = Self::sincos(q);
+        let mut s = [Vector6::zeros(); N];
+        let mut pose = [(Matrix3::zeros(), Vector3::zeros()); N];
+        let mut ic = [SpatialInertia::zero(); N];
+        let mut acc = match self.fixed.last() {
+            Some(last) => last.body,
+            None => return Matrix::zeros(),
+        };
+        // Two independent chains of dependent products in one loop, so that they overlap: the
+        // walk root to tip, and the composite inertias tip to root (they need only the sines
+        // and cosines).
+        self.walk(q, &sincos, |k, sk, _, rot, pos| {
+            s[k] = *sk;
+            pose[k] = (*rot, *pos);
+            let j = N - 1 - k;
+            ic[j] = acc;
+            if j > 0 {
+                self.carry_to_parent_frame(j, &mut acc, sincos[j], q[j]);
+                acc.accumulate(&self.fixed[j - 1].body);
+            }
+        });
+        // Column `j` from `Ic_j S_j` turned into the root frame, tip first: the order in which
+        // the composite inertias are ready.
+        let mut m = Matrix::<N, T>::zeros();
+        for j in (0..N).rev() {
+            let (n, f, diagonal) = self.own_frame_force(j, &ic[j]);
+            m[(j, j)] = diagonal;
+            if j == 0 {
+                continue;
+            }
+            let (rot, pos) = &pose[j];
+            let f = mat_vec(rot, &f);
+            let n = mat_vec(rot, &n) + pos.cross(&f);
+            let f = Vector6::new(n[0], n[1], n[2], f[0], f[1], f[2]);
+            for i in 0..j {
+                let v = s[i].dot(&f);
+                m[(i, j)] = v;
+                m[(j, i)] = v;
+            }
+        }
+        m
+    }
+
+    /// `Ic S_j` for body `j`'s composite inertia `ic` and joint twist, in body `j`'s frame,
+    /// where the twist is `(axis, 0)` (revolute) or `(0, axis)` (prismatic): moment, force, and
+    /// `M_jj = S_j . (Ic S_j)`.
+    #[inline(always)]
+    fn own_frame_force(&self, j: usize, ic: &SpatialInertia<T>) -> (Vector3<T>, Vector3<T>, T) {
+        let f = &self.fixed[j];
+        let (ib, h) = (&ic.ib, &ic.h);
+        match (self.links[j].kind, f.aligned) {
+            (JointKind::Revolute, Some((c, sign))) => {
+                // (ib e_c, e_c x h), times the sign, and ib_cc. (Built whole: a vector written
+                // entry by entry at run-time indices and read back at once stalls store
+                // forwarding.)
+                let z = T::zero();
+                let force = match c {
+                    0 => Vector3::new(z, -h[2], h[1]),
+                    1 => Vector3::new(h[2], z, -h[0]),
+                    _ => Vector3::new(-h[1], h[0], z),
+                };
+                (signed_column(ib, c, sign), force * sign, ib[(c, c)])
+            }
+            (JointKind::Revolute, None) => {
+                let n = mat_vec(ib, &f.axis);
+                (n, f.axis.cross(h), f.axis.dot(&n))
+            }
+            (JointKind::Prismatic, _) => {
+                let force = f.axis * ic.m;
+                (h.cross(&f.axis), force, f.axis.dot(&force))
+            }
+        }
+    }
+
+    /// `ic`, given in body `j`'s frame, in body `j - 1`'s frame: through joint `j`'s motion
+    /// (`(sin, cos)` of `q_j`, or the translation by `q_j`), then its origin's rotation and offset.
+    #[inline(always)]
+    fn carry_to_parent_frame(&self, j: usize, ic: &mut SpatialInertia<T>, (sn, cs): (T, T), q: T) {
+        let f = &self.fixed[j];
+        match (self.links[j].kind, f.aligned) {
+            (JointKind::Revolute, Some((c, sign))) => {
+                rotate_inertia_about_axis(ic, c, &Planar::new(cs, sn * sign))
+            }
+            (JointKind::Revolute, None) => rotate_inertia(
+                ic,
+                &(Matrix3::identity() + f.k * sn + f.k2 * (T::one() - cs)),
+            ),
+            (JointKind::Prismatic, _) => shift_inertia(ic, &(f.axis * q)),
+        }
+        match f.rot {
+            OriginRotation::Identity => {}
+            OriginRotation::Axis { c, angle } => rotate_inertia_about_axis(ic, c, &angle),
+            OriginRotation::General(r) => rotate_inertia(ic, &r),
+        }
+        match f.trans {
+            Offset::Zero => {}
+            Offset::Axis(c, d) => shift_inertia_along_axis(ic, c, d),
+            Offset::General(p) => shift_inertia(ic, &p),
+        }
     }
 
     /// The CRBA's backward pass from the twists and body inertias.
@@ -791,7 +1037,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
     pub fn gravity_torque(&self, q: &Vector<N, T>) -> Vector<N, T> {
         let mut s = [Vector6::zeros(); N];
         let mut com = [Vector3::zeros(); N];
-        self.walk(q, |i, si, ci, _| {
+        self.walk(q, &Self::sincos(q), |i, si, ci, _, _| {
             s[i] = *si;
             com[i] = *ci;
         });
