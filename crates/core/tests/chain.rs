@@ -226,6 +226,27 @@ fn random_chains_satisfy_the_identities_of_mechanics() {
     }
 }
 
+/// A payload on the last body changes every algorithm alike, `crba` (which keeps each body's
+/// inertia precomputed in its own frame) included: the scaled chain equals one built from scaled
+/// links.
+#[test]
+fn a_scaled_last_mass_reaches_every_algorithm() {
+    let chain = random_chain::<6>(3);
+    let scaled = chain.with_last_mass_scaled(2.5);
+    let mut links = *chain.links();
+    links[5].mass *= 2.5;
+    links[5].inertia *= 2.5;
+    let rebuilt = Chain::new(links, chain.gravity_vector()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    for _ in 0..5 {
+        let (q, qd) = random_state::<6>(&mut rng);
+        let scale = rebuilt.crba(&q).amax();
+        assert!(err(scaled.crba(&q) - rebuilt.crba(&q)) < 1e-14 * scale);
+        assert!(err(scaled.crba(&q) - chain.crba(&q)) > 1e-6 * scale);
+        assert!(err(scaled.rnea(&q, &qd, &qd) - rebuilt.rnea(&q, &qd, &qd)) < 1e-12 * scale);
+    }
+}
+
 /// The paper's SCARA as a chain of two z-axis revolute joints with point masses (m1 at l1/2 and
 /// m2 at l1 on body 1; m3 at l2/2 and m4 at l2 on body 2) and a small, irrelevant inertia about
 /// the in-plane axes, so that the rotational inertia is positive definite.

@@ -615,9 +615,11 @@ impl<T: Real, const N: usize> Chain<N, T> {
     /// The same chain with the mass of the last body scaled by `factor` (a payload), its centre
     /// of mass and rotational inertia scaled alike.
     pub fn with_last_mass_scaled(mut self, factor: T) -> Self {
-        if let Some(l) = self.links.last_mut() {
+        if let (Some(l), Some(f)) = (self.links.last_mut(), self.fixed.last_mut()) {
             l.mass *= factor;
             l.inertia *= factor;
+            // The precomputed body inertia follows the link.
+            *f = Fixed::of(l);
         }
         self
     }
