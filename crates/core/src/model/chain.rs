@@ -763,8 +763,8 @@ impl<T: Real, const N: usize> Chain<N, T> {
         tau
     }
 
-    /// The unit joint twists and body inertias in the root frame, and nothing else (the calls
-    /// that need no more skip filling a whole [`ChainKinematics`]).
+    /// The unit joint twists and body inertias in the root frame, and nothing else (RNEA needs
+    /// no more, and skips filling a whole [`ChainKinematics`]).
     fn twists_and_inertias(&self, q: &Vector<N, T>) -> ([Vector6<T>; N], [SpatialInertia<T>; N]) {
         let mut s = [Vector6::zeros(); N];
         let mut body = [SpatialInertia::zero(); N];
@@ -891,8 +891,11 @@ impl<T: Real, const N: usize> Chain<N, T> {
         }
     }
 
-    /// The CRBA's backward pass from the twists and body inertias.
-    fn mass_from(s: &[Vector6<T>; N], body: &[SpatialInertia<T>; N]) -> Matrix<N, T> {
+    /// The tick's `M` from its root-frame twists and body inertias (already there for the other
+    /// terms): the CRBA's backward pass, summing `Ic_j` and filling column `j` with
+    /// `S_i . (Ic_j S_j)`, `i <= j`.
+    fn crba_at(k: &ChainKinematics<N, T>) -> Matrix<N, T> {
+        let (s, body) = (&k.s, &k.body);
         let mut m = Matrix::<N, T>::zeros();
         let mut ic = SpatialInertia::zero();
         for j in (0..N).rev() {
@@ -915,10 +918,6 @@ impl<T: Real, const N: usize> Chain<N, T> {
             ic[i].accumulate(&next);
         }
         ic
-    }
-
-    fn crba_at(k: &ChainKinematics<N, T>) -> Matrix<N, T> {
-        Self::mass_from(&k.s, &k.body)
     }
 
     /// `M` and `M'` in `O(n^2)` from kinematics with velocities: with `v_j` the twist of body
