@@ -194,6 +194,65 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Time a controller on this machine as a drive would run it: a thread at a fixed rate
+    /// (SCHED_FIFO and locked memory when permitted), absolute-time sleeps, the step's own cost
+    /// apart from the machine's wake-up latency and period (p50 to p99.99 and max), overruns of
+    /// a budget and allocations per tick; writes rt-bench.json, rt-bench.md and a histogram
+    /// figure (SVG and PNG) into DIR.
+    RtBench {
+        /// The arm: `scara` (the paper's, Table I) or a URDF file.
+        #[arg(long, value_name = "scara|FILE", default_value = "scara")]
+        arm: String,
+        #[command(flatten)]
+        chain: ChainArgs,
+        /// Gravity in the frame of the URDF's root link [m/s^2].
+        #[arg(
+            long,
+            value_name = "LIST",
+            allow_hyphen_values = true,
+            value_parser = numbers,
+            default_value = "0,0,-9.81"
+        )]
+        gravity: Numbers,
+        /// The estimator and its controller: usde (with (15)), mude, ndo, gmo (with (23)) or pd.
+        #[arg(long, default_value = "usde", value_parser = estimator_kind)]
+        estimator: usde_core::dynamic::EstimatorKind,
+        /// Ticks per second [Hz].
+        #[arg(long, default_value_t = 1000.0)]
+        rate: f64,
+        /// Recorded ticks (600,000 is ten minutes at 1 kHz).
+        #[arg(long, default_value_t = 600_000)]
+        ticks: usize,
+        /// Ticks run first and not recorded.
+        #[arg(long, default_value_t = 1000)]
+        warmup: usize,
+        /// A tick overruns when its torque is out later than this after its deadline [s];
+        /// default: one period.
+        #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+        budget: Option<f64>,
+        /// The SCHED_FIFO priority to ask for (1 to 99).
+        #[arg(long, default_value_t = 80)]
+        priority: i32,
+        /// Ask for no real-time policy and no locked memory (what an unprivileged program gets).
+        #[arg(long)]
+        no_rt: bool,
+        /// Pin the benchmark's thread to this CPU.
+        #[arg(long, value_name = "N")]
+        cpu: Option<usize>,
+        /// Wake this long before each deadline and busy-wait to it [s] (keeps the core out of
+        /// idle states and its caches warm, at the price of the CPU time spun).
+        #[arg(long, value_name = "SECONDS", default_value_t = 0.0)]
+        spin: f64,
+        /// Output folder; created if missing. Nothing is left half-written on an error.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+}
+
+/// An estimator kind by its name (`usde`, `mude`, `ndo`, `gmo`, `pd`).
+pub fn estimator_kind(name: &str) -> Result<usde_core::dynamic::EstimatorKind, String> {
+    usde_core::dynamic::EstimatorKind::from_name(name.trim())
+        .ok_or_else(|| format!("`{name}`: expected usde, mude, ndo, gmo or pd"))
 }
 
 /// What `reproduce` and `run` draw.

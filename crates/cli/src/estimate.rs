@@ -7,9 +7,9 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use usde_core::control_loop::{Status, Velocity};
-use usde_core::dynamic::{Config, DynArm, EstimatorKind};
+use usde_core::dynamic::{Config, EstimatorKind};
 use usde_sim::offline::{self, Log};
-use usde_urdf::{Selection, UrdfArm};
+use usde_urdf::Selection;
 
 use crate::figures;
 use crate::output::Staging;
@@ -42,25 +42,7 @@ fn status_name(s: &Status) -> String {
 
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
 pub fn run(r: &Request) -> Result<String> {
-    let (arm, names) = if r.arm == "scara" {
-        (
-            DynArm::scara(),
-            vec!["joint_1".to_string(), "joint_2".to_string()],
-        )
-    } else {
-        if r.gravity.len() != 3 || !r.gravity.iter().all(|x| x.is_finite()) {
-            bail!("--gravity: needs three finite values x,y,z [m/s^2]");
-        }
-        let mut urdf = UrdfArm::from_file_with(Path::new(r.arm), &r.selection)?;
-        if r.strict {
-            urdf = urdf.strict()?;
-        }
-        for w in &urdf.warnings {
-            eprintln!("warning: {w}");
-        }
-        let g = nalgebra::Vector3::new(r.gravity[0], r.gravity[1], r.gravity[2]);
-        (urdf.dyn_arm(g)?, urdf.joint_names.clone())
-    };
+    let (arm, names) = crate::load_arm(r.arm, &r.selection, r.strict, r.gravity)?;
     let n = arm.dof();
     let text = usde_urdf::read_text(r.log)
         .with_context(|| format!("cannot read the log {}", r.log.display()))?;

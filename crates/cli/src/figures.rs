@@ -93,6 +93,9 @@ pub struct Figure {
     x_label: String,
     /// A log-scale x axis (for positive values spanning decades).
     log_x: bool,
+    /// A log-scale y axis (for counts spanning decades; the y range then starts at the
+    /// smallest positive value).
+    log_y: bool,
     title: String,
     cols: usize,
     panels: Vec<Panel>,
@@ -211,6 +214,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
         stem: "fig4-disturbance".into(),
         x_label: "t [s]".into(),
         log_x: false,
+        log_y: false,
         title: format!(
             "{name}: disturbance d (eqs. 28-30, plus additive), {} run",
             base.controller.label()
@@ -265,6 +269,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
             stem: "fig5-lumped-estimate".into(),
             x_label: "t [s]".into(),
             log_x: false,
+            log_y: false,
             title: format!("{name}: lumped dynamics eps and its USDE estimate (eq. 9)"),
             cols: 2,
             panels,
@@ -324,6 +329,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
             stem: "fig6-disturbance-estimate".into(),
             x_label: "t [s]".into(),
             log_x: false,
+            log_y: false,
             title: format!("{name}: disturbance d and its MUDE (eq. 20), NDO and GMO estimates"),
             cols: 2,
             panels,
@@ -383,6 +389,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
         stem: "fig7-tracking".into(),
         x_label: "t [s]".into(),
         log_x: false,
+        log_y: false,
         title: format!("{name}: tracking, q against q_d"),
         cols: 1,
         panels: tracking,
@@ -391,6 +398,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
         stem: "fig8-tracking-error".into(),
         x_label: "t [s]".into(),
         log_x: false,
+        log_y: false,
         title: format!("{name}: tracking errors (right: the last half, without PD)"),
         cols: if estimators.is_empty() { 1 } else { 2 },
         panels: errors,
@@ -506,17 +514,19 @@ where
         // The legend sits in its own column, outside the data.
         let width = area.dim_in_pixel().0;
         let (plot, legend) = area.split_horizontally(width.saturating_sub(LEGEND_WIDTH));
-        let (x, y) = panel_ranges(panel);
-        if fig.log_x && x.start > 0.0 {
-            let (bold, light) = log_ticks(x.start, x.end);
-            let log = x
-                .clone()
+        let (x, y) = panel_ranges(panel, fig.log_y);
+        let log = |r: &std::ops::Range<f64>| {
+            let (bold, light) = log_ticks(r.start, r.end);
+            r.clone()
                 .log_scale()
                 .with_key_points(bold)
-                .with_light_points(light);
-            draw_panel(&plot, fig, panel, log, &x, y)?;
-        } else {
-            draw_panel(&plot, fig, panel, x.clone(), &x, y)?;
+                .with_light_points(light)
+        };
+        match (fig.log_x && x.start > 0.0, fig.log_y && y.start > 0.0) {
+            (true, true) => draw_panel(&plot, fig, panel, log(&x), &x, log(&y), &y)?,
+            (true, false) => draw_panel(&plot, fig, panel, log(&x), &x, y.clone(), &y)?,
+            (false, true) => draw_panel(&plot, fig, panel, x.clone(), &x, log(&y), &y)?,
+            (false, false) => draw_panel(&plot, fig, panel, x.clone(), &x, y.clone(), &y)?,
         }
         let labelled = panel.series.iter().filter(|s| !s.label.is_empty());
         for (i, s) in labelled.enumerate() {
@@ -563,8 +573,9 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
     (bold, light)
 }
 
-/// The x range of a panel's points, and the y range of those at `t >= range_from` padded by 6 %.
-fn panel_ranges(panel: &Panel) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
+/// The x range of a panel's points, and the y range of those at `t >= range_from` padded by 6 %
+/// (on a log y axis: of the positive ones, from the smallest to 1.5 times the largest).
+fn panel_ranges(panel: &Panel, log_y: bool) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
     let bands = panel
         .series
         .iter()
@@ -579,7 +590,7 @@ fn panel_ranges(panel: &Panel) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
         if x.is_finite() && y.is_finite() {
             x0 = x0.min(x);
             x1 = x1.max(x);
-            if x >= panel.range_from {
+            if x >= panel.range_from && (!log_y || y > 0.0) {
                 y0 = y0.min(y);
                 y1 = y1.max(y);
             }
@@ -587,6 +598,9 @@ fn panel_ranges(panel: &Panel) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
     }
     if x0 >= x1 {
         (x0, x1) = (0.0, 1.0);
+    }
+    if log_y && y0 <= y1 {
+        return (x0..x1, y0..(y1 * 1.5).max(y0 * 10.0));
     }
     let pad = ((y1 - y0) * 0.06).max(1e-9);
     if y0 > y1 {
@@ -597,22 +611,26 @@ fn panel_ranges(panel: &Panel) -> (std::ops::Range<f64>, std::ops::Range<f64>) {
 
 /// One panel's chart: axes, mesh and lines (decimated to the plot's pixel columns), on a linear
 /// or a log x axis.
-fn draw_panel<DB, X>(
+#[allow(clippy::too_many_arguments)]
+fn draw_panel<DB, X, Y>(
     area: &DrawingArea<DB, Shift>,
     fig: &Figure,
     panel: &Panel,
     x: X,
     x_span: &std::ops::Range<f64>,
-    y: std::ops::Range<f64>,
+    y: Y,
+    y_span: &std::ops::Range<f64>,
 ) -> Result<()>
 where
     DB: DrawingBackend,
     DB::ErrorType: 'static,
     X: AsRangedCoord<Value = f64>,
     X::CoordDescType: ValueFormatter<f64>,
+    Y: AsRangedCoord<Value = f64>,
+    Y::CoordDescType: ValueFormatter<f64>,
 {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e}", fig.stem);
-    let y_ticks = ticks(y.start, y.end, false);
+    let y_ticks = ticks(y_span.start, y_span.end, fig.log_y);
     let x_ticks = ticks(x_span.start, x_span.end, fig.log_x);
     let mut chart = ChartBuilder::on(area)
         .caption(&panel.title, (FONT, 16))
@@ -740,6 +758,7 @@ pub fn estimate_figure(
         stem: "estimate".into(),
         x_label: "t [s]".into(),
         log_x: false,
+        log_y: false,
         title,
         cols: 1,
         panels,
@@ -760,6 +779,7 @@ pub fn sweep_figure(axis: &str, log_x: bool, panels: Vec<(String, Vec<SweepLine>
         stem: format!("sweep-{}", axis.replace(['[', ']'], "").replace('.', "-")),
         x_label: axis.to_string(),
         log_x,
+        log_y: false,
         title: format!("sweep over {axis}: mean over joints, band over seeds and other axes"),
         cols: 1,
         panels: panels
@@ -797,6 +817,7 @@ pub fn tune_figure(
         stem: "tune".into(),
         x_label: param.to_string(),
         log_x,
+        log_y: false,
         title: format!("{}: choosing {param} (the choice dashed)", kind.label()),
         cols: 1,
         panels: panels
@@ -831,6 +852,85 @@ pub fn tune_figure(
                 }
             })
             .collect(),
+    }
+}
+
+/// One histogram panel of [`histogram_figure`]: `(bin lower edge, bin upper edge, count)`, and
+/// dashed vertical lines at named values (percentiles, a budget).
+pub struct HistogramPanel {
+    pub title: String,
+    pub bins: Vec<(f64, f64, u64)>,
+    pub marks: Vec<(String, f64)>,
+}
+
+/// Histograms on log-log axes (x: the value, y: the count), drawn as step outlines that drop to
+/// the floor (0.5) across empty bins, so that a gap in a tail shows.
+pub fn histogram_figure(
+    stem: &str,
+    title: String,
+    x_label: &str,
+    panels: Vec<HistogramPanel>,
+) -> Figure {
+    let blue = RGBColor(31, 119, 180);
+    let marks = [
+        RGBColor(90, 90, 90),
+        RGBColor(44, 160, 44),
+        RGBColor(255, 127, 14),
+        RGBColor(148, 103, 189),
+        RGBColor(200, 40, 40),
+        RGBColor(0, 0, 0),
+    ];
+    let panels = panels
+        .into_iter()
+        .map(|p| {
+            let floor = 0.5;
+            let mut outline = Vec::with_capacity(2 * p.bins.len() + 2);
+            if let Some(&(lo, _, _)) = p.bins.first() {
+                outline.push((lo, floor));
+            }
+            for &(lo, hi, c) in &p.bins {
+                let y = if c == 0 { floor } else { c as f64 };
+                outline.push((lo, y));
+                outline.push((hi, y));
+            }
+            if let Some(&(_, hi, _)) = p.bins.last() {
+                outline.push((hi, floor));
+            }
+            let top = p.bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64;
+            let mut series = vec![Series {
+                label: "ticks per bin".into(),
+                color: blue,
+                dash: None,
+                marker: None,
+                points: outline,
+                band: Vec::new(),
+            }];
+            for (i, (label, x)) in p.marks.into_iter().enumerate() {
+                series.push(Series {
+                    label,
+                    color: marks[i % marks.len()],
+                    dash: Some((6, 4)),
+                    marker: None,
+                    points: vec![(x, floor), (x, top)],
+                    band: Vec::new(),
+                });
+            }
+            Panel {
+                title: p.title,
+                y_label: "ticks".into(),
+                range_from: f64::NEG_INFINITY,
+                series,
+            }
+        })
+        .collect();
+    Figure {
+        stem: stem.into(),
+        x_label: x_label.into(),
+        log_x: true,
+        log_y: true,
+        title,
+        cols: 1,
+        panels,
     }
 }
 

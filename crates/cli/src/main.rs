@@ -1,5 +1,5 @@
 //! `usde`: reproduce the paper, run scenario files, query dynamics, sweep and tune scenarios,
-//! and estimate from logs.
+//! estimate from logs, and time a controller on this machine (`rt-bench`).
 //!
 //! The binary is thin: it parses flags, runs scenarios through `usde-sim` and writes what they
 //! return (CSV, `metrics.json`, `metrics.md`, figures). No physics here.
@@ -9,9 +9,11 @@ mod figures;
 mod jobs;
 mod output;
 mod report;
+mod rt_bench;
 mod sweep;
 mod tune;
 
+use std::path::Path;
 use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
@@ -84,6 +86,38 @@ fn shipped_model(path: &str) -> Result<String, String> {
         .find(|(p, _)| *p == path)
         .map(|(_, text)| text.to_string())
         .ok_or_else(|| format!("{path} is not one of the shipped models"))
+}
+
+/// Counts each thread's allocations, for `rt-bench`'s allocations per tick.
+#[global_allocator]
+static ALLOCATOR: usde_cli::rt::Counting = usde_cli::rt::Counting;
+
+/// The arm named on the command line: `scara`, or a URDF file (its warnings printed) with
+/// gravity in its root frame; with the joints' names.
+fn load_arm(
+    arm: &str,
+    selection: &usde_urdf::Selection,
+    strict: bool,
+    gravity: &[f64],
+) -> Result<(usde_core::dynamic::DynArm, Vec<String>)> {
+    if arm == "scara" {
+        return Ok((
+            usde_core::dynamic::DynArm::scara(),
+            vec!["joint_1".to_string(), "joint_2".to_string()],
+        ));
+    }
+    if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
+        bail!("--gravity: needs three finite values x,y,z [m/s^2]");
+    }
+    let mut urdf = usde_urdf::UrdfArm::from_file_with(Path::new(arm), selection)?;
+    if strict {
+        urdf = urdf.strict()?;
+    }
+    for w in &urdf.warnings {
+        eprintln!("warning: {w}");
+    }
+    let g = nalgebra::Vector3::new(gravity[0], gravity[1], gravity[2]);
+    Ok((urdf.dyn_arm(g)?, urdf.joint_names.clone()))
 }
 
 fn main() -> ExitCode {
@@ -196,6 +230,42 @@ fn run(cli: Cli) -> Result<()> {
                 out: &out,
             })?;
             println!("{summary}");
+            return Ok(());
+        }
+        Command::RtBench {
+            arm,
+            chain,
+            gravity,
+            estimator,
+            rate,
+            ticks,
+            warmup,
+            budget,
+            priority,
+            no_rt,
+            cpu,
+            spin,
+            out,
+        } => {
+            let report = rt_bench::run(&rt_bench::Request {
+                arm: &arm,
+                selection: chain.selection(),
+                strict: chain.strict,
+                gravity: &gravity.0,
+                estimator,
+                options: usde_cli::rt::Options {
+                    rate,
+                    ticks,
+                    warmup,
+                    budget: budget.unwrap_or(1.0 / rate),
+                    priority: (!no_rt).then_some(priority),
+                    lock_memory: !no_rt,
+                    cpu,
+                    spin,
+                },
+                out: &out,
+            })?;
+            println!("{report}");
             return Ok(());
         }
         Command::Reproduce {
