@@ -197,3 +197,24 @@ fn a_tick_computes_only_what_is_asked() {
     let h = (arm.coriolis_matrix(&q, &qd) - arm.mass_matrix_dot(&q, &qd)) * qd;
     assert!(err(data.terms.h - h) < 1e-15 && err(data.terms.beta - h) < 1e-15);
 }
+
+#[test]
+fn the_scaras_own_mass_and_bias_is_the_one_pass_terms_to_the_bit() {
+    use usde_core::model::Needs;
+    for model in [Scara::paper(), printed()] {
+        for (q, qd, _) in random_states(200) {
+            let (m, bias) = model.mass_and_bias(&q, &qd);
+            let needs = Needs {
+                mass: true,
+                bias: true,
+                ..Needs::NONE
+            };
+            let t = model.terms(&q, &qd, needs);
+            assert_eq!(m.map(f64::to_bits), t.mass.map(f64::to_bits));
+            assert_eq!(bias.map(f64::to_bits), t.bias.map(f64::to_bits));
+            // And the matrices' definition: M(q) and C(q, q') q' (G = 0).
+            assert!(err(m - model.mass_matrix(&q)) < 1e-14);
+            assert!(err(bias - model.coriolis_matrix(&q, &qd) * qd) < 1e-14);
+        }
+    }
+}

@@ -1,6 +1,8 @@
 //! The simulated robot: a rigid-body model and the disturbances acting on it,
 //! `M q'' + C q' + G = tau + d(t, q', tau)` (eq. 1).
 
+use std::cell::{Cell, RefCell};
+
 use usde_core::model::RobotModel;
 use usde_core::{Matrix, Vector};
 
@@ -40,11 +42,65 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
         d
     }
 
+    /// [`Plant::disturbance`], with the additive torques at `t` taken from `cache` (computed
+    /// there if it holds another time): the same sums in the same order, so the same bits.
+    pub fn disturbance_cached(
+        &self,
+        cache: &AdditiveCache<N>,
+        t: f64,
+        qd: &Vector<N>,
+        tau: &Vector<N>,
+    ) -> Vector<N> {
+        let mut d = match &self.friction {
+            Some(f) => f.torque(qd, tau),
+            None => Vector::zeros(),
+        };
+        if self.additive.is_empty() {
+            return d;
+        }
+        let mut held = cache.values.borrow_mut();
+        if cache.t.get().to_bits() != t.to_bits() || held.len() != self.additive.len() {
+            held.clear();
+            held.extend(self.additive.iter().map(|a| a.torque(t)));
+            cache.t.set(t);
+        }
+        for a in held.iter() {
+            d += a;
+        }
+        d
+    }
+
     /// `q'' = M^-1 (tau + d - C q' - G)`; NaN if `M` is not positive definite.
     pub fn acceleration(&self, q: &Vector<N>, qd: &Vector<N>, tau_plus_d: &Vector<N>) -> Vector<N> {
         let (m, bias) = self.model.mass_and_bias(q, qd);
         let rhs = tau_plus_d - bias;
         cholesky_solve(&m, &rhs).unwrap_or_else(|| Vector::repeat(f64::NAN))
+    }
+}
+
+/// The additive torques of a plant at the last time asked (a run's own, never shared). A
+/// sampled run asks three times per RK4 step for two (the second and third stages share
+/// `t + h/2`), and at a tick's record and first stage for the same `t`: the sine of a
+/// disturbance is then computed once per time instead of once per call.
+#[derive(Debug)]
+pub struct AdditiveCache<const N: usize> {
+    t: Cell<f64>,
+    values: RefCell<Vec<Vector<N>>>,
+}
+
+impl<const N: usize> AdditiveCache<N> {
+    /// An empty cache (holding no time).
+    pub fn new() -> Self {
+        Self {
+            t: Cell::new(f64::NAN),
+            values: RefCell::new(Vec::new()),
+        }
+    }
+}
+
+impl<const N: usize> Default for AdditiveCache<N> {
+    fn default() -> Self {
+        Self::new()
     }
 }
 
@@ -131,6 +187,42 @@ mod tests {
         nan[(N - 1, N - 1)] = f64::NAN;
         assert!(cholesky_solve(&nan, &Vector::<N>::zeros()).is_none());
         assert!(nan.cholesky().is_none());
+    }
+
+    #[test]
+    fn the_cached_disturbance_is_the_plain_one_to_the_last_bit() {
+        use crate::disturbance::{Additive, Friction, FrictionSign};
+        let plant = Plant {
+            model: usde_core::model::Scara::paper(),
+            friction: Some(Friction {
+                ell: 0.1,
+                zeta: Vector::<2>::new(0.541, 0.876),
+                psi: Vector::<2>::new(0.0676, 0.088),
+                sign: FrictionSign::Paper,
+            }),
+            additive: vec![
+                Additive::Sine {
+                    amplitude: Vector::<2>::new(0.5, 0.3),
+                    frequency: 3.33,
+                },
+                Additive::Constant {
+                    value: Vector::<2>::new(0.1, -0.2),
+                },
+                Additive::Sine {
+                    amplitude: Vector::<2>::new(1e-3, 2.0),
+                    frequency: 0.7,
+                },
+            ],
+            torque_limits: None,
+        };
+        let cache = AdditiveCache::new();
+        let (qd, tau) = (Vector::<2>::new(0.3, -0.01), Vector::<2>::new(2.0, -0.4));
+        // Times repeated and not, as RK4 asks for them; each answer equals the plain one.
+        for t in [0.0, 0.0, 1e-4, 1e-4, 2e-4, 0.0, 7.3, 7.3, -0.0] {
+            let cached = plant.disturbance_cached(&cache, t, &qd, &tau);
+            let plain = plant.disturbance(t, &qd, &tau);
+            assert_eq!(cached.map(f64::to_bits), plain.map(f64::to_bits), "t = {t}");
+        }
     }
 
     #[test]

@@ -25,7 +25,7 @@ use usde_core::model::RobotModel;
 use usde_core::signal::Measurement;
 use usde_core::{Real, Vector};
 
-use crate::plant::Plant;
+use crate::plant::{AdditiveCache, Plant};
 use crate::reference::Trajectory;
 use crate::sensor::{Sensor, SensorModel};
 use crate::trace::{Sample, Trace};
@@ -245,8 +245,9 @@ where
     let mut qd = Vector::<N>::zeros();
     let mut state = control.init_state(model);
     let mut trace = Trace::with_capacity(N, ticks / every + 1);
+    let additive = AdditiveCache::new();
     let accel = |t: f64, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>| {
-        plant.acceleration(q, qd, &(tau + plant.disturbance(t, qd, tau)))
+        plant.acceleration(q, qd, &(tau + plant.disturbance_cached(&additive, t, qd, tau)))
     };
     let period = control.period();
     let wide = |v: &Vector<N, T>| v.map(|x| x.to_f64());
@@ -278,7 +279,7 @@ where
                 ddq_d: r.qdd,
                 tau,
                 estimate: wide(&out.estimate),
-                d: plant.disturbance(t, &qd, &applied),
+                d: plant.disturbance_cached(&additive, t, &qd, &applied),
                 h: plant.model.h(&q, &qd),
             });
             if n > 0 {

@@ -177,6 +177,13 @@ impl<T: Real> RobotModel<2, T> for Scara<T> {
         Data::new(ScaraKinematics::default())
     }
 
+    /// What [`Scara::update`] computes for `M` and the bias, without filling a whole `Data`
+    /// (the simulator's plant asks for it at every RK4 stage): the same values to the bit.
+    fn mass_and_bias(&self, q: &Vector<2, T>, qd: &Vector<2, T>) -> (Matrix<2, T>, Vector<2, T>) {
+        let (s2, c2) = q[1].sincos();
+        (self.mass_at(c2), self.coriolis_at(s2, qd) * qd)
+    }
+
     fn update(
         &self,
         data: &mut Data<2, T, ScaraKinematics<T>>,
