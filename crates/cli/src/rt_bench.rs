@@ -241,6 +241,30 @@ pub fn run(r: &Request) -> Result<String> {
     })?;
     bar.finish_and_clear();
 
+    for (what, refused) in [
+        (
+            "SCHED_FIFO",
+            record.granted.fifo.as_ref().and_then(|r| r.as_ref().err()),
+        ),
+        (
+            "locked memory",
+            record
+                .granted
+                .locked
+                .as_ref()
+                .and_then(|r| r.as_ref().err()),
+        ),
+        (
+            "CPU pinning",
+            record.granted.cpu.as_ref().and_then(|r| r.as_ref().err()),
+        ),
+    ] {
+        if let Some(why) = refused {
+            eprintln!(
+                "warning: {what} was refused ({why}); the figures are those of the process as it ran                  (run as root, or grant CAP_SYS_NICE and CAP_IPC_LOCK / an rtprio limit, for a real-time thread)"
+            );
+        }
+    }
     let summary = Summary::of(&record, budget_ns);
     let Granted { fifo, locked, cpu } = &record.granted;
     let report = Report {

@@ -247,7 +247,11 @@ where
     let mut trace = Trace::with_capacity(N, ticks / every + 1);
     let additive = AdditiveCache::new();
     let accel = |t: f64, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>| {
-        plant.acceleration(q, qd, &(tau + plant.disturbance_cached(&additive, t, qd, tau)))
+        plant.acceleration(
+            q,
+            qd,
+            &(tau + plant.disturbance_cached(&additive, t, qd, tau)),
+        )
     };
     let period = control.period();
     let wide = |v: &Vector<N, T>| v.map(|x| x.to_f64());
