@@ -59,7 +59,7 @@ struct Asked {
     detail: String,
 }
 
-fn asked<T: std::fmt::Debug>(r: &Option<Result<T, String>>) -> Asked {
+fn asked<T>(r: &Option<Result<T, String>>, granted: impl Fn(&T) -> String) -> Asked {
     match r {
         None => Asked {
             asked: false,
@@ -69,7 +69,7 @@ fn asked<T: std::fmt::Debug>(r: &Option<Result<T, String>>) -> Asked {
         Some(Ok(v)) => Asked {
             asked: true,
             granted: true,
-            detail: format!("{v:?}"),
+            detail: granted(v),
         },
         Some(Err(e)) => Asked {
             asked: true,
@@ -278,9 +278,9 @@ pub fn run(r: &Request) -> Result<String> {
         warmup_ticks: r.options.warmup,
         budget_ns,
         spin_ns: (r.options.spin * 1e9).round() as u64,
-        sched_fifo: asked(fifo),
-        memory_locked: asked(locked),
-        cpu: asked(cpu),
+        sched_fifo: asked(fifo, |p| format!("priority {p}")),
+        memory_locked: asked(locked, |_| "MCL_CURRENT | MCL_FUTURE".into()),
+        cpu: asked(cpu, |c| format!("CPU {c}")),
         clock_read_pair_ns: record.clock_overhead,
         step_ns: summary.step.into(),
         wake_latency_ns: summary.latency.into(),

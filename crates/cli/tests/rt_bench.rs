@@ -92,6 +92,12 @@ fn asking_for_real_time_says_what_was_granted() {
         let detail = r[what]["detail"].as_str().unwrap();
         assert!(granted || !detail.is_empty(), "{what}: {}", r[what]);
     }
+    if r["sched_fifo"]["granted"] == true {
+        assert_eq!(r["sched_fifo"]["detail"], "priority 80");
+    }
+    if r["memory_locked"]["granted"] == true {
+        assert_eq!(r["memory_locked"]["detail"], "MCL_CURRENT | MCL_FUTURE");
+    }
 }
 
 #[test]

@@ -30,12 +30,17 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
         }
     }
 
-    /// The total disturbance `d` at time `t`, velocity `qd`, under torque `tau`.
-    pub fn disturbance(&self, t: f64, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
-        let mut d = match &self.friction {
+    /// The friction torque (zero without friction).
+    fn friction_torque(&self, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
+        match &self.friction {
             Some(f) => f.torque(qd, tau),
             None => Vector::zeros(),
-        };
+        }
+    }
+
+    /// The total disturbance `d` at time `t`, velocity `qd`, under torque `tau`.
+    pub fn disturbance(&self, t: f64, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
+        let mut d = self.friction_torque(qd, tau);
         for a in &self.additive {
             d += a.torque(t);
         }
@@ -51,10 +56,7 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
         qd: &Vector<N>,
         tau: &Vector<N>,
     ) -> Vector<N> {
-        let mut d = match &self.friction {
-            Some(f) => f.torque(qd, tau),
-            None => Vector::zeros(),
-        };
+        let mut d = self.friction_torque(qd, tau);
         if self.additive.is_empty() {
             return d;
         }
