@@ -155,20 +155,8 @@ pub enum Command {
     /// torque as the applied torque. Writes estimate.csv, the figure estimate.svg/png and, with
     /// --threshold, intervals.csv into DIR.
     Estimate {
-        /// The arm: `scara` (the paper's, Table I) or a URDF file.
-        #[arg(long, value_name = "scara|FILE")]
-        arm: String,
         #[command(flatten)]
-        chain: ChainArgs,
-        /// Gravity in the frame of the URDF's root link [m/s^2].
-        #[arg(
-            long,
-            value_name = "LIST",
-            allow_hyphen_values = true,
-            value_parser = numbers,
-            default_value = "0,0,-9.81"
-        )]
-        gravity: Numbers,
+        arm: ArmArgs,
         /// The log: CSV with a header, columns t [s], q1..qn, tau1..taun (the torque applied
         /// until the next row) and optionally dq1..dqn or qd1..qdn.
         #[arg(long, value_name = "LOG.csv")]
@@ -200,20 +188,8 @@ pub enum Command {
     /// a budget and allocations per tick; writes rt-bench.json, rt-bench.md and a histogram
     /// figure (SVG and PNG) into DIR.
     RtBench {
-        /// The arm: `scara` (the paper's, Table I) or a URDF file.
-        #[arg(long, value_name = "scara|FILE", default_value = "scara")]
-        arm: String,
         #[command(flatten)]
-        chain: ChainArgs,
-        /// Gravity in the frame of the URDF's root link [m/s^2].
-        #[arg(
-            long,
-            value_name = "LIST",
-            allow_hyphen_values = true,
-            value_parser = numbers,
-            default_value = "0,0,-9.81"
-        )]
-        gravity: Numbers,
+        arm: ArmArgs,
         /// The estimator and its controller: usde (with (15)), mude, ndo, gmo (with (23)) or pd.
         #[arg(long, default_value = "usde", value_parser = estimator_kind)]
         estimator: usde_core::dynamic::EstimatorKind,
@@ -247,6 +223,25 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+/// The arm of `estimate` and `rt-bench`: the SCARA or a URDF file, the chain in it, gravity.
+#[derive(Debug, clap::Args)]
+pub struct ArmArgs {
+    /// The arm: `scara` (the paper's, Table I) or a URDF file.
+    #[arg(long, value_name = "scara|FILE")]
+    pub arm: String,
+    #[command(flatten)]
+    pub chain: ChainArgs,
+    /// Gravity in the frame of the URDF's root link [m/s^2].
+    #[arg(
+        long,
+        value_name = "LIST",
+        allow_hyphen_values = true,
+        value_parser = numbers,
+        default_value = "0,0,-9.81"
+    )]
+    pub gravity: Numbers,
 }
 
 /// An estimator kind by its name (`usde`, `mude`, `ndo`, `gmo`, `pd`).

@@ -206,8 +206,6 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::Estimate {
             arm,
-            chain,
-            gravity,
             log,
             estimator,
             k,
@@ -217,10 +215,10 @@ fn run(cli: Cli) -> Result<()> {
             out,
         } => {
             let summary = estimate::run(&estimate::Request {
-                arm: &arm,
-                selection: chain.selection(),
-                strict: chain.strict,
-                gravity: &gravity.0,
+                arm: &arm.arm,
+                selection: arm.chain.selection(),
+                strict: arm.chain.strict,
+                gravity: &arm.gravity.0,
                 log: &log,
                 estimator,
                 k,
@@ -234,8 +232,6 @@ fn run(cli: Cli) -> Result<()> {
         }
         Command::RtBench {
             arm,
-            chain,
-            gravity,
             estimator,
             rate,
             ticks,
@@ -248,10 +244,10 @@ fn run(cli: Cli) -> Result<()> {
             out,
         } => {
             let report = rt_bench::run(&rt_bench::Request {
-                arm: &arm,
-                selection: chain.selection(),
-                strict: chain.strict,
-                gravity: &gravity.0,
+                arm: &arm.arm,
+                selection: arm.chain.selection(),
+                strict: arm.chain.strict,
+                gravity: &arm.gravity.0,
                 estimator,
                 options: usde_cli::rt::Options {
                     rate,

@@ -76,6 +76,8 @@ fn asking_for_real_time_says_what_was_granted() {
     let dir = tempfile::tempdir().unwrap();
     let o = usde(&[
         "rt-bench",
+        "--arm",
+        "scara",
         "--ticks",
         "200",
         "--rate",
@@ -115,6 +117,9 @@ fn bad_flags_are_named_and_nothing_is_written() {
         ("--arm", "no-such.urdf", "no-such.urdf"),
     ] {
         let mut args = vec!["rt-bench", flag, value, "--out", out.to_str().unwrap()];
+        if flag != "--arm" {
+            args.extend(["--arm", "scara"]);
+        }
         if flag != "--ticks" {
             args.extend(["--ticks", "10"]);
         }
