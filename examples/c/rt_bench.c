@@ -3,7 +3,8 @@
  * calls it. A thread at a fixed rate asks for SCHED_FIFO and locked memory (and says when it
  * was refused), sleeps to absolute deadlines with clock_nanosleep(TIMER_ABSTIME), and records
  * per tick the step's own cost, the wake-up latency (woke minus deadline) and the period
- * between wake-ups. The measured state follows the same synthetic motion as `usde rt-bench`
+ * between wake-ups. The step gets the measured interval since the last wake-up as its dt. The
+ * measured state follows the same synthetic motion as `usde rt-bench`
  * (a 0.5 rad sine per joint, tracked 0.01 rad off), percentiles are nearest-rank, a tick
  * overruns when its torque is out more than a budget (one period) after its deadline, and
  * deadlines a late tick ran past are skipped and counted as missed.
@@ -72,8 +73,9 @@ static void *run(void *arg) {
       qd[j] = qd_d[j] + 0.01 * s;
     }
     usde_status status;
+    double measured = (double)(woke - last) * 1e-9; /* the interval since the last wake-up */
     uint64_t start = now_ns();
-    usde_result r = usde_controller_step(b->ctl, q, qd, dt, NULL, q_d, qd_d, qdd_d, tau, &status);
+    usde_result r = usde_controller_step(b->ctl, q, qd, measured, NULL, q_d, qd_d, qdd_d, tau, &status);
     uint64_t end = now_ns();
     if (r != USDE_RESULT_OK || status.code != USDE_STATUS_CODE_OK) b->rejected++;
     long i = n - b->warmup;

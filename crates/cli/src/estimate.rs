@@ -9,18 +9,14 @@ use anyhow::{bail, Context, Result};
 use usde_core::control_loop::{Status, Velocity};
 use usde_core::dynamic::{Config, EstimatorKind};
 use usde_sim::offline::{self, Log};
-use usde_urdf::Selection;
 
 use crate::figures;
 use crate::output::Staging;
-use usde_cli::args::LogEstimator;
+use usde_cli::args::{ArmArgs, LogEstimator};
 
 /// What `usde estimate` was asked.
 pub struct Request<'a> {
-    pub arm: &'a str,
-    pub selection: Selection,
-    pub strict: bool,
-    pub gravity: &'a [f64],
+    pub arm: &'a ArmArgs,
     pub log: &'a Path,
     pub estimator: LogEstimator,
     pub k: f64,
@@ -42,7 +38,7 @@ fn status_name(s: &Status) -> String {
 
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
 pub fn run(r: &Request) -> Result<String> {
-    let (arm, names) = crate::load_arm(r.arm, &r.selection, r.strict, r.gravity)?;
+    let (arm, names) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     let text = usde_urdf::read_text(r.log)
         .with_context(|| format!("cannot read the log {}", r.log.display()))?;

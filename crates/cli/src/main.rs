@@ -94,13 +94,9 @@ static ALLOCATOR: usde_cli::rt::Counting = usde_cli::rt::Counting;
 
 /// The arm named on the command line: `scara`, or a URDF file (its warnings printed) with
 /// gravity in its root frame; with the joints' names.
-fn load_arm(
-    arm: &str,
-    selection: &usde_urdf::Selection,
-    strict: bool,
-    gravity: &[f64],
-) -> Result<(usde_core::dynamic::DynArm, Vec<String>)> {
-    if arm == "scara" {
+fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<(usde_core::dynamic::DynArm, Vec<String>)> {
+    let gravity = &args.gravity.0;
+    if args.arm == "scara" {
         return Ok((
             usde_core::dynamic::DynArm::scara(),
             vec!["joint_1".to_string(), "joint_2".to_string()],
@@ -109,8 +105,9 @@ fn load_arm(
     if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
         bail!("--gravity: needs three finite values x,y,z [m/s^2]");
     }
-    let mut urdf = usde_urdf::UrdfArm::from_file_with(Path::new(arm), selection)?;
-    if strict {
+    let mut urdf =
+        usde_urdf::UrdfArm::from_file_with(Path::new(&args.arm), &args.chain.selection())?;
+    if args.chain.strict {
         urdf = urdf.strict()?;
     }
     for w in &urdf.warnings {
@@ -215,10 +212,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
         } => {
             let summary = estimate::run(&estimate::Request {
-                arm: &arm.arm,
-                selection: arm.chain.selection(),
-                strict: arm.chain.strict,
-                gravity: &arm.gravity.0,
+                arm: &arm,
                 log: &log,
                 estimator,
                 k,
@@ -244,10 +238,7 @@ fn run(cli: Cli) -> Result<()> {
             out,
         } => {
             let report = rt_bench::run(&rt_bench::Request {
-                arm: &arm.arm,
-                selection: arm.chain.selection(),
-                strict: arm.chain.strict,
-                gravity: &arm.gravity.0,
+                arm: &arm,
                 estimator,
                 options: usde_cli::rt::Options {
                     rate,

@@ -10,8 +10,9 @@
 //!   scheduler, timer, virtualization);
 //! * the **period**: the time between two consecutive wake-ups;
 //! * the **step's cost**: the time [`DynController::step`] took (the same call as the C ABI's
-//!   `usde_controller_step` and Python's `Controller.step`), read by a pair of monotonic clock
-//!   reads around it (their own cost, measured once, is reported beside it);
+//!   `usde_controller_step` and Python's `Controller.step`, given the measured interval since
+//!   the last wake-up as its `dt`), read by a pair of monotonic clock reads around it (their
+//!   own cost, measured once, is reported beside it);
 //! * the **allocations** the step made, counted by [`Counting`] (the binary's global
 //!   allocator) on this thread only.
 //!
@@ -329,7 +330,7 @@ fn measure(controller: &mut DynController, opts: &Options, done: &AtomicU64) -> 
             sleep_until(deadline);
             now_ns()
         } else {
-            sleep_until(deadline - spin);
+            sleep_until(deadline.saturating_sub(spin));
             loop {
                 let t = now_ns();
                 if t >= deadline {
@@ -339,12 +340,14 @@ fn measure(controller: &mut DynController, opts: &Options, done: &AtomicU64) -> 
             }
         };
         motion.at(n as f64 * dt);
+        // The step is given the measured interval since the last wake-up, as a drive gives it.
+        let measured = (woke - last_wake) as f64 * 1e-9;
         let allocated = allocations();
         let start = now_ns();
         let status = controller.step(
             &motion.q,
             &motion.qd,
-            dt,
+            measured,
             None,
             &motion.q_d,
             &motion.qd_d,
@@ -483,9 +486,17 @@ mod tests {
         assert_eq!(allocations() - before, 1);
         drop(v);
         let before = allocations();
-        std::thread::spawn(|| vec![1u8; 1000]).join().unwrap();
-        // The other thread's vector is not counted here (spawning itself allocates, so only
-        // an upper bound holds for this thread: the join handle and the thread's name).
+        let theirs = std::thread::spawn(|| {
+            let start = allocations();
+            let v: Vec<Vec<u8>> = (0..100).map(|i| vec![0; i + 1]).collect();
+            drop(v);
+            allocations() - start
+        })
+        .join()
+        .unwrap();
+        // The other thread counted its 101 allocations; this one only what spawning costs it
+        // (the join handle, the thread's name: a few), not the other's.
+        assert_eq!(theirs, 101);
         let mine = allocations() - before;
         let before = allocations();
         let _: Vec<u8> = vec![0; 10];

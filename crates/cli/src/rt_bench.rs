@@ -9,19 +9,16 @@ use std::time::Duration;
 use anyhow::{anyhow, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
+use usde_cli::args::ArmArgs;
 use usde_cli::rt::{self, Distribution, Granted, Options, Record, Summary};
 use usde_core::dynamic::{Config, DynController, EstimatorKind};
-use usde_urdf::Selection;
 
 use crate::figures::{self, HistogramPanel};
 use crate::output::Staging;
 
 /// What `usde rt-bench` was asked.
 pub struct Request<'a> {
-    pub arm: &'a str,
-    pub selection: Selection,
-    pub strict: bool,
-    pub gravity: &'a [f64],
+    pub arm: &'a ArmArgs,
     pub estimator: EstimatorKind,
     pub options: Options,
     pub out: &'a Path,
@@ -210,7 +207,7 @@ fn panel(title: &str, values: &[u64], d: &Distribution, budget: Option<u64>) -> 
 pub fn run(r: &Request) -> Result<String> {
     r.options.check().map_err(|e| anyhow!(e))?;
     let budget_ns = (r.options.budget * 1e9).round() as u64;
-    let (arm, joints) = crate::load_arm(r.arm, &r.selection, r.strict, r.gravity)?;
+    let (arm, joints) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     let period = 1.0 / r.options.rate;
     let controller = DynController::new(&arm, &Config::new(r.estimator, n, period))?;
@@ -269,7 +266,7 @@ pub fn run(r: &Request) -> Result<String> {
     let Granted { fifo, locked, cpu } = &record.granted;
     let report = Report {
         format_version: 1,
-        arm: r.arm.to_string(),
+        arm: r.arm.arm.clone(),
         joints,
         estimator: r.estimator.name(),
         rate_hz: r.options.rate,
@@ -306,7 +303,7 @@ pub fn run(r: &Request) -> Result<String> {
         format!(
             "{} on {}: {} ticks at {} Hz",
             r.estimator.name(),
-            r.arm,
+            r.arm.arm,
             r.options.ticks,
             r.options.rate
         ),
