@@ -3,7 +3,9 @@
 
 use std::path::PathBuf;
 
+use clap::builder::TypedValueParser;
 use clap::{Parser, Subcommand};
+use usde_core::compose::{defaults, Kind};
 
 /// Motion control of robot arms with partly unknown dynamics: the USDE and MUDE of Na et al.,
 /// the NDO, the generalized momentum observer and PD, on simulated arms.
@@ -134,8 +136,8 @@ pub enum Command {
         #[arg(long, value_name = "LO..HI", allow_hyphen_values = true)]
         range: String,
         /// The controller whose runs are scored (the scenario must list it).
-        #[arg(long, value_enum, default_value = "usde")]
-        controller: TuneController,
+        #[arg(long, default_value = "usde", value_parser = kind())]
+        controller: Kind,
         /// Weight of the torque chatter (RMS of the torque's change between samples over
         /// [1 s, end], mean over joints) in the objective [rad per N m].
         #[arg(long, default_value_t = 0.0, value_name = "W")]
@@ -162,13 +164,13 @@ pub enum Command {
         #[arg(long, value_name = "LOG.csv")]
         log: PathBuf,
         /// The estimator.
-        #[arg(long, value_enum)]
-        estimator: LogEstimator,
+        #[arg(long, value_parser = kind())]
+        estimator: Kind,
         /// Filter constant k [s] (USDE, MUDE; the GMO's K_O = I/k).
-        #[arg(long, default_value_t = 0.02)]
+        #[arg(long, default_value_t = defaults::K)]
         k: f64,
         /// The NDO's sigma [1/s].
-        #[arg(long, default_value_t = 50.0)]
+        #[arg(long, default_value_t = defaults::SIGMA)]
         sigma: f64,
         /// Differentiate the positions through a low-pass of this time constant [s] instead of
         /// reading velocities (a log without velocity columns needs it).
@@ -191,8 +193,8 @@ pub enum Command {
         #[command(flatten)]
         arm: ArmArgs,
         /// The estimator and its controller: usde (with (15)), mude, ndo, gmo (with (23)) or pd.
-        #[arg(long, default_value = "usde", value_parser = estimator_kind)]
-        estimator: usde_core::dynamic::EstimatorKind,
+        #[arg(long, default_value = "usde", value_parser = kind())]
+        estimator: Kind,
         /// Ticks per second [Hz].
         #[arg(long, default_value_t = 1000.0)]
         rate: f64,
@@ -244,10 +246,13 @@ pub struct ArmArgs {
     pub gravity: Numbers,
 }
 
-/// An estimator kind by its name (`usde`, `mude`, `ndo`, `gmo`, `pd`).
-pub fn estimator_kind(name: &str) -> Result<usde_core::dynamic::EstimatorKind, String> {
-    usde_core::dynamic::EstimatorKind::from_name(name.trim())
-        .ok_or_else(|| format!("`{name}`: expected usde, mude, ndo, gmo or pd"))
+/// A kind (estimator and controller) by its name, as `usde_core::compose::Kind` spells it; the
+/// help lists every kind with its summary, an unknown name gets the list.
+pub fn kind() -> impl clap::builder::TypedValueParser<Value = Kind> {
+    clap::builder::PossibleValuesParser::new(
+        Kind::ALL.map(|k| clap::builder::PossibleValue::new(k.name()).help(k.summary())),
+    )
+    .try_map(|s| s.parse::<Kind>())
 }
 
 /// What `reproduce` and `run` draw.
@@ -255,8 +260,8 @@ pub fn estimator_kind(name: &str) -> Result<usde_core::dynamic::EstimatorKind, S
 pub struct OutputArgs {
     /// Draw only these controllers in the figures (comma-separated: pd, ndo, usde, mude, gmo);
     /// every controller still runs and has its CSV and metrics.
-    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = controller)]
-    pub controllers: Option<Vec<usde_sim::ControllerKind>>,
+    #[arg(long, value_name = "LIST", value_delimiter = ',', value_parser = kind())]
+    pub controllers: Option<Vec<Kind>>,
     /// Write no figures (metrics.json and metrics.md are always written).
     #[arg(long)]
     pub no_figures: bool,
@@ -280,55 +285,6 @@ pub fn period(text: &str) -> Result<f64, String> {
             "`{text}` must be a positive, finite time in seconds"
         )),
         Err(_) => Err(format!("`{text}` is not a number")),
-    }
-}
-
-/// A controller by name.
-pub fn controller(name: &str) -> Result<usde_sim::ControllerKind, String> {
-    use usde_sim::ControllerKind as K;
-    [K::Pd, K::Ndo, K::Usde, K::Mude, K::Gmo]
-        .into_iter()
-        .find(|k| k.name() == name.trim())
-        .ok_or_else(|| format!("`{name}`: expected pd, ndo, usde, mude or gmo"))
-}
-
-/// The controllers `usde tune` scores.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum TuneController {
-    /// Controller (15) with the USDE.
-    Usde,
-    /// Controller (23) with the MUDE.
-    Mude,
-    /// Controller (23) with the NDO.
-    Ndo,
-    /// Controller (23) with the GMO.
-    Gmo,
-    /// Controller (23) without an estimate.
-    Pd,
-}
-
-/// The estimators `usde estimate` runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-pub enum LogEstimator {
-    /// eps_hat, the lumped dynamics (knows only M).
-    Usde,
-    /// d_hat, the disturbance (knows M, C, G).
-    Mude,
-    /// d_hat, the generalized momentum observer (K_O = I/k).
-    Gmo,
-    /// d_hat, the nonlinear disturbance observer of Chen et al. (sigma).
-    Ndo,
-}
-
-impl LogEstimator {
-    /// `usde`, `mude`, `gmo` or `ndo`.
-    pub fn name(self) -> &'static str {
-        match self {
-            LogEstimator::Usde => "usde",
-            LogEstimator::Mude => "mude",
-            LogEstimator::Gmo => "gmo",
-            LogEstimator::Ndo => "ndo",
-        }
     }
 }
 

@@ -6,19 +6,20 @@
 use std::path::Path;
 
 use anyhow::{bail, Context, Result};
+use usde_core::compose::Kind;
 use usde_core::control_loop::{Status, Velocity};
-use usde_core::dynamic::{Config, EstimatorKind};
+use usde_core::dynamic::Config;
 use usde_sim::offline::{self, Log};
 
 use crate::figures;
 use crate::output::Staging;
-use usde_cli::args::{ArmArgs, LogEstimator};
+use usde_cli::args::ArmArgs;
 
 /// What `usde estimate` was asked.
 pub struct Request<'a> {
     pub arm: &'a ArmArgs,
     pub log: &'a Path,
-    pub estimator: LogEstimator,
+    pub estimator: Kind,
     pub k: f64,
     pub sigma: f64,
     pub velocity_filter: Option<f64>,
@@ -43,12 +44,10 @@ pub fn run(r: &Request) -> Result<String> {
     let text = usde_urdf::read_text(r.log)
         .with_context(|| format!("cannot read the log {}", r.log.display()))?;
     let log = Log::from_csv(&r.log.display().to_string(), text.as_bytes(), n)?;
-    let kind = match r.estimator {
-        LogEstimator::Usde => EstimatorKind::Usde,
-        LogEstimator::Mude => EstimatorKind::Mude,
-        LogEstimator::Gmo => EstimatorKind::Gmo,
-        LogEstimator::Ndo => EstimatorKind::Ndo,
-    };
+    let kind = r.estimator;
+    if kind == Kind::Pd {
+        bail!("--estimator pd estimates nothing: choose usde, mude, gmo or ndo");
+    }
     let velocity = match (r.velocity_filter, &log.qd) {
         (Some(filter), _) => Velocity::FromPosition { filter },
         (None, Some(_)) => Velocity::Measured,
@@ -70,7 +69,7 @@ pub fn run(r: &Request) -> Result<String> {
     };
     let est = offline::estimate(&arm, &config, &log)
         .map_err(|e| anyhow::anyhow!("{}: {e}", r.log.display()))?;
-    let quantity = if kind == EstimatorKind::Usde {
+    let quantity = if kind == Kind::Usde {
         "eps_hat"
     } else {
         "d_hat"

@@ -12,7 +12,7 @@ use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
 use plotters::coord::{CoordTranslate, Shift};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
-use usde_sim::{ControllerKind, RunResult};
+use usde_sim::{Kind, RunResult};
 
 use std::path::Path;
 
@@ -30,13 +30,13 @@ pub fn register_font() -> Result<()> {
 }
 
 /// One colour per controller, the same in every figure.
-fn color(kind: ControllerKind) -> RGBColor {
+fn color(kind: Kind) -> RGBColor {
     match kind {
-        ControllerKind::Pd => RGBColor(127, 127, 127),
-        ControllerKind::Ndo => RGBColor(230, 126, 34),
-        ControllerKind::Usde => RGBColor(31, 119, 180),
-        ControllerKind::Mude => RGBColor(44, 160, 44),
-        ControllerKind::Gmo => RGBColor(148, 103, 189),
+        Kind::Pd => RGBColor(127, 127, 127),
+        Kind::Ndo => RGBColor(230, 126, 34),
+        Kind::Usde => RGBColor(31, 119, 180),
+        Kind::Mude => RGBColor(44, 160, 44),
+        Kind::Gmo => RGBColor(148, 103, 189),
     }
 }
 
@@ -142,13 +142,13 @@ fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[f64]) -> Se
 
 /// Each controller's marker and its place among the others' (PD's line has none), so that
 /// lines on top of each other can still be told apart.
-fn marker(kind: ControllerKind) -> Option<(Marker, Place)> {
+fn marker(kind: Kind) -> Option<(Marker, Place)> {
     let (m, rank) = match kind {
-        ControllerKind::Pd => return None,
-        ControllerKind::Ndo => (Marker::Triangle, 0.0),
-        ControllerKind::Usde => (Marker::Circle, 1.0),
-        ControllerKind::Mude => (Marker::Square, 2.0),
-        ControllerKind::Gmo => (Marker::Cross, 3.0),
+        Kind::Pd => return None,
+        Kind::Ndo => (Marker::Triangle, 0.0),
+        Kind::Usde => (Marker::Circle, 1.0),
+        Kind::Mude => (Marker::Square, 2.0),
+        Kind::Gmo => (Marker::Cross, 3.0),
     };
     Some((m, Place::Spread((rank + 0.5) / 4.0)))
 }
@@ -158,7 +158,7 @@ fn marker(kind: ControllerKind) -> Option<(Marker, Place)> {
 const DASHED_BUCKETS: usize = 250;
 
 /// A controller's line: its colour and markers.
-fn line(kind: ControllerKind, label: impl Into<String>, t: &[f64], y: &[f64]) -> Series {
+fn line(kind: Kind, label: impl Into<String>, t: &[f64], y: &[f64]) -> Series {
     Series {
         marker: marker(kind),
         ..series(label, color(kind), t, y)
@@ -181,7 +181,7 @@ fn difference(a: &[f64], b: &[f64]) -> Vec<f64> {
 /// (PD, NDO, USDE, MUDE, GMO), each with its colour and, in the tracking and observer figures,
 /// its markers; the truth is a dashed black line drawn last, on top. `only`, if given, limits the
 /// controllers drawn.
-pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figure> {
+pub fn figures(r: &ScenarioResult, only: Option<&[Kind]>) -> Vec<Figure> {
     let name = r.scenario.name();
     let joints = r.runs[0].trace.joints;
     let duration = r.scenario.duration();
@@ -207,7 +207,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     // Fig. 4: the disturbance, from the USDE run if there is one (it depends on the torque).
     let base = runs
         .iter()
-        .find(|run| run.controller == ControllerKind::Usde)
+        .find(|run| run.controller == Kind::Usde)
         .copied()
         .unwrap_or(runs[0]);
     figs.push(Figure {
@@ -236,12 +236,9 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     });
 
     // Fig. 5: eps and the USDE's estimate.
-    if let Some(u) = runs
-        .iter()
-        .find(|run| run.controller == ControllerKind::Usde)
-    {
+    if let Some(u) = runs.iter().find(|run| run.controller == Kind::Usde) {
         let tr = &u.trace;
-        let k = ControllerKind::Usde;
+        let k = Kind::Usde;
         let mut panels = Vec::new();
         for j in 0..joints {
             panels.push(Panel {
@@ -279,12 +276,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     // Fig. 6: d and the disturbance observers.
     let observers: Vec<&RunResult> = runs
         .iter()
-        .filter(|run| {
-            matches!(
-                run.controller,
-                ControllerKind::Mude | ControllerKind::Ndo | ControllerKind::Gmo
-            )
-        })
+        .filter(|run| matches!(run.controller, Kind::Mude | Kind::Ndo | Kind::Gmo))
         .copied()
         .collect();
     if let Some(first) = observers.first() {
@@ -340,7 +332,7 @@ pub fn figures(r: &ScenarioResult, only: Option<&[ControllerKind]>) -> Vec<Figur
     // (whose error would set the scale), so that the estimators can be compared.
     let estimators: Vec<&RunResult> = runs
         .iter()
-        .filter(|run| run.controller != ControllerKind::Pd)
+        .filter(|run| run.controller != Kind::Pd)
         .copied()
         .collect();
     let late = duration / 2.0;
@@ -768,7 +760,7 @@ pub fn estimate_figure(
 /// One line of a sweep figure: the mean of a metric against a swept value, with its band (the
 /// smallest and largest over seeds and the other axes).
 pub struct SweepLine {
-    pub controller: ControllerKind,
+    pub controller: Kind,
     /// `(value, mean, low, high)`, by value.
     pub points: Vec<(f64, f64, f64, f64)>,
 }
@@ -808,7 +800,7 @@ pub fn sweep_figure(axis: &str, log_x: bool, panels: Vec<(String, Vec<SweepLine>
 /// choice marked by a dashed vertical line.
 pub fn tune_figure(
     param: &str,
-    kind: ControllerKind,
+    kind: Kind,
     chosen: f64,
     log_x: bool,
     panels: Vec<(String, Vec<(f64, f64)>)>,
@@ -996,12 +988,12 @@ mod tests {
             Some((_, place)) => marker_points(&points, place),
             None => Vec::new(),
         };
-        let (ndo, usde) = (at(ControllerKind::Ndo), at(ControllerKind::Usde));
+        let (ndo, usde) = (at(Kind::Ndo), at(Kind::Usde));
         assert_eq!((ndo.len(), usde.len()), (MARKERS, MARKERS));
         // The first sample at or after an eighth and three eighths of the spacing (1 s).
         assert_eq!((ndo[0].0, usde[0].0), (0.13, 0.38));
         assert!(ndo.iter().zip(&usde).all(|(a, b)| a.0 < b.0));
-        assert!(at(ControllerKind::Pd).is_empty());
+        assert!(at(Kind::Pd).is_empty());
         assert_eq!(
             marker_points(&points[..3], Place::Points),
             points[..3].to_vec()

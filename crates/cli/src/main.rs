@@ -99,7 +99,9 @@ fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<(usde_core::dynamic::DynAr
     if args.arm == "scara" {
         return Ok((
             usde_core::dynamic::DynArm::scara(),
-            vec!["joint_1".to_string(), "joint_2".to_string()],
+            usde_core::model::Scara::<f64>::JOINT_NAMES
+                .map(String::from)
+                .to_vec(),
         ));
     }
     if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
@@ -180,19 +182,11 @@ fn run(cli: Cli) -> Result<()> {
             out,
             budget,
         } => {
-            use usde_cli::args::TuneController as T;
-            let kind = match controller {
-                T::Usde => usde_sim::ControllerKind::Usde,
-                T::Mude => usde_sim::ControllerKind::Mude,
-                T::Ndo => usde_sim::ControllerKind::Ndo,
-                T::Gmo => usde_sim::ControllerKind::Gmo,
-                T::Pd => usde_sim::ControllerKind::Pd,
-            };
             let summary = tune::run(&tune::Request {
                 file: &scenario,
                 param: &param,
                 range: &range,
-                kind,
+                kind: controller,
                 chatter_weight,
                 seeds,
                 out: &out,

@@ -42,7 +42,7 @@ pub struct Choice<'a> {
     /// The figures.
     pub figures: bool,
     /// If given, the controllers the figures draw.
-    pub only: Option<&'a [usde_sim::ControllerKind]>,
+    pub only: Option<&'a [usde_sim::Kind]>,
 }
 
 /// Writes the outputs of `results` that `choice` asks for into `staging`.

@@ -506,8 +506,9 @@ mod tests {
 
     #[test]
     fn a_dyn_controller_step_allocates_nothing() {
-        use usde_core::dynamic::{Config, DynArm, EstimatorKind};
-        for kind in EstimatorKind::ALL {
+        use usde_core::compose::Kind;
+        use usde_core::dynamic::{Config, DynArm};
+        for kind in Kind::ALL {
             let mut c = DynController::new(&DynArm::scara(), &Config::new(kind, 2, 1e-3)).unwrap();
             let mut m = Motion::new(2);
             let mut tau = vec![0.0; 2];
@@ -573,9 +574,9 @@ mod tests {
 
     #[test]
     fn a_short_run_records_every_tick() {
-        use usde_core::dynamic::{Config, DynArm, EstimatorKind};
-        let c = DynController::new(&DynArm::scara(), &Config::new(EstimatorKind::Usde, 2, 1e-4))
-            .unwrap();
+        use usde_core::compose::Kind;
+        use usde_core::dynamic::{Config, DynArm};
+        let c = DynController::new(&DynArm::scara(), &Config::new(Kind::Usde, 2, 1e-4)).unwrap();
         let opts = Options {
             rate: 10_000.0,
             ticks: 500,
@@ -624,8 +625,7 @@ mod tests {
         .unwrap_err()
         .contains("--spin"));
         // Spinning to the deadline: no tick wakes before it.
-        let c = DynController::new(&DynArm::scara(), &Config::new(EstimatorKind::Mude, 2, 1e-4))
-            .unwrap();
+        let c = DynController::new(&DynArm::scara(), &Config::new(Kind::Mude, 2, 1e-4)).unwrap();
         let r = run(c, &Options { spin: 2e-5, ..opts }, &done).unwrap();
         assert_eq!(r.step.len(), 500);
         assert_eq!(r.allocations.iter().sum::<u32>(), 0);

@@ -11,7 +11,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 use usde_cli::args::ArmArgs;
 use usde_cli::rt::{self, Distribution, Granted, Options, Record, Summary};
-use usde_core::dynamic::{Config, DynController, EstimatorKind};
+use usde_core::compose::Kind;
+use usde_core::dynamic::{Config, DynController};
 
 use crate::figures::{self, HistogramPanel};
 use crate::output::Staging;
@@ -19,7 +20,7 @@ use crate::output::Staging;
 /// What `usde rt-bench` was asked.
 pub struct Request<'a> {
     pub arm: &'a ArmArgs,
-    pub estimator: EstimatorKind,
+    pub estimator: Kind,
     pub options: Options,
     pub out: &'a Path,
 }

@@ -13,7 +13,7 @@ use std::sync::Arc;
 use anyhow::{Context, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use usde_sim::sweep::{self, Axis, Row, METRICS};
-use usde_sim::{Budget, ControllerKind};
+use usde_sim::{Budget, Kind};
 
 use crate::figures::{self, SweepLine};
 use crate::output::Staging;
@@ -147,7 +147,7 @@ fn write_parquet(file: std::fs::File, axes: &[Axis], rows: &[Row]) -> Result<()>
 /// smallest and largest of those over the runs at each value of the axis.
 fn lines(axes: &[Axis], rows: &[Row], k: usize, metric: &str) -> Vec<SweepLine> {
     // (controller, point) -> (value of axis k, sum over joints, joints)
-    let mut runs: BTreeMap<(ControllerKind, usize), (f64, f64, usize)> = BTreeMap::new();
+    let mut runs: BTreeMap<(Kind, usize), (f64, f64, usize)> = BTreeMap::new();
     for r in rows {
         let x = r.metric(metric);
         if x.is_nan() {
@@ -159,7 +159,7 @@ fn lines(axes: &[Axis], rows: &[Row], k: usize, metric: &str) -> Vec<SweepLine> 
         e.1 += x;
         e.2 += 1;
     }
-    let mut by: BTreeMap<ControllerKind, Vec<(f64, f64)>> = BTreeMap::new();
+    let mut by: BTreeMap<Kind, Vec<(f64, f64)>> = BTreeMap::new();
     for ((c, _), (v, sum, n)) in runs {
         by.entry(c).or_default().push((v, sum / n as f64));
     }

@@ -14,7 +14,7 @@ use anyhow::{anyhow, bail, Context, Result};
 use argmin::core::{CostFunction, Executor, State};
 use argmin::solver::brent::BrentOpt;
 use usde_sim::sweep::{self, Axis, Point};
-use usde_sim::{Budget, ControllerKind, Scenario};
+use usde_sim::{Budget, Kind, Scenario};
 
 use crate::figures;
 use crate::output::Staging;
@@ -50,7 +50,7 @@ struct Problem<'a> {
     text: &'a str,
     read: &'a dyn Fn(&str) -> Result<String, String>,
     param: &'a str,
-    kind: ControllerKind,
+    kind: Kind,
     chatter_weight: f64,
     log_scale: bool,
     /// Sensor seeds `0..N` per value, or the scenario's own seed.
@@ -153,7 +153,7 @@ pub struct Request<'a> {
     pub file: &'a Path,
     pub param: &'a str,
     pub range: &'a str,
-    pub kind: ControllerKind,
+    pub kind: Kind,
     pub chatter_weight: f64,
     pub seeds: Option<u64>,
     pub out: &'a Path,

@@ -65,7 +65,7 @@ fn controllers_choose_what_is_drawn() {
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        !o.status.success() && err.contains("expected pd, ndo, usde, mude or gmo"),
+        !o.status.success() && err.contains("[possible values: pd, ndo, usde, mude, gmo]"),
         "{err}"
     );
 }

@@ -227,11 +227,11 @@ pub struct LoopState<M, const N: usize, T, K> {
     pub data: Data<N, T, K>,
 }
 
-/// A sampled estimator and a controller, with the hardware semantics of the module doc.
-#[derive(Debug, Clone, Copy)]
-pub struct SampledLoop<E, C, const N: usize, T = f64> {
-    estimator: E,
-    controller: C,
+/// The options of a sampled loop, validated once: the nominal period, per-joint torque limits
+/// and bounds on `|q|`, `|q'|`, the [`OnReject`] policy and where velocity comes from. Any
+/// estimator and controller bind to them without a check ([`SampledLoop::with_options`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopOptions<const N: usize, T = f64> {
     period: T,
     torque_limits: Vector<N, T>,
     q_bounds: Vector<N, T>,
@@ -241,16 +241,14 @@ pub struct SampledLoop<E, C, const N: usize, T = f64> {
     velocity_filter: Option<LowPass<T>>,
 }
 
-impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLoop<E, C, N, T> {
-    /// Composes `estimator` and `controller` at the nominal sample period `period` \[s\] (the
-    /// first tick's interval; later ticks bring their own `dt`). No torque limits, no bounds,
-    /// measured velocity, and [`OnReject::Hold`] until set otherwise.
-    pub fn new(estimator: E, controller: C, period: T) -> Result<Self, Error> {
+impl<T: Real, const N: usize> LoopOptions<N, T> {
+    /// The nominal sample period `period` \[s\] (the first tick's interval; later ticks bring
+    /// their own `dt`). No torque limits, no bounds, measured velocity, and [`OnReject::Hold`]
+    /// until set otherwise.
+    pub fn new(period: T) -> Result<Self, Error> {
         let inf = Vector::repeat(T::of(f64::INFINITY));
         Ok(Self {
-            estimator,
-            controller,
-            period: positive("Ts", period)?,
+            period: positive("period", period)?,
             torque_limits: inf,
             q_bounds: inf,
             qd_bounds: inf,
@@ -297,6 +295,87 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         })
     }
 
+    /// The nominal sample period \[s\].
+    pub fn period(&self) -> T {
+        self.period
+    }
+
+    /// The torque limits.
+    pub fn torque_limits(&self) -> &Vector<N, T> {
+        &self.torque_limits
+    }
+
+    /// Whether velocity is differentiated from position.
+    pub fn differentiates(&self) -> bool {
+        self.velocity_filter.is_some()
+    }
+}
+
+/// A sampled estimator and a controller, with the hardware semantics of the module doc.
+#[derive(Debug, Clone, Copy)]
+pub struct SampledLoop<E, C, const N: usize, T = f64> {
+    estimator: E,
+    controller: C,
+    options: LoopOptions<N, T>,
+}
+
+impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLoop<E, C, N, T> {
+    /// Composes `estimator` and `controller` at the nominal sample period `period` \[s\]: the
+    /// loop of [`LoopOptions::new`]`(period)`.
+    pub fn new(estimator: E, controller: C, period: T) -> Result<Self, Error> {
+        Ok(Self::with_options(
+            estimator,
+            controller,
+            LoopOptions::new(period)?,
+        ))
+    }
+
+    /// Composes `estimator` and `controller` with options validated before.
+    pub fn with_options(estimator: E, controller: C, options: LoopOptions<N, T>) -> Self {
+        Self {
+            estimator,
+            controller,
+            options,
+        }
+    }
+
+    /// As [`LoopOptions::with_torque_limits`].
+    pub fn with_torque_limits(self, limits: Vector<N, T>) -> Result<Self, Error> {
+        Ok(Self {
+            options: self.options.with_torque_limits(limits)?,
+            ..self
+        })
+    }
+
+    /// As [`LoopOptions::with_bounds`].
+    pub fn with_bounds(self, q: Vector<N, T>, qd: Vector<N, T>) -> Result<Self, Error> {
+        Ok(Self {
+            options: self.options.with_bounds(q, qd)?,
+            ..self
+        })
+    }
+
+    /// As [`LoopOptions::with_on_reject`].
+    pub fn with_on_reject(self, on_reject: OnReject) -> Self {
+        Self {
+            options: self.options.with_on_reject(on_reject),
+            ..self
+        }
+    }
+
+    /// As [`LoopOptions::with_velocity`].
+    pub fn with_velocity(self, velocity: Velocity<T>) -> Result<Self, Error> {
+        Ok(Self {
+            options: self.options.with_velocity(velocity)?,
+            ..self
+        })
+    }
+
+    /// The options.
+    pub fn options(&self) -> &LoopOptions<N, T> {
+        &self.options
+    }
+
     /// The estimator.
     pub fn estimator(&self) -> &E {
         &self.estimator
@@ -309,12 +388,12 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
 
     /// The nominal sample period \[s\].
     pub fn period(&self) -> T {
-        self.period
+        self.options.period
     }
 
     /// The torque limits.
     pub fn torque_limits(&self) -> &Vector<N, T> {
-        &self.torque_limits
+        &self.options.torque_limits
     }
 
     /// The state before the first tick, with a workspace for `model`.
@@ -353,7 +432,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         status: Status,
     ) -> LoopOutput<N, T> {
         let mem = &mut state.memory;
-        if self.on_reject == OnReject::Zero {
+        if self.options.on_reject == OnReject::Zero {
             mem.tau = Vector::zeros();
         }
         LoopOutput {
@@ -396,10 +475,10 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         if !applied_status.is_ok() {
             return self.reject(state, applied_status);
         }
-        if let Some(status) = check(&input.q, &self.q_bounds, Signal::Position) {
+        if let Some(status) = check(&input.q, &self.options.q_bounds, Signal::Position) {
             return self.reject(state, status);
         }
-        let qd = match &self.velocity_filter {
+        let qd = match &self.options.velocity_filter {
             None => input.qd,
             Some(filter) if mem.started => {
                 let a = mem.velocity_pole.at(filter, elapsed);
@@ -407,7 +486,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
             }
             Some(_) => Vector::zeros(),
         };
-        if let Some(status) = check(&qd, &self.qd_bounds, Signal::Velocity) {
+        if let Some(status) = check(&qd, &self.options.qd_bounds, Signal::Velocity) {
             return self.reject(state, status);
         }
         // The one dynamics pass, then the estimator and the controller on it.
@@ -423,7 +502,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
             state.estimator = saved;
             return self.reject(state, Status::NonFiniteOutput);
         }
-        let tau = tau.zip_map(&self.torque_limits, |t, l| t.max(-l).min(l));
+        let tau = tau.zip_map(&self.options.torque_limits, |t, l| t.max(-l).min(l));
         let mem = &mut state.memory;
         mem.elapsed = T::zero();
         mem.tau_bar = Vector::zeros();

@@ -1,14 +1,16 @@
 //! One loop object with its sizes known at run time: what the C ABI and the Python package wrap
-//! (feature `alloc`). It is the only place where an arm's joint count (a URDF's) and an estimator
-//! named at run time become the compile-time `N` and types of [`SampledLoop`]: [`DynController`]
+//! (feature `alloc`). Here an arm's joint count (a URDF's) becomes the compile-time `N`
+//! ([`crate::with_dof!`], over the one list of sizes in [`crate::dof`]) and a [`Kind`] named at
+//! run time becomes the types of [`SampledLoop`] ([`Kind::compose`]): [`DynController`]
 //! boxes one `SampledLoop` with its model and state when it is built, and then every
 //! [`DynController::step`] is that loop's `step` (no allocation, no panic, bounded time), with
 //! slices in and out checked against the joint count.
 //!
 //! ```
-//! use usde_core::dynamic::{Config, DynArm, DynController, EstimatorKind};
+//! use usde_core::compose::Kind;
+//! use usde_core::dynamic::{Config, DynArm, DynController};
 //! let arm = DynArm::scara();
-//! let mut ctl = DynController::new(&arm, &Config::new(EstimatorKind::Usde, 2, 1e-3))?;
+//! let mut ctl = DynController::new(&arm, &Config::new(Kind::Usde, 2, 1e-3))?;
 //! let mut tau = [0.0; 2];
 //! let status = ctl.step(&[0.1, 0.0], &[0.0, 0.0], 1e-3, None, &[0.0; 2], &[0.0; 2], &[0.0; 2], &mut tau)?;
 //! assert!(status.is_ok() && tau.iter().all(|t| t.is_finite()));
@@ -20,46 +22,38 @@ extern crate alloc;
 use alloc::boxed::Box;
 use alloc::vec::Vec;
 
-use crate::control_loop::{Input, LoopState, OnReject, SampledLoop, Status, Velocity};
-use crate::controller::{Controller, MudeControl, UsdeControl};
+use crate::compose::{defaults, Compose, Gains, Kind};
+use crate::control_loop::{Input, LoopOptions, LoopState, OnReject, SampledLoop, Status, Velocity};
+use crate::controller::Controller;
 use crate::error::Error;
-use crate::estimator::{Estimator, Gmo, Mude, Ndo, NdoScheme, NoEstimator, Quantity, Usde};
+use crate::estimator::{Estimator, NdoScheme};
 use crate::model::{Chain, ChainError, Link, RobotModel, Scara};
 use crate::signal::Reference;
-use crate::{Matrix, Vector};
+use crate::Vector;
 
-/// The largest joint count a [`DynArm`] holds.
-pub const MAX_DOF: usize = 10;
+pub use crate::dof::MAX_DOF;
 
-/// An arm whose joint count is known at run time: the paper's SCARA or a serial chain of 1 to
-/// [`MAX_DOF`] joints. (Built once and copied into each controller, so the size of the largest
-/// chain is not worth a box.)
-#[allow(clippy::large_enum_variant)]
-#[derive(Debug, Clone)]
-pub enum DynArm {
-    /// The paper's SCARA (26).
-    Scara(Scara),
-    #[doc(hidden)]
-    C1(Chain<1>),
-    #[doc(hidden)]
-    C2(Chain<2>),
-    #[doc(hidden)]
-    C3(Chain<3>),
-    #[doc(hidden)]
-    C4(Chain<4>),
-    #[doc(hidden)]
-    C5(Chain<5>),
-    #[doc(hidden)]
-    C6(Chain<6>),
-    #[doc(hidden)]
-    C7(Chain<7>),
-    #[doc(hidden)]
-    C8(Chain<8>),
-    #[doc(hidden)]
-    C9(Chain<9>),
-    #[doc(hidden)]
-    C10(Chain<10>),
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __dyn_arm_enum {
+    ([] $(($d:literal $v:ident))*) => {
+        /// An arm whose joint count is known at run time: the paper's SCARA or a serial chain of
+        /// 1 to [`MAX_DOF`] joints. (Built once and copied into each controller, so the size of
+        /// the largest chain is not worth a box.)
+        #[allow(clippy::large_enum_variant)]
+        #[derive(Debug, Clone)]
+        pub enum DynArm {
+            /// The paper's SCARA (26).
+            Scara(Scara),
+            $(
+                #[doc(hidden)]
+                $v(Chain<$d>),
+            )*
+        }
+    };
 }
+
+crate::__dofs!(__dyn_arm_enum![]);
 
 /// Why an arm could not be built from links.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -83,54 +77,39 @@ impl core::fmt::Display for ArmError {
 
 impl core::error::Error for ArmError {}
 
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __with_arm_arms {
+    ([$arm:expr, $m:ident, $n:ident, $body:expr] $(($d:literal $v:ident))*) => {
+        match $arm {
+            $crate::dynamic::DynArm::Scara($m) => {
+                const $n: usize = 2;
+                $body
+            }
+            $(
+                $crate::dynamic::DynArm::$v($m) => {
+                    const $n: usize = $d;
+                    $body
+                }
+            )*
+        }
+    };
+}
+
 /// Runs `$body` with `$m` bound to the arm's model and `N` to its joint count.
 macro_rules! with_arm {
     ($arm:expr, $m:ident, $n:ident => $body:expr) => {
-        match $arm {
-            DynArm::Scara($m) => {
-                const $n: usize = 2;
-                $body
-            }
-            DynArm::C1($m) => {
-                const $n: usize = 1;
-                $body
-            }
-            DynArm::C2($m) => {
-                const $n: usize = 2;
-                $body
-            }
-            DynArm::C3($m) => {
-                const $n: usize = 3;
-                $body
-            }
-            DynArm::C4($m) => {
-                const $n: usize = 4;
-                $body
-            }
-            DynArm::C5($m) => {
-                const $n: usize = 5;
-                $body
-            }
-            DynArm::C6($m) => {
-                const $n: usize = 6;
-                $body
-            }
-            DynArm::C7($m) => {
-                const $n: usize = 7;
-                $body
-            }
-            DynArm::C8($m) => {
-                const $n: usize = 8;
-                $body
-            }
-            DynArm::C9($m) => {
-                const $n: usize = 9;
-                $body
-            }
-            DynArm::C10($m) => {
-                const $n: usize = 10;
-                $body
-            }
+        crate::__dofs!(__with_arm_arms![$arm, $m, $n, $body])
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __chain_arms {
+    ([$links:expr, $g:expr, $make:ident] $(($d:literal $v:ident))*) => {
+        match $links.len() {
+            $( $d => $crate::dynamic::DynArm::$v($make::<$d>($links, $g)?), )*
+            n => return Err(ArmError::JointCount(n)),
         }
     };
 }
@@ -147,19 +126,7 @@ impl DynArm {
             let array: [Link; N] = core::array::from_fn(|i| links[i]);
             Chain::new(array, g.into()).map_err(ArmError::Chain)
         }
-        Ok(match links.len() {
-            1 => DynArm::C1(make(links, gravity)?),
-            2 => DynArm::C2(make(links, gravity)?),
-            3 => DynArm::C3(make(links, gravity)?),
-            4 => DynArm::C4(make(links, gravity)?),
-            5 => DynArm::C5(make(links, gravity)?),
-            6 => DynArm::C6(make(links, gravity)?),
-            7 => DynArm::C7(make(links, gravity)?),
-            8 => DynArm::C8(make(links, gravity)?),
-            9 => DynArm::C9(make(links, gravity)?),
-            10 => DynArm::C10(make(links, gravity)?),
-            n => return Err(ArmError::JointCount(n)),
-        })
+        Ok(crate::__dofs!(__chain_arms![links, gravity, make]))
     }
 
     /// Number of joints.
@@ -237,62 +204,11 @@ fn vector<const N: usize>(name: &'static str, s: &[f64]) -> Result<Vector<N>, Er
     Ok(Vector::<N>::from_column_slice(s))
 }
 
-/// Which estimator (and its controller) a [`DynController`] runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EstimatorKind {
-    /// USDE (9) with controller (15).
-    Usde,
-    /// MUDE (20) with controller (23).
-    Mude,
-    /// The NDO of Chen et al. with controller (23).
-    Ndo,
-    /// The GMO with `K_O = I/k` and controller (23).
-    Gmo,
-    /// Controller (23) with no estimate.
-    Pd,
-}
-
-impl EstimatorKind {
-    /// Every kind.
-    pub const ALL: [EstimatorKind; 5] = [
-        EstimatorKind::Pd,
-        EstimatorKind::Ndo,
-        EstimatorKind::Usde,
-        EstimatorKind::Mude,
-        EstimatorKind::Gmo,
-    ];
-
-    /// `usde`, `mude`, `ndo`, `gmo` or `pd`.
-    pub fn name(&self) -> &'static str {
-        match self {
-            EstimatorKind::Usde => "usde",
-            EstimatorKind::Mude => "mude",
-            EstimatorKind::Ndo => "ndo",
-            EstimatorKind::Gmo => "gmo",
-            EstimatorKind::Pd => "pd",
-        }
-    }
-
-    /// The kind of a name, as [`EstimatorKind::name`] spells it.
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
-    }
-
-    /// What the estimate stands for.
-    pub fn quantity(&self) -> Quantity {
-        match self {
-            EstimatorKind::Usde => Quantity::LumpedDynamics,
-            EstimatorKind::Pd => Quantity::Nothing,
-            _ => Quantity::Disturbance,
-        }
-    }
-}
-
 /// Everything a [`DynController`] is built from; per-joint entries have the arm's joint count.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Config {
     /// The estimator and controller.
-    pub kind: EstimatorKind,
+    pub kind: Kind,
     /// Filter constant `k` \[s\] (USDE, MUDE; GMO `K_O = I/k`).
     pub k: f64,
     /// `K1` or `K2`, diagonal.
@@ -318,15 +234,15 @@ pub struct Config {
 }
 
 impl Config {
-    /// The paper's gains for `dof` joints (`k = 0.02`, `K = 5`, `eta = 1`, `sigma = 50`) at the
+    /// The [`defaults`] for `dof` joints (`k`, `K` and `eta` on every joint, `sigma`) at the
     /// nominal period `period`, with no limits or bounds, measured velocity, holding on reject.
-    pub fn new(kind: EstimatorKind, dof: usize, period: f64) -> Self {
+    pub fn new(kind: Kind, dof: usize, period: f64) -> Self {
         Self {
             kind,
-            k: 0.02,
-            gains: alloc::vec![5.0; dof],
-            eta: alloc::vec![1.0; dof],
-            sigma: 50.0,
+            k: defaults::K,
+            gains: alloc::vec![defaults::FEEDBACK; dof],
+            eta: alloc::vec![defaults::ETA; dof],
+            sigma: defaults::SIGMA,
             ndo_scheme: NdoScheme::Exponential,
             period,
             torque_limits: None,
@@ -411,7 +327,7 @@ where
 /// [`DynController::step`] then allocates nothing.
 pub struct DynController {
     dof: usize,
-    kind: EstimatorKind,
+    kind: Kind,
     differentiates: bool,
     inner: Box<dyn Stepper>,
 }
@@ -425,37 +341,49 @@ impl core::fmt::Debug for DynController {
     }
 }
 
-fn bind<R, E, C, const N: usize>(
-    model: R,
-    e: E,
-    c: C,
-    cfg: &Config,
-) -> Result<Box<dyn Stepper>, Error>
-where
-    R: RobotModel<N> + 'static,
-    E: Estimator<N> + 'static,
-    C: Controller<N> + 'static,
-    E::Memory: Send,
-    R::Kinematics: Send,
-{
-    let mut control = SampledLoop::new(e, c, cfg.period)?
+/// The loop options of `cfg` for `N` joints, validated.
+fn options<const N: usize>(cfg: &Config) -> Result<LoopOptions<N>, Error> {
+    let mut options = LoopOptions::new(cfg.period)?
         .with_on_reject(cfg.on_reject)
         .with_velocity(cfg.velocity)?;
     if let Some(l) = &cfg.torque_limits {
-        control = control.with_torque_limits(vector::<N>("torque_limits", l)?)?;
+        options = options.with_torque_limits(vector::<N>("torque_limits", l)?)?;
     }
     if cfg.q_bounds.is_some() || cfg.qd_bounds.is_some() {
         let inf = alloc::vec![f64::INFINITY; N];
         let q = vector::<N>("q_bounds", cfg.q_bounds.as_deref().unwrap_or(&inf))?;
         let qd = vector::<N>("qd_bounds", cfg.qd_bounds.as_deref().unwrap_or(&inf))?;
-        control = control.with_bounds(q, qd)?;
+        options = options.with_bounds(q, qd)?;
     }
-    let state = control.init_state(&model);
-    Ok(Box::new(Bound {
-        model,
-        control,
-        state,
-    }))
+    Ok(options)
+}
+
+/// Binds a composed pair to a model and validated options, boxed behind [`Stepper`].
+struct Binder<R: RobotModel<N>, const N: usize> {
+    model: R,
+    options: LoopOptions<N>,
+}
+
+impl<R, const N: usize> Compose<N, f64> for Binder<R, N>
+where
+    R: RobotModel<N> + 'static,
+    R::Kinematics: Send,
+{
+    type Output = Box<dyn Stepper>;
+
+    fn pair<E, C>(self, estimator: E, controller: C) -> Box<dyn Stepper>
+    where
+        E: Estimator<N> + 'static,
+        C: Controller<N> + 'static,
+    {
+        let control = SampledLoop::with_options(estimator, controller, self.options);
+        let state = control.init_state(&self.model);
+        Box::new(Bound {
+            model: self.model,
+            control,
+            state,
+        })
+    }
 }
 
 fn build<R, const N: usize>(model: R, cfg: &Config) -> Result<Box<dyn Stepper>, Error>
@@ -463,22 +391,9 @@ where
     R: RobotModel<N> + 'static,
     R::Kinematics: Send,
 {
-    let gains: Matrix<N> = crate::error::diagonal("K", &cfg.gains)?;
-    let eta: Matrix<N> = crate::error::diagonal("eta", &cfg.eta)?;
-    let mc = MudeControl::new(gains, eta)?;
-    match cfg.kind {
-        EstimatorKind::Usde => {
-            let uc = UsdeControl::new(gains, eta)?;
-            bind(model, Usde::new(cfg.k)?, uc, cfg)
-        }
-        EstimatorKind::Mude => bind(model, Mude::new(cfg.k)?, mc, cfg),
-        EstimatorKind::Gmo => bind(model, Gmo::<N>::with_filter_constant(cfg.k)?, mc, cfg),
-        EstimatorKind::Ndo => {
-            let ndo = Ndo::new(cfg.sigma)?.with_scheme(cfg.ndo_scheme);
-            bind(model, ndo, mc, cfg)
-        }
-        EstimatorKind::Pd => bind(model, NoEstimator, mc, cfg),
-    }
+    let gains = Gains::<N>::diagonal(cfg.k, &cfg.gains, &cfg.eta, cfg.sigma, cfg.ndo_scheme)?;
+    let options = options::<N>(cfg)?;
+    Ok(cfg.kind.compose(&gains, Binder { model, options }))
 }
 
 impl DynController {
@@ -499,7 +414,7 @@ impl DynController {
     }
 
     /// The estimator kind.
-    pub fn kind(&self) -> EstimatorKind {
+    pub fn kind(&self) -> Kind {
         self.kind
     }
 

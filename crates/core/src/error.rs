@@ -55,6 +55,38 @@ impl fmt::Display for Error {
     }
 }
 
+impl Error {
+    /// The name of the refused parameter.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Error::NonPositive { name, .. }
+            | Error::NotFinite { name }
+            | Error::NotPositiveDefinite { name }
+            | Error::DimensionMismatch { name, .. } => name,
+        }
+    }
+}
+
+impl Error {
+    /// The same error with the parameter `from` called `to` (a binding naming it as its caller
+    /// spells it); any other error unchanged.
+    pub fn renamed(self, from: &str, to: &'static str) -> Self {
+        if self.name() != from {
+            return self;
+        }
+        match self {
+            Error::NonPositive { value, .. } => Error::NonPositive { name: to, value },
+            Error::NotFinite { .. } => Error::NotFinite { name: to },
+            Error::NotPositiveDefinite { .. } => Error::NotPositiveDefinite { name: to },
+            Error::DimensionMismatch { expected, got, .. } => Error::DimensionMismatch {
+                name: to,
+                expected,
+                got,
+            },
+        }
+    }
+}
+
 impl core::error::Error for Error {}
 
 /// Checks that `value` is finite and strictly positive.

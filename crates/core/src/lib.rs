@@ -40,8 +40,10 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod compose;
 pub mod control_loop;
 pub mod controller;
+pub mod dof;
 #[cfg(feature = "alloc")]
 pub mod dynamic;
 pub mod error;

@@ -24,8 +24,9 @@ use std::ffi::{c_char, CStr};
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
+use usde_core::compose::{defaults, Kind};
 use usde_core::control_loop::{OnReject, Signal, Status, Velocity};
-use usde_core::dynamic::{Config, DynArm, DynController, EstimatorKind};
+use usde_core::dynamic::{Config, DynArm, DynController};
 use usde_core::estimator::NdoScheme;
 
 /// The outcome of every fallible call.
@@ -115,22 +116,6 @@ impl From<Status> for usde_status {
     }
 }
 
-/// The estimator (and controller) of a loop.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum usde_estimator {
-    /// USDE (9) with controller (15): knows only `M`.
-    Usde = 0,
-    /// MUDE (20) with controller (23).
-    Mude = 1,
-    /// The NDO of Chen et al. with controller (23).
-    Ndo = 2,
-    /// The generalized momentum observer (`K_O = I/k`) with controller (23).
-    Gmo = 3,
-    /// Controller (23) with no estimate.
-    Pd = 4,
-}
-
 /// The torque a rejected tick returns.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -152,12 +137,14 @@ pub enum usde_ndo_scheme {
 }
 
 /// Everything a controller is built from. Arrays have the arm's joint count; a NULL array
-/// takes its default. Fill it with [`usde_controller_config_default`], then change fields.
+/// takes its default. Fill it with [`usde_controller_config_default`], then change fields. The
+/// enumerations are held as integers (`uint32_t`) and checked when the controller is built: a
+/// value that is none of the enumeration's is `USDE_RESULT_INVALID_ARGUMENT`, naming the field.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
 pub struct usde_controller_config {
-    /// The estimator and controller.
-    pub estimator: usde_estimator,
+    /// The estimator and controller: a `usde_estimator` value (`USDE_ESTIMATOR_*`).
+    pub estimator: u32,
     /// Filter constant `k` [s] (USDE, MUDE; the GMO's `K_O = I/k`). Default 0.02.
     pub k: f64,
     /// `K1` or `K2`, diagonal (`dof` entries); NULL: 5 on every joint.
@@ -166,8 +153,8 @@ pub struct usde_controller_config {
     pub eta: *const f64,
     /// The NDO's `sigma` [1/s]. Default 50.
     pub sigma: f64,
-    /// The NDO's sampled scheme. Default exponential.
-    pub ndo_scheme: usde_ndo_scheme,
+    /// The NDO's sampled scheme: a `usde_ndo_scheme` value. Default exponential.
+    pub ndo_scheme: u32,
     /// Nominal period [s] (the first tick's interval). Default 1e-3.
     pub period: f64,
     /// Per-joint torque limits (`dof` entries); NULL: none.
@@ -176,8 +163,8 @@ pub struct usde_controller_config {
     pub q_bounds: *const f64,
     /// Per-joint bounds on `|qd|` (`dof` entries); NULL: none.
     pub qd_bounds: *const f64,
-    /// The torque a rejected tick returns. Default hold.
-    pub on_reject: usde_on_reject,
+    /// The torque a rejected tick returns: a `usde_on_reject` value. Default hold.
+    pub on_reject: u32,
     /// 0: use the measured `qd`; > 0: differentiate positions through a low-pass of this time
     /// constant [s] (the measured `qd` is then ignored). Default 0.
     pub velocity_filter: f64,
@@ -206,7 +193,47 @@ impl From<usde_core::error::Error> for Failure {
             usde_core::error::Error::DimensionMismatch { .. } => usde_result::DimensionMismatch,
             _ => usde_result::InvalidArgument,
         };
-        Failure(code, e.to_string())
+        // The feedback gain `K` is the config's `gains` field: name it as C spells it.
+        Failure(code, e.renamed("K", "gains").to_string())
+    }
+}
+
+fn invalid(message: String) -> Failure {
+    Failure(usde_result::InvalidArgument, message)
+}
+
+/// The kind of a `usde_estimator` value, or an error naming `field`.
+fn kind(field: &str, code: u32) -> Result<Kind, Failure> {
+    Kind::try_from(code).map_err(|e| {
+        let codes: Vec<String> = Kind::ALL
+            .iter()
+            .map(|k| format!("{} ({})", k.code(), k.name()))
+            .collect();
+        invalid(format!("`{field}` = {code}: {e}: {}", codes.join(", ")))
+    })
+}
+
+impl TryFrom<u32> for usde_on_reject {
+    /// The value that is none of the enumeration's.
+    type Error = u32;
+    fn try_from(v: u32) -> Result<Self, u32> {
+        match v {
+            0 => Ok(usde_on_reject::Hold),
+            1 => Ok(usde_on_reject::Zero),
+            _ => Err(v),
+        }
+    }
+}
+
+impl TryFrom<u32> for usde_ndo_scheme {
+    /// The value that is none of the enumeration's.
+    type Error = u32;
+    fn try_from(v: u32) -> Result<Self, u32> {
+        match v {
+            0 => Ok(usde_ndo_scheme::Exponential),
+            1 => Ok(usde_ndo_scheme::ForwardEuler),
+            _ => Err(v),
+        }
     }
 }
 
@@ -222,11 +249,25 @@ fn guard(f: impl FnOnce() -> Result<(), Failure>) -> usde_result {
             set_error(message);
             code
         }
-        Err(_) => {
-            set_error("a panic inside usde was caught (a bug: please report it)".to_string());
+        Err(payload) => {
+            let what = payload
+                .downcast_ref::<&str>()
+                .map(|s| s.to_string())
+                .or_else(|| payload.downcast_ref::<String>().cloned())
+                .unwrap_or_default();
+            set_error(format!(
+                "a panic inside usde was caught (a bug: please report it): {what}"
+            ));
             usde_result::Panic
         }
     }
+}
+
+/// The panic guard every call runs in, for tests of the panic path only (not in the header):
+/// `f` may panic, and the result and `usde_last_error` are what a C caller would see.
+#[doc(hidden)]
+pub fn guarded_for_tests(f: impl FnOnce() -> Result<(), String>) -> usde_result {
+    guard(|| f().map_err(invalid))
 }
 
 fn set_error(message: String) {
@@ -249,14 +290,15 @@ unsafe fn required<'a>(p: *const f64, n: usize, what: &str) -> Result<&'a [f64],
     unsafe { slice(p, n) }.ok_or_else(|| null(what))
 }
 
-/// The default configuration of `estimator` (the paper's gains, no limits, measured velocity,
-/// hold on reject, a 1 ms nominal period) into `*out`.
+/// The default configuration of `estimator` (a `usde_estimator` value; usde's default gains,
+/// no limits, measured velocity, hold on reject, a 1 ms nominal period) into `*out`. An
+/// `estimator` that is no `usde_estimator` is `USDE_RESULT_INVALID_ARGUMENT`.
 ///
 /// # Safety
 /// `out` is NULL or points to a writable `usde_controller_config`.
 #[no_mangle]
 pub unsafe extern "C" fn usde_controller_config_default(
-    estimator: usde_estimator,
+    estimator: u32,
     out: *mut usde_controller_config,
 ) -> usde_result {
     guard(|| {
@@ -264,17 +306,17 @@ pub unsafe extern "C" fn usde_controller_config_default(
             return Err(null("out"));
         }
         let cfg = usde_controller_config {
-            estimator,
-            k: 0.02,
+            estimator: kind("estimator", estimator)?.code(),
+            k: defaults::K,
             gains: std::ptr::null(),
             eta: std::ptr::null(),
-            sigma: 50.0,
-            ndo_scheme: usde_ndo_scheme::Exponential,
-            period: 1e-3,
+            sigma: defaults::SIGMA,
+            ndo_scheme: usde_ndo_scheme::Exponential as u32,
+            period: defaults::PERIOD,
             torque_limits: std::ptr::null(),
             q_bounds: std::ptr::null(),
             qd_bounds: std::ptr::null(),
-            on_reject: usde_on_reject::Hold,
+            on_reject: usde_on_reject::Hold as u32,
             velocity_filter: 0.0,
         };
         // SAFETY: out is non-NULL and writable (caller's promise).
@@ -517,13 +559,7 @@ pub unsafe extern "C" fn usde_controller_new(
             return Err(null("out"));
         }
         let n = arm.dof();
-        let kind = match c.estimator {
-            usde_estimator::Usde => EstimatorKind::Usde,
-            usde_estimator::Mude => EstimatorKind::Mude,
-            usde_estimator::Ndo => EstimatorKind::Ndo,
-            usde_estimator::Gmo => EstimatorKind::Gmo,
-            usde_estimator::Pd => EstimatorKind::Pd,
-        };
+        let kind = kind("estimator", c.estimator)?;
         let mut cfg = Config::new(kind, n, c.period);
         cfg.k = c.k;
         cfg.sigma = c.sigma;
@@ -539,11 +575,22 @@ pub unsafe extern "C" fn usde_controller_new(
             cfg.q_bounds = slice(c.q_bounds, n).map(<[f64]>::to_vec);
             cfg.qd_bounds = slice(c.qd_bounds, n).map(<[f64]>::to_vec);
         }
-        cfg.ndo_scheme = match c.ndo_scheme {
+        let scheme = usde_ndo_scheme::try_from(c.ndo_scheme).map_err(|v| {
+            invalid(format!(
+                "`ndo_scheme` = {v}: expected 0 (USDE_NDO_SCHEME_EXPONENTIAL) or 1 \
+                 (USDE_NDO_SCHEME_FORWARD_EULER)"
+            ))
+        })?;
+        cfg.ndo_scheme = match scheme {
             usde_ndo_scheme::Exponential => NdoScheme::Exponential,
             usde_ndo_scheme::ForwardEuler => NdoScheme::ForwardEuler,
         };
-        cfg.on_reject = match c.on_reject {
+        let on_reject = usde_on_reject::try_from(c.on_reject).map_err(|v| {
+            invalid(format!(
+                "`on_reject` = {v}: expected 0 (USDE_ON_REJECT_HOLD) or 1 (USDE_ON_REJECT_ZERO)"
+            ))
+        })?;
+        cfg.on_reject = match on_reject {
             usde_on_reject::Hold => OnReject::Hold,
             usde_on_reject::Zero => OnReject::Zero,
         };
@@ -578,7 +625,7 @@ pub unsafe extern "C" fn usde_controller_free(controller: *mut usde_controller) 
 /// One tick, allocation-free: the measured `q` and `qd` (`qd` is ignored, and may be NULL, when
 /// the controller differentiates positions), the time `dt` [s] since the last tick, the torque
 /// the drive applied over the last period (NULL: the controller's own clamped command), and the
-/// reference `q_d`, `qd_d`, `qdd_d`. Writes the torque to apply into `tau` and, if `status` is
+/// reference `q_d`, `qd_d`, `qdd_d` (`qd_d` and `qdd_d` NULL: zeros, as Python's None). Writes the torque to apply into `tau` and, if `status` is
 /// not NULL, what became of the sample. A rejected sample is not an error.
 ///
 /// # Safety
@@ -614,8 +661,8 @@ pub unsafe extern "C" fn usde_controller_step(
                 },
                 slice(tau_applied, n),
                 required(q_d, n, "q_d")?,
-                required(qd_d, n, "qd_d")?,
-                required(qdd_d, n, "qdd_d")?,
+                slice(qd_d, n).unwrap_or(&ZERO[..n]),
+                slice(qdd_d, n).unwrap_or(&ZERO[..n]),
                 if tau.is_null() {
                     return Err(null("tau"));
                 } else {

@@ -4,6 +4,7 @@
 use std::ffi::CString;
 use std::ptr::{null, null_mut};
 
+use usde_core::compose::Kind;
 use usde_ffi::*;
 
 fn last_error() -> String {
@@ -15,7 +16,8 @@ fn last_error() -> String {
         .into_owned()
 }
 
-fn config(estimator: usde_estimator) -> usde_controller_config {
+fn config(kind: Kind) -> usde_controller_config {
+    let estimator = kind.code();
     let mut cfg = std::mem::MaybeUninit::uninit();
     assert_eq!(
         unsafe { usde_controller_config_default(estimator, cfg.as_mut_ptr()) },
@@ -41,7 +43,7 @@ fn null_pointers_and_bad_parameters_are_errors_with_messages() {
     let mut dof = 0;
     assert_eq!(unsafe { usde_arm_dof(arm, &mut dof) }, usde_result::Ok);
     assert_eq!(dof, 2);
-    let mut cfg = config(usde_estimator::Usde);
+    let mut cfg = config(Kind::Usde);
     cfg.k = -1.0;
     let mut ctl = null_mut();
     assert_eq!(
@@ -86,7 +88,7 @@ fn null_pointers_and_bad_parameters_are_errors_with_messages() {
 fn a_step_through_the_abi_equals_the_rust_loop_bit_for_bit() {
     use usde_core::prelude::*;
     let arm = scara();
-    let cfg = config(usde_estimator::Mude);
+    let cfg = config(Kind::Mude);
     let mut ctl = null_mut();
     assert_eq!(
         unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
@@ -327,4 +329,181 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
     let mass = chain.crba(&v(q));
     assert_eq!(m[6 + 2], mass[(1, 2)]);
     unsafe { usde_arm_free(arm) };
+}
+
+/// Enumerations cross the boundary as integers and are checked: a value that is none of the
+/// enumeration's is refused, naming the field (it was undefined behaviour when the field had the
+/// enum's type: `estimator = 17` crashed `usde_controller_new`).
+#[test]
+fn out_of_range_enumerations_are_refused_naming_the_field() {
+    let mut cfg = std::mem::MaybeUninit::uninit();
+    assert_eq!(
+        unsafe { usde_controller_config_default(17, cfg.as_mut_ptr()) },
+        usde_result::InvalidArgument
+    );
+    assert!(
+        last_error().contains("`estimator` = 17"),
+        "{}",
+        last_error()
+    );
+    assert!(last_error().contains("4 (pd)"), "{}", last_error());
+    let arm = scara();
+    let try_new = |cfg: &usde_controller_config| {
+        let mut ctl = null_mut();
+        let r = unsafe { usde_controller_new(arm, cfg, &mut ctl) };
+        unsafe { usde_controller_free(ctl) };
+        r
+    };
+    let base = config(Kind::Ndo);
+    assert_eq!(try_new(&base), usde_result::Ok);
+    for (field, cfg) in [
+        (
+            "estimator",
+            usde_controller_config {
+                estimator: 17,
+                ..base
+            },
+        ),
+        (
+            "on_reject",
+            usde_controller_config {
+                on_reject: 7,
+                ..base
+            },
+        ),
+        (
+            "ndo_scheme",
+            usde_controller_config {
+                ndo_scheme: 9,
+                ..base
+            },
+        ),
+    ] {
+        assert_eq!(try_new(&cfg), usde_result::InvalidArgument, "{field}");
+        assert!(
+            last_error().contains(&format!("`{field}`")),
+            "{}",
+            last_error()
+        );
+    }
+    // Every kind's code builds, and the codes are the header's.
+    for k in Kind::ALL {
+        assert_eq!(try_new(&config(k)), usde_result::Ok, "{k}");
+    }
+    assert_eq!(Kind::Usde.code(), 0);
+    assert_eq!(Kind::Pd.code(), 4);
+    unsafe { usde_arm_free(arm) };
+}
+
+/// Parameters are named as C spells them: the config's `gains` and `period`.
+#[test]
+fn errors_name_the_config_fields() {
+    let arm = scara();
+    let gains = [5.0, -1.0];
+    for (field, cfg) in [
+        (
+            "`gains`",
+            usde_controller_config {
+                gains: gains.as_ptr(),
+                ..config(Kind::Mude)
+            },
+        ),
+        (
+            "`period`",
+            usde_controller_config {
+                period: 0.0,
+                ..config(Kind::Mude)
+            },
+        ),
+        (
+            "`sigma`",
+            usde_controller_config {
+                sigma: f64::NAN,
+                ..config(Kind::Ndo)
+            },
+        ),
+    ] {
+        let mut ctl = null_mut();
+        assert_eq!(
+            unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
+            usde_result::InvalidArgument
+        );
+        assert!(last_error().contains(field), "{field}: {}", last_error());
+    }
+    unsafe { usde_arm_free(arm) };
+}
+
+/// A panic inside the library is caught at the boundary: the call returns
+/// `USDE_RESULT_PANIC` and `usde_last_error` carries the panic's message.
+#[test]
+fn a_panic_is_caught_and_reported() {
+    let r = usde_ffi::guarded_for_tests(|| panic!("index 9 out of range"));
+    assert_eq!(r, usde_result::Panic);
+    assert!(
+        last_error().contains("a panic inside usde was caught"),
+        "{}",
+        last_error()
+    );
+    assert!(
+        last_error().contains("index 9 out of range"),
+        "{}",
+        last_error()
+    );
+    assert_eq!(usde_ffi::guarded_for_tests(|| Ok(())), usde_result::Ok);
+    let r = usde_ffi::guarded_for_tests(|| Err("refused".into()));
+    assert_eq!(
+        (r, last_error()),
+        (usde_result::InvalidArgument, "refused".into())
+    );
+}
+
+/// Absent reference derivatives are zeros, as Python's None: NULL `qd_d` and `qdd_d` give the
+/// torque of explicit zeros, bit for bit.
+#[test]
+fn null_reference_derivatives_are_zeros() {
+    let arm = scara();
+    let cfg = config(Kind::Usde);
+    let (mut a, mut b) = (null_mut(), null_mut());
+    unsafe {
+        assert_eq!(usde_controller_new(arm, &cfg, &mut a), usde_result::Ok);
+        assert_eq!(usde_controller_new(arm, &cfg, &mut b), usde_result::Ok);
+    }
+    let (q, qd, q_d, zero) = ([0.1, -0.2], [0.3, 0.1], [0.5, 0.2], [0.0; 2]);
+    for _ in 0..50 {
+        let (mut ta, mut tb) = ([0.0; 2], [0.0; 2]);
+        unsafe {
+            let ra = usde_controller_step(
+                a,
+                q.as_ptr(),
+                qd.as_ptr(),
+                1e-3,
+                null(),
+                q_d.as_ptr(),
+                null(),
+                null(),
+                ta.as_mut_ptr(),
+                null_mut(),
+            );
+            let rb = usde_controller_step(
+                b,
+                q.as_ptr(),
+                qd.as_ptr(),
+                1e-3,
+                null(),
+                q_d.as_ptr(),
+                zero.as_ptr(),
+                zero.as_ptr(),
+                tb.as_mut_ptr(),
+                null_mut(),
+            );
+            assert_eq!((ra, rb), (usde_result::Ok, usde_result::Ok));
+        }
+        assert_eq!(ta.map(f64::to_bits), tb.map(f64::to_bits));
+        assert!(ta.iter().all(|t| t.is_finite() && *t != 0.0));
+    }
+    unsafe {
+        usde_controller_free(a);
+        usde_controller_free(b);
+        usde_arm_free(arm);
+    }
 }

@@ -44,13 +44,7 @@ fn the_c_step_allocates_nothing() {
         unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
         usde_result::Ok
     );
-    for estimator in [
-        usde_estimator::Usde,
-        usde_estimator::Mude,
-        usde_estimator::Ndo,
-        usde_estimator::Gmo,
-        usde_estimator::Pd,
-    ] {
+    for estimator in usde_core::compose::Kind::ALL.map(|k| k.code()) {
         let mut cfg = std::mem::MaybeUninit::uninit();
         unsafe { usde_controller_config_default(estimator, cfg.as_mut_ptr()) };
         let mut cfg = unsafe { cfg.assume_init() };

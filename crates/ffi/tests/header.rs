@@ -1,5 +1,28 @@
 //! The committed header `crates/ffi/include/usde.h` is what cbindgen makes of the current
-//! source. `USDE_BLESS=1 cargo test -p usde-ffi --test header` rewrites it.
+//! source, made C89 (`/* */` comments after `#endif`, no comma after an enumeration's last
+//! value: `.ci/run` compiles it with `-std=c89 -pedantic -Werror`).
+//! `USDE_BLESS=1 cargo test -p usde-ffi --test header` rewrites it.
+
+/// cbindgen's output as C89: its `// ...` after `#endif` and `}` become `/* ... */`, and the
+/// comma after an enumeration's last value goes.
+fn c89(header: &str) -> String {
+    let lines: Vec<&str> = header.lines().collect();
+    let mut out = String::new();
+    for (i, line) in lines.iter().enumerate() {
+        let mut line = line.to_string();
+        if let Some(at) = line.find("//") {
+            let (code, comment) = line.split_at(at);
+            line = format!("{code}/* {} */", comment.trim_start_matches('/').trim());
+        }
+        let closes = lines.get(i + 1).is_some_and(|next| next.starts_with('}'));
+        if closes && line.ends_with(',') {
+            line.pop();
+        }
+        out.push_str(&line);
+        out.push('\n');
+    }
+    out
+}
 
 #[test]
 fn the_committed_header_is_current() {
@@ -12,6 +35,7 @@ fn the_committed_header_is_current() {
         .generate()
         .expect("cbindgen could not read crates/ffi/src")
         .write(&mut generated);
+    let generated = c89(&String::from_utf8(generated).unwrap()).into_bytes();
     let path = format!("{dir}/include/usde.h");
     if std::env::var_os("USDE_BLESS").is_some() {
         std::fs::write(&path, &generated).unwrap();

@@ -10,8 +10,9 @@ use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
 
+use usde_core::compose::{defaults, Kind};
 use usde_core::control_loop::{OnReject, Status, Velocity};
-use usde_core::dynamic::{Config, DynArm, DynController, EstimatorKind};
+use usde_core::dynamic::{Config, DynArm, DynController};
 use usde_core::estimator::NdoScheme;
 
 fn value_error(e: impl std::fmt::Display) -> PyErr {
@@ -55,7 +56,9 @@ impl Arm {
     fn scara() -> Self {
         Arm {
             arm: DynArm::scara(),
-            names: vec!["joint1".into(), "joint2".into()],
+            names: usde_core::model::Scara::<f64>::JOINT_NAMES
+                .map(String::from)
+                .to_vec(),
             chain: None,
         }
     }
@@ -287,7 +290,7 @@ impl Controller {
     /// `on_reject` "hold" or "zero"; `velocity_filter` [s] to differentiate positions (None:
     /// measured velocity); `ndo_scheme` "exponential" or "forward-euler".
     #[new]
-    #[pyo3(signature = (arm, kind, k=0.02, K=None, eta=None, period=1e-3, sigma=50.0,
+    #[pyo3(signature = (arm, kind, k=defaults::K, K=None, eta=None, period=defaults::PERIOD, sigma=defaults::SIGMA,
         torque_limits=None, q_bounds=None, qd_bounds=None, on_reject="hold",
         velocity_filter=None, ndo_scheme="exponential"))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
@@ -307,11 +310,9 @@ impl Controller {
         ndo_scheme: &str,
     ) -> PyResult<Self> {
         let n = arm.arm.dof();
-        let kind = EstimatorKind::from_name(kind).ok_or_else(|| {
-            value_error(format!(
-                "`kind`: unknown estimator {kind:?}, expected one of usde, mude, ndo, gmo, pd"
-            ))
-        })?;
+        let kind = kind
+            .parse::<Kind>()
+            .map_err(|e| value_error(format!("`kind` = {kind:?}: {e}")))?;
         let mut cfg = Config::new(kind, n, period);
         cfg.k = k;
         cfg.sigma = sigma;

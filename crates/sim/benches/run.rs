@@ -4,7 +4,7 @@
 //! `cargo bench -p usde-sim --bench run`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use usde_sim::{ControllerKind, Scenario};
+use usde_sim::{Kind, Scenario};
 
 fn runs(c: &mut Criterion) {
     let mut group = c.benchmark_group("run");
@@ -21,7 +21,7 @@ fn runs(c: &mut Criterion) {
     ] {
         let s = Scenario::from_toml(name, text).unwrap();
         group.bench_function(format!("{name}/usde"), |b| {
-            b.iter(|| s.run(ControllerKind::Usde, &|_| {}).unwrap())
+            b.iter(|| s.run(Kind::Usde, &|_| {}).unwrap())
         });
     }
     group.finish();

@@ -21,6 +21,6 @@ pub mod sweep;
 pub mod trace;
 
 pub use metrics::Metrics;
-pub use scenario::{Budget, ControllerKind, Parameters, RunResult, Scenario, ScenarioError, Work};
+pub use scenario::{Budget, Kind, Parameters, RunResult, Scenario, ScenarioError, Work};
 pub use simulate::SimError;
 pub use trace::Trace;

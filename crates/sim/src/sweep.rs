@@ -7,7 +7,7 @@
 
 use std::fmt;
 
-use crate::scenario::{ControllerKind, Scenario, ScenarioError};
+use crate::scenario::{Kind, Scenario, ScenarioError};
 use crate::SimError;
 
 /// One swept field and its values.
@@ -303,7 +303,7 @@ pub struct Row {
     /// The value of each axis.
     pub values: Vec<f64>,
     /// The controller.
-    pub controller: ControllerKind,
+    pub controller: Kind,
     /// The joint (1-based).
     pub joint: usize,
     /// SPEC section 5: RMS tracking error [rad or m].

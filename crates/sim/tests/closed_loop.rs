@@ -6,7 +6,7 @@ use usde_sim::plant::Plant;
 use usde_sim::reference::Trajectory;
 use usde_sim::sensor::SensorModel;
 use usde_sim::simulate::{self, ContinuousTiming, SampledTiming};
-use usde_sim::{ControllerKind, Scenario, Trace};
+use usde_sim::{Kind, Scenario, Trace};
 
 const PAPER_SIM: &str = include_str!("../../../scenarios/paper-sim.toml");
 const EXP_SINE: &str = include_str!("../../../scenarios/paper-exp-sine.toml");
@@ -20,19 +20,15 @@ fn scenario(text: &str, edits: &[(&str, &str)]) -> Scenario {
     Scenario::from_toml("test", &text).unwrap()
 }
 
-fn run(s: &Scenario, kind: ControllerKind) -> usde_sim::RunResult {
+fn run(s: &Scenario, kind: Kind) -> usde_sim::RunResult {
     s.run(kind, &|_| {}).unwrap()
 }
 
 #[test]
 fn paper_sim_pd_is_clearly_worse_than_every_estimator() {
     let s = scenario(PAPER_SIM, &[]);
-    let pd = run(&s, ControllerKind::Pd).metrics;
-    for kind in [
-        ControllerKind::Ndo,
-        ControllerKind::Usde,
-        ControllerKind::Mude,
-    ] {
+    let pd = run(&s, Kind::Pd).metrics;
+    for kind in [Kind::Ndo, Kind::Usde, Kind::Mude] {
         let m = run(&s, kind).metrics;
         for j in 0..2 {
             assert!(
@@ -82,7 +78,7 @@ fn theorem_1_margin(tr: &Trace, estimate: &[Vec<f64>], k: f64, t0: f64) -> f64 {
 #[test]
 fn theorem_1_bound_holds_on_paper_sim() {
     let s = scenario(PAPER_SIM, &[]);
-    let tr = run(&s, ControllerKind::Usde).trace;
+    let tr = run(&s, Kind::Usde).trace;
     let k = 0.01;
     let margin = theorem_1_margin(&tr, &tr.estimate, k, 0.5);
     println!("Theorem 1 on paper-sim over [0.5 s, 20 s]: smallest 1 - |eps~|/bound = {margin:.3}");
@@ -113,13 +109,13 @@ fn shifted(a: &[Vec<f64>]) -> Vec<Vec<f64>> {
 #[test]
 fn gmo_and_mude_agree_in_continuous_time_and_part_when_sampled() {
     let s = scenario(PAPER_SIM, &[("duration = 20.0", "duration = 8.0")]);
-    let (g, m) = (run(&s, ControllerKind::Gmo), run(&s, ControllerKind::Mude));
+    let (g, m) = (run(&s, Kind::Gmo), run(&s, Kind::Mude));
     let cont = max_diff(&g.trace.estimate, &m.trace.estimate);
     // The README claims 5e-13 N m: test what is claimed.
     assert!(cont < 5e-13, "continuous GMO - MUDE = {cont}");
 
     let s = scenario(EXP_SINE, &[("duration = 10.0", "duration = 8.0")]);
-    let (g, m) = (run(&s, ControllerKind::Gmo), run(&s, ControllerKind::Mude));
+    let (g, m) = (run(&s, Kind::Gmo), run(&s, Kind::Mude));
     let sampled = max_diff(&g.trace.estimate, &m.trace.estimate);
     let rms: f64 = rms_diff(&g.trace.estimate, &m.trace.estimate);
     println!("GMO - MUDE at 800 Hz (paper-exp-sine, 8 s): max {sampled:.3e} N m, rms {rms:.3e} N m; continuous: max {cont:.3e}");
@@ -171,7 +167,7 @@ fn ndo_at_800_hz_is_stable_and_past_eulers_limit_only_the_exponential_scheme_is(
                 &format!("sigma = 50.0\nndo_scheme = \"{scheme}\""),
             )],
         );
-        let m = run(&s, ControllerKind::Ndo).metrics;
+        let m = run(&s, Kind::Ndo).metrics;
         assert!(m.rmse_e.iter().all(|e| *e < 0.1), "{scheme}: {m:?}");
     }
     // sigma = 150: Ts lambda_max(L) > 2, past Euler's limit. Euler diverges; the exact update
@@ -186,10 +182,10 @@ fn ndo_at_800_hz_is_stable_and_past_eulers_limit_only_the_exponential_scheme_is(
         )
     };
     assert!(matches!(
-        fast("forward-euler").run(ControllerKind::Ndo, &|_| {}),
+        fast("forward-euler").run(Kind::Ndo, &|_| {}),
         Err(usde_sim::SimError::Diverged { .. })
     ));
-    let m = run(&fast("exponential"), ControllerKind::Ndo).metrics;
+    let m = run(&fast("exponential"), Kind::Ndo).metrics;
     assert!(m.rmse_e.iter().all(|e| *e < 0.1), "{m:?}");
 }
 
@@ -204,7 +200,7 @@ fn same_seed_same_output_and_another_seed_differs() {
             ],
         )
     };
-    for kind in ControllerKind::ALL {
+    for kind in Kind::ALL {
         let a = run(&noisy(7), kind).trace;
         let b = run(&noisy(7), kind).trace;
         assert!(a == b, "{} is not reproducible", kind.name());
@@ -223,11 +219,7 @@ fn sampled_converges_to_continuous_as_the_period_shrinks() {
             ("output_every = 1e-3", "output_every = 4e-3"),
         ],
     );
-    for kind in [
-        ControllerKind::Usde,
-        ControllerKind::Mude,
-        ControllerKind::Ndo,
-    ] {
+    for kind in [Kind::Usde, Kind::Mude, Kind::Ndo] {
         let reference = run(&cont, kind).trace;
         let mut errors = Vec::new();
         for ts in ["2e-3", "1e-3", "5e-4", "2.5e-4"] {
@@ -391,7 +383,7 @@ fn discrete_lemma_2_on_the_simulated_plant() {
             &format!("mode = \"sampled\"\nperiod = {ts}\nsubsteps = 10"),
         );
     let s = Scenario::from_toml("test", &text).unwrap();
-    let tr = run(&s, ControllerKind::Usde).trace;
+    let tr = run(&s, Kind::Usde).trace;
     let arm = Scara::paper();
     let friction = Friction {
         ell: 0.1,

@@ -1,7 +1,7 @@
 //! The hardware step in closed loop: a saturating drive (the estimator fed the applied torque,
 //! not the command, does not wind up) and an `f32` loop against the `f64` one.
 
-use usde_sim::{ControllerKind, Scenario};
+use usde_sim::{Kind, Scenario};
 
 const SATURATION: &str = include_str!("../../../scenarios/saturation-step.toml");
 const EXP_SINE: &str = include_str!("../../../scenarios/paper-exp-sine.toml");
@@ -16,7 +16,7 @@ fn edited(text: &str, edits: &[(&str, &str)]) -> Scenario {
 }
 
 /// (overshoot past the 1.5 rad target, largest |command|, final error) over both joints.
-fn step_response(s: &Scenario, kind: ControllerKind) -> (f64, f64, f64) {
+fn step_response(s: &Scenario, kind: Kind) -> (f64, f64, f64) {
     let tr = s.run(kind, &|_| {}).unwrap().trace;
     let mut overshoot = f64::NEG_INFINITY;
     let mut peak = 0.0_f64;
@@ -45,12 +45,7 @@ fn a_saturating_drive_does_not_wind_up_the_estimators_fed_the_applied_torque() {
             "torque_feedback = \"commanded\"",
         )],
     );
-    for kind in [
-        ControllerKind::Usde,
-        ControllerKind::Mude,
-        ControllerKind::Gmo,
-        ControllerKind::Ndo,
-    ] {
+    for kind in [Kind::Usde, Kind::Mude, Kind::Gmo, Kind::Ndo] {
         let (overshoot, peak, final_error) = step_response(&applied, kind);
         println!(
             "{}: applied torque fed back: overshoot {overshoot:.4} rad, peak command {peak:.2} N m, final error {final_error:.4} rad",
@@ -84,7 +79,7 @@ fn an_f32_loop_tracks_within_one_percent_of_the_f64_loop() {
         EXP_SINE,
         &[("substeps = 10", "substeps = 10\nscalar = \"f32\"")],
     );
-    for kind in ControllerKind::ALL {
+    for kind in Kind::ALL {
         let a = f64_run.run(kind, &|_| {}).unwrap();
         let b = f32_run.run(kind, &|_| {}).unwrap();
         for j in 0..2 {
@@ -124,7 +119,7 @@ fn urdf_effort_limits_feed_the_drive() {
     let free = Scenario::from_toml(&path, &text).unwrap();
     let limited = Scenario::from_toml(&path, &limited).unwrap();
     let peak = |s: &Scenario, j: usize| {
-        let tr = s.run(ControllerKind::Usde, &|_| {}).unwrap().trace;
+        let tr = s.run(Kind::Usde, &|_| {}).unwrap().trace;
         tr.tau[j].iter().fold(0.0_f64, |m, t| m.max(t.abs()))
     };
     for (j, limit) in [(0, 8.0), (1, 1.5)] {

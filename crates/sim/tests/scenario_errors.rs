@@ -156,6 +156,6 @@ fn what_a_run_builds_is_refused_at_load_not_at_run() {
     assert!(load(&only("\"ndo\"", &f32_text.replace("k = 0.3", "k = 1e-50"))).is_err());
     let short = EXP_SINE.replace("duration = 10.0", "duration = 2.0");
     let pd = load(&only("\"pd\"", &short)).unwrap();
-    assert_eq!(pd.controllers(), [usde_sim::ControllerKind::Pd]);
-    assert!(pd.run(usde_sim::ControllerKind::Usde, &|_| {}).is_ok());
+    assert_eq!(pd.controllers(), [usde_sim::Kind::Pd]);
+    assert!(pd.run(usde_sim::Kind::Usde, &|_| {}).is_ok());
 }

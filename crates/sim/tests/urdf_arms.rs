@@ -8,7 +8,7 @@ use usde_core::prelude::*;
 use usde_sim::plant::Plant;
 use usde_sim::reference::Trajectory;
 use usde_sim::simulate::{self, ContinuousTiming};
-use usde_sim::{ControllerKind, Scenario};
+use usde_sim::{Kind, Scenario};
 use usde_urdf::UrdfArm;
 
 fn repo(rel: &str) -> PathBuf {
@@ -91,7 +91,7 @@ fn gravity_rms<const N: usize>(urdf: &str, tr: &usde_sim::Trace) -> Vec<f64> {
 }
 
 fn check_gravity_arm(name: &str, gravity: Vec<f64>, s: &Scenario, usde: &usde_sim::RunResult) {
-    let pd = s.run(ControllerKind::Pd, &|_| {}).unwrap();
+    let pd = s.run(Kind::Pd, &|_| {}).unwrap();
     // With no model of gravity or Coriolis, the USDE-based controller tracks better than PD with
     // the whole model (controller (23) with d_hat = 0 keeps M q_r' + C q_r + G), on every joint.
     for j in 0..s.joints() {
@@ -125,7 +125,7 @@ fn check_gravity_arm(name: &str, gravity: Vec<f64>, s: &Scenario, usde: &usde_si
 #[test]
 fn usde_tracks_the_puma_and_the_panda_with_no_gravity_model() {
     let s = gravity_scenario("gravity-puma560");
-    let usde = s.run(ControllerKind::Usde, &|_| {}).unwrap();
+    let usde = s.run(Kind::Usde, &|_| {}).unwrap();
     check_gravity_arm(
         "gravity-puma560",
         gravity_rms::<6>("models/puma560.urdf", &usde.trace),
@@ -133,7 +133,7 @@ fn usde_tracks_the_puma_and_the_panda_with_no_gravity_model() {
         &usde,
     );
     let s = gravity_scenario("gravity-panda");
-    let usde = s.run(ControllerKind::Usde, &|_| {}).unwrap();
+    let usde = s.run(Kind::Usde, &|_| {}).unwrap();
     check_gravity_arm(
         "gravity-panda",
         gravity_rms::<7>("models/panda-like.urdf", &usde.trace),

@@ -1,7 +1,7 @@
 //! Scenarios on URDF trees: `plant.tip`, `plant.root`, `plant.lock`, the same in
 //! `controller_model` (or another file there), `plant.friction = "urdf"` and `${VAR}` in paths.
 
-use usde_sim::{ControllerKind, Scenario};
+use usde_sim::{Kind, Scenario};
 
 /// A 2-joint arm with a finger (`jf`) and its mimic (`jm`) on the first link; the joints have
 /// `<dynamics>`.
@@ -70,7 +70,7 @@ fn load(text: &str) -> Result<Scenario, String> {
     Scenario::from_toml_with("tree.toml", text, &read).map_err(|e| e.to_string())
 }
 
-fn rms_est_err(s: &Scenario, kind: ControllerKind) -> Vec<f64> {
+fn rms_est_err(s: &Scenario, kind: Kind) -> Vec<f64> {
     let r = s.run(kind, &|_| {}).unwrap();
     r.metrics.rms_est_err.unwrap().to_vec()
 }
@@ -82,10 +82,10 @@ fn a_tree_scenario_runs_with_the_files_friction_and_its_held_fingers() {
     assert!(s.warnings().is_empty());
     // The MUDE knows the rigid body exactly, so what it estimates is the friction from the file:
     // it converges, and a plant without friction gives a different (smaller) d.
-    let with = rms_est_err(&s, ControllerKind::Mude);
+    let with = rms_est_err(&s, Kind::Mude);
     assert!(with.iter().all(|e| e.is_finite() && *e < 0.05), "{with:?}");
     let none = load(&SCENARIO.replace("friction = \"urdf\"\n", "")).unwrap();
-    let run = |s: &Scenario| s.run(ControllerKind::Mude, &|_| {}).unwrap();
+    let run = |s: &Scenario| s.run(Kind::Mude, &|_| {}).unwrap();
     let (a, b) = (run(&s), run(&none));
     let d_rms = |r: &usde_sim::RunResult| {
         let d = &r.trace.d[0];
@@ -115,8 +115,8 @@ fn the_controllers_model_can_hold_the_fingers_elsewhere() {
     ))
     .unwrap();
     let (a, b) = (
-        exact.run(ControllerKind::Mude, &|_| {}).unwrap(),
-        wrong.run(ControllerKind::Mude, &|_| {}).unwrap(),
+        exact.run(Kind::Mude, &|_| {}).unwrap(),
+        wrong.run(Kind::Mude, &|_| {}).unwrap(),
     );
     let diff = a.trace.estimate[0]
         .iter()

@@ -45,7 +45,7 @@ pub use xml::MAX_XML_DEPTH;
 /// The most moving joints an arm may have here (the simulator and CLI are instantiated for
 /// 1 to `MAX_DOF` joints): a 7-joint arm on a lift and a two-joint torso. Longer chains can
 /// hold joints they do not need ([`Selection::lock`]).
-pub const MAX_DOF: usize = usde_core::dynamic::MAX_DOF;
+pub use usde_core::dof::MAX_DOF;
 
 /// A URDF that could not be loaded.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -836,53 +836,4 @@ impl UrdfArm {
         format!("joint `{}`: {}", self.joint_names[e.index()], e.reason())
     }
 }
-/// Runs `$body` with `$n` (a runtime joint count, 1 to [`MAX_DOF`]) bound as the const `$N`;
-/// evaluates `$otherwise` for any other count.
-#[macro_export]
-macro_rules! with_dof {
-    ($n:expr, $N:ident => $body:expr, $otherwise:expr) => {
-        match $n {
-            1 => {
-                const $N: usize = 1;
-                $body
-            }
-            2 => {
-                const $N: usize = 2;
-                $body
-            }
-            3 => {
-                const $N: usize = 3;
-                $body
-            }
-            4 => {
-                const $N: usize = 4;
-                $body
-            }
-            5 => {
-                const $N: usize = 5;
-                $body
-            }
-            6 => {
-                const $N: usize = 6;
-                $body
-            }
-            7 => {
-                const $N: usize = 7;
-                $body
-            }
-            8 => {
-                const $N: usize = 8;
-                $body
-            }
-            9 => {
-                const $N: usize = 9;
-                $body
-            }
-            10 => {
-                const $N: usize = 10;
-                $body
-            }
-            _ => $otherwise,
-        }
-    };
-}
+pub use usde_core::with_dof;

@@ -25,8 +25,6 @@ use crate::{Matrix, Real, Vector};
 
 /// A control law `tau = f(model terms, reference, estimate)`.
 pub trait Controller<const N: usize, T: Real = f64>: Clone + Send + Sync {
-    /// Short lower-case name.
-    const NAME: &'static str;
     /// The terms it reads from the tick (beyond the kinematics its model functions reuse).
     const NEEDS: Needs;
 
@@ -66,7 +64,6 @@ impl<T: Real, const N: usize> UsdeControl<N, T> {
 }
 
 impl<T: Real, const N: usize> Controller<N, T> for UsdeControl<N, T> {
-    const NAME: &'static str = "usde-control";
     const NEEDS: Needs = Needs::NONE;
 
     fn torque<R: RobotModel<N, T>>(
@@ -105,7 +102,6 @@ impl<T: Real, const N: usize> MudeControl<N, T> {
 }
 
 impl<T: Real, const N: usize> Controller<N, T> for MudeControl<N, T> {
-    const NAME: &'static str = "mude-control";
     const NEEDS: Needs = Needs::NONE;
 
     fn torque<R: RobotModel<N, T>>(

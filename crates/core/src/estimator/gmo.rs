@@ -80,7 +80,6 @@ impl<T: Real, const N: usize> Estimator<N, T> for Gmo<N, T> {
     type State = GmoState<N, T>;
     type Memory = GmoMemory<N, T>;
     const QUANTITY: Quantity = Quantity::Disturbance;
-    const NAME: &'static str = "gmo";
     const NEEDS: Needs = Needs {
         momentum: true,
         beta: true,

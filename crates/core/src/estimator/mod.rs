@@ -84,8 +84,6 @@ pub trait Estimator<const N: usize, T: Real = f64>: Clone + Send + Sync {
     type Memory: Copy + core::fmt::Debug + Send + Sync;
     /// What the estimate stands for.
     const QUANTITY: Quantity;
-    /// Short lower-case name (`usde`, `mude`, `ndo`, `gmo`, `none`).
-    const NAME: &'static str;
     /// The model terms it reads from each tick.
     const NEEDS: Needs;
 
@@ -127,7 +125,6 @@ impl<T: Real, const N: usize> Estimator<N, T> for NoEstimator {
     type State = ();
     type Memory = ();
     const QUANTITY: Quantity = Quantity::Nothing;
-    const NAME: &'static str = "none";
     const NEEDS: Needs = Needs::NONE;
 
     fn initial_state(&self, _: &Terms<N, T>) {}

@@ -85,7 +85,6 @@ impl<T: Real, const N: usize> Estimator<N, T> for Mude<T> {
     type State = MudeState<N, T>;
     type Memory = MudeMemory<N, T>;
     const QUANTITY: Quantity = Quantity::Disturbance;
-    const NAME: &'static str = "mude";
     const NEEDS: Needs = Needs {
         momentum: true,
         h: true,

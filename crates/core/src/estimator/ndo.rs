@@ -152,7 +152,6 @@ impl<T: Real, const N: usize> Estimator<N, T> for Ndo<T> {
     type State = NdoState<N, T>;
     type Memory = NdoMemory<N, T>;
     const QUANTITY: Quantity = Quantity::Disturbance;
-    const NAME: &'static str = "ndo";
     const NEEDS: Needs = Needs {
         mass: true,
         bias: true,

@@ -85,7 +85,6 @@ impl<T: Real, const N: usize> Estimator<N, T> for Usde<T> {
     type State = UsdeState<N, T>;
     type Memory = UsdeMemory<N, T>;
     const QUANTITY: Quantity = Quantity::LumpedDynamics;
-    const NAME: &'static str = "usde";
     const NEEDS: Needs = Needs {
         momentum: true,
         ..Needs::NONE

@@ -78,6 +78,9 @@ pub struct ScaraKinematics<T = f64> {
 }
 
 impl<T: Real> Scara<T> {
+    /// Its joints' names in files, tables and messages (those of `models/scara.urdf`).
+    pub const JOINT_NAMES: [&'static str; 2] = ["joint_1", "joint_2"];
+
     /// A SCARA with the given parameters; every length and mass must be positive.
     ///
     /// ```

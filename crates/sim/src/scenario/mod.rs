@@ -13,10 +13,13 @@ mod spec;
 
 use std::fmt;
 
-use serde::Deserialize;
-use usde_core::control_loop::{self, ContinuousLoop, SampledLoop};
-use usde_core::controller::{Controller, MudeControl, UsdeControl};
-use usde_core::estimator::{Estimator, Gmo, Mude, Ndo, NoEstimator, Quantity, Usde};
+use std::sync::Arc;
+
+pub use usde_core::compose::Kind;
+use usde_core::compose::{Compose, Gains};
+use usde_core::control_loop::{self, ContinuousLoop, LoopOptions, SampledLoop};
+use usde_core::controller::Controller;
+use usde_core::estimator::Estimator;
 use usde_core::model::{RobotModel, Scara};
 use usde_core::{Matrix, Real, Vector};
 use usde_urdf::{with_dof, MAX_DOF};
@@ -25,70 +28,11 @@ use crate::disturbance::{Additive, Friction};
 use crate::metrics::Metrics;
 use crate::plant::Plant;
 use crate::reference::Trajectory;
-use crate::simulate::{self, SimError};
+use crate::sensor::SensorModel;
+use crate::simulate::{self, ContinuousTiming, SampledTiming, SimError};
 use crate::trace::Trace;
 use schema::{FeedbackName, ScalarName};
 use spec::{AdditiveValues, Arm, Check, ReferenceValues, Spec, Timing};
-
-/// The controllers a scenario can run, by the name of their estimator.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ControllerKind {
-    /// PD: controller (23) with `d_hat = 0`.
-    Pd,
-    /// NDO + controller (23).
-    Ndo,
-    /// USDE + controller (15).
-    Usde,
-    /// MUDE + controller (23).
-    Mude,
-    /// GMO (`K_O = I/k`) + controller (23).
-    Gmo,
-}
-
-impl ControllerKind {
-    /// Every kind, in the order of the paper's figures.
-    pub const ALL: [ControllerKind; 5] = [
-        ControllerKind::Pd,
-        ControllerKind::Ndo,
-        ControllerKind::Usde,
-        ControllerKind::Mude,
-        ControllerKind::Gmo,
-    ];
-
-    /// The name used in files and `metrics.json`.
-    pub fn name(self) -> &'static str {
-        match self {
-            ControllerKind::Pd => "pd",
-            ControllerKind::Ndo => "ndo",
-            ControllerKind::Usde => "usde",
-            ControllerKind::Mude => "mude",
-            ControllerKind::Gmo => "gmo",
-        }
-    }
-
-    /// A label for figures and tables.
-    pub fn label(self) -> &'static str {
-        match self {
-            ControllerKind::Pd => "PD",
-            ControllerKind::Ndo => "NDO",
-            ControllerKind::Usde => "USDE",
-            ControllerKind::Mude => "MUDE",
-            ControllerKind::Gmo => "GMO",
-        }
-    }
-
-    /// What this controller's estimator estimates.
-    pub fn quantity(self) -> Quantity {
-        match self {
-            ControllerKind::Pd => <NoEstimator as Estimator<1>>::QUANTITY,
-            ControllerKind::Usde => <Usde as Estimator<1>>::QUANTITY,
-            ControllerKind::Ndo => <Ndo as Estimator<1>>::QUANTITY,
-            ControllerKind::Mude => <Mude as Estimator<1>>::QUANTITY,
-            ControllerKind::Gmo => <Gmo<1> as Estimator<1>>::QUANTITY,
-        }
-    }
-}
 
 /// A scenario file that could not be read, naming the file, the field and the problem.
 #[derive(Debug, Clone, PartialEq)]
@@ -113,14 +57,11 @@ impl fmt::Display for ScenarioError {
 
 impl std::error::Error for ScenarioError {}
 
-/// Everything a run needs, built for an arm of `N` joints from the validated spec.
+/// The plant and reference of a scenario's runs, for an arm of `N` joints (shared by its
+/// controllers).
 struct Setup<P, const N: usize> {
     plant: Plant<P, N>,
     reference: Trajectory<N>,
-    eta: Matrix<N>,
-    k_s: Matrix<N>,
-    k: f64,
-    ndo: Ndo,
 }
 
 /// A per-joint list of the spec as a vector (its length was checked against the arm's).
@@ -128,8 +69,109 @@ fn vector<const N: usize>(v: &[f64]) -> Vector<N> {
     Vector::<N>::from_column_slice(v)
 }
 
-/// A typed part rebuilt at run time from values that built it when the scenario loaded.
-const BUILT_AT_LOAD: &str = "built from the same values when the scenario loaded";
+/// One controller of a scenario with every typed part built: running it only simulates.
+trait Runner: Send + Sync {
+    fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, SimError>;
+}
+
+/// How a composed pair is executed: integrated with the plant, or sampled.
+#[derive(Clone, Copy)]
+enum Execution<const N: usize, T> {
+    Continuous(ContinuousTiming),
+    Sampled(LoopOptions<N, T>, SensorModel, SampledTiming),
+}
+
+/// A composed loop, ready to simulate.
+enum Loop<E, C, const N: usize, T> {
+    Continuous(ContinuousLoop<E, C>, ContinuousTiming),
+    Sampled(SampledLoop<E, C, N, T>, SensorModel, SampledTiming),
+}
+
+struct Built<P, R, E, C, T, const N: usize> {
+    setup: Arc<Setup<P, N>>,
+    model: R,
+    control: Loop<E, C, N, T>,
+}
+
+impl<P, R, E, C, T, const N: usize> Runner for Built<P, R, E, C, T, N>
+where
+    P: RobotModel<N>,
+    T: Real,
+    R: RobotModel<N, T>,
+    E: Estimator<N, T>,
+    C: Controller<N, T>,
+{
+    fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, SimError> {
+        let s = &*self.setup;
+        match &self.control {
+            Loop::Continuous(control, timing) => simulate::continuous(
+                &s.plant,
+                &self.model,
+                control,
+                &s.reference,
+                *timing,
+                progress,
+            ),
+            Loop::Sampled(control, sensor, timing) => simulate::sampled(
+                &s.plant,
+                &self.model,
+                control,
+                *sensor,
+                &s.reference,
+                *timing,
+                progress,
+            ),
+        }
+    }
+}
+
+/// Receives a composed pair and builds its [`Runner`].
+struct Builder<'a, P, R, T, const N: usize> {
+    setup: &'a Arc<Setup<P, N>>,
+    model: &'a R,
+    execution: Execution<N, T>,
+}
+
+impl<P, R, T, const N: usize> Compose<N, T> for Builder<'_, P, R, T, N>
+where
+    P: RobotModel<N> + 'static,
+    T: Real,
+    R: RobotModel<N, T> + Clone + 'static,
+{
+    type Output = Arc<dyn Runner>;
+
+    fn pair<E, C>(self, estimator: E, controller: C) -> Arc<dyn Runner>
+    where
+        E: Estimator<N, T> + 'static,
+        C: Controller<N, T> + 'static,
+    {
+        let control = match self.execution {
+            Execution::Continuous(t) => {
+                Loop::Continuous(ContinuousLoop::new(estimator, controller), t)
+            }
+            Execution::Sampled(options, sensor, t) => Loop::Sampled(
+                SampledLoop::with_options(estimator, controller, options),
+                sensor,
+                t,
+            ),
+        };
+        Arc::new(Built {
+            setup: Arc::clone(self.setup),
+            model: self.model.clone(),
+            control,
+        })
+    }
+}
+
+/// Every kind's runner, indexed by [`Kind::index`].
+#[derive(Clone)]
+struct Runners(Vec<Arc<dyn Runner>>);
+
+impl fmt::Debug for Runners {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "Runners({})", self.0.len())
+    }
+}
 
 /// The parameters a scenario's runs use, with their units in the names (`metrics.json`).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -204,6 +246,7 @@ impl Default for Budget {
 pub struct Scenario {
     source: String,
     spec: Spec,
+    runners: Runners,
 }
 
 impl Scenario {
@@ -237,16 +280,15 @@ impl Scenario {
             }
             check.fail(if path == "." { "" } else { &path }, message)
         })?;
-        let scenario = Self {
+        let spec = Spec::new(&check, file, read)?;
+        // Every kind's controller is built here, once, in the chosen scalar (not only the listed
+        // ones: `run` takes any kind): a run can then fail only by diverging.
+        let runners = Runners(build(&check, &spec)?);
+        Ok(Self {
             source: source.to_string(),
-            spec: Spec::new(&check, file, read)?,
-        };
-        // Build every controller once (not only the listed ones: `run` takes any kind), in the
-        // chosen scalar: what a run builds again cannot fail then.
-        for kind in ControllerKind::ALL {
-            scenario.build(kind, None)?;
-        }
-        Ok(scenario)
+            spec,
+            runners,
+        })
     }
 
     /// What one controller's run costs: plant integration steps and recorded samples.
@@ -322,7 +364,7 @@ impl Scenario {
     }
 
     /// The controllers it compares, in file order.
-    pub fn controllers(&self) -> &[ControllerKind] {
+    pub fn controllers(&self) -> &[Kind] {
         &self.spec.controllers
     }
 
@@ -372,7 +414,7 @@ impl Scenario {
                 ),
             },
             joints: match &s.arm {
-                Arm::Scara { .. } => vec!["joint_1".into(), "joint_2".into()],
+                Arm::Scara { .. } => Scara::<f64>::JOINT_NAMES.map(String::from).to_vec(),
                 Arm::Urdf { plant, .. } => plant.joint_names.clone(),
             },
             duration_s: s.duration,
@@ -419,16 +461,8 @@ impl Scenario {
 
     /// Runs one controller. `progress` is called with the number of output samples done since
     /// its last call. The only way it fails is a diverging simulation.
-    pub fn run(
-        &self,
-        kind: ControllerKind,
-        progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<RunResult, SimError> {
-        let trace = match self.build(kind, Some(progress)) {
-            Ok(trace) => trace.expect("a run records a trace"),
-            Err(Fault::Sim(e)) => return Err(e),
-            Err(Fault::Invalid(e)) => unreachable!("{BUILT_AT_LOAD}: {e}"),
-        };
+    pub fn run(&self, kind: Kind, progress: &(dyn Fn(u64) + Sync)) -> Result<RunResult, SimError> {
+        let trace = self.runners.0[kind.index()].run(progress)?;
         let metrics = Metrics::of(&trace, kind.quantity());
         Ok(RunResult {
             controller: kind,
@@ -436,251 +470,175 @@ impl Scenario {
             metrics,
         })
     }
+}
 
-    /// Builds one controller's typed parts from the spec and, given `progress`, runs it (without,
-    /// it only builds: what loading does for every listed controller).
-    fn build(
-        &self,
-        kind: ControllerKind,
-        progress: Option<&(dyn Fn(u64) + Sync)>,
-    ) -> Result<Option<Trace>, Fault> {
-        let check = Check {
-            source: &self.source,
-        };
-        let f32_model = |e: String| Fault::Invalid(check.fail("execution.scalar", e));
-        match &self.spec.arm {
-            Arm::Scara { plant, controller } => {
-                let setup = self.setup::<2, _>(*plant);
-                match self.spec.scalar {
-                    ScalarName::F64 => self.run_setup(&check, &setup, controller, kind, progress),
-                    ScalarName::F32 => {
-                        let model =
-                            Scara::<f32>::new(controller.params(), controller.coriolis_form())
-                                .map_err(|e| f32_model(e.to_string()))?;
-                        self.run_setup(&check, &setup, &model, kind, progress)
-                    }
+/// Builds every kind's runner from the validated spec: the arm's models for its `N` and the
+/// chosen scalar, the gains and the loop options, each refused value naming its field.
+fn build(check: &Check, spec: &Spec) -> Result<Vec<Arc<dyn Runner>>, ScenarioError> {
+    let f32_model = |e: String| check.fail("execution.scalar", e);
+    match &spec.arm {
+        Arm::Scara { plant, controller } => {
+            let setup = setup::<2, _>(spec, *plant);
+            match spec.scalar {
+                ScalarName::F64 => runners(check, spec, &setup, controller),
+                ScalarName::F32 => {
+                    let model = Scara::<f32>::new(controller.params(), controller.coriolis_form())
+                        .map_err(|e| f32_model(e.to_string()))?;
+                    runners(check, spec, &setup, &model)
                 }
             }
-            Arm::Urdf {
-                plant,
-                controller,
-                gravity,
-                plant_scale,
-                controller_scale,
-            } => with_dof!(plant.dof(), N => {
-                let chain = |arm: &usde_urdf::UrdfArm, field: &str, scale: f64| {
-                    arm.chain::<N>(*gravity)
-                        .map(|c| c.with_last_mass_scaled(scale))
-                        .map_err(|e| Fault::Invalid(check.fail(field, e.to_string())))
-                };
-                let setup = self.setup::<N, _>(chain(plant, "plant.urdf", *plant_scale)?);
-                let model = chain(controller, "controller_model", *controller_scale)?;
-                match self.spec.scalar {
-                    ScalarName::F64 => self.run_setup(&check, &setup, &model, kind, progress),
-                    ScalarName::F32 => {
-                        let model = model.cast::<f32>().map_err(|e| f32_model(e.to_string()))?;
-                        self.run_setup(&check, &setup, &model, kind, progress)
-                    }
-                }
-            }, Err(Fault::Invalid(check.fail(
-                "plant.urdf",
-                format!("{} moving joints; 1 to {MAX_DOF} are supported", plant.dof()),
-            )))),
         }
+        Arm::Urdf {
+            plant,
+            controller,
+            gravity,
+            plant_scale,
+            controller_scale,
+        } => with_dof!(plant.dof(), N => {
+            let chain = |arm: &usde_urdf::UrdfArm, field: &str, scale: f64| {
+                arm.chain::<N>(*gravity)
+                    .map(|c| c.with_last_mass_scaled(scale))
+                    .map_err(|e| check.fail(field, e.to_string()))
+            };
+            let setup = setup::<N, _>(spec, chain(plant, "plant.urdf", *plant_scale)?);
+            let model = chain(controller, "controller_model", *controller_scale)?;
+            match spec.scalar {
+                ScalarName::F64 => runners(check, spec, &setup, &model),
+                ScalarName::F32 => {
+                    let model = model.cast::<f32>().map_err(|e| f32_model(e.to_string()))?;
+                    runners(check, spec, &setup, &model)
+                }
+            }
+        }, Err(check.fail(
+            "plant.urdf",
+            format!("{} moving joints; 1 to {MAX_DOF} are supported", plant.dof()),
+        ))),
     }
+}
 
-    /// The plant, reference and gains for `N` joints (the spec's lists have `N` entries).
-    fn setup<const N: usize, P: RobotModel<N>>(&self, model: P) -> Setup<P, N> {
-        let s = &self.spec;
-        Setup {
-            plant: Plant {
-                model,
-                friction: s.friction.as_ref().map(|f| Friction {
-                    ell: f.ell,
-                    zeta: vector(&f.zeta),
-                    psi: vector(&f.psi),
-                    sign: f.sign,
-                }),
-                additive: s
-                    .additive
-                    .iter()
-                    .map(|a| match a {
-                        AdditiveValues::Sine {
-                            amplitude,
-                            frequency,
-                        } => Additive::Sine {
-                            amplitude: vector(amplitude),
-                            frequency: *frequency,
-                        },
-                        AdditiveValues::Constant { value } => Additive::Constant {
-                            value: vector(value),
-                        },
-                    })
-                    .collect(),
-                torque_limits: s.torque_limits.as_deref().map(vector),
+/// The plant and reference for `N` joints (the spec's lists have `N` entries).
+fn setup<const N: usize, P: RobotModel<N>>(s: &Spec, model: P) -> Arc<Setup<P, N>> {
+    Arc::new(Setup {
+        plant: Plant {
+            model,
+            friction: s.friction.as_ref().map(|f| Friction {
+                ell: f.ell,
+                zeta: vector(&f.zeta),
+                psi: vector(&f.psi),
+                sign: f.sign,
+            }),
+            additive: s
+                .additive
+                .iter()
+                .map(|a| match a {
+                    AdditiveValues::Sine {
+                        amplitude,
+                        frequency,
+                    } => Additive::Sine {
+                        amplitude: vector(amplitude),
+                        frequency: *frequency,
+                    },
+                    AdditiveValues::Constant { value } => Additive::Constant {
+                        value: vector(value),
+                    },
+                })
+                .collect(),
+            torque_limits: s.torque_limits.as_deref().map(vector),
+        },
+        reference: match &s.reference {
+            ReferenceValues::Sine { amplitude, omega } => Trajectory::Sine {
+                amplitude: vector(amplitude),
+                omega: *omega,
             },
-            reference: match &s.reference {
-                ReferenceValues::Sine { amplitude, omega } => Trajectory::Sine {
-                    amplitude: vector(amplitude),
-                    omega: *omega,
-                },
-                ReferenceValues::Step {
-                    target,
-                    start,
-                    smoothing,
-                } => Trajectory::Step {
-                    target: vector(target),
-                    start: *start,
-                    smoothing: *smoothing,
-                },
+            ReferenceValues::Step {
+                target,
+                start,
+                smoothing,
+            } => Trajectory::Step {
+                target: vector(target),
+                start: *start,
+                smoothing: *smoothing,
             },
-            eta: Matrix::<N>::from_diagonal(&vector(&s.eta)),
-            k_s: Matrix::<N>::from_diagonal(&vector(&s.k_s)),
-            k: s.k,
-            ndo: s.ndo,
-        }
-    }
+        },
+    })
+}
 
-    fn run_setup<P, R, T, const N: usize>(
-        &self,
-        check: &Check,
-        s: &Setup<P, N>,
-        model: &R,
-        kind: ControllerKind,
-        progress: Option<&(dyn Fn(u64) + Sync)>,
-    ) -> Result<Option<Trace>, Fault>
-    where
-        P: RobotModel<N>,
-        T: Real,
-        R: RobotModel<N, T>,
-    {
-        let core = |field: &'static str| {
-            move |e: usde_core::error::Error| Fault::Invalid(check.fail(field, e.to_string()))
+/// The gains and loop options in the scalar `T`, then every kind composed with them.
+fn runners<P, R, T, const N: usize>(
+    check: &Check,
+    s: &Spec,
+    setup: &Arc<Setup<P, N>>,
+    model: &R,
+) -> Result<Vec<Arc<dyn Runner>>, ScenarioError>
+where
+    P: RobotModel<N> + 'static,
+    T: Real,
+    R: RobotModel<N, T> + Clone + 'static,
+{
+    let core = |field: &str, e: usde_core::error::Error| check.fail(field, e.to_string());
+    let diagonal = |v: &[f64]| Matrix::<N, T>::from_diagonal(&vector::<N>(v).map(T::of));
+    let gains = Gains::new(
+        T::of(s.k),
+        diagonal(&s.k_s),
+        diagonal(&s.eta),
+        T::of(s.ndo.sigma()),
+        s.ndo.scheme(),
+    )
+    .map_err(|e| {
+        let field = match e.name() {
+            "K" => "gains.K",
+            "eta" => "gains.eta",
+            "sigma" => "gains.sigma",
+            _ => "gains.k",
         };
-        let (k_s, eta) = (s.k_s.map(T::of), s.eta.map(T::of));
-        let k = T::of(s.k);
-        let mude_control = MudeControl::new(k_s, eta).map_err(core("gains.K"))?;
-        let usde_control = UsdeControl::new(k_s, eta).map_err(core("gains.K"))?;
-        match kind {
-            ControllerKind::Pd => {
-                self.execute(check, s, model, NoEstimator, mude_control, progress)
+        core(field, e)
+    })?;
+    let execution = match s.timing {
+        Timing::Continuous(timing) => Execution::Continuous(timing),
+        Timing::Sampled(period, timing) => {
+            let mut sensor = s.sensor;
+            let mut options =
+                LoopOptions::new(T::of(period)).map_err(|e| core("execution.period", e))?;
+            if let (Some(limits), FeedbackName::Applied) = (&setup.plant.torque_limits, s.feedback)
+            {
+                options = options
+                    .with_torque_limits(limits.map(T::of))
+                    .map_err(|e| core("execution.torque_limits", e))?;
+                sensor.applied_torque = true;
             }
-            ControllerKind::Ndo => {
-                let ndo = Ndo::new(T::of(s.ndo.sigma()))
-                    .map_err(core("gains.sigma"))?
-                    .with_scheme(s.ndo.scheme());
-                self.execute(check, s, model, ndo, mude_control, progress)
-            }
-            ControllerKind::Usde => {
-                let usde = Usde::new(k).map_err(core("gains.k"))?;
-                self.execute(check, s, model, usde, usde_control, progress)
-            }
-            ControllerKind::Mude => {
-                let mude = Mude::new(k).map_err(core("gains.k"))?;
-                self.execute(check, s, model, mude, mude_control, progress)
-            }
-            ControllerKind::Gmo => {
-                let gmo = Gmo::<N, T>::with_filter_constant(k).map_err(core("gains.k"))?;
-                self.execute(check, s, model, gmo, mude_control, progress)
-            }
-        }
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn execute<P, R, E, C, T, const N: usize>(
-        &self,
-        check: &Check,
-        s: &Setup<P, N>,
-        model: &R,
-        estimator: E,
-        controller: C,
-        progress: Option<&(dyn Fn(u64) + Sync)>,
-    ) -> Result<Option<Trace>, Fault>
-    where
-        P: RobotModel<N>,
-        T: Real,
-        R: RobotModel<N, T>,
-        E: Estimator<N, T>,
-        C: Controller<N, T>,
-    {
-        let invalid = |field: &str, e: usde_core::error::Error| {
-            Fault::Invalid(check.fail(field, e.to_string()))
-        };
-        let trace = match self.spec.timing {
-            Timing::Continuous(timing) => {
-                let control = ContinuousLoop::new(estimator, controller);
-                let Some(progress) = progress else {
-                    return Ok(None);
-                };
-                simulate::continuous(&s.plant, model, &control, &s.reference, timing, progress)?
-            }
-            Timing::Sampled(period, timing) => {
-                let mut sensor = self.spec.sensor;
-                let mut control = SampledLoop::new(estimator, controller, T::of(period))
-                    .map_err(|e| invalid("execution.period", e))?;
-                if let (Some(limits), FeedbackName::Applied) =
-                    (&s.plant.torque_limits, self.spec.feedback)
-                {
-                    control = control
-                        .with_torque_limits(limits.map(T::of))
-                        .map_err(|e| invalid("execution.torque_limits", e))?;
-                    sensor.applied_torque = true;
-                }
-                let control = control
-                    .with_velocity(match sensor.loop_velocity() {
-                        control_loop::Velocity::Measured => control_loop::Velocity::Measured,
-                        control_loop::Velocity::FromPosition { filter } => {
-                            control_loop::Velocity::FromPosition {
-                                filter: T::of(filter),
-                            }
+            let options = options
+                .with_velocity(match sensor.loop_velocity() {
+                    control_loop::Velocity::Measured => control_loop::Velocity::Measured,
+                    control_loop::Velocity::FromPosition { filter } => {
+                        control_loop::Velocity::FromPosition {
+                            filter: T::of(filter),
                         }
-                    })
-                    .map_err(|e| invalid("sensor.velocity_filter", e))?;
-                let Some(progress) = progress else {
-                    return Ok(None);
-                };
-                simulate::sampled(
-                    &s.plant,
-                    model,
-                    &control,
-                    sensor,
-                    &s.reference,
-                    timing,
-                    progress,
-                )?
-            }
-        };
-        Ok(Some(trace))
-    }
-}
-
-/// Why building or running a controller stopped: a value refused (only when loading) or a
-/// diverging simulation.
-enum Fault {
-    Invalid(ScenarioError),
-    Sim(SimError),
-}
-
-impl From<SimError> for Fault {
-    fn from(e: SimError) -> Self {
-        Fault::Sim(e)
-    }
-}
-
-impl From<Fault> for ScenarioError {
-    fn from(f: Fault) -> Self {
-        match f {
-            Fault::Invalid(e) => e,
-            Fault::Sim(e) => unreachable!("building a controller simulates nothing: {e}"),
+                    }
+                })
+                .map_err(|e| core("sensor.velocity_filter", e))?;
+            Execution::Sampled(options, sensor, timing)
         }
-    }
+    };
+    Ok(Kind::ALL
+        .iter()
+        .map(|kind| {
+            kind.compose(
+                &gains,
+                Builder {
+                    setup,
+                    model,
+                    execution,
+                },
+            )
+        })
+        .collect())
 }
 
 /// The outcome of one controller on one scenario: plain data.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
     /// Which controller ran.
-    pub controller: ControllerKind,
+    pub controller: Kind,
     /// Everything recorded.
     pub trace: Trace,
     /// Its metrics (SPEC section 5).

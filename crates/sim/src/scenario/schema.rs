@@ -7,7 +7,7 @@ use serde::Deserialize;
 use usde_core::model::ScaraParams;
 use usde_urdf::Selection;
 
-use super::ControllerKind;
+use super::Kind;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -16,7 +16,7 @@ pub(crate) struct File {
     #[serde(default)]
     pub(crate) description: String,
     pub(crate) duration: f64,
-    pub(crate) controllers: Vec<ControllerKind>,
+    pub(crate) controllers: Vec<Kind>,
     pub(crate) plant: PlantSpec,
     #[serde(default)]
     pub(crate) controller_model: Option<ModelOverride>,

@@ -8,7 +8,7 @@ use usde_core::model::{CoriolisForm, Scara, ScaraParams};
 use usde_urdf::{Selection, UrdfArm};
 
 use super::schema::*;
-use super::{ControllerKind, ScenarioError};
+use super::{Kind, ScenarioError};
 use crate::disturbance::FrictionSign;
 use crate::sensor::{SensorModel, Velocity};
 use crate::simulate::{ContinuousTiming, SampledTiming};
@@ -127,7 +127,7 @@ pub(crate) struct Spec {
     pub(crate) name: String,
     pub(crate) description: String,
     pub(crate) duration: f64,
-    pub(crate) controllers: Vec<ControllerKind>,
+    pub(crate) controllers: Vec<Kind>,
     pub(crate) arm: Arm,
     pub(crate) friction: Option<FrictionValues>,
     pub(crate) additive: Vec<AdditiveValues>,
