@@ -10,10 +10,43 @@ their composite controllers, for robot arms, from Python.
     res["usde"].metrics, res["usde"].to_pandas()
     table = usde.sweep("scenarios/paper-exp-sine.toml", {"gains.k": [0.01, 0.02, 0.05]}, seeds=3)
 
-Everything runs in the Rust core: this package converts arguments and adds no logic.
+Everything runs in the Rust core: this package converts arguments and adds no logic. Errors:
+usde.Error (a ValueError) names a refused value, with usde.UrdfError and usde.ScenarioError
+below it; a file that cannot be opened raises FileNotFoundError, IsADirectoryError or
+PermissionError. usde.KINDS lists the estimator kinds ("pd", "ndo", "usde", "mude", "gmo").
 """
 
-from ._usde import Arm, Controller, RunResult, simulate, __version__
+from ._usde import (
+    KINDS,
+    Arm,
+    Controller,
+    Error,
+    RunResult,
+    ScenarioError,
+    UrdfError,
+    simulate,
+    __version__,
+)
 from .sweep import sweep
 
-__all__ = ["Arm", "Controller", "RunResult", "simulate", "sweep", "__version__"]
+__all__ = [
+    "KINDS",
+    "Arm",
+    "Controller",
+    "Error",
+    "RunResult",
+    "ScenarioError",
+    "UrdfError",
+    "simulate",
+    "sweep",
+    "__version__",
+]
+
+
+def __getattr__(name: str):
+    # `usde.mujoco` after a bare `import usde` (the module imports MuJoCo, so only when asked).
+    if name == "mujoco":
+        import importlib
+
+        return importlib.import_module(".mujoco", __name__)
+    raise AttributeError(f"module 'usde' has no attribute {name!r}")

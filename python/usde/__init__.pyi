@@ -1,12 +1,26 @@
 """Type stubs of usde (the extension module usde._usde)."""
 
 from os import PathLike
-from typing import Any, Mapping, Sequence
+from typing import Any, Literal, Mapping, Sequence
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+
+# The estimator kinds, as usde_core::compose::Kind lists them (crates/python/tests/stubs.rs
+# checks this line; USDE_BLESS=1 rewrites it).
+Kind = Literal["pd", "ndo", "usde", "mude", "gmo"]
+KINDS: tuple[Kind, ...]
+
+class Error(ValueError):
+    """A value usde refused: an argument, a URDF, a scenario. Its message names the value."""
+
+class UrdfError(Error):
+    """A URDF that is not a usable arm."""
+
+class ScenarioError(Error):
+    """A scenario that cannot be loaded, or a run that diverged."""
 
 ArrayLike = npt.NDArray[np.float64] | Sequence[float]
 
@@ -22,15 +36,16 @@ class Arm:
         tip: str | None = None,
         root: str | None = None,
         lock: Mapping[str, float] | None = None,
-        gravity: tuple[float, float, float] = (0.0, 0.0, -9.81),
+        gravity: ArrayLike | None = None,
         strict: bool = False,
     ) -> Arm:
         """An arm from a URDF file, gravity [m/s^2] in the frame of the file's root link: the
         path from link `root` (default: the file's root) to link `tip` (needed when the file is
         a tree with several ends); every other joint is held at 0 or at `lock[joint]` (mimic
-        joints follow their master) and its links are carried. Implausible inertias are
-        UserWarnings, ValueErrors when `strict`. OSError if the file cannot be read, ValueError
-        if it is not a valid arm."""
+        joints follow their master) and its links are carried. `gravity`: 3 finite numbers
+        (None: 0, 0, -9.81). Implausible inertias are UserWarnings, UrdfErrors when `strict`.
+        FileNotFoundError, IsADirectoryError or PermissionError if the file cannot be opened,
+        UrdfError if it is not a valid arm."""
     @property
     def chain(self) -> dict[str, Any] | None:
         """For a URDF arm, `{"root": link, "tip": link, "held": {joint: value}}`; None for the
@@ -60,7 +75,7 @@ class Controller:
     def __init__(
         self,
         arm: Arm,
-        kind: str,
+        kind: Kind,
         k: float = 0.02,
         K: ArrayLike | None = None,
         eta: ArrayLike | None = None,
@@ -97,11 +112,21 @@ class Controller:
         """The last good estimate: eps_hat (USDE) or d_hat (the others); zero for PD."""
     @property
     def status(self) -> str:
-        """"ok", or why the last sample was rejected."""
+        """"ok", or why the last sample was rejected, the joint named ("q of joint `elbow` is
+        not finite")."""
+    @property
+    def status_code(self) -> str:
+        """"ok", "not-finite", "out-of-bounds", "bad-period" or "non-finite-output"."""
+    @property
+    def status_signal(self) -> str | None:
+        """"q", "qd" or "tau_applied" when the status is about one."""
+    @property
+    def status_joint(self) -> int | None:
+        """The 0-based index of the joint the status is about, if any."""
     @property
     def dof(self) -> int: ...
     @property
-    def kind(self) -> str: ...
+    def kind(self) -> Kind: ...
     def reset(self) -> None:
         """Back to the state before the first tick."""
 

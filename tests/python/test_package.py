@@ -66,9 +66,9 @@ def test_hardware_semantics_from_python():
     tau = ctl.step([0.5, -0.5], [0.0, 0.0], [0.0, 0.0])
     assert ctl.status == "ok" and np.all(np.abs(tau) <= 2.0)
     held = ctl.step([np.nan, 0.0], [0.0, 0.0], [0.0, 0.0])
-    assert ctl.status == "q[0] is not finite" and np.array_equal(held, tau)
+    assert ctl.status == "q of joint `joint_1` is not finite" and np.array_equal(held, tau)
     ctl.step([4.0, 0.0], [0.0, 0.0], [0.0, 0.0])
-    assert ctl.status == "|q[0]| is beyond its bound"
+    assert ctl.status == "|q| of joint `joint_1` is beyond its bound"
     ctl.step([0.5, -0.5], [0.0, 0.0], [0.0, 0.0], dt=-1.0)
     assert ctl.status == "dt is not a finite positive period"
     ctl.step([0.5, -0.5], [0.0, 0.0], [0.0, 0.0], dt=1.1e-3, tau_applied=[1.0, -1.0])

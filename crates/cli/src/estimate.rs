@@ -7,7 +7,7 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use usde_core::compose::Kind;
-use usde_core::control_loop::{Status, Velocity};
+use usde_core::control_loop::Velocity;
 use usde_core::dynamic::Config;
 use usde_sim::offline::{self, Log};
 
@@ -25,16 +25,6 @@ pub struct Request<'a> {
     pub velocity_filter: Option<f64>,
     pub threshold: Option<f64>,
     pub out: &'a Path,
-}
-
-fn status_name(s: &Status) -> String {
-    match s {
-        Status::Ok => "ok".into(),
-        Status::NotFinite { signal, joint } => format!("not-finite:{signal:?}:{}", joint + 1),
-        Status::OutOfBounds { signal, joint } => format!("out-of-bounds:{signal:?}:{}", joint + 1),
-        Status::BadPeriod => "bad-period".into(),
-        Status::NonFiniteOutput => "non-finite-output".into(),
-    }
 }
 
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
@@ -86,13 +76,16 @@ pub fn run(r: &Request) -> Result<String> {
         for j in 1..=n {
             write!(w, ",{quantity}{j}")?;
         }
-        writeln!(w, ",status")?;
+        writeln!(w, ",status,status_signal,status_joint,status_message")?;
         for i in 0..log.len() {
             write!(w, "{}", log.t[i])?;
             for e in &est.estimate {
                 write!(w, ",{}", e[i])?;
             }
-            writeln!(w, ",{}", status_name(&est.status[i]))?;
+            let s = &est.status[i];
+            let signal = s.signal().map(|x| x.to_string()).unwrap_or_default();
+            let joint = s.joint().map(|j| j.to_string()).unwrap_or_default();
+            writeln!(w, ",{},{signal},{joint},{}", s.code(), s.describe(&names))?;
         }
         Ok(())
     })?;

@@ -280,3 +280,49 @@ fn metrics_record_the_parameters_actually_run() {
     let md = fs::read_to_string(out.join("metrics.md")).unwrap();
     assert!(md.contains("Run with: scara (Table I); k = 0.05 s"), "{md}");
 }
+
+/// A sample the loop skips is spelled once: a code, the signal and the 0-based joint for
+/// machines, and for people the message with the joint named (as Python and C spell it).
+#[test]
+fn a_skipped_sample_names_its_joint_in_the_status_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    let mut text = String::from("t,q1,q2,dq1,dq2,tau1,tau2\n");
+    for i in 0..50 {
+        let t = i as f64 * 1e-3;
+        let q2 = if i == 20 {
+            "nan".to_string()
+        } else {
+            format!("{}", 0.1 * t)
+        };
+        text += &format!("{t},{},{q2},0.2,0.1,1.0,0.5\n", 0.2 * t);
+    }
+    fs::write(&log, text).unwrap();
+    let out = dir.path().join("out");
+    let o = usde(&[
+        "estimate",
+        "--arm",
+        "scara",
+        "--log",
+        log.to_str().unwrap(),
+        "--estimator",
+        "mude",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = fs::read_to_string(out.join("estimate.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.ends_with(",status,status_signal,status_joint,status_message"),
+        "{header}"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert!(rows[19].ends_with(",ok,,,ok"), "{}", rows[19]);
+    assert!(
+        rows[20].ends_with(",not-finite,q,1,q of joint `joint_2` is not finite"),
+        "{}",
+        rows[20]
+    );
+}

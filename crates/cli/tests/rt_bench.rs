@@ -113,7 +113,11 @@ fn bad_flags_are_named_and_nothing_is_written() {
         ("--budget", "-1", "--budget"),
         ("--priority", "120", "--priority"),
         ("--spin", "0.01", "--spin"),
-        ("--estimator", "lqr", "[possible values: pd, ndo, usde, mude, gmo]"),
+        (
+            "--estimator",
+            "lqr",
+            "[possible values: pd, ndo, usde, mude, gmo]",
+        ),
         ("--arm", "no-such.urdf", "no-such.urdf"),
     ] {
         let mut args = vec!["rt-bench", flag, value, "--out", out.to_str().unwrap()];

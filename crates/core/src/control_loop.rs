@@ -142,21 +142,81 @@ impl Status {
     pub fn is_ok(&self) -> bool {
         *self == Status::Ok
     }
+
+    /// Its code for machines (CSV columns, Python's `status_code`): `ok`, `not-finite`,
+    /// `out-of-bounds`, `bad-period` or `non-finite-output`.
+    pub fn code(&self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::NotFinite { .. } => "not-finite",
+            Status::OutOfBounds { .. } => "out-of-bounds",
+            Status::BadPeriod => "bad-period",
+            Status::NonFiniteOutput => "non-finite-output",
+        }
+    }
+
+    /// The signal it is about, if any.
+    pub fn signal(&self) -> Option<Signal> {
+        match self {
+            Status::NotFinite { signal, .. } | Status::OutOfBounds { signal, .. } => Some(*signal),
+            _ => None,
+        }
+    }
+
+    /// The joint it is about (0-based), if any: for machine fields only.
+    pub fn joint(&self) -> Option<usize> {
+        match self {
+            Status::NotFinite { joint, .. } | Status::OutOfBounds { joint, .. } => Some(*joint),
+            _ => None,
+        }
+    }
+
+    /// The one spelling for people, with the joints named: ``q of joint `elbow` is not
+    /// finite``. `joints` are the arm's joint names, root to tip; a joint beyond them is
+    /// called by its number from 1 (as the columns `q1`, `q2`, ... are). Plain
+    /// [`Display`](fmt::Display) is this with no names.
+    pub fn describe<'a, S: AsRef<str>>(&self, joints: &'a [S]) -> Described<'a, S> {
+        Described {
+            status: *self,
+            joints,
+        }
+    }
 }
 
-impl fmt::Display for Status {
+/// A [`Status`] spelled for people ([`Status::describe`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Described<'a, S> {
+    status: Status,
+    joints: &'a [S],
+}
+
+impl<S: AsRef<str>> fmt::Display for Described<'_, S> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
+        let joint = |f: &mut fmt::Formatter<'_>, j: usize| match self.joints.get(j) {
+            Some(name) => write!(f, "joint `{}`", name.as_ref()),
+            None => write!(f, "joint {}", j + 1),
+        };
+        match self.status {
             Status::Ok => f.write_str("ok"),
-            Status::NotFinite { signal, joint } => {
-                write!(f, "{signal}[{joint}] is not finite")
+            Status::NotFinite { signal, joint: j } => {
+                write!(f, "{signal} of ")?;
+                joint(f, j)?;
+                f.write_str(" is not finite")
             }
-            Status::OutOfBounds { signal, joint } => {
-                write!(f, "|{signal}[{joint}]| is beyond its bound")
+            Status::OutOfBounds { signal, joint: j } => {
+                write!(f, "|{signal}| of ")?;
+                joint(f, j)?;
+                f.write_str(" is beyond its bound")
             }
             Status::BadPeriod => f.write_str("dt is not a finite positive period"),
             Status::NonFiniteOutput => f.write_str("the estimate or the torque is not finite"),
         }
+    }
+}
+
+impl fmt::Display for Status {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.describe::<&str>(&[]).fmt(f)
     }
 }
 

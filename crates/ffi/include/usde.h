@@ -423,6 +423,21 @@ enum usde_result usde_controller_dof(const struct usde_controller *controller, u
 uintptr_t usde_last_error(char *buf, uintptr_t len);
 
 /*
+ The status of the controller's last tick spelled for people, with the joint named as the
+ URDF names it (``q of joint `panda_joint2` is not finite``; "ok" for a used sample): the
+ same words as Python's `Controller.status` and the CLI's `status_message` column.
+ NUL-terminated and truncated to `len` bytes into `buf`; returns the full length, as
+ `snprintf` does (`buf` NULL with `len` 0 asks for it); 0 for a NULL `controller`. Not for
+ the real-time thread (it formats a string).
+
+ # Safety
+ `controller` is NULL or live; `buf` is NULL or has room for `len` bytes.
+ */
+uintptr_t usde_controller_status_message(const struct usde_controller *controller,
+                                         char *buf,
+                                         uintptr_t len);
+
+/*
  The crate version, a static NUL-terminated string.
  */
 const char *usde_version(void);

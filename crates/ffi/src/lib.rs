@@ -173,11 +173,17 @@ pub struct usde_controller_config {
 /// An arm: the paper's SCARA or a serial arm from a URDF. Opaque.
 pub struct usde_arm {
     arm: DynArm,
+    /// Its joints' names, root to tip (for messages).
+    names: Vec<String>,
 }
 
 /// One estimator + controller loop with its state. Opaque.
 pub struct usde_controller {
     inner: DynController,
+    /// The arm's joints' names, root to tip (for messages).
+    names: Vec<String>,
+    /// The status of the last tick.
+    last: Status,
 }
 
 thread_local! {
@@ -337,6 +343,9 @@ pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_res
         }
         let arm = Box::new(usde_arm {
             arm: DynArm::scara(),
+            names: usde_core::model::Scara::<f64>::JOINT_NAMES
+                .map(String::from)
+                .to_vec(),
         });
         // SAFETY: out is non-NULL and writable.
         unsafe { out.write(Box::into_raw(arm)) };
@@ -458,7 +467,8 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
             .dyn_arm(g.into())
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
         // SAFETY: out is non-NULL and writable.
-        unsafe { out.write(Box::into_raw(Box::new(usde_arm { arm }))) };
+        let names = urdf.joint_names.clone();
+        unsafe { out.write(Box::into_raw(Box::new(usde_arm { arm, names }))) };
         Ok(())
     })
 }
@@ -553,7 +563,8 @@ pub unsafe extern "C" fn usde_controller_new(
 ) -> usde_result {
     guard(|| {
         // SAFETY: arm and config are NULL or live (caller's promise).
-        let arm = &unsafe { arm.as_ref() }.ok_or_else(|| null("arm"))?.arm;
+        let handle = unsafe { arm.as_ref() }.ok_or_else(|| null("arm"))?;
+        let arm = &handle.arm;
         let c = unsafe { config.as_ref() }.ok_or_else(|| null("config"))?;
         if out.is_null() {
             return Err(null("out"));
@@ -603,7 +614,12 @@ pub unsafe extern "C" fn usde_controller_new(
         };
         let inner = DynController::new(arm, &cfg)?;
         // SAFETY: out is non-NULL and writable.
-        unsafe { out.write(Box::into_raw(Box::new(usde_controller { inner }))) };
+        let controller = usde_controller {
+            inner,
+            names: handle.names.clone(),
+            last: Status::Ok,
+        };
+        unsafe { out.write(Box::into_raw(Box::new(controller))) };
         Ok(())
     })
 }
@@ -645,9 +661,8 @@ pub unsafe extern "C" fn usde_controller_step(
 ) -> usde_result {
     guard(|| {
         // SAFETY: controller is NULL or live and not aliased (caller's promise).
-        let ctl = &mut unsafe { controller.as_mut() }
-            .ok_or_else(|| null("controller"))?
-            .inner;
+        let handle = unsafe { controller.as_mut() }.ok_or_else(|| null("controller"))?;
+        let ctl = &mut handle.inner;
         let n = ctl.dof();
         const ZERO: [f64; usde_core::dynamic::MAX_DOF] = [0.0; usde_core::dynamic::MAX_DOF];
         // SAFETY: every non-NULL array has n values; tau has room for n (caller's promise).
@@ -671,6 +686,7 @@ pub unsafe extern "C" fn usde_controller_step(
             )
         };
         let s = ctl.step(q, qd, dt, applied, q_d, qd_d, qdd_d, tau)?;
+        handle.last = s;
         if !status.is_null() {
             // SAFETY: status is non-NULL and writable.
             unsafe { status.write(s.into()) };
@@ -712,10 +728,9 @@ pub unsafe extern "C" fn usde_controller_estimate(
 pub unsafe extern "C" fn usde_controller_reset(controller: *mut usde_controller) -> usde_result {
     guard(|| {
         // SAFETY: controller is NULL or live.
-        unsafe { controller.as_mut() }
-            .ok_or_else(|| null("controller"))?
-            .inner
-            .reset();
+        let handle = unsafe { controller.as_mut() }.ok_or_else(|| null("controller"))?;
+        handle.inner.reset();
+        handle.last = Status::Ok;
         Ok(())
     })
 }
@@ -741,6 +756,22 @@ pub unsafe extern "C" fn usde_controller_dof(
     })
 }
 
+/// `text`, NUL-terminated and truncated to `len` bytes, into `buf`; its full length.
+///
+/// # Safety
+/// `buf` is NULL or has room for `len` bytes.
+unsafe fn write_text(text: &str, buf: *mut c_char, len: usize) -> usize {
+    if !buf.is_null() && len > 0 {
+        let n = text.len().min(len - 1);
+        // SAFETY: buf has room for len >= n + 1 bytes.
+        unsafe {
+            std::ptr::copy_nonoverlapping(text.as_ptr().cast::<c_char>(), buf, n);
+            buf.add(n).write(0);
+        }
+    }
+    text.len()
+}
+
 /// The message of this thread's last error, NUL-terminated and truncated to `len` bytes, into
 /// `buf`; returns the full message length (without the NUL), as `snprintf` does. `buf` may be
 /// NULL with `len` 0 to ask for the length.
@@ -749,18 +780,32 @@ pub unsafe extern "C" fn usde_controller_dof(
 /// `buf` is NULL or has room for `len` bytes.
 #[no_mangle]
 pub unsafe extern "C" fn usde_last_error(buf: *mut c_char, len: usize) -> usize {
-    LAST_ERROR.with(|e| {
-        let e = e.borrow();
-        if !buf.is_null() && len > 0 {
-            let n = e.len().min(len - 1);
-            // SAFETY: buf has room for len >= n + 1 bytes.
-            unsafe {
-                std::ptr::copy_nonoverlapping(e.as_ptr().cast::<c_char>(), buf, n);
-                buf.add(n).write(0);
-            }
-        }
-        e.len()
-    })
+    // SAFETY: the caller's promise, passed on.
+    LAST_ERROR.with(|e| unsafe { write_text(&e.borrow(), buf, len) })
+}
+
+/// The status of the controller's last tick spelled for people, with the joint named as the
+/// URDF names it (``q of joint `panda_joint2` is not finite``; "ok" for a used sample): the
+/// same words as Python's `Controller.status` and the CLI's `status_message` column.
+/// NUL-terminated and truncated to `len` bytes into `buf`; returns the full length, as
+/// `snprintf` does (`buf` NULL with `len` 0 asks for it); 0 for a NULL `controller`. Not for
+/// the real-time thread (it formats a string).
+///
+/// # Safety
+/// `controller` is NULL or live; `buf` is NULL or has room for `len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn usde_controller_status_message(
+    controller: *const usde_controller,
+    buf: *mut c_char,
+    len: usize,
+) -> usize {
+    // SAFETY: controller is NULL or live.
+    let Some(ctl) = (unsafe { controller.as_ref() }) else {
+        return 0;
+    };
+    let text = ctl.last.describe(&ctl.names).to_string();
+    // SAFETY: the caller's promise, passed on.
+    unsafe { write_text(&text, buf, len) }
 }
 
 /// The crate version, a static NUL-terminated string.

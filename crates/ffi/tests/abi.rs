@@ -507,3 +507,72 @@ fn null_reference_derivatives_are_zeros() {
         usde_arm_free(arm);
     }
 }
+
+fn status_message(ctl: *const usde_controller) -> String {
+    let n = unsafe { usde_controller_status_message(ctl, null_mut(), 0) };
+    let mut buf = vec![0 as std::ffi::c_char; n + 1];
+    unsafe { usde_controller_status_message(ctl, buf.as_mut_ptr(), buf.len()) };
+    unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// A rejected tick: the struct holds the 0-based joint for machines; the message names the
+/// joint as the URDF does, in the words Python and the CLI use.
+#[test]
+fn a_rejected_tick_names_its_joint() {
+    let path = CString::new(format!(
+        "{}/../../models/puma560.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let mut arm = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
+        usde_result::Ok
+    );
+    let mut ctl = null_mut();
+    assert_eq!(
+        unsafe { usde_controller_new(arm, &config(Kind::Mude), &mut ctl) },
+        usde_result::Ok
+    );
+    unsafe { usde_arm_free(arm) };
+    assert_eq!(status_message(ctl), "ok");
+    let (mut q, zero) = ([0.0; 6], [0.0; 6]);
+    q[2] = f64::NAN;
+    let mut tau = [0.0; 6];
+    let mut status = usde_status {
+        code: usde_status_code::Ok,
+        signal: usde_signal::None,
+        joint: 0,
+    };
+    let r = unsafe {
+        usde_controller_step(
+            ctl,
+            q.as_ptr(),
+            zero.as_ptr(),
+            1e-3,
+            null(),
+            zero.as_ptr(),
+            null(),
+            null(),
+            tau.as_mut_ptr(),
+            &mut status,
+        )
+    };
+    assert_eq!(r, usde_result::Ok);
+    assert_eq!(
+        (status.code, status.signal, status.joint),
+        (usde_status_code::NotFinite, usde_signal::Position, 2)
+    );
+    let message = status_message(ctl);
+    assert_eq!(message, "q of joint `joint_3` is not finite");
+    let mut short = [1 as std::ffi::c_char; 4];
+    let n = unsafe { usde_controller_status_message(ctl, short.as_mut_ptr(), 4) };
+    assert_eq!((n, short[3]), (message.len(), 0));
+    assert_eq!(
+        unsafe { usde_controller_status_message(null(), null_mut(), 0) },
+        0
+    );
+    unsafe { usde_controller_free(ctl) };
+}

@@ -206,19 +206,27 @@ fn steps(path: &str) -> Result<Vec<(String, Option<usize>)>, String> {
         .collect()
 }
 
-/// `text` (a scenario file) with the field at `path` set to `value`. A missing key in an
-/// existing table is added (the scenario's own validation then says whether it is one); array
-/// entries must exist.
+/// `text` (a scenario file) with the field at `path` set to `value`, edited in place: every
+/// other line stays as written, so that an error in the edited scenario names the user's own
+/// line. A missing key in an existing table is added (the scenario's own validation then says
+/// whether it is one); array entries must exist.
 pub fn set(text: &str, path: &str, value: f64) -> Result<String, String> {
-    let mut doc: toml::Table = text
+    let mut doc: toml_edit::DocumentMut = text
         .parse()
         .map_err(|e| format!("the scenario is not TOML: {e}"))?;
-    set_in(&mut doc, &steps(path)?, value)?;
-    toml::to_string(&doc).map_err(|e| e.to_string())
+    set_in(doc.as_table_mut(), &steps(path)?, value)?;
+    Ok(doc.to_string())
+}
+
+/// `slot` holding `value`, with the spacing and comments it had.
+fn replace(slot: &mut toml_edit::Value, value: toml_edit::Value) {
+    let decor = slot.decor().clone();
+    *slot = value;
+    *slot.decor_mut() = decor;
 }
 
 fn set_in(
-    table: &mut toml::Table,
+    table: &mut dyn toml_edit::TableLike,
     steps: &[(String, Option<usize>)],
     value: f64,
 ) -> Result<(), String> {
@@ -227,40 +235,52 @@ fn set_in(
     };
     let number = || {
         if value.fract() == 0.0 && value.abs() < 9e15 && is_integer_field(key) {
-            toml::Value::Integer(value as i64)
+            toml_edit::Value::from(value as i64)
         } else {
-            toml::Value::Float(value)
+            toml_edit::Value::from(value)
         }
     };
     match index {
         None if rest.is_empty() => {
-            table.insert(key.clone(), number());
+            match table.get_mut(key).and_then(|item| item.as_value_mut()) {
+                Some(slot) => replace(slot, number()),
+                None => {
+                    table.insert(key, toml_edit::Item::Value(number()));
+                }
+            }
             Ok(())
         }
         None => {
-            let next = table
-                .entry(key.clone())
-                .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+            let next = table.entry(key).or_insert(toml_edit::table());
             let next = next
-                .as_table_mut()
+                .as_table_like_mut()
                 .ok_or_else(|| format!("`{key}` is not a table"))?;
             set_in(next, rest, value)
         }
         Some(i) => {
-            let array = table
-                .get_mut(key)
-                .and_then(|v| v.as_array_mut())
-                .ok_or_else(|| format!("`{key}` is not an array"))?;
+            let not_array = || format!("`{key}` is not an array");
+            let item = table.get_mut(key).ok_or_else(not_array)?;
+            if let toml_edit::Item::ArrayOfTables(tables) = item {
+                let len = tables.len();
+                let next = tables
+                    .get_mut(*i)
+                    .ok_or_else(|| format!("`{key}[{i}]`: the array has {len} entries"))?;
+                if rest.is_empty() {
+                    return Err(format!("`{key}[{i}]` is a table, not a number"));
+                }
+                return set_in(next, rest, value);
+            }
+            let array = item.as_array_mut().ok_or_else(not_array)?;
             let len = array.len();
             let entry = array
                 .get_mut(*i)
                 .ok_or_else(|| format!("`{key}[{i}]`: the array has {len} entries"))?;
             if rest.is_empty() {
-                *entry = number();
+                replace(entry, number());
                 Ok(())
             } else {
                 let next = entry
-                    .as_table_mut()
+                    .as_inline_table_mut()
                     .ok_or_else(|| format!("`{key}[{i}]` is not a table"))?;
                 set_in(next, rest, value)
             }
@@ -532,6 +552,16 @@ mod tests {
         assert!(set(text, "gains..k", 1.0)
             .unwrap_err()
             .contains("not a field name"));
+        // Edited in place: the other lines, comments included, stay as written.
+        let text = "# top\n[gains]\nk = 0.3   # the filter\nK = [1.0, 2.0]\n";
+        assert_eq!(
+            set(text, "gains.k", 0.05).unwrap(),
+            "# top\n[gains]\nk = 0.05   # the filter\nK = [1.0, 2.0]\n"
+        );
+        assert_eq!(
+            set(text, "gains.K[0]", 4.0).unwrap(),
+            "# top\n[gains]\nk = 0.3   # the filter\nK = [4.0, 2.0]\n"
+        );
     }
 
     #[test]

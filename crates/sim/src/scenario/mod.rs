@@ -69,6 +69,55 @@ fn vector<const N: usize>(v: &[f64]) -> Vector<N> {
     Vector::<N>::from_column_slice(v)
 }
 
+/// The 1-based line of byte `at` of `text`.
+fn line_of(text: &str, at: usize) -> usize {
+    text[..at.min(text.len())].matches('\n').count() + 1
+}
+
+/// Where the key (or list entry) at `path`, then `last` in it, is written in `text`: as far
+/// down the path as the file holds it (a missing field: its table's key). `None` if the text
+/// does not parse.
+fn key_offset(text: &str, path: &serde_path_to_error::Path, last: Option<&str>) -> Option<usize> {
+    use serde_path_to_error::Segment;
+    let doc = toml_edit::ImDocument::parse(text).ok()?;
+    let mut item = doc.as_item().clone();
+    let mut at = None;
+    for segment in path.iter() {
+        let next = match segment {
+            Segment::Map { key } => {
+                let Some((k, v)) = item.as_table_like().and_then(|t| t.get_key_value(key)) else {
+                    break;
+                };
+                at = k.span().map(|s| s.start).or(at);
+                v.clone()
+            }
+            Segment::Seq { index } => match &item {
+                toml_edit::Item::ArrayOfTables(a) => match a.get(*index) {
+                    Some(t) => {
+                        at = t.span().map(|s| s.start).or(at);
+                        toml_edit::Item::Table(t.clone())
+                    }
+                    None => break,
+                },
+                _ => match item.as_array().and_then(|a| a.get(*index)) {
+                    Some(v) => {
+                        at = v.span().map(|s| s.start).or(at);
+                        toml_edit::Item::Value(v.clone())
+                    }
+                    None => break,
+                },
+            },
+            _ => break,
+        };
+        item = next;
+    }
+    if let Some(key) = last {
+        let found = item.as_table_like().and_then(|t| t.get_key_value(key));
+        return found.and_then(|(k, _)| k.span()).map(|s| s.start).or(at);
+    }
+    at
+}
+
 /// One controller of a scenario with every typed part built: running it only simulates.
 trait Runner: Send + Sync {
     fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, SimError>;
@@ -271,12 +320,29 @@ impl Scenario {
         let check = Check { source };
         let de = toml::Deserializer::new(text);
         let file: schema::File = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
+            let segments = e.path().clone();
+            let mut path = segments.to_string();
+            let mut at = key_offset(text, &segments, None);
             let inner = e.into_inner();
             let mut message = inner.message().to_string();
-            if let Some(span) = inner.span() {
-                let line = text[..span.start.min(text.len())].lines().count().max(1);
-                message = format!("{message} (line {line})");
+            // A tagged table's unknown key is not on serde's path: find it in the table.
+            if let Some(key) = message
+                .strip_prefix("unknown field `")
+                .and_then(|m| m.split('`').next())
+            {
+                if !path.ends_with(key) {
+                    if let Some(offset) = key_offset(text, &segments, Some(key)) {
+                        at = Some(offset);
+                    }
+                    path = if path == "." {
+                        key.to_string()
+                    } else {
+                        format!("{path}.{key}")
+                    };
+                }
+            }
+            if let Some(at) = at.or(inner.span().map(|s| s.start)) {
+                message = format!("{message} (line {})", line_of(text, at));
             }
             check.fail(if path == "." { "" } else { &path }, message)
         })?;

@@ -105,11 +105,35 @@ impl ChainSpec {
 /// `plant.friction`: the paper's (28)-(30) with given constants, or `"urdf"` for the file's
 /// `<dynamics damping friction>` (viscous `psi` and Coulomb `zeta`, `ell` = 0.1 rad/s, opposing
 /// motion).
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub(crate) enum FrictionChoice {
     Named(String),
     Table(FrictionSpec),
+}
+
+/// A string or a table: dispatched on what the file holds, so that an error inside the table (a
+/// misspelled key, a bad `sign`) is reported as itself, not as "did not match any variant".
+impl<'de> Deserialize<'de> for FrictionChoice {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Choice;
+        impl<'de> serde::de::Visitor<'de> for Choice {
+            type Value = FrictionChoice;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"urdf\" or a table with ell, zeta, psi and optionally sign")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                Ok(FrictionChoice::Named(v.to_string()))
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(
+                self,
+                map: A,
+            ) -> Result<Self::Value, A::Error> {
+                FrictionSpec::deserialize(serde::de::value::MapAccessDeserializer::new(map))
+                    .map(FrictionChoice::Table)
+            }
+        }
+        d.deserialize_any(Choice)
+    }
 }
 
 /// A model's parameters, changed: Table I with any field overridden (SCARA), or the URDF arm
@@ -329,11 +353,35 @@ impl TryFrom<ExecutionSpec> for Execution {
 }
 
 /// The drive's torque limits: one per joint, or `"urdf"` for the file's `effort` limits.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(untagged)]
+#[derive(Debug, Clone)]
 pub(crate) enum LimitsSpec {
     Values(Vec<f64>),
     Named(String),
+}
+
+/// A string or a list, dispatched on what the file holds (a bad entry of the list is reported
+/// as itself).
+impl<'de> Deserialize<'de> for LimitsSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct Limits;
+        impl<'de> serde::de::Visitor<'de> for Limits {
+            type Value = LimitsSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("\"urdf\" or a list of one limit per joint")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
+                Ok(LimitsSpec::Named(v.to_string()))
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> Result<Self::Value, A::Error> {
+                Vec::<f64>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
+                    .map(LimitsSpec::Values)
+            }
+        }
+        d.deserialize_any(Limits)
+    }
 }
 
 /// What the estimator is fed when the drive saturates.

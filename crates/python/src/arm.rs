@@ -1,0 +1,237 @@
+//! `usde.Arm`: the paper's SCARA or a serial arm from a URDF, and its dynamics.
+
+use std::collections::BTreeMap;
+
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use usde_core::dynamic::DynArm;
+
+use crate::{file_error, float_vec, floats, value_error, UrdfError};
+
+/// A robot arm: the paper's SCARA or a serial arm from a URDF.
+#[pyclass(module = "usde", frozen)]
+pub(crate) struct Arm {
+    pub(crate) arm: DynArm,
+    pub(crate) names: Vec<String>,
+    /// Root, tip and held joints of a URDF arm.
+    chain: Option<ChainUsed>,
+}
+
+/// The root link, the tip link and the held joints (name, value) of a URDF arm.
+type ChainUsed = (String, String, Vec<(String, f64)>);
+
+#[pymethods]
+impl Arm {
+    /// The paper's SCARA (eq. 26, Table I; Christoffel Coriolis matrix; no gravity).
+    #[staticmethod]
+    fn scara() -> Self {
+        Arm {
+            arm: DynArm::scara(),
+            names: usde_core::model::Scara::<f64>::JOINT_NAMES
+                .map(String::from)
+                .to_vec(),
+            chain: None,
+        }
+    }
+
+    /// An arm from the URDF file `path`, with `gravity` [m/s^2] in the frame of the file's root
+    /// link: the path from link `root` (default: the file's root) to link `tip` (needed when the
+    /// file is a tree with several ends); every other joint is held at 0 or at `lock[joint]`
+    /// (mimic joints follow their master) and its links are carried. Implausible inertias are
+    /// `UserWarning`s, errors when `strict`.
+    #[staticmethod]
+    #[pyo3(signature = (path, tip=None, root=None, lock=None, gravity=None, strict=false))]
+    fn from_urdf(
+        py: Python<'_>,
+        path: std::path::PathBuf,
+        tip: Option<String>,
+        root: Option<String>,
+        lock: Option<BTreeMap<String, f64>>,
+        gravity: Option<Bound<'_, PyAny>>,
+        strict: bool,
+    ) -> PyResult<Self> {
+        let g = match gravity {
+            None => [0.0, 0.0, -9.81],
+            Some(g) => {
+                let g = floats("gravity", &g, 3)?;
+                let g = [g.as_slice()[0], g.as_slice()[1], g.as_slice()[2]];
+                if !g.iter().all(|x| x.is_finite()) {
+                    return Err(value_error(format!(
+                        "`gravity` must be 3 finite numbers [m/s^2], got {g:?}"
+                    )));
+                }
+                g
+            }
+        };
+        if let Some(e) = file_error(&path) {
+            return Err(e);
+        }
+        let selection = usde_urdf::Selection {
+            root,
+            tip,
+            lock: lock.unwrap_or_default().into_iter().collect(),
+        };
+        let urdf_error = |e: usde_urdf::UrdfError| UrdfError::new_err(e.to_string());
+        let mut urdf = usde_urdf::UrdfArm::from_file_with(&path, &selection).map_err(urdf_error)?;
+        if strict {
+            urdf = urdf.strict().map_err(urdf_error)?;
+        }
+        for w in &urdf.warnings {
+            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+            PyErr::warn(
+                py,
+                &category,
+                &std::ffi::CString::new(format!("{}: {w}", path.display())).unwrap_or_default(),
+                1,
+            )?;
+        }
+        let arm = urdf
+            .dyn_arm(nalgebra::Vector3::new(g[0], g[1], g[2]))
+            .map_err(urdf_error)?;
+        Ok(Arm {
+            arm,
+            names: urdf.joint_names.clone(),
+            chain: Some((urdf.root.clone(), urdf.tip.clone(), urdf.held.clone())),
+        })
+    }
+
+    /// The chain used, for a URDF arm: `{"root": link, "tip": link, "held": {joint: value}}`;
+    /// None for the SCARA.
+    #[getter]
+    fn chain<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyDict>>> {
+        let Some((root, tip, held)) = &self.chain else {
+            return Ok(None);
+        };
+        let d = PyDict::new(py);
+        d.set_item("root", root)?;
+        d.set_item("tip", tip)?;
+        let h = PyDict::new(py);
+        for (name, v) in held {
+            h.set_item(name, v)?;
+        }
+        d.set_item("held", h)?;
+        Ok(Some(d))
+    }
+
+    /// Number of joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.arm.dof()
+    }
+
+    /// The joints' names, root to tip.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.names.clone()
+    }
+
+    /// The inertia matrix `M(q)`.
+    fn mass_matrix<'py>(
+        &self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.arm.dof();
+        let z = vec![0.0; n];
+        Ok(self.terms(py, &float_vec("q", &q, n)?, &z, &z)?.0)
+    }
+
+    /// The Christoffel Coriolis matrix `C(q, qd)` (`M' - 2C` skew-symmetric).
+    fn coriolis<'py>(
+        &self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+        qd: Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.arm.dof();
+        let (q, qd) = (float_vec("q", &q, n)?, float_vec("qd", &qd, n)?);
+        Ok(self.terms(py, &q, &qd, &vec![0.0; n])?.1)
+    }
+
+    /// The time derivative `M'(q, qd)` of the inertia matrix.
+    fn mass_matrix_dot<'py>(
+        &self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+        qd: Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.arm.dof();
+        let (q, qd) = (float_vec("q", &q, n)?, float_vec("qd", &qd, n)?);
+        let mut out = vec![0.0; n * n];
+        self.arm
+            .mass_matrix_dot(&q, &qd, &mut out)
+            .map_err(value_error)?;
+        out.into_pyarray(py).reshape([n, n]).map_err(value_error)
+    }
+
+    /// The gravity torque `G(q)`.
+    fn gravity<'py>(
+        &self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.arm.dof();
+        let z = vec![0.0; n];
+        Ok(self.terms(py, &float_vec("q", &q, n)?, &z, &z)?.2)
+    }
+
+    /// Inverse dynamics `M(q) qdd + C(q, qd) qd + G(q)`.
+    fn rnea<'py>(
+        &self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+        qd: Bound<'_, PyAny>,
+        qdd: Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.arm.dof();
+        let (q, qd, qdd) = (
+            float_vec("q", &q, n)?,
+            float_vec("qd", &qd, n)?,
+            float_vec("qdd", &qdd, n)?,
+        );
+        Ok(self.terms(py, &q, &qd, &qdd)?.3)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Arm(dof={}, joints={:?})", self.arm.dof(), self.names)
+    }
+}
+
+type Terms<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
+impl Arm {
+    fn terms<'py>(
+        &self,
+        py: Python<'py>,
+        q: &[f64],
+        qd: &[f64],
+        qdd: &[f64],
+    ) -> PyResult<Terms<'py>> {
+        let n = self.arm.dof();
+        let (mut m, mut c, mut g, mut tau) = (
+            vec![0.0; n * n],
+            vec![0.0; n * n],
+            vec![0.0; n],
+            vec![0.0; n],
+        );
+        self.arm
+            .dynamics(q, qd, qdd, &mut m, &mut c, &mut g, &mut tau)
+            .map_err(value_error)?;
+        let square = |v: Vec<f64>| -> PyResult<Bound<'py, PyArray2<f64>>> {
+            v.into_pyarray(py).reshape([n, n]).map_err(value_error)
+        };
+        Ok((
+            square(m)?,
+            square(c)?,
+            g.into_pyarray(py),
+            tau.into_pyarray(py),
+        ))
+    }
+}

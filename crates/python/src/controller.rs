@@ -1,0 +1,237 @@
+//! `usde.Controller`: one estimator + controller loop, the hardware step of the core.
+
+use numpy::{IntoPyArray, PyArray1};
+use pyo3::prelude::*;
+
+use usde_core::compose::{defaults, Kind};
+use usde_core::control_loop::{OnReject, Status, Velocity};
+use usde_core::dof::MAX_DOF;
+use usde_core::dynamic::{Config, DynController};
+use usde_core::estimator::NdoScheme;
+
+use crate::arm::Arm;
+use crate::{float_vec, floats, value_error, Floats};
+
+/// Controller(arm, kind, k=0.02, K=None, eta=None, period=1e-3, sigma=50.0,
+///            torque_limits=None, q_bounds=None, qd_bounds=None, on_reject="hold",
+///            velocity_filter=None, ndo_scheme="exponential")
+///
+/// One estimator + controller loop with the hardware semantics of the core's SampledLoop:
+/// bad samples (NaN, infinite, beyond the bounds, a bad dt) leave the estimator untouched and
+/// return the `on_reject` torque; the estimator is fed the applied torque; `dt` is measured.
+///
+/// kind: "usde" (USDE (9) with controller (15), knows only M), "mude" (MUDE (20)), "ndo" (the
+///     NDO of Chen et al.), "gmo" (momentum observer, K_O = I/k), all with controller (23), or
+///     "pd" (controller (23) without an estimate).
+/// k: filter constant [s] of 1/(k s + 1); typical 0.01 to 0.3 (Remark 2).
+/// K, eta: diagonal gains K1 = K2 and eta of S = e' + eta e; default 5 and 1 per joint.
+/// period: nominal period [s] (the first tick's interval).
+/// sigma: the NDO's constant [1/s]; the paper's 50.
+/// torque_limits, q_bounds, qd_bounds: per joint; None for none.
+/// on_reject: "hold" (the last command) or "zero".
+/// velocity_filter: time constant [s] to differentiate positions; None: measured velocity.
+/// ndo_scheme: "exponential" (stable for every period) or "forward-euler".
+///
+/// ValueError names a refused parameter.
+#[pyclass(module = "usde")]
+pub(crate) struct Controller {
+    inner: DynController,
+    period: f64,
+    status: Status,
+    /// The arm's joints' names (for the status).
+    names: Vec<String>,
+}
+
+#[pymethods]
+impl Controller {
+    /// A controller for `arm`: `kind` is "usde" (with controller 15), "mude", "ndo", "gmo"
+    /// (with controller 23) or "pd". `k` [s] is the filter constant, `K` and `eta` the diagonal
+    /// gains (default 5 and 1 per joint), `period` [s] the nominal period, `sigma` [1/s] the
+    /// NDO's constant; `torque_limits`, `q_bounds`, `qd_bounds` per joint (None: none);
+    /// `on_reject` "hold" or "zero"; `velocity_filter` [s] to differentiate positions (None:
+    /// measured velocity); `ndo_scheme` "exponential" or "forward-euler".
+    #[new]
+    #[pyo3(signature = (arm, kind, k=defaults::K, K=None, eta=None, period=defaults::PERIOD, sigma=defaults::SIGMA,
+        torque_limits=None, q_bounds=None, qd_bounds=None, on_reject="hold",
+        velocity_filter=None, ndo_scheme="exponential"))]
+    #[allow(non_snake_case, clippy::too_many_arguments)]
+    fn new(
+        arm: &Arm,
+        kind: &str,
+        k: f64,
+        K: Option<Bound<'_, PyAny>>,
+        eta: Option<Bound<'_, PyAny>>,
+        period: f64,
+        sigma: f64,
+        torque_limits: Option<Bound<'_, PyAny>>,
+        q_bounds: Option<Bound<'_, PyAny>>,
+        qd_bounds: Option<Bound<'_, PyAny>>,
+        on_reject: &str,
+        velocity_filter: Option<f64>,
+        ndo_scheme: &str,
+    ) -> PyResult<Self> {
+        let n = arm.arm.dof();
+        let kind = kind
+            .parse::<Kind>()
+            .map_err(|e| value_error(format!("`kind` = {kind:?}: {e}")))?;
+        let mut cfg = Config::new(kind, n, period);
+        cfg.k = k;
+        cfg.sigma = sigma;
+        if let Some(K) = K {
+            cfg.gains = float_vec("K", &K, n)?;
+        }
+        if let Some(eta) = eta {
+            cfg.eta = float_vec("eta", &eta, n)?;
+        }
+        let opt = |name: &str, a: Option<Bound<'_, PyAny>>| -> PyResult<Option<Vec<f64>>> {
+            a.map(|a| float_vec(name, &a, n)).transpose()
+        };
+        cfg.torque_limits = opt("torque_limits", torque_limits)?;
+        cfg.q_bounds = opt("q_bounds", q_bounds)?;
+        cfg.qd_bounds = opt("qd_bounds", qd_bounds)?;
+        cfg.on_reject = match on_reject {
+            "hold" => OnReject::Hold,
+            "zero" => OnReject::Zero,
+            other => {
+                return Err(value_error(format!(
+                    "`on_reject`: expected \"hold\" or \"zero\", got {other:?}"
+                )))
+            }
+        };
+        cfg.ndo_scheme = match ndo_scheme {
+            "exponential" => NdoScheme::Exponential,
+            "forward-euler" => NdoScheme::ForwardEuler,
+            other => {
+                return Err(value_error(format!(
+                    "`ndo_scheme`: expected \"exponential\" or \"forward-euler\", got {other:?}"
+                )))
+            }
+        };
+        if let Some(filter) = velocity_filter {
+            cfg.velocity = Velocity::FromPosition { filter };
+        }
+        let inner = DynController::new(&arm.arm, &cfg).map_err(value_error)?;
+        Ok(Controller {
+            inner,
+            period,
+            status: Status::Ok,
+            names: arm.names.clone(),
+        })
+    }
+
+    /// One tick: the measured `q`, `qd` (ignored, and may be None, with `velocity_filter`), the
+    /// reference `q_d`, `qd_d`, `qdd_d` (None: zeros), the time `dt` [s] since the last tick
+    /// (None: the nominal period) and the torque the drive applied over the last period (None:
+    /// the controller's own clamped command). Returns the torque to apply; `status` says whether
+    /// the sample was used.
+    #[pyo3(signature = (q, qd, q_d, qd_d=None, qdd_d=None, dt=None, tau_applied=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+        qd: Option<Bound<'_, PyAny>>,
+        q_d: Bound<'_, PyAny>,
+        qd_d: Option<Bound<'_, PyAny>>,
+        qdd_d: Option<Bound<'_, PyAny>>,
+        dt: Option<f64>,
+        tau_applied: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.inner.dof();
+        let zeros = [0.0; MAX_DOF];
+        let or_zeros = |name: &str, a: Option<Bound<'_, PyAny>>| -> PyResult<Option<Floats>> {
+            a.map(|a| floats(name, &a, n)).transpose()
+        };
+        let q = floats("q", &q, n)?;
+        let qd = match qd {
+            Some(a) => Some(floats("qd", &a, n)?),
+            None if self.inner.differentiates() => None,
+            None => {
+                return Err(value_error(
+                    "`qd` is required (the controller measures velocity)",
+                ))
+            }
+        };
+        let q_d = floats("q_d", &q_d, n)?;
+        let qd_d = or_zeros("qd_d", qd_d)?;
+        let qdd_d = or_zeros("qdd_d", qdd_d)?;
+        let applied = or_zeros("tau_applied", tau_applied)?;
+        let dt = dt.unwrap_or(self.period);
+        let mut tau = [0.0; MAX_DOF];
+        self.status = self
+            .inner
+            .step(
+                q.as_slice(),
+                qd.as_ref().map_or(&zeros[..n], Floats::as_slice),
+                dt,
+                applied.as_ref().map(Floats::as_slice),
+                q_d.as_slice(),
+                qd_d.as_ref().map_or(&zeros[..n], Floats::as_slice),
+                qdd_d.as_ref().map_or(&zeros[..n], Floats::as_slice),
+                &mut tau[..n],
+            )
+            .map_err(value_error)?;
+        Ok(tau[..n].to_vec().into_pyarray(py))
+    }
+
+    /// The last good estimate: `eps_hat` (USDE) or `d_hat` (the others); zero for PD.
+    #[getter]
+    fn estimate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mut out = vec![0.0; self.inner.dof()];
+        self.inner.estimate(&mut out).map_err(value_error)?;
+        Ok(out.into_pyarray(py))
+    }
+
+    /// "ok", or why the last sample was rejected, the joint named (e.g. "q of joint `elbow`
+    /// is not finite"): the words of the CLI's `status_message` and C's
+    /// `usde_controller_status_message`.
+    #[getter]
+    fn status(&self) -> String {
+        self.status.describe(&self.names).to_string()
+    }
+
+    /// The last status for machines: "ok", "not-finite", "out-of-bounds", "bad-period" or
+    /// "non-finite-output" (the CLI's `status` column).
+    #[getter]
+    fn status_code(&self) -> &'static str {
+        self.status.code()
+    }
+
+    /// The signal the last status is about ("q", "qd" or "tau_applied"), or None.
+    #[getter]
+    fn status_signal(&self) -> Option<String> {
+        self.status.signal().map(|s| s.to_string())
+    }
+
+    /// The joint the last status is about, as a 0-based index, or None.
+    #[getter]
+    fn status_joint(&self) -> Option<usize> {
+        self.status.joint()
+    }
+
+    /// Number of joints.
+    #[getter]
+    fn dof(&self) -> usize {
+        self.inner.dof()
+    }
+
+    /// The estimator's name.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.inner.kind().name()
+    }
+
+    /// Back to the state before the first tick (the parameters stay).
+    fn reset(&mut self) {
+        self.inner.reset();
+        self.status = Status::Ok;
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Controller(kind={:?}, dof={})",
+            self.inner.kind().name(),
+            self.inner.dof()
+        )
+    }
+}

@@ -1,0 +1,117 @@
+"""The Python layer made as PyO3/rust-numpy projects make theirs: arrays of any stride read where
+they lie, complex input refused, an exception hierarchy, budgets and gravity checked with
+messages that name them, and a tick's status spelled with the joint's name."""
+
+import os
+import pathlib
+
+import numpy as np
+import pytest
+
+import usde
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+PUMA = ROOT / "models" / "puma560.urdf"
+
+
+def puma():
+    with pytest.warns(UserWarning):
+        return usde.Arm.from_urdf(PUMA)
+
+
+def test_arrays_of_any_stride_equal_a_contiguous_copy():
+    arm = puma()
+    base = np.linspace(-0.6, 0.9, 12)
+    q = base[::2]                                   # a strided view
+    grid = np.stack([base[:6], base[6:]], axis=1)   # a column of a 2-D array
+    rev = base[:6][::-1]                            # a reversed view
+    for view in (q, grid[:, 0], grid[:, 1], rev):
+        assert not view.flags["C_CONTIGUOUS"] or view.strides[0] != 8
+        copy = np.ascontiguousarray(view)
+        assert np.array_equal(arm.mass_matrix(view), arm.mass_matrix(copy))
+        assert np.array_equal(arm.rnea(view, rev, q), arm.rnea(copy, rev.copy(), q.copy()))
+    ctl = usde.Controller(arm, "mude", K=np.full(12, 5.0)[::2])
+    other = usde.Controller(arm, "mude")
+    for _ in range(5):
+        a = ctl.step(q, rev, grid[:, 1], qd_d=base[1::2])
+        b = other.step(q.copy(), rev.copy(), grid[:, 1].copy(), qd_d=base[1::2].copy())
+        assert np.array_equal(a, b)
+
+
+def test_complex_input_is_refused_naming_the_argument():
+    arm = usde.Arm.scara()
+    with pytest.raises(usde.Error, match="`q`: complex values are not accepted"):
+        arm.mass_matrix(np.array([0.1 + 0.5j, 0.2]))
+    with pytest.raises(usde.Error, match="`qd`: complex values are not accepted"):
+        arm.coriolis([0.1, 0.2], [0.3, 1j])
+    with pytest.raises(usde.Error, match="`qd`: complex"):
+        arm.coriolis([0.1, 0.2], [np.complex128(0.3), 0.0])
+    ctl = usde.Controller(arm, "usde")
+    with pytest.raises(usde.Error, match="`q_d`: complex"):
+        ctl.step([0.0, 0.0], [0.0, 0.0], np.zeros(2, dtype=complex))
+
+
+def test_the_exception_hierarchy(tmp_path):
+    assert issubclass(usde.Error, ValueError)
+    assert issubclass(usde.UrdfError, usde.Error) and issubclass(usde.ScenarioError, usde.Error)
+    with pytest.raises(FileNotFoundError, match="missing.urdf"):
+        usde.Arm.from_urdf(tmp_path / "missing.urdf")
+    with pytest.raises(IsADirectoryError):
+        usde.Arm.from_urdf(tmp_path)
+    with pytest.raises(FileNotFoundError):
+        usde.simulate(str(tmp_path / "nothing.toml"))
+    with pytest.raises(IsADirectoryError):
+        usde.simulate(tmp_path)
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot name='x'><link name='a'/></robot>")
+    with pytest.raises(usde.UrdfError, match="no moving joint"):
+        usde.Arm.from_urdf(bad)
+    with pytest.raises(usde.ScenarioError, match="unknown field"):
+        usde.simulate({"name": "x", "nonsense": 1})
+    with pytest.raises(usde.Error, match="`kind`"):
+        usde.Controller(usde.Arm.scara(), "lqr")
+    if os.geteuid() != 0:  # root reads any file
+        locked = tmp_path / "locked.urdf"
+        locked.write_text(PUMA.read_text())
+        locked.chmod(0)
+        with pytest.raises(PermissionError):
+            usde.Arm.from_urdf(locked)
+
+
+def test_budgets_and_gravity_are_checked_by_name():
+    scenario = ROOT / "scenarios" / "paper-sim.toml"
+    for bad in (float("nan"), 0.0, -1.0):
+        with pytest.raises(usde.Error, match="`max_steps` must be a positive number"):
+            usde.simulate(scenario, max_steps=bad)
+        with pytest.raises(usde.Error, match="`max_samples` must be a positive number"):
+            usde.sweep(scenario, {"gains.k": [0.01]}, max_samples=bad)
+    with pytest.raises(usde.Error, match=r"`gravity` must be 3 finite numbers"):
+        usde.Arm.from_urdf(PUMA, gravity=(0.0, float("nan"), -9.81))
+    with pytest.raises(usde.Error, match=r"`gravity`: expected 3 numbers"):
+        usde.Arm.from_urdf(PUMA, gravity=9.81)
+    with pytest.raises(usde.Error, match=r"`gravity` needs 3 entries, got 2"):
+        usde.Arm.from_urdf(PUMA, gravity=[0.0, -9.81])
+
+
+def test_a_rejected_tick_names_its_joint():
+    arm = puma()
+    ctl = usde.Controller(arm, "mude")
+    q = np.zeros(6)
+    q[2] = np.nan
+    ctl.step(q, np.zeros(6), np.zeros(6))
+    assert ctl.status == "q of joint `joint_3` is not finite"
+    assert (ctl.status_code, ctl.status_signal, ctl.status_joint) == ("not-finite", "q", 2)
+    ctl.step(np.zeros(6), np.zeros(6), np.zeros(6))
+    assert (ctl.status, ctl.status_code, ctl.status_joint) == ("ok", "ok", None)
+    ctl = usde.Controller(arm, "usde", qd_bounds=np.full(6, 1.0))
+    ctl.step(np.zeros(6), np.array([0, 0, 0, 0, 2.0, 0]), np.zeros(6))
+    assert ctl.status == "|qd| of joint `joint_5` is beyond its bound"
+
+
+def test_kinds_and_names_come_from_the_core():
+    assert usde.KINDS == ("pd", "ndo", "usde", "mude", "gmo")
+    for kind in usde.KINDS:
+        assert usde.Controller(usde.Arm.scara(), kind).kind == kind
+    assert usde.Arm.scara().joint_names == ["joint_1", "joint_2"]
+    import usde as fresh
+    assert fresh.mujoco.__name__ == "usde.mujoco"
