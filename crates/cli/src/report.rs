@@ -14,8 +14,14 @@ use crate::output::{self, Staging};
 
 #[derive(Serialize)]
 struct MetricsFile<'a> {
+    /// Raised when a field is renamed or changes meaning: 2 named the parameters
+    /// `filter_constant_s`, `feedback_gain` and `eta_per_s` (1 had `k_s`, `gains_k`, `eta`).
+    format_version: u32,
     scenarios: BTreeMap<&'a str, ScenarioMetrics<'a>>,
 }
+
+/// The `format_version` of `metrics.json`.
+pub const METRICS_FORMAT_VERSION: u32 = 2;
 
 #[derive(Serialize)]
 struct ScenarioMetrics<'a> {
@@ -78,6 +84,7 @@ pub fn write(staging: &mut Staging, results: &[ScenarioResult], choice: &Choice)
         done?;
     }
     let file = MetricsFile {
+        format_version: METRICS_FORMAT_VERSION,
         scenarios: results
             .iter()
             .map(|r| {
@@ -131,10 +138,10 @@ pub fn markdown(results: &[ScenarioResult]) -> String {
             r.scenario.name(),
             r.scenario.description(),
             p.model,
-            p.k_s,
+            p.filter_constant_s,
             p.sigma_per_s,
-            joined(&p.gains_k, |x| x.to_string()),
-            joined(&p.eta, |x| x.to_string()),
+            joined(&p.feedback_gain, |x| x.to_string()),
+            joined(&p.eta_per_s, |x| x.to_string()),
             p.duration_s,
             p.scalar,
             match (p.quantization_rad, p.noise_std_rad) {

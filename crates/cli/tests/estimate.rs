@@ -272,8 +272,12 @@ fn metrics_record_the_parameters_actually_run() {
     .success());
     let json: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    assert_eq!(json["format_version"], 2);
     let p = &json["scenarios"]["paper-exp-sine"]["parameters"];
-    assert_eq!(p["k_s"], 0.05);
+    assert_eq!(p["filter_constant_s"], 0.05);
+    assert!(p.get("k_s").is_none() && p.get("gains_k").is_none());
+    assert_eq!(p["feedback_gain"], serde_json::json!([5.0, 5.0]));
+    assert_eq!(p["eta_per_s"], serde_json::json!([1.0, 1.0]));
     assert_eq!(p["sigma_per_s"], 50.0);
     assert_eq!(p["period_s"], 1.25e-3);
     assert_eq!(p["joints"], serde_json::json!(["joint_1", "joint_2"]));

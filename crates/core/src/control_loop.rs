@@ -28,7 +28,7 @@
 //!   command. Torque limits are per joint ([`SampledLoop::with_torque_limits`]).
 //! * *A measured period.* Every tick takes its `dt`; the estimators' coefficients follow
 //!   `a = exp(-h/k)` with `h` the length of the interval since the last accepted sample, and
-//!   their realizations stay exact when `h` changes.
+//!   their realizations follow `h` as each estimator's module states (the USDE's stays exact).
 //! * *Velocity from position.* [`Velocity::FromPosition`]: the backward difference of the
 //!   measured positions through a first-order low-pass, `v[n] = a v[n-1] + (1 - a) (q[n] -
 //!   q[n-1])/h`, `a = exp(-h/T_v)`, zero at the first sample (the arm starts at rest).

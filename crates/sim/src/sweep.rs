@@ -2,8 +2,8 @@
 //! TOML path (`gains.k`, `sensor.noise_std`, `plant.disturbance[0].frequency`, `gains.K[1]`),
 //! times a number of noise seeds (`sensor.seed`). Every grid point is a scenario of its own,
 //! validated like a file (an error names the `--set` and the value); its runs give one row per
-//! controller and joint with every metric. Running the points (in parallel, with progress) is
-//! the caller's: the CLI and the Python package.
+//! controller and joint with every metric. [`run_points`] runs them on every core (with progress
+//! and a stop flag); the CLI and the Python package call it.
 
 use std::fmt;
 

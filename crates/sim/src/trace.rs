@@ -18,7 +18,7 @@ pub struct Trace {
     pub dq: Vec<Vec<f64>>,
     /// Desired positions `q_d`.
     pub q_d: Vec<Vec<f64>>,
-    /// Applied torque `tau`.
+    /// The controller's command `tau` (a drive with torque limits applies it clamped).
     pub tau: Vec<Vec<f64>>,
     /// The estimator's output (`eps_hat` or `d_hat`; zero for PD).
     pub estimate: Vec<Vec<f64>>,

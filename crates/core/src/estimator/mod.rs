@@ -10,7 +10,9 @@
 //!
 //! Each is its parameters (`&self`: validated once, shareable across threads). It reads the
 //! model terms of the tick ([`Terms`]) that the loop's one dynamics pass filled for it (it
-//! declares them in [`Estimator::NEEDS`]); it never calls the model itself.
+//! declares them in [`Estimator::NEEDS`]). The USDE, MUDE and GMO read only those terms; the
+//! NDO's gain `L = sigma M^-1` is formed from the tick's `M` (a Cholesky solve), the one
+//! model computation an estimator does itself.
 //!
 //! **Continuous time.** [`Estimator::State`] is what an integrator advances:
 //! [`Estimator::estimate`] reads it, [`Estimator::derivative`] gives its rate.
@@ -19,8 +21,11 @@
 //! state apart from continuous state likewise). [`Estimator::step`] runs one tick from the
 //! terms at `y[n]`, the length `h` of the interval since the last sample (measured, so it may
 //! jitter) and the average torque `tau_bar` applied over it, and returns the estimate at `n`.
-//! Every realization is exact for a changing `h` (see each module). The step allocates nothing
-//! and runs in bounded time.
+//! Each module states its realization and how exact it is for a changing `h`: the USDE is the
+//! discrete Lemma 2 itself (exact), the MUDE is exact but for the bias `H_bar - H[n-1]` it
+//! carries (`H` is not held between samples), the NDO's exponential scheme is exact with `L`
+//! frozen over the interval, and the GMO integrates by forward Euler as industrial controllers
+//! do. The step allocates nothing and runs in bounded time.
 
 mod gmo;
 mod mude;

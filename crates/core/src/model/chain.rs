@@ -1,5 +1,7 @@
 //! Rigid-body dynamics of a serial chain of revolute and prismatic joints (fixed base), for arms
-//! loaded from URDF. Everything is computed in the root frame, with stack-only buffers.
+//! loaded from URDF. Kinematics (twists, velocities, gravity) are in the root frame; the
+//! CRBA carries composite inertias in each body's own frame, where a body's inertia is constant.
+//! Every buffer is on the stack.
 //!
 //! For each joint `i` (root to tip) the world-frame unit twist `S_i` and, for each body, the
 //! world-frame spatial inertia `I_b` follow from forward kinematics. Then, with the composite

@@ -232,13 +232,13 @@ pub struct Parameters {
     /// Run length [s].
     pub duration_s: f64,
     /// The filter constant `k` of the USDE, MUDE and GMO [s].
-    pub k_s: f64,
+    pub filter_constant_s: f64,
     /// The NDO's `sigma` [1/s].
     pub sigma_per_s: f64,
-    /// The feedback gain `K` per joint.
-    pub gains_k: Vec<f64>,
-    /// `eta` per joint [1/s].
-    pub eta: Vec<f64>,
+    /// The feedback gain `K` per joint (`K1` of (15), `K2` of (23)).
+    pub feedback_gain: Vec<f64>,
+    /// `eta` of the sliding variable (14) per joint [1/s].
+    pub eta_per_s: Vec<f64>,
     /// `continuous` or `sampled`.
     pub mode: &'static str,
     /// The RK4 step of a continuous run [s].
@@ -484,10 +484,10 @@ impl Scenario {
                 Arm::Urdf { plant, .. } => plant.joint_names.clone(),
             },
             duration_s: s.duration,
-            k_s: s.k,
+            filter_constant_s: s.k,
             sigma_per_s: s.ndo.sigma(),
-            gains_k: s.k_s.clone(),
-            eta: s.eta.clone(),
+            feedback_gain: s.k_s.clone(),
+            eta_per_s: s.eta.clone(),
             mode,
             step_s,
             period_s,
