@@ -9,6 +9,7 @@ use anyhow::{bail, Context, Result};
 use usde_core::compose::Kind;
 use usde_core::control_loop::Velocity;
 use usde_core::dynamic::Config;
+use usde_core::estimator::Quantity;
 use usde_sim::offline::{self, Log};
 
 use crate::figures;
@@ -35,8 +36,16 @@ pub fn run(r: &Request) -> Result<String> {
         .with_context(|| format!("cannot read the log {}", r.log.display()))?;
     let log = Log::from_csv(&r.log.display().to_string(), text.as_bytes(), n)?;
     let kind = r.estimator;
-    if kind == Kind::Pd {
-        bail!("--estimator pd estimates nothing: choose usde, mude, gmo or ndo");
+    if kind.quantity() == Quantity::Nothing {
+        let estimating: Vec<&str> = Kind::ALL
+            .iter()
+            .filter(|k| k.quantity() != Quantity::Nothing)
+            .map(|k| k.name())
+            .collect();
+        bail!(
+            "--estimator {kind} estimates nothing: choose {}",
+            estimating.join(", ")
+        );
     }
     let velocity = match (r.velocity_filter, &log.qd) {
         (Some(filter), _) => Velocity::FromPosition { filter },
@@ -59,7 +68,7 @@ pub fn run(r: &Request) -> Result<String> {
     };
     let est = offline::estimate(&arm, &config, &log)
         .map_err(|e| anyhow::anyhow!("{}: {e}", r.log.display()))?;
-    let quantity = if kind == Kind::Usde {
+    let quantity = if kind.quantity() == Quantity::LumpedDynamics {
         "eps_hat"
     } else {
         "d_hat"

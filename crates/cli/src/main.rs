@@ -13,7 +13,7 @@ mod rt_bench;
 mod sweep;
 mod tune;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
@@ -138,8 +138,9 @@ fn one_line(e: &anyhow::Error) -> String {
         .replace('\n', " ")
 }
 
+/// One subcommand, one function.
 fn run(cli: Cli) -> Result<()> {
-    let (scenarios, out, output) = match cli.command {
+    match cli.command {
         Command::Dynamics {
             urdf,
             chain,
@@ -147,31 +148,14 @@ fn run(cli: Cli) -> Result<()> {
             qd,
             qdd,
             gravity,
-        } => {
-            let state = dynamics::State {
-                q: q.0,
-                qd: qd.map(|v| v.0),
-                qdd: qdd.map(|v| v.0),
-                gravity: gravity.0,
-            };
-            let (json, warnings) = dynamics::run(&urdf, &chain.selection(), chain.strict, &state)?;
-            for w in warnings {
-                eprintln!("warning: {w}");
-            }
-            println!("{json}");
-            return Ok(());
-        }
+        } => dynamics_command(&urdf, &chain, q, qd, qdd, gravity),
         Command::Sweep {
             scenario,
             axes,
             seeds,
             out,
             budget,
-        } => {
-            let summary = sweep::run(&scenario, &axes, seeds, &out, &budget.budget())?;
-            println!("{summary}");
-            return Ok(());
-        }
+        } => print(sweep::run(&scenario, &axes, seeds, &out, &budget.budget())?),
         Command::Tune {
             scenario,
             param,
@@ -181,20 +165,16 @@ fn run(cli: Cli) -> Result<()> {
             seeds,
             out,
             budget,
-        } => {
-            let summary = tune::run(&tune::Request {
-                file: &scenario,
-                param: &param,
-                range: &range,
-                kind: controller,
-                chatter_weight,
-                seeds,
-                out: &out,
-                budget: &budget.budget(),
-            })?;
-            println!("{summary}");
-            return Ok(());
-        }
+        } => print(tune::run(&tune::Request {
+            file: &scenario,
+            param: &param,
+            range: &range,
+            kind: controller,
+            chatter_weight,
+            seeds,
+            out: &out,
+            budget: &budget.budget(),
+        })?),
         Command::Estimate {
             arm,
             log,
@@ -204,20 +184,16 @@ fn run(cli: Cli) -> Result<()> {
             velocity_filter,
             threshold,
             out,
-        } => {
-            let summary = estimate::run(&estimate::Request {
-                arm: &arm,
-                log: &log,
-                estimator,
-                k,
-                sigma,
-                velocity_filter,
-                threshold,
-                out: &out,
-            })?;
-            println!("{summary}");
-            return Ok(());
-        }
+        } => print(estimate::run(&estimate::Request {
+            arm: &arm,
+            log: &log,
+            estimator,
+            k,
+            sigma,
+            velocity_filter,
+            threshold,
+            out: &out,
+        })?),
         Command::RtBench {
             arm,
             estimator,
@@ -230,75 +206,123 @@ fn run(cli: Cli) -> Result<()> {
             cpu,
             spin,
             out,
-        } => {
-            let report = rt_bench::run(&rt_bench::Request {
-                arm: &arm,
-                estimator,
-                options: usde_cli::rt::Options {
-                    rate,
-                    ticks,
-                    warmup,
-                    budget: budget.unwrap_or(1.0 / rate),
-                    priority: (!no_rt).then_some(priority),
-                    lock_memory: !no_rt,
-                    cpu,
-                    spin,
-                },
-                out: &out,
-            })?;
-            println!("{report}");
-            return Ok(());
-        }
+        } => print(rt_bench::run(&rt_bench::Request {
+            arm: &arm,
+            estimator,
+            options: usde_cli::rt::Options {
+                rate,
+                ticks,
+                warmup,
+                budget: budget.unwrap_or(1.0 / rate),
+                priority: (!no_rt).then_some(priority),
+                lock_memory: !no_rt,
+                cpu,
+                spin,
+            },
+            out: &out,
+        })?),
         Command::Reproduce {
             out,
             output,
             budget,
-        } => {
-            let scenarios = SHIPPED
-                .iter()
-                .map(|(path, text)| Scenario::from_toml_with(path, text, &shipped_model))
-                .collect::<Result<Vec<_>, _>>()?;
-            for s in &scenarios {
-                s.check_budget(&budget.budget())?;
-            }
-            (scenarios, out, output)
-        }
+        } => write_runs(&shipped_scenarios(&budget.budget())?, &out, &output),
         Command::Run {
             files,
             out,
             strict,
             output,
             budget,
-        } => {
-            let mut scenarios: Vec<Scenario> = Vec::new();
-            for file in &files {
-                let text = usde_urdf::read_text(file)
-                    .with_context(|| format!("cannot read scenario {}", file.display()))?;
-                let s = Scenario::from_toml(&file.display().to_string(), &text)?;
-                let warnings = s.warnings();
-                if strict && !warnings.is_empty() {
-                    bail!("{} (refused with --strict)", warnings.join("; "));
-                }
-                for w in warnings {
-                    eprintln!("warning: {w}");
-                }
-                s.check_budget(&budget.budget())?;
-                if let Some(other) = scenarios.iter().find(|o| o.name() == s.name()) {
-                    bail!(
-                        "{}: `name`: \"{}\" is also the name of {}; names must differ (they name folders)",
-                        file.display(),
-                        s.name(),
-                        other.source()
-                    );
-                }
-                scenarios.push(s);
-            }
-            (scenarios, out, output)
-        }
+        } => write_runs(
+            &scenario_files(&files, strict, &budget.budget())?,
+            &out,
+            &output,
+        ),
+    }
+}
+
+/// A command's summary on stdout.
+fn print(summary: impl std::fmt::Display) -> Result<()> {
+    println!("{summary}");
+    Ok(())
+}
+
+/// `usde dynamics`: the JSON of the terms on stdout, the URDF's warnings on stderr.
+fn dynamics_command(
+    urdf: &Path,
+    chain: &usde_cli::args::ChainArgs,
+    q: usde_cli::args::Numbers,
+    qd: Option<usde_cli::args::Numbers>,
+    qdd: Option<usde_cli::args::Numbers>,
+    gravity: usde_cli::args::Numbers,
+) -> Result<()> {
+    let state = dynamics::State {
+        q: q.0,
+        qd: qd.map(|v| v.0),
+        qdd: qdd.map(|v| v.0),
+        gravity: gravity.0,
     };
+    let (json, warnings) = dynamics::run(urdf, &chain.selection(), chain.strict, &state)?;
+    for w in warnings {
+        eprintln!("warning: {w}");
+    }
+    print(json)
+}
+
+/// The shipped scenarios (`usde reproduce`), within `budget`.
+fn shipped_scenarios(budget: &usde_sim::Budget) -> Result<Vec<Scenario>> {
+    let scenarios = SHIPPED
+        .iter()
+        .map(|(path, text)| Scenario::from_toml_with(path, text, &shipped_model))
+        .collect::<Result<Vec<_>, _>>()?;
+    for s in &scenarios {
+        s.check_budget(budget)?;
+    }
+    Ok(scenarios)
+}
+
+/// The scenario files of `usde run`: each read, validated, within `budget`, named uniquely;
+/// their URDF warnings on stderr, or refused with `strict`.
+fn scenario_files(
+    files: &[PathBuf],
+    strict: bool,
+    budget: &usde_sim::Budget,
+) -> Result<Vec<Scenario>> {
+    let mut scenarios: Vec<Scenario> = Vec::new();
+    for file in files {
+        let text = usde_urdf::read_text(file)
+            .with_context(|| format!("cannot read scenario {}", file.display()))?;
+        let s = Scenario::from_toml(&file.display().to_string(), &text)?;
+        let warnings = s.warnings();
+        if strict && !warnings.is_empty() {
+            bail!("{} (refused with --strict)", warnings.join("; "));
+        }
+        for w in warnings {
+            eprintln!("warning: {w}");
+        }
+        s.check_budget(budget)?;
+        if let Some(other) = scenarios.iter().find(|o| o.name() == s.name()) {
+            bail!(
+                "{}: `name`: \"{}\" is also the name of {}; names must differ (they name folders)",
+                file.display(),
+                s.name(),
+                other.source()
+            );
+        }
+        scenarios.push(s);
+    }
+    Ok(scenarios)
+}
+
+/// Runs every controller of `scenarios` on every core and writes what `output` asks for into
+/// `out`, all or nothing.
+fn write_runs(
+    scenarios: &[Scenario],
+    out: &Path,
+    output: &usde_cli::args::OutputArgs,
+) -> Result<()> {
     figures::register_font()?;
-    let mut staging = output::Staging::create(&out)?;
-    let results = jobs::run_all(&scenarios)?;
+    let mut staging = output::Staging::create(out)?;
+    let results = jobs::run_all(scenarios)?;
     report::write(
         &mut staging,
         &results,
@@ -316,6 +340,5 @@ fn run(cli: Cli) -> Result<()> {
     )?;
     let written = staging.commit()?;
     eprintln!("wrote {written} files to {}", out.display());
-    println!("{}", report::summary(&results));
-    Ok(())
+    print(report::summary(&results))
 }

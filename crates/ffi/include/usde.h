@@ -255,23 +255,9 @@ extern "C" {
 #endif /* __cplusplus */
 
 /*
- The default configuration of `estimator` (a `usde_estimator` value; usde's default gains,
- no limits, measured velocity, hold on reject, a 1 ms nominal period) into `*out`. An
- `estimator` that is no `usde_estimator` is `USDE_RESULT_INVALID_ARGUMENT`.
-
- # Safety
- `out` is NULL or points to a writable `usde_controller_config`.
+ The crate version, a static NUL-terminated string.
  */
-enum usde_result usde_controller_config_default(uint32_t estimator,
-                                                struct usde_controller_config *out);
-
-/*
- The paper's SCARA (Table I, Christoffel Coriolis matrix, no gravity) into `*out`.
-
- # Safety
- `out` is NULL or points to a writable `usde_arm *`.
- */
-enum usde_result usde_arm_new_scara(struct usde_arm **out);
+const char *usde_version(void);
 
 /*
  An arm from the URDF file `path` (1 to 10 moving joints), with gravity `gravity[3]` in the
@@ -322,14 +308,6 @@ enum usde_result usde_arm_new_urdf_chain(const char *path,
 void usde_arm_free(struct usde_arm *arm);
 
 /*
- The arm's number of joints into `*dof`.
-
- # Safety
- `arm` is NULL or a live arm; `dof` is NULL or writable.
- */
-enum usde_result usde_arm_dof(const struct usde_arm *arm, uintptr_t *dof);
-
-/*
  `M(q)` and the Christoffel `C(q, qd)` (row-major, `dof * dof` each), `G(q)` and the inverse
  dynamics `M qdd + C qd + G` (`dof` each). Any output may be NULL (it is then not written).
 
@@ -345,6 +323,17 @@ enum usde_result usde_arm_dynamics(const struct usde_arm *arm,
                                    double *c,
                                    double *g,
                                    double *tau);
+
+/*
+ The default configuration of `estimator` (a `usde_estimator` value; usde's default gains,
+ no limits, measured velocity, hold on reject, a 1 ms nominal period) into `*out`. An
+ `estimator` that is no `usde_estimator` is `USDE_RESULT_INVALID_ARGUMENT`.
+
+ # Safety
+ `out` is NULL or points to a writable `usde_controller_config`.
+ */
+enum usde_result usde_controller_config_default(uint32_t estimator,
+                                                struct usde_controller_config *out);
 
 /*
  A controller for `arm` (copied: the arm may be freed afterwards) built from `config`, into
@@ -397,30 +386,12 @@ enum usde_result usde_controller_step(struct usde_controller *controller,
 enum usde_result usde_controller_estimate(const struct usde_controller *controller, double *out);
 
 /*
- Back to the state before the first tick (the parameters stay).
-
- # Safety
- `controller` is NULL or live.
- */
-enum usde_result usde_controller_reset(struct usde_controller *controller);
-
-/*
  The controller's number of joints into `*dof`.
 
  # Safety
  `controller` is NULL or live; `dof` is NULL or writable.
  */
 enum usde_result usde_controller_dof(const struct usde_controller *controller, uintptr_t *dof);
-
-/*
- The message of this thread's last error, NUL-terminated and truncated to `len` bytes, into
- `buf`; returns the full message length (without the NUL), as `snprintf` does. `buf` may be
- NULL with `len` 0 to ask for the length.
-
- # Safety
- `buf` is NULL or has room for `len` bytes.
- */
-uintptr_t usde_last_error(char *buf, uintptr_t len);
 
 /*
  The status of the controller's last tick spelled for people, with the joint named as the
@@ -438,9 +409,38 @@ uintptr_t usde_controller_status_message(const struct usde_controller *controlle
                                          uintptr_t len);
 
 /*
- The crate version, a static NUL-terminated string.
+ The paper's SCARA (Table I, Christoffel Coriolis matrix, no gravity) into `*out`.
+
+ # Safety
+ `out` is NULL or points to a writable `usde_arm *`.
  */
-const char *usde_version(void);
+enum usde_result usde_arm_new_scara(struct usde_arm **out);
+
+/*
+ The arm's number of joints into `*dof`.
+
+ # Safety
+ `arm` is NULL or a live arm; `dof` is NULL or writable.
+ */
+enum usde_result usde_arm_dof(const struct usde_arm *arm, uintptr_t *dof);
+
+/*
+ Back to the state before the first tick (the parameters stay).
+
+ # Safety
+ `controller` is NULL or live.
+ */
+enum usde_result usde_controller_reset(struct usde_controller *controller);
+
+/*
+ The message of this thread's last error, NUL-terminated and truncated to `len` bytes, into
+ `buf`; returns the full message length (without the NUL), as `snprintf` does. `buf` may be
+ NULL with `len` 0 to ask for the length.
+
+ # Safety
+ `buf` is NULL or has room for `len` bytes.
+ */
+uintptr_t usde_last_error(char *buf, uintptr_t len);
 
 #ifdef __cplusplus
 }  /* extern "C" */

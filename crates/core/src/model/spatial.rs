@@ -137,6 +137,155 @@ impl<T: Real> SpatialInertia<T> {
     }
 }
 
+// The 3x3 kernels of the chain's algorithms: rotating and shifting a spatial inertia.
+
+/// `R I R^T` for a symmetric `I`, computing the six distinct entries only.
+#[inline]
+pub(crate) fn congruence<T: Real>(r: &Matrix3<T>, i: &Matrix3<T>) -> Matrix3<T> {
+    // a = r i, row by row: a[p] = i r[p] (i symmetric).
+    let row = |p: usize| mat_vec(i, &Vector3::new(r[(p, 0)], r[(p, 1)], r[(p, 2)]));
+    let (a0, a1, a2) = (row(0), row(1), row(2));
+    let a = Matrix3::new(
+        a0[0], a0[1], a0[2], a1[0], a1[1], a1[2], a2[0], a2[1], a2[2],
+    );
+    let e =
+        |p: usize, q: usize| a[(p, 0)] * r[(q, 0)] + a[(p, 1)] * r[(q, 1)] + a[(p, 2)] * r[(q, 2)];
+    let (xx, xy, xz, yy, yz, zz) = (e(0, 0), e(0, 1), e(0, 2), e(1, 1), e(1, 2), e(2, 2));
+    Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz)
+}
+
+/// A spatial inertia given in a frame's axes, in the axes of its parent frame rotated from it by
+/// `R`: `R ib R^T`, `R h`.
+#[inline(always)]
+pub(crate) fn rotate_inertia<T: Real>(ic: &mut SpatialInertia<T>, r: &Matrix3<T>) {
+    ic.ib = congruence(r, &ic.ib);
+    ic.h = mat_vec(r, &ic.h);
+}
+
+/// A plane rotation's angle, with the products that rotating a symmetric matrix by it uses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Planar<T> {
+    pub(crate) cos: T,
+    pub(crate) sin: T,
+    /// `sin^2`, `cos sin`, `2 cos sin` and `cos^2 - sin^2`.
+    pub(crate) ss: T,
+    pub(crate) cs: T,
+    pub(crate) cs2: T,
+    pub(crate) c2: T,
+}
+
+impl<T: Real> Planar<T> {
+    #[inline(always)]
+    pub(crate) fn new(cos: T, sin: T) -> Self {
+        let (ss, cs) = (sin * sin, cos * sin);
+        Self {
+            cos,
+            sin,
+            ss,
+            cs,
+            cs2: cs + cs,
+            c2: cos * cos - ss,
+        }
+    }
+}
+
+/// [`rotate_inertia`] for `R` the rotation about coordinate axis `c` by `angle`: only row and
+/// column `c` (a plane rotation) and the other 2x2 block change.
+#[inline(always)]
+pub(crate) fn rotate_inertia_about_axis<T: Real>(
+    ic: &mut SpatialInertia<T>,
+    c: usize,
+    angle: &Planar<T>,
+) {
+    match c {
+        0 => rotate_inertia_planar::<T, 0, 1, 2>(ic, angle),
+        1 => rotate_inertia_planar::<T, 1, 2, 0>(ic, angle),
+        _ => rotate_inertia_planar::<T, 2, 0, 1>(ic, angle),
+    }
+}
+
+#[inline(always)]
+pub(crate) fn rotate_inertia_planar<T: Real, const C: usize, const U: usize, const W: usize>(
+    ic: &mut SpatialInertia<T>,
+    p: &Planar<T>,
+) {
+    let ib = &mut ic.ib;
+    let (cu, cw) = (ib[(C, U)], ib[(C, W)]);
+    let (cu, cw) = (p.cos * cu - p.sin * cw, p.sin * cu + p.cos * cw);
+    // [[a, b], [b, d]] -> R [[a, b], [b, d]] R^T: a - y, d + y with
+    // y = a - (c^2 a - 2 c s b + s^2 d) = s^2 (a - d) + 2 c s b, and c s (a - d) + (c^2 - s^2) b.
+    let (a, b, d) = (ib[(U, U)], ib[(U, W)], ib[(W, W)]);
+    let diff = a - d;
+    let y = diff * p.ss + b * p.cs2;
+    let b = diff * p.cs + b * p.c2;
+    ib[(U, U)] = a - y;
+    ib[(W, W)] = d + y;
+    ib[(U, W)] = b;
+    ib[(W, U)] = b;
+    ib[(C, U)] = cu;
+    ib[(U, C)] = cu;
+    ib[(C, W)] = cw;
+    ib[(W, C)] = cw;
+    let (hu, hw) = (ic.h[U], ic.h[W]);
+    ic.h[U] = p.cos * hu - p.sin * hw;
+    ic.h[W] = p.sin * hu + p.cos * hw;
+}
+
+/// A spatial inertia about a frame's origin, about the origin of a parent frame with the same
+/// axes in which that origin sits at `p`: with `h' = h + m p`,
+/// `ib' = ib + 2 (p.h) 1 - (h p^T + p h^T) + m (|p|^2 1 - p p^T)`
+/// `= ib + p.(h + h') 1 - (h' p^T + p h^T)`.
+#[inline(always)]
+pub(crate) fn shift_inertia<T: Real>(ic: &mut SpatialInertia<T>, p: &Vector3<T>) {
+    let h = ic.h;
+    let h2 = h + p * ic.m;
+    let t = p.dot(&(h + h2));
+    let ib = &mut ic.ib;
+    let e = |k: usize, l: usize| h2[k] * p[l] + p[k] * h[l];
+    let (xy, xz, yz) = (
+        ib[(0, 1)] - e(0, 1),
+        ib[(0, 2)] - e(0, 2),
+        ib[(1, 2)] - e(1, 2),
+    );
+    ib[(0, 0)] += t - e(0, 0);
+    ib[(1, 1)] += t - e(1, 1);
+    ib[(2, 2)] += t - e(2, 2);
+    (ib[(0, 1)], ib[(1, 0)]) = (xy, xy);
+    (ib[(0, 2)], ib[(2, 0)]) = (xz, xz);
+    (ib[(1, 2)], ib[(2, 1)]) = (yz, yz);
+    ic.h = h2;
+}
+
+/// [`shift_inertia`] for `p = d e_c`: only the two other diagonal entries and row `c` change.
+#[inline(always)]
+pub(crate) fn shift_inertia_along_axis<T: Real>(ic: &mut SpatialInertia<T>, c: usize, d: T) {
+    match c {
+        0 => shift_inertia_axis::<T, 0, 1, 2>(ic, d),
+        1 => shift_inertia_axis::<T, 1, 2, 0>(ic, d),
+        _ => shift_inertia_axis::<T, 2, 0, 1>(ic, d),
+    }
+}
+
+#[inline(always)]
+pub(crate) fn shift_inertia_axis<T: Real, const C: usize, const U: usize, const W: usize>(
+    ic: &mut SpatialInertia<T>,
+    d: T,
+) {
+    let h = ic.h;
+    // (The composite mass is known early: m d and m d^2 wait for nothing.)
+    let md = ic.m * d;
+    let hc = h[C] + md;
+    let t = (h[C] + h[C]) * d + md * d;
+    ic.ib[(U, U)] += t;
+    ic.ib[(W, W)] += t;
+    let (cu, cw) = (ic.ib[(C, U)] - d * h[U], ic.ib[(C, W)] - d * h[W]);
+    ic.ib[(C, U)] = cu;
+    ic.ib[(U, C)] = cu;
+    ic.ib[(C, W)] = cw;
+    ic.ib[(W, C)] = cw;
+    ic.h[C] = hc;
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,0 +1,194 @@
+//! The `usde_arm` handle: the paper's SCARA or a serial arm from a URDF, and its dynamics.
+
+use std::ffi::{c_char, CStr};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::Path;
+
+use usde_core::dynamic::DynArm;
+
+use crate::*;
+
+/// An arm: the paper's SCARA or a serial arm from a URDF. Opaque.
+pub struct usde_arm {
+    pub(crate) arm: DynArm,
+    /// Its joints' names, root to tip (for messages).
+    pub(crate) names: Vec<String>,
+}
+
+/// An arm from the URDF file `path` (1 to 10 moving joints), with gravity `gravity[3]` in the
+/// frame of the file's root link [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is NULL or the
+/// link the arm ends at (needed when the file is a tree with several ends, such as an arm with
+/// fingers); every joint off the path to it is held at 0 and its links are carried. See
+/// `usde_arm_new_urdf_chain` for a root and locks.
+///
+/// # Safety
+/// `path` (and `tip` if not NULL) are NUL-terminated strings; `gravity` is NULL or points to 3
+/// values; `out` is NULL or points to a writable `usde_arm *`.
+#[no_mangle]
+pub unsafe extern "C" fn usde_arm_new_urdf(
+    path: *const c_char,
+    tip: *const c_char,
+    gravity: *const f64,
+    out: *mut *mut usde_arm,
+) -> usde_result {
+    // SAFETY: the caller's promises, passed on (no locks).
+    unsafe {
+        usde_arm_new_urdf_chain(
+            path,
+            core::ptr::null(),
+            tip,
+            core::ptr::null(),
+            core::ptr::null(),
+            0,
+            false,
+            gravity,
+            out,
+        )
+    }
+}
+
+/// An arm from the URDF file `path`: the path from link `root` (NULL: the file's root link) to
+/// link `tip` (NULL: the one end of the moving joints), the joints `lock_names[i]` held at
+/// `lock_values[i]` (`n_lock` of them; every other joint off the path is held at 0, a mimic
+/// joint follows its master), gravity as in `usde_arm_new_urdf`. With `strict`, an implausible
+/// inertia (the triangle inequality) or a lock outside the joint's limits is refused; otherwise
+/// it is accepted silently.
+///
+/// # Safety
+/// `path`, and `root`, `tip` if not NULL, are NUL-terminated strings; `lock_names` and
+/// `lock_values` point to `n_lock` NUL-terminated strings and values (or are NULL when `n_lock`
+/// is 0); `gravity` is NULL or points to 3 values; `out` is NULL or points to a writable
+/// `usde_arm *`.
+#[no_mangle]
+#[allow(clippy::too_many_arguments)]
+pub unsafe extern "C" fn usde_arm_new_urdf_chain(
+    path: *const c_char,
+    root: *const c_char,
+    tip: *const c_char,
+    lock_names: *const *const c_char,
+    lock_values: *const f64,
+    n_lock: usize,
+    strict: bool,
+    gravity: *const f64,
+    out: *mut *mut usde_arm,
+) -> usde_result {
+    guard(|| {
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        if path.is_null() {
+            return Err(null("path"));
+        }
+        let text = |what: &str, p: *const c_char| -> Result<Option<String>, Failure> {
+            if p.is_null() {
+                return Ok(None);
+            }
+            // SAFETY: p is a NUL-terminated string (caller's promise).
+            let s = unsafe { CStr::from_ptr(p) }.to_str().map_err(|_| {
+                Failure(
+                    usde_result::InvalidArgument,
+                    format!("`{what}` is not UTF-8"),
+                )
+            })?;
+            Ok(Some(s.to_string()))
+        };
+        let path = text("path", path)?.unwrap_or_default();
+        // SAFETY: gravity is NULL or points to 3 values.
+        let g = match unsafe { slice(gravity, 3) } {
+            Some(g) => [g[0], g[1], g[2]],
+            None => [0.0, 0.0, -9.81],
+        };
+        let mut lock = Vec::with_capacity(n_lock);
+        if n_lock > 0 {
+            if lock_names.is_null() {
+                return Err(null("lock_names"));
+            }
+            // SAFETY: lock_values is NULL or points to n_lock values (caller's promise).
+            let values =
+                unsafe { slice(lock_values, n_lock) }.ok_or_else(|| null("lock_values"))?;
+            for (i, &value) in values.iter().enumerate() {
+                // SAFETY: lock_names points to n_lock pointers (caller's promise).
+                let name = text("lock_names", unsafe { *lock_names.add(i) })?
+                    .ok_or_else(|| null("lock_names[i]"))?;
+                lock.push((name, value));
+            }
+        }
+        let selection = usde_urdf::Selection {
+            root: text("root", root)?,
+            tip: text("tip", tip)?,
+            lock,
+        };
+        let mut urdf = usde_urdf::UrdfArm::from_file_with(Path::new(&path), &selection)
+            .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
+        if strict {
+            urdf = urdf
+                .strict()
+                .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
+        }
+        let arm = urdf
+            .dyn_arm(g.into())
+            .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
+        // SAFETY: out is non-NULL and writable.
+        let names = urdf.joint_names.clone();
+        unsafe { out.write(Box::into_raw(Box::new(usde_arm { arm, names }))) };
+        Ok(())
+    })
+}
+
+/// Frees an arm; NULL is fine.
+///
+/// # Safety
+/// `arm` is NULL or came from a `usde_arm_new_*` call and was not freed.
+#[no_mangle]
+pub unsafe extern "C" fn usde_arm_free(arm: *mut usde_arm) {
+    if !arm.is_null() {
+        // SAFETY: arm came from Box::into_raw and is freed once (caller's promise).
+        let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(arm) })));
+    }
+}
+
+/// `M(q)` and the Christoffel `C(q, qd)` (row-major, `dof * dof` each), `G(q)` and the inverse
+/// dynamics `M qdd + C qd + G` (`dof` each). Any output may be NULL (it is then not written).
+///
+/// # Safety
+/// `arm` is live; `q`, `qd`, `qdd` point to `dof` values; each output is NULL or has room for
+/// its entries.
+#[no_mangle]
+pub unsafe extern "C" fn usde_arm_dynamics(
+    arm: *const usde_arm,
+    q: *const f64,
+    qd: *const f64,
+    qdd: *const f64,
+    m: *mut f64,
+    c: *mut f64,
+    g: *mut f64,
+    tau: *mut f64,
+) -> usde_result {
+    guard(|| {
+        // SAFETY: arm is NULL or live.
+        let arm = &unsafe { arm.as_ref() }.ok_or_else(|| null("arm"))?.arm;
+        let n = arm.dof();
+        // SAFETY: q, qd, qdd point to n values (caller's promise).
+        let (q, qd, qdd) = unsafe {
+            (
+                required(q, n, "q")?,
+                required(qd, n, "qd")?,
+                required(qdd, n, "qdd")?,
+            )
+        };
+        let (mut bm, mut bc, mut bg, mut bt) = (
+            vec![0.0; n * n],
+            vec![0.0; n * n],
+            vec![0.0; n],
+            vec![0.0; n],
+        );
+        arm.dynamics(q, qd, qdd, &mut bm, &mut bc, &mut bg, &mut bt)?;
+        for (dst, src) in [(m, &bm), (c, &bc), (g, &bg), (tau, &bt)] {
+            if !dst.is_null() {
+                // SAFETY: dst has room for src.len() values (caller's promise).
+                unsafe { std::ptr::copy_nonoverlapping(src.as_ptr(), dst, src.len()) };
+            }
+        }
+        Ok(())
+    })
+}
