@@ -105,34 +105,56 @@ impl ChainSpec {
 /// `plant.friction`: the paper's (28)-(30) with given constants, or `"urdf"` for the file's
 /// `<dynamics damping friction>` (viscous `psi` and Coulomb `zeta`, `ell` = 0.1 rad/s, opposing
 /// motion).
+pub(crate) type FrictionChoice = NameOr<FrictionSpec>;
+
+/// A field that holds a name (`"urdf"`: take it from the URDF) or a value of its own form (a
+/// table, a list). Read by what the file holds, so that an error inside the value (a
+/// misspelled key, a bad `sign`, a bad entry) is reported as itself, not as serde's "did not
+/// match any variant of untagged enum".
 #[derive(Debug, Clone)]
-pub(crate) enum FrictionChoice {
+pub(crate) enum NameOr<T> {
     Named(String),
-    Table(FrictionSpec),
+    Value(T),
 }
 
-/// A string or a table: dispatched on what the file holds, so that an error inside the table (a
-/// misspelled key, a bad `sign`) is reported as itself, not as "did not match any variant".
-impl<'de> Deserialize<'de> for FrictionChoice {
+/// What a [`NameOr`] field expects, for its error message.
+pub(crate) trait Expected {
+    const EXPECTED: &'static str;
+}
+
+impl Expected for FrictionSpec {
+    const EXPECTED: &'static str = "\"urdf\" or a table with ell, zeta, psi and optionally sign";
+}
+
+impl Expected for Vec<f64> {
+    const EXPECTED: &'static str = "\"urdf\" or a list of one limit per joint";
+}
+
+impl<'de, T: Deserialize<'de> + Expected> Deserialize<'de> for NameOr<T> {
     fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct Choice;
-        impl<'de> serde::de::Visitor<'de> for Choice {
-            type Value = FrictionChoice;
+        struct Either<T>(std::marker::PhantomData<T>);
+        impl<'de, T: Deserialize<'de> + Expected> serde::de::Visitor<'de> for Either<T> {
+            type Value = NameOr<T>;
             fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("\"urdf\" or a table with ell, zeta, psi and optionally sign")
+                f.write_str(T::EXPECTED)
             }
             fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
-                Ok(FrictionChoice::Named(v.to_string()))
+                Ok(NameOr::Named(v.to_string()))
             }
             fn visit_map<A: serde::de::MapAccess<'de>>(
                 self,
                 map: A,
             ) -> Result<Self::Value, A::Error> {
-                FrictionSpec::deserialize(serde::de::value::MapAccessDeserializer::new(map))
-                    .map(FrictionChoice::Table)
+                T::deserialize(serde::de::value::MapAccessDeserializer::new(map)).map(NameOr::Value)
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                seq: A,
+            ) -> Result<Self::Value, A::Error> {
+                T::deserialize(serde::de::value::SeqAccessDeserializer::new(seq)).map(NameOr::Value)
             }
         }
-        d.deserialize_any(Choice)
+        d.deserialize_any(Either(std::marker::PhantomData))
     }
 }
 
@@ -353,36 +375,7 @@ impl TryFrom<ExecutionSpec> for Execution {
 }
 
 /// The drive's torque limits: one per joint, or `"urdf"` for the file's `effort` limits.
-#[derive(Debug, Clone)]
-pub(crate) enum LimitsSpec {
-    Values(Vec<f64>),
-    Named(String),
-}
-
-/// A string or a list, dispatched on what the file holds (a bad entry of the list is reported
-/// as itself).
-impl<'de> Deserialize<'de> for LimitsSpec {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        struct Limits;
-        impl<'de> serde::de::Visitor<'de> for Limits {
-            type Value = LimitsSpec;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("\"urdf\" or a list of one limit per joint")
-            }
-            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Self::Value, E> {
-                Ok(LimitsSpec::Named(v.to_string()))
-            }
-            fn visit_seq<A: serde::de::SeqAccess<'de>>(
-                self,
-                seq: A,
-            ) -> Result<Self::Value, A::Error> {
-                Vec::<f64>::deserialize(serde::de::value::SeqAccessDeserializer::new(seq))
-                    .map(LimitsSpec::Values)
-            }
-        }
-        d.deserialize_any(Limits)
-    }
-}
+pub(crate) type LimitsSpec = NameOr<Vec<f64>>;
 
 /// What the estimator is fed when the drive saturates.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]

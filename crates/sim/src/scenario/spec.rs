@@ -210,7 +210,7 @@ impl Spec {
         let p = &file.plant;
         let friction = match &p.friction {
             None => None,
-            Some(FrictionChoice::Table(fr)) => Some(FrictionValues {
+            Some(FrictionChoice::Value(fr)) => Some(FrictionValues {
                 ell: check.positive("plant.friction.ell", fr.ell)?,
                 zeta: check.values("plant.friction.zeta", &fr.zeta, n, true)?,
                 psi: {
@@ -581,7 +581,7 @@ impl Spec {
             return Ok(None);
         };
         match spec {
-            LimitsSpec::Values(v) => Ok(Some(check.values(field, v, arm.dof(), true)?)),
+            LimitsSpec::Value(v) => Ok(Some(check.values(field, v, arm.dof(), true)?)),
             LimitsSpec::Named(name) if name == "urdf" => match arm {
                 Arm::Urdf { plant, .. } => {
                     let limits: Vec<f64> = plant
