@@ -91,10 +91,7 @@ pub fn run_text(
     strict: bool,
     state: &State,
 ) -> Result<(String, Vec<String>)> {
-    let mut arm = UrdfArm::load(file, text, selection)?;
-    if strict {
-        arm = arm.strict()?;
-    }
+    let arm = UrdfArm::open_text(file, text, selection, strict)?;
     let gravity = &state.gravity;
     if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
         bail!("--gravity: needs three finite values x,y,z [m/s^2]");

@@ -107,11 +107,11 @@ fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<(usde_core::dynamic::DynAr
     if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
         bail!("--gravity: needs three finite values x,y,z [m/s^2]");
     }
-    let mut urdf =
-        usde_urdf::UrdfArm::from_file_with(Path::new(&args.arm), &args.chain.selection())?;
-    if args.chain.strict {
-        urdf = urdf.strict()?;
-    }
+    let urdf = usde_urdf::UrdfArm::open(
+        Path::new(&args.arm),
+        &args.chain.selection(),
+        args.chain.strict,
+    )?;
     for w in &urdf.warnings {
         eprintln!("warning: {w}");
     }

@@ -195,8 +195,7 @@ pub fn run(
     let text = usde_urdf::read_text(file)
         .with_context(|| format!("cannot read scenario {}", file.display()))?;
     let source = file.display().to_string();
-    let dir = file.parent().map(|p| p.to_path_buf()).unwrap_or_default();
-    let read = |path: &str| usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string());
+    let read = usde_sim::files_beside(&file.display().to_string());
     let scenarios = sweep::prepare(&source, &text, &read, axes, seeds, budget)?;
     let total: u64 = scenarios
         .iter()

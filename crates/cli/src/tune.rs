@@ -169,8 +169,7 @@ pub fn run(r: &Request) -> Result<String> {
     let text = usde_urdf::read_text(r.file)
         .with_context(|| format!("cannot read scenario {}", r.file.display()))?;
     let source = r.file.display().to_string();
-    let dir = r.file.parent().map(|p| p.to_path_buf()).unwrap_or_default();
-    let read = move |path: &str| usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string());
+    let read = usde_sim::files_beside(&r.file.display().to_string());
     let log_scale = lo > 0.0;
     let evals = RefCell::new(Vec::new());
     let problem = Problem {

@@ -118,13 +118,8 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
             tip: text("tip", tip)?,
             lock,
         };
-        let mut urdf = usde_urdf::UrdfArm::from_file_with(Path::new(&path), &selection)
+        let urdf = usde_urdf::UrdfArm::open(Path::new(&path), &selection, strict)
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
-        if strict {
-            urdf = urdf
-                .strict()
-                .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
-        }
         let arm = urdf
             .dyn_arm(g.into())
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;

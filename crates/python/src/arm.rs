@@ -74,10 +74,7 @@ impl Arm {
             lock: lock.unwrap_or_default().into_iter().collect(),
         };
         let urdf_error = |e: usde_urdf::UrdfError| UrdfError::new_err(e.to_string());
-        let mut urdf = usde_urdf::UrdfArm::from_file_with(&path, &selection).map_err(urdf_error)?;
-        if strict {
-            urdf = urdf.strict().map_err(urdf_error)?;
-        }
+        let urdf = usde_urdf::UrdfArm::open(&path, &selection, strict).map_err(urdf_error)?;
         for w in &urdf.warnings {
             let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
             PyErr::warn(

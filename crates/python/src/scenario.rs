@@ -225,11 +225,7 @@ pub(crate) fn _sweep<'py>(
         .into_iter()
         .map(|(path, values)| sweep::Axis { path, values })
         .collect();
-    let dir = Path::new(&source)
-        .parent()
-        .map(|p| p.to_path_buf())
-        .unwrap_or_default();
-    let read = |path: &str| usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string());
+    let read = usde_sim::files_beside(&source);
     let budget = budget(max_steps, max_samples)?;
     let mut all =
         sweep::prepare(&source, &text, &read, &axes, seeds, &budget).map_err(scenario_error)?;

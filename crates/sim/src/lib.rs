@@ -21,6 +21,8 @@ pub mod sweep;
 pub mod trace;
 
 pub use metrics::Metrics;
-pub use scenario::{Budget, Kind, Parameters, RunResult, Scenario, ScenarioError, Work};
+pub use scenario::{
+    files_beside, Budget, Kind, Parameters, RunResult, Scenario, ScenarioError, Work,
+};
 pub use simulate::SimError;
 pub use trace::Trace;

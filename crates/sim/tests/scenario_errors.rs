@@ -19,6 +19,11 @@ fn urdf_scenario_fields_are_checked() {
     ))
     .unwrap_err();
     assert!(e.contains("`plant.urdf`") && e.contains("nope.urdf"), "{e}");
+    assert!(
+        e.contains("a relative path is taken from the scenario file's folder")
+            && e.contains("scenarios"),
+        "{e}"
+    );
     let e = load(&PANDA.replace("urdf = \"../models/panda-like.urdf\"\n", "")).unwrap_err();
     assert!(e.contains("`plant.urdf`: is required"), "{e}");
     let e =

@@ -614,6 +614,32 @@ impl UrdfArm {
         Self::load(&path.display().to_string(), &text, sel)
     }
 
+    /// The one way an arm is opened from a file for use (the CLI, Python, C): the arm `sel`
+    /// chooses, refused if `strict` and anything is implausible ([`UrdfArm::strict`]);
+    /// otherwise its [`UrdfArm::warnings`] are the caller's to show.
+    pub fn open(path: &Path, sel: &Selection, strict: bool) -> Result<Self, UrdfError> {
+        let text = read_text(path).map_err(|e| UrdfError {
+            file: path.display().to_string(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::open_text(&path.display().to_string(), &text, sel, strict)
+    }
+
+    /// As [`UrdfArm::open`], on URDF text; `file` names it in errors.
+    pub fn open_text(
+        file: &str,
+        text: &str,
+        sel: &Selection,
+        strict: bool,
+    ) -> Result<Self, UrdfError> {
+        let arm = Self::load(file, text, sel)?;
+        if strict {
+            arm.strict()
+        } else {
+            Ok(arm)
+        }
+    }
+
     /// Converts URDF text, the whole tree as the arm; `file` names it in errors.
     pub fn from_urdf(file: &str, text: &str) -> Result<Self, UrdfError> {
         Self::load(file, text, &Selection::default())

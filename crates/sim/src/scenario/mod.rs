@@ -8,8 +8,11 @@
 //! Loading also builds every controller once in the chosen scalar, so that a run can only fail
 //! by diverging.
 
+mod error;
 mod schema;
 mod spec;
+
+pub use error::ScenarioError;
 
 use std::fmt;
 
@@ -34,29 +37,6 @@ use crate::trace::Trace;
 use schema::{FeedbackName, ScalarName};
 use spec::{AdditiveValues, Arm, Check, ReferenceValues, Spec, Timing};
 
-/// A scenario file that could not be read, naming the file, the field and the problem.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ScenarioError {
-    /// The file (or name) the scenario came from.
-    pub source: String,
-    /// The field, as a dotted path (`gains.k`), or empty for a syntax error.
-    pub field: String,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl fmt::Display for ScenarioError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        if self.field.is_empty() {
-            write!(f, "{}: {}", self.source, self.message)
-        } else {
-            write!(f, "{}: `{}`: {}", self.source, self.field, self.message)
-        }
-    }
-}
-
-impl std::error::Error for ScenarioError {}
-
 /// The plant and reference of a scenario's runs, for an arm of `N` joints (shared by its
 /// controllers).
 struct Setup<P, const N: usize> {
@@ -67,6 +47,31 @@ struct Setup<P, const N: usize> {
 /// A per-joint list of the spec as a vector (its length was checked against the arm's).
 fn vector<const N: usize>(v: &[f64]) -> Vector<N> {
     Vector::<N>::from_column_slice(v)
+}
+
+/// The one reader of the files a scenario names (`plant.urdf`, `controller_model.urdf`), for the
+/// scenario file `source`: a relative path is taken from that file's folder, and its error says
+/// so (with the folder), so that a user sees where it was looked for.
+pub fn files_beside(source: &str) -> impl Fn(&str) -> Result<String, String> + Send + Sync {
+    let dir = std::path::Path::new(source)
+        .parent()
+        .map(|p| p.to_path_buf())
+        .unwrap_or_default();
+    move |path: &str| {
+        let relative = std::path::Path::new(path).is_relative();
+        usde_urdf::read_text(&dir.join(path)).map_err(|e| {
+            if relative {
+                let folder = if dir.as_os_str().is_empty() {
+                    ".".to_string()
+                } else {
+                    dir.display().to_string()
+                };
+                format!("{e} (a relative path is taken from the scenario file's folder, {folder})")
+            } else {
+                e.to_string()
+            }
+        })
+    }
 }
 
 /// The 1-based line of byte `at` of `text`.
@@ -302,13 +307,7 @@ impl Scenario {
     /// Parses and validates a scenario. `source` names it in errors and, if it is a path, is
     /// where a `plant.urdf` path is resolved from (its folder).
     pub fn from_toml(source: &str, text: &str) -> Result<Self, ScenarioError> {
-        let dir = std::path::Path::new(source)
-            .parent()
-            .map(|p| p.to_path_buf())
-            .unwrap_or_default();
-        Self::from_toml_with(source, text, &|path: &str| {
-            usde_urdf::read_text(&dir.join(path)).map_err(|e| e.to_string())
-        })
+        Self::from_toml_with(source, text, &files_beside(source))
     }
 
     /// As [`Scenario::from_toml`], with `read` giving the text of the `plant.urdf` file.

@@ -7,7 +7,7 @@ use serde::Deserialize;
 use usde_core::model::ScaraParams;
 use usde_urdf::Selection;
 
-use super::Kind;
+use usde_core::compose::Kind;
 
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]

@@ -7,11 +7,12 @@ use usde_core::estimator::{Ndo, NdoScheme};
 use usde_core::model::{CoriolisForm, Scara, ScaraParams};
 use usde_urdf::{Selection, UrdfArm};
 
+use super::error::ScenarioError;
 use super::schema::*;
-use super::{Kind, ScenarioError};
 use crate::disturbance::FrictionSign;
 use crate::sensor::{SensorModel, Velocity};
 use crate::simulate::{ContinuousTiming, SampledTiming};
+use usde_core::compose::Kind;
 
 pub(crate) struct Check<'a> {
     pub(crate) source: &'a str,
