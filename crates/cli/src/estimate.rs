@@ -64,7 +64,7 @@ pub fn run(r: &Request) -> Result<String> {
         k: r.k,
         sigma: r.sigma,
         velocity,
-        ..Config::new(kind, n, 1e-3)
+        ..Config::new(kind, n, usde_core::compose::defaults::PERIOD)
     };
     let est = offline::estimate(&arm, &config, &log)
         .map_err(|e| anyhow::anyhow!("{}: {e}", r.log.display()))?;
