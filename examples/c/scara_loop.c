@@ -41,6 +41,8 @@ int main(void) {
   usde_controller_config_default(USDE_ESTIMATOR_USDE, &cfg);
   const double limits[2] = {12.0, 12.0};
   const double q_bounds[2] = {3.2, 3.2};
+  const double gains[2] = {5.0, 5.0}; /* the paper's K (the default scales K by the inertia) */
+  cfg.gains = gains;
   cfg.k = 0.02;
   cfg.period = 1e-3;
   cfg.torque_limits = limits;

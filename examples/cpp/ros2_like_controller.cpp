@@ -60,8 +60,10 @@ class UsdeController {
       limits_.assign(dof_, 0.0);
       limits_[0] = 50.0;
       if (dof_ > 1) limits_[1] = 30.0;
+      gains_.assign(dof_, 5.0);  // K = 5 per joint (the default scales K by the arm's inertia)
       cfg.k = 0.02;
       cfg.period = 1e-3;
+      cfg.gains = gains_.data();
       cfg.torque_limits = limits_.data();
       usde_controller *c = nullptr;
       check(usde_controller_new(arm, &cfg, &c), "usde_controller_new");
@@ -104,7 +106,7 @@ class UsdeController {
   Interfaces &io_;
   size_t dof_ = 0;
   std::unique_ptr<usde_controller, ControllerDeleter> controller_;
-  std::vector<double> limits_, q_d_, qd_d_, qdd_d_;
+  std::vector<double> limits_, gains_, q_d_, qd_d_, qdd_d_;
   usde_status_code last_status_ = USDE_STATUS_CODE_OK;
 };
 

@@ -87,13 +87,20 @@ class Controller:
         on_reject: str = "hold",
         velocity_filter: float | None = None,
         ndo_scheme: str = "exponential",
+        error_limits: ArrayLike | None = None,
+        velocity_limits: ArrayLike | None = None,
     ) -> None:
         """`kind`: "usde" (with controller 15), "mude", "ndo", "gmo" (with controller 23) or
         "pd". `k` [s]: filter constant (the GMO's K_O = I/k). `K`, `eta`: diagonal gains
-        (default 5 and 1 per joint). `period` [s]: the nominal period. `sigma` [1/s]: the NDO's.
-        `torque_limits`, `q_bounds`, `qd_bounds`: per joint, None for none. `on_reject`: "hold"
-        or "zero". `velocity_filter` [s]: differentiate positions (None: measured velocity).
-        ValueError names the refused parameter."""
+        (default K: a 10 rad/s bandwidth times each M_ii at the zero pose, the same meaning on
+        every arm; a K the period cannot hold is refused, naming the joint and the largest safe
+        value; default eta: 1 per joint). `period` [s]: the nominal period. `sigma` [1/s]: the
+        NDO's. `torque_limits`, `q_bounds`, `qd_bounds`: per joint, None for none. `on_reject`:
+        "hold" or "zero". `velocity_filter` [s]: differentiate positions (None: measured
+        velocity). `error_limits`, `velocity_limits`: runaway limits on |q - q_d| and |qd| (inf:
+        none; default pi/2 rad or 0.5 m, and twice the URDF's <limit velocity> or 10 rad/s, 2
+        m/s): past one, `status_code` is "runaway" and the torque follows `on_reject`.
+        usde.Error names the refused parameter."""
     def step(
         self,
         q: ArrayLike,

@@ -115,3 +115,63 @@ def test_kinds_and_names_come_from_the_core():
     assert usde.Arm.scara().joint_names == ["joint_1", "joint_2"]
     import usde as fresh
     assert fresh.mujoco.__name__ == "usde.mujoco"
+
+
+def closed_loop(arm, ctl, target, seconds=6.0, ts=1e-3, sub=4):
+    """A rigid-body plant (the arm's own dynamics, semi-implicit Euler) under the controller:
+    the largest |e| over the last second, and whether every tick was used."""
+    n = arm.dof
+    q, qd = np.zeros(n), np.zeros(n)
+    late, used = 0.0, True
+    for tick in range(int(seconds / ts)):
+        tau = ctl.step(q, qd, target, dt=ts)
+        used = used and ctl.status == "ok"
+        for _ in range(sub):
+            qdd = np.linalg.solve(arm.mass_matrix(q), tau - arm.rnea(q, qd, np.zeros(n)))
+            qd = qd + qdd * (ts / sub)
+            q = q + qd * (ts / sub)
+        if tick * ts >= seconds - 1.0:
+            late = max(late, float(np.max(np.abs(q - target))))
+        if not np.all(np.isfinite(q)) or np.max(np.abs(q)) > 100:
+            return float("inf"), False
+    return late, used
+
+
+def test_the_documented_defaults_track_the_puma_and_the_panda():
+    # The issue's report: K = 5 on the Puma's 4e-5 kg m^2 wrist ran joint 6 to -826 rad while the
+    # status said "ok". The default gains now scale with the arm's inertia.
+    for path in ["models/puma560.urdf", "models/panda-like.urdf"]:
+        with pytest.warns(UserWarning) if "puma" in path else _no_warning():
+            arm = usde.Arm.from_urdf(ROOT / path)
+        target = np.array([0.2 * (-1) ** j for j in range(arm.dof)])
+        for kind in ["usde", "mude"]:
+            late, used = closed_loop(arm, usde.Controller(arm, kind), target)
+            assert used and late < 5e-3, (path, kind, late, used)
+
+
+def test_gains_the_period_cannot_hold_are_refused_naming_the_joint():
+    arm = puma()
+    with pytest.raises(usde.Error, match=r"`K` on joint `joint_4`: .* the largest safe K there is 1\.640e0"):
+        usde.Controller(arm, "usde", K=[5.0] * 6)
+
+
+def test_a_runaway_is_its_own_status():
+    arm = puma()
+    ctl = usde.Controller(arm, "mude", on_reject="zero")
+    tau = ctl.step(np.zeros(6), np.array([0, 0, 7.0, 0, 0, 0]), np.zeros(6))
+    assert (ctl.status_code, ctl.status_signal, ctl.status_joint) == ("runaway", "qd", 2)
+    assert ctl.status == "runaway: |qd| of joint `joint_3` is past its runaway limit"
+    assert np.all(tau == 0.0)
+    ctl.step(np.zeros(6), np.zeros(6), np.array([0, 2.0, 0, 0, 0, 0]))
+    assert (ctl.status_code, ctl.status_signal, ctl.status_joint) == ("runaway", "e", 1)
+    off = usde.Controller(arm, "mude", error_limits=np.full(6, np.inf), velocity_limits=np.full(6, np.inf))
+    off.step(np.zeros(6), np.array([0, 0, 7.0, 0, 0, 0]), np.array([0, 2.0, 0, 0, 0, 0]))
+    assert off.status == "ok"
+
+
+class _no_warning:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False

@@ -57,6 +57,23 @@ pub mod defaults {
     pub const SIGMA: f64 = 50.0;
     /// The nominal control period \[s\] (1 kHz).
     pub const PERIOD: f64 = 1e-3;
+    /// The bandwidth \[rad/s\] of the default feedback on an arm sized at run time: joint `i`
+    /// gets `K_i = BANDWIDTH M_ii(0)`, so that `K_i / M_ii` (the rate at which `S` decays) means
+    /// the same on every arm (a wrist of 4e-5 kg m^2 and a shoulder of 3 kg m^2 alike).
+    pub const BANDWIDTH: f64 = 10.0;
+    /// The most `K_i / M_ii(0) x period` a loop may have (larger, the sampled feedback
+    /// overshoots each period and oscillates): construction refuses more, naming the joint.
+    pub const MAX_LOOP_GAIN: f64 = 1.0;
+    /// A runaway: a tracking error past this on a revolute joint \[rad\] ...
+    pub const RUNAWAY_ERROR_RAD: f64 = core::f64::consts::FRAC_PI_2;
+    /// ... or on a prismatic joint \[m\] ...
+    pub const RUNAWAY_ERROR_M: f64 = 0.5;
+    /// ... or a velocity past this many times the URDF's `<limit velocity>` ...
+    pub const RUNAWAY_VELOCITY_FACTOR: f64 = 2.0;
+    /// ... or, where the file gives none, past this on a revolute joint \[rad/s\] ...
+    pub const RUNAWAY_VELOCITY_RAD_S: f64 = 10.0;
+    /// ... or on a prismatic joint \[m/s\].
+    pub const RUNAWAY_VELOCITY_M_S: f64 = 2.0;
 }
 
 /// Which estimator, with which controller: the five pairs of the paper's comparisons. Ordered as

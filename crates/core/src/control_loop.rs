@@ -99,6 +99,8 @@ pub enum Signal {
     Velocity,
     /// The applied torque reported by the drive.
     AppliedTorque,
+    /// The tracking error `e = q - q_d`.
+    TrackingError,
 }
 
 impl fmt::Display for Signal {
@@ -107,6 +109,7 @@ impl fmt::Display for Signal {
             Signal::Position => "q",
             Signal::Velocity => "qd",
             Signal::AppliedTorque => "tau_applied",
+            Signal::TrackingError => "e",
         })
     }
 }
@@ -131,6 +134,14 @@ pub enum Status {
         /// The joint.
         joint: usize,
     },
+    /// A runaway: the tracking error or the velocity of `joint` past its runaway limit
+    /// ([`LoopOptions::with_runaway_limits`]); the torque follows the reject policy.
+    Runaway {
+        /// [`Signal::TrackingError`] or [`Signal::Velocity`].
+        signal: Signal,
+        /// The joint.
+        joint: usize,
+    },
     /// `dt` is NaN, infinite, zero or negative (this tick's time is not counted).
     BadPeriod,
     /// The estimate or the torque came out non-finite (the estimator was rolled back).
@@ -150,6 +161,7 @@ impl Status {
             Status::Ok => "ok",
             Status::NotFinite { .. } => "not-finite",
             Status::OutOfBounds { .. } => "out-of-bounds",
+            Status::Runaway { .. } => "runaway",
             Status::BadPeriod => "bad-period",
             Status::NonFiniteOutput => "non-finite-output",
         }
@@ -158,7 +170,9 @@ impl Status {
     /// The signal it is about, if any.
     pub fn signal(&self) -> Option<Signal> {
         match self {
-            Status::NotFinite { signal, .. } | Status::OutOfBounds { signal, .. } => Some(*signal),
+            Status::NotFinite { signal, .. }
+            | Status::OutOfBounds { signal, .. }
+            | Status::Runaway { signal, .. } => Some(*signal),
             _ => None,
         }
     }
@@ -166,7 +180,9 @@ impl Status {
     /// The joint it is about (0-based), if any: for machine fields only.
     pub fn joint(&self) -> Option<usize> {
         match self {
-            Status::NotFinite { joint, .. } | Status::OutOfBounds { joint, .. } => Some(*joint),
+            Status::NotFinite { joint, .. }
+            | Status::OutOfBounds { joint, .. }
+            | Status::Runaway { joint, .. } => Some(*joint),
             _ => None,
         }
     }
@@ -207,6 +223,11 @@ impl<S: AsRef<str>> fmt::Display for Described<'_, S> {
                 write!(f, "|{signal}| of ")?;
                 joint(f, j)?;
                 f.write_str(" is beyond its bound")
+            }
+            Status::Runaway { signal, joint: j } => {
+                write!(f, "runaway: |{signal}| of ")?;
+                joint(f, j)?;
+                f.write_str(" is past its runaway limit")
             }
             Status::BadPeriod => f.write_str("dt is not a finite positive period"),
             Status::NonFiniteOutput => f.write_str("the estimate or the torque is not finite"),
@@ -296,6 +317,9 @@ pub struct LoopOptions<const N: usize, T = f64> {
     torque_limits: Vector<N, T>,
     q_bounds: Vector<N, T>,
     qd_bounds: Vector<N, T>,
+    /// Runaway limits on `|e|` and `|q'|` (infinity: none).
+    error_limits: Vector<N, T>,
+    velocity_limits: Vector<N, T>,
     on_reject: OnReject,
     /// The low-pass of the differentiated positions, if velocity comes from position.
     velocity_filter: Option<LowPass<T>>,
@@ -312,8 +336,26 @@ impl<T: Real, const N: usize> LoopOptions<N, T> {
             torque_limits: inf,
             q_bounds: inf,
             qd_bounds: inf,
+            error_limits: inf,
+            velocity_limits: inf,
             on_reject: OnReject::default(),
             velocity_filter: None,
+        })
+    }
+
+    /// Runaway limits on the tracking error `|q_i - q_d,i|` and the velocity `|q'_i|`
+    /// (positive; infinity for none): a sample past one is valid but the loop is running away,
+    /// so the tick gets [`Status::Runaway`] and the reject policy's torque (zero, or the last
+    /// command) at once, with the estimator left untouched.
+    pub fn with_runaway_limits(
+        self,
+        error: Vector<N, T>,
+        velocity: Vector<N, T>,
+    ) -> Result<Self, Error> {
+        Ok(Self {
+            error_limits: positive_entries("error_limits", error)?,
+            velocity_limits: positive_entries("velocity_limits", velocity)?,
+            ..self
         })
     }
 
@@ -549,6 +591,9 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         if let Some(status) = check(&qd, &self.options.qd_bounds, Signal::Velocity) {
             return self.reject(state, status);
         }
+        if let Some(status) = runaway(&(input.q - r.q), &qd, &self.options) {
+            return self.reject(state, status);
+        }
         // The one dynamics pass, then the estimator and the controller on it.
         model.update(&mut state.data, &input.q, &qd, E::NEEDS.or(C::NEEDS));
         let saved = state.estimator;
@@ -595,6 +640,30 @@ fn check<T: Real, const N: usize>(
         }
         if v[joint].abs() > bounds[joint] {
             return Some(Status::OutOfBounds { signal, joint });
+        }
+    }
+    None
+}
+
+/// [`Status::Runaway`] for the first joint whose tracking error `e` or velocity `qd` is past its
+/// runaway limit, if any.
+fn runaway<T: Real, const N: usize>(
+    e: &Vector<N, T>,
+    qd: &Vector<N, T>,
+    o: &LoopOptions<N, T>,
+) -> Option<Status> {
+    for joint in 0..N {
+        if e[joint].abs() > o.error_limits[joint] {
+            return Some(Status::Runaway {
+                signal: Signal::TrackingError,
+                joint,
+            });
+        }
+        if qd[joint].abs() > o.velocity_limits[joint] {
+            return Some(Status::Runaway {
+                signal: Signal::Velocity,
+                joint,
+            });
         }
     }
     None

@@ -134,6 +134,14 @@ impl DynArm {
         with_arm!(self, _m, N => N)
     }
 
+    /// Whether each joint is prismatic (the SCARA's are revolute).
+    pub fn prismatic(&self) -> Vec<bool> {
+        with_arm!(self, m, N => {
+            let _ = N;
+            Kinds::prismatic(m)
+        })
+    }
+
     /// `M(q)`, `C(q, q')` (Christoffel), `G(q)` and inverse dynamics `M q'' + C q' + G`, into
     /// row-major slices (`m` and `c` hold `dof^2` entries, the others `dof`).
     #[allow(clippy::too_many_arguments)]
@@ -187,6 +195,26 @@ impl DynArm {
     }
 }
 
+/// Which joints of a model move along their axis.
+trait Kinds {
+    fn prismatic(&self) -> Vec<bool>;
+}
+
+impl Kinds for Scara {
+    fn prismatic(&self) -> Vec<bool> {
+        alloc::vec![false; 2]
+    }
+}
+
+impl<const N: usize> Kinds for Chain<N> {
+    fn prismatic(&self) -> Vec<bool> {
+        self.links()
+            .iter()
+            .map(|l| l.kind == crate::model::JointKind::Prismatic)
+            .collect()
+    }
+}
+
 fn check_len(name: &'static str, s: &[f64], n: usize) -> Result<(), Error> {
     if s.len() == n {
         Ok(())
@@ -211,8 +239,9 @@ pub struct Config {
     pub kind: Kind,
     /// Filter constant `k` \[s\] (USDE, MUDE; GMO `K_O = I/k`).
     pub k: f64,
-    /// `K1` or `K2`, diagonal.
-    pub gains: Vec<f64>,
+    /// `K1` or `K2`, diagonal; `None`: [`defaults::BANDWIDTH`] times each `M_ii` at the zero
+    /// pose (the same bandwidth on every arm).
+    pub gains: Option<Vec<f64>>,
     /// `eta`, diagonal.
     pub eta: Vec<f64>,
     /// NDO `sigma` [1/s].
@@ -227,6 +256,13 @@ pub struct Config {
     pub q_bounds: Option<Vec<f64>>,
     /// Per-joint bounds on `|q'|`, if any.
     pub qd_bounds: Option<Vec<f64>>,
+    /// Runaway limits on `|q - q_d|` per joint (infinity: none); `None`: the defaults
+    /// ([`defaults::RUNAWAY_ERROR_RAD`], [`defaults::RUNAWAY_ERROR_M`] by the joint's kind).
+    pub error_limits: Option<Vec<f64>>,
+    /// Runaway limits on `|q'|` per joint (infinity: none); `None`: the defaults by the joint's
+    /// kind ([`defaults::RUNAWAY_VELOCITY_RAD_S`], [`defaults::RUNAWAY_VELOCITY_M_S`]). A URDF's
+    /// binding passes [`defaults::RUNAWAY_VELOCITY_FACTOR`] times its `<limit velocity>`.
+    pub velocity_limits: Option<Vec<f64>>,
     /// The torque a rejected tick returns.
     pub on_reject: OnReject,
     /// Where velocity comes from.
@@ -234,13 +270,14 @@ pub struct Config {
 }
 
 impl Config {
-    /// The [`defaults`] for `dof` joints (`k`, `K` and `eta` on every joint, `sigma`) at the
-    /// nominal period `period`, with no limits or bounds, measured velocity, holding on reject.
+    /// The [`defaults`] for `dof` joints (`k`, `K` scaled by the arm's inertia, `eta` on every
+    /// joint, `sigma`, the runaway limits) at the nominal period `period`, with no torque limits
+    /// or bounds, measured velocity, holding on reject.
     pub fn new(kind: Kind, dof: usize, period: f64) -> Self {
         Self {
             kind,
             k: defaults::K,
-            gains: alloc::vec![defaults::FEEDBACK; dof],
+            gains: None,
             eta: alloc::vec![defaults::ETA; dof],
             sigma: defaults::SIGMA,
             ndo_scheme: NdoScheme::Exponential,
@@ -248,6 +285,8 @@ impl Config {
             torque_limits: None,
             q_bounds: None,
             qd_bounds: None,
+            error_limits: None,
+            velocity_limits: None,
             on_reject: OnReject::Hold,
             velocity: Velocity::Measured,
         }
@@ -386,20 +425,77 @@ where
     }
 }
 
-fn build<R, const N: usize>(model: R, cfg: &Config) -> Result<Box<dyn Stepper>, Error>
+/// The feedback gains of `cfg` for `model`: given, or the default bandwidth times each `M_ii`
+/// at the zero pose; each checked against what the period holds (`K_j / M_jj x period` at most
+/// [`defaults::MAX_LOOP_GAIN`]).
+fn feedback<R: RobotModel<N>, const N: usize>(model: &R, cfg: &Config) -> Result<Vec<f64>, Error> {
+    let m = model.mass_matrix(&Vector::<N>::zeros());
+    let gains = match &cfg.gains {
+        Some(g) => {
+            check_len("K", g, N)?;
+            g.clone()
+        }
+        None => (0..N).map(|i| defaults::BANDWIDTH * m[(i, i)]).collect(),
+    };
+    for (joint, &k) in gains.iter().enumerate() {
+        let loop_gain = k / m[(joint, joint)] * cfg.period;
+        if loop_gain > defaults::MAX_LOOP_GAIN {
+            return Err(Error::LoopGain {
+                joint,
+                loop_gain,
+                largest: defaults::MAX_LOOP_GAIN * m[(joint, joint)] / cfg.period,
+            });
+        }
+    }
+    Ok(gains)
+}
+
+/// The default runaway limits of joint kinds `prismatic` (true: prismatic).
+fn runaway_defaults(prismatic: &[bool]) -> (Vec<f64>, Vec<f64>) {
+    let pick = |revolute: f64, linear: f64| -> Vec<f64> {
+        prismatic
+            .iter()
+            .map(|&p| if p { linear } else { revolute })
+            .collect()
+    };
+    (
+        pick(defaults::RUNAWAY_ERROR_RAD, defaults::RUNAWAY_ERROR_M),
+        pick(
+            defaults::RUNAWAY_VELOCITY_RAD_S,
+            defaults::RUNAWAY_VELOCITY_M_S,
+        ),
+    )
+}
+
+fn build<R, const N: usize>(
+    model: R,
+    cfg: &Config,
+    prismatic: &[bool],
+) -> Result<Box<dyn Stepper>, Error>
 where
     R: RobotModel<N> + 'static,
     R::Kinematics: Send,
 {
-    let gains = Gains::<N>::diagonal(cfg.k, &cfg.gains, &cfg.eta, cfg.sigma, cfg.ndo_scheme)?;
-    let options = options::<N>(cfg)?;
+    let k = feedback(&model, cfg)?;
+    let gains = Gains::<N>::diagonal(cfg.k, &k, &cfg.eta, cfg.sigma, cfg.ndo_scheme)?;
+    let (error, velocity) = runaway_defaults(prismatic);
+    let error = vector::<N>(
+        "error_limits",
+        cfg.error_limits.as_deref().unwrap_or(&error),
+    )?;
+    let velocity = vector::<N>(
+        "velocity_limits",
+        cfg.velocity_limits.as_deref().unwrap_or(&velocity),
+    )?;
+    let options = options::<N>(cfg)?.with_runaway_limits(error, velocity)?;
     Ok(cfg.kind.compose(&gains, Binder { model, options }))
 }
 
 impl DynController {
     /// A controller for `arm` (copied into it); every parameter is validated here.
     pub fn new(arm: &DynArm, cfg: &Config) -> Result<Self, Error> {
-        let inner = with_arm!(arm, m, N => build::<_, N>(*m, cfg)?);
+        let prismatic = arm.prismatic();
+        let inner = with_arm!(arm, m, N => build::<_, N>(*m, cfg, &prismatic)?);
         Ok(Self {
             dof: arm.dof(),
             kind: cfg.kind,

@@ -25,6 +25,16 @@ pub enum Error {
         /// Name of the matrix (`K1`, `K2`, `eta`, `K_O`).
         name: &'static str,
     },
+    /// A feedback gain that the sampling period cannot hold: `K_j / M_jj x period` beyond
+    /// [`crate::compose::defaults::MAX_LOOP_GAIN`].
+    LoopGain {
+        /// The joint (0-based).
+        joint: usize,
+        /// `K_j / M_jj x period`.
+        loop_gain: f64,
+        /// The largest `K_j` the period holds.
+        largest: f64,
+    },
     /// A slice or list has the wrong number of entries for the arm.
     DimensionMismatch {
         /// Name of the parameter.
@@ -51,6 +61,39 @@ impl fmt::Display for Error {
                 expected,
                 got,
             } => write!(f, "`{name}` needs {expected} entries, got {got}"),
+            Error::LoopGain { .. } => self.describe::<&str>(&[]).fmt(f),
+        }
+    }
+}
+
+/// An [`Error`] spelled with the arm's joint names ([`Error::describe`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Described<'a, S> {
+    error: Error,
+    joints: &'a [S],
+}
+
+impl<S: AsRef<str>> fmt::Display for Described<'_, S> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.error {
+            Error::LoopGain {
+                joint,
+                loop_gain,
+                largest,
+            } => {
+                match self.joints.get(joint) {
+                    Some(name) => write!(f, "`K` on joint `{}`", name.as_ref())?,
+                    None => write!(f, "`K` on joint {}", joint + 1)?,
+                }
+                write!(
+                    f,
+                    ": K / M_jj x period = {loop_gain:.3e} is more than the period holds (at \
+                     most {}); the largest safe K there is {largest:.3e} (the default scales K \
+                     by the arm's inertia)",
+                    crate::compose::defaults::MAX_LOOP_GAIN
+                )
+            }
+            e => e.fmt(f),
         }
     }
 }
@@ -63,6 +106,16 @@ impl Error {
             | Error::NotFinite { name }
             | Error::NotPositiveDefinite { name }
             | Error::DimensionMismatch { name, .. } => name,
+            Error::LoopGain { .. } => "K",
+        }
+    }
+
+    /// The error with the joint it is about named as `joints` name them (root to tip); a joint
+    /// beyond them is called by its number from 1.
+    pub fn describe<'a, S: AsRef<str>>(&self, joints: &'a [S]) -> Described<'a, S> {
+        Described {
+            error: *self,
+            joints,
         }
     }
 }
@@ -83,6 +136,7 @@ impl Error {
                 expected,
                 got,
             },
+            e @ Error::LoopGain { .. } => e,
         }
     }
 }

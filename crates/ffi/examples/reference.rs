@@ -47,6 +47,7 @@ fn code(s: Status) -> i32 {
         Status::OutOfBounds { .. } => 2,
         Status::BadPeriod => 3,
         Status::NonFiniteOutput => 4,
+        Status::Runaway { .. } => 5,
     }
 }
 

@@ -118,7 +118,11 @@ typedef enum usde_signal {
   /*
    The applied torque reported by the drive.
    */
-  USDE_SIGNAL_APPLIED_TORQUE = 3
+  USDE_SIGNAL_APPLIED_TORQUE = 3,
+  /*
+   The tracking error `q - q_d`.
+   */
+  USDE_SIGNAL_TRACKING_ERROR = 4
 } usde_signal;
 
 /*
@@ -144,7 +148,12 @@ typedef enum usde_status_code {
   /*
    The estimate or the torque came out non-finite (the estimator was rolled back).
    */
-  USDE_STATUS_CODE_NON_FINITE_OUTPUT = 4
+  USDE_STATUS_CODE_NON_FINITE_OUTPUT = 4,
+  /*
+   A runaway: `|signal[joint]|` (the tracking error or the velocity) past its runaway
+   limit; the torque follows the reject policy.
+   */
+  USDE_STATUS_CODE_RUNAWAY = 5
 } usde_status_code;
 
 /*
@@ -183,7 +192,9 @@ typedef struct usde_controller_config {
    */
   double k;
   /*
-   `K1` or `K2`, diagonal (`dof` entries); NULL: 5 on every joint.
+   `K1` or `K2`, diagonal (`dof` entries); NULL: the default bandwidth (10 rad/s) times
+   each `M_ii` at the zero pose. A gain the period cannot hold (`K_j / M_jj x period` above
+   1) is `USDE_RESULT_INVALID_ARGUMENT`, naming the joint and the largest safe value.
    */
   const double *gains;
   /*
@@ -214,6 +225,16 @@ typedef struct usde_controller_config {
    Per-joint bounds on `|qd|` (`dof` entries); NULL: none.
    */
   const double *qd_bounds;
+  /*
+   Runaway limits on `|q - q_d|` per joint (`dof` entries, `INFINITY` for none); NULL:
+   pi/2 rad (revolute), 0.5 m (prismatic). Past one, a tick gets `USDE_STATUS_CODE_RUNAWAY`.
+   */
+  const double *error_limits;
+  /*
+   Runaway limits on `|qd|` per joint; NULL: twice the URDF's `<limit velocity>`, else
+   10 rad/s (revolute), 2 m/s (prismatic).
+   */
+  const double *velocity_limits;
   /*
    The torque a rejected tick returns: a `usde_on_reject` value. Default hold.
    */
@@ -258,6 +279,14 @@ extern "C" {
  The crate version, a static NUL-terminated string.
  */
 const char *usde_version(void);
+
+/*
+ The paper's SCARA (Table I, Christoffel Coriolis matrix, no gravity) into `*out`.
+
+ # Safety
+ `out` is NULL or points to a writable `usde_arm *`.
+ */
+enum usde_result usde_arm_new_scara(struct usde_arm **out);
 
 /*
  An arm from the URDF file `path` (1 to 10 moving joints), with gravity `gravity[3]` in the
@@ -306,6 +335,14 @@ enum usde_result usde_arm_new_urdf_chain(const char *path,
  `arm` is NULL or came from a `usde_arm_new_*` call and was not freed.
  */
 void usde_arm_free(struct usde_arm *arm);
+
+/*
+ The arm's number of joints into `*dof`.
+
+ # Safety
+ `arm` is NULL or a live arm; `dof` is NULL or writable.
+ */
+enum usde_result usde_arm_dof(const struct usde_arm *arm, uintptr_t *dof);
 
 /*
  `M(q)` and the Christoffel `C(q, qd)` (row-major, `dof * dof` each), `G(q)` and the inverse
@@ -386,6 +423,14 @@ enum usde_result usde_controller_step(struct usde_controller *controller,
 enum usde_result usde_controller_estimate(const struct usde_controller *controller, double *out);
 
 /*
+ Back to the state before the first tick (the parameters stay).
+
+ # Safety
+ `controller` is NULL or live.
+ */
+enum usde_result usde_controller_reset(struct usde_controller *controller);
+
+/*
  The controller's number of joints into `*dof`.
 
  # Safety
@@ -407,30 +452,6 @@ enum usde_result usde_controller_dof(const struct usde_controller *controller, u
 uintptr_t usde_controller_status_message(const struct usde_controller *controller,
                                          char *buf,
                                          uintptr_t len);
-
-/*
- The paper's SCARA (Table I, Christoffel Coriolis matrix, no gravity) into `*out`.
-
- # Safety
- `out` is NULL or points to a writable `usde_arm *`.
- */
-enum usde_result usde_arm_new_scara(struct usde_arm **out);
-
-/*
- The arm's number of joints into `*dof`.
-
- # Safety
- `arm` is NULL or a live arm; `dof` is NULL or writable.
- */
-enum usde_result usde_arm_dof(const struct usde_arm *arm, uintptr_t *dof);
-
-/*
- Back to the state before the first tick (the parameters stay).
-
- # Safety
- `controller` is NULL or live.
- */
-enum usde_result usde_controller_reset(struct usde_controller *controller);
 
 /*
  The message of this thread's last error, NUL-terminated and truncated to `len` bytes, into

@@ -13,6 +13,31 @@ pub struct usde_arm {
     pub(crate) arm: DynArm,
     /// Its joints' names, root to tip (for messages).
     pub(crate) names: Vec<String>,
+    /// The default runaway limits on velocity (from a URDF's `<limit velocity>`), if any.
+    pub(crate) velocity_limits: Option<Vec<f64>>,
+}
+
+/// The paper's SCARA (Table I, Christoffel Coriolis matrix, no gravity) into `*out`.
+///
+/// # Safety
+/// `out` is NULL or points to a writable `usde_arm *`.
+#[no_mangle]
+pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_result {
+    guard(|| {
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        let arm = Box::new(usde_arm {
+            arm: DynArm::scara(),
+            names: usde_core::model::Scara::<f64>::JOINT_NAMES
+                .map(String::from)
+                .to_vec(),
+            velocity_limits: None,
+        });
+        // SAFETY: out is non-NULL and writable.
+        unsafe { out.write(Box::into_raw(arm)) };
+        Ok(())
+    })
 }
 
 /// An arm from the URDF file `path` (1 to 10 moving joints), with gravity `gravity[3]` in the
@@ -124,8 +149,12 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
             .dyn_arm(g.into())
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
         // SAFETY: out is non-NULL and writable.
-        let names = urdf.joint_names.clone();
-        unsafe { out.write(Box::into_raw(Box::new(usde_arm { arm, names }))) };
+        let handle = usde_arm {
+            arm,
+            names: urdf.joint_names.clone(),
+            velocity_limits: Some(urdf.runaway_velocity_limits()),
+        };
+        unsafe { out.write(Box::into_raw(Box::new(handle))) };
         Ok(())
     })
 }
@@ -140,6 +169,24 @@ pub unsafe extern "C" fn usde_arm_free(arm: *mut usde_arm) {
         // SAFETY: arm came from Box::into_raw and is freed once (caller's promise).
         let _ = catch_unwind(AssertUnwindSafe(|| drop(unsafe { Box::from_raw(arm) })));
     }
+}
+
+/// The arm's number of joints into `*dof`.
+///
+/// # Safety
+/// `arm` is NULL or a live arm; `dof` is NULL or writable.
+#[no_mangle]
+pub unsafe extern "C" fn usde_arm_dof(arm: *const usde_arm, dof: *mut usize) -> usde_result {
+    guard(|| {
+        // SAFETY: arm is NULL or live.
+        let arm = unsafe { arm.as_ref() }.ok_or_else(|| null("arm"))?;
+        if dof.is_null() {
+            return Err(null("dof"));
+        }
+        // SAFETY: dof is non-NULL and writable.
+        unsafe { dof.write(arm.arm.dof()) };
+        Ok(())
+    })
 }
 
 /// `M(q)` and the Christoffel `C(q, qd)` (row-major, `dof * dof` each), `G(q)` and the inverse

@@ -42,7 +42,9 @@ pub struct usde_controller_config {
     pub estimator: u32,
     /// Filter constant `k` [s] (USDE, MUDE; the GMO's `K_O = I/k`). Default 0.02.
     pub k: f64,
-    /// `K1` or `K2`, diagonal (`dof` entries); NULL: 5 on every joint.
+    /// `K1` or `K2`, diagonal (`dof` entries); NULL: the default bandwidth (10 rad/s) times
+    /// each `M_ii` at the zero pose. A gain the period cannot hold (`K_j / M_jj x period` above
+    /// 1) is `USDE_RESULT_INVALID_ARGUMENT`, naming the joint and the largest safe value.
     pub gains: *const f64,
     /// `eta`, diagonal (`dof` entries); NULL: 1 on every joint.
     pub eta: *const f64,
@@ -58,6 +60,12 @@ pub struct usde_controller_config {
     pub q_bounds: *const f64,
     /// Per-joint bounds on `|qd|` (`dof` entries); NULL: none.
     pub qd_bounds: *const f64,
+    /// Runaway limits on `|q - q_d|` per joint (`dof` entries, `INFINITY` for none); NULL:
+    /// pi/2 rad (revolute), 0.5 m (prismatic). Past one, a tick gets `USDE_STATUS_CODE_RUNAWAY`.
+    pub error_limits: *const f64,
+    /// Runaway limits on `|qd|` per joint; NULL: twice the URDF's `<limit velocity>`, else
+    /// 10 rad/s (revolute), 2 m/s (prismatic).
+    pub velocity_limits: *const f64,
     /// The torque a rejected tick returns: a `usde_on_reject` value. Default hold.
     pub on_reject: u32,
     /// 0: use the measured `qd`; > 0: differentiate positions through a low-pass of this time
@@ -135,6 +143,8 @@ pub unsafe extern "C" fn usde_controller_config_default(
             torque_limits: std::ptr::null(),
             q_bounds: std::ptr::null(),
             qd_bounds: std::ptr::null(),
+            error_limits: std::ptr::null(),
+            velocity_limits: std::ptr::null(),
             on_reject: usde_on_reject::Hold as u32,
             velocity_filter: 0.0,
         };
@@ -171,9 +181,11 @@ pub unsafe extern "C" fn usde_controller_new(
         cfg.sigma = c.sigma;
         // SAFETY: every non-NULL array has n values (caller's promise).
         unsafe {
-            if let Some(s) = slice(c.gains, n) {
-                cfg.gains = s.to_vec();
-            }
+            cfg.gains = slice(c.gains, n).map(<[f64]>::to_vec);
+            cfg.error_limits = slice(c.error_limits, n).map(<[f64]>::to_vec);
+            cfg.velocity_limits = slice(c.velocity_limits, n)
+                .map(<[f64]>::to_vec)
+                .or_else(|| handle.velocity_limits.clone());
             if let Some(s) = slice(c.eta, n) {
                 cfg.eta = s.to_vec();
             }
@@ -207,7 +219,13 @@ pub unsafe extern "C" fn usde_controller_new(
                 filter: c.velocity_filter,
             }
         };
-        let inner = DynController::new(arm, &cfg)?;
+        let inner = DynController::new(arm, &cfg).map_err(|e| {
+            let code = Failure::from(e).0;
+            Failure(
+                code,
+                e.renamed("K", "gains").describe(&handle.names).to_string(),
+            )
+        })?;
         // SAFETY: out is non-NULL and writable.
         let controller = usde_controller {
             inner,
@@ -311,6 +329,21 @@ pub unsafe extern "C" fn usde_controller_estimate(
         // SAFETY: out has room for dof values.
         let out = unsafe { std::slice::from_raw_parts_mut(out, ctl.dof()) };
         ctl.estimate(out)?;
+        Ok(())
+    })
+}
+
+/// Back to the state before the first tick (the parameters stay).
+///
+/// # Safety
+/// `controller` is NULL or live.
+#[no_mangle]
+pub unsafe extern "C" fn usde_controller_reset(controller: *mut usde_controller) -> usde_result {
+    guard(|| {
+        // SAFETY: controller is NULL or live.
+        let handle = unsafe { controller.as_mut() }.ok_or_else(|| null("controller"))?;
+        handle.inner.reset();
+        handle.last = Status::Ok;
         Ok(())
     })
 }

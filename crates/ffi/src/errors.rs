@@ -5,11 +5,6 @@ use std::cell::RefCell;
 use std::ffi::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
-use usde_core::control_loop::Status;
-use usde_core::dynamic::DynArm;
-
-use crate::*;
-
 /// The outcome of every fallible call.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -85,61 +80,6 @@ pub fn guarded_for_tests(f: impl FnOnce() -> Result<(), String>) -> usde_result 
 
 pub(crate) fn set_error(message: String) {
     LAST_ERROR.with(|e| *e.borrow_mut() = message);
-}
-
-/// The paper's SCARA (Table I, Christoffel Coriolis matrix, no gravity) into `*out`.
-///
-/// # Safety
-/// `out` is NULL or points to a writable `usde_arm *`.
-#[no_mangle]
-pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_result {
-    guard(|| {
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        let arm = Box::new(usde_arm {
-            arm: DynArm::scara(),
-            names: usde_core::model::Scara::<f64>::JOINT_NAMES
-                .map(String::from)
-                .to_vec(),
-        });
-        // SAFETY: out is non-NULL and writable.
-        unsafe { out.write(Box::into_raw(arm)) };
-        Ok(())
-    })
-}
-
-/// The arm's number of joints into `*dof`.
-///
-/// # Safety
-/// `arm` is NULL or a live arm; `dof` is NULL or writable.
-#[no_mangle]
-pub unsafe extern "C" fn usde_arm_dof(arm: *const usde_arm, dof: *mut usize) -> usde_result {
-    guard(|| {
-        // SAFETY: arm is NULL or live.
-        let arm = unsafe { arm.as_ref() }.ok_or_else(|| null("arm"))?;
-        if dof.is_null() {
-            return Err(null("dof"));
-        }
-        // SAFETY: dof is non-NULL and writable.
-        unsafe { dof.write(arm.arm.dof()) };
-        Ok(())
-    })
-}
-
-/// Back to the state before the first tick (the parameters stay).
-///
-/// # Safety
-/// `controller` is NULL or live.
-#[no_mangle]
-pub unsafe extern "C" fn usde_controller_reset(controller: *mut usde_controller) -> usde_result {
-    guard(|| {
-        // SAFETY: controller is NULL or live.
-        let handle = unsafe { controller.as_mut() }.ok_or_else(|| null("controller"))?;
-        handle.inner.reset();
-        handle.last = Status::Ok;
-        Ok(())
-    })
 }
 
 /// `text`, NUL-terminated and truncated to `len` bytes, into `buf`; its full length.

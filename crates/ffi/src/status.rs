@@ -16,6 +16,9 @@ pub enum usde_status_code {
     BadPeriod = 3,
     /// The estimate or the torque came out non-finite (the estimator was rolled back).
     NonFiniteOutput = 4,
+    /// A runaway: `|signal[joint]|` (the tracking error or the velocity) past its runaway
+    /// limit; the torque follows the reject policy.
+    Runaway = 5,
 }
 
 /// The signal a status is about.
@@ -30,6 +33,8 @@ pub enum usde_signal {
     Velocity = 2,
     /// The applied torque reported by the drive.
     AppliedTorque = 3,
+    /// The tracking error `q - q_d`.
+    TrackingError = 4,
 }
 
 /// The status of one tick: on a rejected sample the torque follows the reject policy and the
@@ -51,6 +56,7 @@ impl From<Status> for usde_status {
             Signal::Position => usde_signal::Position,
             Signal::Velocity => usde_signal::Velocity,
             Signal::AppliedTorque => usde_signal::AppliedTorque,
+            Signal::TrackingError => usde_signal::TrackingError,
         };
         let (code, signal, joint) = match s {
             Status::Ok => (usde_status_code::Ok, usde_signal::None, 0),
@@ -60,6 +66,7 @@ impl From<Status> for usde_status {
             Status::OutOfBounds { signal, joint } => {
                 (usde_status_code::OutOfBounds, sig(signal), joint)
             }
+            Status::Runaway { signal, joint } => (usde_status_code::Runaway, sig(signal), joint),
             Status::BadPeriod => (usde_status_code::BadPeriod, usde_signal::None, 0),
             Status::NonFiniteOutput => (usde_status_code::NonFiniteOutput, usde_signal::None, 0),
         };

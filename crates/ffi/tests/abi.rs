@@ -88,7 +88,11 @@ fn null_pointers_and_bad_parameters_are_errors_with_messages() {
 fn a_step_through_the_abi_equals_the_rust_loop_bit_for_bit() {
     use usde_core::prelude::*;
     let arm = scara();
-    let cfg = config(Kind::Mude);
+    let gains = [5.0, 5.0]; // the Rust loop's K (the default scales K by the inertia)
+    let cfg = usde_controller_config {
+        gains: gains.as_ptr(),
+        ..config(Kind::Mude)
+    };
     let mut ctl = null_mut();
     assert_eq!(
         unsafe { usde_controller_new(arm, &cfg, &mut ctl) },

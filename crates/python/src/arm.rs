@@ -15,6 +15,8 @@ use crate::{file_error, float_vec, floats, value_error, UrdfError};
 pub(crate) struct Arm {
     pub(crate) arm: DynArm,
     pub(crate) names: Vec<String>,
+    /// The default runaway limits on velocity (from a URDF's `<limit velocity>`), if any.
+    pub(crate) velocity_limits: Option<Vec<f64>>,
     /// Root, tip and held joints of a URDF arm.
     chain: Option<ChainUsed>,
 }
@@ -32,6 +34,7 @@ impl Arm {
             names: usde_core::model::Scara::<f64>::JOINT_NAMES
                 .map(String::from)
                 .to_vec(),
+            velocity_limits: None,
             chain: None,
         }
     }
@@ -90,6 +93,7 @@ impl Arm {
         Ok(Arm {
             arm,
             names: urdf.joint_names.clone(),
+            velocity_limits: Some(urdf.runaway_velocity_limits()),
             chain: Some((urdf.root.clone(), urdf.tip.clone(), urdf.held.clone())),
         })
     }

@@ -14,7 +14,8 @@ use crate::{float_vec, floats, value_error, Floats};
 
 /// Controller(arm, kind, k=0.02, K=None, eta=None, period=1e-3, sigma=50.0,
 ///            torque_limits=None, q_bounds=None, qd_bounds=None, on_reject="hold",
-///            velocity_filter=None, ndo_scheme="exponential")
+///            velocity_filter=None, ndo_scheme="exponential", error_limits=None,
+///            velocity_limits=None)
 ///
 /// One estimator + controller loop with the hardware semantics of the core's SampledLoop:
 /// bad samples (NaN, infinite, beyond the bounds, a bad dt) leave the estimator untouched and
@@ -24,15 +25,21 @@ use crate::{float_vec, floats, value_error, Floats};
 ///     NDO of Chen et al.), "gmo" (momentum observer, K_O = I/k), all with controller (23), or
 ///     "pd" (controller (23) without an estimate).
 /// k: filter constant [s] of 1/(k s + 1); typical 0.01 to 0.3 (Remark 2).
-/// K, eta: diagonal gains K1 = K2 and eta of S = e' + eta e; default 5 and 1 per joint.
+/// K, eta: diagonal gains K1 = K2 and eta of S = e' + eta e. Default K: a 10 rad/s bandwidth
+///     scaled by the arm's inertia (K_i = 10 M_ii at the zero pose), so it means the same on
+///     every arm; a K the period cannot hold (K_j / M_jj x period above 1) is refused, naming
+///     the joint and the largest safe value. Default eta: 1 per joint.
 /// period: nominal period [s] (the first tick's interval).
 /// sigma: the NDO's constant [1/s]; the paper's 50.
 /// torque_limits, q_bounds, qd_bounds: per joint; None for none.
 /// on_reject: "hold" (the last command) or "zero".
 /// velocity_filter: time constant [s] to differentiate positions; None: measured velocity.
 /// ndo_scheme: "exponential" (stable for every period) or "forward-euler".
+/// error_limits, velocity_limits: runaway limits on |q - q_d| and |qd| per joint (inf: none);
+///     default pi/2 rad (0.5 m) and twice the URDF's <limit velocity> (else 10 rad/s, 2 m/s).
+///     Past one, the tick's status is "runaway: ..." and the torque follows on_reject.
 ///
-/// ValueError names a refused parameter.
+/// usde.Error (a ValueError) names a refused parameter.
 #[pyclass(module = "usde")]
 pub(crate) struct Controller {
     inner: DynController,
@@ -46,14 +53,15 @@ pub(crate) struct Controller {
 impl Controller {
     /// A controller for `arm`: `kind` is "usde" (with controller 15), "mude", "ndo", "gmo"
     /// (with controller 23) or "pd". `k` [s] is the filter constant, `K` and `eta` the diagonal
-    /// gains (default 5 and 1 per joint), `period` [s] the nominal period, `sigma` [1/s] the
+    /// gains (default: a 10 rad/s bandwidth times each M_ii, and 1), `period` [s] the nominal
+    /// period, `sigma` [1/s] the
     /// NDO's constant; `torque_limits`, `q_bounds`, `qd_bounds` per joint (None: none);
     /// `on_reject` "hold" or "zero"; `velocity_filter` [s] to differentiate positions (None:
     /// measured velocity); `ndo_scheme` "exponential" or "forward-euler".
     #[new]
     #[pyo3(signature = (arm, kind, k=defaults::K, K=None, eta=None, period=defaults::PERIOD, sigma=defaults::SIGMA,
         torque_limits=None, q_bounds=None, qd_bounds=None, on_reject="hold",
-        velocity_filter=None, ndo_scheme="exponential"))]
+        velocity_filter=None, ndo_scheme="exponential", error_limits=None, velocity_limits=None))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         arm: &Arm,
@@ -69,6 +77,8 @@ impl Controller {
         on_reject: &str,
         velocity_filter: Option<f64>,
         ndo_scheme: &str,
+        error_limits: Option<Bound<'_, PyAny>>,
+        velocity_limits: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let n = arm.arm.dof();
         let kind = kind
@@ -78,7 +88,7 @@ impl Controller {
         cfg.k = k;
         cfg.sigma = sigma;
         if let Some(K) = K {
-            cfg.gains = float_vec("K", &K, n)?;
+            cfg.gains = Some(float_vec("K", &K, n)?);
         }
         if let Some(eta) = eta {
             cfg.eta = float_vec("eta", &eta, n)?;
@@ -89,6 +99,9 @@ impl Controller {
         cfg.torque_limits = opt("torque_limits", torque_limits)?;
         cfg.q_bounds = opt("q_bounds", q_bounds)?;
         cfg.qd_bounds = opt("qd_bounds", qd_bounds)?;
+        cfg.error_limits = opt("error_limits", error_limits)?;
+        cfg.velocity_limits =
+            opt("velocity_limits", velocity_limits)?.or_else(|| arm.velocity_limits.clone());
         cfg.on_reject = match on_reject {
             "hold" => OnReject::Hold,
             "zero" => OnReject::Zero,
@@ -110,7 +123,8 @@ impl Controller {
         if let Some(filter) = velocity_filter {
             cfg.velocity = Velocity::FromPosition { filter };
         }
-        let inner = DynController::new(&arm.arm, &cfg).map_err(value_error)?;
+        let inner =
+            DynController::new(&arm.arm, &cfg).map_err(|e| value_error(e.describe(&arm.names)))?;
         Ok(Controller {
             inner,
             period,

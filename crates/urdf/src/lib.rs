@@ -116,6 +116,8 @@ pub struct UrdfArm {
     pub links: Vec<Link>,
     /// Each arm joint's `<limit effort>` [N m or N], if the file gives a positive one.
     pub effort_limits: Vec<Option<f64>>,
+    /// Each arm joint's `<limit velocity>` [rad/s or m/s], if the file gives a positive one.
+    pub velocity_limits: Vec<Option<f64>>,
     /// Each arm joint's `<dynamics damping>` [N m s/rad or N s/m], 0 where the file gives none.
     pub damping: Vec<f64>,
     /// Each arm joint's `<dynamics friction>` (Coulomb) [N m or N], 0 where the file gives none.
@@ -677,6 +679,7 @@ impl UrdfArm {
             joint_names: Vec::new(),
             links: Vec::new(),
             effort_limits: Vec::new(),
+            velocity_limits: Vec::new(),
             damping: Vec::new(),
             friction: Vec::new(),
             root: chosen.root.to_string(),
@@ -756,6 +759,9 @@ impl UrdfArm {
                 arm.joint_names.push(j.name.clone());
                 arm.effort_limits
                     .push((effort.is_finite() && effort > 0.0).then_some(effort));
+                let velocity = j.limit.velocity;
+                arm.velocity_limits
+                    .push((velocity.is_finite() && velocity > 0.0).then_some(velocity));
                 arm.damping.push(dynamics.damping);
                 arm.friction.push(dynamics.friction);
                 arm.links.push(Link {
@@ -841,6 +847,22 @@ impl UrdfArm {
         (self.effort_limits.len() == N).then(|| {
             usde_core::Vector::<N>::from_fn(|i, _| self.effort_limits[i].unwrap_or(f64::INFINITY))
         })
+    }
+
+    /// The runaway limits on each joint's velocity for a controller of this arm:
+    /// [`usde_core::compose::defaults::RUNAWAY_VELOCITY_FACTOR`] times its `<limit velocity>`,
+    /// or the default for its kind where the file gives none.
+    pub fn runaway_velocity_limits(&self) -> Vec<f64> {
+        use usde_core::compose::defaults;
+        self.links
+            .iter()
+            .zip(&self.velocity_limits)
+            .map(|(l, v)| match (v, l.kind) {
+                (Some(v), _) => defaults::RUNAWAY_VELOCITY_FACTOR * v,
+                (None, JointKind::Prismatic) => defaults::RUNAWAY_VELOCITY_M_S,
+                (None, JointKind::Revolute) => defaults::RUNAWAY_VELOCITY_RAD_S,
+            })
+            .collect()
     }
 
     /// The chain with `N` joints and gravity `gravity` in the root frame [m/s^2].
