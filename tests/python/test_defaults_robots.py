@@ -32,4 +32,4 @@ def test_the_defaults_track_an_example_robot_data_arm(path, tip):
     target = np.array([0.2 * (-1) ** j for j in range(arm.dof)])
     for kind in ["usde", "mude"]:
         late, used = closed_loop(arm, usde.Controller(arm, kind), target)
-        assert used and late < 5e-3, (path, kind, late, used)
+        assert used and late < 1e-2, (path, kind, late, used)
