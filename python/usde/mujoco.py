@@ -22,8 +22,11 @@ import os
 import re
 import warnings
 
-import mujoco
 import numpy as np
+
+from ._extras import require
+
+mujoco = require("mujoco", "usde.mujoco")
 
 __all__ = ["load", "mass_matrix", "run"]
 

@@ -19,6 +19,7 @@ import os
 from typing import Any, Mapping, Sequence
 
 from . import _usde
+from ._extras import require
 
 
 def _portable(scenario: Any) -> Any:
@@ -48,7 +49,7 @@ def sweep(
     columns point, seed, one per swept field, controller, joint, rmse_e, max_abs_e_late,
     rms_est_err, rms_truth. `backend` is "local" or "ray" (see the module's doc); `chunks` is
     how many Ray tasks the grid is split into (default: twice the cluster's CPUs)."""
-    import pandas as pd
+    pd = require("pandas", "usde.sweep")
 
     axes = [(str(path), [float(v) for v in values]) for path, values in grid.items()]
     if backend == "local":
@@ -56,7 +57,7 @@ def sweep(
         return _frame(pd, columns, axes)
     if backend != "ray":
         raise ValueError(f"`backend`: expected \"local\" or \"ray\", got {backend!r}")
-    import ray
+    ray = require("ray", 'usde.sweep(backend="ray")')
 
     if not ray.is_initialized():
         raise RuntimeError("backend=\"ray\": call ray.init(...) first (address=\"auto\" on a cluster)")

@@ -175,3 +175,33 @@ class _no_warning:
 
     def __exit__(self, *exc):
         return False
+
+
+def test_a_missing_optional_dependency_names_its_extra(monkeypatch):
+    import sys
+
+    res = usde.simulate(ROOT / "scenarios" / "paper-sim.toml")
+    for module in ["pandas", "ray", "mujoco"]:
+        monkeypatch.setitem(sys.modules, module, None)  # as if not installed
+    with pytest.raises(ModuleNotFoundError, match=r'RunResult.to_pandas\(\) needs pandas.*pip install "usde\[pandas\]"'):
+        res["usde"].to_pandas()
+    with pytest.raises(ModuleNotFoundError, match=r'usde.sweep needs pandas.*"usde\[pandas\]"'):
+        usde.sweep(ROOT / "scenarios" / "paper-sim.toml", {"gains.k": [0.01]})
+    monkeypatch.delitem(sys.modules, "pandas")
+    with pytest.raises(ModuleNotFoundError, match=r'backend="ray"\) needs ray.*"usde\[ray\]"'):
+        usde.sweep(ROOT / "scenarios" / "paper-sim.toml", {"gains.k": [0.01]}, backend="ray")
+    monkeypatch.delitem(sys.modules, "usde.mujoco", raising=False)
+    import importlib
+
+    with pytest.raises(ModuleNotFoundError, match=r'usde.mujoco needs mujoco.*"usde\[mujoco\]"'):
+        importlib.import_module("usde.mujoco")
+
+
+def test_the_extras_are_declared():
+    import tomllib
+
+    extras = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]
+    assert {"pandas", "ray", "mujoco", "all"} <= set(extras)
+    from usde._extras import EXTRAS
+
+    assert set(EXTRAS.values()) <= set(extras)

@@ -185,9 +185,16 @@ pub fn run(r: &Request) -> Result<String> {
         evals: &evals,
     };
     // Both ends are valid scenarios before the search starts (a bad field is named here).
+    let mut noisy = false;
     for seed in problem.seeds() {
-        problem.scenario(lo, seed)?;
-        problem.scenario(hi, seed)?;
+        noisy |= problem.scenario(lo, seed)?.draws_noise();
+        noisy |= problem.scenario(hi, seed)?.draws_noise();
+    }
+    if let (Some(n), false) = (r.seeds, noisy) {
+        bail!(
+            "--seeds {n}: {source} draws no random number (`sensor.noise_std` is 0), so every seed \
+             would run the same; drop --seeds, or give the sensor noise"
+        );
     }
     // The trade-off scan: 12 values, log-spaced when the range is positive.
     let scan = sweep::parse_axis(&format!(

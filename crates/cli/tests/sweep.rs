@@ -201,3 +201,57 @@ fn ctrl_c_leaves_a_consistent_partial_table() {
     points.dedup();
     assert_eq!(points.len() * 10, rows.len());
 }
+
+/// `--seeds` on a scenario that draws no random number would run identical copies: refused, in
+/// `sweep` and `tune`, naming the field that would make the seeds matter.
+#[test]
+fn seeds_on_a_scenario_without_noise_are_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let quiet = repo().join("scenarios/paper-exp-sine.toml");
+    for args in [
+        vec![
+            "sweep",
+            quiet.to_str().unwrap(),
+            "--set",
+            "gains.k=0.01,0.02",
+            "--seeds",
+            "3",
+        ],
+        vec![
+            "tune",
+            quiet.to_str().unwrap(),
+            "--param",
+            "gains.k",
+            "--range",
+            "0.01..0.05",
+            "--seeds",
+            "3",
+        ],
+    ] {
+        let out = tmp.path().join(args[0]);
+        let mut args = args.clone();
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = usde(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{}: {err}", args[0]);
+        assert!(
+            err.contains("--seeds 3") && err.contains("`sensor.noise_std` is 0"),
+            "{err}"
+        );
+        assert!(!out.exists(), "nothing written");
+    }
+    // With noise the seeds are taken.
+    let noisy = short(tmp.path());
+    let out = tmp.path().join("noisy");
+    let o = usde(&[
+        "sweep",
+        noisy.to_str().unwrap(),
+        "--set",
+        "gains.k=0.02",
+        "--seeds",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}

@@ -117,7 +117,9 @@ impl RunResult {
 
     /// The trace as a pandas DataFrame, with the CLI's CSV columns (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
-        let pandas = py.import("pandas")?;
+        let pandas = py
+            .import("usde._extras")?
+            .call_method1("require", ("pandas", "RunResult.to_pandas()"))?;
         let cols = self.columns(py)?;
         let order: Vec<&str> = self.columns.iter().map(|(n, _)| n.as_str()).collect();
         pandas.call_method1("DataFrame", (cols,))?.get_item(order)

@@ -422,6 +422,14 @@ pub fn prepare(
         s.check_budget(budget).map_err(SweepError::Scenario)?;
         out.push((p, s));
     }
+    if let Some(n) = seeds {
+        if !out.iter().any(|(_, s)| s.draws_noise()) {
+            return Err(SweepError::Set(format!(
+                "--seeds {n}: {source} draws no random number (`sensor.noise_std` is 0), so every \
+                 seed would run the same; drop --seeds, or give the sensor noise"
+            )));
+        }
+    }
     Ok(out)
 }
 

@@ -511,6 +511,12 @@ impl Scenario {
         self.spec.arm.dof()
     }
 
+    /// Whether its runs draw random numbers (sampled, with sensor noise): else every seed runs
+    /// the same.
+    pub fn draws_noise(&self) -> bool {
+        self.is_sampled() && self.spec.sensor.noise_std > 0.0
+    }
+
     /// Whether the run is sampled-data (otherwise continuous).
     pub fn is_sampled(&self) -> bool {
         matches!(self.spec.timing, Timing::Sampled(..))
