@@ -185,20 +185,38 @@ pub fn summary(results: &[ScenarioResult]) -> String {
     let mut s = String::new();
     for r in results {
         let _ = writeln!(s, "{}", r.scenario.name());
-        let _ = writeln!(
-            s,
-            "  {:<6} {:>24} {:>24}",
-            "", "rmse_e [rad]", "rms_est_err [N m]"
-        );
-        for run in &r.runs {
-            let m = &run.metrics;
-            let e = joined(&m.rmse_e, |x| format!("{x:.2e}"));
-            let est = m
-                .rms_est_err
-                .as_ref()
-                .map(|v| joined(v, |x| format!("{x:.2e}")))
-                .unwrap_or_else(|| "-".into());
-            let _ = writeln!(s, "  {:<6} {:>24} {:>24}", run.controller.label(), e, est);
+        let rows: Vec<(&str, String, String)> = r
+            .runs
+            .iter()
+            .map(|run| {
+                let m = &run.metrics;
+                let e = joined(&m.rmse_e, |x| format!("{x:.2e}"));
+                let est = m
+                    .rms_est_err
+                    .as_ref()
+                    .map(|v| joined(v, |x| format!("{x:.2e}")))
+                    .unwrap_or_else(|| "-".into());
+                (run.controller.label(), e, est)
+            })
+            .collect();
+        // Columns as wide as their widest cell (7 joints make 60 characters).
+        let (h1, h2) = ("rmse_e [rad]", "rms_est_err [N m]");
+        let w0 = rows.iter().map(|r| r.0.len()).max().unwrap_or(0).max(6);
+        let w1 = rows
+            .iter()
+            .map(|r| r.1.len())
+            .max()
+            .unwrap_or(0)
+            .max(h1.len());
+        let w2 = rows
+            .iter()
+            .map(|r| r.2.len())
+            .max()
+            .unwrap_or(0)
+            .max(h2.len());
+        let _ = writeln!(s, "  {:<w0$} {:>w1$}  {:>w2$}", "", h1, h2);
+        for (label, e, est) in &rows {
+            let _ = writeln!(s, "  {label:<w0$} {e:>w1$}  {est:>w2$}");
         }
     }
     s

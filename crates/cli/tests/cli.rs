@@ -627,3 +627,31 @@ fn dynamics_refuses_to_print_non_finite_values() {
         "{err}"
     );
 }
+
+/// The console table stays aligned for any joint count (it lost alignment at 6 and 7 joints).
+#[test]
+fn the_console_table_is_aligned_for_seven_joints() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = usde(&[
+        "run",
+        repo()
+            .join("scenarios/gravity-panda.toml")
+            .to_str()
+            .unwrap(),
+        "--no-figures",
+        "--no-csv",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let rows: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .filter(|l| !l.trim().is_empty())
+        .collect();
+    assert_eq!(rows.len(), 6, "{text}");
+    let width = rows[0].len();
+    assert!(rows.iter().all(|r| r.len() == width), "{text}");
+}

@@ -287,7 +287,21 @@ impl<'a> Tree<'a> {
         self.links
             .get_key_value(name)
             .map(|(k, _)| *k)
-            .ok_or_else(|| self.fail(format!("{role} link `{name}` does not exist")))
+            .ok_or_else(|| {
+                // Name the links there are (the first 40, alphabetically).
+                let mut names: Vec<&str> = self.links.keys().copied().collect();
+                names.sort_unstable();
+                let shown = names.len().min(40);
+                let more = if names.len() > shown {
+                    format!(" and {} more", names.len() - shown)
+                } else {
+                    String::new()
+                };
+                self.fail(format!(
+                    "{role} link `{name}` does not exist; the links are {}{more}",
+                    quoted(names[..shown].to_vec())
+                ))
+            })
     }
 
     /// The joints from `root` down to `tip`, in that order.

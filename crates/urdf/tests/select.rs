@@ -170,7 +170,7 @@ fn selections_that_cannot_be_are_errors_naming_the_joint_or_link() {
         ),
         (
             Selection::tip("nowhere"),
-            &["tip link `nowhere` does not exist"],
+            &["tip link `nowhere` does not exist; the links are `a`, `b`, `base`, `f1`, `f2`"],
         ),
         (
             Selection::tip("base"),
