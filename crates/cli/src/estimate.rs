@@ -28,6 +28,32 @@ pub struct Request<'a> {
     pub out: &'a Path,
 }
 
+/// The coarsest period at which a log is estimated without a word: a drive's loop runs at 1 kHz
+/// or faster, and a log decimated from it holds torques that were not held over its rows.
+const COARSE_PERIOD: f64 = 5e-3;
+
+/// Why the log's rows (times `t`) are too far apart for the estimate, if they are: its median
+/// period beyond [`COARSE_PERIOD`] or a twentieth of the estimator's time constant (`k`, or
+/// `1/sigma` for the NDO).
+fn coarse(t: &[f64], kind: Kind, k: f64, sigma: f64) -> Option<String> {
+    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
+    if dt.is_empty() {
+        return None;
+    }
+    dt.sort_by(f64::total_cmp);
+    let median = dt[dt.len() / 2];
+    let constant = if kind == Kind::Ndo { 1.0 / sigma } else { k };
+    let limit = COARSE_PERIOD.min(constant / 20.0);
+    (median > limit).then(|| {
+        format!(
+            "its rows are {median:.3e} s apart (median), coarser than {limit:.1e} s: the estimate \
+             takes each row's torque as applied until the next and follows a filter of {constant} \
+             s, so a log decimated from a faster loop gives an estimate off by the torque's change \
+             within a row; record every sample (usde run --full-csv, or the drive's own rate)"
+        )
+    })
+}
+
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
 pub fn run(r: &Request) -> Result<String> {
     let (arm, names) = crate::load_arm(r.arm)?;
@@ -68,6 +94,9 @@ pub fn run(r: &Request) -> Result<String> {
     };
     let est = offline::estimate(&arm, &config, &log)
         .map_err(|e| anyhow::anyhow!("{}: {e}", r.log.display()))?;
+    if let Some(w) = coarse(&log.t, kind, r.k, r.sigma) {
+        eprintln!("warning: {}: {w}", r.log.display());
+    }
     let quantity = if kind.quantity() == Quantity::LumpedDynamics {
         "eps_hat"
     } else {

@@ -313,6 +313,37 @@ fn scenario_files(
     Ok(scenarios)
 }
 
+/// Refuses to write into `out` when its `metrics.json` lists scenarios this run does not: the
+/// new metrics.json and metrics.md would hold this run's only, beside the other scenarios'
+/// folders (a `run` into `reproduce`'s folder would leave it inconsistent).
+fn keeps_other_results(out: &Path, scenarios: &[Scenario]) -> Result<()> {
+    let path = out.join("metrics.json");
+    let Ok(text) = std::fs::read_to_string(&path) else {
+        return Ok(());
+    };
+    let json: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    let others: Vec<String> = json["scenarios"]
+        .as_object()
+        .map(|m| {
+            m.keys()
+                .filter(|k| !scenarios.iter().any(|s| s.name() == k.as_str()))
+                .map(|k| format!("`{k}`"))
+                .collect()
+        })
+        .unwrap_or_default();
+    if !others.is_empty() {
+        bail!(
+            "--out {}: it holds the results of other scenarios ({}), whose metrics.json and \
+             metrics.md this run would replace with its own; write into another folder, or \
+             remove {} first",
+            out.display(),
+            others.join(", "),
+            path.display()
+        );
+    }
+    Ok(())
+}
+
 /// Runs every controller of `scenarios` on every core and writes what `output` asks for into
 /// `out`, all or nothing.
 fn write_runs(
@@ -320,6 +351,7 @@ fn write_runs(
     out: &Path,
     output: &usde_cli::args::OutputArgs,
 ) -> Result<()> {
+    keeps_other_results(out, scenarios)?;
     figures::register_font()?;
     let mut staging = output::Staging::create(out)?;
     let results = jobs::run_all(scenarios)?;

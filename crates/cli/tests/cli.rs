@@ -655,3 +655,37 @@ fn the_console_table_is_aligned_for_seven_joints() {
     let width = rows[0].len();
     assert!(rows.iter().all(|r| r.len() == width), "{text}");
 }
+
+/// A run into a folder that holds other scenarios' results (reproduce's) is refused before it
+/// runs, naming them: its metrics.json and metrics.md would list this run's only.
+#[test]
+fn a_run_into_a_folder_of_other_results_is_refused() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let scenario = |name: &str| repo().join(format!("scenarios/{name}.toml"));
+    let run = |name: &str| {
+        usde(&[
+            "run",
+            scenario(name).to_str().unwrap(),
+            "--no-figures",
+            "--no-csv",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    assert!(run("paper-sim").status.success());
+    let before = fs::read_to_string(out.join("metrics.json")).unwrap();
+    let o = run("paper-exp-step");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && err.contains("other scenarios (`paper-sim`)"),
+        "{err}"
+    );
+    assert_eq!(
+        fs::read_to_string(out.join("metrics.json")).unwrap(),
+        before,
+        "left as it was"
+    );
+    // The same scenario again replaces its own results.
+    assert!(run("paper-sim").status.success());
+}

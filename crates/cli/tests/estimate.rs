@@ -330,3 +330,51 @@ fn a_skipped_sample_names_its_joint_in_the_status_columns() {
         rows[20]
     );
 }
+
+/// A log decimated from the loop (usde run's default 20 ms rows) is estimated with a warning
+/// that says why it is off; a log at the loop's period gets none.
+#[test]
+fn a_coarse_log_is_estimated_with_a_warning() {
+    let dir = tempfile::tempdir().unwrap();
+    let coarse = dir.path().join("coarse");
+    let o = usde(&[
+        "run",
+        repo()
+            .join("scenarios/paper-exp-sine.toml")
+            .to_str()
+            .unwrap(),
+        "--no-figures",
+        "--out",
+        coarse.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let fine = run_log(dir.path());
+    for (log, warned) in [
+        (coarse.join("paper-exp-sine/mude.csv"), true),
+        (fine.join("mude.csv"), false),
+    ] {
+        let out = dir.path().join(format!("est-{warned}"));
+        let o = usde(&[
+            "estimate",
+            "--arm",
+            "scara",
+            "--log",
+            log.to_str().unwrap(),
+            "--estimator",
+            "mude",
+            "--k",
+            "0.3",
+            "--velocity-filter",
+            "0.002",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        assert_eq!(
+            err.contains("warning:") && err.contains("2.000e-2 s apart"),
+            warned,
+            "{err}"
+        );
+    }
+}
