@@ -11,8 +11,8 @@ their composite controllers, for robot arms, from Python.
     table = usde.sweep("scenarios/paper-exp-sine.toml", {"gains.k": [0.01, 0.02, 0.05]}, seeds=3)
 
 Everything runs in the Rust core: this package converts arguments and adds no logic. Errors:
-usde.Error (a ValueError) names a refused value, with usde.UrdfError and usde.ScenarioError
-below it; a file that cannot be opened raises FileNotFoundError, IsADirectoryError or
+usde.Error (a ValueError) names a refused value, with usde.UrdfError, usde.ScenarioError and
+usde.LogError below it; a file that cannot be opened raises FileNotFoundError, IsADirectoryError or
 PermissionError. usde.KINDS lists the estimator kinds ("pd", "ndo", "usde", "mude", "gmo").
 """
 
@@ -21,9 +21,11 @@ from ._usde import (
     Arm,
     Controller,
     Error,
+    LogError,
     RunResult,
     ScenarioError,
     UrdfError,
+    estimate,
     simulate,
     __version__,
 )
@@ -34,9 +36,11 @@ __all__ = [
     "Arm",
     "Controller",
     "Error",
+    "LogError",
     "RunResult",
     "ScenarioError",
     "UrdfError",
+    "estimate",
     "simulate",
     "sweep",
     "__version__",

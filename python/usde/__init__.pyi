@@ -22,6 +22,21 @@ class UrdfError(Error):
 class ScenarioError(Error):
     """A scenario that cannot be loaded, or a run that diverged."""
 
+class LogError(Error):
+    """A recorded log that cannot be read or estimated: its message names the line or column."""
+
+def estimate(
+    arm: Arm,
+    path: str | PathLike[str],
+    kind: Kind,
+    k: float = 0.02,
+    sigma: float = 50.0,
+    velocity_filter: float | None = None,
+) -> dict[str, Any]:
+    """The estimate of a recorded CSV log (as `usde estimate` computes it): {"t", "estimate"
+    (rows x joints), "quantity" ("eps_hat" or "d_hat"), "status", "status_message"}. A bad log
+    raises LogError naming the line or column."""
+
 ArrayLike = npt.NDArray[np.float64] | Sequence[float]
 
 class Arm:

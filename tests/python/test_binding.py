@@ -205,3 +205,34 @@ def test_the_extras_are_declared():
     from usde._extras import EXTRAS
 
     assert set(EXTRAS.values()) <= set(extras)
+
+
+def test_a_log_is_estimated_as_the_cli_does_and_a_bad_one_is_a_log_error(tmp_path):
+    import subprocess
+
+    usde_bin = os.environ.get("USDE_BIN", str(ROOT / "target" / "release" / "usde"))
+    scenario = ROOT / "scenarios" / "paper-exp-step.toml"
+    subprocess.run([usde_bin, "run", str(scenario), "--full-csv", "--no-figures", "--out", str(tmp_path / "run")],
+                   check=True, capture_output=True)
+    log = tmp_path / "run" / "paper-exp-step" / "mude.csv"
+    subprocess.run([usde_bin, "estimate", "--arm", "scara", "--log", str(log), "--estimator", "mude",
+                    "--k", "0.3", "--velocity-filter", "0.002", "--out", str(tmp_path / "est")],
+                   check=True, capture_output=True)
+    import csv
+
+    with open(tmp_path / "est" / "estimate.csv") as f:
+        rows = list(csv.DictReader(f))
+    res = usde.estimate(usde.Arm.scara(), log, "mude", k=0.3, velocity_filter=0.002)
+    assert res["quantity"] == "d_hat" and res["estimate"].shape == (len(rows), 2)
+    cli = np.array([[float(r["d_hat1"]), float(r["d_hat2"])] for r in rows])
+    assert np.array_equal(res["estimate"], cli)
+    assert res["status"] == [r["status"] for r in rows]
+    bad = tmp_path / "bad.csv"
+    bad.write_text("t,q1,q2,tau1,tau2\n0,0,0,0,0\n0.001,0,zero,0,0\n")
+    with pytest.raises(usde.LogError, match="line 3"):
+        usde.estimate(usde.Arm.scara(), bad, "mude", velocity_filter=0.002)
+    assert issubclass(usde.LogError, usde.Error)
+    with pytest.raises(FileNotFoundError):
+        usde.estimate(usde.Arm.scara(), tmp_path / "none.csv", "mude")
+    with pytest.raises(usde.Error, match="estimates nothing"):
+        usde.estimate(usde.Arm.scara(), log, "pd")

@@ -5,15 +5,17 @@
 //! * `arm.rs`: `Arm` (the SCARA or a URDF arm, its dynamics);
 //! * `controller.rs`: `Controller` (the hardware step);
 //! * `scenario.rs`: `simulate`, `RunResult` and the sweep behind `usde.sweep`;
+//! * `log.rs`: `estimate`, the estimate of a recorded log;
 //! * here: the exceptions and the conversions every module shares.
 //!
 //! Exceptions: `usde.Error` (a `ValueError`) is the base of every error about a value, with
-//! `usde.UrdfError` and `usde.ScenarioError` below it; a file that cannot be opened raises
+//! `usde.UrdfError`, `usde.ScenarioError` and `usde.LogError` below it; a file that cannot be opened raises
 //! the builtin its cause names (`FileNotFoundError`, `IsADirectoryError`, `PermissionError`,
 //! else `OSError`).
 
 mod arm;
 mod controller;
+mod log;
 mod scenario;
 
 use std::path::Path;
@@ -38,6 +40,12 @@ pyo3::create_exception!(
     ScenarioError,
     Error,
     "A scenario that cannot be loaded, or a run that diverged."
+);
+pyo3::create_exception!(
+    usde,
+    LogError,
+    Error,
+    "A recorded log that cannot be read or estimated: its message names the line or column."
 );
 
 /// A `usde.Error` with the message of `e`.
@@ -152,6 +160,8 @@ fn _usde(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("Error", m.py().get_type::<Error>())?;
     m.add("UrdfError", m.py().get_type::<UrdfError>())?;
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
+    m.add("LogError", m.py().get_type::<LogError>())?;
+    m.add_function(wrap_pyfunction!(log::estimate, m)?)?;
     let kinds: Vec<&str> = usde_core::compose::Kind::ALL
         .iter()
         .map(|k| k.name())
