@@ -142,6 +142,14 @@ pub enum Command {
         /// [1 s, end], mean over joints) in the objective [rad per N m].
         #[arg(long, default_value_t = 0.0, value_name = "W")]
         chatter_weight: f64,
+        /// The tracking error minimized: over the last half of the run (`late`, where `k`
+        /// matters; the start-up transient flattens the whole-run one) or the whole run.
+        #[arg(long, value_enum, default_value = "late")]
+        objective: TuneObjective,
+        /// A flat objective's rule: the choice is the value of least chatter among those within
+        /// this fraction of the best objective (0: the best itself).
+        #[arg(long, default_value_t = 0.01, value_name = "FRACTION")]
+        flat_tolerance: f64,
         /// Score every value by the mean over sensor seeds 0..N (the scenario needs a
         /// [sensor]); N times the runs.
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..=10_000))]
@@ -330,4 +338,13 @@ pub fn numbers(text: &str) -> Result<Numbers, String> {
         })
         .collect::<Result<Vec<_>, _>>()
         .map(Numbers)
+}
+
+/// Which tracking error `usde tune` minimizes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TuneObjective {
+    /// The RMS of the tracking error over the last half of the run.
+    Late,
+    /// The RMS over the whole run (`rmse_e` of metrics.json).
+    Whole,
 }

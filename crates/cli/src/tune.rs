@@ -1,7 +1,11 @@
 //! `usde tune`: one scenario field chosen by Brent's method (argmin) over a bounded interval,
 //! in log scale when the interval is positive. Each evaluation is a run of one controller at a
-//! value of the field (`usde_sim::sweep::scenario_at`); the objective is its tracking RMSE, mean
-//! over the joints, plus a weight times its torque chatter; with `--seeds N`, each of these is
+//! value of the field (`usde_sim::sweep::scenario_at`); the objective is its tracking RMSE over
+//! the last half of the run (`--objective late`, the default: the start-up transient, which `k`
+//! hardly changes, does not flatten it) or over the whole run (`whole`), mean over the joints,
+//! plus a weight times its torque chatter. A flat objective is declared, not hidden: the
+//! objective's spread over the evaluations is printed, and the choice is the value of least
+//! chatter among those within `--flat-tolerance` (1 %) of the best. With `--seeds N`, each of these is
 //! the mean over the sensor seeds `0..N` (the runs of one value share them, so noise does not
 //! move the choice from one value to the next). The trade-off of Remark 2 (tracking
 //! error, estimation error and chatter against the field) is drawn from a log-spaced scan and the
@@ -18,6 +22,7 @@ use usde_sim::{Budget, Kind, Scenario};
 
 use crate::figures;
 use crate::output::Staging;
+use usde_cli::args::TuneObjective as Objective;
 
 /// One evaluation.
 #[derive(Debug, Clone, Copy)]
@@ -25,8 +30,21 @@ struct Eval {
     value: f64,
     objective: f64,
     rmse_e: f64,
+    /// Tracking RMSE over the last half of the run, mean over joints [rad].
+    late_rmse_e: f64,
     rms_est_err: f64,
     chatter: f64,
+}
+
+/// RMS of the tracking error over the last half of the run, mean over the joints [rad].
+fn late_rmse(trace: &usde_sim::Trace) -> f64 {
+    let t_end = trace.t.last().copied().unwrap_or(0.0);
+    let start = trace.t.partition_point(|&t| t < t_end / 2.0);
+    let per_joint = (0..trace.joints).map(|j| {
+        let e = &trace.error(j)[start..];
+        (e.iter().map(|x| x * x).sum::<f64>() / e.len().max(1) as f64).sqrt()
+    });
+    per_joint.sum::<f64>() / trace.joints as f64
 }
 
 /// RMS over `[1 s, end]` of the torque's change between samples, mean over the joints [N m].
@@ -51,6 +69,7 @@ struct Problem<'a> {
     read: &'a dyn Fn(&str) -> Result<String, String>,
     param: &'a str,
     kind: Kind,
+    objective: Objective,
     chatter_weight: f64,
     log_scale: bool,
     /// Sensor seeds `0..N` per value, or the scenario's own seed.
@@ -92,6 +111,7 @@ impl Problem<'_> {
 
     fn evaluate(&self, value: f64) -> Result<Eval> {
         let (mut rmse_e, mut rms_est_err, mut chatter_sum) = (0.0, 0.0, 0.0);
+        let mut late = 0.0;
         let seeds = self.seeds();
         for &seed in &seeds {
             let s = self.scenario(value, seed)?;
@@ -100,15 +120,22 @@ impl Problem<'_> {
                 anyhow!("{} = {value}{seed}: {e}", self.param)
             })?;
             rmse_e += mean(&r.metrics.rmse_e);
+            late += late_rmse(&r.trace);
             rms_est_err += r.metrics.rms_est_err.as_deref().map_or(f64::NAN, mean);
             chatter_sum += chatter(&r.trace.t, &r.trace.tau);
         }
         let n = seeds.len() as f64;
         let (rmse_e, rms_est_err, chatter) = (rmse_e / n, rms_est_err / n, chatter_sum / n);
+        let late_rmse_e = late / n;
+        let tracking = match self.objective {
+            Objective::Late => late_rmse_e,
+            Objective::Whole => rmse_e,
+        };
         let e = Eval {
             value,
-            objective: rmse_e + self.chatter_weight * chatter,
+            objective: tracking + self.chatter_weight * chatter,
             rmse_e,
+            late_rmse_e,
             rms_est_err,
             chatter,
         };
@@ -154,6 +181,8 @@ pub struct Request<'a> {
     pub param: &'a str,
     pub range: &'a str,
     pub kind: Kind,
+    pub objective: Objective,
+    pub flat_tolerance: f64,
     pub chatter_weight: f64,
     pub seeds: Option<u64>,
     pub out: &'a Path,
@@ -165,6 +194,9 @@ pub fn run(r: &Request) -> Result<String> {
     let (lo, hi) = range(r.range)?;
     if !(r.chatter_weight.is_finite() && r.chatter_weight >= 0.0) {
         bail!("--chatter-weight: must be finite and not negative");
+    }
+    if !(r.flat_tolerance.is_finite() && r.flat_tolerance >= 0.0) {
+        bail!("--flat-tolerance: must be finite and not negative");
     }
     let text = usde_urdf::read_text(r.file)
         .with_context(|| format!("cannot read scenario {}", r.file.display()))?;
@@ -178,6 +210,7 @@ pub fn run(r: &Request) -> Result<String> {
         read: &read,
         param: r.param,
         kind: r.kind,
+        objective: r.objective,
         chatter_weight: r.chatter_weight,
         log_scale,
         seeds: r.seeds,
@@ -226,27 +259,44 @@ pub fn run(r: &Request) -> Result<String> {
         .ok_or_else(|| anyhow!("the search found no value"))?;
     let best = if log_scale { best.exp() } else { best };
     let mut evals = evals.into_inner();
-    // The choice: the best evaluation seen (the optimizer's, or a scan point if better).
-    let chosen = *evals
+    // The best evaluation seen (the optimizer's, or a scan point if better); the choice is the
+    // least chatter within the flat tolerance of it (a flat objective does not pick the digits).
+    let best_eval = *evals
         .iter()
         .min_by(|x, y| x.objective.total_cmp(&y.objective))
         .ok_or_else(|| anyhow!("no evaluation"))?;
+    let within = best_eval.objective * (1.0 + r.flat_tolerance);
+    let chosen = *evals
+        .iter()
+        .filter(|e| e.objective <= within)
+        .min_by(|x, y| x.chatter.total_cmp(&y.chatter))
+        .unwrap_or(&best_eval);
+    let worst = evals
+        .iter()
+        .map(|e| e.objective)
+        .fold(best_eval.objective, f64::max);
+    let spread = worst / best_eval.objective - 1.0;
     evals.sort_by(|x, y| x.value.total_cmp(&y.value));
     evals.dedup_by(|x, y| x.value == y.value);
 
     figures::register_font()?;
     let mut staging = Staging::create(r.out)?;
     staging.write_with("tune.csv", |w| {
-        writeln!(w, "{},objective,rmse_e,rms_est_err,chatter,chosen", r.param)?;
+        writeln!(
+            w,
+            "{},objective,rmse_e,rms_est_err,chatter,late_rmse_e,chosen",
+            r.param
+        )?;
         for e in &evals {
             writeln!(
                 w,
-                "{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{}",
                 e.value,
                 e.objective,
                 e.rmse_e,
                 e.rms_est_err,
                 e.chatter,
+                e.late_rmse_e,
                 u8::from(e.value == chosen.value)
             )?;
         }
@@ -260,7 +310,11 @@ pub fn run(r: &Request) -> Result<String> {
         log_scale,
         vec![
             (
-                "tracking RMSE, mean over joints [rad]".into(),
+                "tracking RMSE over the last half, mean over joints [rad]".into(),
+                col(|e| e.late_rmse_e),
+            ),
+            (
+                "tracking RMSE over the whole run, mean over joints [rad]".into(),
                 col(|e| e.rmse_e),
             ),
             (
@@ -276,16 +330,25 @@ pub fn run(r: &Request) -> Result<String> {
     let (svg, png) = (staging.path("tune.svg")?, staging.path("tune.png")?);
     figures::render(&fig, &svg, &png)?;
     let written = staging.commit()?;
+    let objective = match r.objective {
+        Objective::Late => "late-window tracking RMSE",
+        Objective::Whole => "whole-run tracking RMSE",
+    };
     Ok(format!(
-        "{} = {:.6} for {} (tracking RMSE {:.4e} rad, estimation RMS error {:.4e} N m, chatter {:.4e} N m; Brent's last {best:.6}); {} values{}; wrote {written} files to {}",
+        "{} = {:.4} for {} (tracking RMSE {:.4e} rad, over the last half {:.4e} rad, estimation RMS error {:.4e} N m, chatter {:.4e} N m; Brent's last {best:.6}); {} values{}; the objective ({objective}{}) spreads {:.2} % over them; chosen: the least chatter within {} % of the best ({:.4}); wrote {written} files to {}",
         r.param,
         chosen.value,
         r.kind.name(),
         chosen.rmse_e,
+        chosen.late_rmse_e,
         chosen.rms_est_err,
         chosen.chatter,
         evals.len(),
         r.seeds.map_or(String::new(), |n| format!(" x {n} seeds")),
+        if r.chatter_weight > 0.0 { format!(" + {} x chatter", r.chatter_weight) } else { String::new() },
+        100.0 * spread,
+        100.0 * r.flat_tolerance,
+        best_eval.value,
         r.out.display()
     ))
 }

@@ -8,19 +8,21 @@ use common::{repo, usde};
 use std::fs;
 use std::path::Path;
 
-/// (value, objective, chatter, chosen) per evaluation.
+/// (value, objective, chatter, chosen) per evaluation, by the header's names.
 fn evaluations(dir: &Path) -> Vec<(f64, f64, f64, bool)> {
-    fs::read_to_string(dir.join("tune.csv"))
-        .unwrap()
-        .lines()
-        .skip(1)
+    let text = fs::read_to_string(dir.join("tune.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (objective, chatter, chosen) = (col("objective"), col("chatter"), col("chosen"));
+    lines
         .map(|l| {
             let v: Vec<&str> = l.split(',').collect();
             (
                 v[0].parse().unwrap(),
-                v[1].parse().unwrap(),
-                v[4].parse().unwrap(),
-                v[5] == "1",
+                v[objective].parse().unwrap(),
+                v[chatter].parse().unwrap(),
+                v[chosen] == "1",
             )
         })
         .collect()
@@ -40,6 +42,7 @@ fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
         .replace("duration = 10.0", "duration = 4.0");
     let scenario = tmp.path().join("sine.toml");
     fs::write(&scenario, text).unwrap();
+    // The whole-run objective, the best value itself: the objective's own minimum.
     let tune = |out: &Path, weight: &str| {
         let o = usde(&[
             "tune",
@@ -50,6 +53,10 @@ fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
             "0.002..0.5",
             "--chatter-weight",
             weight,
+            "--objective",
+            "whole",
+            "--flat-tolerance",
+            "0",
             "--out",
             out.to_str().unwrap(),
         ]);
@@ -76,6 +83,60 @@ fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
     tune(&weighted, "0.05");
     let w = chosen(&evaluations(&weighted));
     assert!(w.0 > 1.5 * c.0 && w.2 < c.2, "weighted {w:?} against {c:?}");
+}
+
+/// The default objective (the last half's tracking error) discriminates where the whole-run
+/// one is flat, the summary says how much it spreads, and the choice is the least chatter within
+/// the flat tolerance of the best.
+#[test]
+fn the_default_objective_discriminates_and_a_flat_one_is_declared() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
+        .unwrap()
+        .replace("duration = 10.0", "duration = 4.0");
+    let scenario = tmp.path().join("sine.toml");
+    fs::write(&scenario, text).unwrap();
+    let spread = |summary: &str| -> f64 {
+        let at = summary.find(" spreads ").unwrap() + " spreads ".len();
+        summary[at..].split(' ').next().unwrap().parse().unwrap()
+    };
+    let run = |objective: &str, out: &Path| {
+        let o = usde(&[
+            "tune",
+            scenario.to_str().unwrap(),
+            "--param",
+            "gains.k",
+            "--range",
+            "0.002..0.025",
+            "--objective",
+            objective,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stdout).to_string()
+    };
+    let (late, whole) = (tmp.path().join("late"), tmp.path().join("whole"));
+    let (late_summary, whole_summary) = (run("late", &late), run("whole", &whole));
+    assert!(
+        late_summary.contains("late-window tracking RMSE"),
+        "{late_summary}"
+    );
+    assert!(
+        spread(&late_summary) > 5.0 * spread(&whole_summary),
+        "late {late_summary} / whole {whole_summary}"
+    );
+    for dir in [&late, &whole] {
+        let e = evaluations(dir);
+        let best = e.iter().map(|x| x.1).fold(f64::INFINITY, f64::min);
+        let c = chosen(&e);
+        assert!(c.1 <= best * 1.01, "within 1 % of the best");
+        let within: Vec<_> = e.iter().filter(|x| x.1 <= best * 1.01).collect();
+        assert!(
+            within.iter().all(|x| c.2 <= x.2),
+            "the least chatter among them"
+        );
+    }
 }
 
 #[test]
