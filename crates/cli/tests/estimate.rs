@@ -41,14 +41,12 @@ fn worst(a: &[f64], b: &[f64]) -> f64 {
     })
 }
 
-/// paper-exp-sine with exact encoders: the loop differentiates the (logged, exact) positions.
+/// paper-exp-sine as shipped, quantized encoders included: the log holds what the loop
+/// measured (`q_meas`, the velocity it used) and the torque applied, so the estimate of the
+/// log is the loop's own.
 fn run_log(dir: &Path) -> PathBuf {
     let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
         .unwrap()
-        .replace(
-            "quantization = 4.793689962142629e-5   # 2 pi / 2^17 rad\n",
-            "",
-        )
         .replace(
             "controllers = [\"pd\", \"ndo\", \"usde\", \"mude\", \"gmo\"]",
             "controllers = [\"usde\", \"mude\", \"ndo\"]",

@@ -8,6 +8,9 @@
 //!
 //! Log format: CSV with a header; `t` [s], `q1..qn`, `tau1..taun`, optionally `dq1..dqn` (or
 //! `qd1..qdn`, as `usde run` writes them); other columns are ignored.
+//! Where a log holds `q_meas1..`, `qd_meas1..` and `tau_applied1..` (what the loop measured,
+//! the velocity it used and the torque the drive applied, as `usde run` writes them beside the
+//! true state and the command), those are read instead of `q`, `dq` and `tau`.
 
 use std::io::Read;
 
@@ -59,17 +62,30 @@ impl Log {
             })
         };
         let t_col = need("t".into())?;
-        let q_cols = (1..=dof)
-            .map(|j| need(format!("q{j}")))
-            .collect::<Result<Vec<_>, _>>()?;
-        let tau_cols = (1..=dof)
-            .map(|j| need(format!("tau{j}")))
-            .collect::<Result<Vec<_>, _>>()?;
-        let qd_cols: Option<Vec<usize>> = ["dq", "qd"].iter().find_map(|p| {
-            (1..=dof)
-                .map(|j| column(&format!("{p}{j}")))
-                .collect::<Option<Vec<_>>>()
-        });
+        // The first of `prefixes` that has a column for every joint.
+        let all = |prefixes: &[&str]| -> Option<Vec<usize>> {
+            prefixes.iter().find_map(|p| {
+                (1..=dof)
+                    .map(|j| column(&format!("{p}{j}")))
+                    .collect::<Option<Vec<_>>>()
+            })
+        };
+        // A log of `usde run` holds what the loop measured and the torque the drive applied
+        // beside the plant's true state and the command: those are read when present, so that
+        // the estimate is the loop's own (quantized encoders, limited torque included).
+        let q_cols = match all(&["q_meas"]) {
+            Some(c) => c,
+            None => (1..=dof)
+                .map(|j| need(format!("q{j}")))
+                .collect::<Result<Vec<_>, _>>()?,
+        };
+        let tau_cols = match all(&["tau_applied"]) {
+            Some(c) => c,
+            None => (1..=dof)
+                .map(|j| need(format!("tau{j}")))
+                .collect::<Result<Vec<_>, _>>()?,
+        };
+        let qd_cols: Option<Vec<usize>> = all(&["qd_meas", "dq", "qd"]);
         let mut log = Log {
             t: Vec::new(),
             q: vec![Vec::new(); dof],

@@ -195,6 +195,10 @@ where
             estimate,
             d: plant.disturbance(t, &x.qd, &tau),
             h: plant.model.h(&x.q, &x.qd),
+            // Continuous time: the loop sees the state itself and the torque is applied as is.
+            q_meas: x.q,
+            qd_meas: x.qd,
+            tau_applied: tau,
         }
     };
     let mut trace = Trace::with_capacity(N, steps / every + 1);
@@ -285,6 +289,9 @@ where
                 estimate: wide(&out.estimate),
                 d: plant.disturbance_cached(&additive, t, &qd, &applied),
                 h: plant.model.h(&q, &qd),
+                q_meas: wide(&y.q),
+                qd_meas: wide(&state.memory.qd),
+                tau_applied: applied,
             });
             if n > 0 {
                 progress(1);

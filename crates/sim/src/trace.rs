@@ -32,6 +32,13 @@ pub struct Trace {
     pub dq_d: Vec<Vec<f64>>,
     /// Reference acceleration `q_d''`, per joint.
     pub ddq_d: Vec<Vec<f64>>,
+    /// The positions the loop measured (the encoder's, quantized and noisy when sampled).
+    pub q_meas: Vec<Vec<f64>>,
+    /// The velocity the loop used (measured, or differentiated from the measured positions).
+    pub qd_meas: Vec<Vec<f64>>,
+    /// The torque the drive applied over the period that follows (the command within the
+    /// drive's limits).
+    pub tau_applied: Vec<Vec<f64>>,
 }
 
 /// One output sample, as the simulator produces it.
@@ -47,6 +54,9 @@ pub struct Sample<const N: usize> {
     pub(crate) estimate: Vector<N>,
     pub(crate) d: Vector<N>,
     pub(crate) h: Vector<N>,
+    pub(crate) q_meas: Vector<N>,
+    pub(crate) qd_meas: Vector<N>,
+    pub(crate) tau_applied: Vector<N>,
 }
 
 impl Trace {
@@ -66,6 +76,9 @@ impl Trace {
             h: col(),
             dq_d: col(),
             ddq_d: col(),
+            q_meas: col(),
+            qd_meas: col(),
+            tau_applied: col(),
         }
     }
 
@@ -82,6 +95,9 @@ impl Trace {
             self.eps[j].push(s.d[j] - s.h[j]);
             self.dq_d[j].push(s.dq_d[j]);
             self.ddq_d[j].push(s.ddq_d[j]);
+            self.q_meas[j].push(s.q_meas[j]);
+            self.qd_meas[j].push(s.qd_meas[j]);
+            self.tau_applied[j].push(s.tau_applied[j]);
         }
     }
 
@@ -114,9 +130,10 @@ impl Trace {
     }
 
     /// The columns, named and ordered as in the CSV: `t, q1.., dq1.., q_d1.., tau1..,
-    /// estimate1.., eps1.., d1.., h1.., dq_d1.., ddq_d1..` (SI units).
+    /// estimate1.., eps1.., d1.., h1.., dq_d1.., ddq_d1.., q_meas1.., qd_meas1..,
+    /// tau_applied1..` (SI units).
     pub fn columns(&self) -> Vec<(String, &[f64])> {
-        let groups: [(&str, &Vec<Vec<f64>>); 10] = [
+        let groups: [(&str, &Vec<Vec<f64>>); 13] = [
             ("q", &self.q),
             ("dq", &self.dq),
             ("q_d", &self.q_d),
@@ -127,6 +144,9 @@ impl Trace {
             ("h", &self.h),
             ("dq_d", &self.dq_d),
             ("ddq_d", &self.ddq_d),
+            ("q_meas", &self.q_meas),
+            ("qd_meas", &self.qd_meas),
+            ("tau_applied", &self.tau_applied),
         ];
         let mut out = vec![("t".to_string(), self.t.as_slice())];
         for (name, cols) in groups {
