@@ -65,7 +65,19 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
             let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
             let mut expected = vec!["t".to_string()];
             for group in [
-                "q", "dq", "q_d", "tau", "estimate", "eps", "d", "h", "dq_d", "ddq_d",
+                "q",
+                "dq",
+                "q_d",
+                "tau",
+                "estimate",
+                "eps",
+                "d",
+                "h",
+                "dq_d",
+                "ddq_d",
+                "q_meas",
+                "qd_meas",
+                "tau_applied",
             ] {
                 expected.extend((1..=joints).map(|j| format!("{group}{j}")));
             }
@@ -90,7 +102,7 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
     let md = fs::read_to_string(out.join("metrics.md")).unwrap();
     assert!(md.contains("## paper-sim") && md.contains("| USDE |"));
     // The default CSVs have a row every 20 ms (10 s of paper-exp-sine: 501 rows), so that the
-    // whole reproduction stays under 40 MB.
+    // whole reproduction stays under 45 MB (about 40 MB with the measured-signal columns).
     let rows = fs::read_to_string(out.join("paper-exp-sine/usde.csv"))
         .unwrap()
         .lines()
@@ -100,7 +112,7 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
         .iter()
         .map(|p| fs::metadata(p).unwrap().len())
         .sum();
-    assert!(bytes <= 40_000_000, "reproduce wrote {bytes} bytes");
+    assert!(bytes <= 45_000_000, "reproduce wrote {bytes} bytes");
     // No staging folder is left behind.
     assert!(files(&out)
         .iter()
