@@ -376,3 +376,39 @@ fn a_coarse_log_is_estimated_with_a_warning() {
         );
     }
 }
+
+/// The loop behind an estimate is not closed (zero reference, torque unused): a log that moves
+/// far from zero, fast, at a coarse period, is estimated in full, every sample used.
+#[test]
+fn a_log_far_from_zero_and_coarse_is_estimated_in_full() {
+    let dir = tempfile::tempdir().unwrap();
+    let log = dir.path().join("log.csv");
+    let mut text = String::from("t,q1,q2,dq1,dq2,tau1,tau2\n");
+    for i in 0..200 {
+        let t = i as f64 * 0.05; // 20 Hz
+        text += &format!(
+            "{t},{},{},20.0,-15.0,1.0,0.5\n",
+            3.0 + 20.0 * t,
+            -2.5 - 15.0 * t
+        );
+    }
+    fs::write(&log, text).unwrap();
+    let out = dir.path().join("out");
+    let o = usde(&[
+        "estimate",
+        "--arm",
+        "scara",
+        "--log",
+        log.to_str().unwrap(),
+        "--estimator",
+        "usde",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("0 skipped"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}

@@ -167,8 +167,14 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
     }
     intervals.sort_by(f64::total_cmp);
     let period = intervals[intervals.len() / 2];
+    // Only the estimate is kept: the loop's reference is zero and its torque unused, so no
+    // tracking error or velocity is a runaway here, and the feedback gain is negligible (a
+    // coarse log's period must not be refused for a controller that is not closed).
     let cfg = Config {
         period,
+        gains: Some(vec![1e-12; n]),
+        error_limits: Some(vec![f64::INFINITY; n]),
+        velocity_limits: Some(vec![f64::INFINITY; n]),
         ..config.clone()
     };
     let mut loop_ = DynController::new(arm, &cfg).map_err(|e| LogError(e.to_string()))?;
