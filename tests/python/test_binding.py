@@ -151,7 +151,7 @@ def test_the_documented_defaults_track_the_puma_and_the_panda():
 
 def test_gains_the_period_cannot_hold_are_refused_naming_the_joint():
     arm = puma()
-    with pytest.raises(usde.Error, match=r"`K` on joint `joint_4`: .* the largest safe K there is 1\.640e0"):
+    with pytest.raises(usde.Error, match=r"`K` on joint `joint_4`: .* the largest safe value there is 1\.640e0"):
         usde.Controller(arm, "usde", K=[5.0] * 6)
 
 

@@ -441,6 +441,7 @@ fn feedback<R: RobotModel<N>, const N: usize>(model: &R, cfg: &Config) -> Result
         let loop_gain = k / m[(joint, joint)] * cfg.period;
         if loop_gain > defaults::MAX_LOOP_GAIN {
             return Err(Error::LoopGain {
+                name: "K",
                 joint,
                 loop_gain,
                 largest: defaults::MAX_LOOP_GAIN * m[(joint, joint)] / cfg.period,

@@ -28,6 +28,8 @@ pub enum Error {
     /// A feedback gain that the sampling period cannot hold: `K_j / M_jj x period` beyond
     /// [`crate::compose::defaults::MAX_LOOP_GAIN`].
     LoopGain {
+        /// Name of the gain (`K`; a binding may call it as its caller spells it).
+        name: &'static str,
         /// The joint (0-based).
         joint: usize,
         /// `K_j / M_jj x period`.
@@ -77,19 +79,20 @@ impl<S: AsRef<str>> fmt::Display for Described<'_, S> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self.error {
             Error::LoopGain {
+                name,
                 joint,
                 loop_gain,
                 largest,
             } => {
                 match self.joints.get(joint) {
-                    Some(name) => write!(f, "`K` on joint `{}`", name.as_ref())?,
-                    None => write!(f, "`K` on joint {}", joint + 1)?,
+                    Some(j) => write!(f, "`{name}` on joint `{}`", j.as_ref())?,
+                    None => write!(f, "`{name}` on joint {}", joint + 1)?,
                 }
                 write!(
                     f,
                     ": K / M_jj x period = {loop_gain:.3e} is more than the period holds (at \
-                     most {}); the largest safe K there is {largest:.3e} (the default scales K \
-                     by the arm's inertia)",
+                     most {}); the largest safe value there is {largest:.3e} (the default \
+                     scales K by the arm's inertia)",
                     crate::compose::defaults::MAX_LOOP_GAIN
                 )
             }
@@ -105,8 +108,8 @@ impl Error {
             Error::NonPositive { name, .. }
             | Error::NotFinite { name }
             | Error::NotPositiveDefinite { name }
-            | Error::DimensionMismatch { name, .. } => name,
-            Error::LoopGain { .. } => "K",
+            | Error::DimensionMismatch { name, .. }
+            | Error::LoopGain { name, .. } => name,
         }
     }
 
@@ -136,7 +139,17 @@ impl Error {
                 expected,
                 got,
             },
-            e @ Error::LoopGain { .. } => e,
+            Error::LoopGain {
+                joint,
+                loop_gain,
+                largest,
+                ..
+            } => Error::LoopGain {
+                name: to,
+                joint,
+                loop_gain,
+                largest,
+            },
         }
     }
 }

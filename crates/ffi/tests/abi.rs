@@ -404,6 +404,7 @@ fn out_of_range_enumerations_are_refused_naming_the_field() {
 fn errors_name_the_config_fields() {
     let arm = scara();
     let gains = [5.0, -1.0];
+    let too_fast = [5.0, 500.0];
     for (field, cfg) in [
         (
             "`gains`",
@@ -424,6 +425,14 @@ fn errors_name_the_config_fields() {
             usde_controller_config {
                 sigma: f64::NAN,
                 ..config(Kind::Ndo)
+            },
+        ),
+        // A gain the 1 ms period cannot hold on the SCARA's 0.136 kg m^2 second joint.
+        (
+            "`gains` on joint `joint_2`",
+            usde_controller_config {
+                gains: too_fast.as_ptr(),
+                ..config(Kind::Mude)
             },
         ),
     ] {

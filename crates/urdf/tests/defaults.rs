@@ -142,6 +142,7 @@ fn a_gain_the_period_cannot_hold_is_refused_naming_the_joint() {
         joint,
         loop_gain,
         largest,
+        ..
     } = e
     else {
         panic!("{e}");
