@@ -2,9 +2,10 @@
 URDF importer, with joint damping, dry friction (frictionloss), rotor inertia (armature) and a
 disturbance through qfrc_applied that none of the controllers model; PD, NDO, USDE and MUDE
 close the loop at 1 kHz on MuJoCo's 0.25 ms steps. Prints tracking RMSE and the relative
-estimation error per joint, and draws the figure in docs/figures/mujoco-vertical-2r.png.
+estimation error per joint, and draws the figure into out/mujoco-vertical-2r.png (the README's
+copy in docs/figures is this figure, refreshed by passing --figure docs/figures/mujoco-vertical-2r.png).
 
-    pip install .[mujoco] matplotlib
+    pip install ".[mujoco]" matplotlib
     python examples/mujoco/vertical_2r.py [--duration 10] [--figure PATH]
 """
 
@@ -84,7 +85,8 @@ def figure(runs, path):
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--duration", type=float, default=10.0)
-    p.add_argument("--figure", type=pathlib.Path, default=ROOT / "docs" / "figures" / "mujoco-vertical-2r.png")
+    p.add_argument("--figure", type=pathlib.Path, default=pathlib.Path("out") / "mujoco-vertical-2r.png",
+                   help="where the figure goes (default: out/mujoco-vertical-2r.png; the folder is made)")
     a = p.parse_args()
     runs = {kind: simulate(kind, a.duration) for kind in ["pd", "ndo", "usde", "mude"]}
     print("| controller | tracking RMSE [rad] | relative estimation error |")
@@ -92,6 +94,7 @@ def main():
     for kind, (rmse, est) in summary(runs).items():
         e = "" if est is None else ", ".join(f"{100 * x:.1f} %" for x in est)
         print(f"| {kind.upper()} | {', '.join(f'{x:.2e}' for x in rmse)} | {e} |")
+    a.figure.parent.mkdir(parents=True, exist_ok=True)
     figure(runs, a.figure)
     print(f"figure: {a.figure}")
 

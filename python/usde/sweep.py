@@ -46,8 +46,9 @@ def sweep(
     """Runs `scenario` (a path, TOML text or a dict, as `usde.simulate` takes it) at every point
     of the cartesian product of `grid` ({TOML path: values}, e.g. {"gains.k": [0.01, 0.02]}),
     each with sensor seeds 0..seeds-1 if `seeds` is given; returns a pandas DataFrame with the
-    columns point, seed, one per swept field, controller, joint, rmse_e, max_abs_e_late,
-    rms_est_err, rms_truth. `backend` is "local" or "ray" (see the module's doc); `chunks` is
+    columns point, seed, one per swept field, controller, joint, status ("ok"; "runaway": some
+    joint's tracking error passed the loop's runaway limit; "diverged": the simulation stopped,
+    its metrics NaN), rmse_e, max_abs_e_late, rms_est_err, rms_truth. `backend` is "local" or "ray" (see the module's doc); `chunks` is
     how many Ray tasks the grid is split into (default: twice the cluster's CPUs)."""
     pd = require("pandas", "usde.sweep")
 
@@ -84,7 +85,7 @@ def _chunk(scenario, axes, seeds, points, max_steps, max_samples):
 
 
 def _frame(pd, columns, axes):
-    order = ["point", "seed", *[p for p, _ in axes], "controller", "joint",
+    order = ["point", "seed", *[p for p, _ in axes], "controller", "joint", "status",
              "rmse_e", "max_abs_e_late", "rms_est_err", "rms_truth"]
     frame = pd.DataFrame({k: columns[k] for k in order})
     frame["seed"] = frame["seed"].astype("Int64")

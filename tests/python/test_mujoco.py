@@ -120,3 +120,14 @@ def test_the_estimators_close_the_loop_in_mujoco():
         assert np.all(est < 0.10), (kind, est)
     # The USDE, which knows only M, follows MuJoCo's lumped term within 5 %.
     assert np.all(rows["usde"][1] < 0.05), rows["usde"][1]
+
+
+def test_the_example_writes_its_figure_under_out_not_over_the_docs(tmp_path, monkeypatch):
+    docs = ROOT / "docs" / "figures" / "mujoco-vertical-2r.png"
+    before = docs.read_bytes()
+    ex = load_example()
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr("sys.argv", ["vertical_2r.py", "--duration", "1.5"])
+    ex.main()
+    assert (tmp_path / "out" / "mujoco-vertical-2r.png").stat().st_size > 10_000
+    assert docs.read_bytes() == before

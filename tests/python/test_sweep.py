@@ -35,7 +35,7 @@ def local(scenario):
 
 def test_the_local_table_is_the_clis(local, scenario, tmp_path):
     assert list(local.columns) == ["point", "seed", "gains.k", "gains.sigma", "controller", "joint",
-                                   "rmse_e", "max_abs_e_late", "rms_est_err", "rms_truth"]
+                                   "status", "rmse_e", "max_abs_e_late", "rms_est_err", "rms_truth"]
     assert len(local) == 8 * 5 * 2
     out = tmp_path / "cli"
     subprocess.run([BIN, "sweep", str(scenario), "--set", "gains.k=0.01,0.05", "--set",

@@ -322,7 +322,7 @@ pub fn run(r: &Request) -> Result<String> {
                 col(|e| e.rms_est_err),
             ),
             (
-                "torque chatter: RMS of its change per sample [N m]".into(),
+                "torque chatter, RMS of its change per sample [N m]".into(),
                 col(|e| e.chatter),
             ),
         ],

@@ -62,6 +62,7 @@ fn each_row_is_what_usde_run_gives_for_its_values_and_seed() {
             "gains.sigma",
             "controller",
             "joint",
+            "status",
             "rmse_e",
             "max_abs_e_late",
             "rms_est_err",
@@ -97,7 +98,8 @@ fn each_row_is_what_usde_run_gives_for_its_values_and_seed() {
         .filter(|r| r[1] == "1" && r[2] == "0.1" && r[3] == "20")
     {
         let joint: usize = r[5].parse().unwrap();
-        for (c, name) in [(6, "rmse_e"), (7, "max_abs_e_late"), (8, "rms_est_err")] {
+        assert_eq!(r[6], "ok");
+        for (c, name) in [(7, "rmse_e"), (8, "max_abs_e_late"), (9, "rms_est_err")] {
             let want = &controllers[&r[4]][name];
             match want.as_array() {
                 // (metrics.json keeps 15 significant digits.)
@@ -119,7 +121,7 @@ fn each_row_is_what_usde_run_gives_for_its_values_and_seed() {
     let seed = |s: &str| {
         rows.iter()
             .find(|r| r[1] == s && r[2] == "0.1" && r[3] == "20" && r[4] == "usde")
-            .unwrap()[8]
+            .unwrap()[9]
             .clone()
     };
     assert_ne!(seed("0"), seed("1"));
@@ -254,4 +256,66 @@ fn seeds_on_a_scenario_without_noise_are_refused() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// A grid that takes a controller past what it can hold runs on: the NDO with `K = 25` loses
+/// the reference (`runaway`: its error passes the loop's pi/2 limit) and with `sigma = 150` and
+/// forward Euler it diverges (`diverged`, no metrics); the others stay `ok`. The command warns,
+/// naming the controller and the points, and the figures mark them instead of averaging them.
+#[test]
+fn runs_that_run_away_or_diverge_are_marked_warned_and_kept_out_of_the_figures() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
+        .unwrap()
+        .replace("duration = 10.0", "duration = 3.0")
+        .replace(
+            "sigma = 50.0",
+            "sigma = 50.0\nndo_scheme = \"forward-euler\"",
+        );
+    let scenario = tmp.path().join("sine.toml");
+    fs::write(&scenario, text).unwrap();
+    let out = tmp.path().join("sweep");
+    let o = usde(&[
+        "sweep",
+        scenario.to_str().unwrap(),
+        "--set",
+        "gains.K[1]=5,25",
+        "--set",
+        "gains.sigma=50,150",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning: NDO ran away or diverged in 3 of its 4 runs")
+            && err.contains("gains.K[1]=25 gains.sigma=50 (runaway)")
+            && err.contains("gains.K[1]=5 gains.sigma=150 (diverged)"),
+        "{err}"
+    );
+    let (header, rows) = table(&out.join("sweep.csv"));
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let (k, sigma, ctl, status, rmse) = (
+        col("gains.K[1]"),
+        col("gains.sigma"),
+        col("controller"),
+        col("status"),
+        col("rmse_e"),
+    );
+    for r in &rows {
+        let expected = match (r[ctl].as_str(), r[k].as_str(), r[sigma].as_str()) {
+            ("ndo", _, "150") => "diverged",
+            ("ndo", "25", _) => "runaway",
+            _ => "ok",
+        };
+        assert_eq!(r[status], expected, "{r:?}");
+        // A diverged run has no metrics; a runaway one keeps them (past pi/2 somewhere).
+        assert_eq!(r[rmse].is_empty(), expected == "diverged", "{r:?}");
+    }
+    let svg = fs::read_to_string(out.join("sweep-gains-K1.svg")).unwrap();
+    assert!(svg.contains("NDO: ran away"), "no mark in the figure");
+    assert!(
+        svg.contains("RMS e [rad]"),
+        "the metric's unit is not on its axis"
+    );
 }

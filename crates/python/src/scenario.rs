@@ -243,7 +243,7 @@ pub(crate) fn _sweep<'py>(
     }
     let stop = std::sync::atomic::AtomicBool::new(false);
     let (rows, _) = py
-        .allow_threads(|| sweep::run_points(&all, &axes, &stop, &|_| {}))
+        .allow_threads(|| sweep::run_points(&all, &stop, &|_| {}))
         .map_err(scenario_error)?;
     let out = PyDict::new(py);
     out.set_item("point", rows.iter().map(|r| r.point).collect::<Vec<_>>())?;
@@ -259,6 +259,10 @@ pub(crate) fn _sweep<'py>(
         rows.iter().map(|r| r.controller.name()).collect::<Vec<_>>(),
     )?;
     out.set_item("joint", rows.iter().map(|r| r.joint).collect::<Vec<_>>())?;
+    out.set_item(
+        "status",
+        rows.iter().map(|r| r.status.name()).collect::<Vec<_>>(),
+    )?;
     for m in sweep::METRICS {
         out.set_item(m, rows.iter().map(|r| r.metric(m)).collect::<Vec<_>>())?;
     }

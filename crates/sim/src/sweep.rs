@@ -8,7 +8,6 @@
 use std::fmt;
 
 use crate::scenario::{Kind, Scenario, ScenarioError};
-use crate::SimError;
 
 /// One swept field and its values.
 #[derive(Debug, Clone, PartialEq)]
@@ -40,8 +39,6 @@ pub enum SweepError {
     Set(String),
     /// A grid point that is not a valid scenario.
     Scenario(ScenarioError),
-    /// A run that diverged, with its grid point.
-    Run(String, SimError),
 }
 
 impl fmt::Display for SweepError {
@@ -49,7 +46,6 @@ impl fmt::Display for SweepError {
         match self {
             SweepError::Set(m) => f.write_str(m),
             SweepError::Scenario(e) => e.fmt(f),
-            SweepError::Run(at, e) => write!(f, "{at}: {e}"),
         }
     }
 }
@@ -326,6 +322,8 @@ pub struct Row {
     pub controller: Kind,
     /// The joint (1-based).
     pub joint: usize,
+    /// How the run ended (the same on each of its joints' rows).
+    pub status: Outcome,
     /// SPEC section 5: RMS tracking error [rad or m].
     pub rmse_e: f64,
     /// Largest |e| over the last half.
@@ -334,6 +332,40 @@ pub struct Row {
     pub rms_est_err: f64,
     /// RMS of the estimated quantity over the same window (NaN for PD).
     pub rms_truth: f64,
+}
+
+/// How one run of a grid point ended. A sweep runs on past a run that ran away or diverged
+/// (that is what a sweep is for: finding where a controller stops working); such runs are
+/// marked, and the figures keep them out of their means and bands.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// It tracked: every joint's `|q - q_d|` stayed within the runaway limit.
+    Ok,
+    /// It ran to the end, but some joint's `|q - q_d|` went past the runaway limit of a loop
+    /// ([`defaults::RUNAWAY_ERROR_RAD`], [`defaults::RUNAWAY_ERROR_M`]): its metrics are
+    /// those of a loop that lost the reference.
+    ///
+    /// [`defaults::RUNAWAY_ERROR_RAD`]: usde_core::compose::defaults::RUNAWAY_ERROR_RAD
+    /// [`defaults::RUNAWAY_ERROR_M`]: usde_core::compose::defaults::RUNAWAY_ERROR_M
+    Runaway,
+    /// The simulation stopped ([`SimError`](crate::SimError)): the metrics are NaN.
+    Diverged,
+}
+
+impl Outcome {
+    /// Its name in the tables: `ok`, `runaway`, `diverged`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Outcome::Ok => "ok",
+            Outcome::Runaway => "runaway",
+            Outcome::Diverged => "diverged",
+        }
+    }
+
+    /// Whether the run tracked.
+    pub fn is_ok(self) -> bool {
+        self == Outcome::Ok
+    }
 }
 
 /// The metric columns of a [`Row`], in table order.
@@ -353,36 +385,41 @@ impl Row {
 
 /// Runs every controller of `scenario` (the grid point `point`) and returns its rows; the traces
 /// are dropped as soon as their metrics are taken. `progress` is called with output samples done.
-pub fn run_point(
-    scenario: &Scenario,
-    axes: &[Axis],
-    point: &Point,
-    progress: &(dyn Fn(u64) + Sync),
-) -> Result<Vec<Row>, SweepError> {
+/// A run that diverges or runs away gives rows marked so ([`Outcome`]), not an error.
+pub fn run_point(scenario: &Scenario, point: &Point, progress: &(dyn Fn(u64) + Sync)) -> Vec<Row> {
+    let limits = scenario.runaway_error_limits();
+    let joints = scenario.joints();
     let mut rows = Vec::new();
     for &kind in scenario.controllers() {
-        let m = scenario
-            .run(kind, progress)
-            .map_err(|e| {
-                SweepError::Run(format!("{} with {}", point.describe(axes), kind.name()), e)
-            })?
-            .metrics;
-        for j in 0..m.rmse_e.len() {
-            let pick = |v: &Option<Vec<f64>>| v.as_ref().map_or(f64::NAN, |v| v[j]);
+        let (status, m) = match scenario.run(kind, progress) {
+            Ok(run) => {
+                let away = (0..joints).any(|j| {
+                    let e = run.trace.error(j);
+                    // A NaN error counts as past the limit.
+                    e.iter().any(|x| x.is_nan() || x.abs() > limits[j])
+                });
+                let status = if away { Outcome::Runaway } else { Outcome::Ok };
+                (status, Some(run.metrics))
+            }
+            Err(_) => (Outcome::Diverged, None),
+        };
+        for j in 0..joints {
+            let pick = |v: Option<&Vec<f64>>| v.map_or(f64::NAN, |v| v[j]);
             rows.push(Row {
                 point: point.index,
                 seed: point.seed,
                 values: point.values.clone(),
                 controller: kind,
                 joint: j + 1,
-                rmse_e: m.rmse_e[j],
-                max_abs_e_late: m.max_abs_e_late[j],
-                rms_est_err: pick(&m.rms_est_err),
-                rms_truth: pick(&m.rms_truth),
+                status,
+                rmse_e: pick(m.as_ref().map(|m| &m.rmse_e)),
+                max_abs_e_late: pick(m.as_ref().map(|m| &m.max_abs_e_late)),
+                rms_est_err: pick(m.as_ref().and_then(|m| m.rms_est_err.as_ref())),
+                rms_truth: pick(m.as_ref().and_then(|m| m.rms_truth.as_ref())),
             });
         }
     }
-    Ok(rows)
+    rows
 }
 
 /// Every grid point of `axes` (times `seeds`) as a validated scenario within `budget`, before
@@ -436,10 +473,10 @@ pub fn prepare(
 /// Runs every `(point, scenario)` on all cores (each core takes the next point), returning the
 /// rows of the points that ran, sorted by point (then controller and joint), and how many points
 /// ran. Once `stop` is set no new point starts; the points already running finish, so the table
-/// holds whole points only. The first failing point stops the rest and is returned.
+/// holds whole points only. A run that diverges is a row marked so ([`Outcome`]); the one error
+/// is a worker that panicked.
 pub fn run_points(
     points: &[(Point, Scenario)],
-    axes: &[Axis],
     stop: &std::sync::atomic::AtomicBool,
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<(Vec<Row>, usize), SweepError> {
@@ -447,7 +484,6 @@ pub fn run_points(
     use std::sync::Mutex;
     let queue = Mutex::new(points.iter());
     let done: Mutex<Vec<Row>> = Mutex::new(Vec::new());
-    let failure: Mutex<Option<SweepError>> = Mutex::new(None);
     let finished = AtomicUsize::new(0);
     let workers = std::thread::available_parallelism()
         .map(|c| c.get())
@@ -456,32 +492,22 @@ pub fn run_points(
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
-                if stop.load(Ordering::SeqCst) || failure.lock().map_or(true, |f| f.is_some()) {
+                if stop.load(Ordering::SeqCst) {
                     break;
                 }
                 let next = queue.lock().ok().and_then(|mut q| q.next());
                 let Some((point, scenario)) = next else { break };
-                match run_point(scenario, axes, point, progress) {
-                    Ok(rows) => {
-                        if let Ok(mut d) = done.lock() {
-                            d.extend(rows);
-                        }
-                        finished.fetch_add(1, Ordering::SeqCst);
-                    }
-                    Err(e) => {
-                        if let Ok(mut f) = failure.lock() {
-                            f.get_or_insert(e);
-                        }
-                    }
+                let rows = run_point(scenario, point, progress);
+                if let Ok(mut d) = done.lock() {
+                    d.extend(rows);
                 }
+                finished.fetch_add(1, Ordering::SeqCst);
             });
         }
     });
-    let poisoned = || SweepError::Set("a run panicked".into());
-    if let Some(e) = failure.into_inner().map_err(|_| poisoned())? {
-        return Err(e);
-    }
-    let mut rows = done.into_inner().map_err(|_| poisoned())?;
+    let mut rows = done
+        .into_inner()
+        .map_err(|_| SweepError::Set("a run panicked".into()))?;
     // The same table whatever order the cores finished in.
     rows.sort_by_key(|r| (r.point, r.controller, r.joint));
     Ok((rows, finished.into_inner()))

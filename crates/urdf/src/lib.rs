@@ -879,6 +879,14 @@ impl UrdfArm {
             .collect()
     }
 
+    /// Whether each moving joint is prismatic.
+    pub fn prismatic(&self) -> Vec<bool> {
+        self.links
+            .iter()
+            .map(|l| l.kind == JointKind::Prismatic)
+            .collect()
+    }
+
     /// The chain with `N` joints and gravity `gravity` in the root frame [m/s^2].
     pub fn chain<const N: usize>(&self, gravity: Vector3<f64>) -> Result<Chain<N>, UrdfError> {
         let fail = |message: String| UrdfError {

@@ -262,6 +262,7 @@ pub fn estimate_figure(
                         marker: None,
                         points: vec![(t0, y), (t1, y)],
                         band: Vec::new(),
+                        unstable: Vec::new(),
                     });
                 }
             }
@@ -285,15 +286,54 @@ pub fn estimate_figure(
 }
 
 /// One line of a sweep figure: the mean of a metric against a swept value, with its band (the
-/// smallest and largest over seeds and the other axes).
+/// smallest and largest over seeds and the other axes), over the runs that tracked.
 pub struct SweepLine {
     pub controller: Kind,
     /// `(value, mean, low, high)`, by value.
     pub points: Vec<(f64, f64, f64, f64)>,
+    /// The values where some run ran away or diverged (not in `points`).
+    pub unstable: Vec<f64>,
 }
 
-/// The figure of one swept axis: a panel per metric, a line per controller.
-pub fn sweep_figure(axis: &str, log_x: bool, panels: Vec<(String, Vec<SweepLine>)>) -> Figure {
+/// A sweep metric's panel title and y label with its unit (`linear`: the arm has a prismatic
+/// joint, so a tracking error is in m there and an estimate in N).
+pub fn metric_label(metric: &str, linear: bool) -> (String, String) {
+    let (e, tau) = if linear {
+        ("rad or m", "N m or N")
+    } else {
+        ("rad", "N m")
+    };
+    let (title, y, unit) = match metric {
+        "rmse_e" => ("RMS tracking error over the run", "RMS e", e),
+        "max_abs_e_late" => ("largest |e| over the last half", "max |e|", e),
+        "rms_est_err" => (
+            "RMS estimation error over [1 s, end]",
+            "RMS estimation error",
+            tau,
+        ),
+        "rms_truth" => (
+            "RMS of the estimated quantity over [1 s, end]",
+            "RMS truth",
+            tau,
+        ),
+        other => (other, other, ""),
+    };
+    let y = if unit.is_empty() {
+        y.to_string()
+    } else {
+        format!("{y} [{unit}]")
+    };
+    (format!("{metric}: {title}"), y)
+}
+
+/// The figure of one swept axis: a panel per metric (named, with its unit, by
+/// [`metric_label`]), a line per controller.
+pub fn sweep_figure(
+    axis: &str,
+    log_x: bool,
+    linear: bool,
+    panels: Vec<(&str, Vec<SweepLine>)>,
+) -> Figure {
     Figure {
         stem: format!("sweep-{}", axis.replace(['[', ']'], "").replace('.', "-")),
         x_label: axis.to_string(),
@@ -303,21 +343,25 @@ pub fn sweep_figure(axis: &str, log_x: bool, panels: Vec<(String, Vec<SweepLine>
         cols: 1,
         panels: panels
             .into_iter()
-            .map(|(metric, lines)| Panel {
-                title: metric.clone(),
-                y_label: metric,
-                range_from: f64::NEG_INFINITY,
-                series: lines
-                    .into_iter()
-                    .map(|l| Series {
-                        label: l.controller.label().to_string(),
-                        color: color(l.controller),
-                        dash: None,
-                        marker: marker(l.controller).map(|(m, _)| (m, Place::Points)),
-                        points: l.points.iter().map(|p| (p.0, p.1)).collect(),
-                        band: l.points.iter().map(|p| (p.0, p.2, p.3)).collect(),
-                    })
-                    .collect(),
+            .map(|(metric, lines)| {
+                let (title, y_label) = metric_label(metric, linear);
+                Panel {
+                    title,
+                    y_label,
+                    range_from: f64::NEG_INFINITY,
+                    series: lines
+                        .into_iter()
+                        .map(|l| Series {
+                            label: l.controller.label().to_string(),
+                            color: color(l.controller),
+                            dash: None,
+                            marker: marker(l.controller).map(|(m, _)| (m, Place::Points)),
+                            points: l.points.iter().map(|p| (p.0, p.1)).collect(),
+                            band: l.points.iter().map(|p| (p.0, p.2, p.3)).collect(),
+                            unstable: l.unstable,
+                        })
+                        .collect(),
+                }
             })
             .collect(),
     }
@@ -352,6 +396,7 @@ pub fn tune_figure(
                     marker: marker(kind).map(|(m, _)| (m, Place::Points)),
                     points: points.into_iter().filter(|p| p.1.is_finite()).collect(),
                     band: Vec::new(),
+                    unstable: Vec::new(),
                 }];
                 if lo <= hi {
                     series.push(Series {
@@ -361,11 +406,19 @@ pub fn tune_figure(
                         marker: None,
                         points: vec![(chosen, lo), (chosen, hi)],
                         band: Vec::new(),
+                        unstable: Vec::new(),
                     });
                 }
+                // "quantity, how averaged [unit]" labels its axis "quantity [unit]".
+                let y_label = match (title.split_once(", "), title.rfind(" [")) {
+                    (Some((quantity, _)), Some(i)) if !quantity.contains(" [") => {
+                        format!("{quantity}{}", &title[i..])
+                    }
+                    _ => title.clone(),
+                };
                 Panel {
+                    y_label,
                     title: title.clone(),
-                    y_label: title.split(',').next().unwrap_or("").to_string(),
                     range_from: f64::NEG_INFINITY,
                     series,
                 }
@@ -423,6 +476,7 @@ pub fn histogram_figure(
                 marker: None,
                 points: outline,
                 band: Vec::new(),
+                unstable: Vec::new(),
             }];
             for (i, (label, x)) in p.marks.into_iter().enumerate() {
                 series.push(Series {
@@ -432,6 +486,7 @@ pub fn histogram_figure(
                     marker: None,
                     points: vec![(x, floor), (x, top)],
                     band: Vec::new(),
+                    unstable: Vec::new(),
                 });
             }
             Panel {

@@ -51,6 +51,9 @@ pub struct Series {
     points: Vec<(f64, f64)>,
     /// A shaded band `(x, low, high)` under the line (empty for none).
     band: Vec<(f64, f64, f64)>,
+    /// The x values where a run of this line ran away or diverged (kept out of its points and
+    /// band): a red cross at the top of the panel each, and a legend entry saying so.
+    unstable: Vec<f64>,
 }
 
 /// A marker shape: it tells lines apart without colour, and lines on top of each other show
@@ -82,7 +85,8 @@ pub(super) const MAX_POINT_MARKERS: usize = 60;
 pub struct Panel {
     title: String,
     y_label: String,
-    /// The y-range is set by the points at `t >= range_from` (earlier ones are clipped).
+    /// The y-range is set by the points at `t >= range_from`. Earlier points off that range
+    /// are not drawn (no line runs flat along the frame), and the caption says how far they go.
     range_from: f64,
     series: Vec<Series>,
 }
@@ -110,6 +114,7 @@ pub(super) fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[
         marker: None,
         points: t.iter().copied().zip(y.iter().copied()).collect(),
         band: Vec::new(),
+        unstable: Vec::new(),
     }
 }
 
@@ -228,5 +233,128 @@ mod tests {
             marker_points(&points[..3], Place::Points),
             points[..3].to_vec()
         );
+    }
+
+    fn panel(range_from: f64, series: Vec<Series>) -> Panel {
+        Panel {
+            title: "joint 1".into(),
+            y_label: "e1 [rad]".into(),
+            range_from,
+            series,
+        }
+    }
+
+    fn time() -> Vec<f64> {
+        (0..=400).map(|i| i as f64 * 0.01).collect()
+    }
+
+    /// A start-up transient before `range_from` is not drawn along the frame: the line stops
+    /// where it leaves the range and the caption says how far it went (and NaN is no value).
+    #[test]
+    fn what_the_range_cuts_is_not_drawn_and_the_caption_says_how_far_it_goes() {
+        let t = time();
+        let y: Vec<f64> = t
+            .iter()
+            .map(|&t| {
+                if t < 0.5 {
+                    -3.0 * (1.0 - t)
+                } else {
+                    0.1 * t.sin()
+                }
+            })
+            .collect();
+        let p = panel(1.0, vec![line(Kind::Usde, "USDE", &t, &y)]);
+        let (_, range) = panel_ranges(&p, false);
+        assert!(range.start > -0.2 && range.end < 0.2, "{range:?}");
+        let runs = inside(&p.series[0].points, &range);
+        assert_eq!(runs.len(), 1);
+        assert!(runs[0].iter().all(|p| range.contains(&p.1)));
+        assert_eq!(
+            runs[0][0].0, 0.5,
+            "the line starts where it enters the range"
+        );
+        assert_eq!(
+            cut_note(&p, &range).as_deref(),
+            Some("before t = 1 s, off the scale: down to -3")
+        );
+        // Nothing cut, nothing said.
+        let whole = panel(f64::NEG_INFINITY, vec![line(Kind::Usde, "USDE", &t, &y)]);
+        let (_, range) = panel_ranges(&whole, false);
+        assert_eq!(cut_note(&whole, &range), None);
+        assert_eq!(inside(&whole.series[0].points, &range).len(), 1);
+        // A NaN ends a stretch: it is neither drawn nor joined across.
+        let mut gap = y.clone();
+        gap[200] = f64::NAN;
+        assert_eq!(
+            inside(&line(Kind::Usde, "", &t, &gap).points, &range).len(),
+            2
+        );
+    }
+
+    /// Lines within a pixel of each other are named so in the legend (the later one "= the
+    /// earlier"); a line a little further off is not; the truth keeps its label.
+    #[test]
+    fn lines_on_top_of_each_other_say_so_in_the_legend() {
+        let t = time();
+        let a: Vec<f64> = t.iter().map(|t| t.sin()).collect();
+        let b: Vec<f64> = a.iter().map(|x| x + 0.003).collect();
+        let c: Vec<f64> = a.iter().map(|x| x + 0.05).collect();
+        let p = panel(
+            0.0,
+            vec![
+                line(Kind::Usde, "USDE", &t, &a),
+                line(Kind::Mude, "MUDE", &t, &b),
+                line(Kind::Gmo, "GMO", &t, &c),
+                truth("d (true)", &t, &a),
+            ],
+        );
+        let (_, range) = panel_ranges(&p, false);
+        assert_eq!(
+            legend_labels(&p, &range),
+            ["USDE", "MUDE = USDE", "GMO", "d (true)"]
+        );
+        // Before `range_from` they may differ (the clipped transient).
+        let mut early = b.clone();
+        early[10] += 1.0;
+        let q = panel(
+            0.5,
+            vec![
+                line(Kind::Usde, "USDE", &t, &a),
+                line(Kind::Mude, "MUDE", &t, &early),
+            ],
+        );
+        assert_eq!(legend_labels(&q, &range)[1], "MUDE = USDE");
+        // A NaN where the other has a number is a difference.
+        early[300] = f64::NAN;
+        let q = panel(
+            0.5,
+            vec![
+                line(Kind::Usde, "USDE", &t, &a),
+                line(Kind::Mude, "MUDE", &t, &early),
+            ],
+        );
+        assert_eq!(legend_labels(&q, &range)[1], "MUDE");
+    }
+
+    /// A chattering estimate is drawn first, beneath the smooth ones, and the truth last.
+    #[test]
+    fn noisy_lines_are_drawn_beneath_and_the_truth_on_top() {
+        let t = time();
+        let smooth: Vec<f64> = t.iter().map(|t| t.sin()).collect();
+        let noisy: Vec<f64> = smooth
+            .iter()
+            .enumerate()
+            .map(|(i, x)| x + if i % 2 == 0 { 0.3 } else { -0.3 })
+            .collect();
+        let p = panel(
+            0.0,
+            vec![
+                truth("d", &t, &smooth),
+                line(Kind::Mude, "MUDE", &t, &smooth),
+                line(Kind::Ndo, "NDO", &t, &noisy),
+            ],
+        );
+        assert_eq!(draw_order(&p), [2, 1, 0]);
+        assert!(roughness(&p.series[2].points) > 50.0 * roughness(&p.series[1].points));
     }
 }

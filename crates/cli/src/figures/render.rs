@@ -146,6 +146,130 @@ pub(super) fn marker_points(points: &[(f64, f64)], place: Place) -> Vec<(f64, f6
     }
 }
 
+/// The colour of the crosses that mark where a sweep's run ran away or diverged.
+pub(super) const UNSTABLE: RGBColor = RGBColor(214, 39, 40);
+
+/// Two lines closer than this fraction of the panel's y range everywhere are drawn on top of
+/// each other (it is about a pixel of a panel).
+pub(super) const COINCIDE: f64 = 0.005;
+
+/// Whether two lines have the same x values and are within `tol` of each other at every one
+/// from `from` on (non-finite values must match).
+pub(super) fn coincide(a: &[(f64, f64)], b: &[(f64, f64)], from: f64, tol: f64) -> bool {
+    a.len() == b.len()
+        && !a.is_empty()
+        && a.iter().zip(b).all(|(p, q)| {
+            p.0 == q.0
+                && (p.0 < from
+                    || (p.1 - q.1).abs() <= tol
+                    || (!p.1.is_finite() && !q.1.is_finite()))
+        })
+}
+
+/// Each line's legend text: its label, and for a line that lies on an earlier one within
+/// [`COINCIDE`] of the y range `y` (so that only one of them can be seen), "label = earlier".
+/// The truth (dashed) is left as it is.
+pub(super) fn legend_labels(panel: &Panel, y: &std::ops::Range<f64>) -> Vec<String> {
+    let tol = COINCIDE * (y.end - y.start);
+    let series = &panel.series;
+    (0..series.len())
+        .map(|i| {
+            let s = &series[i];
+            if s.label.is_empty() || s.dash.is_some() {
+                return s.label.clone();
+            }
+            let same: Vec<&str> = series[..i]
+                .iter()
+                .filter(|o| o.dash.is_none() && !o.label.is_empty())
+                .filter(|o| coincide(&o.points, &s.points, panel.range_from, tol))
+                .map(|o| o.label.as_str())
+                .collect();
+            match same.first() {
+                Some(first) => format!("{} = {first}", s.label),
+                None => s.label.clone(),
+            }
+        })
+        .collect()
+}
+
+/// How much a line moves from one point to the next, on average: the noisy lines are drawn
+/// first, beneath the smooth ones.
+pub(super) fn roughness(points: &[(f64, f64)]) -> f64 {
+    let steps = points
+        .windows(2)
+        .map(|w| (w[1].1 - w[0].1).abs())
+        .filter(|d| d.is_finite());
+    let (sum, n) = steps.fold((0.0, 0usize), |(s, n), d| (s + d, n + 1));
+    if n == 0 {
+        0.0
+    } else {
+        sum / n as f64
+    }
+}
+
+/// The order a panel's lines are drawn in: solid lines from the roughest to the smoothest (so a
+/// chattering estimate lies beneath the others), then the dashed ones (the truth) on top.
+pub(super) fn draw_order(panel: &Panel) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..panel.series.len()).collect();
+    let rough: Vec<f64> = panel.series.iter().map(|s| roughness(&s.points)).collect();
+    order.sort_by(|&a, &b| {
+        let (sa, sb) = (&panel.series[a], &panel.series[b]);
+        sa.dash
+            .is_some()
+            .cmp(&sb.dash.is_some())
+            .then(rough[b].total_cmp(&rough[a]))
+    });
+    order
+}
+
+/// The stretches of a line inside the y range `y`: a point off it ends a stretch, so that the
+/// drawn line stops at the frame instead of running along it.
+pub(super) fn inside(points: &[(f64, f64)], y: &std::ops::Range<f64>) -> Vec<Vec<(f64, f64)>> {
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut run = Vec::new();
+    for &p in points {
+        if p.1 >= y.start && p.1 <= y.end {
+            run.push(p);
+        } else if !run.is_empty() {
+            runs.push(std::mem::take(&mut run));
+        }
+    }
+    if !run.is_empty() {
+        runs.push(run);
+    }
+    runs
+}
+
+/// The caption's note on what the y range leaves out: the points before `range_from` off the
+/// range, as how far they reach ("before t = 1 s, off the scale: down to -0.31, up to 0.2").
+pub(super) fn cut_note(panel: &Panel, y: &std::ops::Range<f64>) -> Option<String> {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for s in &panel.series {
+        for &(x, v) in &s.points {
+            if x < panel.range_from && v.is_finite() && !(y.start..=y.end).contains(&v) {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    if lo > hi {
+        return None;
+    }
+    let text = ticks(lo.min(0.0), hi.max(0.0), false);
+    let mut reach = Vec::new();
+    if lo < y.start {
+        reach.push(format!("down to {}", text(&lo)));
+    }
+    if hi > y.end {
+        reach.push(format!("up to {}", text(&hi)));
+    }
+    Some(format!(
+        "before t = {} s, off the scale: {}",
+        panel.range_from,
+        reach.join(", ")
+    ))
+}
+
 pub(super) fn draw<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<()>
 where
     DB::ErrorType: 'static,
@@ -173,21 +297,33 @@ where
             (false, true) => draw_panel(&plot, fig, panel, x.clone(), &x, log(&y), &y)?,
             (false, false) => draw_panel(&plot, fig, panel, x.clone(), &x, y.clone(), &y)?,
         }
-        let labelled = panel.series.iter().filter(|s| !s.label.is_empty());
-        for (i, s) in labelled.enumerate() {
-            let y = 40 + 20 * i as i32;
-            for stroke in legend_sample(4, y, s.color, s.dash) {
-                legend.draw(&stroke).map_err(e)?;
+        // (text, colour, a line sample in this dash pattern (or none), marker)
+        let mut entries = Vec::new();
+        for (s, label) in panel.series.iter().zip(legend_labels(panel, &y)) {
+            if !label.is_empty() {
+                entries.push((label, s.color, Some(s.dash), s.marker.map(|m| m.0)));
             }
-            if let Some((m, _)) = s.marker {
-                draw_marker(&legend, m, (17, y), s.color).map_err(e)?;
+        }
+        for s in panel.series.iter().filter(|s| !s.unstable.is_empty()) {
+            let text = format!("{}: ran away", s.label);
+            entries.push((text, UNSTABLE, None, Some(Marker::Cross)));
+        }
+        for (i, (label, color, line, marker)) in entries.into_iter().enumerate() {
+            let y = 40 + 20 * i as i32;
+            if let Some(dash) = line {
+                for stroke in legend_sample(4, y, color, dash) {
+                    legend.draw(&stroke).map_err(e)?;
+                }
+            }
+            if let Some(m) = marker {
+                draw_marker(&legend, m, (17, y), color).map_err(e)?;
             }
             let text = (FONT, 13)
                 .into_font()
                 .color(&BLACK)
                 .pos(Pos::new(HPos::Left, VPos::Center));
             legend
-                .draw(&Text::new(s.label.as_str(), (40, y), text))
+                .draw(&Text::new(label.as_str(), (40, y), text))
                 .map_err(e)?;
         }
     }
@@ -280,8 +416,12 @@ where
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("drawing {}: {e}", fig.stem);
     let y_ticks = ticks(y_span.start, y_span.end, fig.log_y);
     let x_ticks = ticks(x_span.start, x_span.end, fig.log_x);
+    let caption = match cut_note(panel, y_span) {
+        Some(note) => format!("{} ({note})", panel.title),
+        None => panel.title.clone(),
+    };
     let mut chart = ChartBuilder::on(area)
-        .caption(&panel.title, (FONT, 16))
+        .caption(&caption, (FONT, 16))
         .margin(8)
         .x_label_area_size(36)
         .y_label_area_size(70)
@@ -300,7 +440,8 @@ where
         .draw()
         .map_err(e)?;
     let columns = chart.plotting_area().dim_in_pixel().0 as usize;
-    for s in &panel.series {
+    for i in draw_order(panel) {
+        let s = &panel.series[i];
         if !s.band.is_empty() {
             let outline: Vec<(f64, f64)> = s
                 .band
@@ -318,21 +459,29 @@ where
         // One pixel: plotters joins thick polylines with unlimited miters, which spike far
         // out of the panel at the sharp reversals of noisy (min-max decimated) signals.
         let style = s.color.stroke_width(1);
-        if let Some((dash, gap)) = s.dash {
-            let points = decimate(&s.points, columns.min(DASHED_BUCKETS));
-            chart
-                .draw_series(DashedLineSeries::new(points, dash, gap, style))
-                .map_err(e)?;
-        } else {
-            let points = decimate(&s.points, columns);
-            chart
-                .draw_series(LineSeries::new(points, style))
-                .map_err(e)?;
+        for run in inside(&s.points, y_span) {
+            if let Some((dash, gap)) = s.dash {
+                let points = decimate(&run, columns.min(DASHED_BUCKETS));
+                chart
+                    .draw_series(DashedLineSeries::new(points, dash, gap, style))
+                    .map_err(e)?;
+            } else {
+                let points = decimate(&run, columns);
+                chart
+                    .draw_series(LineSeries::new(points, style))
+                    .map_err(e)?;
+            }
         }
         if let Some((m, place)) = s.marker {
             for p in marker_points(&s.points, place) {
-                draw_marker(chart.plotting_area(), m, p, s.color).map_err(e)?;
+                if y_span.contains(&p.1) {
+                    draw_marker(chart.plotting_area(), m, p, s.color).map_err(e)?;
+                }
             }
+        }
+        let top = y_span.end - 0.04 * (y_span.end - y_span.start);
+        for &x in &s.unstable {
+            draw_marker(chart.plotting_area(), Marker::Cross, (x, top), UNSTABLE).map_err(e)?;
         }
     }
     Ok(())

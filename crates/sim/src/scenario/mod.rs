@@ -511,6 +511,34 @@ impl Scenario {
         self.spec.arm.dof()
     }
 
+    /// Whether each joint of the arm is prismatic (the SCARA's are revolute).
+    pub fn prismatic(&self) -> Vec<bool> {
+        match &self.spec.arm {
+            Arm::Scara { .. } => vec![false; 2],
+            Arm::Urdf { plant, .. } => plant.prismatic(),
+        }
+    }
+
+    /// The tracking error past which a loop on this arm has run away, per joint: the loop's
+    /// default by the joint's kind ([`defaults::RUNAWAY_ERROR_RAD`] on a revolute joint,
+    /// [`defaults::RUNAWAY_ERROR_M`] on a prismatic one). A sweep marks the runs that pass it.
+    ///
+    /// [`defaults::RUNAWAY_ERROR_RAD`]: usde_core::compose::defaults::RUNAWAY_ERROR_RAD
+    /// [`defaults::RUNAWAY_ERROR_M`]: usde_core::compose::defaults::RUNAWAY_ERROR_M
+    pub fn runaway_error_limits(&self) -> Vec<f64> {
+        use usde_core::compose::defaults;
+        self.prismatic()
+            .into_iter()
+            .map(|p| {
+                if p {
+                    defaults::RUNAWAY_ERROR_M
+                } else {
+                    defaults::RUNAWAY_ERROR_RAD
+                }
+            })
+            .collect()
+    }
+
     /// Whether its runs draw random numbers (sampled, with sensor noise): else every seed runs
     /// the same.
     pub fn draws_noise(&self) -> bool {
