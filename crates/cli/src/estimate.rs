@@ -60,7 +60,7 @@ pub fn run(r: &Request) -> Result<String> {
     let n = arm.dof();
     let text = usde_urdf::read_text(r.log)
         .with_context(|| format!("cannot read the log {}", r.log.display()))?;
-    let log = Log::from_csv(&r.log.display().to_string(), text.as_bytes(), n)?;
+    let log = Log::from_csv(&r.log.display().to_string(), &text, n)?;
     let kind = r.estimator;
     if kind.quantity() == Quantity::Nothing {
         let estimating: Vec<&str> = Kind::ALL

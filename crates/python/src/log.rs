@@ -42,7 +42,7 @@ pub(crate) fn estimate<'py>(
     let text = read_file(&path)?;
     let name = path.display().to_string();
     let n = arm.arm.dof();
-    let log = usde_sim::offline::Log::from_csv(&name, text.as_bytes(), n)
+    let log = usde_sim::offline::Log::from_csv(&name, &text, n)
         .map_err(|e| LogError::new_err(e.to_string()))?;
     let velocity = match (velocity_filter, &log.qd) {
         (Some(filter), _) => Velocity::FromPosition { filter },

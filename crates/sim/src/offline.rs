@@ -6,13 +6,13 @@
 //! estimate. A bad sample (NaN, a non-increasing time) is skipped the way the loop skips it: its
 //! status is kept and the estimate holds.
 //!
-//! Log format: CSV with a header; `t` [s], `q1..qn`, `tau1..taun`, optionally `dq1..dqn` (or
-//! `qd1..qdn`, as `usde run` writes them); other columns are ignored.
+//! Log format: delimited text with a header; `t` [s], `q1..qn`, `tau1..taun`, optionally
+//! `dq1..dqn` (or `qd1..qdn`, as `usde run` writes them); other columns are ignored. The
+//! delimiter is the header's: a comma, semicolon, tab or `|`, whichever it holds most of, or
+//! runs of spaces where it holds none of those ([`Delimiter::sniff`]).
 //! Where a log holds `q_meas1..`, `qd_meas1..` and `tau_applied1..` (what the loop measured,
 //! the velocity it used and the torque the drive applied, as `usde run` writes them beside the
 //! true state and the command), those are read instead of `q`, `dq` and `tau`.
-
-use std::io::Read;
 
 use usde_core::control_loop::{Status, Velocity};
 use usde_core::dynamic::{Config, DynArm, DynController};
@@ -42,22 +42,92 @@ impl std::fmt::Display for LogError {
 
 impl std::error::Error for LogError {}
 
+/// How a log's fields are separated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Delimiter {
+    /// One byte: `,`, `;`, tab or `|`.
+    Byte(u8),
+    /// Runs of spaces (and tabs), as column-aligned text writes it.
+    Spaces,
+}
+
+impl Delimiter {
+    /// The delimiter of a log whose header line is `header`: the one of `,`, `;`, tab and `|`
+    /// it holds most of (a comma on a tie), or runs of spaces if it holds none of them and has
+    /// spaces between names; a comma for a one-column header.
+    pub fn sniff(header: &str) -> Delimiter {
+        let counts =
+            [b',', b';', b'\t', b'|'].map(|d| (header.bytes().filter(|&b| b == d).count(), d));
+        let best = counts.iter().fold(
+            (0, b','),
+            |best, &(n, d)| if n > best.0 { (n, d) } else { best },
+        );
+        if best.0 > 0 {
+            Delimiter::Byte(best.1)
+        } else if header.split_whitespace().count() > 1 {
+            Delimiter::Spaces
+        } else {
+            Delimiter::Byte(b',')
+        }
+    }
+
+    /// How an error names it.
+    pub fn describe(self) -> &'static str {
+        match self {
+            Delimiter::Byte(b',') => "commas",
+            Delimiter::Byte(b';') => "semicolons",
+            Delimiter::Byte(b'\t') => "tabs",
+            Delimiter::Byte(b'|') => "`|`",
+            Delimiter::Byte(_) => "one byte",
+            Delimiter::Spaces => "spaces",
+        }
+    }
+}
+
 impl Log {
-    /// Reads a log for an arm of `dof` joints; `name` names it in errors.
-    pub fn from_csv(name: &str, reader: impl Read, dof: usize) -> Result<Self, LogError> {
+    /// Reads a log for an arm of `dof` joints from its text; `name` names it in errors. The
+    /// delimiter is sniffed from the header ([`Delimiter::sniff`]).
+    pub fn from_csv(name: &str, text: &str, dof: usize) -> Result<Self, LogError> {
         let fail = |m: String| LogError(format!("{name}: {m}"));
+        let first = text.lines().next().unwrap_or("");
+        let delimiter = Delimiter::sniff(first);
+        // Space-aligned text becomes one-space-separated, which the CSV reader then splits.
+        let collapsed;
+        let text = match delimiter {
+            Delimiter::Spaces => {
+                collapsed = text
+                    .lines()
+                    .map(|l| l.split_whitespace().collect::<Vec<_>>().join(" "))
+                    .collect::<Vec<_>>()
+                    .join("\n");
+                collapsed.as_str()
+            }
+            Delimiter::Byte(_) => text,
+        };
+        let byte = match delimiter {
+            Delimiter::Byte(b) => b,
+            Delimiter::Spaces => b' ',
+        };
         let mut csv = csv::ReaderBuilder::new()
+            .delimiter(byte)
             .trim(csv::Trim::All)
-            .from_reader(reader);
+            .from_reader(text.as_bytes());
         let header = csv
             .headers()
             .map_err(|e| fail(format!("cannot read the header: {e}")))?
             .clone();
         let column = |c: &str| header.iter().position(|h| h == c);
+        let names: Vec<&str> = header.iter().take(8).collect();
+        let more = if header.len() > 8 { ", ..." } else { "" };
         let need = |c: String| {
             column(&c).ok_or_else(|| {
                 fail(format!(
-                    "no column `{c}` (the log needs t, q1..q{dof}, tau1..tau{dof})"
+                    "no column `{c}` (the log needs t, q1..q{dof}, tau1..tau{dof}; its header, \
+                     split at {}, has {} column{}: {}{more})",
+                    delimiter.describe(),
+                    header.len(),
+                    if header.len() == 1 { "" } else { "s" },
+                    names.join(", ")
                 ))
             })
         };
@@ -92,8 +162,16 @@ impl Log {
             qd: qd_cols.as_ref().map(|_| vec![Vec::new(); dof]),
             tau: vec![Vec::new(); dof],
         };
+        // The file's line of each record: the reader skips blank lines.
+        let lines: Vec<usize> = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+            .map(|(i, _)| i + 1)
+            .skip(1)
+            .collect();
         for (row, record) in csv.records().enumerate() {
-            let line = row + 2;
+            let line = lines.get(row).copied().unwrap_or(row + 2);
             let record = record.map_err(|e| fail(format!("line {line}: {e}")))?;
             let value = |c: usize| -> Result<f64, LogError> {
                 let text = record.get(c).unwrap_or("");
@@ -258,4 +336,62 @@ pub fn above(t: &[f64], estimate: &[Vec<f64>], threshold: f64) -> Vec<Interval> 
         out.extend(open);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const COMMAS: &str = "t,q1,q2,tau1,tau2\n0,0.1,0.2,1,2\n0.001,0.11,0.21,1.5,2.5\n";
+
+    #[test]
+    fn the_delimiter_is_the_headers() {
+        assert_eq!(Delimiter::sniff("t,q1,q2"), Delimiter::Byte(b','));
+        assert_eq!(Delimiter::sniff("t;q1;q2"), Delimiter::Byte(b';'));
+        assert_eq!(Delimiter::sniff("t\tq1\tq2"), Delimiter::Byte(b'\t'));
+        assert_eq!(Delimiter::sniff("t|q1|q2"), Delimiter::Byte(b'|'));
+        assert_eq!(Delimiter::sniff("  t    q1   q2 "), Delimiter::Spaces);
+        // Most wins: a semicolon log whose names hold a comma.
+        assert_eq!(
+            Delimiter::sniff("t;q,1;q,2;tau1;tau2"),
+            Delimiter::Byte(b';')
+        );
+        assert_eq!(Delimiter::sniff("t"), Delimiter::Byte(b','));
+    }
+
+    /// The same log with semicolons, tabs, `|` or aligned columns (and a CRLF or a blank line)
+    /// reads as the comma one.
+    #[test]
+    fn a_log_reads_the_same_whatever_its_delimiter() {
+        let want = Log::from_csv("log", COMMAS, 2).unwrap();
+        assert_eq!(want.tau[1], [2.0, 2.5]);
+        for text in [
+            COMMAS.replace(',', ";"),
+            COMMAS.replace(',', "\t"),
+            COMMAS.replace(',', " | "),
+            COMMAS.replace(',', "   ").replace('\n', "\r\n"),
+            COMMAS.replace(",", " ").replace("\n0.001", "\n\n0.001"),
+        ] {
+            assert_eq!(
+                Log::from_csv("log", &text, 2).as_ref(),
+                Ok(&want),
+                "{text:?}"
+            );
+        }
+    }
+
+    /// A missing column names what the header has, and how it was split; a bad number its line
+    /// in the file (blank lines counted).
+    #[test]
+    fn errors_show_the_header_as_read_and_the_files_line() {
+        let e = Log::from_csv("log.csv", "time;pos1;pos2\n0;1;2\n1;1;2\n", 2).unwrap_err();
+        assert_eq!(
+            e.0,
+            "log.csv: no column `t` (the log needs t, q1..q2, tau1..tau2; its header, split at \
+             semicolons, has 3 columns: time, pos1, pos2)"
+        );
+        let text = COMMAS.replace("\n0.001,0.11", "\n\n0.001,x");
+        let e = Log::from_csv("log.csv", &text, 2).unwrap_err();
+        assert_eq!(e.0, "log.csv: line 4, column `q1`: `x` is not a number");
+    }
 }
