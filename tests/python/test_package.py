@@ -6,6 +6,7 @@ import os
 import pathlib
 import subprocess
 import tomllib
+import warnings
 
 import numpy as np
 import pandas as pd
@@ -178,10 +179,23 @@ def test_help_teaches_the_arguments():
     assert (pathlib.Path(usde.__file__).parent / "__init__.pyi").exists()
 
 
-def test_the_readme_loop_runs(monkeypatch, capsys):
+ARM_LINE = 'arm = usde.Arm.from_urdf("models/panda-like.urdf")'
+
+
+@pytest.mark.parametrize("arm", ['usde.Arm.from_urdf("models/panda-like.urdf")',
+                                 'usde.Arm.from_urdf("models/puma560.urdf")', "usde.Arm.scara()"])
+def test_the_readme_quick_start_tracks_on_the_panda_the_puma_and_the_scara(arm, monkeypatch, capsys):
+    # The README's Python quick start as it is, on each arm it names: every tick used, and the
+    # tracking error it prints within 0.05 rad of a 0.4 rad move.
     readme = (ROOT / "README.md").read_text()
-    section = readme.split("## Use it from Python", 1)[1]
+    section = readme.split("### Python", 1)[1]
     code = section.split("```python\n", 1)[1].split("```", 1)[0]
+    assert ARM_LINE in code
     monkeypatch.chdir(ROOT)
-    exec(compile(code, "README.md", "exec"), {})
-    assert capsys.readouterr().out.startswith("ok [")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the Puma's published inertia warns
+        exec(compile(code.replace(ARM_LINE, "arm = " + arm), "README.md", "exec"), {})
+    status, error, unit = capsys.readouterr().out.split()
+    assert status == "ok" and unit == "rad" and float(error) < 0.05, (arm, status, error)
+
+

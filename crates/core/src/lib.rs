@@ -119,10 +119,10 @@ pub fn all_finite<T: Real, const R: usize, const C: usize>(m: &nalgebra::SMatrix
     m.iter().all(|x| x.is_finite())
 }
 
-/// The README's examples, compiled and run as doc tests.
+/// docs/rust.md's examples, compiled and run as doc tests (the README's are the urdf crate's).
 #[cfg(doctest)]
-#[doc = include_str!("../../../README.md")]
-pub struct ReadmeDoctests;
+#[doc = include_str!("../../../docs/rust.md")]
+pub struct RustDocDoctests;
 
 /// The names most users want, in one import.
 pub mod prelude {

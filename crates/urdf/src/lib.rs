@@ -64,6 +64,13 @@ impl fmt::Display for UrdfError {
 
 impl std::error::Error for UrdfError {}
 
+/// The README's Rust quick start, compiled as a doc test (it names files from the repository
+/// root, so `.ci/run` runs it there as `examples/quick_start.rs`, which `tests/readme.rs` checks
+/// is the same code).
+#[cfg(doctest)]
+#[doc = include_str!("../../../README.md")]
+pub struct ReadmeDoctests;
+
 /// Which path of a URDF tree is the arm, and where the other joints are held.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Selection {
