@@ -32,10 +32,15 @@ def estimate(
     k: float = 0.02,
     sigma: float = 50.0,
     velocity_filter: float | None = None,
+    columns: str | dict[str, Any] | None = None,
+    layout: str | PathLike[str] | None = None,
 ) -> dict[str, Any]:
-    """The estimate of a recorded CSV log (as `usde estimate` computes it): {"t", "estimate"
-    (rows x joints), "quantity" ("eps_hat" or "d_hat"), "status", "status_message"}. A bad log
-    raises LogError naming the line or column."""
+    """The estimate of a recorded log (as `usde estimate` computes it): {"t", "estimate"
+    (rows x joints), "quantity" ("eps_hat" or "d_hat"), "status", "status_message"}. A robot's
+    own layout with `columns` ("t=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*,
+    tau_scale=0.12", or a dict with those keys) or `layout` (a TOML file with them). Repeated or
+    backward timestamps and gaps are warned about with their lines. A bad log or layout raises
+    LogError naming the line, column or key."""
 
 ArrayLike = npt.NDArray[np.float64] | Sequence[float]
 

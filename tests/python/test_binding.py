@@ -236,3 +236,47 @@ def test_a_log_is_estimated_as_the_cli_does_and_a_bad_one_is_a_log_error(tmp_pat
         usde.estimate(usde.Arm.scara(), tmp_path / "none.csv", "mude")
     with pytest.raises(usde.Error, match="estimates nothing"):
         usde.estimate(usde.Arm.scara(), log, "pd")
+
+
+def test_a_robots_own_layout_is_read_by_columns_a_dict_or_a_layout_file(tmp_path):
+    # The log usde run writes, rewritten as a robot might (tabs, its own names numbered from 0,
+    # time in ms, a motor current for the torque, no velocity), estimated three ways alike.
+    import subprocess
+    import pandas as pd
+
+    usde_bin = os.environ.get("USDE_BIN", str(ROOT / "target" / "release" / "usde"))
+    scenario = ROOT / "scenarios" / "paper-exp-step.toml"
+    subprocess.run([usde_bin, "run", str(scenario), "--full-csv", "--no-figures", "--out", str(tmp_path / "run")],
+                   check=True, capture_output=True)
+    log = tmp_path / "run" / "paper-exp-step" / "mude.csv"
+    arm = usde.Arm.scara()
+    want = usde.estimate(arm, log, "mude", k=0.3, velocity_filter=0.002)
+    frame = pd.read_csv(log)
+    robot = pd.DataFrame({
+        "ms": np.round(frame["t"] * 1e3, 6),
+        "pos_0": frame["q_meas1"], "pos_1": frame["q_meas2"],
+        "amps_0": frame["tau_applied1"] / 0.25, "amps_1": frame["tau_applied2"] / 0.25,
+    })
+    path = tmp_path / "robot.tsv"
+    robot.to_csv(path, sep="\t", index=False, float_format="%.17g")
+    spec = "t=ms, t_unit=ms, q=pos_*, tau=amps_*, tau_scale=0.25"
+    layout = tmp_path / "layout.toml"
+    layout.write_text('t = "ms"\nt_unit = "ms"\nq = ["pos_0", "pos_1"]\ntau = { columns = [4, 5], scale = 0.25 }\n')
+    for kwargs in [dict(columns=spec),
+                   dict(columns={"t": "ms", "t_unit": "ms", "q": "pos_*", "tau": "amps_*", "tau_scale": [0.25, 0.25]}),
+                   dict(layout=layout)]:
+        got = usde.estimate(arm, path, "mude", k=0.3, velocity_filter=0.002, **kwargs)
+        scale = np.abs(want["estimate"]).max()
+        assert scale > 0.1 and np.abs(got["estimate"] - want["estimate"]).max() < 1e-9 * scale, kwargs
+    with pytest.raises(usde.LogError, match="unknown key `volts`"):
+        usde.estimate(arm, path, "mude", velocity_filter=0.002, columns="volts=3")
+    with pytest.raises(usde.LogError, match=r"the pattern `vel_\*` matches 0 columns"):
+        usde.estimate(arm, path, "mude", columns=spec + ", dq=vel_*")
+    with pytest.raises(ValueError, match="not both"):
+        usde.estimate(arm, path, "mude", columns=spec, layout=layout)
+    # A repeated timestamp is warned about with its line.
+    lines = path.read_text().splitlines()
+    lines.insert(11, lines[10])
+    (tmp_path / "repeated.tsv").write_text("\n".join(lines) + "\n")
+    with pytest.warns(UserWarning, match="line 12: .* repeats"):
+        usde.estimate(arm, tmp_path / "repeated.tsv", "mude", velocity_filter=0.002, columns=spec)

@@ -167,10 +167,23 @@ pub enum Command {
     Estimate {
         #[command(flatten)]
         arm: ArmArgs,
-        /// The log: CSV with a header, columns t [s], q1..qn, tau1..taun (the torque applied
-        /// until the next row) and optionally dq1..dqn or qd1..qdn.
+        /// The log: delimited text (the delimiter is sniffed), by default with a header and
+        /// columns t [s], q1..qn, tau1..taun (the torque applied until the next row) and
+        /// optionally dq1..dqn or qd1..qdn; another layout with --columns or --layout.
         #[arg(long, value_name = "LOG.csv")]
         log: PathBuf,
+        /// The log's own layout in one line: which columns hold what (a name, a pattern with
+        /// `*` for the joint's number or name, a column number from 1 or a range `2..7`), the
+        /// time's unit or a rate, scales and offsets, e.g.
+        /// 't=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.12'
+        /// (keys: header, delimiter, t, t_unit, rate, q, dq, tau, q_scale, q_offset, dq_scale,
+        /// dq_offset, tau_scale, tau_offset).
+        #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
+        columns: Option<String>,
+        /// The log's layout as a TOML file with the keys of --columns (lists for names, column
+        /// numbers and per-joint scales).
+        #[arg(long, value_name = "LAYOUT.toml")]
+        layout: Option<PathBuf>,
         /// The estimator.
         #[arg(long, value_parser = kind())]
         estimator: Kind,

@@ -5,11 +5,12 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{anyhow, bail, Context, Result};
 use usde_core::compose::Kind;
 use usde_core::control_loop::Velocity;
 use usde_core::dynamic::Config;
 use usde_core::estimator::Quantity;
+use usde_sim::log::Layout;
 use usde_sim::offline::{self, Log};
 
 use crate::figures;
@@ -20,6 +21,10 @@ use usde_cli::args::ArmArgs;
 pub struct Request<'a> {
     pub arm: &'a ArmArgs,
     pub log: &'a Path,
+    /// `--columns`: the log's layout in one line.
+    pub columns: Option<&'a str>,
+    /// `--layout`: the log's layout as a TOML file.
+    pub layout: Option<&'a Path>,
     pub estimator: Kind,
     pub k: f64,
     pub sigma: f64,
@@ -60,7 +65,19 @@ pub fn run(r: &Request) -> Result<String> {
     let n = arm.dof();
     let text = usde_urdf::read_text(r.log)
         .with_context(|| format!("cannot read the log {}", r.log.display()))?;
-    let log = Log::from_csv(&r.log.display().to_string(), &text, n)?;
+    let layout = match (r.columns, r.layout) {
+        (Some(spec), _) => Layout::from_spec(spec).map_err(|e| anyhow!("--columns: {e}"))?,
+        (None, Some(file)) => {
+            let text = usde_urdf::read_text(file)
+                .with_context(|| format!("cannot read the layout {}", file.display()))?;
+            Layout::from_toml(&text).map_err(|e| anyhow!("{}: {e}", file.display()))?
+        }
+        (None, None) => Layout::default(),
+    };
+    let log = Log::read(&r.log.display().to_string(), &text, &names, &layout)?;
+    for odd in log.timing(5) {
+        eprintln!("warning: {}: {odd}", r.log.display());
+    }
     let kind = r.estimator;
     if kind.quantity() == Quantity::Nothing {
         let estimating: Vec<&str> = Kind::ALL

@@ -182,6 +182,8 @@ fn run(cli: Cli) -> Result<()> {
         Command::Estimate {
             arm,
             log,
+            columns,
+            layout,
             estimator,
             k,
             sigma,
@@ -191,6 +193,8 @@ fn run(cli: Cli) -> Result<()> {
         } => print(estimate::run(&estimate::Request {
             arm: &arm,
             log: &log,
+            columns: columns.as_deref(),
+            layout: layout.as_deref(),
             estimator,
             k,
             sigma,

@@ -412,3 +412,103 @@ fn a_log_far_from_zero_and_coarse_is_estimated_in_full() {
         String::from_utf8_lossy(&o.stdout)
     );
 }
+
+/// A log in a robot's own layout (semicolons, its own names with 0-based numbers, a time stamp
+/// in ns from the epoch, a motor current for the torque) read with `--columns` gives the same
+/// estimate as the log `usde run` wrote; the same layout as a TOML file too; a repeated row is
+/// reported with its line.
+#[test]
+fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
+    let tmp = tempfile::tempdir().unwrap();
+    let logs = run_log(tmp.path());
+    let log = logs.join("usde.csv");
+    let get = |name: &str| column(&log, name);
+    let (t, q1, q2, v1, v2, a1, a2) = (
+        get("t"),
+        get("q_meas1"),
+        get("q_meas2"),
+        get("qd_meas1"),
+        get("qd_meas2"),
+        get("tau_applied1"),
+        get("tau_applied2"),
+    );
+    let mut robot = String::from("stamp_ns;pos_0;pos_1;vel_0;vel_1;cur_0;cur_1;temp_0\n");
+    for i in 0..t.len() {
+        let stamp = 1_734_000_000_000_000_000_i64 + (t[i] * 1e9).round() as i64;
+        robot.push_str(&format!(
+            "{stamp};{:e};{:e};{:e};{:e};{:e};{:e};40\n",
+            q1[i],
+            q2[i],
+            v1[i],
+            v2[i],
+            a1[i] / 0.5,
+            a2[i] / 0.5
+        ));
+    }
+    let robot_log = tmp.path().join("robot.csv");
+    fs::write(&robot_log, &robot).unwrap();
+    let estimate = |log: &Path, extra: &[&str], out: &str| {
+        let out = tmp.path().join(out);
+        let mut args = vec![
+            "estimate",
+            "--arm",
+            "scara",
+            "--log",
+            log.to_str().unwrap(),
+            "--estimator",
+            "usde",
+            "--k",
+            "0.3",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = usde(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (
+            out.join("estimate.csv"),
+            String::from_utf8_lossy(&o.stderr).to_string(),
+        )
+    };
+    let (ours, _) = estimate(&log, &[], "default");
+    let spec = "t=stamp_ns, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.5";
+    let (theirs, _) = estimate(&robot_log, &["--columns", spec], "columns");
+    let layout = tmp.path().join("layout.toml");
+    fs::write(
+        &layout,
+        "t = \"stamp_ns\"\nt_unit = \"ns\"\nq = \"pos_*\"\ndq = [\"vel_0\", \"vel_1\"]\n\
+         tau = { columns = [6, 7], scale = [0.5, 0.5] }\n",
+    )
+    .unwrap();
+    let (file, _) = estimate(
+        &robot_log,
+        &["--layout", layout.to_str().unwrap()],
+        "layout",
+    );
+    for j in 1..=2 {
+        let a = column(&ours, &format!("eps_hat{j}"));
+        let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        assert!(scale > 0.1);
+        for b in [&theirs, &file] {
+            let e = worst(&a, &column(b, &format!("eps_hat{j}")));
+            assert!(e < 1e-9 * scale, "joint {j}: off by {e}");
+        }
+    }
+    // A wrong scale gives another estimate: the comparison can fail.
+    let (wrong, _) = estimate(
+        &robot_log,
+        &["--columns", &spec.replace("0.5", "0.4")],
+        "wrong",
+    );
+    assert!(worst(&column(&ours, "eps_hat1"), &column(&wrong, "eps_hat1")) > 1e-3);
+    // A repeated row is skipped by the loop, and said with its line.
+    let mut lines: Vec<&str> = robot.lines().collect();
+    lines.insert(101, lines[100]);
+    let repeated = tmp.path().join("repeated.csv");
+    fs::write(&repeated, lines.join("\n")).unwrap();
+    let (_, err) = estimate(&repeated, &["--columns", spec], "repeated");
+    assert!(
+        err.contains("line 102: t = 0.12375 s repeats the previous row's 0.12375 s"),
+        "{err}"
+    );
+}

@@ -11,17 +11,86 @@ use usde_core::control_loop::Velocity;
 use usde_core::dynamic::Config;
 use usde_core::estimator::Quantity;
 
+use usde_sim::log::Layout;
+
 use crate::arm::Arm;
 use crate::{read_file, value_error, LogError};
 
-/// Estimates `eps` (kind "usde") or `d` ("mude", "gmo", "ndo") from the CSV log at `path`
-/// (columns `t`, `q1..qn`, `tau1..taun` and optionally `dq1..` or `qd1..`, as `usde estimate`
-/// reads them) for `arm`. `velocity_filter` [s] differentiates the positions instead of reading
-/// velocities. Returns {"t": array, "estimate": array (rows x joints), "quantity": "eps_hat" or
-/// "d_hat", "status": [code per row], "status_message": [message per row]}. A bad log raises
-/// usde.LogError naming the line or column; a file that cannot be opened, the builtin error.
+/// A TOML value from a Python one (str, bool, int, float, or a list of them).
+fn toml_value(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
+    if let Ok(s) = v.extract::<String>() {
+        return Ok(toml::Value::String(s));
+    }
+    if let Ok(b) = v.downcast::<pyo3::types::PyBool>() {
+        return Ok(toml::Value::Boolean(b.is_true()));
+    }
+    if let Ok(i) = v.extract::<i64>() {
+        return Ok(toml::Value::Integer(i));
+    }
+    if let Ok(f) = v.extract::<f64>() {
+        return Ok(toml::Value::Float(f));
+    }
+    if let Ok(d) = v.downcast::<PyDict>() {
+        return Ok(toml::Value::Table(toml_table(d)?));
+    }
+    if let Ok(items) = v.extract::<Vec<Bound<'_, PyAny>>>() {
+        return items
+            .iter()
+            .map(toml_value)
+            .collect::<PyResult<_>>()
+            .map(toml::Value::Array);
+    }
+    Err(value_error(format!(
+        "`columns`: {v} is not a name, number or list"
+    )))
+}
+
+fn toml_table(d: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
+    let mut table = toml::Table::new();
+    for (k, v) in d.iter() {
+        table.insert(k.extract::<String>()?, toml_value(&v)?);
+    }
+    Ok(table)
+}
+
+/// The layout `columns` (a one-line spec or a dict with its keys) or `layout` (a TOML file) say.
+fn layout(
+    columns: Option<&Bound<'_, PyAny>>,
+    layout: Option<std::path::PathBuf>,
+) -> PyResult<Layout> {
+    let bad = |e: String| LogError::new_err(e);
+    match (columns, layout) {
+        (Some(_), Some(_)) => Err(value_error("give `columns` or `layout`, not both")),
+        (Some(c), None) => match c.extract::<String>() {
+            Ok(spec) => Layout::from_spec(&spec).map_err(|e| bad(format!("`columns`: {e}"))),
+            Err(_) => {
+                let d = c
+                    .downcast::<PyDict>()
+                    .map_err(|_| value_error("`columns`: expected a str or a dict"))?;
+                Layout::from_table(&toml_table(d)?).map_err(|e| bad(format!("`columns`: {e}")))
+            }
+        },
+        (None, Some(path)) => {
+            let text = read_file(&path)?;
+            Layout::from_toml(&text).map_err(|e| bad(format!("{}: {e}", path.display())))
+        }
+        (None, None) => Ok(Layout::default()),
+    }
+}
+
+/// Estimates `eps` (kind "usde") or `d` ("mude", "gmo", "ndo") from the log at `path` for
+/// `arm`, as `usde estimate` reads it: by default delimited text with a header and columns `t`,
+/// `q1..qn`, `tau1..taun`, optionally `dq1..` or `qd1..`; a robot's own layout with `columns`
+/// (a one-line spec such as "t=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.12",
+/// or a dict with those keys) or `layout` (a TOML file with them). `velocity_filter` [s]
+/// differentiates the positions instead of reading velocities. Rows whose time repeats or goes
+/// back, and gaps, are warned about with their lines. Returns {"t": array, "estimate": array
+/// (rows x joints), "quantity": "eps_hat" or "d_hat", "status": [code per row],
+/// "status_message": [message per row]}. A bad log or layout raises usde.LogError naming the
+/// line, column or key; a file that cannot be opened, the builtin error.
 #[pyfunction]
-#[pyo3(signature = (arm, path, kind, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None))]
+#[pyo3(signature = (arm, path, kind, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn estimate<'py>(
     py: Python<'py>,
     arm: &Arm,
@@ -30,6 +99,8 @@ pub(crate) fn estimate<'py>(
     k: f64,
     sigma: f64,
     velocity_filter: Option<f64>,
+    columns: Option<Bound<'py, PyAny>>,
+    layout: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kind = kind
         .parse::<Kind>()
@@ -42,8 +113,14 @@ pub(crate) fn estimate<'py>(
     let text = read_file(&path)?;
     let name = path.display().to_string();
     let n = arm.arm.dof();
-    let log = usde_sim::offline::Log::from_csv(&name, &text, n)
+    let layout = self::layout(columns.as_ref(), layout)?;
+    let log = usde_sim::log::Log::read(&name, &text, &arm.names, &layout)
         .map_err(|e| LogError::new_err(e.to_string()))?;
+    for odd in log.timing(5) {
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        let message = std::ffi::CString::new(format!("{name}: {odd}")).unwrap_or_default();
+        PyErr::warn(py, &category, &message, 1)?;
+    }
     let velocity = match (velocity_filter, &log.qd) {
         (Some(filter), _) => Velocity::FromPosition { filter },
         (None, Some(_)) => Velocity::Measured,

@@ -5,11 +5,12 @@
 //! filters and observer as one ODE) and sampled-data execution (zero-order-held torque, plant
 //! sub-steps, sensor models); references; the true `eps`, `d` and `H` recorded beside every
 //! estimate; the metrics of SPEC section 5; scenarios as TOML data; and estimation from a
-//! recorded log ([`offline`]).
+//! recorded log ([`offline`]) read in a robot's own layout ([`log`]).
 //!
 //! Results ([`Trace`], [`Metrics`]) are plain data, for the CLI and for bindings alike.
 
 pub mod disturbance;
+pub mod log;
 pub mod metrics;
 pub mod offline;
 pub mod plant;
