@@ -35,7 +35,8 @@ def estimate(
     columns: str | dict[str, Any] | None = None,
     layout: str | PathLike[str] | None = None,
 ) -> dict[str, Any]:
-    """The estimate of a recorded log (as `usde estimate` computes it): {"t", "estimate"
+    """The estimate of a recorded log, text or a ROS 2 bag (MCAP JointState), as `usde estimate`
+    computes it: {"t", "estimate"
     (rows x joints), "quantity" ("eps_hat" or "d_hat"), "status", "status_message"}. A robot's
     own layout with `columns` ("t=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*,
     tau_scale=0.12", or a dict with those keys) or `layout` (a TOML file with them). Repeated or

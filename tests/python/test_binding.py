@@ -280,3 +280,77 @@ def test_a_robots_own_layout_is_read_by_columns_a_dict_or_a_layout_file(tmp_path
     (tmp_path / "repeated.tsv").write_text("\n".join(lines) + "\n")
     with pytest.warns(UserWarning, match="line 12: .* repeats"):
         usde.estimate(arm, tmp_path / "repeated.tsv", "mude", velocity_filter=0.002, columns=spec)
+
+
+JOINT_STATE_MSGDEF = """std_msgs/Header header
+string[] name
+float64[] position
+float64[] velocity
+float64[] effort
+================================================================================
+MSG: std_msgs/Header
+builtin_interfaces/Time stamp
+string frame_id
+================================================================================
+MSG: builtin_interfaces/Time
+int32 sec
+uint32 nanosec
+"""
+
+
+def test_a_ros2_bag_of_joint_states_is_read_as_the_csv_log(tmp_path):
+    # A bag written by the MCAP project's own ROS 2 writer (zstd chunks): the arm's joints in
+    # another order with a gripper joint among them, a second publisher on the topic with the
+    # gripper alone (skipped), and another JointState topic; estimated from the CLI and Python
+    # alike, equal to the estimate of the CSV log it was made from.
+    import subprocess
+
+    import pandas as pd
+    from mcap_ros2.writer import Writer
+
+    usde_bin = os.environ.get("USDE_BIN", str(ROOT / "target" / "release" / "usde"))
+    scenario = ROOT / "scenarios" / "paper-exp-step.toml"
+    subprocess.run([usde_bin, "run", str(scenario), "--full-csv", "--no-figures", "--out", str(tmp_path / "run")],
+                   check=True, capture_output=True)
+    log = tmp_path / "run" / "paper-exp-step" / "mude.csv"
+    arm = usde.Arm.scara()
+    want = usde.estimate(arm, log, "mude", k=0.3)
+    frame = pd.read_csv(log)
+    bag = tmp_path / "run.mcap"
+    with open(bag, "wb") as f:
+        writer = Writer(f)
+        schema = writer.register_msgdef("sensor_msgs/msg/JointState", JOINT_STATE_MSGDEF)
+        for i, row in frame.iterrows():
+            ns = round(row["t"] * 1e9)
+            header = {"stamp": {"sec": ns // 10**9, "nanosec": ns % 10**9}, "frame_id": ""}
+            writer.write_message("/joint_states", schema, {
+                "header": header, "name": ["joint_2", "gripper", "joint_1"],
+                "position": [row["q_meas2"], 0.01, row["q_meas1"]],
+                "velocity": [row["qd_meas2"], 0.0, row["qd_meas1"]],
+                "effort": [row["tau_applied2"], 0.0, row["tau_applied1"]]}, log_time=ns, publish_time=ns)
+            if i % 100 == 0:
+                writer.write_message("/joint_states", schema, {
+                    "header": header, "name": ["gripper"], "position": [0.01], "velocity": [0.0],
+                    "effort": [0.0]}, log_time=ns, publish_time=ns)
+                writer.write_message("/other/joint_states", schema, {
+                    "header": header, "name": ["wheel"], "position": [0.0], "velocity": [], "effort": []},
+                    log_time=ns, publish_time=ns)
+        writer.finish()
+    got = usde.estimate(arm, bag, "mude", k=0.3, columns="topic=/joint_states")
+    scale = np.abs(want["estimate"]).max()
+    assert scale > 0.1
+    assert np.abs(got["estimate"] - want["estimate"]).max() < 1e-9 * scale
+    assert np.abs(got["t"] - want["t"]).max() < 1e-12
+    out = tmp_path / "cli"
+    subprocess.run([usde_bin, "estimate", "--arm", "scara", "--log", str(bag), "--estimator", "mude", "--k", "0.3",
+                    "--columns", "topic=/joint_states", "--out", str(out)], check=True, capture_output=True)
+    cli = pd.read_csv(out / "estimate.csv")
+    assert np.array_equal(cli[["d_hat1", "d_hat2"]].to_numpy(), got["estimate"])
+    with pytest.raises(usde.LogError, match="several topics .*/joint_states, /other/joint_states"):
+        usde.estimate(arm, bag, "mude")
+    with pytest.raises(usde.LogError, match="no sensor_msgs/msg/JointState .* on `/nope`"):
+        usde.estimate(arm, bag, "mude", columns="topic=/nope")
+    with pytest.raises(usde.LogError, match="none of the .* messages on `/other/joint_states` names a joint"):
+        usde.estimate(arm, bag, "mude", columns="topic=/other/joint_states")
+    with pytest.raises(usde.LogError, match="bag's are its JointState fields"):
+        usde.estimate(arm, bag, "mude", columns="topic=/joint_states, q=pos_*")

@@ -169,15 +169,16 @@ pub enum Command {
         arm: ArmArgs,
         /// The log: delimited text (the delimiter is sniffed), by default with a header and
         /// columns t [s], q1..qn, tau1..taun (the torque applied until the next row) and
-        /// optionally dq1..dqn or qd1..qdn; another layout with --columns or --layout.
-        #[arg(long, value_name = "LOG.csv")]
+        /// optionally dq1..dqn or qd1..qdn; another layout with --columns or --layout. Or a
+        /// ROS 2 bag (MCAP) of sensor_msgs/msg/JointState, joints matched by name.
+        #[arg(long, value_name = "LOG")]
         log: PathBuf,
         /// The log's own layout in one line: which columns hold what (a name, a pattern with
         /// `*` for the joint's number or name, a column number from 1 or a range `2..7`), the
         /// time's unit or a rate, scales and offsets, e.g.
         /// 't=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.12'
-        /// (keys: header, delimiter, t, t_unit, rate, q, dq, tau, q_scale, q_offset, dq_scale,
-        /// dq_offset, tau_scale, tau_offset).
+        /// (keys: topic (a bag's), header, delimiter, t, t_unit, rate, q, dq, tau, q_scale,
+        /// q_offset, dq_scale, dq_offset, tau_scale, tau_offset).
         #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
         columns: Option<String>,
         /// The log's layout as a TOML file with the keys of --columns (lists for names, column

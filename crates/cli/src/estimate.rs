@@ -63,7 +63,7 @@ fn coarse(t: &[f64], kind: Kind, k: f64, sigma: f64) -> Option<String> {
 pub fn run(r: &Request) -> Result<String> {
     let (arm, names) = crate::load_arm(r.arm)?;
     let n = arm.dof();
-    let text = usde_urdf::read_text(r.log)
+    let bytes = usde_sim::log::read_file(r.log)
         .with_context(|| format!("cannot read the log {}", r.log.display()))?;
     let layout = match (r.columns, r.layout) {
         (Some(spec), _) => Layout::from_spec(spec).map_err(|e| anyhow!("--columns: {e}"))?,
@@ -74,7 +74,7 @@ pub fn run(r: &Request) -> Result<String> {
         }
         (None, None) => Layout::default(),
     };
-    let log = Log::read(&r.log.display().to_string(), &text, &names, &layout)?;
+    let log = Log::open(&r.log.display().to_string(), &bytes, &names, &layout)?;
     for odd in log.timing(5) {
         eprintln!("warning: {}: {odd}", r.log.display());
     }

@@ -110,11 +110,16 @@ pub(crate) fn estimate<'py>(
             "`kind` = {kind:?}: it estimates nothing"
         )));
     }
-    let text = read_file(&path)?;
+    if let Some(e) = crate::file_error(&path) {
+        return Err(e);
+    }
+    let bytes = usde_sim::log::read_file(&path).map_err(|e| {
+        pyo3::exceptions::PyOSError::new_err(format!("{}: cannot read: {e}", path.display()))
+    })?;
     let name = path.display().to_string();
     let n = arm.arm.dof();
     let layout = self::layout(columns.as_ref(), layout)?;
-    let log = usde_sim::log::Log::read(&name, &text, &arm.names, &layout)
+    let log = usde_sim::log::Log::open(&name, &bytes, &arm.names, &layout)
         .map_err(|e| LogError::new_err(e.to_string()))?;
     for odd in log.timing(5) {
         let category = py.get_type::<pyo3::exceptions::PyUserWarning>();

@@ -18,11 +18,38 @@
 //! most of, or runs of spaces where it holds none of them ([`Delimiter::sniff`]), unless the
 //! layout names one.
 //!
+//! **ROS 2 bags**: `sensor_msgs/msg/JointState` from an MCAP file, joints matched by name
+//! ([`bag`]); [`Log::open`] tells a bag from text by its first bytes.
+//!
 //! Time is kept as it is: jitter and gaps stay in the log (the estimator steps with each row's
 //! own interval); [`Log::timing`] reports the rows whose time does not advance and the gaps, each
 //! with its line in the file.
 
 use std::collections::BTreeMap;
+
+pub mod bag;
+
+pub use bag::{is_mcap, JOINT_STATE};
+
+/// The largest log file read [bytes]: a robot's log is far larger than a URDF or a scenario
+/// (ten minutes at 1 kHz of a 7-joint arm is about 250 MB of text).
+pub const MAX_LOG_BYTES: u64 = 1 << 30;
+
+/// The bytes of the log file at `path`, refused (without reading on) beyond [`MAX_LOG_BYTES`].
+pub fn read_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(MAX_LOG_BYTES + 1)
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > MAX_LOG_BYTES {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("larger than {} GiB", MAX_LOG_BYTES >> 30),
+        ));
+    }
+    Ok(bytes)
+}
 
 /// A log read from text, column-major (`q[j][i]` is joint `j` at row `i`).
 #[derive(Debug, Clone, PartialEq)]
@@ -36,8 +63,11 @@ pub struct Log {
     pub qd: Option<Vec<Vec<f64>>>,
     /// The torque applied from each row to the next.
     pub tau: Vec<Vec<f64>>,
-    /// Each row's line in the file (1 is the first).
+    /// Each row's place in the file (1 is the first): its line in a text log, its message
+    /// number on the topic in a bag.
     pub lines: Vec<usize>,
+    /// What [`Log::lines`] count: "line" or "message".
+    pub row: &'static str,
 }
 
 /// A log that could not be read, naming the file, the row or column and the problem.
@@ -124,6 +154,13 @@ pub enum Columns {
     Numbers(Vec<usize>),
 }
 
+impl Columns {
+    /// Whether it leaves the choice to the default layout (a signal given only a scale).
+    pub fn is_default(&self) -> bool {
+        matches!(self, Columns::Names(n) if n.is_empty())
+    }
+}
+
 /// One signal: its columns and the affine map from what is logged to the SI value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Signal {
@@ -201,6 +238,8 @@ pub struct Layout {
     pub q: Option<Signal>,
     pub dq: Option<Signal>,
     pub tau: Option<Signal>,
+    /// A bag's topic (needed when it has `JointState` on several).
+    pub topic: Option<String>,
 }
 
 impl Default for Layout {
@@ -212,12 +251,14 @@ impl Default for Layout {
             q: None,
             dq: None,
             tau: None,
+            topic: None,
         }
     }
 }
 
 /// The keys of a layout, in the order the docs list them.
-const KEYS: [&str; 14] = [
+const KEYS: [&str; 15] = [
+    "topic",
     "header",
     "delimiter",
     "t",
@@ -316,6 +357,7 @@ impl Layout {
             header,
             ..Layout::default()
         };
+        layout.topic = text("topic")?.map(String::from);
         layout.delimiter = text("delimiter")?
             .map(Delimiter::parse)
             .transpose()
@@ -632,6 +674,9 @@ impl Log {
         layout: &Layout,
     ) -> Result<Self, LogError> {
         let fail = |m: String| LogError(format!("{name}: {m}"));
+        if layout.topic.is_some() {
+            return Err(fail("`topic` is for MCAP bags; this log is text".into()));
+        }
         let dof = joints.len();
         let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
         let delimiter = layout.delimiter.unwrap_or_else(|| Delimiter::sniff(first));
@@ -809,6 +854,7 @@ impl Log {
             qd: qd.as_ref().map(|_| vec![Vec::new(); dof]),
             tau: vec![Vec::new(); dof],
             lines: Vec::new(),
+            row: "line",
         };
         let column_name = |c: usize| match &header {
             Some(h) => format!("`{}`", &h[c]),
@@ -852,13 +898,39 @@ impl Log {
                 }
             }
         }
-        if log.t.len() < 2 {
+        log.check(&fail)?;
+        Ok(log)
+    }
+
+    /// Reads a log from a file's bytes: an MCAP bag ([`Log::from_mcap`]) if they start as one,
+    /// else text ([`Log::read`]).
+    pub fn open(
+        name: &str,
+        bytes: &[u8],
+        joints: &[String],
+        layout: &Layout,
+    ) -> Result<Self, LogError> {
+        if is_mcap(bytes) {
+            return Log::from_mcap(name, bytes, joints, layout);
+        }
+        let text = std::str::from_utf8(bytes).map_err(|e| {
+            LogError(format!(
+                "{name}: neither an MCAP bag nor UTF-8 text (byte {} is not)",
+                e.valid_up_to()
+            ))
+        })?;
+        Log::read(name, text, joints, layout)
+    }
+
+    /// What every log must be: two rows, and a time that advances somewhere.
+    fn check(&self, fail: &dyn Fn(String) -> LogError) -> Result<(), LogError> {
+        if self.t.len() < 2 {
             return Err(fail("needs at least two rows".into()));
         }
-        if !log.t.windows(2).any(|w| w[1] > w[0]) {
+        if !self.t.windows(2).any(|w| w[1] > w[0]) {
             return Err(fail("the log's time never increases".into()));
         }
-        Ok(log)
+        Ok(())
     }
 
     /// Number of rows.
@@ -873,7 +945,8 @@ impl Log {
 
     /// What is odd about the log's timing, a line each (at most `max`, then how many more):
     /// rows whose time does not advance (a duplicate or a step back; the estimator skips them)
-    /// and gaps of more than five median intervals, each with its line in the file.
+    /// and gaps of more than five median intervals, each with its line in the file (or its
+    /// message in a bag).
     pub fn timing(&self, max: usize) -> Vec<String> {
         let mut dt: Vec<f64> = self
             .t
@@ -886,7 +959,11 @@ impl Log {
         let mut out = Vec::new();
         for i in 1..self.t.len() {
             let d = self.t[i] - self.t[i - 1];
-            let line = self.lines.get(i).copied().unwrap_or(i + 1);
+            let line = format!(
+                "{} {}",
+                self.row,
+                self.lines.get(i).copied().unwrap_or(i + 1)
+            );
             if d.is_nan() || d <= 0.0 {
                 let what = if d == 0.0 {
                     "repeats"
@@ -894,13 +971,13 @@ impl Log {
                     "goes back from"
                 };
                 out.push(format!(
-                    "line {line}: t = {} s {what} the previous row's {} s (the row is skipped)",
+                    "{line}: t = {} s {what} the previous row's {} s (the row is skipped)",
                     seconds(self.t[i]),
                     seconds(self.t[i - 1])
                 ));
             } else if median > 0.0 && d > 5.0 * median {
                 out.push(format!(
-                    "line {line}: a gap of {d:.4e} s after t = {} s ({:.1} median intervals)",
+                    "{line}: a gap of {d:.4e} s after t = {} s ({:.1} median intervals)",
                     seconds(self.t[i - 1]),
                     d / median
                 ));
