@@ -170,9 +170,10 @@ pub enum Command {
         /// The log: delimited text (the delimiter is sniffed), by default with a header and
         /// columns t [s], q1..qn, tau1..taun (the torque applied until the next row) and
         /// optionally dq1..dqn or qd1..qdn; another layout with --columns or --layout. Or a
-        /// ROS 2 bag (MCAP) of sensor_msgs/msg/JointState, joints matched by name.
-        #[arg(long, value_name = "LOG")]
-        log: PathBuf,
+        /// ROS 2 bag (MCAP) of sensor_msgs/msg/JointState, joints matched by name. Repeat it for a
+        /// robot that writes one text file per signal: they are joined on their time column.
+        #[arg(long, value_name = "LOG", required = true)]
+        log: Vec<PathBuf>,
         /// The log's own layout in one line: which columns hold what (a name, a pattern with
         /// `*` for the joint's number or name, a column number from 1 or a range `2..7`), the
         /// time's unit or a rate, scales and offsets, e.g.

@@ -20,7 +20,8 @@ use usde_cli::args::ArmArgs;
 /// What `usde estimate` was asked.
 pub struct Request<'a> {
     pub arm: &'a ArmArgs,
-    pub log: &'a Path,
+    /// The log: one file (text or a bag), or several text files joined on their time column.
+    pub log: &'a [std::path::PathBuf],
     /// `--columns`: the log's layout in one line.
     pub columns: Option<&'a str>,
     /// `--layout`: the log's layout as a TOML file.
@@ -63,8 +64,18 @@ fn coarse(t: &[f64], kind: Kind, k: f64, sigma: f64) -> Option<String> {
 pub fn run(r: &Request) -> Result<String> {
     let (arm, names) = crate::load_arm(r.arm)?;
     let n = arm.dof();
-    let bytes = usde_sim::log::read_file(r.log)
-        .with_context(|| format!("cannot read the log {}", r.log.display()))?;
+    let shown = r
+        .log
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let mut files = Vec::new();
+    for path in r.log {
+        let bytes = usde_sim::log::read_file(path)
+            .with_context(|| format!("cannot read the log {}", path.display()))?;
+        files.push((path.display().to_string(), bytes));
+    }
     let layout = match (r.columns, r.layout) {
         (Some(spec), _) => Layout::from_spec(spec).map_err(|e| anyhow!("--columns: {e}"))?,
         (None, Some(file)) => {
@@ -74,9 +85,23 @@ pub fn run(r: &Request) -> Result<String> {
         }
         (None, None) => Layout::default(),
     };
-    let log = Log::open(&r.log.display().to_string(), &bytes, &names, &layout)?;
+    let log = match files.as_slice() {
+        [(name, bytes)] => Log::open(name, bytes, &names, &layout)?,
+        _ => {
+            let mut texts = Vec::new();
+            for (name, bytes) in files {
+                if usde_sim::log::is_mcap(&bytes) {
+                    bail!("{name}: a bag is a log of its own; several --log files are text files joined on time");
+                }
+                let text =
+                    String::from_utf8(bytes).map_err(|_| anyhow!("{name}: not UTF-8 text"))?;
+                texts.push((name, text));
+            }
+            Log::read_files(&texts, &names, &layout)?
+        }
+    };
     for odd in log.timing(5) {
-        eprintln!("warning: {}: {odd}", r.log.display());
+        eprintln!("warning: {shown}: {odd}");
     }
     let kind = r.estimator;
     if kind.quantity() == Quantity::Nothing {
@@ -95,7 +120,7 @@ pub fn run(r: &Request) -> Result<String> {
         (None, Some(_)) => Velocity::Measured,
         (None, None) => bail!(
             "{}: the log has no velocity columns (dq1.. or qd1..): pass --velocity-filter SECONDS to differentiate the positions",
-            r.log.display()
+            shown
         ),
     };
     if let Some(th) = r.threshold {
@@ -109,10 +134,10 @@ pub fn run(r: &Request) -> Result<String> {
         velocity,
         ..Config::new(kind, n, usde_core::compose::defaults::PERIOD)
     };
-    let est = offline::estimate(&arm, &config, &log)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", r.log.display()))?;
+    let est =
+        offline::estimate(&arm, &config, &log).map_err(|e| anyhow::anyhow!("{shown}: {e}"))?;
     if let Some(w) = coarse(&log.t, kind, r.k, r.sigma) {
-        eprintln!("warning: {}: {w}", r.log.display());
+        eprintln!("warning: {shown}: {w}");
     }
     let quantity = if kind.quantity() == Quantity::LumpedDynamics {
         "eps_hat"
@@ -154,7 +179,7 @@ pub fn run(r: &Request) -> Result<String> {
         })?;
     }
     let fig = figures::estimate_figure(
-        format!("{} from {}", r.estimator.name(), r.log.display()),
+        format!("{} from {}", r.estimator.name(), shown),
         quantity,
         &log.t,
         &est.estimate,

@@ -33,7 +33,10 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     let o = usde(&["reproduce", "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // The first command anyone runs warns about nothing it ships (issue 18, point 9).
+    assert!(!err.contains("warning"), "{err}");
     let json: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
     for (scenario, joints) in [

@@ -494,6 +494,31 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
             assert!(e < 1e-9 * scale, "joint {j}: off by {e}");
         }
     }
+    // One file per signal, joined on time: positions and velocities in one, torques in another.
+    let mut qs = String::from("t,pos_0,pos_1,vel_0,vel_1\n");
+    let mut taus = String::from("t;cur_0;cur_1\n");
+    for i in 0..t.len() {
+        qs.push_str(&format!(
+            "{:e},{:e},{:e},{:e},{:e}\n",
+            t[i], q1[i], q2[i], v1[i], v2[i]
+        ));
+        taus.push_str(&format!("{:e};{:e};{:e}\n", t[i], a1[i] / 0.5, a2[i] / 0.5));
+    }
+    let (q_file, tau_file) = (tmp.path().join("q.csv"), tmp.path().join("tau.csv"));
+    fs::write(&q_file, qs).unwrap();
+    fs::write(&tau_file, taus).unwrap();
+    let split = "q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.5";
+    let (joined, _) = estimate(
+        &q_file,
+        &["--log", tau_file.to_str().unwrap(), "--columns", split],
+        "joined",
+    );
+    for j in 1..=2 {
+        let a = column(&ours, &format!("eps_hat{j}"));
+        let scale = a.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let e = worst(&a, &column(&joined, &format!("eps_hat{j}")));
+        assert!(e < 1e-9 * scale, "joined files, joint {j}: off by {e}");
+    }
     // A wrong scale gives another estimate: the comparison can fail.
     let (wrong, _) = estimate(
         &robot_log,
