@@ -6,7 +6,9 @@
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use usde_core::model::{Chain, JointKind, Link, Needs, RobotModel, Scara, ScaraParams};
+use usde_core::model::{
+    Chain, JointKind, Link, Needs, RobotModel, Scara, ScaraParams, BODY_PARAMETERS,
+};
 use usde_core::{Matrix, Vector};
 
 mod common;
@@ -348,4 +350,92 @@ fn bad_links_are_refused() {
         Chain::new([nan], g).unwrap_err(),
         ChainError::NotFinite { index: 0 }
     );
+}
+
+/// `sum_bj Y[:, bj] pi_bj` for a regressor and every body's parameters.
+fn apply<const N: usize>(
+    y: &[[Vector<N>; BODY_PARAMETERS]; N],
+    pi: &[[f64; BODY_PARAMETERS]; N],
+) -> Vector<N> {
+    let mut out = Vector::<N>::zeros();
+    for b in 0..N {
+        for j in 0..BODY_PARAMETERS {
+            out += y[b][j] * pi[b][j];
+        }
+    }
+    out
+}
+
+/// The regressors are the dynamics, linear in the standard parameters (SPEC section 8):
+/// `Y_p pi = M q'`, `Y_H pi = G - C^T q'`, `Y pi = RNEA`, and `Y = dY_p/dt + Y_H` along a motion
+/// (`p' + H = tau`, no `q''` in `Y_p` or `Y_H`). A body rebuilt from its parameters is the body.
+fn check_regressors<const N: usize>(seed: u64) {
+    let chain = random_chain::<N>(seed);
+    let pi = chain.parameters();
+    let rebuilt = chain.with_parameters(&pi).unwrap();
+    for (a, b) in chain.links().iter().zip(rebuilt.links()) {
+        assert!((a.mass - b.mass).abs() < 1e-14 && (a.com - b.com).amax() < 1e-14);
+        assert!(
+            (a.inertia - b.inertia).amax() < 1e-13,
+            "N = {N}: I_c from I_o"
+        );
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 200);
+    for _ in 0..5 {
+        let (q, qd) = random_state::<N>(&mut rng);
+        let qdd = Vector::<N>::from_fn(|_, _| rng.gen_range(-3.0..3.0));
+        let y = chain.regressors(&q, &qd, Some(&qdd));
+        let scale = chain.crba(&q).amax().max(1.0) * (1.0 + qd.amax()).powi(2);
+        let m = chain.crba(&q);
+        assert!(
+            err(apply(&y.momentum, &pi) - m * qd) < 1e-12 * scale,
+            "N = {N}: Y_p"
+        );
+        let beta = chain.gravity(&q) - chain.coriolis(&q, &qd).transpose() * qd;
+        assert!(
+            err(apply(&y.bias, &pi) - beta) < 1e-11 * scale,
+            "N = {N}: Y_H"
+        );
+        let tau = chain.rnea(&q, &qd, &qdd);
+        assert!(
+            err(apply(&y.torque, &pi) - tau) < 1e-11 * scale * 4.0,
+            "N = {N}: Y"
+        );
+        // Without q'', no torque regressor.
+        let none = chain.regressors(&q, &qd, None);
+        assert!(none.torque.iter().flatten().all(|c| c.amax() == 0.0));
+        assert_eq!((none.momentum, none.bias), (y.momentum, y.bias));
+        // Column by column: dY_p/dt + Y_H = Y on q(t) = q + q' t + q'' t^2 / 2.
+        let h = 1e-5;
+        let at =
+            |t: f64| chain.regressors(&(q + qd * t + qdd * (0.5 * t * t)), &(qd + qdd * t), None);
+        let (after, before) = (at(h), at(-h));
+        for b in 0..N {
+            for j in 0..BODY_PARAMETERS {
+                let rate = (after.momentum[b][j] - before.momentum[b][j]) / (2.0 * h);
+                let col = rate + y.bias[b][j];
+                assert!(
+                    err(col - y.torque[b][j]) < 1e-6 * scale,
+                    "N = {N}: column ({b}, {j}): dY_p/dt + Y_H against Y"
+                );
+            }
+        }
+        // Beyond its body, a parameter moves no joint.
+        for b in 0..N {
+            for i in b + 1..N {
+                assert!(y.torque[b].iter().all(|c| c[i] == 0.0));
+            }
+        }
+    }
+}
+
+#[test]
+fn the_regressors_are_linear_in_the_standard_parameters() {
+    for seed in 0..8 {
+        check_regressors::<1>(seed);
+        check_regressors::<2>(seed);
+        check_regressors::<3>(seed);
+        check_regressors::<6>(seed);
+        check_regressors::<7>(seed);
+    }
 }

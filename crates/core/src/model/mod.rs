@@ -18,7 +18,7 @@ mod chain;
 mod scara;
 pub mod spatial;
 
-pub use chain::{Chain, ChainError, ChainKinematics, JointKind, Link};
+pub use chain::{Chain, ChainError, ChainKinematics, JointKind, Link, Regressors, BODY_PARAMETERS};
 pub use scara::{CoriolisForm, Scara, ScaraKinematics, ScaraParams};
 
 use crate::{Matrix, Real, Vector};

@@ -50,9 +50,12 @@ use crate::{Matrix, Real, Vector};
 
 mod coriolis;
 mod crba;
+mod regressor;
 mod rnea;
 mod tick;
 mod walk;
+
+pub use regressor::{Regressors, BODY_PARAMETERS};
 
 use walk::Fixed;
 
