@@ -24,12 +24,14 @@ def usde_dynamics(urdf, q, qd, qdd, *chain):
          "--qdd", ",".join(repr(float(x)) for x in qdd)],
         capture_output=True, text=True, check=True)
     result = json.loads(out.stdout)
-    terms = {k: np.array(v) for k, v in result.items() if k in ("M", "C", "g", "Mdot", "tau")}
+    keys = ("M", "C", "g", "Mdot", "tau", "parameters", "Y", "Y_p", "Y_H")
+    terms = {k: np.array(v) for k, v in result.items() if k in keys}
     return terms, result["joints"], result["chain"]
 
 
-def pinocchio_terms(model, angles, v, a):
-    """Pinocchio's M, C, g, Mdot, tau at joint angles `angles` (continuous joints take cos, sin)."""
+def configuration(model, angles):
+    """Pinocchio's configuration vector for joint angles `angles` (continuous joints take cos,
+    sin)."""
     q = np.zeros(model.nq)
     for jid in range(1, model.njoints):
         j = model.joints[jid]
@@ -38,6 +40,12 @@ def pinocchio_terms(model, angles, v, a):
             q[j.idx_q:j.idx_q + 2] = [math.cos(x), math.sin(x)]
         else:
             q[j.idx_q] = x
+    return q
+
+
+def pinocchio_terms(model, angles, v, a):
+    """Pinocchio's M, C, g, Mdot, tau at joint angles `angles`."""
+    q = configuration(model, angles)
     data = model.createData()
     pin.crba(model, data, q)
     m = np.triu(data.M) + np.triu(data.M, 1).T

@@ -1,14 +1,15 @@
 //! `usde dynamics`: the rigid-body terms of any URDF arm at one state, as JSON (SPEC section 6):
 //! `{"joints": [..], "chain": {"root", "tip", "held"}, "M": [[..]], "C": [[..]], "g": [..],
 //! "Mdot": [[..]], "tau": [..]}`, with `C` the Christoffel form and `tau` the inverse dynamics at
-//! `--qdd` (zero when absent); `held` maps every joint off the arm to the value it is held at.
+//! `--qdd` (zero when absent), each body's standard `parameters` and the regressors `Y`, `Y_p`,
+//! `Y_H` (SPEC section 8) at the state; `held` maps every joint off the arm to the value it is held at.
 
 use std::path::Path;
 
 use anyhow::{bail, Result};
 use nalgebra::Vector3;
 use serde::Serialize;
-use usde_core::model::RobotModel;
+use usde_core::model::{RobotModel, BODY_PARAMETERS};
 use usde_core::{Matrix, Vector};
 use usde_urdf::{with_dof, Selection, UrdfArm, MAX_DOF};
 
@@ -44,6 +45,24 @@ struct Terms {
     #[serde(rename = "Mdot")]
     m_dot: Vec<Vec<f64>>,
     tau: Vec<f64>,
+    /// Each body's ten standard parameters, root to tip, in Pinocchio's order (`m`, `m c`, the
+    /// inertia about the body frame's origin: xx, xy, yy, xz, yz, zz).
+    parameters: Vec<f64>,
+    /// The regressors at the state, each `n x 10 n`: `Y pi = tau`, `Y_p pi = M q'`,
+    /// `Y_H pi = g - C^T q'`.
+    #[serde(rename = "Y")]
+    y: Vec<Vec<f64>>,
+    #[serde(rename = "Y_p")]
+    y_p: Vec<Vec<f64>>,
+    #[serde(rename = "Y_H")]
+    y_h: Vec<Vec<f64>>,
+}
+
+/// A regressor's columns as rows of an `N x 10 N` matrix.
+fn regressor_rows<const N: usize>(y: &[[Vector<N>; BODY_PARAMETERS]; N]) -> Vec<Vec<f64>> {
+    (0..N)
+        .map(|i| y.iter().flatten().map(|column| column[i]).collect())
+        .collect()
 }
 
 fn rows<const N: usize>(m: &Matrix<N>) -> Vec<Vec<f64>> {
@@ -115,6 +134,7 @@ pub fn run_text(
         };
         let qd = or_zero("--qd", &state.qd)?;
         let qdd = or_zero("--qdd", &state.qdd)?;
+        let y = chain.regressors(&q, &qd, Some(&qdd));
         Terms {
             joints: arm.joint_names.clone(),
             chain: chain_used,
@@ -123,15 +143,23 @@ pub fn run_text(
             g: chain.gravity(&q).iter().copied().collect(),
             m_dot: rows(&chain.mass_matrix_dot(&q, &qd)),
             tau: chain.rnea(&q, &qd, &qdd).iter().copied().collect(),
+            parameters: chain.parameters().concat(),
+            y: regressor_rows(&y.torque),
+            y_p: regressor_rows(&y.momentum),
+            y_h: regressor_rows(&y.bias),
         }
     }, bail!("{file}: {} moving joints; 1 to {MAX_DOF} are supported", arm.dof()));
     // JSON has no NaN or infinity (serde_json would print null): refuse rather than mislead.
-    let named: [(&str, Vec<f64>); 5] = [
+    let named: [(&str, Vec<f64>); 9] = [
         ("M", terms.m.concat()),
         ("C", terms.c.concat()),
         ("g", terms.g.clone()),
         ("Mdot", terms.m_dot.concat()),
         ("tau", terms.tau.clone()),
+        ("parameters", terms.parameters.clone()),
+        ("Y", terms.y.concat()),
+        ("Y_p", terms.y_p.concat()),
+        ("Y_H", terms.y_h.concat()),
     ];
     for (name, values) in &named {
         if let Some(i) = values.iter().position(|x| !x.is_finite()) {

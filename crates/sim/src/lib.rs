@@ -10,6 +10,7 @@
 //! Results ([`Trace`], [`Metrics`]) are plain data, for the CLI and for bindings alike.
 
 pub mod disturbance;
+pub mod identify;
 pub mod log;
 pub mod metrics;
 pub mod offline;

@@ -129,6 +129,13 @@ pub struct UrdfArm {
     pub damping: Vec<f64>,
     /// Each arm joint's `<dynamics friction>` (Coulomb) [N m or N], 0 where the file gives none.
     pub friction: Vec<f64>,
+    /// Each arm joint's rotor inertia reflected to the joint [kg m^2 or kg], from a Drake-style
+    /// `<transmission>` (`<drake:rotor_inertia>` times `<drake:gear_ratio>` squared); 0 where
+    /// the file gives none.
+    pub rotor_inertia: Vec<f64>,
+    /// The links whose inertials make each moving body, root to tip: the joint's child link
+    /// first, then every link held to it.
+    pub body_links: Vec<Vec<String>>,
     /// The link the arm starts from.
     pub root: String,
     /// The link the last arm joint carries (the chain's tip).
@@ -703,6 +710,8 @@ impl UrdfArm {
             velocity_limits: Vec::new(),
             damping: Vec::new(),
             friction: Vec::new(),
+            rotor_inertia: Vec::new(),
+            body_links: Vec::new(),
             root: chosen.root.to_string(),
             tip: chosen.tip.to_string(),
             held: robot
@@ -785,6 +794,8 @@ impl UrdfArm {
                     .push((velocity.is_finite() && velocity > 0.0).then_some(velocity));
                 arm.damping.push(dynamics.damping);
                 arm.friction.push(dynamics.friction);
+                arm.body_links
+                    .push(members.iter().map(|l| l.to_string()).collect());
                 arm.links.push(Link {
                     kind: match j.joint_type {
                         urdf_rs::JointType::Prismatic => JointKind::Prismatic,
@@ -808,6 +819,12 @@ impl UrdfArm {
                 _ => unreachable!("arm joints leave one body"),
             }
         }
+        let rotors = xml::rotor_inertias(text).map_err(|e| fail(format!("<transmission>: {e}")))?;
+        arm.rotor_inertia = arm
+            .joint_names
+            .iter()
+            .map(|j| rotors.iter().find(|r| r.0 == *j).map_or(0.0, |r| r.1))
+            .collect();
         // The mass matrix must stay positive definite: every joint must move something.
         let checked = with_dof!(arm.dof(), N => {
             match <[Link; N]>::try_from(arm.links.clone()) {

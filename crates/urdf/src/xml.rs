@@ -149,3 +149,52 @@ pub(crate) fn text_has_inertial(text: &str, link: &str) -> bool {
     }
     false
 }
+
+/// The rotor inertia reflected to each joint that a Drake-style `<transmission>` gives:
+/// `<joint name="J"/>` with `<actuator>` holding `<drake:rotor_inertia value="I"/>` and
+/// optionally `<drake:gear_ratio value="G"/>`, reflected as `I G^2` (Drake's convention). Returns
+/// `(joint, I G^2)` pairs, or an error naming a value that is not a non-negative number.
+pub(crate) fn rotor_inertias(xml: &str) -> Result<Vec<(String, f64)>, String> {
+    let mut out = Vec::new();
+    let mut rest = xml;
+    while let Some(start) = rest.find("<transmission") {
+        let block_end = rest[start..]
+            .find("</transmission>")
+            .map_or(rest.len(), |e| start + e);
+        let block = &rest[start..block_end];
+        rest = &rest[block_end.min(rest.len())..];
+        if rest.starts_with("</transmission>") {
+            rest = &rest["</transmission>".len()..];
+        }
+        let value = |element: &str| -> Result<Option<f64>, String> {
+            let Some(at) = block.find(&format!("<{element}")) else {
+                return Ok(None);
+            };
+            let tag_end = block[at..].find('>').map_or(block.len(), |e| at + e);
+            let attrs = attributes(&block[at + 1..tag_end]);
+            let v = attrs.iter().find(|(k, _)| *k == "value").map(|a| a.1);
+            match v.map(|v| v.trim().parse::<f64>()) {
+                Some(Ok(x)) if x.is_finite() && x >= 0.0 => Ok(Some(x)),
+                _ => Err(format!(
+                    "<{element} value=\"{}\">: must be a non-negative number",
+                    v.unwrap_or("")
+                )),
+            }
+        };
+        let Some(inertia) = value("drake:rotor_inertia")? else {
+            continue;
+        };
+        let ratio = value("drake:gear_ratio")?.unwrap_or(1.0);
+        let Some(j) = block.find("<joint") else {
+            continue;
+        };
+        let tag_end = block[j..].find('>').map_or(block.len(), |e| j + e);
+        if let Some((_, name)) = attributes(&block[j + 1..tag_end])
+            .into_iter()
+            .find(|(k, _)| *k == "name")
+        {
+            out.push((name.to_string(), inertia * ratio * ratio));
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,922 @@
+//! An arm's dynamic parameters identified from logs of `t`, `q`, `q'`, `tau`: no acceleration, no
+//! `M^-1` (the paper's future work, Remark 5; SPEC section 8).
+//!
+//! With `p = M(q) q' + I_a q'` (rotor inertia `I_a` per joint) and the paper's
+//! `H = G - C^T q'`, the equation of motion is `p' + H + tau_fr(q') = tau` (no external
+//! torque in the log), with friction `tau_fr = f_v q' + f_c tanh(q' / v_c)` per joint. Over one
+//! interval `[t_{n-1}, t_n]` of length `h`, the torque held,
+//!
+//! `(p[n] - p[n-1]) / h + avg(H + tau_fr) = tau[n-1]`   (exact but for `avg`, taken by the
+//! trapezoid `(H[n] + H[n-1]) / 2`, to `O(h^2)`),
+//!
+//! and both `p = Y_p theta` and `H + tau_fr = Y_H theta` are linear in
+//! `theta = (pi, I_a, f_v, f_c)` (`pi` the ten standard parameters of each body,
+//! [`usde_core::model::Regressors`]). Each side is filtered by the USDE's own low-pass (6),
+//! sampled exactly on the measured interval, `x[n] = a x[n-1] + (1 - a) u[n]` with
+//! `a = exp(-h / k)`, as the sampled USDE filters `F` and `tau` (SPEC section 7): the filtered
+//! equation `X theta = y` holds row by row, for a jittering `dt`, from the first row on (both
+//! sides start at zero), and `k` attenuates the noise of `(p[n] - p[n-1]) / h` (Remark 2).
+//!
+//! The least squares `min |X theta - y|^2` is solved in these steps:
+//! 1. the normal equations, columns scaled to unit norm, and their eigen-decomposition: the
+//!    directions with a singular value above [`RANK_TOLERANCE`] times the largest are what the
+//!    data determine (their number is the rank; the ratio of the extreme kept singular values
+//!    is the condition number); the others are held at the nominal (URDF) values, so the
+//!    unconstrained estimate is the nominal moved only along determined directions;
+//! 2. the base parameters, by a column-pivoted QR (rank-revealing) of the same factor: a set of
+//!    standard parameters that are determined, and the combinations of the others they absorb;
+//! 3. a physically consistent estimate: each body's pseudo-inertia
+//!    `J = [[tr(I)/2 1 - I, m c], [m c^T, m]]` in the log-Cholesky parametrization
+//!    `J = U U^T` (Rucker and Wensing, 2022), rotor inertia and friction as squares, fitted by
+//!    Levenberg-Marquardt (crate `levenberg-marquardt`) to the same least squares plus a pull
+//!    toward the nominal at the rank threshold's scale, from the unconstrained estimate where it
+//!    is consistent, else from the nominal. Every body of the result has a positive definite
+//!    pseudo-inertia (a mass, and an inertia that obeys the triangle inequality).
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::storage::Owned;
+use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Matrix4, SymmetricEigen};
+use usde_core::model::{Chain, Link, RobotModel, BODY_PARAMETERS};
+use usde_core::Vector;
+use usde_urdf::{with_dof, UrdfArm};
+
+use crate::log::Log;
+
+/// Singular values below this fraction of the largest are not determined by the data.
+pub const RANK_TOLERANCE: f64 = 1e-6;
+
+/// The names of a body's ten standard parameters, in order.
+pub const BODY_PARAMETER_NAMES: [&str; BODY_PARAMETERS] = [
+    "m", "mx", "my", "mz", "ixx", "ixy", "iyy", "ixz", "iyz", "izz",
+];
+
+/// Why an identification failed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct IdentifyError(pub String);
+
+impl std::fmt::Display for IdentifyError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for IdentifyError {}
+
+fn fail<T>(m: impl Into<String>) -> Result<T, IdentifyError> {
+    Err(IdentifyError(m.into()))
+}
+
+/// What is identified, and how the log is filtered.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// The filter constant `k` of (6) [s]; 0 for no filter.
+    pub k: f64,
+    /// Identify each joint's rotor inertia.
+    pub armature: bool,
+    /// Identify each joint's viscous and Coulomb friction.
+    pub friction: bool,
+    /// The velocity `v_c` of the Coulomb term `f_c tanh(q' / v_c)` [rad/s or m/s].
+    pub coulomb_velocity: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            k: 0.02,
+            armature: true,
+            friction: true,
+            coulomb_velocity: 0.01,
+        }
+    }
+}
+
+impl Options {
+    fn check(&self) -> Result<(), IdentifyError> {
+        if !(self.k.is_finite() && self.k >= 0.0) {
+            return fail(format!(
+                "k = {}: the filter constant must be finite and not negative [s]",
+                self.k
+            ));
+        }
+        if !(self.coulomb_velocity.is_finite() && self.coulomb_velocity > 0.0) {
+            return fail(format!(
+                "coulomb velocity = {}: must be positive [rad/s]",
+                self.coulomb_velocity
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// An arm's dynamic model: its bodies, and per joint a rotor inertia and friction.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Model {
+    /// The moving bodies, root to tip.
+    pub links: Vec<Link>,
+    /// Rotor inertia reflected to each joint [kg m^2 or kg].
+    pub armature: Vec<f64>,
+    /// Viscous friction `f_v` [N m s/rad or N s/m].
+    pub viscous: Vec<f64>,
+    /// Coulomb friction `f_c` [N m or N].
+    pub coulomb: Vec<f64>,
+}
+
+impl Model {
+    /// The URDF's model: its inertials, `<dynamics damping friction>` and rotor inertia.
+    pub fn nominal(arm: &UrdfArm) -> Self {
+        Self {
+            links: arm.links.clone(),
+            armature: arm.rotor_inertia.clone(),
+            viscous: arm.damping.clone(),
+            coulomb: arm.friction.clone(),
+        }
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.links.len()
+    }
+
+    /// `theta`: every body's ten parameters, then the rotor inertias, viscous and Coulomb
+    /// friction (13 per joint).
+    pub fn theta(&self) -> Vec<f64> {
+        let mut t: Vec<f64> = self.links.iter().flat_map(|l| l.parameters()).collect();
+        t.extend(&self.armature);
+        t.extend(&self.viscous);
+        t.extend(&self.coulomb);
+        t
+    }
+
+    /// The model with parameters `theta` (as [`Model::theta`] orders them).
+    pub fn with_theta(&self, theta: &[f64]) -> Self {
+        let n = self.dof();
+        let links = self
+            .links
+            .iter()
+            .enumerate()
+            .map(|(b, l)| {
+                let p: [f64; BODY_PARAMETERS] =
+                    core::array::from_fn(|j| theta[b * BODY_PARAMETERS + j]);
+                l.with_parameters(&p)
+            })
+            .collect();
+        let at = |k: usize| theta[(10 + k) * n..(11 + k) * n].to_vec();
+        Self {
+            links,
+            armature: at(0),
+            viscous: at(1),
+            coulomb: at(2),
+        }
+    }
+
+    /// Each parameter's name: `link.m`, ..., `joint.armature`, `joint.viscous`,
+    /// `joint.coulomb`, with the body named by its link and the joint by its name.
+    pub fn names(bodies: &[String], joints: &[String]) -> Vec<String> {
+        let mut out: Vec<String> = bodies
+            .iter()
+            .flat_map(|b| BODY_PARAMETER_NAMES.iter().map(move |p| format!("{b}.{p}")))
+            .collect();
+        for what in ["armature", "viscous", "coulomb"] {
+            out.extend(joints.iter().map(|j| format!("{j}.{what}")));
+        }
+        out
+    }
+}
+
+/// One base parameter: a determined standard parameter with the combination of the others it
+/// absorbs, `value = theta_lead + sum coefficient theta_other`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BaseParameter {
+    /// The standard parameter that leads it (its index in `theta`).
+    pub lead: usize,
+    /// The other parameters it absorbs, with their coefficients.
+    pub absorbed: Vec<(usize, f64)>,
+    /// Its least-squares value.
+    pub value: f64,
+    /// Its standard error.
+    pub std_error: f64,
+    /// The RMS torque per unit of it over the regression rows (its column's RMS) [N m per unit]:
+    /// `|value| x sensitivity` is how much of the torque it carries.
+    pub sensitivity: f64,
+}
+
+/// What an identification found.
+#[derive(Debug, Clone)]
+pub struct Identification {
+    /// The model it started from.
+    pub nominal: Model,
+    /// The unconstrained least squares (the nominal moved along determined directions).
+    pub least_squares: Model,
+    /// The physically consistent estimate.
+    pub identified: Model,
+    /// Which parameters were estimated (the others are held at the nominal).
+    pub free: Vec<bool>,
+    /// The standard error of each parameter of the least squares (0 where held).
+    pub std_error: Vec<f64>,
+    /// How far each parameter lies in the determined subspace (1: the data fix it alone, 0: held
+    /// at the nominal).
+    pub determined: Vec<f64>,
+    /// The number of determined directions.
+    pub rank: usize,
+    /// The condition number of the column-scaled regressor on them.
+    pub condition: f64,
+    /// The base parameters.
+    pub base: Vec<BaseParameter>,
+    /// Regression rows (samples times joints).
+    pub rows: usize,
+    /// The fit's residual RMS [N m], over all rows.
+    pub residual_rms: f64,
+    /// The RMS of the (filtered) torque over all rows [N m].
+    pub torque_rms: f64,
+    /// How the consistent fit ended (the solver's own words) and its iterations.
+    pub consistent_fit: String,
+}
+
+/// The parameters per joint beyond the bodies'.
+const JOINT_PARAMETERS: usize = 3;
+
+/// The velocity of each sample: the log's, or central differences of the positions.
+fn velocities(log: &Log) -> Vec<Vec<f64>> {
+    if let Some(qd) = &log.qd {
+        return qd.clone();
+    }
+    let n = log.len();
+    log.q
+        .iter()
+        .map(|q| {
+            (0..n)
+                .map(|i| {
+                    let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+                    let dt = log.t[b] - log.t[a];
+                    if dt > 0.0 {
+                        (q[b] - q[a]) / dt
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// The filtered regression rows of one log: calls `row(sample, joint, x, y)` for each row
+/// `x theta = y` (`x` has 13 n entries). Samples with a non-finite value or a time that does not
+/// increase are skipped as the loop skips them.
+// (Samples and joints index several signals at once.)
+#[allow(clippy::needless_range_loop)]
+fn rows_of<const N: usize>(
+    chain: &Chain<N>,
+    log: &Log,
+    options: &Options,
+    mut row: impl FnMut(usize, usize, &[f64], f64),
+) {
+    let p = (BODY_PARAMETERS + JOINT_PARAMETERS) * N;
+    let qd_all = velocities(log);
+    // Y_p and Y_H of the last used sample, and the filtered rows, joint-major (N x p).
+    let mut last: Option<(usize, Vec<f64>, Vec<f64>)> = None;
+    let (mut xf, mut yf) = (vec![0.0; N * p], [0.0; N]);
+    let (mut yp, mut yh) = (vec![0.0; N * p], vec![0.0; N * p]);
+    for n in 0..log.len() {
+        let q = Vector::<N>::from_fn(|j, _| log.q[j][n]);
+        let qd = Vector::<N>::from_fn(|j, _| qd_all[j][n]);
+        let tau_ok = (0..N).all(|j| log.tau[j][n].is_finite());
+        if !(q.iter().chain(qd.iter()).all(|x| x.is_finite()) && tau_ok && log.t[n].is_finite()) {
+            continue;
+        }
+        if let Some((prev, ..)) = &last {
+            if log.t[n] <= log.t[*prev] {
+                continue;
+            }
+        }
+        let y = chain.regressors(&q, &qd, None);
+        for j in 0..N {
+            let (rp, rh) = (&mut yp[j * p..(j + 1) * p], &mut yh[j * p..(j + 1) * p]);
+            for b in 0..N {
+                for k in 0..BODY_PARAMETERS {
+                    rp[b * BODY_PARAMETERS + k] = y.momentum[b][k][j];
+                    rh[b * BODY_PARAMETERS + k] = y.bias[b][k][j];
+                }
+            }
+            let base = BODY_PARAMETERS * N;
+            for i in 0..N {
+                let on = if i == j { 1.0 } else { 0.0 };
+                rp[base + i] = on * qd[j];
+                rh[base + i] = 0.0;
+                rp[base + N + i] = 0.0;
+                rh[base + N + i] = on * qd[j];
+                rp[base + 2 * N + i] = 0.0;
+                rh[base + 2 * N + i] = on * (qd[j] / options.coulomb_velocity).tanh();
+            }
+        }
+        if let Some((prev, lp, lh)) = &last {
+            let h = log.t[n] - log.t[*prev];
+            let a = if options.k > 0.0 {
+                (-h / options.k).exp()
+            } else {
+                0.0
+            };
+            for j in 0..N {
+                let range = j * p..(j + 1) * p;
+                for c in range.clone() {
+                    let u = (yp[c] - lp[c]) / h + 0.5 * (yh[c] + lh[c]);
+                    xf[c] = a * xf[c] + (1.0 - a) * u;
+                }
+                yf[j] = a * yf[j] + (1.0 - a) * log.tau[j][*prev];
+                row(n, j, &xf[range], yf[j]);
+            }
+        }
+        last = Some((n, yp.clone(), yh.clone()));
+    }
+}
+
+/// The normal equations of the logs' rows: `A = X^T X`, `b = X^T y`, `y^T y`, rows.
+struct Normal {
+    a: DMatrix<f64>,
+    b: DVector<f64>,
+    yy: f64,
+    rows: usize,
+}
+
+fn normal_equations<const N: usize>(chain: &Chain<N>, logs: &[&Log], options: &Options) -> Normal {
+    let p = (BODY_PARAMETERS + JOINT_PARAMETERS) * N;
+    const CHUNK: usize = 1024;
+    let mut out = Normal {
+        a: DMatrix::zeros(p, p),
+        b: DVector::zeros(p),
+        yy: 0.0,
+        rows: 0,
+    };
+    let mut x = DMatrix::<f64>::zeros(CHUNK, p);
+    let mut y = DVector::<f64>::zeros(CHUNK);
+    let mut filled = 0;
+    let flush = |x: &DMatrix<f64>, y: &DVector<f64>, filled: usize, out: &mut Normal| {
+        let (xs, ys) = (x.rows(0, filled), y.rows(0, filled));
+        out.a += xs.tr_mul(&xs);
+        out.b += xs.tr_mul(&ys);
+        out.yy += ys.norm_squared();
+        out.rows += filled;
+    };
+    for log in logs {
+        rows_of(chain, log, options, |_, _, xr, yr| {
+            for (c, v) in xr.iter().enumerate() {
+                x[(filled, c)] = *v;
+            }
+            y[filled] = yr;
+            filled += 1;
+            if filled == CHUNK {
+                flush(&x, &y, filled, &mut out);
+                filled = 0;
+            }
+        });
+    }
+    flush(&x, &y, filled, &mut out);
+    out
+}
+
+/// A body's pseudo-inertia `J` from its ten parameters ([`Link::parameters`]): positive
+/// definite for a physical body.
+pub fn pseudo_inertia(p: &[f64]) -> Matrix4<f64> {
+    let (m, h) = (p[0], [p[1], p[2], p[3]]);
+    let i = Matrix3::new(p[4], p[5], p[7], p[5], p[6], p[8], p[7], p[8], p[9]);
+    let sigma = Matrix3::identity() * (0.5 * i.trace()) - i;
+    let mut j = Matrix4::zeros();
+    j.fixed_view_mut::<3, 3>(0, 0).copy_from(&sigma);
+    for k in 0..3 {
+        j[(k, 3)] = h[k];
+        j[(3, k)] = h[k];
+    }
+    j[(3, 3)] = m;
+    j
+}
+
+/// The positive definite matrix nearest to the symmetric `j` with eigenvalues at least
+/// `1e-6` times its largest (or than 1e-9 if none is positive).
+fn nearest_definite(j: &Matrix4<f64>) -> Matrix4<f64> {
+    let e = j.symmetric_eigen();
+    let floor = (e.eigenvalues.max() * 1e-6).max(1e-9);
+    let l = e.eigenvalues.map(|v| v.max(floor));
+    e.eigenvectors * Matrix4::from_diagonal(&l) * e.eigenvectors.transpose()
+}
+
+/// The ten parameters of a pseudo-inertia.
+fn parameters_of(j: &Matrix4<f64>) -> [f64; BODY_PARAMETERS] {
+    let sigma = j.fixed_view::<3, 3>(0, 0).into_owned();
+    let i = Matrix3::identity() * sigma.trace() - sigma;
+    [
+        j[(3, 3)],
+        j[(0, 3)],
+        j[(1, 3)],
+        j[(2, 3)],
+        i[(0, 0)],
+        i[(0, 1)],
+        i[(1, 1)],
+        i[(0, 2)],
+        i[(1, 2)],
+        i[(2, 2)],
+    ]
+}
+
+/// The log-Cholesky exponents' bound in the fit.
+const LOG_BOUND: f64 = 30.0;
+
+/// The pull toward the nominal in the consistent fit, relative to the largest eigenvalue of the
+/// scaled normal equations: directions the data determine with a singular value below
+/// `sqrt(PRIOR)` times the largest stay near the nominal.
+const PRIOR: f64 = 1e-8;
+
+/// The upper-triangular `U` of log-Cholesky parameters `x` (alpha, d1..d3, s12, s23, s13,
+/// t1..t3): `U = e^alpha [[e^d1, s12, s13, t1], [0, e^d2, s23, t2], [0, 0, e^d3, t3],
+/// [0, 0, 0, 1]]`.
+fn log_cholesky(x: &[f64]) -> Matrix4<f64> {
+    // (Bounded, so that a trial step of the fit far out gives a large cost, not an overflow.)
+    let exp = |v: f64| v.clamp(-LOG_BOUND, LOG_BOUND).exp();
+    let e = exp(x[0]);
+    Matrix4::new(
+        exp(x[1]),
+        x[4],
+        x[6],
+        x[7],
+        0.0,
+        exp(x[2]),
+        x[5],
+        x[8],
+        0.0,
+        0.0,
+        exp(x[3]),
+        x[9],
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    ) * e
+}
+
+/// The log-Cholesky parameters of a positive definite `J` (`J = U U^T`, `U` upper
+/// triangular), or `None` if `J` is not positive definite.
+fn log_cholesky_of(j: &Matrix4<f64>) -> Option<[f64; 10]> {
+    // U U^T = J  <=>  (P U P)(P U P)^T = P J P with P the reversal: a lower Cholesky factor.
+    let rev = Matrix4::from_fn(|r, c| j[(3 - r, 3 - c)]);
+    let l = rev.cholesky()?.l();
+    let u = Matrix4::from_fn(|r, c| l[(3 - r, 3 - c)]);
+    let e = u[(3, 3)];
+    let x = [
+        e.ln(),
+        (u[(0, 0)] / e).ln(),
+        (u[(1, 1)] / e).ln(),
+        (u[(2, 2)] / e).ln(),
+        u[(0, 1)] / e,
+        u[(1, 2)] / e,
+        u[(0, 2)] / e,
+        u[(0, 3)] / e,
+        u[(1, 3)] / e,
+        u[(2, 3)] / e,
+    ];
+    x.iter().all(|v| v.is_finite()).then_some(x)
+}
+
+/// The derivative of a body's ten parameters with respect to its log-Cholesky `x`
+/// (`dJ = dU U^T + U dU^T`, mapped linearly to the parameters).
+fn log_cholesky_jacobian(x: &[f64]) -> [[f64; BODY_PARAMETERS]; 10] {
+    let u = log_cholesky(x);
+    let exp = |v: f64| v.clamp(-LOG_BOUND, LOG_BOUND).exp();
+    let e = exp(x[0]);
+    let mut out = [[0.0; BODY_PARAMETERS]; 10];
+    for (k, col) in out.iter_mut().enumerate() {
+        let mut du = Matrix4::zeros();
+        match k {
+            0 => du = u,
+            1..=3 => du[(k - 1, k - 1)] = e * exp(x[k]),
+            4 => du[(0, 1)] = e,
+            5 => du[(1, 2)] = e,
+            6 => du[(0, 2)] = e,
+            _ => du[(k - 7, 3)] = e,
+        }
+        let dj = du * u.transpose() + u * du.transpose();
+        *col = parameters_of(&dj);
+    }
+    out
+}
+
+/// The consistent fit: `|L^T D (theta(x) - theta_ls)|^2 + gamma |D (theta(x) - theta_nom)|^2`
+/// over the free parameters, `theta(x)` the log-Cholesky bodies and squared joint terms.
+struct Consistent {
+    x: DVector<f64>,
+    /// `L^T D` restricted to the free parameters (rank x free).
+    data: DMatrix<f64>,
+    /// `sqrt(gamma) D` on the free parameters.
+    prior: DVector<f64>,
+    theta_ls: DVector<f64>,
+    theta_nom: DVector<f64>,
+    /// The free parameters' indices in `theta`.
+    free: Vec<usize>,
+    bodies: usize,
+    total: usize,
+}
+
+impl Consistent {
+    /// `theta` (all parameters) of `x`: the held ones at the nominal.
+    fn theta(&self, x: &DVector<f64>) -> DVector<f64> {
+        let mut theta = self.theta_nom.clone();
+        for b in 0..self.bodies {
+            let p = parameters_of(&{
+                let u = log_cholesky(&x.as_slice()[10 * b..10 * b + 10]);
+                u * u.transpose()
+            });
+            for k in 0..BODY_PARAMETERS {
+                theta[b * BODY_PARAMETERS + k] = p[k];
+            }
+        }
+        for (i, &c) in self.joint_free().iter().enumerate() {
+            let s = x[10 * self.bodies + i];
+            theta[c] = s * s;
+        }
+        theta
+    }
+
+    /// The free joint parameters (beyond the bodies), in `x`'s order.
+    fn joint_free(&self) -> Vec<usize> {
+        self.free
+            .iter()
+            .copied()
+            .filter(|&c| c >= BODY_PARAMETERS * self.bodies)
+            .collect()
+    }
+
+    /// d theta / dx, every parameter (total x len(x)).
+    fn theta_jacobian(&self, x: &DVector<f64>) -> DMatrix<f64> {
+        let mut j = DMatrix::zeros(self.total, x.len());
+        for b in 0..self.bodies {
+            let jb = log_cholesky_jacobian(&x.as_slice()[10 * b..10 * b + 10]);
+            for (k, col) in jb.iter().enumerate() {
+                for (r, v) in col.iter().enumerate() {
+                    j[(b * BODY_PARAMETERS + r, 10 * b + k)] = *v;
+                }
+            }
+        }
+        for (i, &c) in self.joint_free().iter().enumerate() {
+            let xi = 10 * self.bodies + i;
+            j[(c, xi)] = 2.0 * x[xi];
+        }
+        j
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Consistent {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        self.x.copy_from(x);
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.x.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let theta = self.theta(&self.x);
+        let pick = |v: &DVector<f64>| {
+            DVector::from_iterator(self.free.len(), self.free.iter().map(|&c| v[c]))
+        };
+        let (t, ls, nom) = (pick(&theta), pick(&self.theta_ls), pick(&self.theta_nom));
+        let data = &self.data * (&t - ls);
+        let prior = (t - nom).component_mul(&self.prior);
+        let r = DVector::from_iterator(
+            data.len() + prior.len(),
+            data.iter().chain(prior.iter()).copied(),
+        );
+        r.iter().all(|v| v.is_finite()).then_some(r)
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        let jt = self.theta_jacobian(&self.x);
+        let jf = DMatrix::from_fn(self.free.len(), jt.ncols(), |r, c| jt[(self.free[r], c)]);
+        let top = &self.data * &jf;
+        let mut bottom = jf;
+        for r in 0..bottom.nrows() {
+            let w = self.prior[r];
+            bottom.row_mut(r).scale_mut(w);
+        }
+        let mut j = DMatrix::zeros(top.nrows() + bottom.nrows(), top.ncols());
+        j.rows_mut(0, top.nrows()).copy_from(&top);
+        j.rows_mut(top.nrows(), bottom.nrows()).copy_from(&bottom);
+        j.iter().all(|v| v.is_finite()).then_some(j)
+    }
+}
+
+/// Identifies `arm`'s model from `logs` (each with the arm's joints), from its nominal model.
+pub fn identify(
+    arm: &UrdfArm,
+    gravity: nalgebra::Vector3<f64>,
+    logs: &[&Log],
+    options: &Options,
+) -> Result<Identification, IdentifyError> {
+    options.check()?;
+    let n = arm.dof();
+    for log in logs {
+        if log.q.len() != n {
+            return fail(format!("a log has {} joints, the arm {n}", log.q.len()));
+        }
+    }
+    let normal = with_dof!(n, N => {
+        let chain = arm.chain::<N>(gravity).map_err(|e| IdentifyError(e.to_string()))?;
+        normal_equations(&chain, logs, options)
+    }, return fail(format!("{n} moving joints: 1 to {} are supported", usde_urdf::MAX_DOF)));
+    let nominal = Model::nominal(arm);
+    solve(nominal, normal, options)
+}
+
+fn solve(
+    nominal: Model,
+    normal: Normal,
+    options: &Options,
+) -> Result<Identification, IdentifyError> {
+    let n = nominal.dof();
+    let total = (BODY_PARAMETERS + JOINT_PARAMETERS) * n;
+    let bodies = BODY_PARAMETERS * n;
+    let free: Vec<bool> = (0..total)
+        .map(|c| {
+            c < bodies
+                || (c < bodies + n && options.armature)
+                || (c >= bodies + n && options.friction)
+        })
+        .collect();
+    let fi: Vec<usize> = (0..total).filter(|&c| free[c]).collect();
+    let nf = fi.len();
+    if normal.rows <= nf {
+        return fail(format!(
+            "{} regression rows for {nf} parameters: the logs are too short",
+            normal.rows
+        ));
+    }
+    let theta_nom = DVector::from_vec(nominal.theta());
+    // Free block; the held parameters' torque moved to the right-hand side.
+    let a = DMatrix::from_fn(nf, nf, |r, c| normal.a[(fi[r], fi[c])]);
+    let mut b = DVector::from_fn(nf, |r, _| normal.b[fi[r]]);
+    for (r, &cr) in fi.iter().enumerate() {
+        for c in (0..total).filter(|c| !free[*c]) {
+            b[r] -= normal.a[(cr, c)] * theta_nom[c];
+        }
+    }
+    // Column scaling: unit norms (columns that are zero in every row keep 1).
+    let norms: Vec<f64> = (0..nf).map(|c| a[(c, c)].sqrt()).collect();
+    let typical = {
+        let mut v: Vec<f64> = norms.iter().copied().filter(|x| *x > 0.0).collect();
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied().unwrap_or(1.0)
+    };
+    let d: Vec<f64> = norms
+        .iter()
+        .map(|&x| if x > 1e-12 * typical { x } else { typical })
+        .collect();
+    let a_s = DMatrix::from_fn(nf, nf, |r, c| a[(r, c)] / (d[r] * d[c]));
+    let b_s = DVector::from_fn(nf, |r, _| b[r] / d[r]);
+    let eig = SymmetricEigen::new(a_s.clone());
+    let lmax = eig.eigenvalues.max();
+    if !(lmax.is_finite() && lmax > 0.0) {
+        return fail("the logs do not excite the arm: every regressor column is zero (no motion?)");
+    }
+    let kept: Vec<usize> = (0..nf)
+        .filter(|&i| eig.eigenvalues[i] > RANK_TOLERANCE * RANK_TOLERANCE * lmax)
+        .collect();
+    let rank = kept.len();
+    let lmin = kept
+        .iter()
+        .map(|&i| eig.eigenvalues[i])
+        .fold(f64::INFINITY, f64::min);
+    let condition = (lmax / lmin).sqrt();
+    let v_r = DMatrix::from_fn(nf, rank, |r, c| eig.eigenvectors[(r, kept[c])]);
+    let lam: Vec<f64> = kept.iter().map(|&i| eig.eigenvalues[i]).collect();
+    // Unconstrained: z = z_nom + V_r Lambda^-1 V_r^T (b - A z_nom), in scaled units.
+    let z_nom = DVector::from_fn(nf, |r, _| theta_nom[fi[r]] * d[r]);
+    let g = v_r.tr_mul(&(&b_s - &a_s * &z_nom));
+    let step = &v_r * DVector::from_fn(rank, |i, _| g[i] / lam[i]);
+    let z_ls = &z_nom + step;
+    let mut theta_ls = theta_nom.clone();
+    for (r, &c) in fi.iter().enumerate() {
+        theta_ls[c] = z_ls[r] / d[r];
+    }
+    // Residual and standard errors (rows are filtered, hence correlated: the errors are a
+    // lower bound).
+    let rss = {
+        let t = DVector::from_fn(total, |c, _| theta_ls[c]);
+        (normal.yy - 2.0 * t.dot(&normal.b) + t.dot(&(&normal.a * &t))).max(0.0)
+    };
+    let dof_resid = (normal.rows - rank) as f64;
+    let sigma2 = rss / dof_resid;
+    let mut std_error = vec![0.0; total];
+    let mut determined = vec![0.0; total];
+    for (r, &c) in fi.iter().enumerate() {
+        let var: f64 = (0..rank).map(|i| v_r[(r, i)].powi(2) / lam[i]).sum();
+        std_error[c] = (sigma2 * var).sqrt() / d[r];
+        determined[c] = (0..rank).map(|i| v_r[(r, i)].powi(2)).sum();
+    }
+    // Base parameters: a rank-revealing QR of Lambda^1/2 V_r^T (the same column relations as
+    // the scaled regressor).
+    let factor = DMatrix::from_fn(rank, nf, |i, c| lam[i].sqrt() * v_r[(c, i)]);
+    let qr = factor.clone().col_piv_qr();
+    // The scaled columns in pivot order: factor P = Q R.
+    let order = {
+        let mut row = DMatrix::from_fn(1, nf, |_, c| c as f64);
+        qr.p().permute_columns(&mut row);
+        row.iter().map(|x| *x as usize).collect::<Vec<_>>()
+    };
+    let r_full = qr.r();
+    let r11 = r_full.view((0, 0), (rank, rank)).into_owned();
+    let r12 = r_full.view((0, rank), (rank, nf - rank)).into_owned();
+    let beta = r11
+        .clone()
+        .solve_upper_triangular(&r12)
+        .unwrap_or_else(|| DMatrix::zeros(rank, nf - rank));
+    let r11_inv = r11
+        .clone()
+        .solve_upper_triangular(&DMatrix::identity(rank, rank))
+        .unwrap_or_else(|| DMatrix::zeros(rank, rank));
+    let cov = &r11_inv * r11_inv.transpose();
+    let base = (0..rank)
+        .map(|i| {
+            let lead = order[i];
+            let absorbed: Vec<(usize, f64)> = (0..nf - rank)
+                .filter(|&k| beta[(i, k)].abs() > 1e-9)
+                .map(|k| {
+                    let other = order[rank + k];
+                    // In unscaled units: z_lead + beta z_other = d_lead (theta_lead + beta
+                    // d_other / d_lead theta_other).
+                    (fi[other], beta[(i, k)] * d[other] / d[lead])
+                })
+                .collect();
+            let value =
+                theta_ls[fi[lead]] + absorbed.iter().map(|&(c, w)| w * theta_ls[c]).sum::<f64>();
+            BaseParameter {
+                lead: fi[lead],
+                absorbed,
+                value,
+                std_error: (sigma2 * cov[(i, i)]).sqrt() / d[lead],
+                sensitivity: norms[lead] / (normal.rows as f64).sqrt(),
+            }
+        })
+        .collect();
+    // The consistent fit.
+    let gamma = PRIOR * lmax;
+    let data = DMatrix::from_fn(rank, nf, |i, c| lam[i].sqrt() * v_r[(c, i)] * d[c]);
+    let prior = DVector::from_fn(nf, |r, _| gamma.sqrt() * d[r]);
+    let joint_free: Vec<usize> = fi.iter().copied().filter(|&c| c >= bodies).collect();
+    let mut x0 = Vec::with_capacity(10 * n + joint_free.len());
+    for bdy in 0..n {
+        let body = |t: &DVector<f64>| pseudo_inertia(&t.as_slice()[bdy * 10..bdy * 10 + 10]);
+        // From the unconstrained estimate where it is physical, else from the nominal, else from
+        // the nearest physical body to the nominal (a CAD inertia that breaks the triangle
+        // inequality, a massless link).
+        let start = log_cholesky_of(&body(&theta_ls))
+            .or_else(|| log_cholesky_of(&body(&theta_nom)))
+            .or_else(|| log_cholesky_of(&nearest_definite(&body(&theta_nom))))
+            .ok_or_else(|| {
+                IdentifyError(format!("body {bdy}: its nominal inertial is not finite"))
+            })?;
+        x0.extend(start);
+    }
+    for &c in &joint_free {
+        x0.push(theta_ls[c].max(theta_nom[c]).max(0.0).sqrt().max(1e-6));
+    }
+    let problem = Consistent {
+        x: DVector::from_vec(x0),
+        data,
+        prior,
+        theta_ls: theta_ls.clone(),
+        theta_nom: theta_nom.clone(),
+        free: fi.clone(),
+        bodies: n,
+        total,
+    };
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_patience(200)
+        .minimize(problem);
+    let theta = problem.theta(&problem.x);
+    if !theta.iter().all(|v| v.is_finite()) {
+        return fail(format!(
+            "the consistent fit failed ({:?}); the unconstrained estimate is not physical",
+            report.termination
+        ));
+    }
+    Ok(Identification {
+        least_squares: nominal.with_theta(theta_ls.as_slice()),
+        identified: nominal.with_theta(theta.as_slice()),
+        nominal,
+        free,
+        std_error,
+        determined,
+        rank,
+        condition,
+        base,
+        rows: normal.rows,
+        residual_rms: (rss / normal.rows as f64).sqrt(),
+        torque_rms: (normal.yy / normal.rows as f64).sqrt(),
+        consistent_fit: format!(
+            "{:?} after {} evaluations",
+            report.termination, report.number_of_evaluations
+        ),
+    })
+}
+
+/// The measured and the model's torque along a log, filtered alike (the regression's two
+/// sides): `measured[j][i]`, `predicted[j][i]` at `t[i]`, computed from the model's own
+/// dynamics (`M q'`, `H = G - C^T q'`, rotor inertia, friction), not from the regressor.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Prediction {
+    /// The times of the rows [s].
+    pub t: Vec<f64>,
+    /// The filtered applied torque.
+    pub measured: Vec<Vec<f64>>,
+    /// The filtered torque of the model.
+    pub predicted: Vec<Vec<f64>>,
+}
+
+impl Prediction {
+    /// The RMS of `predicted - measured` per joint.
+    pub fn rms(&self) -> Vec<f64> {
+        self.measured
+            .iter()
+            .zip(&self.predicted)
+            .map(|(m, p)| {
+                let s: f64 = m.iter().zip(p).map(|(a, b)| (a - b).powi(2)).sum();
+                (s / m.len().max(1) as f64).sqrt()
+            })
+            .collect()
+    }
+}
+
+/// [`Prediction`] of `model` along `log`.
+pub fn predict(
+    model: &Model,
+    gravity: nalgebra::Vector3<f64>,
+    log: &Log,
+    options: &Options,
+) -> Result<Prediction, IdentifyError> {
+    options.check()?;
+    let n = model.dof();
+    if log.q.len() != n {
+        return fail(format!("the log has {} joints, the model {n}", log.q.len()));
+    }
+    with_dof!(n, N => {
+        let links: [Link; N] = core::array::from_fn(|i| model.links[i]);
+        let chain = Chain::new(links, gravity).map_err(|e| IdentifyError(e.to_string()))?;
+        Ok(predict_chain(&chain, model, log, options))
+    }, fail(format!("{n} moving joints: 1 to {} are supported", usde_urdf::MAX_DOF)))
+}
+
+#[allow(clippy::needless_range_loop)]
+fn predict_chain<const N: usize>(
+    chain: &Chain<N>,
+    model: &Model,
+    log: &Log,
+    options: &Options,
+) -> Prediction {
+    let qd_all = velocities(log);
+    let mut out = Prediction {
+        t: Vec::new(),
+        measured: vec![Vec::new(); N],
+        predicted: vec![Vec::new(); N],
+    };
+    let mut last: Option<(usize, Vector<N>, Vector<N>)> = None;
+    let (mut mf, mut pf) = ([0.0; N], [0.0; N]);
+    for n in 0..log.len() {
+        let q = Vector::<N>::from_fn(|j, _| log.q[j][n]);
+        let qd = Vector::<N>::from_fn(|j, _| qd_all[j][n]);
+        let finite = q.iter().chain(qd.iter()).all(|x| x.is_finite())
+            && (0..N).all(|j| log.tau[j][n].is_finite())
+            && log.t[n].is_finite();
+        if !finite
+            || last
+                .as_ref()
+                .is_some_and(|(prev, ..)| log.t[n] <= log.t[*prev])
+        {
+            continue;
+        }
+        let mut p = chain.momentum(&q, &qd);
+        let mut h = chain.h(&q, &qd);
+        for j in 0..N {
+            p[j] += model.armature[j] * qd[j];
+            h[j] += model.viscous[j] * qd[j]
+                + model.coulomb[j] * (qd[j] / options.coulomb_velocity).tanh();
+        }
+        if let Some((prev, lp, lh)) = &last {
+            let dt = log.t[n] - log.t[*prev];
+            let a = if options.k > 0.0 {
+                (-dt / options.k).exp()
+            } else {
+                0.0
+            };
+            out.t.push(log.t[n]);
+            for j in 0..N {
+                let u = (p[j] - lp[j]) / dt + 0.5 * (h[j] + lh[j]);
+                pf[j] = a * pf[j] + (1.0 - a) * u;
+                mf[j] = a * mf[j] + (1.0 - a) * log.tau[j][*prev];
+                out.measured[j].push(mf[j]);
+                out.predicted[j].push(pf[j]);
+            }
+        }
+        last = Some((n, p, h));
+    }
+    out
+}
