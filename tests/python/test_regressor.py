@@ -37,9 +37,12 @@ def check(urdf, seed):
         assert relative(ours["parameters"], params) < TOL, urdf.name
         q = configuration(model, angles)
         y = pin.computeJointTorqueRegressor(model, model.createData(), q, v, a)
+        y = np.asarray(y).reshape(model.nv, 10 * model.nv)  # (eigenpy gives one row as 1-D)
         assert ours["Y"].shape == y.shape == (model.nv, 10 * model.nv)
         # Column by column: each parameter's own contribution.
-        scale = np.abs(y).max(axis=0, keepdims=True).clip(min=np.abs(y).max() * 1e-12)
+        # (A column at rounding level, zero by symmetry in one and 1e-16 in the other, is compared
+        # at a millionth of the largest.)
+        scale = np.abs(y).max(axis=0, keepdims=True).clip(min=np.abs(y).max() * 1e-6)
         worst = (np.abs(ours["Y"] - y) / scale).max()
         assert worst < TOL, f"{urdf.name}: Y off by {worst} (relative, per column)"
         theirs = pinocchio_terms(model, angles, v, a)
@@ -62,13 +65,18 @@ def test_random_chain_regressors_match_pinocchio(seed, tmp_path):
     check(path, seed)
 
 
-def test_a_wrong_regressor_column_is_caught(tmp_path):
-    # The comparison can fail: a body's parameters change Y_p pi but not M q' of another arm.
+def test_a_wrong_regressor_column_is_caught():
+    # The comparison can fail: one parameter's column halved, on any joint, is seen.
     urdf = ROOT / "models" / "puma560.urdf"
     model = pin.buildModelFromUrdf(str(urdf))
     angles, v, a = np.full(6, 0.3), np.full(6, 0.5), np.full(6, 0.1)
     ours = usde_dynamics(urdf, angles, v, a)[0]
     y = pin.computeJointTorqueRegressor(model, model.createData(), configuration(model, angles), v, a)
-    wrong = ours["Y"].copy()
-    wrong[:, 13] *= 0.5
-    assert np.abs(wrong - y).max() > 1e-6 * np.abs(y).max()
+    scale = np.abs(y).max(axis=0).clip(min=np.abs(y).max() * 1e-6)
+    assert (np.abs(ours["Y"] - y) / scale).max() < TOL
+    for column in range(60):
+        if np.abs(y[:, column]).max() < 1e-3 * np.abs(y).max():
+            continue
+        wrong = ours["Y"].copy()
+        wrong[:, column] *= 0.5
+        assert (np.abs(wrong - y) / scale).max() > TOL, column
