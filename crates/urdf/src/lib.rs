@@ -30,6 +30,7 @@
 //! unknown joint type, a dangling parent or child, a cycle, no moving joint at all.
 
 mod inertia;
+pub mod write;
 mod xml;
 
 use std::collections::{HashMap, HashSet};

@@ -1,0 +1,105 @@
+//! An identified model written into its URDF reads back as that model, the rest of the file
+//! untouched: bodies (held links' inertials folded into the moving body), friction in
+//! `<dynamics>`, rotor inertia in Drake's `<transmission>` form.
+
+use nalgebra::{Matrix3, Vector3};
+use usde_urdf::write::{with_dynamics, Dynamics};
+use usde_urdf::{Selection, UrdfArm};
+
+fn model(name: &str) -> (String, UrdfArm) {
+    let path = format!("{}/../../models/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let arm = UrdfArm::load(&path, &text, &Selection::default()).unwrap();
+    (text, arm)
+}
+
+#[test]
+fn a_written_model_reads_back() {
+    for name in ["panda-like", "puma560", "scara", "vertical-2r"] {
+        let (text, arm) = model(name);
+        let n = arm.dof();
+        let links: Vec<_> = arm
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let mut l = *l;
+                l.mass *= 1.1 + 0.01 * i as f64;
+                l.com += Vector3::new(0.01, -0.02, 0.003 * i as f64);
+                l.inertia = l.inertia * 0.9 + Matrix3::identity() * 1e-4;
+                l
+            })
+            .collect();
+        let damping: Vec<f64> = (0..n).map(|i| 0.5 + i as f64).collect();
+        let friction: Vec<f64> = (0..n).map(|i| 0.25 * i as f64).collect();
+        let rotor: Vec<f64> = (0..n)
+            .map(|i| if i == 1 { 0.0 } else { 0.01 * (i + 1) as f64 })
+            .collect();
+        let model = Dynamics {
+            links: &links,
+            damping: &damping,
+            friction: &friction,
+            rotor_inertia: &rotor,
+        };
+        let written = with_dynamics(&text, &arm, &model).unwrap();
+        let back = UrdfArm::load("written", &written, &Selection::default()).unwrap();
+        assert_eq!(back.joint_names, arm.joint_names, "{name}");
+        for (a, b) in back.links.iter().zip(&links) {
+            assert!((a.mass - b.mass).abs() < 1e-12 * b.mass, "{name}: mass");
+            assert!((a.com - b.com).amax() < 1e-12, "{name}: centre of mass");
+            assert!((a.inertia - b.inertia).amax() < 1e-12, "{name}: inertia");
+            assert_eq!((a.kind, a.origin, a.axis), (b.kind, b.origin, b.axis));
+        }
+        assert_eq!(back.damping, damping);
+        assert_eq!(back.friction, friction);
+        assert_eq!(back.rotor_inertia, rotor);
+        // (The Puma's link_3 breaks the triangle inequality in the file, and still does.)
+        assert_eq!(
+            back.warnings.len(),
+            arm.warnings.len(),
+            "{name}: {:?}",
+            back.warnings
+        );
+        // Written again from what it wrote: the same file (no second transmission, namespace).
+        let again = with_dynamics(&written, &back, &model).unwrap();
+        assert_eq!(again, written, "{name}");
+        assert_eq!(written.matches("xmlns:drake").count(), 1);
+        // Outside the arm's inertials, dynamics and transmissions, nothing changed.
+        for keep in ["<visual", "<collision", "<limit", "<axis"] {
+            assert_eq!(
+                text.matches(keep).count(),
+                written.matches(keep).count(),
+                "{name}: {keep}"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_existing_drake_transmission_keeps_its_gear_ratio() {
+    let (text, arm) = model("scara");
+    let joint = &arm.joint_names[0];
+    let with = text.replace(
+        "</robot>",
+        &format!(
+            "  <transmission name=\"t\">\n    <joint name=\"{joint}\"/>\n    <actuator name=\"m\">\n      <drake:rotor_inertia value=\"1e-4\"/>\n      <drake:gear_ratio value=\"10\"/>\n    </actuator>\n  </transmission>\n</robot>"
+        ),
+    )
+    .replace("<robot ", "<robot xmlns:drake=\"http://drake.mit.edu\" ");
+    let arm = UrdfArm::load("t", &with, &Selection::default()).unwrap();
+    assert!((arm.rotor_inertia[0] - 1e-2).abs() < 1e-15, "1e-4 x 10^2");
+    let model = Dynamics {
+        links: &arm.links,
+        damping: &[0.0, 0.0],
+        friction: &[0.0, 0.0],
+        rotor_inertia: &[0.05, 0.0],
+    };
+    let written = with_dynamics(&with, &arm, &model).unwrap();
+    assert!(
+        written.contains("<drake:rotor_inertia value=\"0.0005\"/>"),
+        "{written}"
+    );
+    assert!(written.contains("<drake:gear_ratio value=\"10\"/>"));
+    let back = UrdfArm::load("t", &written, &Selection::default()).unwrap();
+    assert!((back.rotor_inertia[0] - 0.05).abs() < 1e-15);
+}
