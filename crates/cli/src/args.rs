@@ -207,6 +207,47 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Identify the arm's dynamic parameters from its logs, without acceleration: every body's
+    /// mass, centre of mass and inertia, and each joint's rotor inertia and viscous and
+    /// Coulomb friction, from t, q, q' (or q alone) and tau, by the USDE's filter applied to the
+    /// momentum regressor (SPEC section 8). Writes identified.urdf (the input file with the
+    /// model replaced), identify.json, identify.md and the figure validation.svg/png into DIR.
+    Identify {
+        #[command(flatten)]
+        arm: ArmArgs,
+        /// A log to identify from (repeatable: several experiments). Read as for `usde estimate`
+        /// (text in any layout, or a ROS 2 bag); a log that a robot wrote as one file per
+        /// signal is given as `q.csv+tau.csv`. Without velocity columns, q' is the central
+        /// difference of q.
+        #[arg(long = "log", value_name = "LOG", required = true)]
+        logs: Vec<String>,
+        /// A held-out log to check the model on (repeatable); without one, the errors are
+        /// reported on the training logs.
+        #[arg(long, value_name = "LOG")]
+        validate: Vec<String>,
+        /// The logs' layout in one line, as for `usde estimate`.
+        #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
+        columns: Option<String>,
+        /// The logs' layout as a TOML file.
+        #[arg(long, value_name = "LAYOUT.toml")]
+        layout: Option<PathBuf>,
+        /// The filter constant k [s] applied to both sides of the regression (0: none); larger
+        /// attenuates the encoder and velocity noise in the regressor (see docs/identify.md).
+        #[arg(long, default_value_t = usde_sim::identify::DEFAULT_K)]
+        k: f64,
+        /// Hold the rotor inertias at the URDF's values (0 without a Drake transmission).
+        #[arg(long)]
+        no_armature: bool,
+        /// Hold the friction at the URDF's <dynamics damping friction>.
+        #[arg(long)]
+        no_friction: bool,
+        /// The velocity v_c of the Coulomb term f_c tanh(q'/v_c) [rad/s or m/s].
+        #[arg(long, default_value_t = 0.01)]
+        coulomb_velocity: f64,
+        /// Output folder; created if missing. Nothing is left half-written on an error.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// Time a controller on this machine as a drive would run it: a thread at a fixed rate
     /// (SCHED_FIFO and locked memory when permitted), absolute-time sleeps, the step's own cost
     /// apart from the machine's wake-up latency and period (p50 to p99.99 and max), overruns of

@@ -17,6 +17,54 @@ use crate::figures;
 use crate::output::Staging;
 use usde_cli::args::ArmArgs;
 
+/// The files of one log as messages name them: `a.csv + b.csv`.
+pub fn shown(files: &[std::path::PathBuf]) -> String {
+    files
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect::<Vec<_>>()
+        .join(" + ")
+}
+
+/// The layout that `--columns` or `--layout` give, else the default.
+pub fn layout_of(columns: Option<&str>, file: Option<&Path>) -> Result<Layout> {
+    Ok(match (columns, file) {
+        (Some(spec), _) => Layout::from_spec(spec).map_err(|e| anyhow!("--columns: {e}"))?,
+        (None, Some(file)) => {
+            let text = std::fs::read_to_string(file)
+                .with_context(|| format!("cannot read the layout {}", file.display()))?;
+            Layout::from_toml(&text).map_err(|e| anyhow!("{}: {e}", file.display()))?
+        }
+        (None, None) => Layout::default(),
+    })
+}
+
+/// One log: a file (text or a bag), or several text files of one loop joined on their time
+/// column, with the arm's joint `names`.
+pub fn read_log(files: &[std::path::PathBuf], names: &[String], layout: &Layout) -> Result<Log> {
+    let mut read = Vec::new();
+    for path in files {
+        let bytes = usde_sim::log::read_file(path)
+            .with_context(|| format!("cannot read the log {}", path.display()))?;
+        read.push((path.display().to_string(), bytes));
+    }
+    Ok(match read.as_slice() {
+        [(name, bytes)] => Log::open(name, bytes, names, layout)?,
+        _ => {
+            let mut texts = Vec::new();
+            for (name, bytes) in read {
+                if usde_sim::log::is_mcap(&bytes) {
+                    bail!("{name}: a bag is a log of its own; several files of one log are text files joined on time");
+                }
+                let text =
+                    String::from_utf8(bytes).map_err(|_| anyhow!("{name}: not UTF-8 text"))?;
+                texts.push((name, text));
+            }
+            Log::read_files(&texts, names, layout)?
+        }
+    })
+}
+
 /// What `usde estimate` was asked.
 pub struct Request<'a> {
     pub arm: &'a ArmArgs,
@@ -64,42 +112,9 @@ fn coarse(t: &[f64], kind: Kind, k: f64, sigma: f64) -> Option<String> {
 pub fn run(r: &Request) -> Result<String> {
     let (arm, names) = crate::load_arm(r.arm)?;
     let n = arm.dof();
-    let shown = r
-        .log
-        .iter()
-        .map(|p| p.display().to_string())
-        .collect::<Vec<_>>()
-        .join(" + ");
-    let mut files = Vec::new();
-    for path in r.log {
-        let bytes = usde_sim::log::read_file(path)
-            .with_context(|| format!("cannot read the log {}", path.display()))?;
-        files.push((path.display().to_string(), bytes));
-    }
-    let layout = match (r.columns, r.layout) {
-        (Some(spec), _) => Layout::from_spec(spec).map_err(|e| anyhow!("--columns: {e}"))?,
-        (None, Some(file)) => {
-            let text = usde_urdf::read_text(file)
-                .with_context(|| format!("cannot read the layout {}", file.display()))?;
-            Layout::from_toml(&text).map_err(|e| anyhow!("{}: {e}", file.display()))?
-        }
-        (None, None) => Layout::default(),
-    };
-    let log = match files.as_slice() {
-        [(name, bytes)] => Log::open(name, bytes, &names, &layout)?,
-        _ => {
-            let mut texts = Vec::new();
-            for (name, bytes) in files {
-                if usde_sim::log::is_mcap(&bytes) {
-                    bail!("{name}: a bag is a log of its own; several --log files are text files joined on time");
-                }
-                let text =
-                    String::from_utf8(bytes).map_err(|_| anyhow!("{name}: not UTF-8 text"))?;
-                texts.push((name, text));
-            }
-            Log::read_files(&texts, &names, &layout)?
-        }
-    };
+    let shown = shown(r.log);
+    let layout = layout_of(r.columns, r.layout)?;
+    let log = read_log(r.log, &names, &layout)?;
     for odd in log.timing(5) {
         eprintln!("warning: {shown}: {odd}");
     }

@@ -6,6 +6,7 @@
 
 mod estimate;
 mod figures;
+mod identify;
 mod jobs;
 mod output;
 mod report;
@@ -200,6 +201,31 @@ fn run(cli: Cli) -> Result<()> {
             sigma,
             velocity_filter,
             threshold,
+            out: &out,
+        })?),
+        Command::Identify {
+            arm,
+            logs,
+            validate,
+            columns,
+            layout,
+            k,
+            no_armature,
+            no_friction,
+            coulomb_velocity,
+            out,
+        } => print(identify::run(&identify::Request {
+            arm: &arm,
+            logs: &logs,
+            validate: &validate,
+            columns: columns.as_deref(),
+            layout: layout.as_deref(),
+            options: usde_sim::identify::Options {
+                k,
+                armature: !no_armature,
+                friction: !no_friction,
+                coulomb_velocity,
+            },
             out: &out,
         })?),
         Command::RtBench {

@@ -66,6 +66,15 @@ fn fail<T>(m: impl Into<String>) -> Result<T, IdentifyError> {
     Err(IdentifyError(m.into()))
 }
 
+/// The default filter constant [s]. Both sides of the regression are filtered alike, so `k`
+/// adds no bias; a larger one attenuates the noise that quantized encoders and a noisy velocity
+/// put into the regressor itself (errors in variables, which a least squares turns into bias),
+/// until the excitation's own content is filtered out. Measured on the MuJoCo test (a 0.1 to
+/// 0.5 Hz Fourier series, 2^17-count encoders): the worst error of the base parameters that
+/// carry 1 % of the torque or more is 13 % at k = 0.02 s, 4.6 % at 0.05, 3.5 % at 0.1, 2.3 %
+/// at 0.2 and 2.9 % at 0.5.
+pub const DEFAULT_K: f64 = 0.2;
+
 /// What is identified, and how the log is filtered.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
@@ -82,7 +91,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Self {
-            k: 0.02,
+            k: DEFAULT_K,
             armature: true,
             friction: true,
             coulomb_velocity: 0.01,
@@ -789,14 +798,33 @@ fn solve(
         bodies: n,
         total,
     };
-    let (problem, report) = LevenbergMarquardt::new()
-        .with_patience(200)
-        .minimize(problem);
-    let theta = problem.theta(&problem.x);
+    let physical = (0..n).all(|bdy| {
+        let j = pseudo_inertia(&theta_ls.as_slice()[bdy * 10..bdy * 10 + 10]);
+        j.symmetric_eigen().eigenvalues.min() >= 0.0
+    }) && joint_free.iter().all(|&c| theta_ls[c] >= 0.0);
+    let (theta, fit) = if physical {
+        (
+            theta_ls.clone(),
+            "not needed: the least squares is physical".to_string(),
+        )
+    } else {
+        // (A body whose best fit lies on the boundary, a flat one, has its optimum at infinity
+        // in log-Cholesky coordinates: the relative tolerance stops the fit there.)
+        let (problem, report) = LevenbergMarquardt::new()
+            .with_ftol(1e-10)
+            .with_patience(50)
+            .minimize(problem);
+        (
+            problem.theta(&problem.x),
+            format!(
+                "{:?} after {} evaluations",
+                report.termination, report.number_of_evaluations
+            ),
+        )
+    };
     if !theta.iter().all(|v| v.is_finite()) {
         return fail(format!(
-            "the consistent fit failed ({:?}); the unconstrained estimate is not physical",
-            report.termination
+            "the consistent fit failed ({fit}); the unconstrained estimate is not physical"
         ));
     }
     Ok(Identification {
@@ -812,10 +840,7 @@ fn solve(
         rows: normal.rows,
         residual_rms: (rss / normal.rows as f64).sqrt(),
         torque_rms: (normal.yy / normal.rows as f64).sqrt(),
-        consistent_fit: format!(
-            "{:?} after {} evaluations",
-            report.termination, report.number_of_evaluations
-        ),
+        consistent_fit: fit,
     })
 }
 

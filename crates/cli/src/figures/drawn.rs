@@ -285,6 +285,58 @@ pub fn estimate_figure(
     }
 }
 
+/// `usde identify`'s validation figure: per joint, the measured torque (dashed, drawn last)
+/// against the nominal and the identified model's, all filtered alike.
+pub fn identify_figure(
+    title: String,
+    joints: &[String],
+    nominal: &usde_sim::identify::Prediction,
+    identified: &usde_sim::identify::Prediction,
+) -> Figure {
+    let panels = joints
+        .iter()
+        .enumerate()
+        .map(|(j, name)| {
+            let mut measured = series(
+                "measured",
+                RGBColor(0, 0, 0),
+                &nominal.t,
+                &nominal.measured[j],
+            );
+            measured.dash = Some((6, 4));
+            Panel {
+                title: name.clone(),
+                y_label: "tau [N m]".into(),
+                range_from: f64::NEG_INFINITY,
+                series: vec![
+                    series(
+                        "nominal URDF",
+                        RGBColor(230, 120, 20),
+                        &nominal.t,
+                        &nominal.predicted[j],
+                    ),
+                    series(
+                        "identified",
+                        RGBColor(31, 119, 180),
+                        &identified.t,
+                        &identified.predicted[j],
+                    ),
+                    measured,
+                ],
+            }
+        })
+        .collect();
+    Figure {
+        stem: "validation".into(),
+        x_label: "t [s]".into(),
+        log_x: false,
+        log_y: false,
+        title,
+        cols: 1,
+        panels,
+    }
+}
+
 /// One line of a sweep figure: the mean of a metric against a swept value, with its band (the
 /// smallest and largest over seeds and the other axes), over the runs that tracked.
 pub struct SweepLine {
