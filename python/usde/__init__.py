@@ -26,6 +26,7 @@ from ._usde import (
     ScenarioError,
     UrdfError,
     estimate,
+    identify,
     simulate,
     __version__,
 )
@@ -41,6 +42,7 @@ __all__ = [
     "ScenarioError",
     "UrdfError",
     "estimate",
+    "identify",
     "simulate",
     "sweep",
     "__version__",

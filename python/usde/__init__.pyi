@@ -43,6 +43,28 @@ def estimate(
     backward timestamps and gaps are warned about with their lines. A bad log or layout raises
     LogError naming the line, column or key."""
 
+def identify(
+    urdf: str | PathLike[str],
+    logs: Sequence[str | PathLike[str] | list[str | PathLike[str]]],
+    validate: Sequence[str | PathLike[str] | list[str | PathLike[str]]] | None = None,
+    columns: str | dict[str, Any] | None = None,
+    layout: str | PathLike[str] | None = None,
+    k: float = 0.2,
+    armature: bool = True,
+    friction: bool = True,
+    coulomb_velocity: float = 0.01,
+    tip: str | None = None,
+    root: str | None = None,
+    lock: dict[str, float] | None = None,
+    gravity: tuple[float, float, float] | None = None,
+) -> dict[str, Any]:
+    """The arm of `urdf` identified from its `logs` (each a path, or a list of one loop's files
+    joined on time), read as `estimate` reads them, without acceleration: every body's mass,
+    centre of mass and inertia, and each joint's rotor inertia and viscous and Coulomb friction.
+    Returns what `usde identify` writes to identify.json ("parameters", "base", "masses",
+    "validation" on the `validate` logs, "rank", "condition", ...) and "urdf": the identified
+    URDF's text. A bad log raises LogError; an arm the logs cannot identify, Error."""
+
 ArrayLike = npt.NDArray[np.float64] | Sequence[float]
 
 class Arm:

@@ -183,3 +183,15 @@ def test_the_identified_urdf_is_physical_and_loads_in_pinocchio_and_mujoco(ident
         assert 0.3 * m["nominal"] < m["identified"] < 3 * m["nominal"], m
     for figure in ["validation.png", "validation.svg", "identify.md"]:
         assert (out / figure).stat().st_size > 1000
+
+
+def test_python_identifies_as_the_command_does(identified):
+    import usde
+    out, report = identified
+    logs = out.parent
+    ours = usde.identify(logs / "nominal.urdf", [logs / "train.csv"], validate=[logs / "held-out.csv"])
+    assert ours["urdf"] == (out / "identified.urdf").read_text()
+    for key in ["rank", "condition", "rows", "validation", "masses"]:
+        assert ours[key] == report[key], key
+    with pytest.raises(usde.LogError, match="no-such-column"):
+        usde.identify(logs / "nominal.urdf", [logs / "train.csv"], columns="tau=no-such-column*")

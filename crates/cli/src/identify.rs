@@ -17,10 +17,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use nalgebra::Vector3;
-use serde::Serialize;
-use usde_sim::identify::{self, Identification, Model, Options, Prediction};
+use usde_sim::identify::{self, Options, Report};
 use usde_sim::log::Log;
-use usde_urdf::write::{with_dynamics, Dynamics};
 use usde_urdf::UrdfArm;
 
 use crate::estimate::{layout_of, read_log, shown};
@@ -38,72 +36,6 @@ pub struct Request<'a> {
     pub layout: Option<&'a Path>,
     pub options: Options,
     pub out: &'a Path,
-}
-
-#[derive(Serialize)]
-struct Parameter {
-    name: String,
-    nominal: f64,
-    least_squares: f64,
-    identified: f64,
-    std_error: f64,
-    determined: f64,
-    estimated: bool,
-}
-
-#[derive(Serialize)]
-struct Absorbed {
-    name: String,
-    coefficient: f64,
-}
-
-#[derive(Serialize)]
-struct Base {
-    lead: String,
-    absorbed: Vec<Absorbed>,
-    value: f64,
-    std_error: f64,
-    /// Its share of the torque RMS.
-    torque_share: f64,
-}
-
-#[derive(Serialize)]
-struct Mass {
-    link: String,
-    nominal: f64,
-    identified: f64,
-}
-
-#[derive(Serialize)]
-struct Validation {
-    log: String,
-    /// Held out (false: one of the training logs).
-    held_out: bool,
-    rms_nominal: Vec<f64>,
-    rms_identified: Vec<f64>,
-}
-
-#[derive(Serialize)]
-struct Report {
-    arm: String,
-    joints: Vec<String>,
-    bodies: Vec<String>,
-    logs: Vec<String>,
-    k: f64,
-    armature: bool,
-    friction: bool,
-    coulomb_velocity: f64,
-    rows: usize,
-    parameters_estimated: usize,
-    rank: usize,
-    condition: f64,
-    residual_rms: f64,
-    torque_rms: f64,
-    consistent_fit: String,
-    parameters: Vec<Parameter>,
-    base: Vec<Base>,
-    masses: Vec<Mass>,
-    validation: Vec<Validation>,
 }
 
 fn files(spec: &str) -> Vec<PathBuf> {
@@ -148,63 +80,30 @@ pub fn run(r: &Request) -> Result<String> {
     };
     let training = read(r.logs)?;
     let validation = read(r.validate)?;
-    let logs: Vec<&Log> = training.iter().map(|(_, l)| l).collect();
-    let id = identify::identify(&arm, gravity, &logs, &r.options)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", shown_all(&training)))?;
-    let (checks, held_out) = if validation.is_empty() {
-        (&training, false)
-    } else {
-        (&validation, true)
-    };
-    let mut rows = Vec::new();
-    let mut first: Option<(Prediction, Prediction)> = None;
-    for (name, log) in checks {
-        let nominal = identify::predict(&id.nominal, gravity, log, &r.options)
-            .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-        let identified = identify::predict(&id.identified, gravity, log, &r.options)
-            .map_err(|e| anyhow::anyhow!("{name}: {e}"))?;
-        rows.push(Validation {
-            log: name.clone(),
-            held_out,
-            rms_nominal: nominal.rms(),
-            rms_identified: identified.rms(),
-        });
-        if first.is_none() {
-            first = Some((nominal, identified));
-        }
-    }
-    let report = report(urdf_path, &r.options, &arm, &id, &training, rows);
-    let urdf = with_dynamics(
+    let st = identify::study(
+        &urdf_path.display().to_string(),
         &text,
         &arm,
-        &Dynamics {
-            links: &id.identified.links,
-            damping: &id.identified.viscous,
-            friction: &id.identified.coulomb,
-            rotor_inertia: &id.identified.armature,
-        },
-    )
-    .map_err(|e| {
-        anyhow::anyhow!(
-            "{}: cannot write the identified model: {e}",
-            urdf_path.display()
-        )
-    })?;
-    // The written file must read back as the identified model (else it is not written).
-    let back = UrdfArm::load("identified.urdf", &urdf, &r.arm.chain.selection())?;
-    if back.links.len() != id.identified.links.len() {
+        gravity,
+        &training,
+        &validation,
+        &r.options,
+    )?;
+    // The written file must read back as the identified arm (else it is not written).
+    let back = UrdfArm::load("identified.urdf", &st.urdf, &r.arm.chain.selection())?;
+    if back.links.len() != st.identification.identified.links.len() {
         bail!("the identified URDF does not read back as the identified arm");
     }
-
+    let (id, report, urdf, held_out) = (&st.identification, &st.report, &st.urdf, st.held_out);
     figures::register_font()?;
     let mut staging = Staging::create(r.out)?;
     staging.write_with("identified.urdf", |w| w.write_all(urdf.as_bytes()))?;
     staging.write_with("identify.json", |w| {
-        serde_json::to_writer_pretty(&mut *w, &report).map_err(std::io::Error::other)?;
+        serde_json::to_writer_pretty(&mut *w, report).map_err(std::io::Error::other)?;
         writeln!(w)
     })?;
-    staging.write_with("identify.md", |w| w.write_all(markdown(&report).as_bytes()))?;
-    if let Some((nominal, identified)) = &first {
+    staging.write_with("identify.md", |w| w.write_all(markdown(report).as_bytes()))?;
+    if let Some((nominal, identified)) = &st.first {
         let title = format!(
             "torque on {} ({}), filtered by k = {} s",
             report.validation[0].log,
@@ -243,91 +142,11 @@ pub fn run(r: &Request) -> Result<String> {
     Ok(summary)
 }
 
-fn shown_all(logs: &[(String, Log)]) -> String {
-    logs.iter()
-        .map(|l| l.0.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
-}
-
 fn list(v: &[f64]) -> String {
     v.iter()
         .map(|x| format!("{x:.3e}"))
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-fn report(
-    urdf_path: &Path,
-    options: &Options,
-    arm: &UrdfArm,
-    id: &Identification,
-    training: &[(String, Log)],
-    validation: Vec<Validation>,
-) -> Report {
-    let bodies: Vec<String> = arm.body_links.iter().map(|m| m[0].clone()).collect();
-    let names = Model::names(&bodies, &arm.joint_names);
-    let (nom, ls, cons) = (
-        id.nominal.theta(),
-        id.least_squares.theta(),
-        id.identified.theta(),
-    );
-    Report {
-        arm: urdf_path.display().to_string(),
-        joints: arm.joint_names.clone(),
-        bodies: bodies.clone(),
-        logs: training.iter().map(|l| l.0.clone()).collect(),
-        k: options.k,
-        armature: options.armature,
-        friction: options.friction,
-        coulomb_velocity: options.coulomb_velocity,
-        rows: id.rows,
-        parameters_estimated: id.free.iter().filter(|f| **f).count(),
-        rank: id.rank,
-        condition: id.condition,
-        residual_rms: id.residual_rms,
-        torque_rms: id.torque_rms,
-        consistent_fit: id.consistent_fit.clone(),
-        parameters: (0..names.len())
-            .map(|c| Parameter {
-                name: names[c].clone(),
-                nominal: nom[c],
-                least_squares: ls[c],
-                identified: cons[c],
-                std_error: id.std_error[c],
-                determined: id.determined[c],
-                estimated: id.free[c],
-            })
-            .collect(),
-        base: id
-            .base
-            .iter()
-            .map(|b| Base {
-                lead: names[b.lead].clone(),
-                absorbed: b
-                    .absorbed
-                    .iter()
-                    .map(|&(c, w)| Absorbed {
-                        name: names[c].clone(),
-                        coefficient: w,
-                    })
-                    .collect(),
-                value: b.value,
-                std_error: b.std_error,
-                torque_share: b.value.abs() * b.sensitivity / id.torque_rms.max(f64::MIN_POSITIVE),
-            })
-            .collect(),
-        masses: bodies
-            .iter()
-            .enumerate()
-            .map(|(b, link)| Mass {
-                link: link.clone(),
-                nominal: id.nominal.links[b].mass,
-                identified: id.identified.links[b].mass,
-            })
-            .collect(),
-        validation,
-    }
 }
 
 fn markdown(r: &Report) -> String {

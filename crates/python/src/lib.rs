@@ -6,6 +6,7 @@
 //! * `controller.rs`: `Controller` (the hardware step);
 //! * `scenario.rs`: `simulate`, `RunResult` and the sweep behind `usde.sweep`;
 //! * `log.rs`: `estimate`, the estimate of a recorded log;
+//! * `identify.rs`: `identify`, the arm's model from its logs;
 //! * here: the exceptions and the conversions every module shares.
 //!
 //! Exceptions: `usde.Error` (a `ValueError`) is the base of every error about a value, with
@@ -15,6 +16,7 @@
 
 mod arm;
 mod controller;
+mod identify;
 mod log;
 mod scenario;
 
@@ -162,6 +164,7 @@ fn _usde(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("LogError", m.py().get_type::<LogError>())?;
     m.add_function(wrap_pyfunction!(log::estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
     let kinds: Vec<&str> = usde_core::compose::Kind::ALL
         .iter()
         .map(|k| k.name())

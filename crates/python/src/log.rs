@@ -54,7 +54,7 @@ fn toml_table(d: &Bound<'_, PyDict>) -> PyResult<toml::Table> {
 }
 
 /// The layout `columns` (a one-line spec or a dict with its keys) or `layout` (a TOML file) say.
-fn layout(
+pub(crate) fn layout(
     columns: Option<&Bound<'_, PyAny>>,
     layout: Option<std::path::PathBuf>,
 ) -> PyResult<Layout> {

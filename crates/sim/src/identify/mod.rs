@@ -42,6 +42,9 @@ use usde_urdf::{with_dof, UrdfArm};
 
 use crate::log::Log;
 
+mod report;
+pub use report::{study, Absorbed, Base, Mass, Parameter, Report, Study, Validation};
+
 /// Singular values below this fraction of the largest are not determined by the data.
 pub const RANK_TOLERANCE: f64 = 1e-6;
 

@@ -1,0 +1,142 @@
+//! `usde.identify`: the arm's model from its logs, as `usde identify` computes it.
+
+use std::collections::BTreeMap;
+
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use usde_sim::identify::{study, Options, DEFAULT_K};
+use usde_sim::log::Log;
+
+use crate::{file_error, read_file, value_error, Error, LogError, UrdfError};
+
+/// One log: a path, or a list of paths of one loop's files joined on time.
+fn read_log(
+    py: Python<'_>,
+    item: &Bound<'_, PyAny>,
+    names: &[String],
+    layout: &usde_sim::log::Layout,
+) -> PyResult<(String, Log)> {
+    let paths: Vec<std::path::PathBuf> = match item.downcast::<PyList>() {
+        Ok(list) => list.extract()?,
+        Err(_) => vec![item.extract()?],
+    };
+    let mut files = Vec::new();
+    for path in &paths {
+        if let Some(e) = file_error(path) {
+            return Err(e);
+        }
+        let bytes = usde_sim::log::read_file(path).map_err(|e| {
+            pyo3::exceptions::PyOSError::new_err(format!("{}: cannot read: {e}", path.display()))
+        })?;
+        files.push((path.display().to_string(), bytes));
+    }
+    let bad = |e: usde_sim::log::LogError| LogError::new_err(e.to_string());
+    let shown = files
+        .iter()
+        .map(|f| f.0.as_str())
+        .collect::<Vec<_>>()
+        .join(" + ");
+    let log = match files.as_slice() {
+        [(name, bytes)] => Log::open(name, bytes, names, layout).map_err(bad)?,
+        _ => {
+            let mut texts = Vec::new();
+            for (name, bytes) in files {
+                let text = String::from_utf8(bytes)
+                    .map_err(|_| LogError::new_err(format!("{name}: not UTF-8 text")))?;
+                texts.push((name, text));
+            }
+            Log::read_files(&texts, names, layout).map_err(bad)?
+        }
+    };
+    for odd in log.timing(5) {
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        let message = std::ffi::CString::new(format!("{shown}: {odd}")).unwrap_or_default();
+        PyErr::warn(py, &category, &message, 1)?;
+    }
+    Ok((shown, log))
+}
+
+/// Identifies the arm of the URDF at `urdf` from `logs` (each a path, text or a ROS 2 bag, or a
+/// list of paths of one loop's files joined on time), read in the layout `columns` or `layout`
+/// as `usde.estimate` reads them, and checks the nominal and the identified model on the
+/// `validate` logs (held out; the training logs when none). `k` [s] filters both sides of the
+/// regression; `armature` and `friction` say whether rotor inertia and viscous + Coulomb
+/// friction are identified. Returns identify.json's content as a dict ("parameters", "base",
+/// "masses", "validation", "rank", "condition", ...) with "urdf": the identified URDF's text.
+#[pyfunction]
+#[pyo3(signature = (urdf, logs, validate=None, columns=None, layout=None, k=DEFAULT_K, armature=true, friction=true, coulomb_velocity=0.01, tip=None, root=None, lock=None, gravity=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn identify<'py>(
+    py: Python<'py>,
+    urdf: std::path::PathBuf,
+    logs: Bound<'py, PyList>,
+    validate: Option<Bound<'py, PyList>>,
+    columns: Option<Bound<'py, PyAny>>,
+    layout: Option<std::path::PathBuf>,
+    k: f64,
+    armature: bool,
+    friction: bool,
+    coulomb_velocity: f64,
+    tip: Option<String>,
+    root: Option<String>,
+    lock: Option<BTreeMap<String, f64>>,
+    gravity: Option<[f64; 3]>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let g = gravity.unwrap_or([0.0, 0.0, -9.81]);
+    if !g.iter().all(|x| x.is_finite()) {
+        return Err(value_error(format!(
+            "`gravity` must be 3 finite numbers [m/s^2], got {g:?}"
+        )));
+    }
+    if logs.is_empty() {
+        return Err(value_error("`logs`: give at least one log"));
+    }
+    if let Some(e) = file_error(&urdf) {
+        return Err(e);
+    }
+    let text = read_file(&urdf)?;
+    let selection = usde_urdf::Selection {
+        root,
+        tip,
+        lock: lock.unwrap_or_default().into_iter().collect(),
+    };
+    let name = urdf.display().to_string();
+    let arm = usde_urdf::UrdfArm::open_text(&name, &text, &selection, false)
+        .map_err(|e| UrdfError::new_err(e.to_string()))?;
+    let layout = crate::log::layout(columns.as_ref(), layout)?;
+    let mut training = Vec::new();
+    for item in logs.iter() {
+        training.push(read_log(py, &item, &arm.joint_names, &layout)?);
+    }
+    let mut validation = Vec::new();
+    for item in validate.iter().flat_map(|v| v.iter()) {
+        validation.push(read_log(py, &item, &arm.joint_names, &layout)?);
+    }
+    let options = Options {
+        k,
+        armature,
+        friction,
+        coulomb_velocity,
+    };
+    let gravity = nalgebra::Vector3::new(g[0], g[1], g[2]);
+    let st = py
+        .allow_threads(|| {
+            study(
+                &name,
+                &text,
+                &arm,
+                gravity,
+                &training,
+                &validation,
+                &options,
+            )
+        })
+        .map_err(|e| Error::new_err(e.to_string()))?;
+    let json = serde_json::to_string(&st.report).map_err(|e| Error::new_err(e.to_string()))?;
+    let out = py
+        .import("json")?
+        .call_method1("loads", (json,))?
+        .downcast_into::<PyDict>()?;
+    out.set_item("urdf", st.urdf)?;
+    Ok(out)
+}
