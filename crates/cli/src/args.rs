@@ -233,7 +233,7 @@ pub enum Command {
         layout: Option<PathBuf>,
         /// The filter constant k [s] applied to both sides of the regression (0: none); larger
         /// attenuates the encoder and velocity noise in the regressor (see docs/identify.md).
-        #[arg(long, default_value_t = usde_sim::identify::DEFAULT_K)]
+        #[arg(long, default_value_t = usde_sim::identify::DEFAULT_K, allow_hyphen_values = true)]
         k: f64,
         /// Hold the rotor inertias at the URDF's values (0 without a Drake transmission).
         #[arg(long)]
@@ -242,7 +242,7 @@ pub enum Command {
         #[arg(long)]
         no_friction: bool,
         /// The velocity v_c of the Coulomb term f_c tanh(q'/v_c) [rad/s or m/s].
-        #[arg(long, default_value_t = 0.01)]
+        #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
         coulomb_velocity: f64,
         /// Output folder; created if missing. Nothing is left half-written on an error.
         #[arg(long, value_name = "DIR")]
