@@ -71,7 +71,7 @@ fn a_run_log_is_identified_and_every_output_agrees() {
     assert_eq!(params.len(), 26, "13 per joint");
     assert_eq!(json["joints"].as_array().unwrap().len(), 2);
     let rank = json["rank"].as_u64().unwrap();
-    assert!(rank >= 4 && rank <= 26, "{rank}");
+    assert!((4..=26).contains(&rank), "{rank}");
     assert_eq!(json["base"].as_array().unwrap().len() as u64, rank);
     let v = &json["validation"][0];
     assert_eq!(v["held_out"], true);
