@@ -111,3 +111,29 @@ def test_mdot_is_the_time_derivative_of_pinocchios_m():
     ours = usde_dynamics(urdf, q, v, v)[0]["Mdot"]
     assert relative(ours, (mp - mm) / (2 * h)) < 1e-7
     assert relative(ours, (mp - mm) / (2 * h)) > 0  # a real comparison, not of zeros
+
+
+def test_a_urdf_rotor_inertia_is_pinocchios_armature(tmp_path):
+    # A Drake <transmission> rotor inertia I with gear ratio G adds I G^2 to M's diagonal and to
+    # the inverse dynamics, as Pinocchio's Model.armature does (and MuJoCo's, test_identify).
+    urdf = ROOT / "models" / "puma560.urdf"
+    model = pin.buildModelFromUrdf(str(urdf))
+    armature = np.array([0.3, 0.2, 0.1, 0.02, 0.01, 0.005])
+    blocks = "".join(
+        f'<transmission name="t{j}"><joint name="{model.names[j + 1]}"/><actuator name="m{j}">'
+        f'<drake:rotor_inertia value="{float(a) / 4!r}"/><drake:gear_ratio value="2"/></actuator></transmission>'
+        for j, a in enumerate(armature))
+    text = urdf.read_text().replace("</robot>", blocks + "</robot>").replace(
+        "<robot ", '<robot xmlns:drake="http://drake.mit.edu" ', 1)
+    with_rotors = tmp_path / "puma-rotors.urdf"
+    with_rotors.write_text(text)
+    model.armature[:] = armature
+    rng = np.random.default_rng(9)
+    for _ in range(3):
+        q, v, a = (rng.uniform(-2, 2, 6) for _ in range(3))
+        ours = usde_dynamics(with_rotors, q, v, a)[0]
+        theirs = pinocchio_terms(model, q, v, a)
+        assert relative(ours["M"], theirs["M"]) < 1e-12
+        assert relative(ours["tau"], theirs["tau"]) < 1e-12
+        plain = usde_dynamics(urdf, q, v, a)[0]
+        assert np.allclose(ours["M"] - plain["M"], np.diag(armature), rtol=0, atol=1e-14)

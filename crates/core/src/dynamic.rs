@@ -122,11 +122,30 @@ impl DynArm {
 
     /// A serial chain from its links (root to tip) and gravity in the root frame [m/s^2].
     pub fn chain(links: &[Link], gravity: [f64; 3]) -> Result<Self, ArmError> {
-        fn make<const N: usize>(links: &[Link], g: [f64; 3]) -> Result<Chain<N>, ArmError> {
+        Self::chain_with_armature(links, &[], gravity)
+    }
+
+    /// [`DynArm::chain`] with each joint's rotor inertia ([`Chain::with_armature`]; empty: none).
+    pub fn chain_with_armature(
+        links: &[Link],
+        armature: &[f64],
+        gravity: [f64; 3],
+    ) -> Result<Self, ArmError> {
+        fn make<const N: usize>(
+            links: &[Link],
+            (g, armature): ([f64; 3], &[f64]),
+        ) -> Result<Chain<N>, ArmError> {
             let array: [Link; N] = core::array::from_fn(|i| links[i]);
-            Chain::new(array, g.into()).map_err(ArmError::Chain)
+            let a: [f64; N] = core::array::from_fn(|i| armature.get(i).copied().unwrap_or(0.0));
+            Chain::new(array, g.into())
+                .and_then(|c| c.with_armature(a))
+                .map_err(ArmError::Chain)
         }
-        Ok(crate::__dofs!(__chain_arms![links, gravity, make]))
+        if !armature.is_empty() && armature.len() != links.len() {
+            return Err(ArmError::JointCount(armature.len()));
+        }
+        let g = (gravity, armature);
+        Ok(crate::__dofs!(__chain_arms![links, g, make]))
     }
 
     /// Number of joints.

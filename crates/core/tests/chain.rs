@@ -160,7 +160,18 @@ fn check_tick<const N: usize>(
 }
 
 fn check_chain<const N: usize>(seed: u64) {
+    // Every other chain with rotor inertia on its joints: every identity holds with it too.
     let chain = random_chain::<N>(seed);
+    let chain = if seed % 2 == 1 {
+        let armature = core::array::from_fn(|i| 0.05 * (i + 1) as f64);
+        let with = chain.with_armature(armature).unwrap();
+        let q = Vector::<N>::from_fn(|i, _| 0.3 * i as f64 - 0.5);
+        let added = with.crba(&q) - chain.crba(&q);
+        assert!(err(added - Matrix::<N>::from_diagonal(&Vector::<N>::from(armature))) < 1e-14);
+        with
+    } else {
+        chain
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(seed + 100);
     for _ in 0..10 {
         let (q, qd) = random_state::<N>(&mut rng);
@@ -438,4 +449,23 @@ fn the_regressors_are_linear_in_the_standard_parameters() {
         check_regressors::<6>(seed);
         check_regressors::<7>(seed);
     }
+}
+
+#[test]
+fn a_rotor_inertia_must_be_finite_and_not_negative() {
+    let chain = random_chain::<3>(1);
+    for bad in [-1e-3, f64::NAN, f64::INFINITY] {
+        let e = chain.with_armature([0.1, bad, 0.0]).unwrap_err();
+        assert_eq!(e, usde_core::model::ChainError::Armature { index: 1 });
+        assert!(e.to_string().contains("joint 1: its rotor inertia"), "{e}");
+    }
+    let with = chain.with_armature([0.1, 0.2, 0.3]).unwrap();
+    assert_eq!(with.armature(), &[0.1, 0.2, 0.3]);
+    // Kept by what derives a chain, and compared.
+    assert_eq!(
+        with.with_gravity(Vector3::zeros()).armature(),
+        &[0.1, 0.2, 0.3]
+    );
+    assert_eq!(with.cast::<f32>().unwrap().armature(), &[0.1f32, 0.2, 0.3]);
+    assert_ne!(with, chain);
 }

@@ -870,12 +870,14 @@ impl UrdfArm {
     /// gravity `gravity` in the root frame [m/s^2].
     pub fn dyn_arm(&self, gravity: Vector3<f64>) -> Result<usde_core::dynamic::DynArm, UrdfError> {
         use usde_core::dynamic::{ArmError, DynArm};
-        DynArm::chain(&self.links, gravity.into()).map_err(|e| UrdfError {
-            file: self.name.clone(),
-            message: match e {
-                ArmError::Chain(c) => self.chain_message(&c),
-                other => other.to_string(),
-            },
+        DynArm::chain_with_armature(&self.links, &self.rotor_inertia, gravity.into()).map_err(|e| {
+            UrdfError {
+                file: self.name.clone(),
+                message: match e {
+                    ArmError::Chain(c) => self.chain_message(&c),
+                    other => other.to_string(),
+                },
+            }
         })
     }
 
@@ -912,7 +914,8 @@ impl UrdfArm {
             .collect()
     }
 
-    /// The chain with `N` joints and gravity `gravity` in the root frame [m/s^2].
+    /// The chain with `N` joints and gravity `gravity` in the root frame [m/s^2], each joint's
+    /// [`UrdfArm::rotor_inertia`] added to `M` ([`Chain::with_armature`]).
     pub fn chain<const N: usize>(&self, gravity: Vector3<f64>) -> Result<Chain<N>, UrdfError> {
         let fail = |message: String| UrdfError {
             file: self.name.clone(),
@@ -923,7 +926,11 @@ impl UrdfArm {
             .clone()
             .try_into()
             .map_err(|_| fail(format!("has {} moving joints, not {N}", self.links.len())))?;
-        Chain::new(links, gravity).map_err(|e| fail(self.chain_message(&e)))
+        let armature: [f64; N] =
+            core::array::from_fn(|i| self.rotor_inertia.get(i).copied().unwrap_or(0.0));
+        Chain::new(links, gravity)
+            .and_then(|c| c.with_armature(armature))
+            .map_err(|e| fail(self.chain_message(&e)))
     }
 
     /// A chain error, with the joint named.

@@ -56,6 +56,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
                 m_dot[(i, j)] = k.s_dot[i].dot(&f) + k.s[i].dot(&g);
                 m_dot[(j, i)] = m_dot[(i, j)];
             }
+            m[(j, j)] += self.armature[j];
         }
         (m, m_dot)
     }

@@ -50,7 +50,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
         let mut m = Matrix::<N, T>::zeros();
         for j in (0..N).rev() {
             let (n, f, diagonal) = self.own_frame_force(j, &ic[j]);
-            m[(j, j)] = diagonal;
+            m[(j, j)] = diagonal + self.armature[j];
             if j == 0 {
                 continue;
             }
@@ -138,7 +138,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
     /// The tick's `M` from its root-frame twists and body inertias (already there for the other
     /// terms): the CRBA's backward pass, summing `Ic_j` and filling column `j` with
     /// `S_i . (Ic_j S_j)`, `i <= j`.
-    pub(super) fn crba_at(k: &ChainKinematics<N, T>) -> Matrix<N, T> {
+    pub(super) fn crba_at(&self, k: &ChainKinematics<N, T>) -> Matrix<N, T> {
         let (s, body) = (&k.s, &k.body);
         let mut m = Matrix::<N, T>::zeros();
         let mut ic = SpatialInertia::zero();
@@ -150,6 +150,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
                 m[(i, j)] = v;
                 m[(j, i)] = v;
             }
+            m[(j, j)] += self.armature[j];
         }
         m
     }

@@ -39,6 +39,11 @@
 //!   (no gravity) for `u`, `f_b = I_b A_b + v_b x* I_b V_b - I_b (v_b x V_b)` and
 //!   `tau_i = S_i . sum_{b >= i} f_b + S_i' . sum_{b >= i} I_b V_b`.
 //!
+//! **Rotor inertia** ([`Chain::with_armature`]): a joint's motor inertia reflected through its
+//! gear, `I_a`, adds `diag(I_a)` to `M` and so `I_a q'` to `F`, `I_a q''` to the inverse
+//! dynamics and `I_a a` to both controllers' torques; being constant, it changes neither `M'`,
+//! `C`, `G` nor `H` (MuJoCo's `armature`, Pinocchio's `Model.armature`).
+//!
 //! Reference: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, chapters 2 and 5.
 
 use nalgebra::{
@@ -137,6 +142,8 @@ pub struct Chain<const N: usize, T = f64> {
     fixed: [Fixed<T>; N],
     /// Gravity acceleration in the root frame [m/s^2].
     gravity: Vector3<T>,
+    /// Each joint's rotor inertia reflected to it [kg m^2 or kg]: `M` gains `diag(armature)`.
+    armature: [T; N],
 }
 
 /// Whether the symmetric 3x3 `i` is positive semidefinite: every principal minor is
@@ -207,6 +214,11 @@ pub enum ChainError {
         /// Index of the moving joint.
         index: usize,
     },
+    /// Joint `index`'s rotor inertia is negative or not finite.
+    Armature {
+        /// Index of the moving joint.
+        index: usize,
+    },
 }
 
 impl ChainError {
@@ -216,7 +228,8 @@ impl ChainError {
             ChainError::Mass { index }
             | ChainError::Inertia { index }
             | ChainError::NotFinite { index }
-            | ChainError::Singular { index } => index,
+            | ChainError::Singular { index }
+            | ChainError::Armature { index } => index,
         }
     }
 
@@ -232,6 +245,7 @@ impl ChainError {
                 "the mass matrix M(q) is singular: the bodies this joint moves have no mass or \
                  inertia that its motion acts on"
             }
+            ChainError::Armature { .. } => "its rotor inertia must be finite and not negative",
         }
     }
 }
@@ -277,7 +291,7 @@ impl<T: Real, const N: usize> ChainKinematics<N, T> {
 
 impl<T: Real, const N: usize> PartialEq for Chain<N, T> {
     fn eq(&self, o: &Self) -> bool {
-        self.links == o.links && self.gravity == o.gravity
+        self.links == o.links && self.gravity == o.gravity && self.armature == o.armature
     }
 }
 
@@ -304,7 +318,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
                 return Err(ChainError::Inertia { index });
             }
         }
-        let chain = Self::assemble(links, gravity);
+        let chain = Self::assemble(links, gravity, [T::zero(); N]);
         // Massless or flat bodies are fine as long as every joint still moves something: M(q)
         // must be positive definite. Checked at the zero pose and at two generic ones (a
         // singularity that only some poses have would need a pathological arm).
@@ -331,19 +345,40 @@ impl<T: Real, const N: usize> Chain<N, T> {
         self.gravity
     }
 
+    /// Each joint's rotor inertia reflected to it (zero unless set by
+    /// [`Chain::with_armature`]).
+    pub fn armature(&self) -> &[T; N] {
+        &self.armature
+    }
+
+    /// The same chain with each joint's rotor inertia `armature` reflected to it (a motor behind
+    /// a gear of ratio `G` reflects `G^2` times its own): `M` gains `diag(armature)`, so do the
+    /// momentum `M q'`, inverse dynamics and the controllers' torques; `C`, `G` and `M'` do not
+    /// change (it is constant). MuJoCo's `armature` and Drake's `rotor_inertia G^2` are this.
+    pub fn with_armature(self, armature: [T; N]) -> Result<Self, ChainError> {
+        if let Some(index) = armature
+            .iter()
+            .position(|a| !(a.is_finite() && *a >= T::zero()))
+        {
+            return Err(ChainError::Armature { index });
+        }
+        Ok(Self::assemble(self.links, self.gravity, armature))
+    }
+
     /// The one path from links to a chain: every derived per-body constant ([`Fixed`]) is
     /// computed here, so no way of changing a chain can leave one stale.
-    fn assemble(links: [Link<T>; N], gravity: Vector3<T>) -> Self {
+    fn assemble(links: [Link<T>; N], gravity: Vector3<T>, armature: [T; N]) -> Self {
         Self {
             fixed: core::array::from_fn(|i| Fixed::of(&links[i])),
             links,
             gravity,
+            armature,
         }
     }
 
     /// The same chain with another gravity vector.
     pub fn with_gravity(self, gravity: Vector3<T>) -> Self {
-        Self::assemble(self.links, gravity)
+        Self::assemble(self.links, gravity, self.armature)
     }
 
     /// The same chain with the mass of the last body scaled by `factor` (a payload), its
@@ -354,12 +389,13 @@ impl<T: Real, const N: usize> Chain<N, T> {
             l.mass *= factor;
             l.inertia *= factor;
         }
-        Self::assemble(links, self.gravity)
+        Self::assemble(links, self.gravity, self.armature)
     }
 
     /// The same chain in another scalar (an `f32` controller's model of an `f64` description).
     pub fn cast<U: Real>(&self) -> Result<Chain<N, U>, ChainError> {
         let links = core::array::from_fn(|i| self.links[i].cast::<U>());
-        Chain::new(links, self.gravity.map(|x| U::of(x.to_f64())))
+        let armature = self.armature.map(|a| U::of(a.to_f64()));
+        Chain::new(links, self.gravity.map(|x| U::of(x.to_f64())))?.with_armature(armature)
     }
 }

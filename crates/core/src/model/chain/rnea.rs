@@ -48,7 +48,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
         let mut total = Vector6::zeros();
         for i in (0..N).rev() {
             total += f[i];
-            tau[i] = s[i].dot(&total);
+            tau[i] = s[i].dot(&total) + self.armature[i] * qdd[i];
         }
         tau
     }

@@ -51,7 +51,7 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
             for i in (0..N).rev() {
                 hc += k.body[i].mul(&k.v[i]);
                 k.hc[i] = hc;
-                t.momentum[i] = k.s[i].dot(&hc);
+                t.momentum[i] = k.s[i].dot(&hc) + self.armature[i] * qd[i];
             }
             if needs.h || needs.beta {
                 let g = self.gravity_at(k);
@@ -64,7 +64,7 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
         if needs.mass_dot {
             (t.mass, t.mass_dot) = self.mass_and_rate_at(k);
         } else if needs.mass {
-            t.mass = Self::crba_at(k);
+            t.mass = self.crba_at(k);
         }
         if needs.bias {
             t.bias = self.rnea_at(k, qd, &Vector::zeros());
@@ -95,7 +95,7 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
         let mut total = Vector6::zeros();
         for i in (0..N).rev() {
             total += f[i];
-            tau[i] = k.s[i].dot(&total);
+            tau[i] = k.s[i].dot(&total) + self.armature[i] * a_r[i];
         }
         tau
     }
@@ -124,7 +124,7 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
         for i in (0..N).rev() {
             total += f[i];
             hc += m[i];
-            tau[i] = k.s[i].dot(&total) + k.s_dot[i].dot(&hc);
+            tau[i] = k.s[i].dot(&total) + k.s_dot[i].dot(&hc) + self.armature[i] * a[i];
         }
         tau
     }
@@ -135,6 +135,6 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
 
     fn mass_and_bias(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> (Matrix<N, T>, Vector<N, T>) {
         let k = self.kinematics(q);
-        (Self::crba_at(&k), self.rnea_at(&k, qd, &Vector::zeros()))
+        (self.crba_at(&k), self.rnea_at(&k, qd, &Vector::zeros()))
     }
 }
