@@ -48,21 +48,7 @@ pub fn read_log(files: &[std::path::PathBuf], names: &[String], layout: &Layout)
             .with_context(|| format!("cannot read the log {}", path.display()))?;
         read.push((path.display().to_string(), bytes));
     }
-    Ok(match read.as_slice() {
-        [(name, bytes)] => Log::open(name, bytes, names, layout)?,
-        _ => {
-            let mut texts = Vec::new();
-            for (name, bytes) in read {
-                if usde_sim::log::is_mcap(&bytes) {
-                    bail!("{name}: a bag is a log of its own; several files of one log are text files joined on time");
-                }
-                let text =
-                    String::from_utf8(bytes).map_err(|_| anyhow!("{name}: not UTF-8 text"))?;
-                texts.push((name, text));
-            }
-            Log::read_files(&texts, names, layout)?
-        }
-    })
+    Ok(Log::open_files(read, names, layout)?)
 }
 
 /// What `usde estimate` was asked.

@@ -36,18 +36,7 @@ fn read_log(
         .map(|f| f.0.as_str())
         .collect::<Vec<_>>()
         .join(" + ");
-    let log = match files.as_slice() {
-        [(name, bytes)] => Log::open(name, bytes, names, layout).map_err(bad)?,
-        _ => {
-            let mut texts = Vec::new();
-            for (name, bytes) in files {
-                let text = String::from_utf8(bytes)
-                    .map_err(|_| LogError::new_err(format!("{name}: not UTF-8 text")))?;
-                texts.push((name, text));
-            }
-            Log::read_files(&texts, names, layout).map_err(bad)?
-        }
-    };
+    let log = Log::open_files(files, names, layout).map_err(bad)?;
     for odd in log.timing(5) {
         let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
         let message = std::ffi::CString::new(format!("{shown}: {odd}")).unwrap_or_default();
