@@ -59,9 +59,24 @@ step = 1e-4
 output_every = 1e-3
 "#;
 
+/// Rotor inertia on both arm joints, as Drake (and `usde identify`) write it: 0.01 x 2^2 and
+/// 0.02 x 1.
+const ROTORS: &str = r#"  <transmission name="t1"><joint name="j1"/><actuator name="m1">
+    <drake:rotor_inertia value="0.01"/><drake:gear_ratio value="2"/></actuator></transmission>
+  <transmission name="t2"><joint name="j2"/><actuator name="m2">
+    <drake:rotor_inertia value="0.02"/></actuator></transmission>
+</robot>
+"#;
+
 fn load(text: &str) -> Result<Scenario, String> {
     let read = |path: &str| match path {
         "gripper.urdf" | "/robots/gripper.urdf" => Ok(GRIPPER.to_string()),
+        "rotors.urdf" => Ok(GRIPPER
+            .replace(
+                "<robot name=\"gripper\">",
+                "<robot name=\"gripper\" xmlns:drake=\"http://drake.mit.edu\">",
+            )
+            .replace("</robot>", ROTORS)),
         "bare.urdf" => Ok(GRIPPER
             .replace(r#"<dynamics damping="0.4" friction="0.3"/>"#, "")
             .replace(r#"<dynamics damping="0.2" friction="0.1"/>"#, "")),
@@ -183,4 +198,26 @@ fn tree_fields_that_cannot_be_are_named() {
         "urdf = \"${USDE_TEST_ROBOTS}/gripper.urdf\"",
     );
     assert!(load(&s).is_ok());
+}
+
+/// A URDF's rotor inertia reaches the plant and the controllers' model: a MUDE whose model has
+/// it estimates the friction as closely as with none anywhere, one whose model lacks it sees
+/// `I_a q''` as a disturbance too.
+#[test]
+fn rotor_inertia_in_the_file_is_in_the_plant_and_in_the_model() {
+    let plant = SCENARIO.replace("urdf = \"gripper.urdf\"", "urdf = \"rotors.urdf\"");
+    let known = load(&format!(
+        "{plant}\n[controller_model]\nurdf = \"rotors.urdf\"\ntip = \"b\"\nlock = {{ jf = 0.2 }}\n"
+    ))
+    .unwrap();
+    let unknown = load(&format!("{plant}\n[controller_model]\nurdf = \"gripper.urdf\"\ntip = \"b\"\nlock = {{ jf = 0.2 }}\n")).unwrap();
+    let (k, u, none) = (
+        rms_est_err(&known, Kind::Mude),
+        rms_est_err(&unknown, Kind::Mude),
+        rms_est_err(&load(SCENARIO).unwrap(), Kind::Mude),
+    );
+    for j in 0..2 {
+        assert!(k[j] < 2.0 * none[j] + 1e-3, "joint {j}: {k:?} vs {none:?}");
+        assert!(u[j] > 2.0 * k[j], "joint {j}: unknown {u:?}, known {k:?}");
+    }
 }
