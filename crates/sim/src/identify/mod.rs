@@ -276,22 +276,25 @@ fn velocities(log: &Log) -> Vec<Vec<f64>> {
 /// increase are skipped as the loop skips them.
 // (Samples and joints index several signals at once.)
 #[allow(clippy::needless_range_loop)]
-fn rows_of<const N: usize>(
-    chain: &Chain<N>,
+fn rows_of(
+    arm: &dyn Terms,
     log: &Log,
     options: &Options,
     mut row: impl FnMut(usize, usize, &[f64], f64),
 ) {
-    let p = (BODY_PARAMETERS + JOINT_PARAMETERS) * N;
+    let joints = arm.dof();
+    let p = (BODY_PARAMETERS + JOINT_PARAMETERS) * joints;
     let qd_all = velocities(log);
-    // Y_p and Y_H of the last used sample, and the filtered rows, joint-major (N x p).
+    let (mut q, mut qd) = (vec![0.0; joints], vec![0.0; joints]);
+    // Y_p and Y_H of the last used sample, and the filtered rows, joint-major (joints x p).
     let mut last: Option<(usize, Vec<f64>, Vec<f64>)> = None;
-    let (mut xf, mut yf) = (vec![0.0; N * p], [0.0; N]);
-    let (mut yp, mut yh) = (vec![0.0; N * p], vec![0.0; N * p]);
+    let (mut xf, mut yf) = (vec![0.0; joints * p], vec![0.0; joints]);
+    let (mut yp, mut yh) = (vec![0.0; joints * p], vec![0.0; joints * p]);
     for n in 0..log.len() {
-        let q = Vector::<N>::from_fn(|j, _| log.q[j][n]);
-        let qd = Vector::<N>::from_fn(|j, _| qd_all[j][n]);
-        let tau_ok = (0..N).all(|j| log.tau[j][n].is_finite());
+        for j in 0..joints {
+            (q[j], qd[j]) = (log.q[j][n], qd_all[j][n]);
+        }
+        let tau_ok = (0..joints).all(|j| log.tau[j][n].is_finite());
         if !(q.iter().chain(qd.iter()).all(|x| x.is_finite()) && tau_ok && log.t[n].is_finite()) {
             continue;
         }
@@ -300,24 +303,18 @@ fn rows_of<const N: usize>(
                 continue;
             }
         }
-        let y = chain.regressors(&q, &qd, None);
-        for j in 0..N {
+        arm.regressors(&q, &qd, p, &mut yp, &mut yh);
+        for j in 0..joints {
             let (rp, rh) = (&mut yp[j * p..(j + 1) * p], &mut yh[j * p..(j + 1) * p]);
-            for b in 0..N {
-                for k in 0..BODY_PARAMETERS {
-                    rp[b * BODY_PARAMETERS + k] = y.momentum[b][k][j];
-                    rh[b * BODY_PARAMETERS + k] = y.bias[b][k][j];
-                }
-            }
-            let base = BODY_PARAMETERS * N;
-            for i in 0..N {
+            let base = BODY_PARAMETERS * joints;
+            for i in 0..joints {
                 let on = if i == j { 1.0 } else { 0.0 };
                 rp[base + i] = on * qd[j];
                 rh[base + i] = 0.0;
-                rp[base + N + i] = 0.0;
-                rh[base + N + i] = on * qd[j];
-                rp[base + 2 * N + i] = 0.0;
-                rh[base + 2 * N + i] = on * (qd[j] / options.coulomb_velocity).tanh();
+                rp[base + joints + i] = 0.0;
+                rh[base + joints + i] = on * qd[j];
+                rp[base + 2 * joints + i] = 0.0;
+                rh[base + 2 * joints + i] = on * (qd[j] / options.coulomb_velocity).tanh();
             }
         }
         if let Some((prev, lp, lh)) = &last {
@@ -327,7 +324,7 @@ fn rows_of<const N: usize>(
             } else {
                 0.0
             };
-            for j in 0..N {
+            for j in 0..joints {
                 let range = j * p..(j + 1) * p;
                 for c in range.clone() {
                     let u = (yp[c] - lp[c]) / h + 0.5 * (yh[c] + lh[c]);
@@ -349,8 +346,8 @@ struct Normal {
     rows: usize,
 }
 
-fn normal_equations<const N: usize>(chain: &Chain<N>, logs: &[&Log], options: &Options) -> Normal {
-    let p = (BODY_PARAMETERS + JOINT_PARAMETERS) * N;
+fn normal_equations(arm: &dyn Terms, logs: &[&Log], options: &Options) -> Normal {
+    let p = (BODY_PARAMETERS + JOINT_PARAMETERS) * arm.dof();
     const CHUNK: usize = 1024;
     let mut out = Normal {
         a: DMatrix::zeros(p, p),
@@ -369,7 +366,7 @@ fn normal_equations<const N: usize>(chain: &Chain<N>, logs: &[&Log], options: &O
         out.rows += filled;
     };
     for log in logs {
-        rows_of(chain, log, options, |_, _, xr, yr| {
+        rows_of(arm, log, options, |_, _, xr, yr| {
             for (c, v) in xr.iter().enumerate() {
                 x[(filled, c)] = *v;
             }
@@ -631,10 +628,9 @@ pub fn identify(
             return fail(format!("a log has {} joints, the arm {n}", log.q.len()));
         }
     }
-    let normal = with_dof!(n, N => {
-        let chain = arm.chain::<N>(gravity).map_err(|e| IdentifyError(e.to_string()))?;
-        normal_equations(&chain, logs, options)
-    }, return fail(format!("{n} moving joints: 1 to {} are supported", usde_urdf::MAX_DOF)));
+    let terms =
+        terms(&arm.links, gravity).map_err(|e| IdentifyError(format!("{}: {e}", arm.name)))?;
+    let normal = normal_equations(terms.as_ref(), logs, options);
     let nominal = Model::nominal(arm);
     solve(nominal, normal, options)
 }
@@ -886,33 +882,29 @@ pub fn predict(
     if log.q.len() != n {
         return fail(format!("the log has {} joints, the model {n}", log.q.len()));
     }
-    with_dof!(n, N => {
-        let links: [Link; N] = core::array::from_fn(|i| model.links[i]);
-        let chain = Chain::new(links, gravity).map_err(|e| IdentifyError(e.to_string()))?;
-        Ok(predict_chain(&chain, model, log, options))
-    }, fail(format!("{n} moving joints: 1 to {} are supported", usde_urdf::MAX_DOF)))
+    let terms = terms(&model.links, gravity)?;
+    Ok(predict_terms(terms.as_ref(), model, log, options))
 }
 
 #[allow(clippy::needless_range_loop)]
-fn predict_chain<const N: usize>(
-    chain: &Chain<N>,
-    model: &Model,
-    log: &Log,
-    options: &Options,
-) -> Prediction {
+fn predict_terms(arm: &dyn Terms, model: &Model, log: &Log, options: &Options) -> Prediction {
+    let n_joints = arm.dof();
     let qd_all = velocities(log);
     let mut out = Prediction {
         t: Vec::new(),
-        measured: vec![Vec::new(); N],
-        predicted: vec![Vec::new(); N],
+        measured: vec![Vec::new(); n_joints],
+        predicted: vec![Vec::new(); n_joints],
     };
-    let mut last: Option<(usize, Vector<N>, Vector<N>)> = None;
-    let (mut mf, mut pf) = ([0.0; N], [0.0; N]);
+    let (mut q, mut qd) = (vec![0.0; n_joints], vec![0.0; n_joints]);
+    let (mut p, mut h) = (vec![0.0; n_joints], vec![0.0; n_joints]);
+    let mut last: Option<(usize, Vec<f64>, Vec<f64>)> = None;
+    let (mut mf, mut pf) = (vec![0.0; n_joints], vec![0.0; n_joints]);
     for n in 0..log.len() {
-        let q = Vector::<N>::from_fn(|j, _| log.q[j][n]);
-        let qd = Vector::<N>::from_fn(|j, _| qd_all[j][n]);
+        for j in 0..n_joints {
+            (q[j], qd[j]) = (log.q[j][n], qd_all[j][n]);
+        }
         let finite = q.iter().chain(qd.iter()).all(|x| x.is_finite())
-            && (0..N).all(|j| log.tau[j][n].is_finite())
+            && (0..n_joints).all(|j| log.tau[j][n].is_finite())
             && log.t[n].is_finite();
         if !finite
             || last
@@ -921,9 +913,8 @@ fn predict_chain<const N: usize>(
         {
             continue;
         }
-        let mut p = chain.momentum(&q, &qd);
-        let mut h = chain.h(&q, &qd);
-        for j in 0..N {
+        arm.momentum_and_h(&q, &qd, &mut p, &mut h);
+        for j in 0..n_joints {
             p[j] += model.armature[j] * qd[j];
             h[j] += model.viscous[j] * qd[j]
                 + model.coulomb[j] * (qd[j] / options.coulomb_velocity).tanh();
@@ -936,7 +927,7 @@ fn predict_chain<const N: usize>(
                 0.0
             };
             out.t.push(log.t[n]);
-            for j in 0..N {
+            for j in 0..n_joints {
                 let u = (p[j] - lp[j]) / dt + 0.5 * (h[j] + lh[j]);
                 pf[j] = a * pf[j] + (1.0 - a) * u;
                 mf[j] = a * mf[j] + (1.0 - a) * log.tau[j][*prev];
@@ -944,7 +935,59 @@ fn predict_chain<const N: usize>(
                 out.predicted[j].push(pf[j]);
             }
         }
-        last = Some((n, p, h));
+        last = Some((n, p.clone(), h.clone()));
     }
     out
+}
+
+/// What the identification needs of an arm's rigid bodies per sample, sized at run time: the
+/// one generic part (per joint count), so that the rest is compiled once.
+trait Terms {
+    fn dof(&self) -> usize;
+    /// The body columns of `Y_p` and `Y_H` into rows of `stride` entries, joint by joint
+    /// (`y[j * stride + 10 b + k]`).
+    fn regressors(&self, q: &[f64], qd: &[f64], stride: usize, yp: &mut [f64], yh: &mut [f64]);
+    /// `p = M q'` and `H = G - C^T q'` of the bodies.
+    fn momentum_and_h(&self, q: &[f64], qd: &[f64], p: &mut [f64], h: &mut [f64]);
+}
+
+impl<const N: usize> Terms for Chain<N> {
+    fn dof(&self) -> usize {
+        N
+    }
+
+    fn regressors(&self, q: &[f64], qd: &[f64], stride: usize, yp: &mut [f64], yh: &mut [f64]) {
+        let (q, qd) = (
+            Vector::<N>::from_column_slice(q),
+            Vector::<N>::from_column_slice(qd),
+        );
+        let y = Chain::regressors(self, &q, &qd, None);
+        for j in 0..N {
+            for b in 0..N {
+                for k in 0..BODY_PARAMETERS {
+                    yp[j * stride + b * BODY_PARAMETERS + k] = y.momentum[b][k][j];
+                    yh[j * stride + b * BODY_PARAMETERS + k] = y.bias[b][k][j];
+                }
+            }
+        }
+    }
+
+    fn momentum_and_h(&self, q: &[f64], qd: &[f64], p: &mut [f64], h: &mut [f64]) {
+        let (q, qd) = (
+            Vector::<N>::from_column_slice(q),
+            Vector::<N>::from_column_slice(qd),
+        );
+        p.copy_from_slice(self.momentum(&q, &qd).as_slice());
+        h.copy_from_slice(self.h(&q, &qd).as_slice());
+    }
+}
+
+/// The rigid bodies `links` (no rotor inertia: the identification keeps it apart) as [`Terms`].
+fn terms(links: &[Link], gravity: nalgebra::Vector3<f64>) -> Result<Box<dyn Terms>, IdentifyError> {
+    let n = links.len();
+    with_dof!(n, N => {
+        let array: [Link; N] = core::array::from_fn(|i| links[i]);
+        let chain = Chain::new(array, gravity).map_err(|e| IdentifyError(e.to_string()))?;
+        Ok(Box::new(chain) as Box<dyn Terms>)
+    }, fail(format!("{n} moving joints: 1 to {} are supported", usde_urdf::MAX_DOF)))
 }
