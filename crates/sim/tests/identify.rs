@@ -131,6 +131,23 @@ fn a_puma_with_its_inertias_off_is_identified_from_q_qd_and_tau_alone() {
     {
         assert!(*v >= 0.0);
     }
+    // Without velocities in the log (central differences of q instead), still far closer than
+    // the nominal.
+    let mut positions_only = training.clone();
+    positions_only.qd = None;
+    let id_q = identify(&nominal_arm, G, &[&positions_only], &options).unwrap();
+    let e_q = predict(&id_q.identified, G, &held_out, &options)
+        .unwrap()
+        .rms();
+    println!("held-out torque RMS from q alone: [{}]", show(&e_q));
+    for j in 0..N {
+        assert!(
+            e_q[j] < 0.05 * e_nom[j],
+            "joint {j}, from q alone: {} vs nominal {}",
+            e_q[j],
+            e_nom[j]
+        );
+    }
     // The rotor inertia and friction of the truth, recovered where the data determine them.
     for j in 0..N {
         let c = 12 * N + j;
