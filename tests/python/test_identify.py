@@ -114,9 +114,11 @@ def test_python_identifies_as_the_command_does(identified):
     import usde
     out, report = identified
     logs = out.parent
-    ours = usde.identify(logs / "nominal.urdf", [logs / "train.csv"], validate=[logs / "held-out.csv"])
+    ours = usde.identify(logs / "nominal.urdf", (logs / "train.csv",), validate=[str(logs / "held-out.csv")])
     assert ours["urdf"] == (out / "identified.urdf").read_text()
     for key in ["rank", "condition", "rows", "validation", "masses"]:
         assert ours[key] == report[key], key
+    with pytest.raises(ValueError, match="a log is a path"):
+        usde.identify(logs / "nominal.urdf", [3])
     with pytest.raises(usde.LogError, match="no-such-column"):
         usde.identify(logs / "nominal.urdf", [logs / "train.csv"], columns="tau=no-such-column*")

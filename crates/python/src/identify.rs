@@ -3,7 +3,7 @@
 use std::collections::BTreeMap;
 
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::PyDict;
 use usde_sim::identify::{study, Options, DEFAULT_K};
 use usde_sim::log::Log;
 
@@ -16,9 +16,12 @@ fn read_log(
     names: &[String],
     layout: &usde_sim::log::Layout,
 ) -> PyResult<(String, Log)> {
-    let paths: Vec<std::path::PathBuf> = match item.downcast::<PyList>() {
-        Ok(list) => list.extract()?,
-        Err(_) => vec![item.extract()?],
+    // A path (str or os.PathLike), or a sequence of them.
+    let paths: Vec<std::path::PathBuf> = match item.extract::<std::path::PathBuf>() {
+        Ok(path) => vec![path],
+        Err(_) => item.extract().map_err(|_| {
+            value_error("a log is a path, or a list of paths of one loop's files joined on time")
+        })?,
     };
     let mut files = Vec::new();
     for path in &paths {
@@ -58,8 +61,8 @@ fn read_log(
 pub(crate) fn identify<'py>(
     py: Python<'py>,
     urdf: std::path::PathBuf,
-    logs: Bound<'py, PyList>,
-    validate: Option<Bound<'py, PyList>>,
+    logs: Vec<Bound<'py, PyAny>>,
+    validate: Option<Vec<Bound<'py, PyAny>>>,
     columns: Option<Bound<'py, PyAny>>,
     layout: Option<std::path::PathBuf>,
     k: f64,
@@ -94,12 +97,12 @@ pub(crate) fn identify<'py>(
         .map_err(|e| UrdfError::new_err(e.to_string()))?;
     let layout = crate::log::layout(columns.as_ref(), layout)?;
     let mut training = Vec::new();
-    for item in logs.iter() {
-        training.push(read_log(py, &item, &arm.joint_names, &layout)?);
+    for item in &logs {
+        training.push(read_log(py, item, &arm.joint_names, &layout)?);
     }
     let mut validation = Vec::new();
-    for item in validate.iter().flat_map(|v| v.iter()) {
-        validation.push(read_log(py, &item, &arm.joint_names, &layout)?);
+    for item in validate.iter().flatten() {
+        validation.push(read_log(py, item, &arm.joint_names, &layout)?);
     }
     let options = Options {
         k,
