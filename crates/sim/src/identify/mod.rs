@@ -334,7 +334,15 @@ fn rows_of(
                 row(n, j, &xf[range], yf[j]);
             }
         }
-        last = Some((n, yp.clone(), yh.clone()));
+        // This sample's regressors become the last ones; their old buffers are overwritten next.
+        match &mut last {
+            Some((prev, lp, lh)) => {
+                *prev = n;
+                std::mem::swap(lp, &mut yp);
+                std::mem::swap(lh, &mut yh);
+            }
+            None => last = Some((n, yp.clone(), yh.clone())),
+        }
     }
 }
 
@@ -935,7 +943,14 @@ fn predict_terms(arm: &dyn Terms, model: &Model, log: &Log, options: &Options) -
                 out.predicted[j].push(pf[j]);
             }
         }
-        last = Some((n, p.clone(), h.clone()));
+        match &mut last {
+            Some((prev, lp, lh)) => {
+                *prev = n;
+                std::mem::swap(lp, &mut p);
+                std::mem::swap(lh, &mut h);
+            }
+            None => last = Some((n, p.clone(), h.clone())),
+        }
     }
     out
 }

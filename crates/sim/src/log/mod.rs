@@ -658,6 +658,29 @@ fn per_joint(what: &str, v: &[f64], dof: usize) -> Result<Vec<f64>, String> {
     }
 }
 
+/// `text` as the CSV reader takes it, with its delimiter byte: the layout's delimiter, else
+/// the one sniffed from the first non-empty line; space-aligned text becomes one-space-separated.
+fn delimited<'a>(text: &'a str, layout: &Layout) -> (std::borrow::Cow<'a, str>, u8, Delimiter) {
+    let first = first_line(text);
+    let delimiter = layout.delimiter.unwrap_or_else(|| Delimiter::sniff(first));
+    match delimiter {
+        Delimiter::Byte(b) => (text.into(), b, delimiter),
+        Delimiter::Spaces => {
+            let collapsed = text
+                .lines()
+                .map(|l| l.split_whitespace().collect::<Vec<_>>().join(" "))
+                .collect::<Vec<_>>()
+                .join("\n");
+            (collapsed.into(), b' ', delimiter)
+        }
+    }
+}
+
+/// The first line of `text` that is not blank.
+fn first_line(text: &str) -> &str {
+    text.lines().find(|l| !l.trim().is_empty()).unwrap_or("")
+}
+
 impl Log {
     /// Reads a log in the default layout for an arm of `dof` joints; `name` names it in errors.
     pub fn from_csv(name: &str, text: &str, dof: usize) -> Result<Self, LogError> {
@@ -678,25 +701,9 @@ impl Log {
             return Err(fail("`topic` is for MCAP bags; this log is text".into()));
         }
         let dof = joints.len();
-        let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
-        let delimiter = layout.delimiter.unwrap_or_else(|| Delimiter::sniff(first));
-        // Space-aligned text becomes one-space-separated, which the CSV reader then splits.
-        let collapsed;
-        let text = match delimiter {
-            Delimiter::Spaces => {
-                collapsed = text
-                    .lines()
-                    .map(|l| l.split_whitespace().collect::<Vec<_>>().join(" "))
-                    .collect::<Vec<_>>()
-                    .join("\n");
-                collapsed.as_str()
-            }
-            Delimiter::Byte(_) => text,
-        };
-        let byte = match delimiter {
-            Delimiter::Byte(b) => b,
-            Delimiter::Spaces => b' ',
-        };
+        let first = first_line(text);
+        let (text, byte, delimiter) = delimited(text, layout);
+        let text = text.as_ref();
         let split = |line: &str| -> Vec<String> {
             csv::ReaderBuilder::new()
                 .delimiter(byte)
@@ -933,24 +940,8 @@ impl Log {
         let mut times: Vec<(f64, usize)> = Vec::new();
         for (k, (name, text)) in files.iter().enumerate() {
             let fail = |m: String| LogError(format!("{name}: {m}"));
-            let first = text.lines().find(|l| !l.trim().is_empty()).unwrap_or("");
-            let delimiter = layout.delimiter.unwrap_or_else(|| Delimiter::sniff(first));
-            let collapsed;
-            let body = match delimiter {
-                Delimiter::Spaces => {
-                    collapsed = text
-                        .lines()
-                        .map(|l| l.split_whitespace().collect::<Vec<_>>().join(" "))
-                        .collect::<Vec<_>>()
-                        .join("\n");
-                    collapsed.as_str()
-                }
-                Delimiter::Byte(_) => text.as_str(),
-            };
-            let byte = match delimiter {
-                Delimiter::Byte(b) => b,
-                Delimiter::Spaces => b' ',
-            };
+            let (body, byte, _) = delimited(text, layout);
+            let body = body.as_ref();
             let mut csv = csv::ReaderBuilder::new()
                 .delimiter(byte)
                 .trim(csv::Trim::All)
