@@ -108,7 +108,12 @@ class Arm:
     def gravity(self, q: ArrayLike) -> npt.NDArray[np.float64]:
         """The gravity torque G(q)."""
     def rnea(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> npt.NDArray[np.float64]:
-        """Inverse dynamics M(q) qdd + C(q, qd) qd + G(q)."""
+        """Inverse dynamics M(q) qdd + C(q, qd) qd + G(q) (rigid bodies and rotor inertia; add
+        `friction(qd)` for the model's whole torque)."""
+    def friction(self, qd: ArrayLike) -> npt.NDArray[np.float64]:
+        """The model's known joint friction f(qd) = damping qd + friction tanh(qd / v_c) from the
+        URDF's <dynamics> (zeros without it), the torque it takes from the drive: the MUDE, GMO,
+        NDO and controller (23) subtract it; `rnea` does not include it."""
 
 class Controller:
     """One estimator + controller loop with the hardware semantics of the core's SampledLoop:

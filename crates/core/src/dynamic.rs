@@ -27,7 +27,7 @@ use crate::control_loop::{Input, LoopOptions, LoopState, OnReject, SampledLoop, 
 use crate::controller::Controller;
 use crate::error::Error;
 use crate::estimator::{Estimator, NdoScheme};
-use crate::model::{Chain, ChainError, Link, RobotModel, Scara};
+use crate::model::{Chain, ChainError, JointFriction, Link, RobotModel, Scara};
 use crate::signal::Reference;
 use crate::Vector;
 
@@ -77,6 +77,18 @@ impl core::fmt::Display for ArmError {
 
 impl core::error::Error for ArmError {}
 
+/// Each joint's terms beyond the rigid bodies, for [`DynArm::chain_with`]: one value per joint,
+/// or an empty slice for none.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct JointTerms<'a> {
+    /// Rotor inertia reflected to the joint [kg m^2 or kg].
+    pub armature: &'a [f64],
+    /// Viscous friction [N m s/rad or N s/m].
+    pub viscous: &'a [f64],
+    /// Coulomb friction [N m or N].
+    pub coulomb: &'a [f64],
+}
+
 #[doc(hidden)]
 #[macro_export]
 macro_rules! __with_arm_arms {
@@ -122,29 +134,42 @@ impl DynArm {
 
     /// A serial chain from its links (root to tip) and gravity in the root frame [m/s^2].
     pub fn chain(links: &[Link], gravity: [f64; 3]) -> Result<Self, ArmError> {
-        Self::chain_with_armature(links, &[], gravity)
+        Self::chain_with(links, JointTerms::default(), gravity)
     }
 
-    /// [`DynArm::chain`] with each joint's rotor inertia ([`Chain::with_armature`]; empty: none).
-    pub fn chain_with_armature(
+    /// [`DynArm::chain`] with each joint's rotor inertia ([`Chain::with_armature`]) and known
+    /// friction ([`Chain::with_friction`], Coulomb velocity
+    /// [`COULOMB_VELOCITY`](crate::model::COULOMB_VELOCITY)).
+    pub fn chain_with(
         links: &[Link],
-        armature: &[f64],
+        terms: JointTerms<'_>,
         gravity: [f64; 3],
     ) -> Result<Self, ArmError> {
         fn make<const N: usize>(
             links: &[Link],
-            (g, armature): ([f64; 3], &[f64]),
+            (g, t): ([f64; 3], JointTerms<'_>),
         ) -> Result<Chain<N>, ArmError> {
             let array: [Link; N] = core::array::from_fn(|i| links[i]);
-            let a: [f64; N] = core::array::from_fn(|i| armature.get(i).copied().unwrap_or(0.0));
+            let each = |v: &[f64]| -> [f64; N] {
+                core::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
+            };
             Chain::new(array, g.into())
-                .and_then(|c| c.with_armature(a))
+                .and_then(|c| c.with_armature(each(t.armature)))
+                .and_then(|c| {
+                    c.with_friction(JointFriction {
+                        viscous: each(t.viscous),
+                        coulomb: each(t.coulomb),
+                        coulomb_velocity: crate::model::COULOMB_VELOCITY,
+                    })
+                })
                 .map_err(ArmError::Chain)
         }
-        if !armature.is_empty() && armature.len() != links.len() {
-            return Err(ArmError::JointCount(armature.len()));
+        for v in [terms.armature, terms.viscous, terms.coulomb] {
+            if !v.is_empty() && v.len() != links.len() {
+                return Err(ArmError::JointCount(v.len()));
+            }
         }
-        let g = (gravity, armature);
+        let g = (gravity, terms);
         Ok(crate::__dofs!(__chain_arms![links, g, make]))
     }
 
@@ -209,6 +234,19 @@ impl DynArm {
                     out[i * N + j] = m_dot[(i, j)];
                 }
             }
+            Ok(())
+        })
+    }
+}
+
+impl DynArm {
+    /// The model's known joint friction `f(q')` into `out` ([`Chain::with_friction`]; zero for
+    /// the SCARA and for a chain without it).
+    pub fn friction(&self, qd: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        with_arm!(self, model, N => {
+            let qd = vector::<N>("qd", qd)?;
+            check_len("friction", out, N)?;
+            out.copy_from_slice(RobotModel::friction_torque(model, &qd).as_slice());
             Ok(())
         })
     }

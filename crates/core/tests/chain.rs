@@ -7,7 +7,7 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use usde_core::model::{
-    Chain, JointKind, Link, Needs, RobotModel, Scara, ScaraParams, BODY_PARAMETERS,
+    Chain, JointFriction, JointKind, Link, Needs, RobotModel, Scara, ScaraParams, BODY_PARAMETERS,
 };
 use usde_core::{Matrix, Vector};
 
@@ -468,4 +468,116 @@ fn a_rotor_inertia_must_be_finite_and_not_negative() {
     );
     assert_eq!(with.cast::<f32>().unwrap().armature(), &[0.1f32, 0.2, 0.3]);
     assert_ne!(with, chain);
+}
+
+fn friction_of<const N: usize>() -> JointFriction<N> {
+    JointFriction {
+        viscous: core::array::from_fn(|i| 0.3 + 0.1 * i as f64),
+        coulomb: core::array::from_fn(|i| 0.8 - 0.05 * i as f64),
+        coulomb_velocity: 0.02,
+    }
+}
+
+/// Known friction `f(q') = f_v q' + f_c tanh(q'/v_c)` is a velocity-dependent torque of the
+/// model: the bias, `H`, `beta` and controller (23)'s torque gain exactly it, nothing else does.
+fn check_friction<const N: usize>(seed: u64) {
+    let rigid = random_chain::<N>(seed)
+        .with_armature(core::array::from_fn(|i| 0.02 * i as f64))
+        .unwrap();
+    let friction = friction_of::<N>();
+    let chain = rigid.with_friction(friction).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 7);
+    for _ in 0..5 {
+        let (q, qd) = random_state::<N>(&mut rng);
+        // Written out here, not through `JointFriction::torque`.
+        let f = Vector::<N>::from_fn(|i, _| {
+            friction.viscous[i] * qd[i] + friction.coulomb[i] * (qd[i] / 0.02).tanh()
+        });
+        // It opposes the motion: the drive must supply it.
+        assert!(f.iter().zip(qd.iter()).all(|(f, v)| f * v >= 0.0));
+        let needs = Needs::ALL;
+        let (mut a, mut b) = (rigid.data(), chain.data());
+        rigid.update(&mut a, &q, &qd, needs);
+        chain.update(&mut b, &q, &qd, needs);
+        let (a, b) = (a, b);
+        let scale = 1.0 + a.terms.bias.amax() + f.amax();
+        for (name, rigid, with) in [
+            ("h", a.terms.h, b.terms.h),
+            ("beta", a.terms.beta, b.terms.beta),
+            ("bias", a.terms.bias, b.terms.bias),
+        ] {
+            assert!(err(with - rigid - f) < 1e-12 * scale, "N = {N}: {name}");
+        }
+        assert_eq!(a.terms.momentum, b.terms.momentum);
+        assert_eq!(a.terms.mass, b.terms.mass);
+        assert_eq!(a.terms.mass_dot, b.terms.mass_dot);
+        let (v, acc) = random_state::<N>(&mut rng);
+        assert!(
+            err(chain.passivity_torque(&b, &v, &acc) - rigid.passivity_torque(&a, &v, &acc) - f)
+                < 1e-12 * scale
+        );
+        assert_eq!(
+            chain.inertia_torque(&b, &acc, &v),
+            rigid.inertia_torque(&a, &acc, &v)
+        );
+        // The forward-dynamics bias has it; Pinocchio's RNEA does not.
+        assert!(err(chain.bias(&q, &qd) - rigid.bias(&q, &qd) - f) < 1e-12 * scale);
+        assert!(
+            err(chain.mass_and_bias(&q, &qd).1 - rigid.mass_and_bias(&q, &qd).1 - f)
+                < 1e-12 * scale
+        );
+        assert_eq!(chain.rnea(&q, &qd, &acc), rigid.rnea(&q, &qd, &acc));
+        assert!(err(chain.friction().torque(&qd) - f) < 1e-14 * scale);
+    }
+}
+
+#[test]
+fn known_friction_adds_to_the_bias_h_beta_and_controller_23_only() {
+    for seed in 0..6 {
+        check_friction::<1>(seed);
+        check_friction::<2>(seed);
+        check_friction::<6>(seed);
+        check_friction::<7>(seed);
+    }
+}
+
+#[test]
+fn friction_must_be_finite_and_not_negative_and_kept_by_derived_chains() {
+    let chain = random_chain::<3>(1);
+    for bad in [-1e-3, f64::NAN, f64::INFINITY] {
+        for field in 0..2 {
+            let mut f = friction_of::<3>();
+            [&mut f.viscous, &mut f.coulomb][field][2] = bad;
+            let e = chain.with_friction(f).unwrap_err();
+            assert_eq!(e, usde_core::model::ChainError::Friction { index: 2 });
+            assert!(e.to_string().contains("joint 2: its friction"), "{e}");
+        }
+    }
+    for v_c in [0.0, -0.01, f64::NAN] {
+        let f = JointFriction {
+            coulomb_velocity: v_c,
+            ..friction_of::<3>()
+        };
+        assert!(chain.with_friction(f).is_err());
+    }
+    let with = chain.with_friction(friction_of()).unwrap();
+    assert_eq!(with.friction(), &friction_of::<3>());
+    assert_eq!(
+        with.with_gravity(Vector3::zeros()).friction(),
+        &friction_of::<3>()
+    );
+    assert_eq!(
+        with.with_last_mass_scaled(1.2).friction(),
+        &friction_of::<3>()
+    );
+    assert_eq!(
+        with.with_armature([0.1; 3]).unwrap().friction(),
+        &friction_of::<3>()
+    );
+    assert_eq!(
+        with.cast::<f32>().unwrap().friction().coulomb,
+        [0.8f32, 0.75, 0.7]
+    );
+    assert_ne!(with, chain);
+    assert!(chain.friction().is_none() && !with.friction().is_none());
 }

@@ -178,7 +178,8 @@ impl Arm {
         Ok(self.terms(py, &float_vec("q", &q, n)?, &z, &z)?.2)
     }
 
-    /// Inverse dynamics `M(q) qdd + C(q, qd) qd + G(q)`.
+    /// Inverse dynamics `M(q) qdd + C(q, qd) qd + G(q)` (rigid bodies and rotor inertia; add
+    /// `friction(qd)` for the model's whole torque).
     fn rnea<'py>(
         &self,
         py: Python<'py>,
@@ -193,6 +194,21 @@ impl Arm {
             float_vec("qdd", &qdd, n)?,
         );
         Ok(self.terms(py, &q, &qd, &qdd)?.3)
+    }
+
+    /// The model's known joint friction `f(qd) = damping qd + friction tanh(qd / v_c)` from the
+    /// URDF's `<dynamics>` (zeros without it), the torque it takes from the drive: the MUDE, GMO,
+    /// NDO and controller (23) subtract it; `rnea` does not include it.
+    fn friction<'py>(
+        &self,
+        py: Python<'py>,
+        qd: Bound<'_, PyAny>,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let n = self.arm.dof();
+        let qd = float_vec("qd", &qd, n)?;
+        let mut out = vec![0.0; n];
+        self.arm.friction(&qd, &mut out).map_err(value_error)?;
+        Ok(out.into_pyarray(py))
     }
 
     fn __repr__(&self) -> String {

@@ -13,7 +13,9 @@
 //! loop at the next tick.
 //!
 //! Both record, at each output time, the true state, the reference, the torque, the estimate and
-//! the true `d` and `H` (so `eps = d - H`) from the plant itself. A non-finite state or
+//! the true `d` and `H` (so `eps = d - H`) from the plant itself, each with the controllers'
+//! known friction moved from `d` into the model (`d + f(q')`, `H + f(q')`: what the MUDE, GMO and
+//! NDO estimate when their model knows the friction). A non-finite state or
 //! `|q| > 1e3` stops the run with [`SimError::Diverged`].
 
 use std::fmt;
@@ -94,6 +96,19 @@ pub struct SampledTiming {
 const Q_LIMIT: f64 = 1e3;
 
 /// The first joint whose state is not finite or beyond `|q| <= 1e3`, if any.
+/// The controllers' known friction `f(q')` at the true velocity, less any the plant's own model
+/// holds: what moves from the plant's disturbance into the controllers' model, so that the
+/// recorded `d` (and `H`) are the ones the model-based estimators estimate against,
+/// `M q'' + C q' + G + f(q') = tau + d` (`eps = d - H` is the plant's either way). Zero, and
+/// the record unchanged to the bit, when neither model has friction.
+fn known_friction<P: RobotModel<N>, R: RobotModel<N, T>, T: Real, const N: usize>(
+    plant: &P,
+    model: &R,
+    qd: &Vector<N>,
+) -> Vector<N> {
+    model.friction_torque(&qd.map(T::of)).map(|x| x.to_f64()) - plant.friction_torque(qd)
+}
+
 fn unhealthy<const N: usize>(q: &Vector<N>, qd: &Vector<N>) -> Option<usize> {
     (0..N).find(|&j| !(q[j].is_finite() && qd[j].is_finite() && q[j].abs() <= Q_LIMIT))
 }
@@ -178,6 +193,7 @@ where
             est: control.derivative(&data, &x.est, &out.tau),
         }
     };
+    let known = |qd: &Vector<N>| known_friction(&plant.model, model, qd);
     let record = |t: f64, x: &Joint<E::State, N>| -> Sample<N> {
         let r = reference.at(t);
         let mut data = model.data();
@@ -193,8 +209,8 @@ where
             ddq_d: r.qdd,
             tau,
             estimate,
-            d: plant.disturbance(t, &x.qd, &tau),
-            h: plant.model.h(&x.q, &x.qd),
+            d: plant.disturbance(t, &x.qd, &tau) + known(&x.qd),
+            h: plant.model.h(&x.q, &x.qd) + known(&x.qd),
             // Continuous time: the loop sees the state itself and the torque is applied as is.
             q_meas: x.q,
             qd_meas: x.qd,
@@ -259,6 +275,7 @@ where
     };
     let period = control.period();
     let wide = |v: &Vector<N, T>| v.map(|x| x.to_f64());
+    let known = |qd: &Vector<N>| known_friction(&plant.model, model, qd);
     let mut applied = Vector::<N>::zeros();
     for n in 0..=ticks {
         let t = n as f64 * ts;
@@ -287,8 +304,8 @@ where
                 ddq_d: r.qdd,
                 tau,
                 estimate: wide(&out.estimate),
-                d: plant.disturbance_cached(&additive, t, &qd, &applied),
-                h: plant.model.h(&q, &qd),
+                d: plant.disturbance_cached(&additive, t, &qd, &applied) + known(&qd),
+                h: plant.model.h(&q, &qd) + known(&qd),
                 q_meas: wide(&y.q),
                 qd_meas: wide(&state.memory.qd),
                 tau_applied: applied,

@@ -24,9 +24,11 @@ pub struct Trace {
     pub estimate: Vec<Vec<f64>>,
     /// True lumped dynamics `eps = d - H` (eq. 4), from the plant.
     pub eps: Vec<Vec<f64>>,
-    /// True disturbance `d`, from the plant.
+    /// True disturbance `d`, from the plant, beyond the controllers' known friction (`d + f(q')`
+    /// when their model has one).
     pub d: Vec<Vec<f64>>,
-    /// True `H = -M' q' + C q' + G` (eq. 2), from the plant.
+    /// True `H = -M' q' + C q' + G` (eq. 2), from the plant (plus the controllers' known
+    /// friction `f(q')`, as `d`).
     pub h: Vec<Vec<f64>>,
     /// Reference velocity `q_d'`, per joint.
     pub dq_d: Vec<Vec<f64>>,

@@ -141,3 +141,84 @@ fn usde_tracks_the_puma_and_the_panda_with_no_gravity_model() {
         &usde,
     );
 }
+
+/// Friction known to the model (`Chain::with_friction`, as a URDF's `<dynamics>` gives it): on a
+/// plant with exactly that friction and a constant external torque, the MUDE and the GMO recover
+/// the external torque alone, exactly once the filter's transient has died out; the same
+/// estimators on the rigid model see friction in it too.
+#[test]
+fn known_friction_leaves_the_external_torque_alone_to_the_mude_and_the_gmo() {
+    let arm = UrdfArm::from_file(&repo("models/vertical-2r.urdf")).unwrap();
+    let rigid = arm.chain::<2>(Vector3::new(0.0, 0.0, -9.81)).unwrap();
+    let with = rigid
+        .clone()
+        .with_friction(usde_core::model::JointFriction {
+            viscous: [0.8, 0.5],
+            coulomb: [1.5, 0.7],
+            coulomb_velocity: 0.05,
+        })
+        .unwrap();
+    let d = Vector::<2>::new(2.0, -1.0);
+    let plant = Plant {
+        model: with.clone(),
+        friction: None,
+        additive: vec![usde_sim::disturbance::Additive::Constant { value: d }],
+        torque_limits: None,
+    };
+    let reference = Trajectory::Sine {
+        amplitude: Vector::<2>::new(0.8, 0.8),
+        omega: 2.0,
+    };
+    let timing = ContinuousTiming {
+        duration: 1.0,
+        step: 1e-4,
+        output_every: 10,
+    };
+    let (k, gains, eta) = (
+        0.01,
+        Matrix::<2>::identity() * 20.0,
+        Matrix::<2>::identity(),
+    );
+    let last = |tr: &usde_sim::Trace| {
+        let i = tr.len() - 1;
+        let e = (0..2).map(|j| (tr.estimate[j][i] - d[j]).abs());
+        e.fold(
+            0.0,
+            |m: f64, x| if x.is_nan() { f64::NAN } else { m.max(x) },
+        )
+    };
+    let mude = ContinuousLoop::new(Mude::new(k).unwrap(), MudeControl::new(gains, eta).unwrap());
+    let gmo = ContinuousLoop::new(
+        Gmo::new(Matrix::<2>::identity() / k).unwrap(),
+        MudeControl::new(gains, eta).unwrap(),
+    );
+    let run_mude = |model: &usde_core::model::Chain<2>| {
+        simulate::continuous(&plant, model, &mude, &reference, timing, &|_| {}).unwrap()
+    };
+    let run_gmo = |model: &usde_core::model::Chain<2>| {
+        simulate::continuous(&plant, model, &gmo, &reference, timing, &|_| {}).unwrap()
+    };
+    for (name, known, rigid) in [
+        ("MUDE", run_mude(&with), run_mude(&rigid)),
+        ("GMO", run_gmo(&with), run_gmo(&rigid)),
+    ] {
+        assert!(
+            last(&known) < 1e-8,
+            "{name}, friction known: {:e}",
+            last(&known)
+        );
+        assert!(
+            last(&rigid) > 0.1,
+            "{name}, rigid model: {:e}",
+            last(&rigid)
+        );
+        // The recorded truth is the disturbance beyond each model: d with it, d - f(q') without.
+        let i = known.len() - 1;
+        assert!((0..2).all(|j| (known.d[j][i] - d[j]).abs() < 1e-12));
+        for i in 0..rigid.len() {
+            let qd = Vector::<2>::new(rigid.dq[0][i], rigid.dq[1][i]);
+            let f = with.friction().torque(&qd);
+            assert!((0..2).all(|j| (rigid.d[j][i] - (d[j] - f[j])).abs() < 1e-12));
+        }
+    }
+}

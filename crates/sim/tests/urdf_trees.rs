@@ -94,24 +94,48 @@ fn rms_est_err(s: &Scenario, kind: Kind) -> Vec<f64> {
 fn a_tree_scenario_runs_with_the_files_friction_and_its_held_fingers() {
     let s = load(SCENARIO).unwrap();
     assert_eq!(s.joints(), 2);
-    assert!(s.warnings().is_empty());
-    // The MUDE knows the rigid body exactly, so what it estimates is the friction from the file:
-    // it converges, and a plant without friction gives a different (smaller) d.
-    let with = rms_est_err(&s, Kind::Mude);
-    assert!(with.iter().all(|e| e.is_finite() && *e < 0.05), "{with:?}");
-    let none = load(&SCENARIO.replace("friction = \"urdf\"\n", "")).unwrap();
+    assert!(s.warnings().is_empty(), "{:?}", s.warnings());
     let run = |s: &Scenario| s.run(Kind::Mude, &|_| {}).unwrap();
-    let (a, b) = (run(&s), run(&none));
-    let d_rms = |r: &usde_sim::RunResult| {
-        let d = &r.trace.d[0];
+    let d_rms = |r: &usde_sim::RunResult, j: usize| {
+        let d = &r.trace.d[j];
         (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt()
     };
+    // The plant has the file's friction ((28)-(30), physical sign). A controllers' model without
+    // it (the same file, no <dynamics>) leaves all of it to the MUDE, which estimates it...
+    let unknown = load(&format!(
+        "{SCENARIO}\n[controller_model]\nurdf = \"bare.urdf\"\ntip = \"b\"\nlock = {{ jf = 0.2 }}\n"
+    ))
+    .unwrap();
+    let (known, unknown) = (run(&s), run(&unknown));
+    for r in [&known, &unknown] {
+        let e = r.metrics.rms_est_err.as_ref().unwrap();
+        assert!(e.iter().all(|e| e.is_finite() && *e < 0.05), "{e:?}");
+    }
+    // ...while the file's model knows it (damping q' + friction tanh(q'/0.01)): what is left is
+    // the difference of the two friction laws at slow speed, a small part of it.
+    for j in 0..2 {
+        let (k, u) = (d_rms(&known, j), d_rms(&unknown, j));
+        assert!(
+            u > 0.1 && k < 0.25 * u,
+            "joint {j}: d beyond the model {k}, friction {u}"
+        );
+    }
+    // A plant without friction under a model that subtracts some: the scenario warns, and the
+    // disturbance the MUDE sees is the friction the model expects and the plant does not have.
+    let none = load(&SCENARIO.replace("friction = \"urdf\"\n", "")).unwrap();
+    let w = none.warnings();
     assert!(
-        d_rms(&a) > 0.1 && d_rms(&b) < 1e-12,
-        "{} {}",
-        d_rms(&a),
-        d_rms(&b)
+        w.len() == 1 && w[0].contains("plant has none") && w[0].contains("plant.friction"),
+        "{w:?}"
     );
+    let none = run(&none);
+    for j in 0..2 {
+        let f = d_rms(&none, j);
+        assert!(
+            f > 0.1 && (f - d_rms(&unknown, j)).abs() < 0.5 * f,
+            "joint {j}: {f}"
+        );
+    }
 }
 
 #[test]

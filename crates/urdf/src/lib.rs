@@ -866,19 +866,28 @@ impl UrdfArm {
         self.links.len()
     }
 
-    /// The arm as a [`usde_core::dynamic::DynArm`] (sized at run time, for bindings), with
-    /// gravity `gravity` in the root frame [m/s^2].
+    /// The controllers' model of the arm as a [`usde_core::dynamic::DynArm`] (sized at run
+    /// time, for bindings), with gravity `gravity` in the root frame [m/s^2]: the file's
+    /// rotor inertia and friction included, as in [`UrdfArm::model`].
     pub fn dyn_arm(&self, gravity: Vector3<f64>) -> Result<usde_core::dynamic::DynArm, UrdfError> {
-        use usde_core::dynamic::{ArmError, DynArm};
-        DynArm::chain_with_armature(&self.links, &self.rotor_inertia, gravity.into()).map_err(|e| {
-            UrdfError {
-                file: self.name.clone(),
-                message: match e {
-                    ArmError::Chain(c) => self.chain_message(&c),
-                    other => other.to_string(),
-                },
-            }
+        use usde_core::dynamic::{ArmError, DynArm, JointTerms};
+        let terms = JointTerms {
+            armature: &self.rotor_inertia,
+            viscous: &self.damping,
+            coulomb: &self.friction,
+        };
+        DynArm::chain_with(&self.links, terms, gravity.into()).map_err(|e| UrdfError {
+            file: self.name.clone(),
+            message: match e {
+                ArmError::Chain(c) => self.chain_message(&c),
+                other => other.to_string(),
+            },
         })
+    }
+
+    /// Whether the file gives any joint a `<dynamics damping friction>`.
+    pub fn has_friction(&self) -> bool {
+        self.damping.iter().chain(&self.friction).any(|&x| x != 0.0)
     }
 
     /// The torque limits for a loop ([`usde_core::control_loop::SampledLoop::with_torque_limits`]):
@@ -931,6 +940,26 @@ impl UrdfArm {
         Chain::new(links, gravity)
             .and_then(|c| c.with_armature(armature))
             .map_err(|e| fail(self.chain_message(&e)))
+    }
+
+    /// The controllers' model: [`UrdfArm::chain`] with each joint's `<dynamics damping friction>`
+    /// as a known friction `f(q') = damping q' + friction tanh(q' / v_c)`
+    /// ([`Chain::with_friction`], `v_c` = [`usde_core::model::COULOMB_VELOCITY`]), so that the
+    /// MUDE, GMO, NDO and controller (23) subtract it. (A simulated plant takes [`UrdfArm::chain`]
+    /// and its friction from the scenario's `plant.friction`.)
+    pub fn model<const N: usize>(&self, gravity: Vector3<f64>) -> Result<Chain<N>, UrdfError> {
+        let each =
+            |v: &[f64]| -> [f64; N] { core::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0)) };
+        self.chain::<N>(gravity)?
+            .with_friction(usde_core::model::JointFriction {
+                viscous: each(&self.damping),
+                coulomb: each(&self.friction),
+                coulomb_velocity: usde_core::model::COULOMB_VELOCITY,
+            })
+            .map_err(|e| UrdfError {
+                file: self.name.clone(),
+                message: self.chain_message(&e),
+            })
     }
 
     /// A chain error, with the joint named.

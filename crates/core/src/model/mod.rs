@@ -18,7 +18,10 @@ mod chain;
 mod scara;
 pub mod spatial;
 
-pub use chain::{Chain, ChainError, ChainKinematics, JointKind, Link, Regressors, BODY_PARAMETERS};
+pub use chain::{
+    Chain, ChainError, ChainKinematics, JointFriction, JointKind, Link, Regressors,
+    BODY_PARAMETERS, COULOMB_VELOCITY,
+};
 pub use scara::{CoriolisForm, Scara, ScaraKinematics, ScaraParams};
 
 use crate::{Matrix, Real, Vector};
@@ -242,6 +245,14 @@ pub trait RobotModel<const N: usize, T: Real = f64>: Send + Sync {
         (t.mass, t.bias)
     }
 
+    /// The model's known joint friction `f(q')`, the torque friction takes from the drive (zero
+    /// unless the model has one, as [`Chain::with_friction`] gives): part of the bias, `H`,
+    /// `beta` and controller (23)'s torque, so that `M q'' + C q' + G + f(q') = tau + d`.
+    fn friction_torque(&self, qd: &Vector<N, T>) -> Vector<N, T> {
+        let _ = qd;
+        Vector::zeros()
+    }
+
     /// `F = M(q) q'` of eq. (2): the generalized momentum.
     fn momentum(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> Vector<N, T> {
         self.terms(
@@ -285,6 +296,9 @@ impl<T: Real, const N: usize, R: RobotModel<N, T> + ?Sized> RobotModel<N, T> for
     }
     fn data(&self) -> Data<N, T, Self::Kinematics> {
         (**self).data()
+    }
+    fn friction_torque(&self, qd: &Vector<N, T>) -> Vector<N, T> {
+        (**self).friction_torque(qd)
     }
     fn update(
         &self,

@@ -97,7 +97,7 @@ impl Default for Options {
             k: DEFAULT_K,
             armature: true,
             friction: true,
-            coulomb_velocity: 0.01,
+            coulomb_velocity: usde_core::model::COULOMB_VELOCITY,
         }
     }
 }

@@ -458,6 +458,14 @@ impl Scenario {
                 out.push(format!("{}: controller_model: {w}", self.source));
             }
         }
+        if controller.has_friction() && self.spec.friction.is_none() {
+            out.push(format!(
+                "{}: controller_model: the URDF's <dynamics damping friction> is in the \
+                 controllers' model as known friction, but the plant has none (set \
+                 plant.friction = \"urdf\" to give it the file's)",
+                self.source
+            ));
+        }
         out
     }
 
@@ -594,13 +602,14 @@ fn build(check: &Check, spec: &Spec) -> Result<Vec<Arc<dyn Runner>>, ScenarioErr
             plant_scale,
             controller_scale,
         } => with_dof!(plant.dof(), N => {
-            let chain = |arm: &usde_urdf::UrdfArm, field: &str, scale: f64| {
-                arm.chain::<N>(*gravity)
-                    .map(|c| c.with_last_mass_scaled(scale))
+            // The plant's chain is rigid bodies and rotor inertia, its friction the scenario's
+            // `plant.friction`; the controllers' model also has the file's friction, as known.
+            let scaled = |c: Result<usde_core::model::Chain<N>, usde_urdf::UrdfError>, field: &str, scale: f64| {
+                c.map(|c| c.with_last_mass_scaled(scale))
                     .map_err(|e| check.fail(field, e.to_string()))
             };
-            let setup = setup::<N, _>(spec, chain(plant, "plant.urdf", *plant_scale)?);
-            let model = chain(controller, "controller_model", *controller_scale)?;
+            let setup = setup::<N, _>(spec, scaled(plant.chain::<N>(*gravity), "plant.urdf", *plant_scale)?);
+            let model = scaled(controller.model::<N>(*gravity), "controller_model", *controller_scale)?;
             match spec.scalar {
                 ScalarName::F64 => runners(check, spec, &setup, &model),
                 ScalarName::F32 => {

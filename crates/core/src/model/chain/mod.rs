@@ -44,6 +44,15 @@
 //! dynamics and `I_a a` to both controllers' torques; being constant, it changes neither `M'`,
 //! `C`, `G` nor `H` (MuJoCo's `armature`, Pinocchio's `Model.armature`).
 //!
+//! **Joint friction** ([`Chain::with_friction`]): a known friction torque
+//! `f(q') = f_v q' + f_c tanh(q' / v_c)` per joint (viscous `f_v`, Coulomb `f_c`, the URDF's
+//! `<dynamics damping friction>`), opposing the motion, so that the model is
+//! `M q'' + C q' + G + f(q') = tau + d`. It is a velocity-dependent torque as `G` is a
+//! position-dependent one: it adds to the bias `C q' + G`, to `H` and `beta` (so the MUDE, the GMO and
+//! the NDO subtract it and estimate `d` alone) and to controller (23)'s torque, and to nothing
+//! else (`M`, `F`, `M'`, `C` and the rigid-body inverse dynamics [`Chain::rnea`], which stays
+//! Pinocchio's, do not change). The USDE knows only `M` and estimates friction with the rest.
+//!
 //! Reference: R. Featherstone, *Rigid Body Dynamics Algorithms*, Springer 2008, chapters 2 and 5.
 
 use nalgebra::{
@@ -144,6 +153,59 @@ pub struct Chain<const N: usize, T = f64> {
     gravity: Vector3<T>,
     /// Each joint's rotor inertia reflected to it [kg m^2 or kg]: `M` gains `diag(armature)`.
     armature: [T; N],
+    /// Each joint's known friction (zero unless set by [`Chain::with_friction`]).
+    friction: JointFriction<N, T>,
+}
+
+/// The velocity `v_c` [rad/s or m/s] of the Coulomb term `f_c tanh(q' / v_c)` a URDF's
+/// `<dynamics friction>` is read with (a URDF holds no velocity; `usde identify` fits with this
+/// one by default, so that the identified file means what was fitted).
+pub const COULOMB_VELOCITY: f64 = 0.01;
+
+/// Known joint friction `f(q') = viscous q' + coulomb tanh(q' / coulomb_velocity)` per joint,
+/// opposing the motion ([`Chain::with_friction`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointFriction<const N: usize, T = f64> {
+    /// Viscous coefficient per joint [N m s/rad or N s/m] (URDF `damping`).
+    pub viscous: [T; N],
+    /// Coulomb torque per joint [N m or N] (URDF `friction`).
+    pub coulomb: [T; N],
+    /// The velocity `v_c` of the Coulomb term's `tanh` [rad/s or m/s], positive.
+    pub coulomb_velocity: T,
+}
+
+impl<T: Real, const N: usize> JointFriction<N, T> {
+    /// No friction.
+    pub fn none() -> Self {
+        Self {
+            viscous: [T::zero(); N],
+            coulomb: [T::zero(); N],
+            coulomb_velocity: T::of(COULOMB_VELOCITY),
+        }
+    }
+
+    /// Whether every coefficient is zero.
+    pub fn is_none(&self) -> bool {
+        self.viscous
+            .iter()
+            .chain(&self.coulomb)
+            .all(|x| *x == T::zero())
+    }
+
+    /// `f(q')`, the torque the friction takes from the drive at velocity `qd`.
+    pub fn torque(&self, qd: &Vector<N, T>) -> Vector<N, T> {
+        Vector::<N, T>::from_fn(|i, _| {
+            self.viscous[i] * qd[i] + self.coulomb[i] * (qd[i] / self.coulomb_velocity).tanh()
+        })
+    }
+
+    /// Adds `f(q')` to `out` (no-op without friction, so a frictionless model pays nothing).
+    #[inline]
+    pub(crate) fn add_to(&self, qd: &Vector<N, T>, out: &mut Vector<N, T>) {
+        if !self.is_none() {
+            *out += self.torque(qd);
+        }
+    }
 }
 
 /// Whether the symmetric 3x3 `i` is positive semidefinite: every principal minor is
@@ -219,6 +281,12 @@ pub enum ChainError {
         /// Index of the moving joint.
         index: usize,
     },
+    /// Joint `index`'s friction is negative or not finite (or the Coulomb velocity is not
+    /// positive, reported at joint 0).
+    Friction {
+        /// Index of the moving joint.
+        index: usize,
+    },
 }
 
 impl ChainError {
@@ -229,7 +297,8 @@ impl ChainError {
             | ChainError::Inertia { index }
             | ChainError::NotFinite { index }
             | ChainError::Singular { index }
-            | ChainError::Armature { index } => index,
+            | ChainError::Armature { index }
+            | ChainError::Friction { index } => index,
         }
     }
 
@@ -246,6 +315,10 @@ impl ChainError {
                  inertia that its motion acts on"
             }
             ChainError::Armature { .. } => "its rotor inertia must be finite and not negative",
+            ChainError::Friction { .. } => {
+                "its friction (damping, Coulomb) must be finite and not negative, and the Coulomb \
+                 velocity positive"
+            }
         }
     }
 }
@@ -291,7 +364,10 @@ impl<T: Real, const N: usize> ChainKinematics<N, T> {
 
 impl<T: Real, const N: usize> PartialEq for Chain<N, T> {
     fn eq(&self, o: &Self) -> bool {
-        self.links == o.links && self.gravity == o.gravity && self.armature == o.armature
+        self.links == o.links
+            && self.gravity == o.gravity
+            && self.armature == o.armature
+            && self.friction == o.friction
     }
 }
 
@@ -318,7 +394,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
                 return Err(ChainError::Inertia { index });
             }
         }
-        let chain = Self::assemble(links, gravity, [T::zero(); N]);
+        let chain = Self::assemble(links, gravity, [T::zero(); N], JointFriction::none());
         // Massless or flat bodies are fine as long as every joint still moves something: M(q)
         // must be positive definite. Checked at the zero pose and at two generic ones (a
         // singularity that only some poses have would need a pathological arm).
@@ -362,23 +438,62 @@ impl<T: Real, const N: usize> Chain<N, T> {
         {
             return Err(ChainError::Armature { index });
         }
-        Ok(Self::assemble(self.links, self.gravity, armature))
+        Ok(Self::assemble(
+            self.links,
+            self.gravity,
+            armature,
+            self.friction,
+        ))
+    }
+
+    /// Each joint's known friction ([`JointFriction::none`] unless set by
+    /// [`Chain::with_friction`]).
+    pub fn friction(&self) -> &JointFriction<N, T> {
+        &self.friction
+    }
+
+    /// The same chain with each joint's known friction `f(q')` (see the module docs): the bias,
+    /// `H`, `beta` and controller (23)'s torque gain it; `M`, `F`, `M'`, `C` and [`Chain::rnea`]
+    /// do not.
+    pub fn with_friction(self, friction: JointFriction<N, T>) -> Result<Self, ChainError> {
+        let bad = |x: &T| !(x.is_finite() && *x >= T::zero());
+        for (index, (v, c)) in friction.viscous.iter().zip(&friction.coulomb).enumerate() {
+            if bad(v) || bad(c) {
+                return Err(ChainError::Friction { index });
+            }
+        }
+        let v_c = friction.coulomb_velocity;
+        if !(v_c.is_finite() && v_c > T::zero()) {
+            return Err(ChainError::Friction { index: 0 });
+        }
+        Ok(Self::assemble(
+            self.links,
+            self.gravity,
+            self.armature,
+            friction,
+        ))
     }
 
     /// The one path from links to a chain: every derived per-body constant ([`Fixed`]) is
     /// computed here, so no way of changing a chain can leave one stale.
-    fn assemble(links: [Link<T>; N], gravity: Vector3<T>, armature: [T; N]) -> Self {
+    fn assemble(
+        links: [Link<T>; N],
+        gravity: Vector3<T>,
+        armature: [T; N],
+        friction: JointFriction<N, T>,
+    ) -> Self {
         Self {
             fixed: core::array::from_fn(|i| Fixed::of(&links[i])),
             links,
             gravity,
             armature,
+            friction,
         }
     }
 
     /// The same chain with another gravity vector.
     pub fn with_gravity(self, gravity: Vector3<T>) -> Self {
-        Self::assemble(self.links, gravity, self.armature)
+        Self::assemble(self.links, gravity, self.armature, self.friction)
     }
 
     /// The same chain with the mass of the last body scaled by `factor` (a payload), its
@@ -389,13 +504,20 @@ impl<T: Real, const N: usize> Chain<N, T> {
             l.mass *= factor;
             l.inertia *= factor;
         }
-        Self::assemble(links, self.gravity, self.armature)
+        Self::assemble(links, self.gravity, self.armature, self.friction)
     }
 
     /// The same chain in another scalar (an `f32` controller's model of an `f64` description).
     pub fn cast<U: Real>(&self) -> Result<Chain<N, U>, ChainError> {
         let links = core::array::from_fn(|i| self.links[i].cast::<U>());
-        let armature = self.armature.map(|a| U::of(a.to_f64()));
-        Chain::new(links, self.gravity.map(|x| U::of(x.to_f64())))?.with_armature(armature)
+        let of = |a: &[T; N]| a.map(|a| U::of(a.to_f64()));
+        let f = &self.friction;
+        Chain::new(links, self.gravity.map(|x| U::of(x.to_f64())))?
+            .with_armature(of(&self.armature))?
+            .with_friction(JointFriction {
+                viscous: of(&f.viscous),
+                coulomb: of(&f.coulomb),
+                coulomb_velocity: U::of(f.coulomb_velocity.to_f64()),
+            })
     }
 }

@@ -58,6 +58,7 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
                 for i in 0..N {
                     t.h[i] = g[i] - k.s_dot[i].dot(&k.hc[i]);
                 }
+                self.friction.add_to(qd, &mut t.h);
                 t.beta = t.h;
             }
         }
@@ -68,6 +69,7 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
         }
         if needs.bias {
             t.bias = self.rnea_at(k, qd, &Vector::zeros());
+            self.friction.add_to(qd, &mut t.bias);
         }
     }
 
@@ -97,6 +99,7 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
             total += f[i];
             tau[i] = k.s[i].dot(&total) + self.armature[i] * a_r[i];
         }
+        self.friction.add_to(&data.terms.qd, &mut tau);
         tau
     }
 
@@ -129,12 +132,20 @@ impl<T: Real, const N: usize> RobotModel<N, T> for Chain<N, T> {
         tau
     }
 
+    fn friction_torque(&self, qd: &Vector<N, T>) -> Vector<N, T> {
+        self.friction.torque(qd)
+    }
+
     fn bias(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> Vector<N, T> {
-        self.rnea(q, qd, &Vector::zeros())
+        let mut b = self.rnea(q, qd, &Vector::zeros());
+        self.friction.add_to(qd, &mut b);
+        b
     }
 
     fn mass_and_bias(&self, q: &Vector<N, T>, qd: &Vector<N, T>) -> (Matrix<N, T>, Vector<N, T>) {
         let k = self.kinematics(q);
-        (self.crba_at(&k), self.rnea_at(&k, qd, &Vector::zeros()))
+        let mut b = self.rnea_at(&k, qd, &Vector::zeros());
+        self.friction.add_to(qd, &mut b);
+        (self.crba_at(&k), b)
     }
 }
