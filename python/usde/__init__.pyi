@@ -81,6 +81,7 @@ class Arm:
         lock: Mapping[str, float] | None = None,
         gravity: ArrayLike | None = None,
         strict: bool = False,
+        friction: bool = True,
     ) -> Arm:
         """An arm from a URDF file, gravity [m/s^2] in the frame of the file's root link: the
         path from link `root` (default: the file's root) to link `tip` (needed when the file is
@@ -88,7 +89,9 @@ class Arm:
         joints follow their master) and its links are carried. `gravity`: 3 finite numbers
         (None: 0, 0, -9.81). Implausible inertias are UserWarnings, UrdfErrors when `strict`.
         FileNotFoundError, IsADirectoryError or PermissionError if the file cannot be opened,
-        UrdfError if it is not a valid arm."""
+        UrdfError if it is not a valid arm. Each joint's <dynamics damping friction> is known
+        friction of the model (`friction(qd)`), subtracted by the MUDE, GMO, NDO and controller
+        (23); `friction=False` sets the file's aside (placeholder values)."""
     @property
     def chain(self) -> dict[str, Any] | None:
         """For a URDF arm, `{"root": link, "tip": link, "held": {joint: value}}`; None for the

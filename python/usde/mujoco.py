@@ -58,30 +58,32 @@ def mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:
 
 
 def run(model: mujoco.MjModel, data: mujoco.MjData, arm, controller, reference, duration: float,
-        *, period: float = 1e-3, disturbance=None) -> dict[str, np.ndarray]:
+        *, period: float = 1e-3, disturbance=None, truth=None) -> dict[str, np.ndarray]:
     """Closes the loop for `duration` [s] at the control `period` [s] (a whole number of MuJoCo
     time steps), from the current state of `data`.
 
-    `arm` is the controllers' model (`usde.Arm`, the rigid bodies MuJoCo has, without its
-    damping, friction, armature or disturbance); `reference(t)` returns `(q_d, qd_d, qdd_d)`;
-    `disturbance(t)`, if given, returns a joint torque added through `qfrc_applied`.
+    `arm` is the controllers' model (`usde.Arm`: the rigid bodies MuJoCo has, and whatever rotor
+    inertia and friction its URDF declares as known); `reference(t)` returns
+    `(q_d, qd_d, qdd_d)`; `disturbance(t)`, if given, returns a joint torque added through
+    `qfrc_applied`; `truth` is the model the truth is written against (default: `arm`).
 
-    Returns arrays over the samples: `t`, `q`, `dq`, `q_d`, `tau`, `estimate`, and the truth
-    `d` and `eps`. MuJoCo integrates `(M + A) qacc + bias = tau + dist + qfrc_passive +
-    qfrc_constraint` (A the armature, dist the disturbance); against the controllers' rigid
-    model `M qacc + C qd + G = tau + d` this is exactly
-    `d = dist + qfrc_passive + qfrc_constraint - A qacc` and the USDE's lumped term is
-    `eps = d - H` with `H = -M' qd + qfrc_bias` (eq. 2), all at the sample, under the torque
-    applied from it (`qacc`, `qfrc_passive`, `qfrc_constraint` from `mj_forward`).
+    Returns arrays over the samples: `t`, `q`, `dq`, `q_d`, `tau`, `estimate`, `qacc`, the
+    external torque `dist`, and the truth `d` and `eps` against `truth`'s model
+    `M q'' + C q' + G + f(q') = tau + d` (eq. 1, with its known friction `f`): with MuJoCo's own
+    acceleration `qacc` at the sample, under the torque applied from it (`mj_forward`),
+    `d = M qacc + C qd + G + f(qd) - tau` (`truth.rnea(q, qd, qacc) + truth.friction(qd) - tau`)
+    and the USDE's lumped term `eps = d - H = M qacc + M' qd - tau` (eq. 4, with
+    `H = -M' qd + C qd + G + f`). Whatever MuJoCo adds that the model lacks (its `damping`,
+    `frictionloss`, an armature the URDF does not declare, the disturbance) is in `d`.
     """
+    truth = arm if truth is None else truth
     steps = round(period / model.opt.timestep)
     if steps < 1 or abs(steps * model.opt.timestep - period) > 1e-12 * period:
         raise ValueError(f"`period` {period} is not a whole number of MuJoCo steps ({model.opt.timestep})")
     n = round(duration / period) + 1
     nv = model.nv
-    out = {k: np.zeros((n, nv)) for k in ["q", "dq", "q_d", "tau", "estimate", "d", "eps"]}
+    out = {k: np.zeros((n, nv)) for k in ["q", "dq", "q_d", "tau", "estimate", "qacc", "dist", "d", "eps"]}
     out["t"] = np.zeros(n)
-    armature = np.array(model.dof_armature)
     no_dist = np.zeros(nv)
     for i in range(n):
         t = data.time
@@ -91,10 +93,12 @@ def run(model: mujoco.MjModel, data: mujoco.MjData, arm, controller, reference, 
         dist = no_dist if disturbance is None else np.asarray(disturbance(t), dtype=float)
         data.qfrc_applied[:] = tau + dist
         mujoco.mj_forward(model, data)
-        d = dist + data.qfrc_passive + data.qfrc_constraint - armature * data.qacc
-        h = -arm.mass_matrix_dot(q, qd) @ qd + data.qfrc_bias
+        qacc = np.array(data.qacc)
+        d = truth.rnea(q, qd, qacc) + truth.friction(qd) - tau
+        eps = truth.mass_matrix(q) @ qacc + truth.mass_matrix_dot(q, qd) @ qd - tau
         for key, value in [("q", q), ("dq", qd), ("q_d", q_d), ("tau", tau),
-                           ("estimate", controller.estimate), ("d", d), ("eps", d - h)]:
+                           ("estimate", controller.estimate), ("qacc", qacc), ("dist", dist),
+                           ("d", d), ("eps", eps)]:
             out[key][i] = value
         out["t"][i] = t
         if i == n - 1:

@@ -118,8 +118,9 @@ def test_kinds_and_names_come_from_the_core():
 
 
 def closed_loop(arm, ctl, target, seconds=6.0, ts=1e-3, sub=4):
-    """A rigid-body plant (the arm's own dynamics, semi-implicit Euler) under the controller:
-    the largest |e| over the last second, and whether every tick was used."""
+    """A plant of the arm's own dynamics (its rigid bodies, rotor inertia and URDF friction,
+    semi-implicit Euler) under the controller: the largest |e| over the last second, and whether
+    every tick was used."""
     n = arm.dof
     q, qd = np.zeros(n), np.zeros(n)
     late, used = 0.0, True
@@ -127,7 +128,7 @@ def closed_loop(arm, ctl, target, seconds=6.0, ts=1e-3, sub=4):
         tau = ctl.step(q, qd, target, dt=ts)
         used = used and ctl.status == "ok"
         for _ in range(sub):
-            qdd = np.linalg.solve(arm.mass_matrix(q), tau - arm.rnea(q, qd, np.zeros(n)))
+            qdd = np.linalg.solve(arm.mass_matrix(q), tau - arm.rnea(q, qd, np.zeros(n)) - arm.friction(qd))
             qd = qd + qdd * (ts / sub)
             q = q + qd * (ts / sub)
         if tick * ts >= seconds - 1.0:

@@ -122,3 +122,53 @@ def test_python_identifies_as_the_command_does(identified):
         usde.identify(logs / "nominal.urdf", [3])
     with pytest.raises(usde.LogError, match="no-such-column"):
         usde.identify(logs / "nominal.urdf", [logs / "train.csv"], columns="tau=no-such-column*")
+
+
+def load_remark5():
+    import importlib.util
+    import sys
+    sys.path.insert(0, str(ROOT / "examples" / "mujoco"))
+    spec = importlib.util.spec_from_file_location("remark5_panda", ROOT / "examples" / "mujoco" / "remark5_panda.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_remark_5_closed_the_identified_model_in_the_estimators_in_mujoco(identified):
+    """The USDE and the MUDE in MuJoCo with the nominal, identified and true model (the README's
+    table), and the GMO's free-motion residual through `usde.estimate` with each URDF: the
+    identified file's friction and rotor inertia are taken as known with no extra step."""
+    r5 = load_remark5()
+    out, _ = identified
+    logs = out.parent
+    urdfs = {"nominal": logs / "nominal.urdf", "identified": out / "identified.urdf", "true": logs / "true.urdf"}
+    r5.true_urdf(urdfs["true"])
+    result = r5.study(urdfs, logs / "held-out.csv", seconds=10.0)
+    r5.write(result, logs)
+    print(r5.table(result))
+    row = {(r["estimator"], r["model"]): r for r in result["loops"]}
+    worst = {key: {m: max(r[m]) for m in ["tracking_rms", "estimation_rms", "model_error_rms"]}
+             for key, r in row.items()}
+    for key, w in worst.items():
+        assert all(np.isfinite(v) for v in w.values()), key
+        assert w["tracking_rms"] < 0.03, (key, w)  # Measured: 11 to 12 mrad, whatever the model.
+    # Lemma 2 in MuJoCo: with the true M the USDE returns the filtered truth (measured 0.002 N m
+    # of a 33 N m term); the identified M comes close (0.017), the nominal does not (0.20).
+    usde_cost = {m: worst[("usde", m)]["model_error_rms"] for m in r5.MODELS}
+    assert usde_cost["true"] < 0.01, usde_cost
+    assert usde_cost["identified"] < 0.2 * usde_cost["nominal"], usde_cost
+    # The MUDE estimates the external torque: 1.9 N m off with the nominal model, 0.06 with the
+    # identified one (as with the true one: what is left is MuJoCo's dry friction law).
+    mude_cost = {m: worst[("mude", m)]["model_error_rms"] for m in r5.MODELS}
+    assert mude_cost["identified"] < 0.1 * mude_cost["nominal"], mude_cost
+    assert mude_cost["identified"] < 1.5 * mude_cost["true"], mude_cost
+    assert worst[("mude", "identified")]["estimation_rms"] < 0.25, worst
+    # GMO in free motion: the residual is model error alone. Measured: identified / nominal 0.05
+    # to 0.21 per joint, the identified model's as small as the true model's.
+    g = {m: np.array(v) for m, v in result["gmo_free_motion_rms"].items()}
+    ratio = g["identified"] / g["nominal"]
+    print("GMO free-motion residual, identified / nominal:", ratio.round(3))
+    assert np.all(np.isfinite(ratio)) and np.all(ratio < 0.3), ratio
+    assert g["identified"].max() < 1.2 * g["true"].max(), g
+    for name in ["remark5.md", "remark5.json", "remark5.png"]:
+        assert (logs / name).stat().st_size > 500

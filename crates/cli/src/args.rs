@@ -308,6 +308,10 @@ pub struct ArmArgs {
         default_value = "0,0,-9.81"
     )]
     pub gravity: Numbers,
+    /// Set the URDF's <dynamics damping friction> aside (placeholder values): by default it is
+    /// known friction of the model, which the MUDE, GMO, NDO and controller (23) subtract.
+    #[arg(long)]
+    pub no_friction: bool,
 }
 
 /// A kind (estimator and controller) by its name, as `usde_core::compose::Kind` spells it; the

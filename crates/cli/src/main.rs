@@ -108,11 +108,14 @@ fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<(usde_core::dynamic::DynAr
     if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
         bail!("--gravity: needs three finite values x,y,z [m/s^2]");
     }
-    let urdf = usde_urdf::UrdfArm::open(
+    let mut urdf = usde_urdf::UrdfArm::open(
         Path::new(&args.arm),
         &args.chain.selection(),
         args.chain.strict,
     )?;
+    if args.no_friction {
+        urdf = urdf.without_friction();
+    }
     for w in &urdf.warnings {
         eprintln!("warning: {w}");
     }

@@ -537,3 +537,54 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
         "{err}"
     );
 }
+
+/// A URDF's `<dynamics damping friction>` is known friction of the model: on a log of the
+/// shoulder turning at 1 rad/s (no gravity, the elbow still, so the torque is the friction
+/// alone), the MUDE and the GMO of that file estimate no disturbance; with `--no-friction` they
+/// estimate the friction, `-(0.5 q' + 0.8 tanh(q'/0.01))`.
+#[test]
+fn the_files_friction_is_known_to_the_model_unless_set_aside() {
+    let tmp = tempfile::tempdir().unwrap();
+    let urdf = tmp.path().join("rubbing.urdf");
+    let text = fs::read_to_string(repo().join("models/vertical-2r.urdf")).unwrap();
+    let text = text.replacen(
+        "<limit lower=\"-3.14\" upper=\"3.14\" effort=\"50\" velocity=\"5\"/>",
+        "<limit lower=\"-3.14\" upper=\"3.14\" effort=\"50\" velocity=\"5\"/>\n    <dynamics damping=\"0.5\" friction=\"0.8\"/>",
+        1,
+    );
+    assert!(text.contains("<dynamics"));
+    fs::write(&urdf, text).unwrap();
+    let friction = 0.5 + 0.8 * (1.0f64 / 0.01).tanh();
+    let mut log = String::from("t,q1,q2,dq1,dq2,tau1,tau2\n");
+    for i in 0..=1000 {
+        let t = i as f64 * 1e-3;
+        log += &format!("{t},{t},0,1,0,{friction},0\n");
+    }
+    let log_path = tmp.path().join("turn.csv");
+    fs::write(&log_path, log).unwrap();
+    for estimator in ["mude", "gmo"] {
+        for (flag, want) in [(None, 0.0), (Some("--no-friction"), -friction)] {
+            let out = tmp.path().join(format!("{estimator}-{}", flag.is_some()));
+            let mut args = vec![
+                "estimate",
+                "--arm",
+                urdf.to_str().unwrap(),
+                "--gravity",
+                "0,0,0",
+                "--log",
+                log_path.to_str().unwrap(),
+                "--estimator",
+                estimator,
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            args.extend(flag);
+            let o = usde(&args);
+            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let d = column(&out.join("estimate.csv"), "d_hat1");
+            let late = &d[d.len() - 100..];
+            let e = worst(late, &vec![want; late.len()]);
+            assert!(e < 1e-6, "{estimator} {flag:?}: d_hat1 off by {e:e}");
+        }
+    }
+}

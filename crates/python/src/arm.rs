@@ -43,9 +43,12 @@ impl Arm {
     /// link: the path from link `root` (default: the file's root) to link `tip` (needed when the
     /// file is a tree with several ends); every other joint is held at 0 or at `lock[joint]`
     /// (mimic joints follow their master) and its links are carried. Implausible inertias are
-    /// `UserWarning`s, errors when `strict`.
+    /// `UserWarning`s, errors when `strict`. Each joint's `<dynamics damping friction>` is known
+    /// friction of the model (`friction(qd)`), subtracted by the MUDE, GMO, NDO and controller
+    /// (23); `friction=False` sets the file's aside (placeholder values).
     #[staticmethod]
-    #[pyo3(signature = (path, tip=None, root=None, lock=None, gravity=None, strict=false))]
+    #[pyo3(signature = (path, tip=None, root=None, lock=None, gravity=None, strict=false, friction=true))]
+    #[allow(clippy::too_many_arguments)]
     fn from_urdf(
         py: Python<'_>,
         path: std::path::PathBuf,
@@ -54,6 +57,7 @@ impl Arm {
         lock: Option<BTreeMap<String, f64>>,
         gravity: Option<Bound<'_, PyAny>>,
         strict: bool,
+        friction: bool,
     ) -> PyResult<Self> {
         let g = match gravity {
             None => [0.0, 0.0, -9.81],
@@ -77,7 +81,10 @@ impl Arm {
             lock: lock.unwrap_or_default().into_iter().collect(),
         };
         let urdf_error = |e: usde_urdf::UrdfError| UrdfError::new_err(e.to_string());
-        let urdf = usde_urdf::UrdfArm::open(&path, &selection, strict).map_err(urdf_error)?;
+        let mut urdf = usde_urdf::UrdfArm::open(&path, &selection, strict).map_err(urdf_error)?;
+        if !friction {
+            urdf = urdf.without_friction();
+        }
         for w in &urdf.warnings {
             let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
             PyErr::warn(

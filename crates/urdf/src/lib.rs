@@ -885,6 +885,18 @@ impl UrdfArm {
         })
     }
 
+    /// The same arm with the file's `<dynamics damping friction>` set aside (many published
+    /// URDFs carry placeholder values, 1.0 everywhere or a damping of 10 on a light wrist,
+    /// which a model-based controller would then compensate): no friction in any model built
+    /// from it.
+    pub fn without_friction(mut self) -> Self {
+        self.damping
+            .iter_mut()
+            .chain(&mut self.friction)
+            .for_each(|x| *x = 0.0);
+        self
+    }
+
     /// Whether the file gives any joint a `<dynamics damping friction>`.
     pub fn has_friction(&self) -> bool {
         self.damping.iter().chain(&self.friction).any(|&x| x != 0.0)
