@@ -44,7 +44,10 @@ pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_res
 /// frame of the file's root link [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is NULL or the
 /// link the arm ends at (needed when the file is a tree with several ends, such as an arm with
 /// fingers); every joint off the path to it is held at 0 and its links are carried. See
-/// `usde_arm_new_urdf_chain` for a root and locks.
+/// `usde_arm_new_urdf_chain` for a root and locks. The file's rotor inertia (Drake
+/// transmissions) is in `M`, and each joint's `<dynamics damping friction>` is known friction of
+/// the model, `damping q' + friction tanh(q'/0.01)`, which the MUDE, GMO, NDO and controller (23)
+/// subtract.
 ///
 /// # Safety
 /// `path` (and `tip` if not NULL) are NUL-terminated strings; `gravity` is NULL or points to 3

@@ -151,7 +151,6 @@ fn known_friction_leaves_the_external_torque_alone_to_the_mude_and_the_gmo() {
     let arm = UrdfArm::from_file(&repo("models/vertical-2r.urdf")).unwrap();
     let rigid = arm.chain::<2>(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     let with = rigid
-        .clone()
         .with_friction(usde_core::model::JointFriction {
             viscous: [0.8, 0.5],
             coulomb: [1.5, 0.7],
@@ -160,7 +159,7 @@ fn known_friction_leaves_the_external_torque_alone_to_the_mude_and_the_gmo() {
         .unwrap();
     let d = Vector::<2>::new(2.0, -1.0);
     let plant = Plant {
-        model: with.clone(),
+        model: with,
         friction: None,
         additive: vec![usde_sim::disturbance::Additive::Constant { value: d }],
         torque_limits: None,
