@@ -37,6 +37,15 @@ pub enum Error {
         /// The largest `K_j` the period holds.
         largest: f64,
     },
+    /// A value outside the range it must lie in.
+    OutOfRange {
+        /// Name of the parameter.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The range, as the message says it (`"in (0, 1]"`, `"not negative"`).
+        range: &'static str,
+    },
     /// A slice or list has the wrong number of entries for the arm.
     DimensionMismatch {
         /// Name of the parameter.
@@ -63,6 +72,9 @@ impl fmt::Display for Error {
                 expected,
                 got,
             } => write!(f, "`{name}` needs {expected} entries, got {got}"),
+            Error::OutOfRange { name, value, range } => {
+                write!(f, "`{name}` must be {range}, got {value}")
+            }
             Error::LoopGain { .. } => self.describe::<&str>(&[]).fmt(f),
         }
     }
@@ -109,6 +121,7 @@ impl Error {
             | Error::NotFinite { name }
             | Error::NotPositiveDefinite { name }
             | Error::DimensionMismatch { name, .. }
+            | Error::OutOfRange { name, .. }
             | Error::LoopGain { name, .. } => name,
         }
     }
@@ -134,6 +147,11 @@ impl Error {
             Error::NonPositive { value, .. } => Error::NonPositive { name: to, value },
             Error::NotFinite { .. } => Error::NotFinite { name: to },
             Error::NotPositiveDefinite { .. } => Error::NotPositiveDefinite { name: to },
+            Error::OutOfRange { value, range, .. } => Error::OutOfRange {
+                name: to,
+                value,
+                range,
+            },
             Error::DimensionMismatch { expected, got, .. } => Error::DimensionMismatch {
                 name: to,
                 expected,

@@ -43,6 +43,7 @@
 pub mod compose;
 pub mod control_loop;
 pub mod controller;
+pub mod detect;
 pub mod dof;
 #[cfg(feature = "alloc")]
 pub mod dynamic;

@@ -274,3 +274,40 @@ fn steps_return_on_non_finite_and_huge_samples() {
     let _ = usde_core::linalg::expm(&Matrix::<2>::from_element(f64::INFINITY));
     let _ = usde_core::linalg::expm(&Matrix::<2>::from_element(f64::NAN));
 }
+
+#[test]
+fn the_collision_detector_steps_without_allocating() {
+    use usde_core::detect::{Band, Detector};
+    let band = Band {
+        base: Vector::<7>::repeat(2.0),
+        velocity: Vector::<7>::repeat(0.5),
+        torque: Vector::<7>::repeat(0.05),
+    };
+    let detector = Detector::new(band, 3e-3, 0.6).unwrap();
+    let mut state = detector.init_state();
+    let mut events = 0;
+    let n = count(|| {
+        for i in 0..20_000 {
+            let t = i as f64 * 1e-3;
+            // Contacts come and go, with a NaN now and then.
+            let bump = if (t * 3.0).sin() > 0.7 { 6.0 } else { 0.1 };
+            let r = Vector::<7>::from_fn(|j, _| {
+                if i % 997 == 0 {
+                    f64::NAN
+                } else {
+                    bump * (j as f64 * 0.3).cos()
+                }
+            });
+            let d = detector.step(
+                &mut state,
+                t,
+                &r,
+                &Vector::repeat(t.cos()),
+                &Vector::repeat(3.0),
+            );
+            events += usize::from(d.ended.is_some());
+        }
+    });
+    assert!(events > 5, "{events}");
+    assert_eq!(n, 0, "the detector allocated {n} times");
+}
