@@ -9,6 +9,7 @@
 //!
 //! Results ([`Trace`], [`Metrics`]) are plain data, for the CLI and for bindings alike.
 
+pub mod detect;
 pub mod disturbance;
 pub mod identify;
 pub mod log;
