@@ -311,7 +311,7 @@ pub struct ArmArgs {
     /// Set the URDF's <dynamics damping friction> aside (placeholder values): by default it is
     /// known friction of the model, which the MUDE, GMO, NDO and controller (23) subtract.
     #[arg(long)]
-    pub no_friction: bool,
+    pub ignore_urdf_friction: bool,
 }
 
 /// A kind (estimator and controller) by its name, as `usde_core::compose::Kind` spells it; the

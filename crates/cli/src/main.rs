@@ -113,7 +113,7 @@ fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<(usde_core::dynamic::DynAr
         &args.chain.selection(),
         args.chain.strict,
     )?;
-    if args.no_friction {
+    if args.ignore_urdf_friction {
         urdf = urdf.without_friction();
     }
     for w in &urdf.warnings {

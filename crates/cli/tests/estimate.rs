@@ -540,7 +540,7 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
 
 /// A URDF's `<dynamics damping friction>` is known friction of the model: on a log of the
 /// shoulder turning at 1 rad/s (no gravity, the elbow still, so the torque is the friction
-/// alone), the MUDE and the GMO of that file estimate no disturbance; with `--no-friction` they
+/// alone), the MUDE and the GMO of that file estimate no disturbance; with `--ignore-urdf-friction` they
 /// estimate the friction, `-(0.5 q' + 0.8 tanh(q'/0.01))`.
 #[test]
 fn the_files_friction_is_known_to_the_model_unless_set_aside() {
@@ -563,7 +563,7 @@ fn the_files_friction_is_known_to_the_model_unless_set_aside() {
     let log_path = tmp.path().join("turn.csv");
     fs::write(&log_path, log).unwrap();
     for estimator in ["mude", "gmo"] {
-        for (flag, want) in [(None, 0.0), (Some("--no-friction"), -friction)] {
+        for (flag, want) in [(None, 0.0), (Some("--ignore-urdf-friction"), -friction)] {
             let out = tmp.path().join(format!("{estimator}-{}", flag.is_some()));
             let mut args = vec![
                 "estimate",
