@@ -207,6 +207,65 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Detect collisions along a log: the residual of an estimator of the disturbance (the
+    /// GMO's by default) against a band per joint, static (--threshold) or calibrated from a
+    /// contact-free log (--calibrate: its largest residual, or with --scheduled a band that
+    /// widens with |q'| and |tau|, times --margin); a contact after --min-duration above the band,
+    /// ended after as long below --release of it; isolated to the last joint that exceeded.
+    /// Writes events.csv, detect.json, detect.md and the figure detect.svg/png into DIR.
+    Detect {
+        #[command(flatten)]
+        arm: ArmArgs,
+        /// The log, read as for `usde estimate` (repeat it for one file per signal).
+        #[arg(long, value_name = "LOG", required = true)]
+        log: Vec<PathBuf>,
+        /// The logs' layout in one line, as for `usde estimate`.
+        #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
+        columns: Option<String>,
+        /// The logs' layout as a TOML file.
+        #[arg(long, value_name = "LAYOUT.toml")]
+        layout: Option<PathBuf>,
+        /// The estimator whose residual is checked: gmo, mude or ndo.
+        #[arg(long, default_value = "gmo", value_parser = kind())]
+        estimator: Kind,
+        /// Filter constant k [s] (MUDE; the GMO's K_O = I/k).
+        #[arg(long, default_value_t = defaults::K)]
+        k: f64,
+        /// The NDO's sigma [1/s].
+        #[arg(long, default_value_t = defaults::SIGMA)]
+        sigma: f64,
+        /// Differentiate the positions through a low-pass of this time constant [s] instead of
+        /// reading velocities.
+        #[arg(long, value_name = "SECONDS")]
+        velocity_filter: Option<f64>,
+        /// Static thresholds [N m or N]: one per joint, or one for every joint (libfranka's:
+        /// 20,20,18,18,16,14,12).
+        #[arg(long, value_name = "LIST", value_parser = numbers, conflicts_with = "calibrate", required_unless_present = "calibrate")]
+        threshold: Option<Numbers>,
+        /// A contact-free log to calibrate the thresholds on (read as --log is; repeat it for
+        /// one file per signal).
+        #[arg(long, value_name = "LOG")]
+        calibrate: Vec<PathBuf>,
+        /// Calibrate a band scheduled on |q'| and |tau| instead of one number per joint.
+        #[arg(long, requires = "calibrate")]
+        scheduled: bool,
+        /// The calibrated band over what the contact-free log reached (1.5: 50 % above).
+        #[arg(long, default_value_t = 1.5, requires = "calibrate")]
+        margin: f64,
+        /// How long a joint must stay above its band for a contact, and every joint below the
+        /// release level for its end [s].
+        #[arg(long, default_value_t = 0.003, allow_hyphen_values = true)]
+        min_duration: f64,
+        /// The fraction of the band a contact ends below (hysteresis), in (0, 1].
+        #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+        release: f64,
+        /// The estimator's start-up left out of the calibration and the detection [s].
+        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+        settle: f64,
+        /// Output folder; created if missing. Nothing is left half-written on an error.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// Identify the arm's dynamic parameters from its logs, without acceleration: every body's
     /// mass, centre of mass and inertia, and each joint's rotor inertia and viscous and
     /// Coulomb friction, from t, q, q' (or q alone) and tau, by the USDE's filter applied to the

@@ -4,6 +4,7 @@
 //! The binary is thin: it parses flags, runs scenarios through `usde-sim` and writes what they
 //! return (CSV, `metrics.json`, `metrics.md`, figures). No physics here.
 
+mod detect;
 mod estimate;
 mod figures;
 mod identify;
@@ -206,6 +207,52 @@ fn run(cli: Cli) -> Result<()> {
             threshold,
             out: &out,
         })?),
+        Command::Detect {
+            arm,
+            log,
+            columns,
+            layout,
+            estimator,
+            k,
+            sigma,
+            velocity_filter,
+            threshold,
+            calibrate,
+            scheduled,
+            margin,
+            min_duration,
+            release,
+            settle,
+            out,
+        } => {
+            let thresholds = match &threshold {
+                Some(values) => detect::Thresholds::Static(&values.0),
+                None => detect::Thresholds::Calibrated {
+                    log: &calibrate,
+                    how: if scheduled {
+                        usde_sim::detect::Calibration::Scheduled
+                    } else {
+                        usde_sim::detect::Calibration::Extreme
+                    },
+                    margin,
+                },
+            };
+            print(detect::run(&detect::Request {
+                arm: &arm,
+                log: &log,
+                columns: columns.as_deref(),
+                layout: layout.as_deref(),
+                estimator,
+                k,
+                sigma,
+                velocity_filter,
+                thresholds,
+                min_duration,
+                release,
+                settle,
+                out: &out,
+            })?)
+        }
         Command::Identify {
             arm,
             logs,

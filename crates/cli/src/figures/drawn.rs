@@ -285,6 +285,68 @@ pub fn estimate_figure(
     }
 }
 
+/// `usde detect`'s figure: per joint, the residual, its band `±b(t)` (dashed) and each contact
+/// as a shaded span (onset to end) at the height of the panel's largest residual.
+pub fn detect_figure(
+    title: String,
+    t: &[f64],
+    residual: &[Vec<f64>],
+    band: &[Vec<f64>],
+    contacts: &[(f64, f64)],
+) -> Figure {
+    let panels = residual
+        .iter()
+        .enumerate()
+        .map(|(j, r)| {
+            let red = RGBColor(200, 40, 40);
+            let mut series = vec![series(format!("r{}", j + 1), RGBColor(31, 119, 180), t, r)];
+            let minus: Vec<f64> = band[j].iter().map(|b| -b).collect();
+            for (label, y) in [("band ±b".to_string(), &band[j]), (String::new(), &minus)] {
+                let mut s = super::series(label, red, t, y);
+                s.dash = Some((6, 4));
+                series.push(s);
+            }
+            let h = r.iter().chain(&band[j]).fold(0.0f64, |m, x| {
+                if x.is_finite() {
+                    m.max(x.abs())
+                } else {
+                    m
+                }
+            });
+            for (i, &(a, b)) in contacts.iter().enumerate() {
+                series.push(Series {
+                    label: if i == 0 {
+                        "contact".into()
+                    } else {
+                        String::new()
+                    },
+                    color: RGBColor(255, 127, 14),
+                    dash: None,
+                    marker: None,
+                    points: vec![(a, h), (b, h)],
+                    band: vec![(a, -h, h), (b, -h, h)],
+                    unstable: Vec::new(),
+                });
+            }
+            Panel {
+                title: format!("joint {}", j + 1),
+                y_label: format!("r{} [N m]", j + 1),
+                range_from: f64::NEG_INFINITY,
+                series,
+            }
+        })
+        .collect();
+    Figure {
+        stem: "detect".into(),
+        x_label: "t [s]".into(),
+        log_x: false,
+        log_y: false,
+        title,
+        cols: 1,
+        panels,
+    }
+}
+
 /// `usde identify`'s validation figure: per joint, the measured torque (dashed, drawn last)
 /// against the nominal and the identified model's, all filtered alike.
 pub fn identify_figure(

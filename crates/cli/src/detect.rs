@@ -1,0 +1,380 @@
+//! `usde detect`: collision detection along a log. The residual of a chosen estimator (the GMO's
+//! by default, as industrial arms use) is computed as `usde estimate` computes it, and core's
+//! detector ([`usde_core::detect::Detector`], the one a drive runs per tick) runs over it with
+//! thresholds that are static, or calibrated from a contact-free log (its extreme, or a band
+//! scheduled on `|q'|` and `|tau|`), times a stated margin ([`usde_sim::detect`]).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use usde_core::compose::Kind;
+use usde_core::control_loop::Velocity;
+use usde_core::dynamic::{Config, DynArm};
+use usde_core::estimator::Quantity;
+use usde_sim::detect::{self, BandValues, Calibration, Contact, Found};
+use usde_sim::log::Log;
+use usde_sim::offline;
+
+use crate::estimate::{layout_of, read_log, shown};
+use crate::figures;
+use crate::output::Staging;
+use usde_cli::args::ArmArgs;
+
+/// Where the thresholds come from.
+pub enum Thresholds<'a> {
+    /// Per joint (one value: every joint).
+    Static(&'a [f64]),
+    /// From the contact-free log `log` (one file or one loop's files).
+    Calibrated {
+        log: &'a [PathBuf],
+        how: Calibration,
+        margin: f64,
+    },
+}
+
+/// What `usde detect` was asked.
+pub struct Request<'a> {
+    pub arm: &'a ArmArgs,
+    pub log: &'a [PathBuf],
+    pub columns: Option<&'a str>,
+    pub layout: Option<&'a Path>,
+    pub estimator: Kind,
+    pub k: f64,
+    pub sigma: f64,
+    pub velocity_filter: Option<f64>,
+    pub thresholds: Thresholds<'a>,
+    pub min_duration: f64,
+    pub release: f64,
+    /// The estimator's start-up [s], left out of a calibration and of the detection.
+    pub settle: f64,
+    pub out: &'a Path,
+}
+
+/// A log's residual, and the velocity and torque its band is scheduled on.
+struct Residual {
+    t: Vec<f64>,
+    r: Vec<Vec<f64>>,
+    qd: Vec<Vec<f64>>,
+    tau: Vec<Vec<f64>>,
+}
+
+fn residual(r: &Request, arm: &DynArm, names: &[String], files: &[PathBuf]) -> Result<Residual> {
+    let shown = shown(files);
+    let layout = layout_of(r.columns, r.layout)?;
+    let log = read_log(files, names, &layout)?;
+    for odd in log.timing(5) {
+        eprintln!("warning: {shown}: {odd}");
+    }
+    let velocity = match (r.velocity_filter, &log.qd) {
+        (Some(filter), _) => Velocity::FromPosition { filter },
+        (None, Some(_)) => Velocity::Measured,
+        (None, None) => bail!(
+            "{shown}: the log has no velocity columns (dq1.. or qd1..): pass --velocity-filter \
+             SECONDS to differentiate the positions"
+        ),
+    };
+    let config = Config {
+        k: r.k,
+        sigma: r.sigma,
+        velocity,
+        ..Config::new(r.estimator, arm.dof(), usde_core::compose::defaults::PERIOD)
+    };
+    let est = offline::estimate(arm, &config, &log).map_err(|e| anyhow::anyhow!("{shown}: {e}"))?;
+    let qd = log.qd.clone().unwrap_or_else(|| central_differences(&log));
+    Ok(Residual {
+        t: log.t,
+        r: est.estimate,
+        qd,
+        tau: log.tau,
+    })
+}
+
+/// `q'` of a log without velocities, for the band only: central differences (one-sided at the
+/// ends).
+fn central_differences(log: &Log) -> Vec<Vec<f64>> {
+    let t = &log.t;
+    let n = t.len();
+    log.q
+        .iter()
+        .map(|q| {
+            (0..n)
+                .map(|i| {
+                    let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+                    if b > a && t[b] > t[a] {
+                        (q[b] - q[a]) / (t[b] - t[a])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// From `settle` seconds after the first row on.
+fn settled(x: &Residual, settle: f64) -> Residual {
+    let from =
+        x.t.partition_point(|&t| t < x.t.first().copied().unwrap_or(0.0) + settle);
+    let cut = |v: &[Vec<f64>]| v.iter().map(|c| c[from..].to_vec()).collect();
+    Residual {
+        t: x.t[from..].to_vec(),
+        r: cut(&x.r),
+        qd: cut(&x.qd),
+        tau: cut(&x.tau),
+    }
+}
+
+#[derive(Serialize)]
+struct Report<'a> {
+    log: String,
+    estimator: &'a str,
+    k: f64,
+    thresholds: String,
+    margin: Option<f64>,
+    calibrated_on: Option<String>,
+    min_duration: f64,
+    release: f64,
+    settle: f64,
+    band: BandJson<'a>,
+    joints: &'a [String],
+    rows: usize,
+    seconds: f64,
+    contacts: Vec<ContactJson<'a>>,
+}
+
+#[derive(Serialize)]
+struct BandJson<'a> {
+    base: &'a [f64],
+    velocity: &'a [f64],
+    torque: &'a [f64],
+}
+
+#[derive(Serialize)]
+struct ContactJson<'a> {
+    onset: f64,
+    detected: f64,
+    end: f64,
+    link: usize,
+    link_joint: &'a str,
+    joints: Vec<&'a str>,
+    peak: &'a [f64],
+    external: &'a [f64],
+}
+
+/// Runs the detection and writes its files; returns a summary.
+pub fn run(r: &Request) -> Result<String> {
+    let (arm, names) = crate::load_arm(r.arm)?;
+    let n = arm.dof();
+    if r.estimator.quantity() != Quantity::Disturbance {
+        let residuals: Vec<&str> = Kind::ALL
+            .iter()
+            .filter(|k| k.quantity() == Quantity::Disturbance)
+            .map(|k| k.name())
+            .collect();
+        bail!(
+            "--estimator {}: a collision shows in an estimate of the disturbance d; choose {}",
+            r.estimator,
+            residuals.join(", ")
+        );
+    }
+    if !(r.settle.is_finite() && r.settle >= 0.0) {
+        bail!(
+            "--settle: must be finite and not negative [s], got {}",
+            r.settle
+        );
+    }
+    let (band, margin, calibrated_on, scheme) = match &r.thresholds {
+        Thresholds::Static(values) => {
+            let base = match values.len() {
+                1 => vec![values[0]; n],
+                m if m == n => values.to_vec(),
+                m => bail!("--threshold: {m} values for {n} joints (give one, or one per joint)"),
+            };
+            (BandValues::fixed(base), None, None, "static".to_string())
+        }
+        Thresholds::Calibrated { log, how, margin } => {
+            let free = residual(r, &arm, &names, log)?;
+            let band = detect::calibrate(
+                *how, *margin, r.settle, &free.t, &free.r, &free.qd, &free.tau,
+            )
+            .map_err(|e| anyhow::anyhow!("--calibrate {}: {e}", shown(log)))?;
+            let scheme = match how {
+                Calibration::Extreme => "calibrated (extreme)",
+                Calibration::Scheduled => "calibrated (scheduled on |q'| and |tau|)",
+            };
+            (band, Some(*margin), Some(shown(log)), scheme.to_string())
+        }
+    };
+    let shown_log = shown(r.log);
+    let whole = residual(r, &arm, &names, r.log)?;
+    let x = settled(&whole, r.settle);
+    if x.t.is_empty() {
+        bail!(
+            "{shown_log}: no rows after its first {} s (--settle)",
+            r.settle
+        );
+    }
+    let found: Found = detect::detect(&band, r.min_duration, r.release, &x.t, &x.r, &x.qd, &x.tau)
+        .map_err(|e| anyhow::anyhow!("{e}"))?;
+
+    let report = Report {
+        log: shown_log.clone(),
+        estimator: r.estimator.name(),
+        k: r.k,
+        thresholds: scheme.clone(),
+        margin,
+        calibrated_on: calibrated_on.clone(),
+        min_duration: r.min_duration,
+        release: r.release,
+        settle: r.settle,
+        band: BandJson {
+            base: &band.base,
+            velocity: &band.velocity,
+            torque: &band.torque,
+        },
+        joints: &names,
+        rows: x.t.len(),
+        seconds: x.t.last().copied().unwrap_or(0.0) - x.t[0],
+        contacts: found
+            .contacts
+            .iter()
+            .map(|c| contact_json(c, &names))
+            .collect(),
+    };
+
+    figures::register_font()?;
+    let mut staging = Staging::create(r.out)?;
+    staging.write_with("events.csv", |w| {
+        write!(w, "onset,detected,end,link,joints")?;
+        for j in 1..=n {
+            write!(w, ",peak{j}")?;
+        }
+        for j in 1..=n {
+            write!(w, ",external{j}")?;
+        }
+        writeln!(w)?;
+        for c in &found.contacts {
+            let joints: Vec<String> = (0..n)
+                .filter(|&j| c.joints[j])
+                .map(|j| (j + 1).to_string())
+                .collect();
+            write!(
+                w,
+                "{},{},{},{},{}",
+                c.onset,
+                c.detected,
+                c.end,
+                c.link + 1,
+                joints.join(" ")
+            )?;
+            for v in c.peak.iter().chain(&c.external) {
+                write!(w, ",{v}")?;
+            }
+            writeln!(w)?;
+        }
+        Ok(())
+    })?;
+    let json = serde_json::to_string_pretty(&report).context("detect.json")?;
+    staging.write_with("detect.json", |w| writeln!(w, "{json}"))?;
+    let md = markdown(&report, &names);
+    staging.write_with("detect.md", |w| write!(w, "{md}"))?;
+    let fig = figures::detect_figure(
+        format!("{} residual of {shown_log}: {scheme}", r.estimator.name()),
+        &x.t,
+        &x.r,
+        &found.band,
+        &found
+            .contacts
+            .iter()
+            .map(|c| (c.onset, c.end))
+            .collect::<Vec<_>>(),
+    );
+    let (svg, png) = (staging.path("detect.svg")?, staging.path("detect.png")?);
+    figures::render(&fig, &svg, &png)?;
+    let written = staging.commit()?;
+    let mut summary = format!(
+        "{} contacts in {:.1} s of {shown_log} ({} residual, {scheme}); wrote {written} files to {}",
+        found.contacts.len(),
+        report.seconds,
+        r.estimator.name(),
+        r.out.display()
+    );
+    for c in &found.contacts {
+        summary += &format!(
+            "\n  {:.4} s (detected {:.4} s) to {:.4} s: on `{}` or beyond, peak {}",
+            c.onset,
+            c.detected,
+            c.end,
+            names[c.link],
+            c.peak
+                .iter()
+                .map(|p| format!("{p:.3}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        );
+    }
+    Ok(summary)
+}
+
+fn contact_json<'a>(c: &'a Contact, names: &'a [String]) -> ContactJson<'a> {
+    ContactJson {
+        onset: c.onset,
+        detected: c.detected,
+        end: c.end,
+        link: c.link,
+        link_joint: &names[c.link],
+        joints: (0..names.len())
+            .filter(|&j| c.joints[j])
+            .map(|j| names[j].as_str())
+            .collect(),
+        peak: &c.peak,
+        external: &c.external,
+    }
+}
+
+fn markdown(r: &Report, names: &[String]) -> String {
+    let mut s = format!(
+        "# Collisions in {}\n\n{} residual (k = {} s), thresholds {}{}; a contact after {} s above \
+         the band, ended after {} s below {} of it; the first {} s left out.\n\n",
+        r.log,
+        r.estimator,
+        r.k,
+        r.thresholds,
+        match (&r.calibrated_on, r.margin) {
+            (Some(log), Some(m)) => format!(" on {log}, margin {m}"),
+            _ => String::new(),
+        },
+        r.min_duration,
+        r.min_duration,
+        r.release,
+        r.settle
+    );
+    s += "| joint | base [N m] | per rad/s of q' [N m s/rad] | per N m of tau |\n|---|---|---|---|\n";
+    for (j, name) in names.iter().enumerate() {
+        s += &format!(
+            "| {name} | {:.4} | {:.4} | {:.4} |\n",
+            r.band.base[j], r.band.velocity[j], r.band.torque[j]
+        );
+    }
+    s += &format!("\n{} contacts in {:.1} s.\n", r.contacts.len(), r.seconds);
+    if !r.contacts.is_empty() {
+        s += "\n| onset [s] | detected [s] | end [s] | on (or beyond) | joints | peak [N m] |\n|---|---|---|---|---|---|\n";
+        for c in &r.contacts {
+            s += &format!(
+                "| {:.4} | {:.4} | {:.4} | {} | {} | {} |\n",
+                c.onset,
+                c.detected,
+                c.end,
+                c.link_joint,
+                c.joints.join(", "),
+                c.peak
+                    .iter()
+                    .map(|p| format!("{p:.3}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+        }
+    }
+    s
+}

@@ -1,0 +1,206 @@
+//! `usde detect`: contacts found, isolated and timed on a log, thresholds static or calibrated
+//! on a contact-free log, the outputs written, bad requests named.
+
+mod common;
+
+use common::{repo, usde};
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+/// The vertical 2R with friction in its URDF, the shoulder turning at 1 rad/s with no gravity:
+/// the torque is the friction, plus `push` (an external torque the drive holds against, the
+/// motion unchanged: a contact) where given.
+fn logs(dir: &Path) -> (PathBuf, PathBuf, PathBuf) {
+    let text = fs::read_to_string(repo().join("models/vertical-2r.urdf")).unwrap();
+    let text = text.replacen(
+        "<limit lower=\"-3.14\" upper=\"3.14\" effort=\"50\" velocity=\"5\"/>",
+        "<limit lower=\"-3.14\" upper=\"3.14\" effort=\"50\" velocity=\"5\"/>\n    <dynamics damping=\"0.5\" friction=\"0.8\"/>",
+        1,
+    );
+    let urdf = dir.join("arm.urdf");
+    fs::write(&urdf, text).unwrap();
+    let friction = 0.5 + 0.8 * (1.0f64 / 0.01).tanh();
+    let write = |name: &str, push: &dyn Fn(f64) -> (f64, f64)| {
+        let mut log = String::from("t,q1,q2,dq1,dq2,tau1,tau2\n");
+        for i in 0..=4000 {
+            let t = i as f64 * 1e-3;
+            let (a, b) = push(t);
+            log += &format!("{t},{t},0,1,0,{},{b}\n", friction + a);
+        }
+        let path = dir.join(name);
+        fs::write(&path, log).unwrap();
+        path
+    };
+    let free = write("free.csv", &|_| (0.0, 0.0));
+    let hit = write("hit.csv", &|t| {
+        (
+            if (1.5..1.7).contains(&t) { 2.0 } else { 0.0 },
+            if (2.5..2.6).contains(&t) { -1.5 } else { 0.0 },
+        )
+    });
+    (urdf, free, hit)
+}
+
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&fs::read_to_string(path).unwrap()).unwrap()
+}
+
+#[test]
+fn contacts_are_found_timed_and_isolated_with_static_or_calibrated_thresholds() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (urdf, free, hit) = logs(tmp.path());
+    let base = [
+        "detect",
+        "--arm",
+        urdf.to_str().unwrap(),
+        "--gravity",
+        "0,0,0",
+    ];
+    for (name, extra) in [
+        ("static", vec!["--threshold", "0.5"]),
+        ("calibrated", vec!["--calibrate", free.to_str().unwrap()]),
+        (
+            "scheduled",
+            vec![
+                "--calibrate",
+                free.to_str().unwrap(),
+                "--scheduled",
+                "--margin",
+                "2",
+            ],
+        ),
+    ] {
+        let out = tmp.path().join(name);
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend([
+            "--log",
+            hit.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        args.extend(extra.iter().copied());
+        let o = usde(&args);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let report = json(&out.join("detect.json"));
+        let contacts = report["contacts"].as_array().unwrap();
+        assert_eq!(contacts.len(), 2, "{name}: {contacts:?}");
+        // The GMO's residual rises as 1 - e^(-t/k) (k = 0.02 s): past 0.5 N m of 2 N m after
+        // 5.75 ms at most, confirmed 3 ms later.
+        let (first, second) = (&contacts[0], &contacts[1]);
+        let onset = first["onset"].as_f64().unwrap();
+        let detected = first["detected"].as_f64().unwrap();
+        assert!((1.5..1.5065).contains(&onset), "{name}: {first}");
+        assert!((detected - onset - 0.003).abs() < 1e-9, "{name}: {first}");
+        // It ends once the residual decays below half the band: soon for 0.5 N m; for a band
+        // calibrated on a noise-free log (as small as the floor), much later but before the next.
+        let end = first["end"].as_f64().unwrap();
+        let until = if name == "static" { 1.75 } else { 2.5 };
+        assert!((1.7..until).contains(&end), "{name}: {first}");
+        assert_eq!(first["link_joint"], "shoulder", "{name}");
+        assert_eq!(second["link_joint"], "elbow", "{name}");
+        assert!(
+            (2.5..2.51).contains(&second["onset"].as_f64().unwrap()),
+            "{name}: {second}"
+        );
+        // The external torque: what the drive pushes against, -2 N m (the residual's sign).
+        let ext = first["external"][0].as_f64().unwrap();
+        assert!((ext + 2.0).abs() < 0.05, "{name}: {first}");
+        for file in ["events.csv", "detect.md", "detect.svg", "detect.png"] {
+            assert!(
+                fs::metadata(out.join(file)).unwrap().len() > 100,
+                "{name}: {file}"
+            );
+        }
+        let rows = fs::read_to_string(out.join("events.csv")).unwrap();
+        assert_eq!(rows.lines().count(), 3, "{rows}");
+        assert!(rows.lines().nth(1).unwrap().split(',').nth(3) == Some("1"));
+    }
+    // No contact on the contact-free log with its own calibration.
+    let out = tmp.path().join("free");
+    let o = usde(
+        &[
+            &base[..],
+            &[
+                "--log",
+                free.to_str().unwrap(),
+                "--calibrate",
+                free.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        json(&out.join("detect.json"))["contacts"]
+            .as_array()
+            .unwrap()
+            .len(),
+        0
+    );
+}
+
+#[test]
+fn bad_requests_are_named_and_write_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (urdf, free, hit) = logs(tmp.path());
+    let out = tmp.path().join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "detect",
+            "--arm",
+            urdf.to_str().unwrap(),
+            "--log",
+            hit.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        usde(&args)
+    };
+    for (extra, message) in [
+        (
+            vec!["--threshold", "1,2,3"],
+            "--threshold: 3 values for 2 joints",
+        ),
+        (
+            vec!["--threshold", "0"],
+            "`band.base` must be finite and positive",
+        ),
+        (
+            vec!["--threshold", "1", "--estimator", "usde"],
+            "choose ndo, mude, gmo",
+        ),
+        (
+            vec!["--threshold", "1", "--release", "2"],
+            "`release` must be in (0, 1]",
+        ),
+        (
+            vec!["--threshold", "1", "--min-duration", "-1"],
+            "`min_duration` must be finite and not negative",
+        ),
+        (
+            vec!["--calibrate", free.to_str().unwrap(), "--margin", "0"],
+            "margin = 0",
+        ),
+        (
+            vec!["--calibrate", free.to_str().unwrap(), "--settle", "100"],
+            "too few to calibrate",
+        ),
+        (vec![], "--threshold"),
+    ] {
+        let o = run(&extra);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && err.contains(message),
+            "{extra:?}: {err}"
+        );
+        assert!(!out.exists(), "{extra:?} wrote {out:?}");
+    }
+}
