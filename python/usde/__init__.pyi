@@ -43,6 +43,33 @@ def estimate(
     backward timestamps and gaps are warned about with their lines. A bad log or layout raises
     LogError naming the line, column or key."""
 
+def detect(
+    arm: Arm,
+    path: str | PathLike[str],
+    kind: Kind = "gmo",
+    threshold: float | ArrayLike | None = None,
+    calibrate: str | PathLike[str] | None = None,
+    scheduled: bool = False,
+    margin: float = 1.5,
+    min_duration: float = 0.003,
+    release: float = 0.5,
+    settle: float = 1.0,
+    k: float = 0.02,
+    sigma: float = 50.0,
+    velocity_filter: float | None = None,
+    columns: str | dict[str, Any] | None = None,
+    layout: str | PathLike[str] | None = None,
+) -> dict[str, Any]:
+    """Collisions along the log at `path`, as `usde detect` finds them: the residual of `kind`
+    ("gmo", "mude" or "ndo") against a band per joint, static (`threshold`: one value or one per
+    joint [N m]) or calibrated on the contact-free log `calibrate` (`margin` times its largest
+    residual, or with `scheduled` a band on |qd| and |tau|); a contact after `min_duration` [s]
+    above the band, ended after as long below `release` of it; the first `settle` seconds of each
+    log left out. Returns {"contacts": [{"onset", "detected", "end", "link" (0-based: the contact
+    is on its link or beyond), "joints" (bools), "peak", "external"}], "band": {"base",
+    "velocity", "torque"}, "t", "residual" (rows x joints), "bands" (rows x joints),
+    "in_contact"}."""
+
 def identify(
     urdf: str | PathLike[str],
     logs: Sequence[str | PathLike[str] | list[str | PathLike[str]]],

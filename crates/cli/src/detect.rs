@@ -12,9 +12,7 @@ use usde_core::compose::Kind;
 use usde_core::control_loop::Velocity;
 use usde_core::dynamic::{Config, DynArm};
 use usde_core::estimator::Quantity;
-use usde_sim::detect::{self, BandValues, Calibration, Contact, Found};
-use usde_sim::log::Log;
-use usde_sim::offline;
+use usde_sim::detect::{BandValues, Calibration, Contact, Found, Residual};
 
 use crate::estimate::{layout_of, read_log, shown};
 use crate::figures;
@@ -51,14 +49,6 @@ pub struct Request<'a> {
     pub out: &'a Path,
 }
 
-/// A log's residual, and the velocity and torque its band is scheduled on.
-struct Residual {
-    t: Vec<f64>,
-    r: Vec<Vec<f64>>,
-    qd: Vec<Vec<f64>>,
-    tau: Vec<Vec<f64>>,
-}
-
 fn residual(r: &Request, arm: &DynArm, names: &[String], files: &[PathBuf]) -> Result<Residual> {
     let shown = shown(files);
     let layout = layout_of(r.columns, r.layout)?;
@@ -80,49 +70,7 @@ fn residual(r: &Request, arm: &DynArm, names: &[String], files: &[PathBuf]) -> R
         velocity,
         ..Config::new(r.estimator, arm.dof(), usde_core::compose::defaults::PERIOD)
     };
-    let est = offline::estimate(arm, &config, &log).map_err(|e| anyhow::anyhow!("{shown}: {e}"))?;
-    let qd = log.qd.clone().unwrap_or_else(|| central_differences(&log));
-    Ok(Residual {
-        t: log.t,
-        r: est.estimate,
-        qd,
-        tau: log.tau,
-    })
-}
-
-/// `q'` of a log without velocities, for the band only: central differences (one-sided at the
-/// ends).
-fn central_differences(log: &Log) -> Vec<Vec<f64>> {
-    let t = &log.t;
-    let n = t.len();
-    log.q
-        .iter()
-        .map(|q| {
-            (0..n)
-                .map(|i| {
-                    let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-                    if b > a && t[b] > t[a] {
-                        (q[b] - q[a]) / (t[b] - t[a])
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        })
-        .collect()
-}
-
-/// From `settle` seconds after the first row on.
-fn settled(x: &Residual, settle: f64) -> Residual {
-    let from =
-        x.t.partition_point(|&t| t < x.t.first().copied().unwrap_or(0.0) + settle);
-    let cut = |v: &[Vec<f64>]| v.iter().map(|c| c[from..].to_vec()).collect();
-    Residual {
-        t: x.t[from..].to_vec(),
-        r: cut(&x.r),
-        qd: cut(&x.qd),
-        tau: cut(&x.tau),
-    }
+    Residual::of(arm, &config, &log).map_err(|e| anyhow::anyhow!("{shown}: {e}"))
 }
 
 #[derive(Serialize)]
@@ -195,10 +143,9 @@ pub fn run(r: &Request) -> Result<String> {
         }
         Thresholds::Calibrated { log, how, margin } => {
             let free = residual(r, &arm, &names, log)?;
-            let band = detect::calibrate(
-                *how, *margin, r.settle, &free.t, &free.r, &free.qd, &free.tau,
-            )
-            .map_err(|e| anyhow::anyhow!("--calibrate {}: {e}", shown(log)))?;
+            let band = free
+                .calibrate(*how, *margin, r.settle)
+                .map_err(|e| anyhow::anyhow!("--calibrate {}: {e}", shown(log)))?;
             let scheme = match how {
                 Calibration::Extreme => "calibrated (extreme)",
                 Calibration::Scheduled => "calibrated (scheduled on |q'| and |tau|)",
@@ -208,14 +155,15 @@ pub fn run(r: &Request) -> Result<String> {
     };
     let shown_log = shown(r.log);
     let whole = residual(r, &arm, &names, r.log)?;
-    let x = settled(&whole, r.settle);
+    let x = whole.settled(r.settle);
     if x.t.is_empty() {
         bail!(
             "{shown_log}: no rows after its first {} s (--settle)",
             r.settle
         );
     }
-    let found: Found = detect::detect(&band, r.min_duration, r.release, &x.t, &x.r, &x.qd, &x.tau)
+    let found: Found = x
+        .detect(&band, r.min_duration, r.release)
         .map_err(|e| anyhow::anyhow!("{e}"))?;
 
     let report = Report {

@@ -195,7 +195,7 @@ impl<T: Real, const N: usize> Detector<N, T> {
     ) -> Detection<N, T> {
         let band = self.band.at(qd, tau);
         state.last_t = Some(t);
-        let exceeds = |i: usize| !(r[i].abs() <= band[i]);
+        let exceeds = |i: usize| Self::exceeds(r[i], band[i]);
         let any = (0..N).any(exceeds);
         let mut out = Detection {
             in_contact: state.current.is_some(),
@@ -256,6 +256,11 @@ impl<T: Real, const N: usize> Detector<N, T> {
         Some(event)
     }
 
+    /// Whether `|r| > b`, or `r` is NaN (no evidence of free motion).
+    fn exceeds(r: T, b: T) -> bool {
+        r.abs() > b || r.is_nan()
+    }
+
     /// Whether a spell from `since` to `t` lasts `min_duration`, up to the rounding of the times
     /// (1.010 - 1.005 is 0.00499999... in binary).
     fn lasted(&self, since: T, t: T) -> bool {
@@ -268,7 +273,7 @@ impl<T: Real, const N: usize> Detector<N, T> {
         let mut ratio = T::zero();
         for i in 0..N {
             let a = r[i].abs();
-            if !(a <= band[i]) {
+            if Self::exceeds(r[i], band[i]) {
                 e.joints[i] = true;
                 e.link = e.link.max(i);
             }

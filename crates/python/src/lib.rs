@@ -164,6 +164,7 @@ fn _usde(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
     m.add("LogError", m.py().get_type::<LogError>())?;
     m.add_function(wrap_pyfunction!(log::estimate, m)?)?;
+    m.add_function(wrap_pyfunction!(log::detect, m)?)?;
     m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
     let kinds: Vec<&str> = usde_core::compose::Kind::ALL
         .iter()

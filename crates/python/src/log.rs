@@ -78,6 +78,53 @@ pub(crate) fn layout(
     }
 }
 
+/// The log at `path` read for `arm` (its timing oddities warned about), and the estimator's
+/// configuration on it: measured velocities, or `velocity_filter`'s.
+#[allow(clippy::too_many_arguments)]
+fn read(
+    py: Python<'_>,
+    arm: &Arm,
+    path: &std::path::Path,
+    kind: Kind,
+    k: f64,
+    sigma: f64,
+    velocity_filter: Option<f64>,
+    columns: Option<&Bound<'_, PyAny>>,
+    layout: Option<std::path::PathBuf>,
+) -> PyResult<(usde_sim::log::Log, Config)> {
+    if let Some(e) = crate::file_error(path) {
+        return Err(e);
+    }
+    let bytes = usde_sim::log::read_file(path).map_err(|e| {
+        pyo3::exceptions::PyOSError::new_err(format!("{}: cannot read: {e}", path.display()))
+    })?;
+    let name = path.display().to_string();
+    let layout = self::layout(columns, layout)?;
+    let log = usde_sim::log::Log::open(&name, &bytes, &arm.names, &layout)
+        .map_err(|e| LogError::new_err(e.to_string()))?;
+    for odd in log.timing(5) {
+        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+        let message = std::ffi::CString::new(format!("{name}: {odd}")).unwrap_or_default();
+        PyErr::warn(py, &category, &message, 1)?;
+    }
+    let velocity = match (velocity_filter, &log.qd) {
+        (Some(filter), _) => Velocity::FromPosition { filter },
+        (None, Some(_)) => Velocity::Measured,
+        (None, None) => {
+            return Err(LogError::new_err(format!(
+                "{name}: the log has no velocity columns (dq1.. or qd1..): pass velocity_filter"
+            )))
+        }
+    };
+    let config = Config {
+        k,
+        sigma,
+        velocity,
+        ..Config::new(kind, arm.arm.dof(), defaults::PERIOD)
+    };
+    Ok((log, config))
+}
+
 /// Estimates `eps` (kind "usde") or `d` ("mude", "gmo", "ndo") from the log at `path` for
 /// `arm`, as `usde estimate` reads it: by default delimited text with a header and columns `t`,
 /// `q1..qn`, `tau1..taun`, optionally `dq1..` or `qd1..`; a robot's own layout with `columns`
@@ -110,37 +157,18 @@ pub(crate) fn estimate<'py>(
             "`kind` = {kind:?}: it estimates nothing"
         )));
     }
-    if let Some(e) = crate::file_error(&path) {
-        return Err(e);
-    }
-    let bytes = usde_sim::log::read_file(&path).map_err(|e| {
-        pyo3::exceptions::PyOSError::new_err(format!("{}: cannot read: {e}", path.display()))
-    })?;
-    let name = path.display().to_string();
-    let n = arm.arm.dof();
-    let layout = self::layout(columns.as_ref(), layout)?;
-    let log = usde_sim::log::Log::open(&name, &bytes, &arm.names, &layout)
-        .map_err(|e| LogError::new_err(e.to_string()))?;
-    for odd in log.timing(5) {
-        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-        let message = std::ffi::CString::new(format!("{name}: {odd}")).unwrap_or_default();
-        PyErr::warn(py, &category, &message, 1)?;
-    }
-    let velocity = match (velocity_filter, &log.qd) {
-        (Some(filter), _) => Velocity::FromPosition { filter },
-        (None, Some(_)) => Velocity::Measured,
-        (None, None) => {
-            return Err(LogError::new_err(format!(
-                "{name}: the log has no velocity columns (dq1.. or qd1..): pass velocity_filter"
-            )))
-        }
-    };
-    let config = Config {
+    let (log, config) = read(
+        py,
+        arm,
+        &path,
+        kind,
         k,
         sigma,
-        velocity,
-        ..Config::new(kind, n, defaults::PERIOD)
-    };
+        velocity_filter,
+        columns.as_ref(),
+        layout,
+    )?;
+    let n = arm.arm.dof();
     let est = usde_sim::offline::estimate(&arm.arm, &config, &log)
         .map_err(|e| LogError::new_err(e.to_string()))?;
     let rows = log.len();
@@ -175,5 +203,132 @@ pub(crate) fn estimate<'py>(
             .map(|s| s.describe(&arm.names).to_string())
             .collect::<Vec<_>>(),
     )?;
+    Ok(out)
+}
+
+/// Collisions along the log at `path`, as `usde detect` finds them: the residual of `kind`
+/// ("gmo", "mude" or "ndo") against a band per joint, static (`threshold`: one value or one per
+/// joint [N m]) or calibrated on the contact-free log `calibrate` (`margin` times its largest
+/// residual, or with `scheduled` a band on |qd| and |tau|); a contact after `min_duration` [s]
+/// above the band, ended after as long below `release` of it; the first `settle` seconds of each
+/// log left out. Returns {"contacts": [{"onset", "detected", "end", "link" (0-based: the contact
+/// is on its link or beyond), "joints" (bools), "peak", "external"}], "band": {"base",
+/// "velocity", "torque"}, "t", "residual" (rows x joints), "bands" (rows x joints), "in_contact"}.
+#[pyfunction]
+#[pyo3(signature = (arm, path, kind="gmo", threshold=None, calibrate=None, scheduled=false, margin=1.5, min_duration=0.003, release=0.5, settle=1.0, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn detect<'py>(
+    py: Python<'py>,
+    arm: &Arm,
+    path: std::path::PathBuf,
+    kind: &str,
+    threshold: Option<Bound<'py, PyAny>>,
+    calibrate: Option<std::path::PathBuf>,
+    scheduled: bool,
+    margin: f64,
+    min_duration: f64,
+    release: f64,
+    settle: f64,
+    k: f64,
+    sigma: f64,
+    velocity_filter: Option<f64>,
+    columns: Option<Bound<'py, PyAny>>,
+    layout: Option<std::path::PathBuf>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use usde_sim::detect::{BandValues, Calibration, Residual};
+    let kind = kind
+        .parse::<Kind>()
+        .map_err(|e| value_error(format!("`kind` = {kind:?}: {e}")))?;
+    if kind.quantity() != Quantity::Disturbance {
+        return Err(value_error(format!(
+            "`kind` = {:?}: a collision shows in an estimate of the disturbance d: choose \"gmo\", \"mude\" or \"ndo\"",
+            kind.name()
+        )));
+    }
+    if !(settle.is_finite() && settle >= 0.0) {
+        return Err(value_error(format!(
+            "`settle` must be finite and not negative [s], got {settle}"
+        )));
+    }
+    let n = arm.arm.dof();
+    let residual = |path: &std::path::Path| -> PyResult<Residual> {
+        let (log, config) = read(
+            py,
+            arm,
+            path,
+            kind,
+            k,
+            sigma,
+            velocity_filter,
+            columns.as_ref(),
+            layout.clone(),
+        )?;
+        Residual::of(&arm.arm, &config, &log)
+            .map_err(|e| LogError::new_err(format!("{}: {e}", path.display())))
+    };
+    let band = match (&threshold, &calibrate) {
+        (Some(_), Some(_)) => return Err(value_error("give `threshold` or `calibrate`, not both")),
+        (None, None) => {
+            return Err(value_error(
+                "give `threshold` (static, N m) or `calibrate` (a contact-free log)",
+            ))
+        }
+        (Some(th), None) => {
+            let values: Vec<f64> = match th.extract::<f64>() {
+                Ok(x) => vec![x; n],
+                Err(_) => crate::float_vec("threshold", th, n)?,
+            };
+            BandValues::fixed(values)
+        }
+        (None, Some(free)) => {
+            let how = if scheduled {
+                Calibration::Scheduled
+            } else {
+                Calibration::Extreme
+            };
+            residual(free)?
+                .calibrate(how, margin, settle)
+                .map_err(|e| value_error(format!("`calibrate` {}: {e}", free.display())))?
+        }
+    };
+    let x = residual(&path)?.settled(settle);
+    let found = x
+        .detect(&band, min_duration, release)
+        .map_err(value_error)?;
+    let rows = x.t.len();
+    let matrix = |v: &[Vec<f64>]| {
+        let mut flat = Vec::with_capacity(rows * n);
+        for i in 0..rows {
+            for c in v {
+                flat.push(c[i]);
+            }
+        }
+        flat.into_pyarray(py)
+            .reshape([rows, n])
+            .map_err(value_error)
+    };
+    let out = PyDict::new(py);
+    let contacts = pyo3::types::PyList::empty(py);
+    for c in &found.contacts {
+        let d = PyDict::new(py);
+        d.set_item("onset", c.onset)?;
+        d.set_item("detected", c.detected)?;
+        d.set_item("end", c.end)?;
+        d.set_item("link", c.link)?;
+        d.set_item("joints", c.joints.clone())?;
+        d.set_item("peak", c.peak.clone().into_pyarray(py))?;
+        d.set_item("external", c.external.clone().into_pyarray(py))?;
+        contacts.append(d)?;
+    }
+    out.set_item("contacts", contacts)?;
+    let b = PyDict::new(py);
+    b.set_item("base", band.base.clone())?;
+    b.set_item("velocity", band.velocity.clone())?;
+    b.set_item("torque", band.torque.clone())?;
+    out.set_item("band", b)?;
+    out.set_item("t", x.t.clone().into_pyarray(py))?;
+    out.set_item("residual", matrix(&x.r)?)?;
+    out.set_item("bands", matrix(&found.band)?)?;
+    out.set_item("in_contact", found.in_contact.clone())?;
     Ok(out)
 }

@@ -16,7 +16,10 @@
 //! calibration, as [`crate::metrics`] leaves them out of the estimation error.
 
 use usde_core::detect::{Band, Detector};
+use usde_core::dynamic::{Config, DynArm};
 use usde_core::Vector;
+
+use crate::log::{Log, LogError};
 
 /// A band per joint, sized at run time ([`Band`]'s fields).
 #[derive(Debug, Clone, PartialEq)]
@@ -264,9 +267,9 @@ fn envelope(a: &[f64], v: &[f64], f: &[f64]) -> (f64, [f64; 2]) {
         };
         let mut ata = nalgebra::DMatrix::<f64>::zeros(k, k);
         let mut atb = nalgebra::DVector::<f64>::zeros(k);
-        for i in 0..a.len() {
+        for (i, ai) in a.iter().enumerate() {
             for r in 0..k {
-                atb[r] += x(i, r) * a[i];
+                atb[r] += x(i, r) * ai;
                 for c in 0..k {
                     ata[(r, c)] += x(i, r) * x(i, c);
                 }
@@ -303,4 +306,93 @@ fn envelope(a: &[f64], v: &[f64], f: &[f64]) -> (f64, [f64; 2]) {
             .fold(f64::NEG_INFINITY, f64::max);
         return (coef[0] + lift, slopes);
     }
+}
+
+/// A log's residual, and the velocity and torque its band is scheduled on (joint-major).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Residual {
+    /// Time [s].
+    pub t: Vec<f64>,
+    /// The estimator's output after each row.
+    pub r: Vec<Vec<f64>>,
+    /// The log's velocity, or the central differences of its positions if it has none.
+    pub qd: Vec<Vec<f64>>,
+    /// The torque applied from each row.
+    pub tau: Vec<Vec<f64>>,
+}
+
+impl Residual {
+    /// The estimate of `config`'s estimator along `log` ([`crate::offline::estimate`]).
+    pub fn of(arm: &DynArm, config: &Config, log: &Log) -> Result<Self, LogError> {
+        let est = crate::offline::estimate(arm, config, log)?;
+        Ok(Self {
+            t: log.t.clone(),
+            r: est.estimate,
+            qd: log.qd.clone().unwrap_or_else(|| central_differences(log)),
+            tau: log.tau.clone(),
+        })
+    }
+
+    /// The rows from `settle` seconds after the first on (the estimator's start-up left out).
+    pub fn settled(&self, settle: f64) -> Self {
+        let t0 = self.t.first().copied().unwrap_or(0.0);
+        let from = self.t.partition_point(|&t| t < t0 + settle);
+        let cut = |v: &[Vec<f64>]| v.iter().map(|c| c[from..].to_vec()).collect();
+        Self {
+            t: self.t[from..].to_vec(),
+            r: cut(&self.r),
+            qd: cut(&self.qd),
+            tau: cut(&self.tau),
+        }
+    }
+
+    /// [`calibrate`] on this contact-free residual.
+    pub fn calibrate(
+        &self,
+        how: Calibration,
+        margin: f64,
+        settle: f64,
+    ) -> Result<BandValues, String> {
+        calibrate(how, margin, settle, &self.t, &self.r, &self.qd, &self.tau)
+    }
+
+    /// [`detect`] along this residual.
+    pub fn detect(
+        &self,
+        band: &BandValues,
+        min_duration: f64,
+        release: f64,
+    ) -> Result<Found, String> {
+        detect(
+            band,
+            min_duration,
+            release,
+            &self.t,
+            &self.r,
+            &self.qd,
+            &self.tau,
+        )
+    }
+}
+
+/// `q'` of a log without velocities, for the band only: central differences (one-sided at the
+/// ends).
+fn central_differences(log: &Log) -> Vec<Vec<f64>> {
+    let t = &log.t;
+    let n = t.len();
+    log.q
+        .iter()
+        .map(|q| {
+            (0..n)
+                .map(|i| {
+                    let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+                    if b > a && t[b] > t[a] {
+                        (q[b] - q[a]) / (t[b] - t[a])
+                    } else {
+                        0.0
+                    }
+                })
+                .collect()
+        })
+        .collect()
 }

@@ -1,10 +1,16 @@
 //! Thresholds calibrated from a contact-free residual, and detection along a log.
 
+// Joint-major signals side by side, indexed together.
+#![allow(clippy::needless_range_loop)]
+
 use usde_sim::detect::{calibrate, detect, BandValues, Calibration};
 
 /// A contact-free residual of model error `0.4 + 1.5 |q'|` plus a wobble, on two joints, with
 /// `|tau|` along and a start-up transient of 50 N m in the first 0.2 s.
-fn free() -> (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>) {
+/// Time, residual, velocity and torque.
+type Signals = (Vec<f64>, Vec<Vec<f64>>, Vec<Vec<f64>>, Vec<Vec<f64>>);
+
+fn free() -> Signals {
     let t: Vec<f64> = (0..5000).map(|i| i as f64 * 1e-3).collect();
     let qd: Vec<Vec<f64>> = (0..2)
         .map(|j| {

@@ -1,0 +1,83 @@
+"""`usde.detect` finds what `usde detect` finds, on a log where the drive pushes against a
+contact (the vertical 2R with friction in its URDF, the shoulder turning at 1 rad/s, no gravity)."""
+
+import json
+import pathlib
+import re
+import subprocess
+
+import numpy as np
+import pytest
+
+import usde
+from oracle import BIN
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("detect")
+    text = (ROOT / "models" / "vertical-2r.urdf").read_text()
+    text, n = re.subn(r'(<limit lower="-3.14" upper="3.14" effort="50" velocity="5"/>)',
+                      r'\1\n    <dynamics damping="0.5" friction="0.8"/>', text, count=1)
+    assert n == 1
+    urdf = tmp / "arm.urdf"
+    urdf.write_text(text)
+    friction = 0.5 + 0.8 * np.tanh(1 / 0.01)
+    t = np.arange(4001) * 1e-3
+    rng = np.random.default_rng(3)
+
+    def write(name, push1, push2):
+        tau1 = friction + push1 + rng.normal(0, 0.05, t.size)
+        tau2 = push2 + rng.normal(0, 0.05, t.size)
+        rows = np.column_stack([t, t, 0 * t, 1 + 0 * t, 0 * t, tau1, tau2])
+        path = tmp / name
+        np.savetxt(path, rows, delimiter=",", header="t,q1,q2,dq1,dq2,tau1,tau2", comments="")
+        return path
+
+    free = write("free.csv", 0 * t, 0 * t)
+    hit = write("hit.csv", np.where((t >= 1.5) & (t < 1.7), 2.0, 0.0), np.where((t >= 2.5) & (t < 2.6), -1.5, 0.0))
+    return urdf, free, hit
+
+
+def test_python_detects_as_the_command_does(logs, tmp_path):
+    urdf, free, hit = logs
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    ours = usde.detect(arm, hit, calibrate=free, scheduled=True, margin=1.5)
+    out = tmp_path / "out"
+    run = subprocess.run([BIN, "detect", "--arm", str(urdf), "--gravity", "0,0,0", "--log", str(hit),
+                          "--calibrate", str(free), "--scheduled", "--margin", "1.5", "--out", str(out)],
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    theirs = json.loads((out / "detect.json").read_text())
+    assert len(ours["contacts"]) == len(theirs["contacts"]) == 2, ours["contacts"]
+    for a, b in zip(ours["contacts"], theirs["contacts"]):
+        for key in ["onset", "detected", "end", "link"]:
+            assert a[key] == b[key], key
+        assert np.array_equal(a["peak"], b["peak"])
+    assert ours["band"] == theirs["band"]
+    assert [c["link"] for c in ours["contacts"]] == [0, 1]
+    # Onset within 20 ms of the push, in the noise of 0.05 N m.
+    assert 1.5 <= ours["contacts"][0]["onset"] < 1.52 and 2.5 <= ours["contacts"][1]["onset"] < 2.52
+    r, b = ours["residual"], ours["bands"]
+    assert r.shape == b.shape == (ours["t"].size, 2) and np.all(b > 0)
+    # Static thresholds, one for every joint or one each; no contact on the contact-free log.
+    assert len(usde.detect(arm, hit, threshold=0.8)["contacts"]) == 2
+    assert len(usde.detect(arm, hit, threshold=[0.8, 5.0])["contacts"]) == 1
+    assert usde.detect(arm, free, calibrate=free)["contacts"] == []
+
+
+def test_bad_requests_are_named(logs):
+    urdf, free, hit = logs
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    with pytest.raises(ValueError, match="give `threshold`"):
+        usde.detect(arm, hit)
+    with pytest.raises(ValueError, match="not both"):
+        usde.detect(arm, hit, threshold=1.0, calibrate=free)
+    with pytest.raises(ValueError, match="choose \"gmo\""):
+        usde.detect(arm, hit, "usde", threshold=1.0)
+    with pytest.raises(ValueError, match="release"):
+        usde.detect(arm, hit, threshold=1.0, release=0.0)
+    with pytest.raises(ValueError, match="band.base"):
+        usde.detect(arm, hit, threshold=[1.0, -1.0])
