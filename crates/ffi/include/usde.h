@@ -8,6 +8,11 @@
 #include <stdbool.h>
 
 /*
+ The largest joint count (the size of the arrays in `usde_contact`).
+ */
+#define USDE_MAX_DOF 10
+
+/*
  Which estimator, with which controller: the five pairs of the paper's comparisons. Ordered as
  [`Kind::ALL`]; its discriminant is its code in the C ABI ([`Kind::code`], `USDE_ESTIMATOR_*`).
  */
@@ -177,6 +182,11 @@ typedef struct usde_arm usde_arm;
 typedef struct usde_controller usde_controller;
 
 /*
+ A collision detector. Opaque.
+ */
+typedef struct usde_detector usde_detector;
+
+/*
  Everything a controller is built from. Arrays have the arm's joint count; a NULL array
  takes its default. Fill it with [`usde_controller_config_default`], then change fields. The
  enumerations are held as integers (`uint32_t`) and checked when the controller is built: a
@@ -264,6 +274,62 @@ typedef struct usde_status {
    */
   uint32_t joint;
 } usde_status;
+
+/*
+ One contact. The first `dof` entries of `peak` and `external` are the joints'.
+ */
+typedef struct usde_contact {
+  /*
+   First sample of the confirmed exceedance [s].
+   */
+  double onset;
+  /*
+   When it was confirmed [s].
+   */
+  double detected;
+  /*
+   First sample of the quiet spell that ended it (or the last sample) [s].
+   */
+  double end;
+  /*
+   The last joint (0-based) that exceeded: the contact is on its link or beyond.
+   */
+  uint32_t link;
+  /*
+   Bit `j` set: joint `j` exceeded its band.
+   */
+  uint32_t joints;
+  /*
+   The largest `|r_j|` during the contact.
+   */
+  double peak[USDE_MAX_DOF];
+  /*
+   The residual at the largest `|r_j| / b_j`: the estimated external torque.
+   */
+  double external[USDE_MAX_DOF];
+} usde_contact;
+
+/*
+ One tick's result.
+ */
+typedef struct usde_detection {
+  /*
+   1 while a contact is under way (after this tick), else 0.
+   */
+  uint32_t in_contact;
+  /*
+   1 if a contact was confirmed at this tick.
+   */
+  uint32_t started;
+  /*
+   1 if a contact ended at this tick: `contact` holds it.
+   */
+  uint32_t ended;
+  /*
+   The contact that ended (when `ended` is 1).
+   */
+  struct usde_contact contact;
+} usde_detection;
 
 
 
@@ -455,6 +521,56 @@ enum usde_result usde_controller_dof(const struct usde_controller *controller, u
 uintptr_t usde_controller_status_message(const struct usde_controller *controller,
                                          char *buf,
                                          uintptr_t len);
+
+/*
+ A detector for `dof` joints: the band `base + velocity |qd| + torque |tau|` per joint
+ (`base` positive; `velocity`, `torque` NULL for zero slopes), a contact confirmed after
+ `min_duration` [s] above the band and ended after as long below `release` (in (0, 1]) times
+ it; into `*out`.
+
+ # Safety
+ `base` has `dof` values, `velocity` and `torque` are NULL or have `dof`; `out` is writable.
+ */
+enum usde_result usde_detector_new(uintptr_t dof,
+                                   const double *base,
+                                   const double *velocity,
+                                   const double *torque,
+                                   double min_duration,
+                                   double release,
+                                   struct usde_detector **out);
+
+/*
+ Frees a detector; NULL is fine.
+
+ # Safety
+ `detector` is NULL or came from `usde_detector_new` and was not freed.
+ */
+void usde_detector_free(struct usde_detector *detector);
+
+/*
+ One tick, allocation-free: the residual `r` at time `t` [s] and the velocity `qd` and torque
+ `tau` the band is scheduled on (NULL: zeros); the result into `*out`.
+
+ # Safety
+ `detector` is live; the non-NULL arrays have `dof` values; `out` is writable.
+ */
+enum usde_result usde_detector_step(struct usde_detector *detector,
+                                    double t,
+                                    const double *r,
+                                    const double *qd,
+                                    const double *tau,
+                                    struct usde_detection *out);
+
+/*
+ The contact under way at the end of a log, ended at the last sample: `*ended` is 1 and
+ `*out` holds it, or `*ended` is 0 if none was under way.
+
+ # Safety
+ `detector` is live; `out` and `ended` are writable.
+ */
+enum usde_result usde_detector_finish(struct usde_detector *detector,
+                                      struct usde_contact *out,
+                                      uint32_t *ended);
 
 /*
  The message of this thread's last error, NUL-terminated and truncated to `len` bytes, into

@@ -4,8 +4,9 @@
 //! [`usde_result`] codes and never lets a panic cross the boundary. The conventions (after
 //! rustls-ffi):
 //!
-//! * Opaque handles with `_new` / `_free` pairs: [`usde_arm`] (the SCARA or a URDF arm) and
-//!   [`usde_controller`] (one estimator + controller loop, its state, and its copy of the arm).
+//! * Opaque handles with `_new` / `_free` pairs: [`usde_arm`] (the SCARA or a URDF arm),
+//!   [`usde_controller`] (one estimator + controller loop, its state, and its copy of the arm)
+//!   and [`usde_detector`] (the collision detector on a controller's residual).
 //!   `_free` accepts NULL. A controller does not borrow its arm: the arm may be freed first.
 //! * Every fallible call returns a [`usde_result`]; `USDE_RESULT_PANIC` means a bug in usde was
 //!   caught. After an error, [`usde_last_error`] gives its one-line message (per thread).
@@ -21,10 +22,12 @@
 
 //!
 //! One file per concern, as rustls-ffi keeps them: `errors.rs` (result codes, messages, the panic
-//! guard), `status.rs` (a tick's status), `arm.rs` and `controller.rs` (one per handle).
+//! guard), `status.rs` (a tick's status), `arm.rs`, `controller.rs` and `detector.rs` (one per
+//! handle).
 
 mod arm;
 mod controller;
+mod detector;
 mod errors;
 mod status;
 
@@ -32,6 +35,7 @@ use std::ffi::c_char;
 
 pub use arm::*;
 pub use controller::*;
+pub use detector::*;
 pub use errors::*;
 pub use status::*;
 
