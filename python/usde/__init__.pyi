@@ -215,6 +215,34 @@ class Controller:
     def reset(self) -> None:
         """Back to the state before the first tick."""
 
+class Detector:
+    """The collision detector `usde detect` runs, one tick at a time on a residual (the
+    `estimate` of a "gmo", "mude" or "ndo" Controller): the band base + velocity |qd| +
+    torque |tau| per joint, a contact confirmed after `min_duration` [s] above it and ended
+    after as long below `release` times it. `usde.detect(...)["band"]` is a calibrated band to
+    build it from."""
+
+    def __init__(
+        self,
+        base: ArrayLike,
+        velocity: ArrayLike | None = None,
+        torque: ArrayLike | None = None,
+        min_duration: float = 0.003,
+        release: float = 0.5,
+    ) -> None: ...
+    def step(
+        self, t: float, r: ArrayLike, qd: ArrayLike | None = None, tau: ArrayLike | None = None
+    ) -> dict[str, Any]:
+        """One tick: {"in_contact", "started", "ended"}, "ended" the contact that ended at
+        this tick ({"onset", "detected", "end", "link", "joints", "peak", "external"}) or
+        None."""
+    def finish(self) -> dict[str, Any] | None:
+        """The contact under way, ended at the last tick, or None."""
+    def reset(self) -> None:
+        """Back to no contact (the parameters stay)."""
+    @property
+    def dof(self) -> int: ...
+
 class RunResult:
     """One controller's run of a scenario."""
 

@@ -81,3 +81,38 @@ def test_bad_requests_are_named(logs):
         usde.detect(arm, hit, threshold=1.0, release=0.0)
     with pytest.raises(ValueError, match="band.base"):
         usde.detect(arm, hit, threshold=[1.0, -1.0])
+
+
+def test_the_per_tick_detector_finds_what_detect_finds(logs):
+    urdf, free, hit = logs
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    found = usde.detect(arm, hit, calibrate=free, scheduled=True)
+    rows = np.loadtxt(hit, delimiter=",", skiprows=1)
+    rows = rows[rows[:, 0] >= found["t"][0]]
+    assert np.array_equal(rows[:, 0], found["t"])
+    band = found["band"]
+    detector = usde.Detector(band["base"], band["velocity"], band["torque"])
+    assert detector.dof == 2
+    contacts, started = [], []
+    for i, t in enumerate(found["t"]):
+        d = detector.step(t, found["residual"][i], qd=rows[i, 3:5], tau=rows[i, 5:7])
+        assert d["in_contact"] == found["in_contact"][i]
+        if d["started"]:
+            started.append(t)
+        if d["ended"] is not None:
+            contacts.append(d["ended"])
+    last = detector.finish()
+    if last is not None:
+        contacts.append(last)
+    assert len(contacts) == len(found["contacts"]) == 2
+    for a, b in zip(contacts, found["contacts"]):
+        for key in ["onset", "detected", "end", "link", "joints"]:
+            assert a[key] == b[key], key
+        assert np.array_equal(a["peak"], b["peak"]) and np.array_equal(a["external"], b["external"])
+    assert started == [c["detected"] for c in found["contacts"]]
+    detector.reset()
+    assert detector.finish() is None
+    with pytest.raises(ValueError, match="release"):
+        usde.Detector([1.0, 1.0], release=2.0)
+    with pytest.raises(ValueError, match="`r` needs 2 entries"):
+        usde.Detector([1.0, 1.0]).step(0.0, [1.0])

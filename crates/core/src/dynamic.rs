@@ -651,7 +651,7 @@ pub struct DynDetection {
     pub ended: Option<DynContact>,
 }
 
-trait DetectorStep: Send {
+trait DetectorStep: Send + Sync {
     fn step(&mut self, t: f64, r: &[f64], qd: &[f64], tau: &[f64]) -> DynDetection;
     fn finish(&mut self) -> Option<DynContact>;
     fn reset(&mut self);

@@ -16,6 +16,7 @@
 
 mod arm;
 mod controller;
+mod detector;
 mod identify;
 mod log;
 mod scenario;
@@ -156,6 +157,7 @@ pub(crate) fn float_vec(name: &str, a: &Bound<'_, PyAny>, n: usize) -> PyResult<
 fn _usde(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::Arm>()?;
     m.add_class::<controller::Controller>()?;
+    m.add_class::<detector::Detector>()?;
     m.add_class::<scenario::RunResult>()?;
     m.add_function(wrap_pyfunction!(scenario::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::_sweep, m)?)?;
