@@ -95,7 +95,6 @@ pub struct SampledTiming {
 
 const Q_LIMIT: f64 = 1e3;
 
-/// The first joint whose state is not finite or beyond `|q| <= 1e3`, if any.
 /// The controllers' known friction `f(q')` at the true velocity, less any the plant's own model
 /// holds: what moves from the plant's disturbance into the controllers' model, so that the
 /// recorded `d` (and `H`) are the ones the model-based estimators estimate against,
@@ -109,6 +108,7 @@ fn known_friction<P: RobotModel<N>, R: RobotModel<N, T>, T: Real, const N: usize
     model.friction_torque(&qd.map(T::of)).map(|x| x.to_f64()) - plant.friction_torque(qd)
 }
 
+/// The first joint whose state is not finite or beyond `|q| <= 1e3`, if any.
 fn unhealthy<const N: usize>(q: &Vector<N>, qd: &Vector<N>) -> Option<usize> {
     (0..N).find(|&j| !(q[j].is_finite() && qd[j].is_finite() && q[j].abs() <= Q_LIMIT))
 }
