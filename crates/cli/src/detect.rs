@@ -9,12 +9,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
 use usde_core::compose::Kind;
-use usde_core::control_loop::Velocity;
-use usde_core::dynamic::{Config, DynArm};
+use usde_core::dynamic::DynArm;
 use usde_core::estimator::Quantity;
 use usde_sim::detect::{BandValues, Calibration, Contact, Found, Residual};
 
-use crate::estimate::{layout_of, read_log, shown};
+use crate::estimate::{open, shown, warn_if_coarse};
 use crate::figures;
 use crate::output::Staging;
 use usde_cli::args::ArmArgs;
@@ -50,27 +49,20 @@ pub struct Request<'a> {
 }
 
 fn residual(r: &Request, arm: &DynArm, names: &[String], files: &[PathBuf]) -> Result<Residual> {
-    let shown = shown(files);
-    let layout = layout_of(r.columns, r.layout)?;
-    let log = read_log(files, names, &layout)?;
-    for odd in log.timing(5) {
-        eprintln!("warning: {shown}: {odd}");
-    }
-    let velocity = match (r.velocity_filter, &log.qd) {
-        (Some(filter), _) => Velocity::FromPosition { filter },
-        (None, Some(_)) => Velocity::Measured,
-        (None, None) => bail!(
-            "{shown}: the log has no velocity columns (dq1.. or qd1..): pass --velocity-filter \
-             SECONDS to differentiate the positions"
-        ),
-    };
-    let config = Config {
-        k: r.k,
-        sigma: r.sigma,
-        velocity,
-        ..Config::new(r.estimator, arm.dof(), usde_core::compose::defaults::PERIOD)
-    };
-    Residual::of(arm, &config, &log).map_err(|e| anyhow::anyhow!("{shown}: {e}"))
+    let (log, config) = open(
+        files,
+        names,
+        r.columns,
+        r.layout,
+        r.estimator,
+        r.k,
+        r.sigma,
+        r.velocity_filter,
+    )?;
+    let residual =
+        Residual::of(arm, &config, &log).map_err(|e| anyhow::anyhow!("{}: {e}", shown(files)))?;
+    warn_if_coarse(&shown(files), &log.t, &config);
+    Ok(residual)
 }
 
 #[derive(Serialize)]

@@ -94,16 +94,56 @@ fn coarse(t: &[f64], kind: Kind, k: f64, sigma: f64) -> Option<String> {
     })
 }
 
+/// The log in `files` read for the arm's joints `names` (its timing oddities warned about) and
+/// the estimator's configuration on it:
+/// the measured velocities, or `velocity_filter`'s differentiated positions. What `estimate` and
+/// `detect` share.
+#[allow(clippy::too_many_arguments)]
+pub fn open(
+    files: &[std::path::PathBuf],
+    names: &[String],
+    columns: Option<&str>,
+    layout: Option<&Path>,
+    kind: Kind,
+    k: f64,
+    sigma: f64,
+    velocity_filter: Option<f64>,
+) -> Result<(Log, Config)> {
+    let shown = shown(files);
+    let log = read_log(files, names, &layout_of(columns, layout)?)?;
+    for odd in log.timing(5) {
+        eprintln!("warning: {shown}: {odd}");
+    }
+    let velocity = match (velocity_filter, &log.qd) {
+        (Some(filter), _) => Velocity::FromPosition { filter },
+        (None, Some(_)) => Velocity::Measured,
+        (None, None) => bail!(
+            "{shown}: the log has no velocity columns (dq1.. or qd1..): pass --velocity-filter \
+             SECONDS to differentiate the positions"
+        ),
+    };
+    let config = Config {
+        k,
+        sigma,
+        velocity,
+        ..Config::new(kind, names.len(), usde_core::compose::defaults::PERIOD)
+    };
+    Ok((log, config))
+}
+
+/// Warns when the log's rows (times `t`) are too far apart for `config`'s estimator
+/// ([`coarse`]); after the estimate, which has checked the configuration.
+pub fn warn_if_coarse(shown: &str, t: &[f64], config: &Config) {
+    if let Some(w) = coarse(t, config.kind, config.k, config.sigma) {
+        eprintln!("warning: {shown}: {w}");
+    }
+}
+
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
 pub fn run(r: &Request) -> Result<String> {
     let (arm, names) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     let shown = shown(r.log);
-    let layout = layout_of(r.columns, r.layout)?;
-    let log = read_log(r.log, &names, &layout)?;
-    for odd in log.timing(5) {
-        eprintln!("warning: {shown}: {odd}");
-    }
     let kind = r.estimator;
     if kind.quantity() == Quantity::Nothing {
         let estimating: Vec<&str> = Kind::ALL
@@ -116,30 +156,24 @@ pub fn run(r: &Request) -> Result<String> {
             estimating.join(", ")
         );
     }
-    let velocity = match (r.velocity_filter, &log.qd) {
-        (Some(filter), _) => Velocity::FromPosition { filter },
-        (None, Some(_)) => Velocity::Measured,
-        (None, None) => bail!(
-            "{}: the log has no velocity columns (dq1.. or qd1..): pass --velocity-filter SECONDS to differentiate the positions",
-            shown
-        ),
-    };
     if let Some(th) = r.threshold {
         if !(th.is_finite() && th > 0.0) {
             bail!("--threshold: must be positive and finite, got {th}");
         }
     }
-    let config = Config {
-        k: r.k,
-        sigma: r.sigma,
-        velocity,
-        ..Config::new(kind, n, usde_core::compose::defaults::PERIOD)
-    };
+    let (log, config) = open(
+        r.log,
+        &names,
+        r.columns,
+        r.layout,
+        kind,
+        r.k,
+        r.sigma,
+        r.velocity_filter,
+    )?;
     let est =
         offline::estimate(&arm, &config, &log).map_err(|e| anyhow::anyhow!("{shown}: {e}"))?;
-    if let Some(w) = coarse(&log.t, kind, r.k, r.sigma) {
-        eprintln!("warning: {shown}: {w}");
-    }
+    warn_if_coarse(&shown, &log.t, &config);
     let quantity = if kind.quantity() == Quantity::LumpedDynamics {
         "eps_hat"
     } else {

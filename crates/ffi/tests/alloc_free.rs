@@ -1,5 +1,6 @@
 //! `usde_controller_step` allocates nothing (a counting allocator, per thread), for every
 //! estimator, with bad samples and applied-torque reports mixed in; building does allocate.
+//! Nor does `usde_detector_step`.
 
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
@@ -95,4 +96,44 @@ fn the_c_step_allocates_nothing() {
         unsafe { usde_controller_free(ctl) };
     }
     unsafe { usde_arm_free(arm) };
+}
+
+#[test]
+fn the_c_detector_step_allocates_nothing() {
+    let base = [1.0, 1.5, 0.8];
+    let velocity = [0.2, 0.2, 0.1];
+    let mut det = null_mut();
+    let code = unsafe {
+        usde_detector_new(
+            3,
+            base.as_ptr(),
+            velocity.as_ptr(),
+            null(),
+            3e-3,
+            0.6,
+            &mut det,
+        )
+    };
+    assert_eq!(code, usde_result::Ok);
+    let (mut started, mut ended) = (0, 0);
+    let n = count(|| {
+        for i in 0..20_000 {
+            let t = i as f64 * 1e-3;
+            // Contacts come and go on joints 2 and 3, with a NaN once.
+            let bump = if (t * 2.0).sin() > 0.8 { 4.0 } else { 0.2 };
+            let r = [0.3, bump, if i == 4321 { f64::NAN } else { 0.5 * bump }];
+            let qd = [t.cos(), 0.5, -0.2];
+            let mut out = std::mem::MaybeUninit::<usde_detection>::uninit();
+            let code = unsafe {
+                usde_detector_step(det, t, r.as_ptr(), qd.as_ptr(), null(), out.as_mut_ptr())
+            };
+            assert_eq!(code, usde_result::Ok);
+            let out = unsafe { out.assume_init() };
+            started += out.started;
+            ended += out.ended;
+        }
+    });
+    assert!(started > 3 && ended > 3, "{started} {ended}");
+    assert_eq!(n, 0, "usde_detector_step allocated {n} times");
+    unsafe { usde_detector_free(det) };
 }

@@ -1,33 +1,12 @@
 //! The collision detector through the C ABI: the same contacts as core's detector on the same
-//! samples, allocation-free per tick (a counting allocator), NULL and bad parameters refused
-//! with messages.
+//! samples, NULL and bad parameters refused with messages. (That its step allocates nothing is
+//! tests/alloc_free.rs's, with the counting allocator.)
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
 use std::ptr::{null, null_mut};
 
 use usde_core::detect::{Band, Detector};
 use usde_core::Vector;
 use usde_ffi::*;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 fn last_error() -> String {
     let n = unsafe { usde_last_error(null_mut(), 0) };
@@ -50,7 +29,7 @@ fn sample(i: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
 }
 
 #[test]
-fn the_abi_finds_the_contacts_core_finds_without_allocating() {
+fn the_abi_finds_the_contacts_core_finds() {
     let (base, velocity, torque) = ([1.0, 1.5, 0.8], [0.2, 0.2, 0.1], [0.05, 0.0, 0.1]);
     let mut det = null_mut();
     let code = unsafe {
@@ -80,7 +59,6 @@ fn the_abi_finds_the_contacts_core_finds_without_allocating() {
     let mut theirs = Vec::new();
     let ticks = 20_000;
     let mut ours = Vec::with_capacity(ticks);
-    let before = ALLOCATIONS.with(Cell::get);
     for i in 0..ticks {
         let (r, qd, tau) = sample(i);
         let mut out = std::mem::MaybeUninit::<usde_detection>::uninit();
@@ -100,8 +78,6 @@ fn the_abi_finds_the_contacts_core_finds_without_allocating() {
             ours.push(out.contact);
         }
     }
-    let allocations = ALLOCATIONS.with(Cell::get) - before;
-    assert_eq!(allocations, 0, "{allocations} allocations in {ticks} ticks");
     for i in 0..ticks {
         let (r, qd, tau) = sample(i);
         theirs.extend(
