@@ -27,7 +27,7 @@ class LogError(Error):
 
 def estimate(
     arm: Arm,
-    path: str | PathLike[str],
+    path: str | PathLike[str] | Mapping[str, ArrayLike],
     kind: Kind,
     k: float = 0.02,
     sigma: float = 50.0,
@@ -35,7 +35,8 @@ def estimate(
     columns: str | dict[str, Any] | None = None,
     layout: str | PathLike[str] | None = None,
 ) -> dict[str, Any]:
-    """The estimate of a recorded log, text or a ROS 2 bag (MCAP JointState), as `usde estimate`
+    """The estimate of a recorded log, text or a ROS 2 bag (MCAP JointState), or a log of arrays
+    {"t" (rows), "q", "tau" and optionally "dq" (rows x joints)}, as `usde estimate`
     computes it: {"t", "estimate"
     (rows x joints), "quantity" ("eps_hat" or "d_hat"), "status", "status_message"}. A robot's
     own layout with `columns` ("t=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*,
@@ -45,10 +46,10 @@ def estimate(
 
 def detect(
     arm: Arm,
-    path: str | PathLike[str],
+    path: str | PathLike[str] | Mapping[str, ArrayLike],
     kind: Kind = "gmo",
     threshold: float | ArrayLike | None = None,
-    calibrate: str | PathLike[str] | None = None,
+    calibrate: str | PathLike[str] | Mapping[str, ArrayLike] | None = None,
     scheduled: bool = False,
     margin: float = 1.5,
     min_duration: float = 0.003,
@@ -60,8 +61,9 @@ def detect(
     columns: str | dict[str, Any] | None = None,
     layout: str | PathLike[str] | None = None,
 ) -> dict[str, Any]:
-    """Collisions along the log at `path`, as `usde detect` finds them: the residual of `kind`
-    ("gmo", "mude" or "ndo") against a band per joint, static (`threshold`: one value or one per
+    """Collisions along the log at `path` (a file, or a log of arrays as `estimate` takes), as
+    `usde detect` finds them: the residual of `kind` ("gmo", "mude" or "ndo": d_hat; "usde": its
+    external torque eps_hat + H_f, eq. 4, with the model's H filtered as eps is) against a band per joint, static (`threshold`: one value or one per
     joint [N m]) or calibrated on the contact-free log `calibrate` (`margin` times its largest
     residual, or with `scheduled` a band on |qd| and |tau|); a contact after `min_duration` [s]
     above the band, ended after as long below `release` of it; the first `settle` seconds of each

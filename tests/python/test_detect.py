@@ -58,6 +58,11 @@ def test_python_detects_as_the_command_does(logs, tmp_path):
         assert np.array_equal(a["peak"], b["peak"])
     assert ours["band"] == theirs["band"]
     assert [c["link"] for c in ours["contacts"]] == [0, 1]
+    # The USDE's external torque eps_hat + H_f (eq. 4) finds the same two contacts.
+    lumped = usde.detect(arm, hit, "usde", calibrate=free, scheduled=True, margin=1.5)
+    assert [c["link"] for c in lumped["contacts"]] == [0, 1], lumped["contacts"]
+    for a, b in zip(lumped["contacts"], ours["contacts"]):
+        assert abs(a["onset"] - b["onset"]) < 0.01
     # Onset within 20 ms of the push, in the noise of 0.05 N m.
     assert 1.5 <= ours["contacts"][0]["onset"] < 1.52 and 2.5 <= ours["contacts"][1]["onset"] < 2.52
     r, b = ours["residual"], ours["bands"]
@@ -75,8 +80,8 @@ def test_bad_requests_are_named(logs):
         usde.detect(arm, hit)
     with pytest.raises(ValueError, match="not both"):
         usde.detect(arm, hit, threshold=1.0, calibrate=free)
-    with pytest.raises(ValueError, match="choose \"gmo\""):
-        usde.detect(arm, hit, "usde", threshold=1.0)
+    with pytest.raises(ValueError, match="`kind` = \"pd\": it estimates nothing"):
+        usde.detect(arm, hit, "pd", threshold=1.0)
     with pytest.raises(ValueError, match="release"):
         usde.detect(arm, hit, threshold=1.0, release=0.0)
     with pytest.raises(ValueError, match="band.base"):
@@ -116,3 +121,31 @@ def test_the_per_tick_detector_finds_what_detect_finds(logs):
         usde.Detector([1.0, 1.0], release=2.0)
     with pytest.raises(ValueError, match="`r` needs 2 entries"):
         usde.Detector([1.0, 1.0]).step(0.0, [1.0])
+
+
+def test_a_log_of_arrays_gives_what_its_file_gives(logs):
+    urdf, free, hit = logs
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+
+    def arrays(path):
+        rows = np.loadtxt(path, delimiter=",", skiprows=1)
+        return {"t": rows[:, 0], "q": rows[:, 1:3], "dq": rows[:, 3:5], "tau": rows[:, 5:7]}
+
+    from_files = usde.detect(arm, hit, calibrate=free, scheduled=True)
+    from_arrays = usde.detect(arm, arrays(hit), calibrate=arrays(free), scheduled=True)
+    assert from_arrays["band"] == from_files["band"]
+    assert np.array_equal(from_arrays["residual"], from_files["residual"])
+    assert [c["onset"] for c in from_arrays["contacts"]] == [c["onset"] for c in from_files["contacts"]]
+    e = usde.estimate(arm, arrays(hit), "mude")
+    assert np.array_equal(e["estimate"], usde.estimate(arm, hit, "mude")["estimate"])
+    # Without velocities, with a velocity filter; and bad arrays named.
+    no_dq = {k: v for k, v in arrays(hit).items() if k != "dq"}
+    assert usde.estimate(arm, no_dq, "gmo", velocity_filter=0.005)["estimate"].shape == (4001, 2)
+    with pytest.raises(usde.LogError, match=r"`q` is 4001 x 3, expected 4001 x 2"):
+        usde.estimate(arm, {**arrays(hit), "q": np.zeros((4001, 3))}, "gmo")
+    with pytest.raises(usde.LogError, match="unknown key \"qdd\""):
+        usde.estimate(arm, {**arrays(hit), "qdd": np.zeros((4001, 2))}, "gmo")
+    with pytest.raises(usde.LogError, match="no `tau`"):
+        usde.estimate(arm, {"t": arrays(hit)["t"], "q": arrays(hit)["q"]}, "gmo")
+    with pytest.raises(ValueError, match="describe a file"):
+        usde.estimate(arm, arrays(hit), "gmo", columns="t=t")

@@ -225,10 +225,11 @@ pub enum Command {
         /// The logs' layout as a TOML file.
         #[arg(long, value_name = "LAYOUT.toml")]
         layout: Option<PathBuf>,
-        /// The estimator whose residual is checked: gmo, mude or ndo.
+        /// The estimator whose residual is checked: gmo, mude, ndo (d_hat) or usde (its
+        /// external torque eps_hat + H_f, eq. 4: H of the model through the USDE's filter).
         #[arg(long, default_value = "gmo", value_parser = kind())]
         estimator: Kind,
-        /// Filter constant k [s] (MUDE; the GMO's K_O = I/k).
+        /// Filter constant k [s] (USDE, MUDE; the GMO's K_O = I/k).
         #[arg(long, default_value_t = defaults::K)]
         k: f64,
         /// The NDO's sigma [1/s].

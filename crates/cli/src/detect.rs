@@ -106,14 +106,14 @@ struct ContactJson<'a> {
 pub fn run(r: &Request) -> Result<String> {
     let (arm, names) = crate::load_arm(r.arm)?;
     let n = arm.dof();
-    if r.estimator.quantity() != Quantity::Disturbance {
+    if r.estimator.quantity() == Quantity::Nothing {
         let residuals: Vec<&str> = Kind::ALL
             .iter()
-            .filter(|k| k.quantity() == Quantity::Disturbance)
+            .filter(|k| k.quantity() != Quantity::Nothing)
             .map(|k| k.name())
             .collect();
         bail!(
-            "--estimator {}: a collision shows in an estimate of the disturbance d; choose {}",
+            "--estimator {}: it estimates nothing a collision could show in; choose {}",
             r.estimator,
             residuals.join(", ")
         );

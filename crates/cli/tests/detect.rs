@@ -174,8 +174,8 @@ fn bad_requests_are_named_and_write_nothing() {
             "`band.base` must be finite and positive",
         ),
         (
-            vec!["--threshold", "1", "--estimator", "usde"],
-            "choose ndo, mude, gmo",
+            vec!["--threshold", "1", "--estimator", "pd"],
+            "--estimator pd: it estimates nothing",
         ),
         (
             vec!["--threshold", "1", "--release", "2"],

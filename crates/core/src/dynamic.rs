@@ -240,6 +240,19 @@ impl DynArm {
 }
 
 impl DynArm {
+    /// `H = -M'(q, q') q' + C(q, q') q' + G(q) + f(q')` of eq. (2), with the model's known
+    /// friction: the part of the dynamics the USDE lumps into `eps = d - H` (eq. 4).
+    pub fn h(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), Error> {
+        with_arm!(self, model, N => {
+            let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
+            check_len("H", out, N)?;
+            out.copy_from_slice(RobotModel::h(model, &q, &qd).as_slice());
+            Ok(())
+        })
+    }
+}
+
+impl DynArm {
     /// The model's known joint friction `f(q')` into `out` ([`Chain::with_friction`]; zero for
     /// the SCARA and for a chain without it).
     pub fn friction(&self, qd: &[f64], out: &mut [f64]) -> Result<(), Error> {

@@ -78,13 +78,102 @@ pub(crate) fn layout(
     }
 }
 
+/// Where a log comes from: a file, or arrays in memory.
+pub(crate) enum Source<'py> {
+    File(std::path::PathBuf),
+    Arrays(Bound<'py, PyDict>),
+}
+
+impl<'py> Source<'py> {
+    /// A path (str or os.PathLike) or a dict of arrays.
+    pub(crate) fn from_py(what: &str, v: &Bound<'py, PyAny>) -> PyResult<Self> {
+        if let Ok(d) = v.downcast::<PyDict>() {
+            return Ok(Source::Arrays(d.clone()));
+        }
+        v.extract::<std::path::PathBuf>().map(Source::File).map_err(|_| {
+            value_error(format!(
+                "`{what}`: expected a path or a dict of arrays {{\"t\", \"q\", \"dq\" (optional), \"tau\"}}"
+            ))
+        })
+    }
+
+    /// How messages name it.
+    pub(crate) fn name(&self) -> String {
+        match self {
+            Source::File(p) => p.display().to_string(),
+            Source::Arrays(_) => "the log of arrays".to_string(),
+        }
+    }
+}
+
+/// A log from arrays: `t` (rows), `q`, `tau` and optionally `dq` (rows x joints), any numeric
+/// dtype and layout (converted to float64).
+fn from_arrays(py: Python<'_>, d: &Bound<'_, PyDict>, n: usize) -> PyResult<usde_sim::log::Log> {
+    use numpy::PyReadonlyArray2;
+    let np = py.import("numpy")?;
+    let bad = |e: String| LogError::new_err(format!("the log of arrays: {e}"));
+    for key in d.keys() {
+        let key: String = key.extract()?;
+        if !["t", "q", "dq", "tau"].contains(&key.as_str()) {
+            return Err(bad(format!(
+                "unknown key {key:?} (expected \"t\", \"q\", \"dq\", \"tau\")"
+            )));
+        }
+    }
+    let get = |key: &str| -> PyResult<Option<Bound<'_, PyAny>>> {
+        match d.get_item(key)? {
+            None => Ok(None),
+            Some(v) => np
+                .call_method1("asarray", (v, "float64"))
+                .map(Some)
+                .map_err(|e| bad(format!("`{key}`: not numbers: {e}"))),
+        }
+    };
+    let t = get("t")?.ok_or_else(|| bad("no `t`".into()))?;
+    let t: Vec<f64> = t
+        .extract::<numpy::PyReadonlyArray1<'_, f64>>()
+        .map_err(|_| bad("`t` must be one-dimensional".into()))?
+        .as_array()
+        .to_vec();
+    let rows = t.len();
+    if rows < 2 {
+        return Err(bad(format!("{rows} rows: at least 2 are needed")));
+    }
+    let matrix = |key: &str| -> PyResult<Option<Vec<Vec<f64>>>> {
+        let Some(a) = get(key)? else { return Ok(None) };
+        let a = a
+            .extract::<PyReadonlyArray2<'_, f64>>()
+            .map_err(|_| bad(format!("`{key}` must be two-dimensional (rows x joints)")))?;
+        let a = a.as_array();
+        if a.shape() != [rows, n] {
+            return Err(bad(format!(
+                "`{key}` is {} x {}, expected {rows} x {n} (rows of `t` x the arm's joints)",
+                a.shape()[0],
+                a.shape()[1]
+            )));
+        }
+        Ok(Some((0..n).map(|j| a.column(j).to_vec()).collect()))
+    };
+    let q = matrix("q")?.ok_or_else(|| bad("no `q`".into()))?;
+    let tau = matrix("tau")?.ok_or_else(|| bad("no `tau`".into()))?;
+    let qd = matrix("dq")?;
+    Ok(usde_sim::log::Log {
+        t,
+        q,
+        qd,
+        tau,
+        lines: (1..=rows).collect(),
+        row: "row",
+    })
+}
+
 /// The log at `path` read for `arm` (its timing oddities warned about), and the estimator's
 /// configuration on it: measured velocities, or `velocity_filter`'s.
 #[allow(clippy::too_many_arguments)]
 fn read(
     py: Python<'_>,
     arm: &Arm,
-    path: &std::path::Path,
+    source: &Source<'_>,
     kind: Kind,
     k: f64,
     sigma: f64,
@@ -92,16 +181,31 @@ fn read(
     columns: Option<&Bound<'_, PyAny>>,
     layout: Option<std::path::PathBuf>,
 ) -> PyResult<(usde_sim::log::Log, Config)> {
-    if let Some(e) = crate::file_error(path) {
-        return Err(e);
-    }
-    let bytes = usde_sim::log::read_file(path).map_err(|e| {
-        pyo3::exceptions::PyOSError::new_err(format!("{}: cannot read: {e}", path.display()))
-    })?;
-    let name = path.display().to_string();
-    let layout = self::layout(columns, layout)?;
-    let log = usde_sim::log::Log::open(&name, &bytes, &arm.names, &layout)
-        .map_err(|e| LogError::new_err(e.to_string()))?;
+    let name = source.name();
+    let log = match source {
+        Source::File(path) => {
+            if let Some(e) = crate::file_error(path) {
+                return Err(e);
+            }
+            let bytes = usde_sim::log::read_file(path).map_err(|e| {
+                pyo3::exceptions::PyOSError::new_err(format!(
+                    "{}: cannot read: {e}",
+                    path.display()
+                ))
+            })?;
+            let layout = self::layout(columns, layout)?;
+            usde_sim::log::Log::open(&name, &bytes, &arm.names, &layout)
+                .map_err(|e| LogError::new_err(e.to_string()))?
+        }
+        Source::Arrays(d) => {
+            if columns.is_some() || layout.is_some() {
+                return Err(value_error(
+                    "`columns` and `layout` describe a file; a log of arrays has none",
+                ));
+            }
+            from_arrays(py, d, arm.arm.dof())?
+        }
+    };
     for odd in log.timing(5) {
         let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
         let message = std::ffi::CString::new(format!("{name}: {odd}")).unwrap_or_default();
@@ -126,7 +230,8 @@ fn read(
 }
 
 /// Estimates `eps` (kind "usde") or `d` ("mude", "gmo", "ndo") from the log at `path` for
-/// `arm`, as `usde estimate` reads it: by default delimited text with a header and columns `t`,
+/// `arm` (a file, or a dict of arrays: "t" (rows), "q", "tau" and optionally "dq" (rows x
+/// joints), each row's torque applied until the next), as `usde estimate` reads it: by default delimited text with a header and columns `t`,
 /// `q1..qn`, `tau1..taun`, optionally `dq1..` or `qd1..`; a robot's own layout with `columns`
 /// (a one-line spec such as "t=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.12",
 /// or a dict with those keys) or `layout` (a TOML file with them). `velocity_filter` [s]
@@ -141,7 +246,7 @@ fn read(
 pub(crate) fn estimate<'py>(
     py: Python<'py>,
     arm: &Arm,
-    path: std::path::PathBuf,
+    path: Bound<'py, PyAny>,
     kind: &str,
     k: f64,
     sigma: f64,
@@ -157,10 +262,11 @@ pub(crate) fn estimate<'py>(
             "`kind` = {kind:?}: it estimates nothing"
         )));
     }
+    let source = Source::from_py("path", &path)?;
     let (log, config) = read(
         py,
         arm,
-        &path,
+        &source,
         kind,
         k,
         sigma,
@@ -206,8 +312,9 @@ pub(crate) fn estimate<'py>(
     Ok(out)
 }
 
-/// Collisions along the log at `path`, as `usde detect` finds them: the residual of `kind`
-/// ("gmo", "mude" or "ndo") against a band per joint, static (`threshold`: one value or one per
+/// Collisions along the log at `path` (a file or a dict of arrays, as `estimate` takes), as
+/// `usde detect` finds them: the residual of `kind` ("gmo", "mude" or "ndo": `d_hat`; "usde": its
+/// external torque `eps_hat + H_f`, eq. 4) against a band per joint, static (`threshold`: one value or one per
 /// joint [N m]) or calibrated on the contact-free log `calibrate` (`margin` times its largest
 /// residual, or with `scheduled` a band on |qd| and |tau|); a contact after `min_duration` [s]
 /// above the band, ended after as long below `release` of it; the first `settle` seconds of each
@@ -220,10 +327,10 @@ pub(crate) fn estimate<'py>(
 pub(crate) fn detect<'py>(
     py: Python<'py>,
     arm: &Arm,
-    path: std::path::PathBuf,
+    path: Bound<'py, PyAny>,
     kind: &str,
     threshold: Option<Bound<'py, PyAny>>,
-    calibrate: Option<std::path::PathBuf>,
+    calibrate: Option<Bound<'py, PyAny>>,
     scheduled: bool,
     margin: f64,
     min_duration: f64,
@@ -239,9 +346,9 @@ pub(crate) fn detect<'py>(
     let kind = kind
         .parse::<Kind>()
         .map_err(|e| value_error(format!("`kind` = {kind:?}: {e}")))?;
-    if kind.quantity() != Quantity::Disturbance {
+    if kind.quantity() == Quantity::Nothing {
         return Err(value_error(format!(
-            "`kind` = {:?}: a collision shows in an estimate of the disturbance d: choose \"gmo\", \"mude\" or \"ndo\"",
+            "`kind` = {:?}: it estimates nothing a collision could show in: choose \"gmo\", \"mude\", \"ndo\" or \"usde\"",
             kind.name()
         )));
     }
@@ -251,11 +358,11 @@ pub(crate) fn detect<'py>(
         )));
     }
     let n = arm.arm.dof();
-    let residual = |path: &std::path::Path| -> PyResult<Residual> {
+    let residual = |source: &Source<'py>| -> PyResult<Residual> {
         let (log, config) = read(
             py,
             arm,
-            path,
+            source,
             kind,
             k,
             sigma,
@@ -264,7 +371,7 @@ pub(crate) fn detect<'py>(
             layout.clone(),
         )?;
         Residual::of(&arm.arm, &config, &log)
-            .map_err(|e| LogError::new_err(format!("{}: {e}", path.display())))
+            .map_err(|e| LogError::new_err(format!("{}: {e}", source.name())))
     };
     let band = match (&threshold, &calibrate) {
         (Some(_), Some(_)) => return Err(value_error("give `threshold` or `calibrate`, not both")),
@@ -286,12 +393,13 @@ pub(crate) fn detect<'py>(
             } else {
                 Calibration::Extreme
             };
-            residual(free)?
+            let free = Source::from_py("calibrate", free)?;
+            residual(&free)?
                 .calibrate(how, margin, settle)
-                .map_err(|e| value_error(format!("`calibrate` {}: {e}", free.display())))?
+                .map_err(|e| value_error(format!("`calibrate` {}: {e}", free.name())))?
         }
     };
-    let x = residual(&path)?.settled(settle);
+    let x = residual(&Source::from_py("path", &path)?)?.settled(settle);
     let found = x
         .detect(&band, min_duration, release)
         .map_err(value_error)?;

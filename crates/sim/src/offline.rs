@@ -20,6 +20,8 @@ pub struct Estimate {
     pub estimate: Vec<Vec<f64>>,
     /// The loop's status at each row (`Status::Ok` when the sample was used).
     pub status: Vec<Status>,
+    /// The nominal period the loop ran at: the log's median interval [s].
+    pub period: f64,
 }
 
 /// Runs the loop of `config` over `log` and collects its estimate. The nominal period is the
@@ -72,6 +74,7 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
     let mut out = Estimate {
         estimate: vec![Vec::with_capacity(log.len()); n],
         status: Vec::with_capacity(log.len()),
+        period,
     };
     for i in 0..log.len() {
         for j in 0..n {

@@ -149,3 +149,92 @@ fn bad_inputs_are_named() {
         .unwrap_err()
         .contains("`band.base`"));
 }
+
+/// The residuals along a log of the vertical 2R arm with known friction (`<dynamics>`) tracing
+/// `q_j = 0.5 sin(2 t + j)` under a constant external torque `d`: each row's torque is the one
+/// that realizes the motion over the interval from it (its midpoint's `M q'' + C q' + G + f - d`).
+fn residuals_on_a_known_motion(d: [f64; 2]) -> Vec<(usde_core::compose::Kind, Vec<Vec<f64>>)> {
+    use usde_core::compose::Kind;
+    use usde_core::dynamic::Config;
+    let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let text = std::fs::read_to_string(root.join("models/vertical-2r.urdf"))
+        .unwrap()
+        .replace(
+            "</joint>",
+            "<dynamics damping=\"0.4\" friction=\"0.3\"/></joint>",
+        );
+    let arm = usde_urdf::UrdfArm::from_urdf("vertical-2r", &text)
+        .unwrap()
+        .dyn_arm(nalgebra::Vector3::new(0.0, 0.0, -9.81))
+        .unwrap();
+    let h = 1e-4;
+    let rows = 8000;
+    let at = |t: f64| {
+        let q: Vec<f64> = (0..2).map(|j| 0.5 * (2.0 * t + j as f64).sin()).collect();
+        let qd: Vec<f64> = (0..2).map(|j| (2.0 * t + j as f64).cos()).collect();
+        let qdd: Vec<f64> = (0..2).map(|j| -2.0 * (2.0 * t + j as f64).sin()).collect();
+        (q, qd, qdd)
+    };
+    let mut log = usde_sim::log::Log {
+        t: Vec::new(),
+        q: vec![Vec::new(); 2],
+        qd: Some(vec![Vec::new(); 2]),
+        tau: vec![Vec::new(); 2],
+        lines: Vec::new(),
+        row: "line",
+    };
+    let (mut m, mut c, mut g, mut inv, mut f) = ([0.0; 4], [0.0; 4], [0.0; 2], [0.0; 2], [0.0; 2]);
+    for i in 0..rows {
+        let t = i as f64 * h;
+        let (q, qd, _) = at(t);
+        let (qm, qdm, qddm) = at(t + h / 2.0);
+        arm.dynamics(&qm, &qdm, &qddm, &mut m, &mut c, &mut g, &mut inv)
+            .unwrap();
+        arm.friction(&qdm, &mut f).unwrap();
+        log.t.push(t);
+        log.lines.push(i + 2);
+        for j in 0..2 {
+            log.q[j].push(q[j]);
+            log.qd.as_mut().unwrap()[j].push(qd[j]);
+            log.tau[j].push(inv[j] + f[j] - d[j]);
+        }
+    }
+    [Kind::Gmo, Kind::Mude, Kind::Usde]
+        .into_iter()
+        .map(|kind| {
+            let config = Config {
+                k: 0.02,
+                ..Config::new(kind, 2, h)
+            };
+            let r = usde_sim::detect::Residual::of(&arm, &config, &log).unwrap();
+            (kind, r.r)
+        })
+        .collect()
+}
+
+/// The USDE's external torque `eps_hat + H_f` (eq. 4 with Lemma 2) recovers a constant external
+/// torque as the GMO's and the MUDE's `d_hat` do, once the filter's transient has died out: an
+/// `H` left unfiltered (0.4 N m off), of the wrong sign or without the known friction misses it
+/// by far more, and `H` taken at the sample instead of over the interval (1e-3) fails too.
+#[test]
+fn the_usde_residual_recovers_a_constant_external_torque_like_the_gmo_and_the_mude() {
+    let d = [1.5, -0.7];
+    for (kind, r) in residuals_on_a_known_motion(d) {
+        let mut worst = 0.0_f64;
+        for j in 0..2 {
+            for x in &r[j][5000..] {
+                let e = (x - d[j]).abs();
+                assert!(e.is_finite(), "{kind:?}: a non-finite residual");
+                worst = worst.max(e);
+            }
+        }
+        // The GMO and MUDE take each interval's acceleration terms at a sample (1e-3 N m here);
+        // the USDE's `H_f` averages `H` over the interval, as its `eps_hat` is exact (SPEC 7).
+        let tolerance = if kind == usde_core::compose::Kind::Usde {
+            1e-4
+        } else {
+            2e-3
+        };
+        assert!(worst < tolerance, "{kind:?}: off by {worst} N m");
+    }
+}
