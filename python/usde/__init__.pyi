@@ -53,7 +53,7 @@ def detect(
     scheduled: bool = False,
     margin: float = 1.5,
     min_duration: float = 0.003,
-    release: float = 0.5,
+    release: float = 0.8,
     settle: float = 1.0,
     k: float = 0.02,
     sigma: float = 50.0,
@@ -230,7 +230,7 @@ class Detector:
         velocity: ArrayLike | None = None,
         torque: ArrayLike | None = None,
         min_duration: float = 0.003,
-        release: float = 0.5,
+        release: float = 0.8,
     ) -> None: ...
     def step(
         self, t: float, r: ArrayLike, qd: ArrayLike | None = None, tau: ArrayLike | None = None

@@ -28,26 +28,41 @@ from ._extras import require
 
 mujoco = require("mujoco", "usde.mujoco")
 
-__all__ = ["load", "mass_matrix", "run"]
+__all__ = ["load", "mass_matrix", "run", "spec"]
 
 
-def load(path: str | os.PathLike[str], *, balance_inertia: bool = False) -> tuple[mujoco.MjModel, mujoco.MjData]:
-    """The URDF at `path` as a MuJoCo model and data (root link fixed to the world, gravity
-    (0, 0, -9.81) m/s^2, joints in the URDF's order)."""
+def _urdf(path: str | os.PathLike[str], balance_inertia: bool) -> str:
+    """The URDF's text with MuJoCo's compiler options for usde's model (see `load`)."""
     text = open(path, encoding="utf-8").read()
     options = 'discardvisual="true" fusestatic="false"'
     if balance_inertia:
         options += ' balanceinertia="true"'
         warnings.warn(f"{path}: MuJoCo's balanceinertia may change inertias that violate the "
-                      "triangle inequality; the model then differs from usde's", stacklevel=2)
+                      "triangle inequality; the model then differs from usde's", stacklevel=3)
     text, n = re.subn(r"(<robot\b[^>]*>)", rf"\1<mujoco><compiler {options}/></mujoco>", text, count=1)
     if n != 1:
         raise ValueError(f"{path}: no <robot> element")
+    return text
+
+
+def load(path: str | os.PathLike[str], *, balance_inertia: bool = False) -> tuple[mujoco.MjModel, mujoco.MjData]:
+    """The URDF at `path` as a MuJoCo model and data (root link fixed to the world, gravity
+    (0, 0, -9.81) m/s^2, joints in the URDF's order)."""
     try:
-        model = mujoco.MjModel.from_xml_string(text)
+        model = mujoco.MjModel.from_xml_string(_urdf(path, balance_inertia))
     except ValueError as e:
         raise ValueError(f"{path}: MuJoCo refused the model: {e}".replace("\n", " ")) from e
     return model, mujoco.MjData(model)
+
+
+def spec(path: str | os.PathLike[str], *, balance_inertia: bool = False) -> mujoco.MjSpec:
+    """The URDF at `path` as `load` reads it, as an editable `mujoco.MjSpec`: add collision
+    geometry, obstacles or options, then `.compile()`. Exact, unlike a round trip through
+    `mj_saveLastXML` (which prints 6 digits)."""
+    try:
+        return mujoco.MjSpec.from_string(_urdf(path, balance_inertia))
+    except ValueError as e:
+        raise ValueError(f"{path}: MuJoCo refused the model: {e}".replace("\n", " ")) from e
 
 
 def mass_matrix(model: mujoco.MjModel, data: mujoco.MjData) -> np.ndarray:

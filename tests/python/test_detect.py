@@ -86,6 +86,8 @@ def test_bad_requests_are_named(logs):
         usde.detect(arm, hit, threshold=1.0, release=0.0)
     with pytest.raises(ValueError, match="band.base"):
         usde.detect(arm, hit, threshold=[1.0, -1.0])
+    with pytest.warns(UserWarning, match=r"`release`: release 0.6 is at most 1/margin = 0.667"):
+        usde.detect(arm, hit, calibrate=free, release=0.6)
 
 
 def test_the_per_tick_detector_finds_what_detect_finds(logs):

@@ -257,8 +257,9 @@ pub enum Command {
         /// release level for its end [s].
         #[arg(long, default_value_t = 0.003, allow_hyphen_values = true)]
         min_duration: f64,
-        /// The fraction of the band a contact ends below (hysteresis), in (0, 1].
-        #[arg(long, default_value_t = 0.5, allow_hyphen_values = true)]
+        /// The fraction of the band a contact ends below (hysteresis), in (0, 1]. With a
+        /// calibrated band, keep it above 1/margin (what contact-free motion reaches).
+        #[arg(long, default_value_t = usde_sim::detect::RELEASE, allow_hyphen_values = true)]
         release: f64,
         /// The estimator's start-up left out of the calibration and the detection [s].
         #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]

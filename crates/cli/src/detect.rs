@@ -138,6 +138,9 @@ pub fn run(r: &Request) -> Result<String> {
             let band = free
                 .calibrate(*how, *margin, r.settle)
                 .map_err(|e| anyhow::anyhow!("--calibrate {}: {e}", shown(log)))?;
+            if let Some(w) = usde_sim::detect::release_warning(*margin, r.release) {
+                eprintln!("warning: --release: {w}");
+            }
             let scheme = match how {
                 Calibration::Extreme => "calibrated (extreme)",
                 Calibration::Scheduled => "calibrated (scheduled on |q'| and |tau|)",

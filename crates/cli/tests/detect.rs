@@ -144,6 +144,33 @@ fn contacts_are_found_timed_and_isolated_with_static_or_calibrated_thresholds() 
             .len(),
         0
     );
+    // A release level contact-free motion reaches (at most 1/margin of the band) is warned about.
+    let err = |release: &str| {
+        let o = usde(
+            &[
+                &base[..],
+                &[
+                    "--log",
+                    free.to_str().unwrap(),
+                    "--calibrate",
+                    free.to_str().unwrap(),
+                    "--release",
+                    release,
+                    "--out",
+                    tmp.path().join("warned").to_str().unwrap(),
+                ],
+            ]
+            .concat(),
+        );
+        assert!(o.status.success());
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    assert!(
+        err("0.5").contains("warning: --release: release 0.5 is at most 1/margin = 0.667"),
+        "{}",
+        err("0.5")
+    );
+    assert!(!err("0.8").contains("warning: --release"));
 }
 
 #[test]

@@ -8,7 +8,7 @@ use usde_core::dynamic::{DynContact, DynDetector};
 
 use crate::{floats, value_error};
 
-/// Detector(base, velocity=None, torque=None, min_duration=0.003, release=0.5)
+/// Detector(base, velocity=None, torque=None, min_duration=0.003, release=0.8)
 ///
 /// The collision detector `usde detect` runs, one tick at a time on a residual (the `estimate`
 /// of a "gmo", "mude" or "ndo" Controller): the band `base + velocity |qd| + torque |tau|` per
@@ -38,7 +38,7 @@ fn contact<'py>(py: Python<'py>, c: &DynContact, n: usize) -> PyResult<Bound<'py
 #[pymethods]
 impl Detector {
     #[new]
-    #[pyo3(signature = (base, velocity=None, torque=None, min_duration=0.003, release=0.5))]
+    #[pyo3(signature = (base, velocity=None, torque=None, min_duration=0.003, release=usde_sim::detect::RELEASE))]
     fn new(
         base: Bound<'_, PyAny>,
         velocity: Option<Bound<'_, PyAny>>,

@@ -322,7 +322,7 @@ pub(crate) fn estimate<'py>(
 /// is on its link or beyond), "joints" (bools), "peak", "external"}], "band": {"base",
 /// "velocity", "torque"}, "t", "residual" (rows x joints), "bands" (rows x joints), "in_contact"}.
 #[pyfunction]
-#[pyo3(signature = (arm, path, kind="gmo", threshold=None, calibrate=None, scheduled=false, margin=1.5, min_duration=0.003, release=0.5, settle=1.0, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
+#[pyo3(signature = (arm, path, kind="gmo", threshold=None, calibrate=None, scheduled=false, margin=1.5, min_duration=0.003, release=usde_sim::detect::RELEASE, settle=1.0, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn detect<'py>(
     py: Python<'py>,
@@ -393,6 +393,11 @@ pub(crate) fn detect<'py>(
             } else {
                 Calibration::Extreme
             };
+            if let Some(w) = usde_sim::detect::release_warning(margin, release) {
+                let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+                let message = std::ffi::CString::new(format!("`release`: {w}")).unwrap_or_default();
+                PyErr::warn(py, &category, &message, 1)?;
+            }
             let free = Source::from_py("calibrate", free)?;
             residual(&free)?
                 .calibrate(how, margin, settle)

@@ -23,6 +23,23 @@ use usde_core::Vector;
 
 use crate::log::{Log, LogError};
 
+/// The default release level: a contact ends below this fraction of the band. Above `1/1.5`, the
+/// most the default calibration margin lets contact-free motion reach.
+pub const RELEASE: f64 = 0.8;
+
+/// A warning when a calibrated band's `margin` and the `release` level would hold contacts on:
+/// contact-free motion reaches `1/margin` of the band, so a contact whose end needs every
+/// residual below `release` of it (`release <= 1/margin`) may last until the arm stops.
+pub fn release_warning(margin: f64, release: f64) -> Option<String> {
+    (release * margin <= 1.0).then(|| {
+        format!(
+            "release {release} is at most 1/margin = {:.3}: contact-free motion reaches that much \
+             of the band, so a contact may not end until the arm is still; choose a release above it",
+            1.0 / margin
+        )
+    })
+}
+
 /// A band per joint, sized at run time ([`Band`]'s fields).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BandValues {
