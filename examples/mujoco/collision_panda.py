@@ -593,6 +593,26 @@ def table(results, schemes=SCHEMES, models=("nominal", "identified")):
     return "\n".join(out) + "\n"
 
 
+def compact(results, scheme="scheduled"):
+    """One row per condition and model, one column per estimator: delays median / p95 / max [ms],
+    then false alarms per hour, misses and isolation."""
+    head = "| condition | model | " + " | ".join(LABELS[e] for e in ESTIMATORS) + " |"
+    out = [head, "|---|---|" + "---|" * len(ESTIMATORS)]
+    for res in results:
+        for model in ("nominal", "identified"):
+            by = {r["estimator"]: r for r in res["rows"] if r["model"] == model and r["scheme"] == scheme}
+            if not by:
+                continue
+            cells = []
+            for e in ESTIMATORS:
+                r, d = by[e], by[e]["delay_ms"]
+                iso = "-" if r["isolation"] is None else f"{100 * r['isolation']:.0f} %"
+                cells.append(f"{fmt(d['median'])} / {fmt(d['p95'])} / {fmt(d['max'])}; "
+                             f"{fmt(r['false_alarms_per_hour'], 0)}; {r['misses']}; {iso}")
+            out.append(f"| {res['condition']} | {model} | " + " | ".join(cells) + " |")
+    return "\n".join(out) + "\n"
+
+
 def goal_met(r):
     d = r["delay_ms"]
     return (r["misses"] == 0 and d["median"] is not None and d["median"] <= GOAL["median_ms"]
@@ -687,6 +707,11 @@ def main(argv=None):
           f"{MIN_DURATION * 1e3:g} ms, calibrated bands x{MARGIN} on {size.calibration:.0f} s of contact-free motion, "
           f"static thresholds libfranka's {LIBFRANKA} N m. External torque error: RMS during contact against "
           "MuJoCo's contact torque through the estimators' filter, of the RMS of that torque.", "",
+          f"## The scheduled band, every estimator", "",
+          "Each cell: detection delay median / p95 / max [ms]; false alarms per hour of contact-free motion; "
+          "contacts missed; isolation to the right link.", "",
+          compact(results), "",
+          "## Every estimator, scheme and condition", "",
           table(results), "",
           f"Goal (median <= {GOAL['median_ms']:g} ms, p95 <= {GOAL['p95_ms']:g} ms, no miss, no false alarm): "
           + (", ".join(met) if met else "met by none") + "."]

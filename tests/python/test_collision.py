@@ -151,6 +151,8 @@ def test_the_short_benchmark_measures_what_it_reports(short):
     # The outputs.
     saved = json.loads((out / "collision.json").read_text())
     assert len(saved["results"]) == len(cp.CONDITIONS)
-    table = (out / "collision.md").read_text()
-    assert table.count("\n| ") == len(rows) + 1
+    text = (out / "collision.md").read_text()
+    compact, full = text.split("## Every estimator, scheme and condition")
+    assert full.count("\n| ") == len(rows) + 1
+    assert compact.count("\n| ") == expected + 1
     assert (out / "collision.png").stat().st_size > 20_000

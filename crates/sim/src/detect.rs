@@ -410,6 +410,8 @@ impl Residual {
 /// `H_f[n] = a H_f[n-1] + (1 - a) (H[n] + H[n-1]) / 2`, from zero as the estimator's memory.
 /// A row the loop rejected holds `H_f`, as it holds `eps_hat`. Unlike the USDE itself this needs
 /// the whole model (`C`, `G`), as the others' residuals do.
+// Joint-major signals indexed by row, side by side.
+#[allow(clippy::needless_range_loop)]
 fn usde_external(
     arm: &DynArm,
     k: f64,
