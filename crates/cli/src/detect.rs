@@ -235,6 +235,17 @@ pub fn run(r: &Request) -> Result<String> {
     );
     let (svg, png) = (staging.path("detect.svg")?, staging.path("detect.png")?);
     figures::render(&fig, &svg, &png)?;
+    figures::html::write_index(
+        &mut staging,
+        format!("usde detect: {shown_log}"),
+        format!(
+            "{} contacts; the {} residual against its band ({scheme}).",
+            found.contacts.len(),
+            r.estimator.name()
+        ),
+        std::slice::from_ref(&fig),
+        Some(md),
+    )?;
     let written = staging.commit()?;
     let mut summary = format!(
         "{} contacts in {:.1} s of {shown_log} ({} residual, {scheme}); wrote {written} files to {}",

@@ -222,6 +222,19 @@ pub fn run(r: &Request) -> Result<String> {
     );
     let (svg, png) = (staging.path("estimate.svg")?, staging.path("estimate.png")?);
     figures::render(&fig, &svg, &png)?;
+    figures::html::write_index(
+        &mut staging,
+        format!("usde estimate: {} from {shown}", r.estimator.name()),
+        format!(
+            "{} rows of {n} joints ({}); the {quantity} of the {} estimator (k = {} s).",
+            log.len(),
+            names.join(", "),
+            r.estimator.name(),
+            r.k
+        ),
+        std::slice::from_ref(&fig),
+        None,
+    )?;
     let written = staging.commit()?;
     let skipped = est.status.iter().filter(|s| !s.is_ok()).count();
     let mut summary = format!(

@@ -116,6 +116,21 @@ pub fn run(r: &Request) -> Result<String> {
             staging.path("validation.png")?,
         );
         figures::render(&fig, &svg, &png)?;
+        figures::html::write_index(
+            &mut staging,
+            "usde identify".into(),
+            format!("{} rows from {} log(s).", id.rows, training.len()),
+            std::slice::from_ref(&fig),
+            Some(markdown(report)),
+        )?;
+    } else {
+        figures::html::write_index(
+            &mut staging,
+            "usde identify".into(),
+            format!("{} rows from {} log(s).", id.rows, training.len()),
+            &[],
+            Some(markdown(report)),
+        )?;
     }
     let written = staging.commit()?;
     let mut summary = format!(

@@ -61,6 +61,11 @@ impl Staging {
     /// Moves every staged file into `--out`; returns how many. Every destination is checked
     /// first (a folder where a file goes, a file where a folder goes), so that a clash moves
     /// nothing.
+    /// The files staged so far, relative to the output folder, in the order they were asked for.
+    pub fn files(&self) -> &[PathBuf] {
+        &self.files
+    }
+
     pub fn commit(mut self) -> Result<usize> {
         for rel in &self.files {
             let to = self.out.join(rel);

@@ -8,7 +8,7 @@ use anyhow::Result;
 use serde::Serialize;
 use usde_sim::Metrics;
 
-use crate::figures;
+use crate::figures::{self, html};
 use crate::jobs::{parallel, ScenarioResult, Task};
 use crate::output::{self, Staging};
 
@@ -74,6 +74,21 @@ pub fn write(staging: &mut Staging, results: &[ScenarioResult], choice: &Choice)
         } else {
             Vec::new()
         };
+        if choice.figures {
+            let csvs: Vec<String> = if choice.csv == Csv::Off {
+                Vec::new()
+            } else {
+                r.runs
+                    .iter()
+                    .map(|run| format!("{}.csv", run.controller.name()))
+                    .collect()
+            };
+            let html = scenario_page(r, &figs, &csvs);
+            let path = staging.path(&format!("{name}/index.html"))?;
+            tasks.push(Box::new(move || {
+                output::write_file(&path, |w| w.write_all(html.as_bytes()))
+            }));
+        }
         for fig in figs {
             let svg = staging.path(&format!("{name}/{}.svg", fig.stem))?;
             let png = staging.path(&format!("{name}/{}.png", fig.stem))?;
@@ -106,7 +121,110 @@ pub fn write(staging: &mut Staging, results: &[ScenarioResult], choice: &Choice)
     staging.write_with("metrics.json", |w| w.write_all(json.as_bytes()))?;
     let md = markdown(results);
     staging.write_with("metrics.md", |w| w.write_all(md.as_bytes()))?;
+    if choice.figures {
+        let html = index_page(results);
+        staging.write_with("index.html", |w| w.write_all(html.as_bytes()))?;
+    }
     Ok(())
+}
+
+/// The metrics of `results` as one table: a row per scenario, controller and joint.
+fn metrics_table(results: &[ScenarioResult], with_scenario: bool) -> html::Table {
+    let mut header: Vec<String> = Vec::new();
+    if with_scenario {
+        header.push("scenario".into());
+    }
+    header.extend(
+        [
+            "controller",
+            "joint",
+            "rmse_e [rad]",
+            "max_abs_e_late [rad]",
+            "rms_est_err [N m]",
+            "relative [%]",
+        ]
+        .map(String::from),
+    );
+    let mut rows = Vec::new();
+    for r in results {
+        for run in &r.runs {
+            let m = &run.metrics;
+            for j in 0..m.rmse_e.len() {
+                let mut row = Vec::new();
+                if with_scenario {
+                    row.push(r.scenario.name().to_string());
+                }
+                let est = m.rms_est_err.as_ref().map(|e| e[j]);
+                let rel = match (&m.rms_est_err, &m.rms_truth) {
+                    (Some(e), Some(t)) => Some(100.0 * e[j] / t[j]),
+                    _ => None,
+                };
+                row.extend([
+                    run.controller.label().to_string(),
+                    (j + 1).to_string(),
+                    format!("{:.4e}", m.rmse_e[j]),
+                    format!("{:.4e}", m.max_abs_e_late[j]),
+                    est.map_or("-".into(), |x| format!("{x:.4e}")),
+                    rel.map_or("-".into(), |x| format!("{x:.2}")),
+                ]);
+                rows.push(row);
+            }
+        }
+    }
+    html::Table {
+        title: "Metrics".into(),
+        header,
+        rows,
+        note: "rmse_e: RMS tracking error over the run; max_abs_e_late: largest |e| over the last \
+               half; rms_est_err: RMS estimation error over [1 s, end] (the USDE against eps = d - H, \
+               the others against d); relative: that error over the RMS of the estimated quantity. \
+               Click a column to sort."
+            .into(),
+    }
+}
+
+/// A scenario's page: its metrics, every figure interactive, what was run, its CSVs.
+fn scenario_page(r: &ScenarioResult, figs: &[figures::Figure], csvs: &[String]) -> String {
+    let mut links: Vec<(String, String)> = vec![("all scenarios".into(), "../index.html".into())];
+    links.extend(csvs.iter().map(|c| (format!("{c} (full data)"), c.clone())));
+    links.push(("metrics.json".into(), "../metrics.json".into()));
+    let parameters = serde_json::to_string_pretty(&r.scenario.parameters()).unwrap_or_default();
+    html::page(&html::Page {
+        title: format!("usde: {}", r.scenario.name()),
+        intro: r.scenario.description().to_string(),
+        links,
+        tables: vec![metrics_table(std::slice::from_ref(r), false)],
+        figures: figs,
+        source: Some(("Parameters as run".into(), parameters)),
+        markdown: None,
+    })
+}
+
+/// The folder's page: every scenario's metrics and a link to its page.
+fn index_page(results: &[ScenarioResult]) -> String {
+    let mut links: Vec<(String, String)> = results
+        .iter()
+        .map(|r| {
+            (
+                r.scenario.name().to_string(),
+                format!("{}/index.html", r.scenario.name()),
+            )
+        })
+        .collect();
+    links.push(("metrics.json".into(), "metrics.json".into()));
+    links.push(("metrics.md".into(), "metrics.md".into()));
+    html::page(&html::Page {
+        title: "usde results".into(),
+        intro: format!(
+            "{} scenario(s): open one for its figures, or sort the metrics of all here.",
+            results.len()
+        ),
+        links,
+        tables: vec![metrics_table(results, true)],
+        figures: &[],
+        source: None,
+        markdown: None,
+    })
 }
 
 fn joined(v: &[f64], fmt: impl Fn(f64) -> String) -> String {

@@ -293,6 +293,7 @@ pub fn run(
     let file = std::fs::File::create(&parquet)
         .with_context(|| format!("cannot create {}", parquet.display()))?;
     write_parquet(file, axes, &rows).context("writing sweep.parquet")?;
+    let mut figs = Vec::new();
     for (k, a) in axes.iter().enumerate() {
         let panels = ["rmse_e", "max_abs_e_late", "rms_est_err"]
             .iter()
@@ -305,7 +306,19 @@ pub fn run(
         let svg = staging.path(&format!("{}.svg", fig.stem))?;
         let png = staging.path(&format!("{}.png", fig.stem))?;
         figures::render(&fig, &svg, &png)?;
+        figs.push(fig);
     }
+    figures::html::write_index(
+        &mut staging,
+        "usde sweep".into(),
+        format!(
+            "{} points over {}; every metric per axis, the mean over the other axes with its range.",
+            rows.len(),
+            axes.iter().map(|a| a.path.as_str()).collect::<Vec<_>>().join(", ")
+        ),
+        &figs,
+        None,
+    )?;
     let written = staging.commit()?;
     for line in unstable_runs(axes, &rows) {
         eprintln!(

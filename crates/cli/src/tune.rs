@@ -329,6 +329,16 @@ pub fn run(r: &Request) -> Result<String> {
     );
     let (svg, png) = (staging.path("tune.svg")?, staging.path("tune.png")?);
     figures::render(&fig, &svg, &png)?;
+    figures::html::write_index(
+        &mut staging,
+        format!("usde tune: {}", r.param),
+        format!(
+            "{} = {:.4} chosen; every metric over the values tried.",
+            r.param, chosen.value
+        ),
+        std::slice::from_ref(&fig),
+        None,
+    )?;
     let written = staging.commit()?;
     let objective = match r.objective {
         Objective::Late => "late-window tracking RMSE",

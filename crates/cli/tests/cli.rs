@@ -105,7 +105,8 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
     let md = fs::read_to_string(out.join("metrics.md")).unwrap();
     assert!(md.contains("## paper-sim") && md.contains("| USDE |"));
     // The default CSVs have a row every 20 ms (10 s of paper-exp-sine: 501 rows), so that the
-    // whole reproduction stays under 45 MB (about 40 MB with the measured-signal columns).
+    // whole reproduction stays under 55 MB (about 40 MB with the measured-signal columns, and
+    // the HTML pages, at most 10 MB of it: about 8.5 MB).
     let rows = fs::read_to_string(out.join("paper-exp-sine/usde.csv"))
         .unwrap()
         .lines()
@@ -115,7 +116,16 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
         .iter()
         .map(|p| fs::metadata(p).unwrap().len())
         .sum();
-    assert!(bytes <= 45_000_000, "reproduce wrote {bytes} bytes");
+    assert!(bytes <= 55_000_000, "reproduce wrote {bytes} bytes");
+    let pages: u64 = files(&out)
+        .iter()
+        .filter(|p| p.ends_with("index.html"))
+        .map(|p| fs::metadata(p).unwrap().len())
+        .sum();
+    assert!(
+        (100_000..=10_000_000).contains(&pages),
+        "the pages are {pages} bytes"
+    );
     // No staging folder is left behind.
     assert!(files(&out)
         .iter()

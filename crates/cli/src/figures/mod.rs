@@ -12,6 +12,7 @@
 //! the figure as data and each controller's colour and marker.
 
 mod drawn;
+pub mod html;
 mod render;
 
 pub use drawn::*;
