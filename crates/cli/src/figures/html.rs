@@ -194,12 +194,12 @@ fn numbers(out: &mut String, v: impl Iterator<Item = f64>) {
     out.push(']');
 }
 
-fn series_json(out: &mut String, s: &Series) {
-    let points = decimate(&s.points, BUCKETS);
+/// A line's label, colour and dash, opening its JSON object.
+fn style_json(out: &mut String, s: &Series) {
     let c = s.color;
     let _ = write!(
         out,
-        "{{\"label\":{},\"color\":\"#{:02x}{:02x}{:02x}\",\"dash\":{},\"x\":",
+        "{{\"label\":{},\"color\":\"#{:02x}{:02x}{:02x}\",\"dash\":{}",
         json_str(&s.label),
         c.0,
         c.1,
@@ -207,6 +207,12 @@ fn series_json(out: &mut String, s: &Series) {
         s.dash
             .map_or("null".to_string(), |(a, b)| format!("[{a},{b}]"))
     );
+}
+
+fn series_json(out: &mut String, s: &Series) {
+    let points = decimate(&s.points, BUCKETS);
+    style_json(out, s);
+    out.push_str(",\"x\":");
     numbers(out, points.iter().map(|p| p.0));
     out.push_str(",\"y\":");
     numbers(out, points.iter().map(|p| p.1));
@@ -319,17 +325,8 @@ fn figures_json(figures: &[Figure]) -> String {
                     if m > 0 {
                         out.push(',');
                     }
-                    let c = s.color;
-                    let _ = write!(
-                        out,
-                        "{{\"label\":{},\"color\":\"#{:02x}{:02x}{:02x}\",\"dash\":{},\"y\":",
-                        json_str(&s.label),
-                        c.0,
-                        c.1,
-                        c.2,
-                        s.dash
-                            .map_or("null".to_string(), |(a, b)| format!("[{a},{b}]"))
-                    );
+                    style_json(&mut out, s);
+                    out.push_str(",\"y\":");
                     numbers(&mut out, line.next().unwrap_or_default().into_iter());
                     if !s.band.is_empty() {
                         out.push_str(",\"band\":{\"high\":");
