@@ -120,23 +120,25 @@ fn contacts_are_found_timed_and_isolated_with_static_or_calibrated_thresholds() 
         assert_eq!(rows.lines().count(), 3, "{rows}");
         assert!(rows.lines().nth(1).unwrap().split(',').nth(3) == Some("1"));
     }
-    // No contact on the contact-free log with its own calibration.
-    let out = tmp.path().join("free");
-    let o = usde(
-        &[
-            &base[..],
-            &[
-                "--log",
-                free.to_str().unwrap(),
-                "--calibrate",
-                free.to_str().unwrap(),
-                "--out",
-                out.to_str().unwrap(),
-            ],
-        ]
-        .concat(),
-    );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The contact-free log with its own calibration (and `extra` flags).
+    let on_free = |extra: &[&str], dir: &str| {
+        let out = tmp.path().join(dir);
+        let mut args = base.to_vec();
+        args.extend([
+            "--log",
+            free.to_str().unwrap(),
+            "--calibrate",
+            free.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        args.extend(extra);
+        let o = usde(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (out, String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    // No contact there.
+    let (out, _) = on_free(&[], "free");
     assert_eq!(
         json(&out.join("detect.json"))["contacts"]
             .as_array()
@@ -145,26 +147,7 @@ fn contacts_are_found_timed_and_isolated_with_static_or_calibrated_thresholds() 
         0
     );
     // A release level contact-free motion reaches (at most 1/margin of the band) is warned about.
-    let err = |release: &str| {
-        let o = usde(
-            &[
-                &base[..],
-                &[
-                    "--log",
-                    free.to_str().unwrap(),
-                    "--calibrate",
-                    free.to_str().unwrap(),
-                    "--release",
-                    release,
-                    "--out",
-                    tmp.path().join("warned").to_str().unwrap(),
-                ],
-            ]
-            .concat(),
-        );
-        assert!(o.status.success());
-        String::from_utf8_lossy(&o.stderr).into_owned()
-    };
+    let err = |release: &str| on_free(&["--release", release], "warned").1;
     assert!(
         err("0.5").contains("warning: --release: release 0.5 is at most 1/margin = 0.667"),
         "{}",

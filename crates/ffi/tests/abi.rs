@@ -7,14 +7,8 @@ use std::ptr::{null, null_mut};
 use usde_core::compose::Kind;
 use usde_ffi::*;
 
-fn last_error() -> String {
-    let n = unsafe { usde_last_error(null_mut(), 0) };
-    let mut buf = vec![0 as std::ffi::c_char; n + 1];
-    unsafe { usde_last_error(buf.as_mut_ptr(), buf.len()) };
-    unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
-        .to_string_lossy()
-        .into_owned()
-}
+mod common;
+use common::last_error;
 
 fn config(kind: Kind) -> usde_controller_config {
     let estimator = kind.code();

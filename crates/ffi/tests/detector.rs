@@ -8,14 +8,8 @@ use usde_core::detect::{Band, Detector};
 use usde_core::Vector;
 use usde_ffi::*;
 
-fn last_error() -> String {
-    let n = unsafe { usde_last_error(null_mut(), 0) };
-    let mut buf = vec![0 as std::ffi::c_char; n + 1];
-    unsafe { usde_last_error(buf.as_mut_ptr(), buf.len()) };
-    unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
-        .to_string_lossy()
-        .into_owned()
-}
+mod common;
+use common::last_error;
 
 /// Three joints: contacts come and go on joints 2 and 3, with a NaN once.
 fn sample(i: usize) -> ([f64; 3], [f64; 3], [f64; 3]) {
