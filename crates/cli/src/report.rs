@@ -189,14 +189,31 @@ fn scenario_page(r: &ScenarioResult, figs: &[figures::Figure], csvs: &[String]) 
     links.extend(csvs.iter().map(|c| (format!("{c} (full data)"), c.clone())));
     links.push(("metrics.json".into(), "../metrics.json".into()));
     let parameters = serde_json::to_string_pretty(&r.scenario.parameters()).unwrap_or_default();
+    let source = format!(
+        "# {} as given\n{}\n# its parameters as run (metrics.json)\n{parameters}",
+        r.scenario.source(),
+        r.scenario.toml().trim_end()
+    );
+    let view = r.scenario.plant_urdf().map(|(arm, path)| {
+        let runs: Vec<figures::view3d::Run> = r
+            .runs
+            .iter()
+            .map(|run| figures::view3d::Run {
+                label: run.controller.label(),
+                trace: &run.trace,
+            })
+            .collect();
+        figures::view3d::data(&arm.scene, &path, &runs)
+    });
     html::page(&html::Page {
         title: format!("usde: {}", r.scenario.name()),
         intro: r.scenario.description().to_string(),
         links,
         tables: vec![metrics_table(std::slice::from_ref(r), false)],
         figures: figs,
-        source: Some(("Parameters as run".into(), parameters)),
+        source: Some(("The scenario as run".into(), source)),
         markdown: None,
+        view,
     })
 }
 
@@ -224,6 +241,7 @@ fn index_page(results: &[ScenarioResult]) -> String {
         figures: &[],
         source: None,
         markdown: None,
+        view: None,
     })
 }
 

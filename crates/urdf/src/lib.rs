@@ -30,6 +30,7 @@
 //! unknown joint type, a dangling parent or child, a cycle, no moving joint at all.
 
 mod inertia;
+pub mod view;
 pub mod write;
 mod xml;
 
@@ -146,6 +147,9 @@ pub struct UrdfArm {
     /// What is implausible but loadable (an inertia that breaks the triangle inequality, a lock
     /// outside the joint's limits), one line each, naming the link or joint.
     pub warnings: Vec<String>,
+    /// The whole robot for a 3-D view: every link's visual geometry and every joint, the arm's
+    /// with their index in `q`, the others where they are held.
+    pub scene: view::Scene,
 }
 
 fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
@@ -726,6 +730,7 @@ impl UrdfArm {
                 })
                 .collect(),
             warnings: chosen.warnings.clone(),
+            scene: view::Scene::default(),
         };
         for (name, value) in &sel.lock {
             let j = tree.joints[name.as_str()];
@@ -820,6 +825,7 @@ impl UrdfArm {
                 _ => unreachable!("arm joints leave one body"),
             }
         }
+        arm.scene = view::Scene::new(&robot, tree.root, &arm.joint_names, &arm.held);
         let rotors = xml::rotor_inertias(text).map_err(|e| fail(format!("<transmission>: {e}")))?;
         arm.rotor_inertia = arm
             .joint_names

@@ -43,6 +43,8 @@ pub struct Page<'a> {
     pub source: Option<(String, String)>,
     /// A command's Markdown summary, shown with its tables sortable.
     pub markdown: Option<String>,
+    /// A URDF arm's 3-D view over the run ([`super::view3d::data`]).
+    pub view: Option<serde_json::Value>,
 }
 
 /// A command's Markdown (headings, paragraphs, tables) as HTML, its tables sortable.
@@ -136,6 +138,7 @@ pub fn write_index(
         figures,
         source: None,
         markdown,
+        view: None,
     });
     staging.write_with("index.html", |w| w.write_all(html.as_bytes()))
 }
@@ -405,6 +408,9 @@ pub fn page(p: &Page) -> String {
             escape(&t.note)
         );
     }
+    if let Some(view) = &p.view {
+        h.push_str(&super::view3d::html(view));
+    }
     if !p.figures.is_empty() {
         h.push_str(
             "<h2>Figures</h2>\n<p class=\"note\">Drag to zoom (every panel follows), \
@@ -430,9 +436,15 @@ pub fn page(p: &Page) -> String {
         h,
         "<script type=\"application/json\" id=\"figure-data\">{}</script>\n\
          <script>const GROUPS = [{}];</script>\n\
-         <script>{UPLOT_JS}</script>\n<script>{SCRIPT}</script>\n</body>\n</html>\n",
+         <script>{UPLOT_JS}</script>\n<script>{SCRIPT}</script>\n<script>{}</script>\n\
+         </body>\n</html>\n",
         figures_json(p.figures),
-        groups.join(",")
+        groups.join(","),
+        if p.view.is_some() {
+            super::view3d::SCRIPT
+        } else {
+            ""
+        }
     );
     h
 }
@@ -507,7 +519,10 @@ function draw(fig, panel, el, series, bands, data) {
     axes: [{ label: fig.x_label }, { label: panel.y_label, size: 70 }],
     cursor: { sync: { key: cursorSync.key } },
     legend: { live: true },
-    hooks: { setScale: [syncX] },
+    hooks: { setScale: [syncX], setCursor: [u => {
+      // A chart of time moves the 3-D view (if the page has one) to the cursor.
+      if (window.usdeViewTime && fig.x_label.startsWith("t ") && u.cursor.idx != null) window.usdeViewTime(u.data[0][u.cursor.idx]);
+    }] },
   };
   const u = new uPlot(opts, data, el);
   u.figure = fig.stem;

@@ -14,6 +14,7 @@
 mod drawn;
 pub mod html;
 mod render;
+pub mod view3d;
 
 pub use drawn::*;
 pub use render::{register_font, render};

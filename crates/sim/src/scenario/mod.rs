@@ -299,6 +299,8 @@ impl Default for Budget {
 #[derive(Debug, Clone)]
 pub struct Scenario {
     source: String,
+    /// The TOML as given.
+    text: String,
     spec: Spec,
     runners: Runners,
 }
@@ -351,6 +353,7 @@ impl Scenario {
         let runners = Runners(build(&check, &spec)?);
         Ok(Self {
             source: source.to_string(),
+            text: text.to_string(),
             spec,
             runners,
         })
@@ -416,6 +419,26 @@ impl Scenario {
     /// Where the scenario came from (the `source` given to [`Scenario::from_toml`]).
     pub fn source(&self) -> &str {
         &self.source
+    }
+
+    /// The scenario file's text, as given.
+    pub fn toml(&self) -> &str {
+        &self.text
+    }
+
+    /// The plant's URDF arm and where its file is (a relative path taken from the scenario
+    /// file's folder, as it was read), for a URDF scenario.
+    pub fn plant_urdf(&self) -> Option<(&usde_urdf::UrdfArm, std::path::PathBuf)> {
+        let Arm::Urdf {
+            plant, plant_path, ..
+        } = &self.spec.arm
+        else {
+            return None;
+        };
+        let dir = std::path::Path::new(&self.source)
+            .parent()
+            .unwrap_or(std::path::Path::new(""));
+        Some((plant, dir.join(plant_path)))
     }
 
     /// The scenario's name (it names the output folder).
@@ -601,6 +624,7 @@ fn build(check: &Check, spec: &Spec) -> Result<Vec<Arc<dyn Runner>>, ScenarioErr
             gravity,
             plant_scale,
             controller_scale,
+            ..
         } => with_dof!(plant.dof(), N => {
             // The plant's chain is rigid bodies and rotor inertia, its friction the scenario's
             // `plant.friction`; the controllers' model also has the file's friction, as known.

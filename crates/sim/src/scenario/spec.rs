@@ -105,6 +105,8 @@ pub(crate) enum Arm {
     },
     Urdf {
         plant: UrdfArm,
+        /// The plant's file as the scenario names it (environment variables expanded).
+        plant_path: String,
         /// The controllers' arm: the plant's, or read again with `controller_model`'s file or
         /// selection (the same joints).
         controller: UrdfArm,
@@ -415,6 +417,7 @@ impl Spec {
                 };
                 let chain = p.chain();
                 let plant = load("plant.urdf", path, &chain.selection(None))?;
+                let plant_path = expand_env(path).map_err(|e| check.fail("plant.urdf", e))?;
                 let controller = match &file.controller_model {
                     Some(o) if o.has_urdf_fields() => {
                         let field = if o.urdf.is_some() {
@@ -456,6 +459,7 @@ impl Spec {
                 };
                 Ok(Arm::Urdf {
                     plant,
+                    plant_path,
                     controller,
                     gravity: g,
                     plant_scale: scale[0],
