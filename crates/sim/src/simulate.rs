@@ -108,6 +108,38 @@ fn known_friction<P: RobotModel<N>, R: RobotModel<N, T>, T: Real, const N: usize
     model.friction_torque(&qd.map(T::of)).map(|x| x.to_f64()) - plant.friction_torque(qd)
 }
 
+/// Output samples counted for a run's `progress`, reported every [`Progress::EVERY`] and the
+/// rest when dropped (a progress bar's increment, an atomic add and a clock read, was a
+/// twentieth of a sweep's time when made per sample).
+struct Progress<'a> {
+    report: &'a (dyn Fn(u64) + Sync),
+    pending: u64,
+}
+
+impl<'a> Progress<'a> {
+    const EVERY: u64 = 256;
+
+    fn new(report: &'a (dyn Fn(u64) + Sync)) -> Self {
+        Self { report, pending: 0 }
+    }
+
+    fn one(&mut self) {
+        self.pending += 1;
+        if self.pending == Self::EVERY {
+            (self.report)(self.pending);
+            self.pending = 0;
+        }
+    }
+}
+
+impl Drop for Progress<'_> {
+    fn drop(&mut self) {
+        if self.pending > 0 {
+            (self.report)(self.pending);
+        }
+    }
+}
+
 /// The first joint whose state is not finite or beyond `|q| <= 1e3`, if any.
 fn unhealthy<const N: usize>(q: &Vector<N>, qd: &Vector<N>) -> Option<usize> {
     (0..N).find(|&j| !(q[j].is_finite() && qd[j].is_finite() && q[j].abs() <= Q_LIMIT))
@@ -218,6 +250,7 @@ where
         }
     };
     let mut trace = Trace::with_capacity(N, steps / every + 1);
+    let mut progress = Progress::new(progress);
     trace.push(&record(0.0, &x));
     for i in 0..steps {
         x = rk4(&x, i as f64 * h, h, rate);
@@ -228,7 +261,7 @@ where
         }
         if (i + 1) % every == 0 {
             trace.push(&record(t_next, &x));
-            progress(1);
+            progress.one();
         }
     }
     Ok(trace)
@@ -265,6 +298,7 @@ where
     let mut qd = Vector::<N>::zeros();
     let mut state = control.init_state(model);
     let mut trace = Trace::with_capacity(N, ticks / every + 1);
+    let mut progress = Progress::new(progress);
     let additive = AdditiveCache::new();
     let accel = |t: f64, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>| {
         plant.acceleration(
@@ -311,7 +345,7 @@ where
                 tau_applied: applied,
             });
             if n > 0 {
-                progress(1);
+                progress.one();
             }
         }
         if n == ticks {

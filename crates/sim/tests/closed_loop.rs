@@ -421,3 +421,22 @@ fn discrete_lemma_2_on_the_simulated_plant() {
         "eps_bar vs the trapezoid average of eps: relative rms {rel}"
     );
 }
+
+#[test]
+fn progress_adds_up_to_the_samples_in_batches() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    for text in [EXP_SINE, PAPER_SIM] {
+        let s = scenario(text, &[]);
+        let (sum, calls) = (AtomicU64::new(0), AtomicU64::new(0));
+        let run = s
+            .run(Kind::Usde, &|n| {
+                sum.fetch_add(n, Ordering::Relaxed);
+                calls.fetch_add(1, Ordering::Relaxed);
+            })
+            .unwrap();
+        // Every output sample after the first is reported, a few hundred at a time.
+        let samples = run.trace.len() as u64 - 1;
+        assert_eq!(sum.into_inner(), samples, "{}", s.name());
+        assert_eq!(calls.into_inner(), samples.div_ceil(256), "{}", s.name());
+    }
+}
