@@ -56,6 +56,14 @@ def browser():
     driver.quit()
 
 
+def open_page(browser, page):
+    """Opens `page` from disk and waits for its charts (their data is inflated first)."""
+    browser.get(page.as_uri())
+    assert browser.execute_async_script("""
+        const done = arguments[arguments.length - 1];
+        window.usdeReady.then(done, e => done(String(e)));""") is True, page
+
+
 def view_ready(browser):
     """Waits for the page's 3-D view (if it has one) to build; whether it has."""
     return browser.execute_async_script("""
@@ -94,13 +102,12 @@ def test_every_page_opens_from_disk_draws_and_logs_no_error(reproduced, browser)
     assert len(pages) >= 8, pages
     views = 0
     for page in [reproduced / "index.html", *pages]:
-        browser.get(page.as_uri())
+        open_page(browser, page)
         ready = view_ready(browser)
         errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "WARNING")]
         assert not errors, (page, errors)
         panels = browser.execute_script(
-            "return JSON.parse(document.getElementById('figure-data').textContent)"
-            ".reduce((n, f) => n + f.panels.length, 0)")
+            "return window.usdeFigures.reduce((n, f) => n + f.panels.length, 0)")
         charts = browser.execute_script("return window.usdeCharts.length")
         assert charts == panels, page
         if page.parent != reproduced:
@@ -159,7 +166,7 @@ def test_every_command_writes_a_page_that_draws(commands, browser):
         if name == "run":
             page = out / name / "paper-exp-sine" / "index.html"
             assert (out / name / "index.html").exists()
-        browser.get(page.as_uri())
+        open_page(browser, page)
         errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "WARNING")]
         assert not errors, (name, errors)
         charts = browser.execute_script("return window.usdeCharts.length")
@@ -175,7 +182,7 @@ def test_every_command_writes_a_page_that_draws(commands, browser):
 
 
 def test_zoom_follows_and_a_toggle_hides_a_controller_everywhere(reproduced, browser):
-    browser.get((reproduced / "paper-sim" / "index.html").as_uri())
+    open_page(browser, reproduced / "paper-sim" / "index.html")
     # Zoom one chart: every other follows.
     browser.execute_script("window.usdeCharts[0].setScale('x', {min: 5, max: 6});")
     # (uPlot commits a change in a microtask: read it in the next script.)
@@ -205,7 +212,7 @@ def test_zoom_follows_and_a_toggle_hides_a_controller_everywhere(reproduced, bro
 
 
 def test_a_table_sorts_by_a_column(reproduced, browser):
-    browser.get((reproduced / "index.html").as_uri())
+    open_page(browser, reproduced / "index.html")
     header = browser.find_elements(By.CSS_SELECTOR, "table.sortable th")
     column = next(i for i, h in enumerate(header) if h.text.startswith("rmse_e"))
     header[column].click()
@@ -226,7 +233,7 @@ def test_the_report_adds_at_most_10_mb(reproduced):
 
 
 def test_the_view_follows_the_slider_and_the_cursor_of_a_chart(reproduced, browser):
-    browser.get((reproduced / "gravity-panda" / "index.html").as_uri())
+    open_page(browser, reproduced / "gravity-panda" / "index.html")
     assert view_ready(browser) is True
     slider = browser.find_element(By.ID, "view-time")
     browser.execute_script("arguments[0].value = 150; arguments[0].dispatchEvent(new Event('input'));", slider)
@@ -284,7 +291,7 @@ substeps = 4
     run = subprocess.run([BIN, "run", str(scenario), "--out", str(out)], capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
     browser.get_log("browser")  # (what earlier tests' pages logged)
-    browser.get((out / "ur5" / "index.html").as_uri())
+    open_page(browser, out / "ur5" / "index.html")
     assert view_ready(browser) is True
     errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "WARNING")]
     assert not errors, errors

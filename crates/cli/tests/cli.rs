@@ -106,7 +106,7 @@ fn reproduce_writes_every_output_with_the_stable_schema() {
     assert!(md.contains("## paper-sim") && md.contains("| USDE |"));
     // The default CSVs have a row every 20 ms (10 s of paper-exp-sine: 501 rows), so that the
     // whole reproduction stays under 55 MB (about 40 MB with the measured-signal columns, and
-    // the HTML pages, at most 10 MB of it: about 8.5 MB).
+    // the HTML pages, at most 10 MB of it: about 9.0 MB).
     let rows = fs::read_to_string(out.join("paper-exp-sine/usde.csv"))
         .unwrap()
         .lines()

@@ -8,7 +8,8 @@
 //! shows a series (a controller, the truth) in every chart at once. A line with more points than
 //! [`BUCKETS`] columns keeps each column's minimum and maximum (the figures' own decimation), so
 //! no spike is lost; the CSVs the command wrote are linked for the full data. Tables (the
-//! metrics) sort by a click on a column's header.
+//! metrics) sort by a click on a column's header. The figures' data travels gzip-compressed in
+//! base64 (about a third of its JSON), inflated by the browser's own `DecompressionStream`.
 
 use std::fmt::Write as _;
 
@@ -18,8 +19,8 @@ use super::{Figure, Series};
 static UPLOT_JS: &str = include_str!("../../../../assets/uplot/uPlot.iife.min.js");
 static UPLOT_CSS: &str = include_str!("../../../../assets/uplot/uPlot.min.css");
 
-/// Columns a line is decimated to (two points each at most): a screen's width.
-pub const BUCKETS: usize = 500;
+/// Columns a line is decimated to (two points each at most): about a pixel each on the page.
+pub const BUCKETS: usize = 1000;
 
 /// A table on the page.
 pub struct Table {
@@ -356,8 +357,7 @@ fn figures_json(figures: &[Figure]) -> String {
         out.push_str("]}");
     }
     out.push(']');
-    // Inside <script type="application/json">: nothing may close the element.
-    out.replace("</", "<\\/")
+    out
 }
 
 /// The page as one HTML file.
@@ -434,11 +434,11 @@ pub fn page(p: &Page) -> String {
         .collect();
     let _ = write!(
         h,
-        "<script type=\"application/json\" id=\"figure-data\">{}</script>\n\
+        "<script type=\"application/octet-stream\" id=\"figure-data\">{}</script>\n\
          <script>const GROUPS = [{}];</script>\n\
          <script>{UPLOT_JS}</script>\n<script>{SCRIPT}</script>\n<script>{}</script>\n\
          </body>\n</html>\n",
-        figures_json(p.figures),
+        super::view3d::gzip_base64(figures_json(p.figures).as_bytes()),
         groups.join(","),
         if p.view.is_some() {
             super::view3d::SCRIPT
@@ -465,8 +465,14 @@ th.asc::after { content: ' \\25B2'; } th.desc::after { content: ' \\25BC'; }
 /// The page's behaviour: charts from the figure data, the toggles, the linked axes, the sorting.
 const SCRIPT: &str = r#"
 "use strict";
-const FIGURES = JSON.parse(document.getElementById("figure-data").textContent);
+// The page's data travels gzip-compressed in base64; the browser inflates it.
+async function gunzip(b64) {
+  const bytes = Uint8Array.from(atob(b64.trim()), c => c.charCodeAt(0));
+  const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
+  return new Uint8Array(await new Response(stream).arrayBuffer());
+}
 const charts = [];
+window.usdeCharts = charts;
 let syncing = false;
 const cursorSync = uPlot.sync("t");
 function syncX(u, key) {
@@ -529,6 +535,9 @@ function draw(fig, panel, el, series, bands, data) {
   charts.push(u);
   return u;
 }
+async function usdeReport() {
+const FIGURES = JSON.parse(new TextDecoder().decode(await gunzip(document.getElementById("figure-data").textContent)));
+window.usdeFigures = FIGURES;
 const root = document.getElementById("figures");
 const labels = new Map();
 for (const fig of FIGURES) {
@@ -566,6 +575,9 @@ for (const [label, where] of labels) {
   l.appendChild(document.createTextNode(" " + label));
   if (toggles) toggles.appendChild(l);
 }
+return true;
+}
+window.usdeReady = usdeReport();
 window.addEventListener("resize", () => {
   for (const u of charts) u.setSize({ width: Math.max(320, u.root.parentNode.clientWidth), height: 260 });
 });
@@ -580,5 +592,4 @@ for (const table of document.querySelectorAll("table.sortable")) {
     for (const r of rows) body.appendChild(r);
   }));
 }
-window.usdeCharts = charts;
 "#;

@@ -27,8 +27,8 @@ const MAX_FRAMES: usize = 1200;
 /// and the page says so).
 const MAX_MESH_BYTES: u64 = 64 << 20;
 
-/// `bytes` gzip-compressed, in base64.
-fn gzip_base64(bytes: &[u8]) -> String {
+/// `bytes` gzip-compressed, in base64 (the pages' `gunzip` inflates it).
+pub(super) fn gzip_base64(bytes: &[u8]) -> String {
     let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
     // Writing into a Vec cannot fail.
     let _ = gz.write_all(bytes);
@@ -241,11 +241,6 @@ pub fn html(data: &Value) -> String {
 /// The view's behaviour (after the charts' script, which calls `usdeViewTime(t)` on the cursor).
 pub const SCRIPT: &str = r#"
 "use strict";
-async function gunzip(b64) {
-  const bytes = Uint8Array.from(atob(b64.trim()), c => c.charCodeAt(0));
-  const stream = new Blob([bytes]).stream().pipeThrough(new DecompressionStream("gzip"));
-  return new Uint8Array(await new Response(stream).arrayBuffer());
-}
 async function usdeView() {
   const V = JSON.parse(new TextDecoder().decode(await gunzip(document.getElementById("view-data").textContent)));
   const code = new TextDecoder().decode(await gunzip(document.getElementById("three-gz").textContent));
