@@ -52,6 +52,9 @@ def browser():
         options.add_argument(arg)
     options.set_capability("goog:loggingPrefs", {"browser": "ALL"})
     driver = webdriver.Chrome(service=Service(DRIVER), options=options)
+    # A page inflates its data and builds its charts and 3-D view before the tests look; on a
+    # loaded two-core machine that can take seconds.
+    driver.set_script_timeout(180)
     yield driver
     driver.quit()
 
@@ -150,6 +153,8 @@ def commands(reproduced, tmp_path_factory):
         "estimate": ["estimate", "--arm", "scara", "--log", str(log), "--estimator", "gmo"],
         "detect": ["detect", "--arm", "scara", "--log", str(log), "--threshold", "2"],
         "identify": ["identify", "--arm", str(ROOT / "models" / "vertical-2r.urdf"), "--log", str(arm_log)],
+        "estimate-urdf": ["estimate", "--arm", str(ROOT / "models" / "vertical-2r.urdf"), "--log", str(arm_log),
+                          "--estimator", "usde"],
         "sweep": ["sweep", str(short), "--set", "gains.k=0.02,0.1"],
         "tune": ["tune", str(short), "--param", "gains.k", "--range", "0.01..0.2"],
     }
@@ -167,8 +172,20 @@ def test_every_command_writes_a_page_that_draws(commands, browser):
             page = out / name / "paper-exp-sine" / "index.html"
             assert (out / name / "index.html").exists()
         open_page(browser, page)
+        ready = view_ready(browser)
         errors = [e for e in browser.get_log("browser") if e["level"] in ("SEVERE", "WARNING")]
         assert not errors, (name, errors)
+        # A log of a URDF arm is shown moving in 3-D; the SCARA's (no URDF) is not.
+        assert (ready is True) == (name in ("identify", "estimate-urdf")), (name, ready)
+        if ready:
+            assert view_pixels(browser) > 5000, name
+            moved = browser.execute_script("""
+                const v = window.usdeView; v.show(0); const a = v.linkPosition(v.tip);
+                v.show(Math.floor(v.frames / 2)); const b = v.linkPosition(v.tip);
+                return Math.hypot(a[0] - b[0], a[1] - b[1], a[2] - b[2]);""")
+            assert moved > 0.05, (name, moved)
+            # No reference for a log: no ghost, and its box is hidden.
+            assert not browser.find_element(By.ID, "view-ghost").is_displayed(), name
         charts = browser.execute_script("return window.usdeCharts.length")
         assert charts >= 1, name
         assert min(drawn_pixels(browser)) > 3000, name
@@ -251,9 +268,17 @@ def test_the_view_follows_the_slider_and_the_cursor_of_a_chart(reproduced, brows
     # Play runs the arm forward in time.
     browser.execute_script("window.usdeView.show(0)")
     browser.find_element(By.ID, "view-play").click()
-    browser.execute_script("return new Promise(r => setTimeout(r, 600))")
+    # (Animation frames come at the machine's pace: wait for a few, at most a minute.)
+    played = browser.execute_async_script("""
+        const done = arguments[arguments.length - 1], start = performance.now();
+        const poll = () => {
+          const k = window.usdeView.frame();
+          if (k > 3 || performance.now() - start > 60000) done(k); else setTimeout(poll, 50);
+        };
+        poll();""")
     browser.find_element(By.ID, "view-play").click()
-    assert browser.execute_script("return window.usdeView.frame()") > 3
+    assert played > 3, played
+    assert browser.find_element(By.ID, "view-play").text == "Play"
     el = browser.find_element(By.ID, "view")
     browser.execute_script("arguments[0].scrollIntoView()", el)
     el.screenshot(str(SHOTS / "view-gravity-panda.png"))

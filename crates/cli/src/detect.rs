@@ -48,7 +48,12 @@ pub struct Request<'a> {
     pub out: &'a Path,
 }
 
-fn residual(r: &Request, arm: &DynArm, names: &[String], files: &[PathBuf]) -> Result<Residual> {
+fn residual(
+    r: &Request,
+    arm: &DynArm,
+    names: &[String],
+    files: &[PathBuf],
+) -> Result<(Residual, usde_sim::log::Log)> {
     let (log, config) = open(
         files,
         names,
@@ -62,7 +67,7 @@ fn residual(r: &Request, arm: &DynArm, names: &[String], files: &[PathBuf]) -> R
     let residual =
         Residual::of(arm, &config, &log).map_err(|e| anyhow::anyhow!("{}: {e}", shown(files)))?;
     warn_if_coarse(&shown(files), &log.t, &config);
-    Ok(residual)
+    Ok((residual, log))
 }
 
 #[derive(Serialize)]
@@ -104,7 +109,7 @@ struct ContactJson<'a> {
 
 /// Runs the detection and writes its files; returns a summary.
 pub fn run(r: &Request) -> Result<String> {
-    let (arm, names) = crate::load_arm(r.arm)?;
+    let (arm, names, urdf) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     if r.estimator.quantity() == Quantity::Nothing {
         let residuals: Vec<&str> = Kind::ALL
@@ -134,7 +139,7 @@ pub fn run(r: &Request) -> Result<String> {
             (BandValues::fixed(base), None, None, "static".to_string())
         }
         Thresholds::Calibrated { log, how, margin } => {
-            let free = residual(r, &arm, &names, log)?;
+            let (free, _) = residual(r, &arm, &names, log)?;
             let band = free
                 .calibrate(*how, *margin, r.settle)
                 .map_err(|e| anyhow::anyhow!("--calibrate {}: {e}", shown(log)))?;
@@ -149,7 +154,7 @@ pub fn run(r: &Request) -> Result<String> {
         }
     };
     let shown_log = shown(r.log);
-    let whole = residual(r, &arm, &names, r.log)?;
+    let (whole, log) = residual(r, &arm, &names, r.log)?;
     let x = whole.settled(r.settle);
     if x.t.is_empty() {
         bail!(
@@ -245,6 +250,7 @@ pub fn run(r: &Request) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         Some(md),
+        crate::log_view(urdf.as_ref(), &r.arm.arm, "the log", &log),
     )?;
     let written = staging.commit()?;
     let mut summary = format!(

@@ -141,7 +141,7 @@ pub fn warn_if_coarse(shown: &str, t: &[f64], config: &Config) {
 
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
 pub fn run(r: &Request) -> Result<String> {
-    let (arm, names) = crate::load_arm(r.arm)?;
+    let (arm, names, urdf) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     let shown = shown(r.log);
     let kind = r.estimator;
@@ -234,6 +234,7 @@ pub fn run(r: &Request) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         None,
+        crate::log_view(urdf.as_ref(), &r.arm.arm, "the log", &log),
     )?;
     let written = staging.commit()?;
     let skipped = est.status.iter().filter(|s| !s.is_ok()).count();

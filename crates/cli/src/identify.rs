@@ -103,6 +103,15 @@ pub fn run(r: &Request) -> Result<String> {
         writeln!(w)
     })?;
     staging.write_with("identify.md", |w| w.write_all(markdown(report).as_bytes()))?;
+    // The training log's motion on the arm, in 3-D.
+    let view = training.first().map(|(name, log)| {
+        let run = figures::view3d::Run {
+            label: name,
+            t: &log.t,
+            q: &log.q,
+        };
+        figures::view3d::data(&arm.scene, urdf_path, std::slice::from_ref(&run), None)
+    });
     if let Some((nominal, identified)) = &st.first {
         let title = format!(
             "torque on {} ({}), filtered by k = {} s",
@@ -122,6 +131,7 @@ pub fn run(r: &Request) -> Result<String> {
             format!("{} rows from {} log(s).", id.rows, training.len()),
             std::slice::from_ref(&fig),
             Some(markdown(report)),
+            view,
         )?;
     } else {
         figures::html::write_index(
@@ -130,6 +140,7 @@ pub fn run(r: &Request) -> Result<String> {
             format!("{} rows from {} log(s).", id.rows, training.len()),
             &[],
             Some(markdown(report)),
+            view,
         )?;
     }
     let written = staging.commit()?;

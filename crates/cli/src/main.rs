@@ -96,7 +96,15 @@ static ALLOCATOR: usde_cli::rt::Counting = usde_cli::rt::Counting;
 
 /// The arm named on the command line: `scara`, or a URDF file (its warnings printed) with
 /// gravity in its root frame; with the joints' names.
-fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<(usde_core::dynamic::DynArm, Vec<String>)> {
+/// The arm `--arm` names: its dynamics, its joints' names, and the URDF arm it came from (for
+/// the 3-D view), if it came from one.
+fn load_arm(
+    args: &usde_cli::args::ArmArgs,
+) -> Result<(
+    usde_core::dynamic::DynArm,
+    Vec<String>,
+    Option<usde_urdf::UrdfArm>,
+)> {
     let gravity = &args.gravity.0;
     if args.arm == "scara" {
         return Ok((
@@ -104,6 +112,7 @@ fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<(usde_core::dynamic::DynAr
             usde_core::model::Scara::<f64>::JOINT_NAMES
                 .map(String::from)
                 .to_vec(),
+            None,
         ));
     }
     if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
@@ -121,7 +130,28 @@ fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<(usde_core::dynamic::DynAr
         eprintln!("warning: {w}");
     }
     let g = nalgebra::Vector3::new(gravity[0], gravity[1], gravity[2]);
-    Ok((urdf.dyn_arm(g)?, urdf.joint_names.clone()))
+    Ok((urdf.dyn_arm(g)?, urdf.joint_names.clone(), Some(urdf)))
+}
+
+/// The 3-D view of a log's motion on `urdf`'s arm (at `path`), for a command's page.
+fn log_view(
+    urdf: Option<&usde_urdf::UrdfArm>,
+    path: &str,
+    label: &str,
+    log: &usde_sim::log::Log,
+) -> Option<serde_json::Value> {
+    let arm = urdf?;
+    let run = figures::view3d::Run {
+        label,
+        t: &log.t,
+        q: &log.q,
+    };
+    Some(figures::view3d::data(
+        &arm.scene,
+        Path::new(path),
+        std::slice::from_ref(&run),
+        None,
+    ))
 }
 
 fn main() -> ExitCode {

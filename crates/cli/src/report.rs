@@ -198,12 +198,14 @@ fn scenario_page(r: &ScenarioResult, figs: &[figures::Figure], csvs: &[String]) 
         let runs: Vec<figures::view3d::Run> = r
             .runs
             .iter()
-            .map(|run| figures::view3d::Run {
-                label: run.controller.label(),
-                trace: &run.trace,
-            })
+            .map(|run| figures::view3d::Run::of(run.controller.label(), &run.trace))
             .collect();
-        figures::view3d::data(&arm.scene, &path, &runs)
+        let reference = r.runs.first().map(|run| figures::view3d::Run {
+            label: "q_d",
+            t: &run.trace.t,
+            q: &run.trace.q_d,
+        });
+        figures::view3d::data(&arm.scene, &path, &runs, reference.as_ref())
     });
     html::page(&html::Page {
         title: format!("usde: {}", r.scenario.name()),

@@ -208,7 +208,7 @@ fn panel(title: &str, values: &[u64], d: &Distribution, budget: Option<u64>) -> 
 pub fn run(r: &Request) -> Result<String> {
     r.options.check().map_err(|e| anyhow!(e))?;
     let budget_ns = (r.options.budget * 1e9).round() as u64;
-    let (arm, joints) = crate::load_arm(r.arm)?;
+    let (arm, joints, _) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     let period = 1.0 / r.options.rate;
     let controller = DynController::new(&arm, &Config::new(r.estimator, n, period))?;

@@ -318,6 +318,7 @@ pub fn run(
         ),
         &figs,
         None,
+        None,
     )?;
     let written = staging.commit()?;
     for line in unstable_runs(axes, &rows) {

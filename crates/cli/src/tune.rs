@@ -338,6 +338,7 @@ pub fn run(r: &Request) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         None,
+        None,
     )?;
     let written = staging.commit()?;
     let objective = match r.objective {

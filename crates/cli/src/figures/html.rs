@@ -116,13 +116,15 @@ fn markdown_html(md: &str) -> String {
 }
 
 /// Writes `index.html` into `staging`: the command's figures interactive, its Markdown summary
-/// with sortable tables, and a link to every other file it writes (the full data).
+/// with sortable tables, a URDF arm's 3-D view if given, and a link to every other file it
+/// writes (the full data).
 pub fn write_index(
     staging: &mut crate::output::Staging,
     title: String,
     intro: String,
     figures: &[Figure],
     markdown: Option<String>,
+    view: Option<serde_json::Value>,
 ) -> anyhow::Result<()> {
     let links = staging
         .files()
@@ -139,7 +141,7 @@ pub fn write_index(
         figures,
         source: None,
         markdown,
-        view: None,
+        view,
     });
     staging.write_with("index.html", |w| w.write_all(html.as_bytes()))
 }

@@ -54,15 +54,29 @@ fn r6(x: f64) -> Value {
         .unwrap_or(Value::Null)
 }
 
-/// One controller's run for the view: its label and trace.
+/// One motion of the arm for the view (a controller's run, a log): its label, times and `q`
+/// (one vector per joint).
 pub struct Run<'a> {
     pub label: &'a str,
-    pub trace: &'a Trace,
+    pub t: &'a [f64],
+    pub q: &'a [Vec<f64>],
 }
 
-/// The view's data: the robot, its meshes, and `q` of every run (and the reference) at the
-/// frames' times. `urdf` is where the file is, for its meshes.
-pub fn data(scene: &Scene, urdf: &Path, runs: &[Run]) -> Value {
+impl<'a> Run<'a> {
+    /// A simulated run's motion.
+    pub fn of(label: &'a str, trace: &'a Trace) -> Self {
+        Self {
+            label,
+            t: &trace.t,
+            q: &trace.q,
+        }
+    }
+}
+
+/// The view's data: the robot, its meshes, and `q` of every run (and of `reference`, drawn as a
+/// ghost) at the frames' times, which span the first run. `urdf` is where the file is, for its
+/// meshes.
+pub fn data(scene: &Scene, urdf: &Path, runs: &[Run], reference: Option<&Run>) -> Value {
     let mut warnings: Vec<String> = Vec::new();
     let mut meshes: Vec<(String, Value)> = Vec::new();
     let mut total: u64 = 0;
@@ -162,7 +176,7 @@ pub fn data(scene: &Scene, urdf: &Path, runs: &[Run]) -> Value {
         })
         .collect();
     // The frames: evenly spaced over the first run's time, each at the nearest sample.
-    let t = runs.first().map_or(&[][..], |r| &r.trace.t[..]);
+    let t = runs.first().map_or(&[][..], |r| r.t);
     let (start, end) = (
         t.first().copied().unwrap_or(0.0),
         t.last().copied().unwrap_or(0.0),
@@ -179,17 +193,16 @@ pub fn data(scene: &Scene, urdf: &Path, runs: &[Run]) -> Value {
             }
         })
         .collect();
-    let at = |trace: &Trace, signal: &Vec<Vec<f64>>| -> Vec<Vec<Value>> {
+    let at = |run: &Run| -> Vec<Vec<Value>> {
         let mut i = 0;
         times
             .iter()
             .map(|&time| {
-                while i + 1 < trace.t.len()
-                    && (trace.t[i + 1] - time).abs() <= (trace.t[i] - time).abs()
+                while i + 1 < run.t.len() && (run.t[i + 1] - time).abs() <= (run.t[i] - time).abs()
                 {
                     i += 1;
                 }
-                signal
+                run.q
                     .iter()
                     .map(|q| q.get(i).map_or(Value::Null, |&x| r6(x)))
                     .collect()
@@ -198,11 +211,9 @@ pub fn data(scene: &Scene, urdf: &Path, runs: &[Run]) -> Value {
     };
     let frames: Vec<Value> = runs
         .iter()
-        .map(|r| json!({ "label": r.label, "q": at(r.trace, &r.trace.q) }))
+        .map(|r| json!({ "label": r.label, "q": at(r) }))
         .collect();
-    let reference = runs
-        .first()
-        .map_or(Value::Null, |r| json!(at(r.trace, &r.trace.q_d)));
+    let reference = reference.map_or(Value::Null, |r| json!(at(r)));
     json!({
         "root": scene.root,
         "has_visuals": scene.has_visuals(),
@@ -223,10 +234,15 @@ pub fn data(scene: &Scene, urdf: &Path, runs: &[Run]) -> Value {
 /// The view's part of the page: its panel (filled by [`SCRIPT`]), its data and the library.
 pub fn html(data: &Value) -> String {
     let json = gzip_base64(data.to_string().as_bytes());
+    let ghost = if data["reference"].is_null() {
+        ""
+    } else {
+        " The reference q_d is drawn as a ghost."
+    };
     format!(
         "<h2>The arm, over the run</h2>\n<p class=\"note\">Drag to turn, scroll to zoom, right-drag \
-         to pan. The arm follows the slider, <em>Play</em>, and the cursor over any chart of time. \
-         The reference q_d is drawn as a ghost.</p>\n\
+         to pan. The arm follows the slider, <em>Play</em>, and the cursor over any chart of time.\
+         {ghost}</p>\n\
          <div id=\"view-controls\"><button id=\"view-play\" type=\"button\">Play</button> \
          <input id=\"view-time\" type=\"range\" min=\"0\" value=\"0\" step=\"1\"> \
          <span id=\"view-clock\"></span> <select id=\"view-run\"></select> \
@@ -359,6 +375,7 @@ async function usdeView() {
   const slider = document.getElementById("view-time"), clock = document.getElementById("view-clock");
   const select = document.getElementById("view-run"), ghostBox = document.getElementById("view-ghost");
   slider.max = String(V.t.length - 1);
+  if (!V.reference) ghostBox.parentNode.style.display = "none";
   V.runs.forEach((r, i) => { const o = document.createElement("option"); o.value = i; o.textContent = r.label; select.appendChild(o); });
   let frame = 0;
   function show(k) {
@@ -487,17 +504,13 @@ mod tests {
         let arm = usde_urdf::UrdfArm::from_urdf("r.urdf", URDF).unwrap();
         // 2 s at 1 kHz: 61 frames at 30 per second, each at its sample.
         let (a, b) = (trace(2001, 1e-3), trace(2001, 1e-3));
-        let runs = [
-            Run {
-                label: "PD",
-                trace: &a,
-            },
-            Run {
-                label: "USDE",
-                trace: &b,
-            },
-        ];
-        let v = data(&arm.scene, &urdf, &runs);
+        let runs = [Run::of("PD", &a), Run::of("USDE", &b)];
+        let reference = Run {
+            label: "q_d",
+            t: &a.t,
+            q: &a.q_d,
+        };
+        let v = data(&arm.scene, &urdf, &runs, Some(&reference));
         let t = v["t"].as_array().unwrap();
         assert_eq!(t.len(), 61);
         assert_eq!(v["runs"].as_array().unwrap().len(), 2);
@@ -558,20 +571,16 @@ mod tests {
         let v = data(
             &arm.scene,
             Path::new("r.urdf"),
-            &[Run {
-                label: "PD",
-                trace: &short,
-            }],
+            &[Run::of("PD", &short)],
+            None,
         );
         assert_eq!(v["t"].as_array().unwrap().len(), 5);
         let long = trace(200_001, 1e-3);
         let v = data(
             &arm.scene,
             Path::new("r.urdf"),
-            &[Run {
-                label: "PD",
-                trace: &long,
-            }],
+            &[Run::of("PD", &long)],
+            None,
         );
         let t = v["t"].as_array().unwrap();
         assert_eq!(t.len(), MAX_FRAMES);
