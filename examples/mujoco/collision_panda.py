@@ -663,10 +663,17 @@ def figure(results, path, condition="all (mass +10%)"):
     plt.close(fig)
 
 
+def slug(name):
+    """A condition's folder: its name in letters, digits and dashes, the sign of a change kept
+    ("mass +10%" and "mass -10%" run side by side and must not share one)."""
+    words = name.lower().replace("+", " plus ").replace("-", " minus ").replace("%", " pct ")
+    return re.sub(r"[^a-z0-9]+", "-", words).strip("-")
+
+
 def _study(job):
     name, size, folder, seed = job
     started = time.time()
-    result = study(name, size, folder / re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-"), seed)
+    result = study(name, size, folder / slug(name), seed)
     print(f"  {name}: {result['simulated_s']:.0f} s simulated in {time.time() - started:.0f} s", flush=True)
     return result
 

@@ -156,3 +156,11 @@ def test_the_short_benchmark_measures_what_it_reports(short):
     assert full.count("\n| ") == len(rows) + 1
     assert compact.count("\n| ") == expected + 1
     assert (out / "collision.png").stat().st_size > 20_000
+
+
+def test_every_condition_has_a_folder_of_its_own():
+    # Conditions run in parallel processes, each writing its nominal URDF and logs into its
+    # folder: "mass +10%" and "mass -10%" once shared one, and wrote over each other.
+    folders = [cp.slug(name) for name in cp.CONDITIONS]
+    assert len(set(folders)) == len(folders), folders
+    assert cp.slug("all (mass +10%)") == "all-mass-plus-10-pct"
