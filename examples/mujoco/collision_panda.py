@@ -461,8 +461,11 @@ def score(condition, arm, name, scheme, calibration, contact, free):
     rows = np.flatnonzero(~np.isnan(contact["first"][offset:-1])) + 1
     err = found["residual"][rows] - truth_f[rows - 1] if rows.size else np.zeros((0, N))
     alarms, seconds = 0, 0.0
+    # The contact-free runs against the same band, calibrated once above (the same band as
+    # calibrating again, at a fraction of the cost).
+    once = {key: v for key, v in opts.items() if key not in ("threshold", "calibrate", "scheduled", "margin")}
     for log in free:
-        f = usde.detect(arm, log_of(log), kind, **opts)
+        f = usde.detect(arm, log_of(log), kind, band=found["band"], **once)
         alarms += len(f["contacts"])
         seconds += f["t"][-1] - f["t"][0]
     d = np.array(delays) * 1e3

@@ -50,6 +50,7 @@ def detect(
     kind: Kind = "gmo",
     threshold: float | ArrayLike | None = None,
     calibrate: str | PathLike[str] | Mapping[str, ArrayLike] | None = None,
+    band: Mapping[str, ArrayLike] | None = None,
     scheduled: bool = False,
     margin: float = 1.5,
     min_duration: float = 0.003,
@@ -65,9 +66,10 @@ def detect(
     `usde detect` finds them: the residual of `kind` ("gmo", "mude" or "ndo": d_hat; "usde": its
     external torque eps_hat + H_f, eq. 4, with the model's H filtered as eps is) against a band per joint, static (`threshold`: one value or one per
     joint [N m]) or calibrated on the contact-free log `calibrate` (`margin` times its largest
-    residual, or with `scheduled` a band on |qd| and |tau|); a contact after `min_duration` [s]
-    above the band, ended after as long below `release` of it; the first `settle` seconds of each
-    log left out. Returns {"contacts": [{"onset", "detected", "end", "link" (0-based: the contact
+    residual, or with `scheduled` a band on |qd| and |tau|), or a band already calibrated
+    (`band`: the "band" an earlier call returns, to score many logs against one calibration); a
+    contact after `min_duration` [s] above the band, ended after as long below `release` of it;
+    the first `settle` seconds of each log left out. Returns {"contacts": [{"onset", "detected", "end", "link" (0-based: the contact
     is on its link or beyond), "joints" (bools), "peak", "external"}], "band": {"base",
     "velocity", "torque"}, "t", "residual" (rows x joints), "bands" (rows x joints),
     "in_contact"}."""

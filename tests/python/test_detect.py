@@ -76,10 +76,21 @@ def test_python_detects_as_the_command_does(logs, tmp_path):
 def test_bad_requests_are_named(logs):
     urdf, free, hit = logs
     arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
-    with pytest.raises(ValueError, match="give `threshold`"):
+    with pytest.raises(ValueError, match="give one of `threshold`"):
         usde.detect(arm, hit)
-    with pytest.raises(ValueError, match="not both"):
+    with pytest.raises(ValueError, match="give one of `threshold`"):
         usde.detect(arm, hit, threshold=1.0, calibrate=free)
+    band = usde.detect(arm, free, calibrate=free)["band"]
+    with pytest.raises(ValueError, match="give one of `threshold`"):
+        usde.detect(arm, hit, calibrate=free, band=band)
+    with pytest.raises(ValueError, match="`band` has no \"torque\""):
+        usde.detect(arm, hit, band={"base": band["base"], "velocity": band["velocity"]})
+    with pytest.raises(ValueError, match=r'band\["base"\]` needs 2 entries'):
+        usde.detect(arm, hit, band=dict(band, base=[1.0]))
+    with pytest.raises(ValueError, match="`band` must be a dict"):
+        usde.detect(arm, hit, band=[1.0, 1.0])
+    with pytest.raises(ValueError, match="band.base"):
+        usde.detect(arm, hit, band=dict(band, base=[float("nan"), 1.0]))
     with pytest.raises(ValueError, match="`kind` = \"pd\": it estimates nothing"):
         usde.detect(arm, hit, "pd", threshold=1.0)
     with pytest.raises(ValueError, match="release"):
@@ -88,6 +99,20 @@ def test_bad_requests_are_named(logs):
         usde.detect(arm, hit, threshold=[1.0, -1.0])
     with pytest.warns(UserWarning, match=r"`release`: release 0.6 is at most 1/margin = 0.667"):
         usde.detect(arm, hit, calibrate=free, release=0.6)
+
+
+def test_a_band_calibrated_once_scores_as_calibrating_again(logs):
+    urdf, free, hit = logs
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    for kind in ("gmo", "usde"):
+        again = usde.detect(arm, hit, kind, calibrate=free, scheduled=True, margin=1.5)
+        once = usde.detect(arm, hit, kind, band=again["band"])
+        assert once["contacts"] and len(once["contacts"]) == len(again["contacts"]), kind
+        for a, b in zip(once["contacts"], again["contacts"]):
+            assert a.keys() == b.keys()
+            assert all(np.array_equal(a[key], b[key]) for key in a), (kind, a, b)
+        assert np.array_equal(once["bands"], again["bands"]), kind
+        assert all(np.array_equal(once["band"][key], again["band"][key]) for key in ("base", "velocity", "torque"))
 
 
 def test_the_per_tick_detector_finds_what_detect_finds(logs):

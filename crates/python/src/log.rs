@@ -312,17 +312,37 @@ pub(crate) fn estimate<'py>(
     Ok(out)
 }
 
+/// A band as `detect` returns it ({"base", "velocity", "torque"}, one value per joint each).
+fn band_values(b: &Bound<'_, PyAny>, n: usize) -> PyResult<usde_sim::detect::BandValues> {
+    let dict = b.downcast::<PyDict>().map_err(|_| {
+        value_error("`band` must be a dict with \"base\", \"velocity\" and \"torque\"")
+    })?;
+    let part = |key: &str| -> PyResult<Vec<f64>> {
+        let v = dict
+            .get_item(key)?
+            .ok_or_else(|| value_error(format!("`band` has no {key:?}")))?;
+        crate::float_vec(&format!("band[{key:?}]"), &v, n)
+    };
+    Ok(usde_sim::detect::BandValues {
+        base: part("base")?,
+        velocity: part("velocity")?,
+        torque: part("torque")?,
+    })
+}
+
 /// Collisions along the log at `path` (a file or a dict of arrays, as `estimate` takes), as
 /// `usde detect` finds them: the residual of `kind` ("gmo", "mude" or "ndo": `d_hat`; "usde": its
 /// external torque `eps_hat + H_f`, eq. 4) against a band per joint, static (`threshold`: one value or one per
 /// joint [N m]) or calibrated on the contact-free log `calibrate` (`margin` times its largest
-/// residual, or with `scheduled` a band on |qd| and |tau|); a contact after `min_duration` [s]
+/// residual, or with `scheduled` a band on |qd| and |tau|), or a band already calibrated
+/// (`band`: the dict {"base", "velocity", "torque"} a call's "band" returns, so that several logs
+/// are scored against one calibration without computing it again); a contact after `min_duration` [s]
 /// above the band, ended after as long below `release` of it; the first `settle` seconds of each
 /// log left out. Returns {"contacts": [{"onset", "detected", "end", "link" (0-based: the contact
 /// is on its link or beyond), "joints" (bools), "peak", "external"}], "band": {"base",
 /// "velocity", "torque"}, "t", "residual" (rows x joints), "bands" (rows x joints), "in_contact"}.
 #[pyfunction]
-#[pyo3(signature = (arm, path, kind="gmo", threshold=None, calibrate=None, scheduled=false, margin=1.5, min_duration=0.003, release=usde_sim::detect::RELEASE, settle=1.0, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
+#[pyo3(signature = (arm, path, kind="gmo", threshold=None, calibrate=None, band=None, scheduled=false, margin=1.5, min_duration=0.003, release=usde_sim::detect::RELEASE, settle=1.0, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn detect<'py>(
     py: Python<'py>,
@@ -331,6 +351,7 @@ pub(crate) fn detect<'py>(
     kind: &str,
     threshold: Option<Bound<'py, PyAny>>,
     calibrate: Option<Bound<'py, PyAny>>,
+    band: Option<Bound<'py, PyAny>>,
     scheduled: bool,
     margin: f64,
     min_duration: f64,
@@ -373,21 +394,23 @@ pub(crate) fn detect<'py>(
         Residual::of(&arm.arm, &config, &log)
             .map_err(|e| LogError::new_err(format!("{}: {e}", source.name())))
     };
-    let band = match (&threshold, &calibrate) {
-        (Some(_), Some(_)) => return Err(value_error("give `threshold` or `calibrate`, not both")),
-        (None, None) => {
-            return Err(value_error(
-                "give `threshold` (static, N m) or `calibrate` (a contact-free log)",
-            ))
-        }
-        (Some(th), None) => {
+    let given = [threshold.is_some(), calibrate.is_some(), band.is_some()];
+    if given.iter().filter(|&&g| g).count() != 1 {
+        return Err(value_error(
+            "give one of `threshold` (static, N m), `calibrate` (a contact-free log) or `band` (a \
+             calibrated band: the \"band\" of an earlier call)",
+        ));
+    }
+    let band = match (&threshold, &calibrate, &band) {
+        (_, _, Some(b)) => band_values(b, n)?,
+        (Some(th), _, _) => {
             let values: Vec<f64> = match th.extract::<f64>() {
                 Ok(x) => vec![x; n],
                 Err(_) => crate::float_vec("threshold", th, n)?,
             };
             BandValues::fixed(values)
         }
-        (None, Some(free)) => {
+        (_, Some(free), _) => {
             let how = if scheduled {
                 Calibration::Scheduled
             } else {
@@ -403,6 +426,7 @@ pub(crate) fn detect<'py>(
                 .calibrate(how, margin, settle)
                 .map_err(|e| value_error(format!("`calibrate` {}: {e}", free.name())))?
         }
+        (None, None, None) => return Err(value_error("give `threshold`, `calibrate` or `band`")),
     };
     let x = residual(&Source::from_py("path", &path)?)?.settled(settle);
     let found = x
