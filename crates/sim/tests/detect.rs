@@ -153,7 +153,10 @@ fn bad_inputs_are_named() {
 /// The residuals along a log of the vertical 2R arm with known friction (`<dynamics>`) tracing
 /// `q_j = 0.5 sin(2 t + j)` under a constant external torque `d`: each row's torque is the one
 /// that realizes the motion over the interval from it (its midpoint's `M q'' + C q' + G + f - d`).
-fn residuals_on_a_known_motion(d: [f64; 2]) -> Vec<(usde_core::compose::Kind, Vec<Vec<f64>>)> {
+fn residuals_on_a_known_motion(
+    d: [f64; 2],
+    velocity: usde_core::control_loop::Velocity,
+) -> Vec<(usde_core::compose::Kind, Vec<Vec<f64>>)> {
     use usde_core::compose::Kind;
     use usde_core::dynamic::Config;
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
@@ -199,11 +202,15 @@ fn residuals_on_a_known_motion(d: [f64; 2]) -> Vec<(usde_core::compose::Kind, Ve
             log.tau[j].push(inv[j] + f[j] - d[j]);
         }
     }
+    if velocity != usde_core::control_loop::Velocity::Measured {
+        log.qd = None;
+    }
     [Kind::Gmo, Kind::Mude, Kind::Usde]
         .into_iter()
         .map(|kind| {
             let config = Config {
                 k: 0.02,
+                velocity,
                 ..Config::new(kind, 2, h)
             };
             let r = usde_sim::detect::Residual::of(&arm, &config, &log).unwrap();
@@ -219,7 +226,7 @@ fn residuals_on_a_known_motion(d: [f64; 2]) -> Vec<(usde_core::compose::Kind, Ve
 #[test]
 fn the_usde_residual_recovers_a_constant_external_torque_like_the_gmo_and_the_mude() {
     let d = [1.5, -0.7];
-    for (kind, r) in residuals_on_a_known_motion(d) {
+    for (kind, r) in residuals_on_a_known_motion(d, usde_core::control_loop::Velocity::Measured) {
         let mut worst = 0.0_f64;
         for j in 0..2 {
             for x in &r[j][5000..] {
@@ -237,4 +244,26 @@ fn the_usde_residual_recovers_a_constant_external_torque_like_the_gmo_and_the_mu
         };
         assert!(worst < tolerance, "{kind:?}: off by {worst} N m");
     }
+}
+
+/// On a log without velocities the USDE's `H` is taken at the central differences of the
+/// positions, not at the velocity the loop itself used (its filtered difference, 2 ms here):
+/// measured on this motion, `H` at the loop's velocity would agree with the GMO (which uses that
+/// velocity) to 1.1e-3 N m but miss `d` by 4.1e-2 N m, the lag's error; at the central
+/// differences the USDE misses `d` by 2.3e-3 N m, and that is kept.
+#[test]
+fn without_velocities_the_usde_residual_takes_h_at_central_differences() {
+    use usde_core::compose::Kind;
+    let d = [1.5, -0.7];
+    let velocity = usde_core::control_loop::Velocity::FromPosition { filter: 0.002 };
+    let r = residuals_on_a_known_motion(d, velocity);
+    let usde = &r.iter().find(|(kind, _)| *kind == Kind::Usde).unwrap().1;
+    let mut worst = 0.0_f64;
+    for j in 0..2 {
+        for x in &usde[j][5000..] {
+            assert!(x.is_finite());
+            worst = worst.max((x - d[j]).abs());
+        }
+    }
+    assert!(worst < 5e-3, "off by {worst} N m");
 }
