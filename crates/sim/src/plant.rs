@@ -165,6 +165,77 @@ pub fn cholesky_solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Ve
     Some(x)
 }
 
+/// [`cholesky_solve`] of `L` systems at once, struct-of-arrays: every operation of the scalar
+/// solve, in its order, applied to each lane in turn, so that each lane's result is the scalar
+/// one to the last bit (square roots and divisions are correctly rounded, in a vector register
+/// or not) while the lanes' dependency chains overlap. For stepping several runs in lockstep
+/// (`benches/lockstep.rs` measures what that gains).
+pub fn cholesky_solve_lanes<const N: usize, const L: usize>(
+    m: &[Matrix<N>; L],
+    b: &[Vector<N>; L],
+) -> [Option<Vector<N>>; L] {
+    let mut l = *m;
+    let mut ok = [true; L];
+    for j in 0..N {
+        for k in 0..j {
+            let mut factor = [0.0; L];
+            for (f, l) in factor.iter_mut().zip(&l) {
+                *f = -l[(j, k)];
+            }
+            for i in j..N {
+                for (lane, f) in l.iter_mut().zip(&factor) {
+                    lane[(i, j)] += f * lane[(i, k)];
+                }
+            }
+        }
+        for (lane, ok) in l.iter_mut().zip(&mut ok) {
+            let diag = lane[(j, j)];
+            if diag.is_nan() || diag <= 0.0 {
+                *ok = false;
+            }
+            lane[(j, j)] = diag.sqrt();
+        }
+        for i in j + 1..N {
+            for lane in l.iter_mut() {
+                lane[(i, j)] /= lane[(j, j)];
+            }
+        }
+    }
+    let mut x = *b;
+    for i in 0..N {
+        for (x, l) in x.iter_mut().zip(&l) {
+            let coeff = x[i] / l[(i, i)];
+            x[i] = coeff;
+            for r in i + 1..N {
+                x[r] += -coeff * l[(r, i)];
+            }
+        }
+    }
+    for i in (0..N).rev() {
+        let len = N - 1 - i;
+        for (x, l) in x.iter_mut().zip(&l) {
+            let mut dot = 0.0;
+            let mut acc = [0.0; 8];
+            let mut r = 0;
+            while len - r >= 8 {
+                for (a, acc) in acc.iter_mut().enumerate() {
+                    *acc += l[(i + 1 + r + a, i)] * x[i + 1 + r + a];
+                }
+                r += 8;
+            }
+            dot += acc[0] + acc[4];
+            dot += acc[1] + acc[5];
+            dot += acc[2] + acc[6];
+            dot += acc[3] + acc[7];
+            for r in r..len {
+                dot += l[(i + 1 + r, i)] * x[i + 1 + r];
+            }
+            x[i] = (x[i] - dot) / l[(i, i)];
+        }
+    }
+    std::array::from_fn(|k| ok[k].then_some(x[k]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -224,6 +295,43 @@ mod tests {
             let cached = plant.disturbance_cached(&cache, t, &qd, &tau);
             let plain = plant.disturbance(t, &qd, &tau);
             assert_eq!(cached.map(f64::to_bits), plain.map(f64::to_bits), "t = {t}");
+        }
+    }
+
+    fn lanes_same_as_scalar<const N: usize>(rng: &mut rand_chacha::ChaCha8Rng) {
+        use rand::Rng;
+        let mut m = [Matrix::<N>::zeros(); 4];
+        let mut b = [Vector::<N>::zeros(); 4];
+        for k in 0..4 {
+            let a = Matrix::<N>::from_fn(|_, _| rng.gen_range(-1.0..1.0));
+            m[k] = a * a.transpose() + Matrix::<N>::identity() * 1e-3;
+            b[k] = Vector::<N>::from_fn(|_, _| rng.gen_range(-5.0..5.0));
+        }
+        // One lane not positive definite.
+        m[2][(0, 0)] = -1.0;
+        let lanes = cholesky_solve_lanes(&m, &b);
+        for k in 0..4 {
+            let one = cholesky_solve(&m[k], &b[k]);
+            assert_eq!(lanes[k].is_some(), one.is_some(), "lane {k}");
+            if let (Some(x), Some(y)) = (lanes[k], one) {
+                for i in 0..N {
+                    assert_eq!(x[i].to_bits(), y[i].to_bits(), "N {N}, lane {k}, {i}");
+                }
+            }
+        }
+        assert!(lanes[2].is_none());
+    }
+
+    #[test]
+    fn the_lanes_solve_is_the_scalar_one_to_the_last_bit() {
+        use rand::SeedableRng;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+        for _ in 0..200 {
+            lanes_same_as_scalar::<1>(&mut rng);
+            lanes_same_as_scalar::<2>(&mut rng);
+            lanes_same_as_scalar::<3>(&mut rng);
+            lanes_same_as_scalar::<7>(&mut rng);
+            lanes_same_as_scalar::<10>(&mut rng);
         }
     }
 
