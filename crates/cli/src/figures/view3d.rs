@@ -1,4 +1,5 @@
-//! The 3-D view of a URDF arm on a scenario's page, animated over its runs: the robot built from
+//! The 3-D view of a URDF arm on a scenario's page (animated over its runs) or on the page of a
+//! command that reads a log of it (over the log): the robot built from
 //! the URDF's visual geometry ([`usde_urdf::view::Scene`]: boxes, cylinders, capsules, spheres,
 //! and STL, COLLADA or OBJ meshes where the file names them), each joint moved by the run's `q`
 //! (or held where the arm holds it), drawn by three.js 0.187.0 (vendored from npm in
@@ -23,8 +24,8 @@ static THREE_JS: &str = include_str!("../../../../assets/three/three-view.min.js
 const FRAMES_PER_SECOND: f64 = 30.0;
 const MAX_FRAMES: usize = 1200;
 
-/// Meshes larger than this in all are not embedded (the links are drawn as segments instead,
-/// and the page says so).
+/// Meshes past this many bytes in all are not embedded: they are left out, and the page names
+/// them under the view.
 const MAX_MESH_BYTES: u64 = 64 << 20;
 
 /// `bytes` gzip-compressed, in base64 (the pages' `gunzip` inflates it).
