@@ -146,6 +146,18 @@ pub fn write_index(
     staging.write_with("index.html", |w| w.write_all(html.as_bytes()))
 }
 
+/// `bytes` gzip-compressed, in base64: how a page carries its data (the page's `gunzip`
+/// inflates it).
+pub(super) fn gzip_base64(bytes: &[u8]) -> String {
+    use base64::Engine as _;
+    use std::io::Write as _;
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
+    // Writing into a Vec cannot fail.
+    let _ = gz.write_all(bytes);
+    let packed = gz.finish().unwrap_or_default();
+    base64::engine::general_purpose::STANDARD.encode(packed)
+}
+
 /// Text for HTML.
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -440,7 +452,7 @@ pub fn page(p: &Page) -> String {
          <script>const GROUPS = [{}];</script>\n\
          <script>{UPLOT_JS}</script>\n<script>{SCRIPT}</script>\n<script>{}</script>\n\
          </body>\n</html>\n",
-        super::view3d::gzip_base64(figures_json(p.figures).as_bytes()),
+        gzip_base64(figures_json(p.figures).as_bytes()),
         groups.join(","),
         if p.view.is_some() {
             super::view3d::SCRIPT
@@ -538,46 +550,46 @@ function draw(fig, panel, el, series, bands, data) {
   return u;
 }
 async function usdeReport() {
-const FIGURES = JSON.parse(new TextDecoder().decode(await gunzip(document.getElementById("figure-data").textContent)));
-window.usdeFigures = FIGURES;
-const root = document.getElementById("figures");
-const labels = new Map();
-for (const fig of FIGURES) {
-  const h = document.createElement("h3");
-  h.textContent = fig.title;
-  root.appendChild(h);
-  for (const panel of fig.panels) {
-    const el = document.createElement("div");
-    el.className = "panel";
-    root.appendChild(el);
-    const u = chart(fig, panel, el);
-    u.series.forEach((s, i) => {
-      if (i === 0 || / \(band (high|low)\)$/.test(s.label)) return;
-      const group = GROUPS.find(g => s.label === g || s.label.startsWith(g + " ")) || s.label;
-      if (!labels.has(group)) labels.set(group, []);
-      labels.get(group).push([u, i]);
-    });
-  }
-}
-const toggles = document.getElementById("toggles");
-for (const [label, where] of labels) {
-  const box = document.createElement("input");
-  box.type = "checkbox";
-  box.checked = true;
-  box.dataset.label = label;
-  box.addEventListener("change", () => {
-    for (const [u, i] of where) {
-      u.setSeries(i, { show: box.checked });
-      const band = u.series.findIndex(s => s.label === u.series[i].label + " (band high)");
-      if (band > 0) { u.setSeries(band, { show: box.checked }); u.setSeries(band + 1, { show: box.checked }); }
+  const FIGURES = JSON.parse(new TextDecoder().decode(await gunzip(document.getElementById("figure-data").textContent)));
+  window.usdeFigures = FIGURES;
+  const root = document.getElementById("figures");
+  const labels = new Map();
+  for (const fig of FIGURES) {
+    const h = document.createElement("h3");
+    h.textContent = fig.title;
+    root.appendChild(h);
+    for (const panel of fig.panels) {
+      const el = document.createElement("div");
+      el.className = "panel";
+      root.appendChild(el);
+      const u = chart(fig, panel, el);
+      u.series.forEach((s, i) => {
+        if (i === 0 || / \(band (high|low)\)$/.test(s.label)) return;
+        const group = GROUPS.find(g => s.label === g || s.label.startsWith(g + " ")) || s.label;
+        if (!labels.has(group)) labels.set(group, []);
+        labels.get(group).push([u, i]);
+      });
     }
-  });
-  const l = document.createElement("label");
-  l.appendChild(box);
-  l.appendChild(document.createTextNode(" " + label));
-  if (toggles) toggles.appendChild(l);
-}
-return true;
+  }
+  const toggles = document.getElementById("toggles");
+  for (const [label, where] of labels) {
+    const box = document.createElement("input");
+    box.type = "checkbox";
+    box.checked = true;
+    box.dataset.label = label;
+    box.addEventListener("change", () => {
+      for (const [u, i] of where) {
+        u.setSeries(i, { show: box.checked });
+        const band = u.series.findIndex(s => s.label === u.series[i].label + " (band high)");
+        if (band > 0) { u.setSeries(band, { show: box.checked }); u.setSeries(band + 1, { show: box.checked }); }
+      }
+    });
+    const l = document.createElement("label");
+    l.appendChild(box);
+    l.appendChild(document.createTextNode(" " + label));
+    if (toggles) toggles.appendChild(l);
+  }
+  return true;
 }
 window.usdeReady = usdeReport();
 window.addEventListener("resize", () => {

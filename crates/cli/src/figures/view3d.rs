@@ -10,13 +10,13 @@
 //! (the browser's own `DecompressionStream` inflates them): the view adds about 0.25 MB to a
 //! page instead of 0.8 MB.
 
-use std::io::Write as _;
 use std::path::Path;
 
-use base64::Engine as _;
 use serde_json::{json, Value};
 use usde_sim::Trace;
 use usde_urdf::view::{Motion, Scene, Shape};
+
+use super::html::gzip_base64;
 
 static THREE_JS: &str = include_str!("../../../../assets/three/three-view.min.js");
 
@@ -27,15 +27,6 @@ const MAX_FRAMES: usize = 1200;
 /// Meshes past this many bytes in all are not embedded: they are left out, and the page names
 /// them under the view.
 const MAX_MESH_BYTES: u64 = 64 << 20;
-
-/// `bytes` gzip-compressed, in base64 (the pages' `gunzip` inflates it).
-pub(super) fn gzip_base64(bytes: &[u8]) -> String {
-    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-    // Writing into a Vec cannot fail.
-    let _ = gz.write_all(bytes);
-    let packed = gz.finish().unwrap_or_default();
-    base64::engine::general_purpose::STANDARD.encode(packed)
-}
 
 /// three.js, compressed once per process.
 pub fn three_js() -> &'static str {
@@ -455,6 +446,7 @@ if (document.getElementById("view-data")) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use base64::Engine as _;
     use flate2::read::GzDecoder;
     use std::io::Read as _;
 
