@@ -141,28 +141,35 @@ pub fn cholesky_solve<const N: usize>(m: &Matrix<N>, b: &Vector<N>) -> Option<Ve
             x[r] += -coeff * l[(r, i)];
         }
     }
-    // L^T x = y, backward, with nalgebra's dot product (eight accumulators from 8 entries on).
+    // L^T x = y, backward.
     for i in (0..N).rev() {
-        let len = N - 1 - i;
-        let mut dot = 0.0;
-        let mut acc = [0.0; 8];
-        let mut r = 0;
-        while len - r >= 8 {
-            for (a, acc) in acc.iter_mut().enumerate() {
-                *acc += l[(i + 1 + r + a, i)] * x[i + 1 + r + a];
-            }
-            r += 8;
-        }
-        dot += acc[0] + acc[4];
-        dot += acc[1] + acc[5];
-        dot += acc[2] + acc[6];
-        dot += acc[3] + acc[7];
-        for r in r..len {
-            dot += l[(i + 1 + r, i)] * x[i + 1 + r];
-        }
-        x[i] = (x[i] - dot) / l[(i, i)];
+        x[i] = (x[i] - dot_below(&l, &x, i)) / l[(i, i)];
     }
     Some(x)
+}
+
+/// `sum over r > i of L[r][i] x[r]`, as nalgebra's dot product takes it (eight accumulators from
+/// 8 entries on), for the backward solve.
+#[inline(always)]
+fn dot_below<const N: usize>(l: &Matrix<N>, x: &Vector<N>, i: usize) -> f64 {
+    let len = N - 1 - i;
+    let mut dot = 0.0;
+    let mut acc = [0.0; 8];
+    let mut r = 0;
+    while len - r >= 8 {
+        for (a, acc) in acc.iter_mut().enumerate() {
+            *acc += l[(i + 1 + r + a, i)] * x[i + 1 + r + a];
+        }
+        r += 8;
+    }
+    dot += acc[0] + acc[4];
+    dot += acc[1] + acc[5];
+    dot += acc[2] + acc[6];
+    dot += acc[3] + acc[7];
+    for r in r..len {
+        dot += l[(i + 1 + r, i)] * x[i + 1 + r];
+    }
+    dot
 }
 
 /// [`cholesky_solve`] of `L` systems at once, struct-of-arrays: every operation of the scalar
@@ -212,25 +219,8 @@ pub fn cholesky_solve_lanes<const N: usize, const L: usize>(
         }
     }
     for i in (0..N).rev() {
-        let len = N - 1 - i;
         for (x, l) in x.iter_mut().zip(&l) {
-            let mut dot = 0.0;
-            let mut acc = [0.0; 8];
-            let mut r = 0;
-            while len - r >= 8 {
-                for (a, acc) in acc.iter_mut().enumerate() {
-                    *acc += l[(i + 1 + r + a, i)] * x[i + 1 + r + a];
-                }
-                r += 8;
-            }
-            dot += acc[0] + acc[4];
-            dot += acc[1] + acc[5];
-            dot += acc[2] + acc[6];
-            dot += acc[3] + acc[7];
-            for r in r..len {
-                dot += l[(i + 1 + r, i)] * x[i + 1 + r];
-            }
-            x[i] = (x[i] - dot) / l[(i, i)];
+            x[i] = (x[i] - dot_below(l, x, i)) / l[(i, i)];
         }
     }
     std::array::from_fn(|k| ok[k].then_some(x[k]))

@@ -173,7 +173,7 @@ fn json_str(s: &str) -> String {
 
 /// `x` to 6 significant digits, in its shortest form (a screen and a cursor readout need no
 /// more; the CSVs have every digit).
-fn short(x: f64) -> String {
+pub(super) fn short(x: f64) -> String {
     let s = format!("{x:.5e}");
     let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
     let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');

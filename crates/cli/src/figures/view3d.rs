@@ -16,7 +16,7 @@ use serde_json::{json, Value};
 use usde_sim::Trace;
 use usde_urdf::view::{Motion, Scene, Shape};
 
-use super::html::gzip_base64;
+use super::html::{gzip_base64, short};
 
 static THREE_JS: &str = include_str!("../../../../assets/three/three-view.min.js");
 
@@ -34,12 +34,12 @@ pub fn three_js() -> &'static str {
     PACKED.get_or_init(|| gzip_base64(THREE_JS.as_bytes()))
 }
 
-/// `x` to 6 significant digits (the view needs no more).
+/// `x` to 6 significant digits (the view needs no more), `null` if not finite.
 fn r6(x: f64) -> Value {
     if !x.is_finite() {
         return Value::Null;
     }
-    format!("{x:.5e}")
+    short(x)
         .parse::<f64>()
         .ok()
         .and_then(|v| serde_json::Number::from_f64(v).map(Value::Number))

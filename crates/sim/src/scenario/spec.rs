@@ -413,11 +413,12 @@ impl Spec {
                     let path = expand_env(path).map_err(|e| check.fail(field, e))?;
                     let text = read(&path)
                         .map_err(|e| check.fail(field, format!("cannot read {path}: {e}")))?;
-                    UrdfArm::load(&path, &text, sel).map_err(|e| check.fail(field, e.to_string()))
+                    let arm = UrdfArm::load(&path, &text, sel)
+                        .map_err(|e| check.fail(field, e.to_string()))?;
+                    Ok((arm, path))
                 };
                 let chain = p.chain();
-                let plant = load("plant.urdf", path, &chain.selection(None))?;
-                let plant_path = expand_env(path).map_err(|e| check.fail("plant.urdf", e))?;
+                let (plant, plant_path) = load("plant.urdf", path, &chain.selection(None))?;
                 let controller = match &file.controller_model {
                     Some(o) if o.has_urdf_fields() => {
                         let field = if o.urdf.is_some() {
@@ -426,7 +427,7 @@ impl Spec {
                             "controller_model"
                         };
                         let other = o.chain();
-                        let arm = load(
+                        let (arm, _) = load(
                             field,
                             o.urdf.as_deref().unwrap_or(path),
                             &chain.selection(Some(&other)),
