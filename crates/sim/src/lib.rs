@@ -11,6 +11,7 @@
 
 pub mod detect;
 pub mod disturbance;
+pub mod exp;
 pub mod identify;
 pub mod log;
 pub mod metrics;
