@@ -14,6 +14,8 @@
 
 use usde_core::Vector;
 
+use crate::exp::exp_lanes;
+
 /// The sign with which (28) enters the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FrictionSign {
@@ -39,23 +41,53 @@ pub struct Friction<const N: usize> {
 impl<const N: usize> Friction<N> {
     /// `d(q', tau)` of eq. (28), with the chosen sign.
     pub fn torque(&self, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
+        Vector::<N>::from_fn(|i, _| self.joint(i, qd[i], tau[i], self.exponent(qd[i]).exp()))
+    }
+
+    /// [`Friction::torque`] of several runs at once (`None`: a run without friction, zero), the
+    /// `exp`s of each joint taken together by [`exp_lanes`]: each lane has the bits of its own
+    /// `torque`.
+    pub fn torque_lanes<const L: usize>(
+        friction: [Option<&Self>; L],
+        qd: &[Vector<N>; L],
+        tau: &[Vector<N>; L],
+    ) -> [Vector<N>; L] {
+        let mut out = [Vector::<N>::zeros(); L];
+        for i in 0..N {
+            let e = exp_lanes::<L>(std::array::from_fn(|k| {
+                friction[k].map_or(0.0, |f| f.exponent(qd[k][i]))
+            }));
+            for k in 0..L {
+                if let Some(f) = friction[k] {
+                    out[k][i] = f.joint(i, qd[k][i], tau[k][i], e[k]);
+                }
+            }
+        }
+        out
+    }
+
+    /// The exponent of (28), `-(q'/ell)^2`.
+    fn exponent(&self, qd: f64) -> f64 {
+        -(qd / self.ell).powi(2)
+    }
+
+    /// (28) for joint `i`, given `exp` of its exponent.
+    fn joint(&self, i: usize, qd: f64, tau: f64, exp: f64) -> f64 {
         let s = match self.sign {
             FrictionSign::Paper => 1.0,
             FrictionSign::Physical => -1.0,
         };
-        Vector::<N>::from_fn(|i, _| {
-            let zeta = self.zeta[i];
-            let big_t = tau[i].clamp(-zeta, zeta);
-            let sign = if qd[i] > 0.0 {
-                1.0
-            } else if qd[i] < 0.0 {
-                -1.0
-            } else {
-                0.0
-            };
-            let f = zeta * sign + self.psi[i] * qd[i];
-            s * (f + (big_t - f) * (-(qd[i] / self.ell).powi(2)).exp())
-        })
+        let zeta = self.zeta[i];
+        let big_t = tau.clamp(-zeta, zeta);
+        let sign = if qd > 0.0 {
+            1.0
+        } else if qd < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let f = zeta * sign + self.psi[i] * qd;
+        s * (f + (big_t - f) * exp)
     }
 }
 
@@ -77,6 +109,28 @@ pub enum Additive<const N: usize> {
 }
 
 impl<const N: usize> Additive<N> {
+    /// Whether `self` and `other` are the same disturbance to the last bit (`-0.0` is not
+    /// `0.0` here, as it is for `==`), so that one's torques may stand for the other's.
+    pub fn same_bits(&self, other: &Self) -> bool {
+        let bits = |v: &Vector<N>| v.map(f64::to_bits);
+        match (self, other) {
+            (
+                Additive::Sine {
+                    amplitude: a,
+                    frequency: f,
+                },
+                Additive::Sine {
+                    amplitude: b,
+                    frequency: g,
+                },
+            ) => bits(a) == bits(b) && f.to_bits() == g.to_bits(),
+            (Additive::Constant { value: a }, Additive::Constant { value: b }) => {
+                bits(a) == bits(b)
+            }
+            _ => false,
+        }
+    }
+
     /// The torque at time `t`.
     pub fn torque(&self, t: f64) -> Vector<N> {
         match self {

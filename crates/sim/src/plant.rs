@@ -57,8 +57,15 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
         tau: &Vector<N>,
     ) -> Vector<N> {
         let mut d = self.friction_torque(qd, tau);
+        self.add_additive(cache, t, &mut d);
+        d
+    }
+
+    /// `d` plus the additive torques at `t`, taken from `cache` (computed there if it holds
+    /// another time), in their order.
+    fn add_additive(&self, cache: &AdditiveCache<N>, t: f64, d: &mut Vector<N>) {
         if self.additive.is_empty() {
-            return d;
+            return;
         }
         let mut held = cache.values.borrow_mut();
         if cache.t.get().to_bits() != t.to_bits() || held.len() != self.additive.len() {
@@ -67,9 +74,19 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
             cache.t.set(t);
         }
         for a in held.iter() {
-            d += a;
+            *d += a;
         }
-        d
+    }
+
+    /// Whether `self` and `other` have the same additive disturbances to the last bit, so that
+    /// one's torques at a time may stand for the other's.
+    pub fn same_additive(&self, other: &Self) -> bool {
+        self.additive.len() == other.additive.len()
+            && self
+                .additive
+                .iter()
+                .zip(&other.additive)
+                .all(|(a, b)| a.same_bits(b))
     }
 
     /// `q'' = M^-1 (tau + d - C q' - G)`; NaN if `M` is not positive definite.
@@ -77,6 +94,34 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
         let (m, bias) = self.model.mass_and_bias(q, qd);
         let rhs = tau_plus_d - bias;
         cholesky_solve(&m, &rhs).unwrap_or_else(|| Vector::repeat(f64::NAN))
+    }
+
+    /// [`Plant::acceleration`] under `tau + disturbance_cached(cache, t, q', tau)` for several
+    /// runs at once, each lane with its own plant, state and torque and the bits of the scalar
+    /// path: each lane's mass matrix and bias, the friction's `exp`s taken together
+    /// ([`Friction::torque_lanes`]), the additive torques from `caches[lane]` (several lanes may
+    /// share one when [`Plant::same_additive`]), and one struct-of-arrays solve
+    /// ([`cholesky_solve_lanes`]).
+    pub fn acceleration_lanes<const L: usize>(
+        plants: &[&Self; L],
+        caches: [&AdditiveCache<N>; L],
+        t: f64,
+        q: &[Vector<N>; L],
+        qd: &[Vector<N>; L],
+        tau: &[Vector<N>; L],
+    ) -> [Vector<N>; L] {
+        let mut m = [Matrix::<N>::zeros(); L];
+        let mut bias = [Vector::<N>::zeros(); L];
+        for k in 0..L {
+            (m[k], bias[k]) = plants[k].model.mass_and_bias(&q[k], &qd[k]);
+        }
+        let mut d = Friction::torque_lanes(plants.map(|p| p.friction.as_ref()), qd, tau);
+        let mut rhs = [Vector::<N>::zeros(); L];
+        for k in 0..L {
+            plants[k].add_additive(caches[k], t, &mut d[k]);
+            rhs[k] = (tau[k] + d[k]) - bias[k];
+        }
+        cholesky_solve_lanes(&m, &rhs).map(|x| x.unwrap_or_else(|| Vector::repeat(f64::NAN)))
     }
 }
 

@@ -20,7 +20,7 @@
 
 use std::fmt;
 
-use usde_core::control_loop::{ContinuousLoop, Input, SampledLoop, Status};
+use usde_core::control_loop::{ContinuousLoop, Input, LoopState, SampledLoop, Status};
 use usde_core::controller::Controller;
 use usde_core::estimator::{Estimator, StateVector};
 use usde_core::model::RobotModel;
@@ -267,6 +267,118 @@ where
     Ok(trace)
 }
 
+/// One sampled run between ticks: everything but the plant's state, which [`sampled`] steps
+/// alone and [`sampled_lanes`] together with other runs'.
+struct SampledRun<'a, P, R, E: Estimator<N, T>, C, T: Real, const N: usize>
+where
+    R: RobotModel<N, T>,
+{
+    plant: &'a Plant<P, N>,
+    model: &'a R,
+    control: &'a SampledLoop<E, C, N, T>,
+    reference: &'a Trajectory<N>,
+    report: bool,
+    every: usize,
+    sensor: Sensor,
+    state: LoopState<E::Memory, N, T, R::Kinematics>,
+    trace: Trace,
+    progress: Progress<'a>,
+    additive: AdditiveCache<N>,
+    /// The torque the drive applies over the coming period.
+    applied: Vector<N>,
+}
+
+impl<'a, P, R, E, C, T, const N: usize> SampledRun<'a, P, R, E, C, T, N>
+where
+    P: RobotModel<N>,
+    T: Real,
+    R: RobotModel<N, T>,
+    E: Estimator<N, T>,
+    C: Controller<N, T>,
+{
+    fn new(
+        plant: &'a Plant<P, N>,
+        model: &'a R,
+        control: &'a SampledLoop<E, C, N, T>,
+        sensor: SensorModel,
+        reference: &'a Trajectory<N>,
+        timing: SampledTiming,
+        progress: &'a (dyn Fn(u64) + Sync),
+    ) -> Self {
+        let every = timing.output_every.max(1);
+        Self {
+            plant,
+            model,
+            control,
+            reference,
+            report: sensor.applied_torque,
+            every,
+            sensor: Sensor::new(sensor),
+            state: control.init_state(model),
+            trace: Trace::with_capacity(N, ticks(control, timing) / every + 1),
+            progress: Progress::new(progress),
+            additive: AdditiveCache::new(),
+            applied: Vector::zeros(),
+        }
+    }
+
+    /// Tick `n` at time `t` on the plant's state `(q, q')`: measure, step the loop, set the
+    /// applied torque, record.
+    fn tick(&mut self, n: usize, t: f64, q: &Vector<N>, qd: &Vector<N>) -> Result<(), SimError> {
+        let wide = |v: &Vector<N, T>| v.map(|x| x.to_f64());
+        let y = self.sensor.measure(q, qd).cast::<T>();
+        let r = self.reference.at(t);
+        let mut input = Input::measured(&y, self.control.period());
+        if self.report {
+            input = input.with_applied(self.applied.map(T::of));
+        }
+        let out = self
+            .control
+            .step(self.model, &mut self.state, &input, &r.cast());
+        if !out.status.is_ok() {
+            return Err(SimError::Rejected {
+                t,
+                status: out.status,
+            });
+        }
+        let tau = wide(&out.tau);
+        self.applied = self.plant.applied(&tau);
+        if n % self.every == 0 {
+            let known = known_friction(&self.plant.model, self.model, qd);
+            self.trace.push(&Sample {
+                t,
+                q: *q,
+                dq: *qd,
+                q_d: r.q,
+                dq_d: r.qd,
+                ddq_d: r.qdd,
+                tau,
+                estimate: wide(&out.estimate),
+                d: self
+                    .plant
+                    .disturbance_cached(&self.additive, t, qd, &self.applied)
+                    + known,
+                h: self.plant.model.h(q, qd) + known,
+                q_meas: wide(&y.q),
+                qd_meas: wide(&self.state.memory.qd),
+                tau_applied: self.applied,
+            });
+            if n > 0 {
+                self.progress.one();
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The ticks of a sampled run (it records at ticks `0..=ticks`).
+fn ticks<E: Estimator<N, T>, C: Controller<N, T>, T: Real, const N: usize>(
+    control: &SampledLoop<E, C, N, T>,
+    timing: SampledTiming,
+) -> usize {
+    (timing.duration / control.period().to_f64()).round() as usize
+}
+
 /// Runs `control` on `plant` as a sampled-data loop with sensor `sensor`. See the module doc
 /// for the order within a tick; `progress` as for [`continuous`]. The loop and its model may run
 /// in another scalar than the plant (`T = f32`): measurements are rounded to `T` on the way in
@@ -289,76 +401,29 @@ where
     C: Controller<N, T>,
 {
     let ts = control.period().to_f64();
-    let ticks = (timing.duration / ts).round() as usize;
-    let every = timing.output_every.max(1);
-    let h = ts / timing.substeps.max(1) as f64;
-    let report = sensor.applied_torque;
-    let mut sensor = Sensor::new(sensor);
-    let mut q = Vector::<N>::zeros();
-    let mut qd = Vector::<N>::zeros();
-    let mut state = control.init_state(model);
-    let mut trace = Trace::with_capacity(N, ticks / every + 1);
-    let mut progress = Progress::new(progress);
-    let additive = AdditiveCache::new();
-    let accel = |t: f64, q: &Vector<N>, qd: &Vector<N>, tau: &Vector<N>| {
-        plant.acceleration(
-            q,
-            qd,
-            &(tau + plant.disturbance_cached(&additive, t, qd, tau)),
-        )
-    };
-    let period = control.period();
-    let wide = |v: &Vector<N, T>| v.map(|x| x.to_f64());
-    let known = |qd: &Vector<N>| known_friction(&plant.model, model, qd);
-    let mut applied = Vector::<N>::zeros();
+    let ticks = ticks(control, timing);
+    let substeps = timing.substeps.max(1);
+    let h = ts / substeps as f64;
+    let mut run = SampledRun::new(plant, model, control, sensor, reference, timing, progress);
+    let (mut q, mut qd) = (Vector::<N>::zeros(), Vector::<N>::zeros());
     for n in 0..=ticks {
         let t = n as f64 * ts;
-        let y = sensor.measure(&q, &qd).cast::<T>();
-        let r = reference.at(t);
-        let mut input = Input::measured(&y, period);
-        if report {
-            input = input.with_applied(applied.map(T::of));
-        }
-        let out = control.step(model, &mut state, &input, &r.cast());
-        if !out.status.is_ok() {
-            return Err(SimError::Rejected {
-                t,
-                status: out.status,
-            });
-        }
-        let tau = wide(&out.tau);
-        applied = plant.applied(&tau);
-        if n % every == 0 {
-            trace.push(&Sample {
-                t,
-                q,
-                dq: qd,
-                q_d: r.q,
-                dq_d: r.qd,
-                ddq_d: r.qdd,
-                tau,
-                estimate: wide(&out.estimate),
-                d: plant.disturbance_cached(&additive, t, &qd, &applied) + known(&qd),
-                h: plant.model.h(&q, &qd) + known(&qd),
-                q_meas: wide(&y.q),
-                qd_meas: wide(&state.memory.qd),
-                tau_applied: applied,
-            });
-            if n > 0 {
-                progress.one();
-            }
-        }
+        run.tick(n, t, &q, &qd)?;
         if n == ticks {
             break;
         }
         // The plant alone under the held torque (its state: q, q'; no estimator state).
+        let accel = |t: f64, q: &Vector<N>, qd: &Vector<N>| {
+            let d = plant.disturbance_cached(&run.additive, t, qd, &run.applied);
+            plant.acceleration(q, qd, &(run.applied + d))
+        };
         let rate = |t: f64, x: &Joint<(), N>| Joint {
             q: x.qd,
-            qd: accel(t, &x.q, &x.qd, &applied),
+            qd: accel(t, &x.q, &x.qd),
             est: (),
         };
         let mut x = Joint { q, qd, est: () };
-        for s in 0..timing.substeps.max(1) {
+        for s in 0..substeps {
             x = rk4::<f64, _, N>(&x, t + s as f64 * h, h, rate);
         }
         (q, qd) = (x.q, x.qd);
@@ -369,5 +434,135 @@ where
             });
         }
     }
-    Ok(trace)
+    Ok(run.trace)
+}
+
+/// One run of [`sampled_lanes`]: what [`sampled`] takes but the timing, which the lanes share.
+pub struct Lane<'a, P, R, E, C, T, const N: usize> {
+    /// The plant.
+    pub plant: &'a Plant<P, N>,
+    /// The loop's model.
+    pub model: &'a R,
+    /// The loop.
+    pub control: &'a SampledLoop<E, C, N, T>,
+    /// The sensor.
+    pub sensor: SensorModel,
+    /// The reference.
+    pub reference: &'a Trajectory<N>,
+}
+
+/// [`sampled`] for `L` runs stepped together, tick by tick: each run's tick as alone, then
+/// their plants' RK4 sub-steps in lockstep ([`Plant::acceleration_lanes`]), the additive torques
+/// computed once for all when their plants have the same ones. Every lane gives the trace (or
+/// error) that [`sampled`] gives for it, to the last bit; only independent work is interleaved,
+/// so that the dependency chains of one run's solve and `exp` overlap with the others'. A lane
+/// that diverges or is rejected stops there; the others go on. `None` if the lanes' periods
+/// differ (they cannot share ticks).
+pub fn sampled_lanes<P, R, E, C, T, const N: usize, const L: usize>(
+    lanes: [Lane<'_, P, R, E, C, T, N>; L],
+    timing: SampledTiming,
+    progress: &(dyn Fn(u64) + Sync),
+) -> Option<[Result<Trace, SimError>; L]>
+where
+    P: RobotModel<N>,
+    T: Real,
+    R: RobotModel<N, T>,
+    E: Estimator<N, T>,
+    C: Controller<N, T>,
+{
+    let period = lanes[0].control.period().to_f64();
+    if lanes
+        .iter()
+        .any(|l| l.control.period().to_f64().to_bits() != period.to_bits())
+    {
+        return None;
+    }
+    let ticks = ticks(lanes[0].control, timing);
+    let substeps = timing.substeps.max(1);
+    let h = period / substeps as f64;
+    let plants = lanes.each_ref().map(|l| l.plant);
+    let shared = plants.iter().all(|p| p.same_additive(plants[0]));
+    let mut runs = lanes.map(|l| {
+        SampledRun::new(
+            l.plant,
+            l.model,
+            l.control,
+            l.sensor,
+            l.reference,
+            timing,
+            progress,
+        )
+    });
+    let mut failed: [Option<SimError>; L] = std::array::from_fn(|_| None);
+    let (mut q, mut qd) = ([Vector::<N>::zeros(); L], [Vector::<N>::zeros(); L]);
+    for n in 0..=ticks {
+        let t = n as f64 * period;
+        for k in 0..L {
+            if failed[k].is_none() {
+                if let Err(e) = runs[k].tick(n, t, &q[k], &qd[k]) {
+                    failed[k] = Some(e);
+                }
+            }
+        }
+        if n == ticks || failed.iter().all(Option::is_some) {
+            break;
+        }
+        // A stopped lane idles at rest under no torque: finite, and no one reads it.
+        for k in 0..L {
+            if failed[k].is_some() {
+                (q[k], qd[k], runs[k].applied) = (Vector::zeros(), Vector::zeros(), Vector::zeros());
+            }
+        }
+        let tau = runs.each_ref().map(|r| r.applied);
+        let caches = std::array::from_fn(|k| &runs[if shared { 0 } else { k }].additive);
+        let accel = |t: f64, q: &[Vector<N>; L], qd: &[Vector<N>; L]| {
+            Plant::acceleration_lanes(&plants, caches, t, q, qd, &tau)
+        };
+        for s in 0..substeps {
+            rk4_lanes(&mut q, &mut qd, t + s as f64 * h, h, accel);
+        }
+        for k in 0..L {
+            if failed[k].is_none() {
+                if let Some(joint) = unhealthy(&q[k], &qd[k]) {
+                    failed[k] = Some(SimError::Diverged {
+                        t: t + period,
+                        joint: Some(joint),
+                    });
+                }
+            }
+        }
+    }
+    let mut traces = runs.map(|r| Some(r.trace));
+    Some(std::array::from_fn(|k| match failed[k].take() {
+        Some(e) => Err(e),
+        None => Ok(traces[k].take().expect("each trace is taken once")),
+    }))
+}
+
+/// [`rk4`] of the plant alone (`x = (q, q')`, `x' = (q', q'')`) for `L` lanes at once, each
+/// lane's operations those of [`rk4`], in its order.
+fn rk4_lanes<const N: usize, const L: usize>(
+    q: &mut [Vector<N>; L],
+    qd: &mut [Vector<N>; L],
+    t: f64,
+    h: f64,
+    accel: impl Fn(f64, &[Vector<N>; L], &[Vector<N>; L]) -> [Vector<N>; L],
+) {
+    let each = |f: &dyn Fn(usize) -> Vector<N>| -> [Vector<N>; L] { std::array::from_fn(f) };
+    let a1 = accel(t, q, qd);
+    let q2 = each(&|k| q[k] + qd[k] * (h / 2.0));
+    let qd2 = each(&|k| qd[k] + a1[k] * (h / 2.0));
+    let a2 = accel(t + h / 2.0, &q2, &qd2);
+    let q3 = each(&|k| q[k] + qd2[k] * (h / 2.0));
+    let qd3 = each(&|k| qd[k] + a2[k] * (h / 2.0));
+    let a3 = accel(t + h / 2.0, &q3, &qd3);
+    let q4 = each(&|k| q[k] + qd3[k] * h);
+    let qd4 = each(&|k| qd[k] + a3[k] * h);
+    let a4 = accel(t + h, &q4, &qd4);
+    *q = each(&|k| {
+        q[k] + qd[k] * (h / 6.0) + qd2[k] * (h / 3.0) + qd3[k] * (h / 3.0) + qd4[k] * (h / 6.0)
+    });
+    *qd = each(&|k| {
+        qd[k] + a1[k] * (h / 6.0) + a2[k] * (h / 3.0) + a3[k] * (h / 3.0) + a4[k] * (h / 6.0)
+    });
 }

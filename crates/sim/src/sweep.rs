@@ -383,40 +383,50 @@ impl Row {
     }
 }
 
-/// Runs every controller of `scenario` (the grid point `point`) and returns its rows; the traces
-/// are dropped as soon as their metrics are taken. `progress` is called with output samples done.
-/// A run that diverges or runs away gives rows marked so ([`Outcome`]), not an error.
-pub fn run_point(scenario: &Scenario, point: &Point, progress: &(dyn Fn(u64) + Sync)) -> Vec<Row> {
-    let limits = scenario.runaway_error_limits();
-    let joints = scenario.joints();
+/// Runs every controller of each grid point of `group` and returns their rows; the traces are
+/// dropped as soon as their metrics are taken. The points' runs of one controller are stepped
+/// in lockstep where they can be ([`Scenario::run_together`]: the same bits as one at a time).
+/// `progress` is called with output samples done. A run that diverges or runs away gives rows
+/// marked so ([`Outcome`]), not an error.
+pub fn run_group(group: &[(Point, Scenario)], progress: &(dyn Fn(u64) + Sync)) -> Vec<Row> {
+    let Some((_, first)) = group.first() else {
+        return Vec::new();
+    };
+    let scenarios: Vec<&Scenario> = group.iter().map(|(_, s)| s).collect();
     let mut rows = Vec::new();
-    for &kind in scenario.controllers() {
-        let (status, m) = match scenario.run(kind, progress) {
-            Ok(run) => {
-                let away = (0..joints).any(|j| {
-                    let e = run.trace.error(j);
-                    // A NaN error counts as past the limit.
-                    e.iter().any(|x| x.is_nan() || x.abs() > limits[j])
+    // Every grid point lists the same controllers: a sweep sets numbers only.
+    for &kind in first.controllers() {
+        let runs = Scenario::run_together(&scenarios, kind, progress);
+        for ((point, scenario), run) in group.iter().zip(runs) {
+            let limits = scenario.runaway_error_limits();
+            let joints = scenario.joints();
+            let (status, m) = match run {
+                Ok(run) => {
+                    let away = (0..joints).any(|j| {
+                        let e = run.trace.error(j);
+                        // A NaN error counts as past the limit.
+                        e.iter().any(|x| x.is_nan() || x.abs() > limits[j])
+                    });
+                    let status = if away { Outcome::Runaway } else { Outcome::Ok };
+                    (status, Some(run.metrics))
+                }
+                Err(_) => (Outcome::Diverged, None),
+            };
+            for j in 0..joints {
+                let pick = |v: Option<&Vec<f64>>| v.map_or(f64::NAN, |v| v[j]);
+                rows.push(Row {
+                    point: point.index,
+                    seed: point.seed,
+                    values: point.values.clone(),
+                    controller: kind,
+                    joint: j + 1,
+                    status,
+                    rmse_e: pick(m.as_ref().map(|m| &m.rmse_e)),
+                    max_abs_e_late: pick(m.as_ref().map(|m| &m.max_abs_e_late)),
+                    rms_est_err: pick(m.as_ref().and_then(|m| m.rms_est_err.as_ref())),
+                    rms_truth: pick(m.as_ref().and_then(|m| m.rms_truth.as_ref())),
                 });
-                let status = if away { Outcome::Runaway } else { Outcome::Ok };
-                (status, Some(run.metrics))
             }
-            Err(_) => (Outcome::Diverged, None),
-        };
-        for j in 0..joints {
-            let pick = |v: Option<&Vec<f64>>| v.map_or(f64::NAN, |v| v[j]);
-            rows.push(Row {
-                point: point.index,
-                seed: point.seed,
-                values: point.values.clone(),
-                controller: kind,
-                joint: j + 1,
-                status,
-                rmse_e: pick(m.as_ref().map(|m| &m.rmse_e)),
-                max_abs_e_late: pick(m.as_ref().map(|m| &m.max_abs_e_late)),
-                rms_est_err: pick(m.as_ref().and_then(|m| m.rms_est_err.as_ref())),
-                rms_truth: pick(m.as_ref().and_then(|m| m.rms_truth.as_ref())),
-            });
         }
     }
     rows
@@ -470,10 +480,10 @@ pub fn prepare(
     Ok(out)
 }
 
-/// Runs every `(point, scenario)` on all cores (each core takes the next point), returning the
-/// rows of the points that ran, sorted by point (then controller and joint), and how many points
-/// ran. Once `stop` is set no new point starts; the points already running finish, so the table
-/// holds whole points only. A run that diverges is a row marked so ([`Outcome`]); the one error
+/// Runs every `(point, scenario)` on all cores (each core takes the next [`Scenario::LANES`]
+/// points, [`run_group`]), returning the rows of the points that ran, sorted by point (then
+/// controller and joint), and how many points ran. Once `stop` is set no new group starts; the
+/// groups already running finish, so the table holds whole points only. A run that diverges is a row marked so ([`Outcome`]); the one error
 /// is a worker that panicked.
 pub fn run_points(
     points: &[(Point, Scenario)],
@@ -482,13 +492,13 @@ pub fn run_points(
 ) -> Result<(Vec<Row>, usize), SweepError> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
-    let queue = Mutex::new(points.iter());
+    let queue = Mutex::new(points.chunks(Scenario::LANES));
     let done: Mutex<Vec<Row>> = Mutex::new(Vec::new());
     let finished = AtomicUsize::new(0);
     let workers = std::thread::available_parallelism()
         .map(|c| c.get())
         .unwrap_or(1)
-        .min(points.len().max(1));
+        .min(points.len().div_ceil(Scenario::LANES).max(1));
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
@@ -496,12 +506,12 @@ pub fn run_points(
                     break;
                 }
                 let next = queue.lock().ok().and_then(|mut q| q.next());
-                let Some((point, scenario)) = next else { break };
-                let rows = run_point(scenario, point, progress);
+                let Some(group) = next else { break };
+                let rows = run_group(group, progress);
                 if let Ok(mut d) = done.lock() {
                     d.extend(rows);
                 }
-                finished.fetch_add(1, Ordering::SeqCst);
+                finished.fetch_add(group.len(), Ordering::SeqCst);
             });
         }
     });

@@ -124,8 +124,17 @@ fn key_offset(text: &str, path: &serde_path_to_error::Path, last: Option<&str>) 
 }
 
 /// One controller of a scenario with every typed part built: running it only simulates.
-trait Runner: Send + Sync {
+trait Runner: Send + Sync + std::any::Any {
     fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, SimError>;
+
+    /// This run and `others` (runs of the same kind at other grid points) stepped in lockstep
+    /// ([`simulate::sampled_lanes`]), this one first; `None` if they cannot be (another type of
+    /// arm or scalar, continuous time, another timing, a number of lanes not provided).
+    fn run_lanes(
+        &self,
+        others: &[&dyn Runner],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Option<Vec<Result<Trace, SimError>>>;
 }
 
 /// How a composed pair is executed: integrated with the plant, or sampled.
@@ -149,11 +158,11 @@ struct Built<P, R, E, C, T, const N: usize> {
 
 impl<P, R, E, C, T, const N: usize> Runner for Built<P, R, E, C, T, N>
 where
-    P: RobotModel<N>,
+    P: RobotModel<N> + 'static,
     T: Real,
-    R: RobotModel<N, T>,
-    E: Estimator<N, T>,
-    C: Controller<N, T>,
+    R: RobotModel<N, T> + 'static,
+    E: Estimator<N, T> + 'static,
+    C: Controller<N, T> + 'static,
 {
     fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, SimError> {
         let s = &*self.setup;
@@ -175,6 +184,54 @@ where
                 *timing,
                 progress,
             ),
+        }
+    }
+
+    fn run_lanes(
+        &self,
+        others: &[&dyn Runner],
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Option<Vec<Result<Trace, SimError>>> {
+        let mut built = vec![self];
+        for o in others {
+            built.push((*o as &dyn std::any::Any).downcast_ref::<Self>()?);
+        }
+        let Loop::Sampled(_, _, timing) = &self.control else {
+            return None;
+        };
+        let mut lanes = Vec::with_capacity(built.len());
+        for b in &built {
+            match &b.control {
+                Loop::Sampled(control, sensor, t) if t == timing => lanes.push(simulate::Lane {
+                    plant: &b.setup.plant,
+                    model: &b.model,
+                    control,
+                    sensor: *sensor,
+                    reference: &b.setup.reference,
+                }),
+                _ => return None,
+            }
+        }
+        fn together<P, R, E, C, T, const N: usize, const L: usize>(
+            lanes: Vec<simulate::Lane<'_, P, R, E, C, T, N>>,
+            timing: SampledTiming,
+            progress: &(dyn Fn(u64) + Sync),
+        ) -> Option<Vec<Result<Trace, SimError>>>
+        where
+            P: RobotModel<N>,
+            T: Real,
+            R: RobotModel<N, T>,
+            E: Estimator<N, T>,
+            C: Controller<N, T>,
+        {
+            let lanes: [_; L] = lanes.try_into().ok()?;
+            simulate::sampled_lanes(lanes, timing, progress).map(Vec::from)
+        }
+        match lanes.len() {
+            2 => together::<_, _, _, _, _, N, 2>(lanes, *timing, progress),
+            3 => together::<_, _, _, _, _, N, 3>(lanes, *timing, progress),
+            4 => together::<_, _, _, _, _, N, 4>(lanes, *timing, progress),
+            _ => None,
         }
     }
 }
@@ -593,13 +650,37 @@ impl Scenario {
     /// its last call. The only way it fails is a diverging simulation.
     pub fn run(&self, kind: Kind, progress: &(dyn Fn(u64) + Sync)) -> Result<RunResult, SimError> {
         let trace = self.runners.0[kind.index()].run(progress)?;
-        let metrics = Metrics::of(&trace, kind.quantity());
-        Ok(RunResult {
-            controller: kind,
-            trace,
-            metrics,
-        })
+        Ok(RunResult::of(kind, trace))
     }
+
+    /// [`Scenario::run`] of `kind` on each of `scenarios` (a sweep's grid points), the same
+    /// results in the same order: up to [`Scenario::LANES`] sampled runs of one arm and timing
+    /// are stepped in lockstep ([`simulate::sampled_lanes`], the same bits as one at a time),
+    /// and the others one after the other.
+    pub fn run_together(
+        scenarios: &[&Scenario],
+        kind: Kind,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Vec<Result<RunResult, SimError>> {
+        let mut out = Vec::with_capacity(scenarios.len());
+        for group in scenarios.chunks(Self::LANES) {
+            let runners: Vec<&dyn Runner> = group
+                .iter()
+                .map(|s| &*s.runners.0[kind.index()])
+                .collect();
+            let traces = match runners.split_first() {
+                Some((first, others)) if !others.is_empty() => first.run_lanes(others, progress),
+                _ => None,
+            }
+            .unwrap_or_else(|| runners.iter().map(|r| r.run(progress)).collect());
+            out.extend(traces.into_iter().map(|t| t.map(|t| RunResult::of(kind, t))));
+        }
+        out
+    }
+
+    /// How many runs [`Scenario::run_together`] steps in lockstep: four, one `exp` instruction
+    /// of four lanes per joint (eight measured no faster, `BENCHMARKS.md`).
+    pub const LANES: usize = 4;
 }
 
 /// Builds every kind's runner from the validated spec: the arm's models for its `N` and the
@@ -775,4 +856,16 @@ pub struct RunResult {
     pub trace: Trace,
     /// Its metrics (SPEC section 5).
     pub metrics: Metrics,
+}
+
+impl RunResult {
+    /// A run's result from its trace: the metrics of `kind`'s estimated quantity.
+    fn of(kind: Kind, trace: Trace) -> Self {
+        let metrics = Metrics::of(&trace, kind.quantity());
+        Self {
+            controller: kind,
+            trace,
+            metrics,
+        }
+    }
 }
