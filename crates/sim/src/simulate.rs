@@ -510,7 +510,8 @@ where
         // A stopped lane idles at rest under no torque: finite, and no one reads it.
         for k in 0..L {
             if failed[k].is_some() {
-                (q[k], qd[k], runs[k].applied) = (Vector::zeros(), Vector::zeros(), Vector::zeros());
+                (q[k], qd[k], runs[k].applied) =
+                    (Vector::zeros(), Vector::zeros(), Vector::zeros());
             }
         }
         let tau = runs.each_ref().map(|r| r.applied);

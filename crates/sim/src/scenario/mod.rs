@@ -664,18 +664,34 @@ impl Scenario {
     ) -> Vec<Result<RunResult, SimError>> {
         let mut out = Vec::with_capacity(scenarios.len());
         for group in scenarios.chunks(Self::LANES) {
-            let runners: Vec<&dyn Runner> = group
-                .iter()
-                .map(|s| &*s.runners.0[kind.index()])
-                .collect();
-            let traces = match runners.split_first() {
-                Some((first, others)) if !others.is_empty() => first.run_lanes(others, progress),
-                _ => None,
+            match Self::lockstep(group, kind, progress) {
+                Some(runs) => out.extend(runs),
+                None => out.extend(group.iter().map(|s| s.run(kind, progress))),
             }
-            .unwrap_or_else(|| runners.iter().map(|r| r.run(progress)).collect());
-            out.extend(traces.into_iter().map(|t| t.map(|t| RunResult::of(kind, t))));
         }
         out
+    }
+
+    /// [`Scenario::run`] of `kind` on each of `scenarios`, stepped in lockstep
+    /// ([`simulate::sampled_lanes`]); `None` if they cannot be: fewer than two or more than
+    /// [`Scenario::LANES`], continuous time, or not one type of arm, scalar and timing.
+    pub fn lockstep(
+        scenarios: &[&Scenario],
+        kind: Kind,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Option<Vec<Result<RunResult, SimError>>> {
+        let runners: Vec<&dyn Runner> = scenarios
+            .iter()
+            .map(|s| &*s.runners.0[kind.index()])
+            .collect();
+        let (first, others) = runners.split_first()?;
+        let traces = first.run_lanes(others, progress)?;
+        Some(
+            traces
+                .into_iter()
+                .map(|t| t.map(|t| RunResult::of(kind, t)))
+                .collect(),
+        )
     }
 
     /// How many runs [`Scenario::run_together`] steps in lockstep: four, one `exp` instruction

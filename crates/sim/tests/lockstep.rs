@@ -1,0 +1,171 @@
+//! Runs stepped in lockstep (`Scenario::lockstep`, `simulate::sampled_lanes`) give the traces
+//! of the same runs one at a time, to the last bit of every column, whatever differs between
+//! the lanes: gains, plant friction, disturbances (shared or not), torque limits, noise seeds,
+//! an arm from a URDF, a lane that diverges or is rejected while the others run on.
+
+use usde_sim::{Kind, RunResult, Scenario, SimError};
+
+const EXP_SINE: &str = include_str!("../../../scenarios/paper-exp-sine.toml");
+const NOISE: &str = include_str!("../../../scenarios/exp-sine-noise.toml");
+const SATURATION: &str = include_str!("../../../scenarios/saturation-step.toml");
+const GRAVITY_2R: &str = include_str!("../../../scenarios/gravity-2r.toml");
+
+fn scenario(text: &str, edits: &[(&str, &str)]) -> Scenario {
+    let mut text = text.to_string();
+    for (from, to) in edits {
+        assert!(text.contains(from), "edit target {from:?} missing");
+        text = text.replacen(from, to, 1);
+    }
+    let dir = env!("CARGO_MANIFEST_DIR");
+    Scenario::from_toml(&format!("{dir}/../../scenarios/test.toml"), &text).unwrap()
+}
+
+/// Every column of two runs' traces, bit for bit (NaN included), or the same error.
+fn assert_same(a: &Result<RunResult, SimError>, b: &Result<RunResult, SimError>, what: &str) {
+    match (a, b) {
+        (Ok(a), Ok(b)) => {
+            let (ca, cb) = (a.trace.columns(), b.trace.columns());
+            assert_eq!(ca.len(), cb.len(), "{what}");
+            for ((name, x), (_, y)) in ca.iter().zip(&cb) {
+                assert_eq!(x.len(), y.len(), "{what}: {name}");
+                for (i, (x, y)) in x.iter().zip(y.iter()).enumerate() {
+                    assert_eq!(x.to_bits(), y.to_bits(), "{what}: {name}[{i}] {x} vs {y}");
+                }
+            }
+        }
+        (Err(a), Err(b)) => assert_eq!(a, b, "{what}"),
+        _ => panic!(
+            "{what}: one ran, the other failed: {:?} / {:?}",
+            a.is_ok(),
+            b.is_ok()
+        ),
+    }
+}
+
+/// `lockstep` of `scenarios` for every controller is the runs one at a time.
+fn lockstep_is_one_at_a_time(scenarios: &[Scenario]) -> Vec<Vec<Result<RunResult, SimError>>> {
+    let refs: Vec<&Scenario> = scenarios.iter().collect();
+    let mut all = Vec::new();
+    for kind in Kind::ALL {
+        let together = Scenario::lockstep(&refs, kind, &|_| {})
+            .unwrap_or_else(|| panic!("{kind:?}: these runs can be stepped together"));
+        assert_eq!(together.len(), scenarios.len());
+        for (k, (s, t)) in scenarios.iter().zip(&together).enumerate() {
+            assert_same(t, &s.run(kind, &|_| {}), &format!("{kind:?}, lane {k}"));
+        }
+        all.push(together);
+    }
+    all
+}
+
+const SHORT: (&str, &str) = ("duration = 10.0", "duration = 1.5");
+
+#[test]
+fn four_grid_points_of_paper_exp_sine_are_their_runs_to_the_last_bit() {
+    let lanes: Vec<Scenario> = ["\nk = 0.3", "\nk = 0.005", "\nk = 0.05", "\nk = 0.5"]
+        .iter()
+        .map(|k| scenario(EXP_SINE, &[SHORT, ("\nk = 0.3", k)]))
+        .collect();
+    let runs = lockstep_is_one_at_a_time(&lanes);
+    // The lanes did differ (else the test could not see one lane's numbers in another's).
+    let rmse = |lane: usize| runs[2][lane].as_ref().unwrap().metrics.rmse_e[0];
+    assert!(rmse(0) != rmse(1) && rmse(1) != rmse(2));
+}
+
+#[test]
+fn lanes_with_different_plants_disturbances_limits_and_noise_are_their_runs() {
+    let lanes = [
+        // Its own disturbance frequency: the additive torques are not shared.
+        scenario(EXP_SINE, &[SHORT, ("frequency = 3.33", "frequency = 2.0")]),
+        // No friction in the plant, torque limits on the drive.
+        scenario(
+            EXP_SINE,
+            &[
+                SHORT,
+                ("[plant.friction]\nell = 0.1\nzeta = [0.541, 0.876]\npsi = [0.0676, 0.088]\nsign = \"paper\"\n", ""),
+                ("substeps = 10", "substeps = 10\ntorque_limits = [1.0, 1.0]"),
+            ],
+        ),
+        // Physical friction, a second disturbance.
+        scenario(
+            EXP_SINE,
+            &[
+                SHORT,
+                ("sign = \"paper\"", "sign = \"physical\""),
+                (
+                    "[reference]",
+                    "[[plant.disturbance]]\nkind = \"constant\"\nvalue = [0.2, -0.1]\n\n[reference]",
+                ),
+            ],
+        ),
+        scenario(EXP_SINE, &[SHORT]),
+    ];
+    lockstep_is_one_at_a_time(&lanes);
+}
+
+#[test]
+fn noise_seeds_and_a_saturating_drive_run_in_lockstep_as_alone() {
+    let seeds: Vec<Scenario> = ["seed = 1", "seed = 2", "seed = 3"]
+        .iter()
+        .map(|s| {
+            scenario(
+                NOISE,
+                &[("duration = 10.0", "duration = 1.5"), ("seed = 1", s)],
+            )
+        })
+        .collect();
+    lockstep_is_one_at_a_time(&seeds);
+    let sat: Vec<Scenario> = ["torque_limits = [2.0, 2.0]", "torque_limits = [1.0, 3.0]"]
+        .iter()
+        .map(|l| scenario(SATURATION, &[("torque_limits = [2.0, 2.0]", l)]))
+        .collect();
+    lockstep_is_one_at_a_time(&sat);
+}
+
+#[test]
+fn an_arm_from_a_urdf_runs_in_lockstep_as_alone() {
+    let lanes: Vec<Scenario> = ["\nk = 0.02", "\nk = 0.01"]
+        .iter()
+        .map(|k| {
+            scenario(
+                GRAVITY_2R,
+                &[("duration = 10.0", "duration = 2.0"), ("\nk = 0.02", k)],
+            )
+        })
+        .collect();
+    lockstep_is_one_at_a_time(&lanes);
+}
+
+#[test]
+fn a_lane_that_diverges_stops_and_the_others_run_on() {
+    let lanes = [
+        scenario(EXP_SINE, &[SHORT]),
+        scenario(EXP_SINE, &[SHORT, ("K = [5.0, 5.0]", "K = [5e5, 5e5]")]),
+        scenario(EXP_SINE, &[SHORT, ("\nk = 0.3", "\nk = 0.05")]),
+    ];
+    let runs = lockstep_is_one_at_a_time(&lanes);
+    let failed = runs.iter().filter(|r| r[1].is_err()).count();
+    assert!(
+        failed >= 4,
+        "the stiff lane fails for most controllers ({failed} of 5)"
+    );
+    assert!(runs.iter().all(|r| r[0].is_ok() && r[2].is_ok()));
+}
+
+#[test]
+fn runs_that_cannot_share_ticks_are_not_stepped_together() {
+    let a = scenario(EXP_SINE, &[SHORT]);
+    let b = scenario(EXP_SINE, &[SHORT, ("period = 1.25e-3", "period = 1e-3")]);
+    let c = scenario(EXP_SINE, &[SHORT, ("substeps = 10", "substeps = 5")]);
+    let d = scenario(GRAVITY_2R, &[("duration = 10.0", "duration = 1.5")]);
+    for pair in [[&a, &b], [&a, &c], [&a, &d]] {
+        assert!(Scenario::lockstep(&pair, Kind::Usde, &|_| {}).is_none());
+    }
+    assert!(Scenario::lockstep(&[&a], Kind::Usde, &|_| {}).is_none());
+    assert!(Scenario::lockstep(&[&a, &a, &a, &a, &a], Kind::Usde, &|_| {}).is_none());
+    // run_together falls back to one at a time, in order.
+    let runs = Scenario::run_together(&[&a, &b, &d, &c, &a], Kind::Usde, &|_| {});
+    for (s, r) in [&a, &b, &d, &c, &a].iter().zip(&runs) {
+        assert_same(r, &s.run(Kind::Usde, &|_| {}), s.name());
+    }
+}
