@@ -14,8 +14,6 @@
 
 use usde_core::Vector;
 
-use crate::exp::exp_lanes;
-
 /// The sign with which (28) enters the plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum FrictionSign {
@@ -41,53 +39,23 @@ pub struct Friction<const N: usize> {
 impl<const N: usize> Friction<N> {
     /// `d(q', tau)` of eq. (28), with the chosen sign.
     pub fn torque(&self, qd: &Vector<N>, tau: &Vector<N>) -> Vector<N> {
-        Vector::<N>::from_fn(|i, _| self.joint(i, qd[i], tau[i], self.exponent(qd[i]).exp()))
-    }
-
-    /// [`Friction::torque`] of several runs at once (`None`: a run without friction, zero), the
-    /// `exp`s of each joint taken together by [`exp_lanes`]: each lane has the bits of its own
-    /// `torque`.
-    pub fn torque_lanes<const L: usize>(
-        friction: [Option<&Self>; L],
-        qd: &[Vector<N>; L],
-        tau: &[Vector<N>; L],
-    ) -> [Vector<N>; L] {
-        let mut out = [Vector::<N>::zeros(); L];
-        for i in 0..N {
-            let e = exp_lanes::<L>(std::array::from_fn(|k| {
-                friction[k].map_or(0.0, |f| f.exponent(qd[k][i]))
-            }));
-            for k in 0..L {
-                if let Some(f) = friction[k] {
-                    out[k][i] = f.joint(i, qd[k][i], tau[k][i], e[k]);
-                }
-            }
-        }
-        out
-    }
-
-    /// The exponent of (28), `-(q'/ell)^2`.
-    fn exponent(&self, qd: f64) -> f64 {
-        -(qd / self.ell).powi(2)
-    }
-
-    /// (28) for joint `i`, given `exp` of its exponent.
-    fn joint(&self, i: usize, qd: f64, tau: f64, exp: f64) -> f64 {
         let s = match self.sign {
             FrictionSign::Paper => 1.0,
             FrictionSign::Physical => -1.0,
         };
-        let zeta = self.zeta[i];
-        let big_t = tau.clamp(-zeta, zeta);
-        let sign = if qd > 0.0 {
-            1.0
-        } else if qd < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
-        let f = zeta * sign + self.psi[i] * qd;
-        s * (f + (big_t - f) * exp)
+        Vector::<N>::from_fn(|i, _| {
+            let zeta = self.zeta[i];
+            let big_t = tau[i].clamp(-zeta, zeta);
+            let sign = if qd[i] > 0.0 {
+                1.0
+            } else if qd[i] < 0.0 {
+                -1.0
+            } else {
+                0.0
+            };
+            let f = zeta * sign + self.psi[i] * qd[i];
+            s * (f + (big_t - f) * (-(qd[i] / self.ell).powi(2)).exp())
+        })
     }
 }
 

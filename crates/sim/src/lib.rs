@@ -11,7 +11,6 @@
 
 pub mod detect;
 pub mod disturbance;
-pub mod exp;
 pub mod identify;
 pub mod log;
 pub mod metrics;

@@ -98,10 +98,11 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
 
     /// [`Plant::acceleration`] under `tau + disturbance_cached(cache, t, q', tau)` for several
     /// runs at once, each lane with its own plant, state and torque and the bits of the scalar
-    /// path: each lane's mass matrix and bias, the friction's `exp`s taken together
-    /// ([`Friction::torque_lanes`]), the additive torques from `caches[lane]` (several lanes may
-    /// share one when [`Plant::same_additive`]), and one struct-of-arrays solve
-    /// ([`cholesky_solve_lanes`]).
+    /// path: each lane's mass matrix, bias and friction, the additive torques from
+    /// `caches[lane]` (several lanes may share one when [`Plant::same_additive`]), and one
+    /// struct-of-arrays solve ([`cholesky_solve_lanes`]). The gain is the overlap: each lane's
+    /// chain of square roots and divisions is independent of the others', and the processor
+    /// runs them side by side (`BENCHMARKS.md`).
     pub fn acceleration_lanes<const L: usize>(
         plants: &[&Self; L],
         caches: [&AdditiveCache<N>; L],
@@ -115,11 +116,11 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
         for k in 0..L {
             (m[k], bias[k]) = plants[k].model.mass_and_bias(&q[k], &qd[k]);
         }
-        let mut d = Friction::torque_lanes(plants.map(|p| p.friction.as_ref()), qd, tau);
         let mut rhs = [Vector::<N>::zeros(); L];
         for k in 0..L {
-            plants[k].add_additive(caches[k], t, &mut d[k]);
-            rhs[k] = (tau[k] + d[k]) - bias[k];
+            let mut d = plants[k].friction_torque(&qd[k], &tau[k]);
+            plants[k].add_additive(caches[k], t, &mut d);
+            rhs[k] = (tau[k] + d) - bias[k];
         }
         cholesky_solve_lanes(&m, &rhs).map(|x| x.unwrap_or_else(|| Vector::repeat(f64::NAN)))
     }

@@ -549,21 +549,21 @@ fn rk4_lanes<const N: usize, const L: usize>(
     h: f64,
     accel: impl Fn(f64, &[Vector<N>; L], &[Vector<N>; L]) -> [Vector<N>; L],
 ) {
-    let each = |f: &dyn Fn(usize) -> Vector<N>| -> [Vector<N>; L] { std::array::from_fn(f) };
+    use std::array::from_fn as each;
     let a1 = accel(t, q, qd);
-    let q2 = each(&|k| q[k] + qd[k] * (h / 2.0));
-    let qd2 = each(&|k| qd[k] + a1[k] * (h / 2.0));
+    let q2 = each(|k| q[k] + qd[k] * (h / 2.0));
+    let qd2 = each(|k| qd[k] + a1[k] * (h / 2.0));
     let a2 = accel(t + h / 2.0, &q2, &qd2);
-    let q3 = each(&|k| q[k] + qd2[k] * (h / 2.0));
-    let qd3 = each(&|k| qd[k] + a2[k] * (h / 2.0));
+    let q3 = each(|k| q[k] + qd2[k] * (h / 2.0));
+    let qd3 = each(|k| qd[k] + a2[k] * (h / 2.0));
     let a3 = accel(t + h / 2.0, &q3, &qd3);
-    let q4 = each(&|k| q[k] + qd3[k] * h);
-    let qd4 = each(&|k| qd[k] + a3[k] * h);
+    let q4 = each(|k| q[k] + qd3[k] * h);
+    let qd4 = each(|k| qd[k] + a3[k] * h);
     let a4 = accel(t + h, &q4, &qd4);
-    *q = each(&|k| {
+    *q = each(|k| {
         q[k] + qd[k] * (h / 6.0) + qd2[k] * (h / 3.0) + qd3[k] * (h / 3.0) + qd4[k] * (h / 6.0)
     });
-    *qd = each(&|k| {
+    *qd = each(|k| {
         qd[k] + a1[k] * (h / 6.0) + a2[k] * (h / 3.0) + a3[k] * (h / 3.0) + a4[k] * (h / 6.0)
     });
 }
