@@ -1,7 +1,8 @@
 //! `usde sweep`: every grid point of `usde_sim::sweep` validated first, then run on all cores
-//! with one progress bar (ETA), keeping only metrics (the traces are dropped per run, so memory
-//! stays at one trace per core). Ctrl-C stops starting new points; the finished ones are
-//! written as a consistent table. Writes `sweep.csv`, the same table as `sweep.parquet`, and a
+//! with one progress bar (ETA), keeping only metrics (each core steps four grid points' runs of
+//! one controller together, bit for bit as alone, and drops their traces once their metrics are
+//! taken, so memory stays at four traces per core). Ctrl-C stops starting new points; the
+//! finished ones are written as a consistent table. Writes `sweep.csv`, the same table as `sweep.parquet`, and a
 //! figure per axis, all or nothing.
 
 use std::collections::BTreeMap;

@@ -29,7 +29,12 @@ fn bench(c: &mut Criterion) {
         }
         let name = kind.name();
         group.bench_function(format!("{name}/one after the other"), |b| {
-            b.iter(|| points.iter().map(|s| s.run(kind, &|_| {})).collect::<Vec<_>>())
+            b.iter(|| {
+                points
+                    .iter()
+                    .map(|s| s.run(kind, &|_| {}))
+                    .collect::<Vec<_>>()
+            })
         });
         group.bench_function(format!("{name}/in lockstep"), |b| {
             b.iter(|| Scenario::lockstep(&refs, kind, &|_| {}))
