@@ -84,11 +84,11 @@ pub enum Calibration {
 /// One contact, as [`usde_core::detect::Event`] with the joint count known at run time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Contact {
-    /// First sample of the confirmed exceedance [s].
+    /// First sample of the confirmed exceedance \[s\].
     pub onset: f64,
-    /// When confirmed [s].
+    /// When confirmed \[s\].
     pub detected: f64,
-    /// First sample of the quiet spell that ended it, or the log's last [s].
+    /// First sample of the quiet spell that ended it, or the log's last \[s\].
     pub end: f64,
     /// Which joints exceeded.
     pub joints: Vec<bool>,
@@ -114,7 +114,7 @@ pub struct Found {
 /// Joint-major signals along a log: `x[j][i]` is joint `j` at row `i`.
 pub type Signals<'a> = &'a [Vec<f64>];
 
-/// Runs the detector with `band`, `min_duration` [s] and `release` over the residual `r` along
+/// Runs the detector with `band`, `min_duration` \[s\] and `release` over the residual `r` along
 /// the times `t`, the band scheduled on `qd` and `tau`.
 pub fn detect(
     band: &BandValues,
@@ -330,7 +330,7 @@ fn envelope(a: &[f64], v: &[f64], f: &[f64]) -> (f64, [f64; 2]) {
 /// A log's residual, and the velocity and torque its band is scheduled on (joint-major).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Residual {
-    /// Time [s].
+    /// Time \[s\].
     pub t: Vec<f64>,
     /// The estimator's output after each row.
     pub r: Vec<Vec<f64>>,
@@ -343,7 +343,7 @@ pub struct Residual {
 impl Residual {
     /// The estimate of `config`'s estimator along `log` ([`crate::offline::estimate`]): the
     /// `d_hat` of the MUDE, GMO or NDO, or, for the USDE, its estimate of the external torque
-    /// `eps_hat + H_f` ([`usde_external`]).
+    /// `eps_hat + H_f`, with `H_f` the model's `H` at the logged state through the USDE's own filter (6).
     pub fn of(arm: &DynArm, config: &Config, log: &Log) -> Result<Self, LogError> {
         let est = crate::offline::estimate(arm, config, log)?;
         let qd = log.qd.clone().unwrap_or_else(|| central_differences(log));

@@ -20,7 +20,7 @@ pub struct Estimate {
     pub estimate: Vec<Vec<f64>>,
     /// The loop's status at each row (`Status::Ok` when the sample was used).
     pub status: Vec<Status>,
-    /// The nominal period the loop ran at: the log's median interval [s].
+    /// The nominal period the loop ran at: the log's median interval \[s\].
     pub period: f64,
 }
 
@@ -115,7 +115,7 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
 pub struct Interval {
     /// Joint (0-based).
     pub joint: usize,
-    /// First and last time above the threshold [s].
+    /// First and last time above the threshold \[s\].
     pub start: f64,
     pub end: f64,
     /// The largest `|estimate|` in it.

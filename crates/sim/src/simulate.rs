@@ -12,6 +12,10 @@
 //! evaluated at every stage). If the sensor says so, the drive reports the applied torque to the
 //! loop at the next tick.
 //!
+//! **Lockstep** ([`sampled_lanes`], for sweeps): several sampled runs of one arm and timing,
+//! each run's tick as in [`sampled`] and their plants' sub-steps side by side; each run's trace
+//! is the one [`sampled`] gives it, to the last bit.
+//!
 //! Both record, at each output time, the true state, the reference, the torque, the estimate and
 //! the true `d` and `H` (so `eps = d - H`) from the plant itself, each with the controllers'
 //! known friction moved from `d` into the model (`d + f(q')`, `H + f(q')`: what the MUDE, GMO and

@@ -69,7 +69,7 @@ fn fail<T>(m: impl Into<String>) -> Result<T, IdentifyError> {
     Err(IdentifyError(m.into()))
 }
 
-/// The default filter constant [s]. Both sides of the regression are filtered alike, so `k`
+/// The default filter constant \[s\]. Both sides of the regression are filtered alike, so `k`
 /// adds no bias; a larger one attenuates the noise that quantized encoders and a noisy velocity
 /// put into the regressor itself (errors in variables, which a least squares turns into bias),
 /// until the excitation's own content is filtered out. Measured on the MuJoCo test (a 0.1 to
@@ -81,7 +81,7 @@ pub const DEFAULT_K: f64 = 0.2;
 /// What is identified, and how the log is filtered.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
-    /// The filter constant `k` of (6) [s]; 0 for no filter.
+    /// The filter constant `k` of (6) \[s\]; 0 for no filter.
     pub k: f64,
     /// Identify each joint's rotor inertia.
     pub armature: bool,
@@ -856,7 +856,7 @@ fn solve(
 /// dynamics (`M q'`, `H = G - C^T q'`, rotor inertia, friction), not from the regressor.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Prediction {
-    /// The times of the rows [s].
+    /// The times of the rows \[s\].
     pub t: Vec<f64>,
     /// The filtered applied torque.
     pub measured: Vec<Vec<f64>>,

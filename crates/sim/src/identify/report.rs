@@ -41,7 +41,7 @@ pub struct Base {
     pub torque_share: f64,
 }
 
-/// A body's mass, nominal and identified [kg].
+/// A body's mass, nominal and identified \[kg\].
 #[derive(Debug, Clone, Serialize)]
 pub struct Mass {
     pub link: String,

@@ -1,7 +1,7 @@
 //! Reading a robot's log: delimited text as robots write it, into time, positions, velocities
 //! and torques per joint.
 //!
-//! **Default layout** (what `usde run` writes): a header with `t` [s], `q1..qn`, `tau1..taun`
+//! **Default layout** (what `usde run` writes): a header with `t` \[s\], `q1..qn`, `tau1..taun`
 //! and optionally `dq1..dqn` or `qd1..qdn`; where the log holds `q_meas1..`, `qd_meas1..` and
 //! `tau_applied1..` (what the loop measured, the velocity it used, the torque the drive applied)
 //! those are read instead. Other columns are ignored.
@@ -31,7 +31,7 @@ pub mod bag;
 
 pub use bag::{is_mcap, JOINT_STATE};
 
-/// The largest log file read [bytes]: a robot's log is far larger than a URDF or a scenario
+/// The largest log file read \[bytes\]: a robot's log is far larger than a URDF or a scenario
 /// (ten minutes at 1 kHz of a 7-joint arm is about 250 MB of text).
 pub const MAX_LOG_BYTES: u64 = 1 << 30;
 
@@ -54,7 +54,7 @@ pub fn read_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
 /// A log read from text, column-major (`q[j][i]` is joint `j` at row `i`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Log {
-    /// Time [s]: as logged when in seconds; from the first row when logged in ms, us or ns
+    /// Time \[s\]: as logged when in seconds; from the first row when logged in ms, us or ns
     /// (a robot's clock often counts from the epoch, where f64 seconds lose the nanoseconds).
     pub t: Vec<f64>,
     /// Positions.

@@ -291,9 +291,9 @@ pub struct Parameters {
     pub model: String,
     /// Its joints, root to tip.
     pub joints: Vec<String>,
-    /// Run length [s].
+    /// Run length \[s\].
     pub duration_s: f64,
-    /// The filter constant `k` of the USDE, MUDE and GMO [s].
+    /// The filter constant `k` of the USDE, MUDE and GMO \[s\].
     pub filter_constant_s: f64,
     /// The NDO's `sigma` [1/s].
     pub sigma_per_s: f64,
@@ -303,9 +303,9 @@ pub struct Parameters {
     pub eta_per_s: Vec<f64>,
     /// `continuous` or `sampled`.
     pub mode: &'static str,
-    /// The RK4 step of a continuous run [s].
+    /// The RK4 step of a continuous run \[s\].
     pub step_s: Option<f64>,
-    /// The control period of a sampled run [s].
+    /// The control period of a sampled run \[s\].
     pub period_s: Option<f64>,
     /// Plant sub-steps per period.
     pub substeps: Option<usize>,
@@ -313,11 +313,11 @@ pub struct Parameters {
     pub scalar: &'static str,
     /// The drive's torque limits [N m or N].
     pub torque_limits: Option<Vec<f64>>,
-    /// Encoder step [rad].
+    /// Encoder step \[rad\].
     pub quantization_rad: Option<f64>,
-    /// Position noise [rad] (sampled runs).
+    /// Position noise \[rad\] (sampled runs).
     pub noise_std_rad: Option<f64>,
-    /// The velocity filter of backward-difference velocity [s].
+    /// The velocity filter of backward-difference velocity \[s\].
     pub velocity_filter_s: Option<f64>,
     /// The noise seed (sampled runs).
     pub seed: Option<u64>,
@@ -694,8 +694,8 @@ impl Scenario {
         )
     }
 
-    /// How many runs [`Scenario::run_together`] steps in lockstep: four, one `exp` instruction
-    /// of four lanes per joint (eight measured no faster, `BENCHMARKS.md`).
+    /// How many runs [`Scenario::run_together`] steps in lockstep: four (eight measured slower,
+    /// `BENCHMARKS.md`).
     pub const LANES: usize = 4;
 }
 
