@@ -343,7 +343,8 @@ pub struct Residual {
 impl Residual {
     /// The estimate of `config`'s estimator along `log` ([`crate::offline::estimate`]): the
     /// `d_hat` of the MUDE, GMO or NDO, or, for the USDE, its estimate of the external torque
-    /// `eps_hat + H_f`, with `H_f` the model's `H` at the logged state through the USDE's own filter (6).
+    /// `eps_hat + H_f`, with `H_f` the model's `H` at the logged state through the USDE's own
+    /// filter (6).
     pub fn of(arm: &DynArm, config: &Config, log: &Log) -> Result<Self, LogError> {
         let est = crate::offline::estimate(arm, config, log)?;
         let qd = log.qd.clone().unwrap_or_else(|| central_differences(log));
