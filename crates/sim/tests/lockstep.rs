@@ -169,3 +169,27 @@ fn runs_that_cannot_share_ticks_are_not_stepped_together() {
         assert_same(r, &s.run(Kind::Usde, &|_| {}), s.name());
     }
 }
+
+#[test]
+fn lockstep_reports_the_progress_of_the_runs_alone() {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let lanes: Vec<Scenario> = ["\nk = 0.3", "\nk = 0.05", "\nk = 0.5"]
+        .iter()
+        .map(|k| scenario(EXP_SINE, &[SHORT, ("\nk = 0.3", k)]))
+        .collect();
+    let refs: Vec<&Scenario> = lanes.iter().collect();
+    let (together, alone) = (AtomicU64::new(0), AtomicU64::new(0));
+    Scenario::lockstep(&refs, Kind::Usde, &|n| {
+        together.fetch_add(n, Ordering::SeqCst);
+    })
+    .unwrap();
+    for s in &lanes {
+        s.run(Kind::Usde, &|n| {
+            alone.fetch_add(n, Ordering::SeqCst);
+        })
+        .unwrap();
+    }
+    let expected: u64 = lanes.iter().map(|s| s.output_samples()).sum();
+    assert_eq!(together.into_inner(), expected);
+    assert_eq!(alone.into_inner(), expected);
+}
