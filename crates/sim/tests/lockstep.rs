@@ -123,6 +123,19 @@ fn noise_seeds_and_a_saturating_drive_run_in_lockstep_as_alone() {
 }
 
 #[test]
+fn loops_in_f32_run_in_lockstep_as_alone() {
+    let lanes: Vec<Scenario> = ["\nk = 0.3", "\nk = 0.05"]
+        .iter()
+        .map(|k| {
+            let f32 = ("substeps = 10", "substeps = 10\nscalar = \"f32\"");
+            scenario(EXP_SINE, &[SHORT, ("\nk = 0.3", k), f32])
+        })
+        .collect();
+    assert_eq!(lanes[0].parameters().scalar, "f32");
+    lockstep_is_one_at_a_time(&lanes);
+}
+
+#[test]
 fn an_arm_from_a_urdf_runs_in_lockstep_as_alone() {
     let lanes: Vec<Scenario> = ["\nk = 0.02", "\nk = 0.01"]
         .iter()
