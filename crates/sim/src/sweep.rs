@@ -480,11 +480,12 @@ pub fn prepare(
     Ok(out)
 }
 
-/// Runs every `(point, scenario)` on all cores (each core takes the next [`Scenario::LANES`]
-/// points, [`run_group`]), returning the rows of the points that ran, sorted by point (then
-/// controller and joint), and how many points ran. Once `stop` is set no new group starts; the
-/// groups already running finish, so the table holds whole points only. A run that diverges is a row marked so ([`Outcome`]); the one error
-/// is a worker that panicked.
+/// Runs every `(point, scenario)` on all cores, returning the rows of the points that ran, sorted
+/// by point (then controller and joint), and how many points ran. Each core takes the next group
+/// of points ([`run_group`]): [`Scenario::LANES`] of them, or fewer when there are too few points
+/// to give every core a group. Once `stop` is set no new group starts; the groups already running
+/// finish, so the table holds whole points only. A run that diverges is a row marked so
+/// ([`Outcome`]); the one error is a worker that panicked.
 pub fn run_points(
     points: &[(Point, Scenario)],
     stop: &std::sync::atomic::AtomicBool,
@@ -492,13 +493,13 @@ pub fn run_points(
 ) -> Result<(Vec<Row>, usize), SweepError> {
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
-    let queue = Mutex::new(points.chunks(Scenario::LANES));
-    let done: Mutex<Vec<Row>> = Mutex::new(Vec::new());
-    let finished = AtomicUsize::new(0);
     let workers = std::thread::available_parallelism()
         .map(|c| c.get())
         .unwrap_or(1)
-        .min(points.len().div_ceil(Scenario::LANES).max(1));
+        .min(points.len().max(1));
+    let queue = Mutex::new(points.chunks(group_size(points.len(), workers)));
+    let done: Mutex<Vec<Row>> = Mutex::new(Vec::new());
+    let finished = AtomicUsize::new(0);
     std::thread::scope(|scope| {
         for _ in 0..workers {
             scope.spawn(|| loop {
@@ -523,9 +524,25 @@ pub fn run_points(
     Ok((rows, finished.into_inner()))
 }
 
+/// How many points a core takes at a time: [`Scenario::LANES`], or fewer when `points` would
+/// then leave some of the `workers` idle (four points on two cores: two each).
+fn group_size(points: usize, workers: usize) -> usize {
+    points.div_ceil(workers.max(1)).clamp(1, Scenario::LANES)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_core_gets_a_group_while_there_are_points_enough() {
+        assert_eq!(group_size(200, 2), Scenario::LANES);
+        assert_eq!(group_size(4, 2), 2);
+        assert_eq!(group_size(5, 2), 3);
+        assert_eq!(group_size(3, 4), 1);
+        assert_eq!(group_size(1, 1), 1);
+        assert_eq!(group_size(0, 1), 1);
+    }
 
     #[test]
     fn axes_parse_lists_and_ranges_and_name_what_is_wrong() {

@@ -206,3 +206,32 @@ fn lockstep_reports_the_progress_of_the_runs_alone() {
     assert_eq!(together.into_inner(), expected);
     assert_eq!(alone.into_inner(), expected);
 }
+
+#[test]
+fn a_sweeps_rows_are_the_metrics_of_its_runs_one_at_a_time() {
+    use usde_sim::sweep;
+    // Seven points: groups of four and three on one core, fewer on more.
+    let text = EXP_SINE.replacen(SHORT.0, SHORT.1, 1);
+    let axes = [sweep::parse_axis("gains.k=log:0.005:0.5:7").unwrap()];
+    let dir = env!("CARGO_MANIFEST_DIR");
+    let source = format!("{dir}/../../scenarios/test.toml");
+    let read = usde_sim::files_beside(&source);
+    let budget = usde_sim::Budget::default();
+    let points = sweep::prepare(&source, &text, &read, &axes, None, &budget).unwrap();
+    let stop = std::sync::atomic::AtomicBool::new(false);
+    let (rows, finished) = sweep::run_points(&points, &stop, &|_| {}).unwrap();
+    assert_eq!(finished, 7);
+    assert_eq!(rows.len(), 7 * 5 * 2);
+    for row in &rows {
+        let (_, s) = &points[row.point];
+        let alone = s.run(row.controller, &|_| {}).unwrap().metrics;
+        let j = row.joint - 1;
+        assert_eq!(row.rmse_e.to_bits(), alone.rmse_e[j].to_bits(), "{row:?}");
+        assert_eq!(
+            row.max_abs_e_late.to_bits(),
+            alone.max_abs_e_late[j].to_bits()
+        );
+        let est = alone.rms_est_err.as_ref().map_or(f64::NAN, |v| v[j]);
+        assert_eq!(row.rms_est_err.to_bits(), est.to_bits(), "{row:?}");
+    }
+}
