@@ -126,10 +126,11 @@ impl<P: RobotModel<N>, const N: usize> Plant<P, N> {
     }
 }
 
-/// The additive torques of a plant at the last time asked (a run's own, never shared). A
-/// sampled run asks three times per RK4 step for two (the second and third stages share
-/// `t + h/2`), and at a tick's record and first stage for the same `t`: the sine of a
-/// disturbance is then computed once per time instead of once per call.
+/// The additive torques of a plant at the last time asked. A sampled run asks three times per
+/// RK4 step for two (the second and third stages share `t + h/2`), and at a tick's record and
+/// first stage for the same `t`: the sine of a disturbance is then computed once per time
+/// instead of once per call. Runs stepped in lockstep whose plants have the same additive
+/// disturbances ([`Plant::same_additive`]) share one, asking for the same times.
 #[derive(Debug)]
 pub struct AdditiveCache<const N: usize> {
     t: Cell<f64>,
@@ -222,7 +223,7 @@ fn dot_below<const N: usize>(l: &Matrix<N>, x: &Vector<N>, i: usize) -> f64 {
 /// solve, in its order, applied to each lane in turn, so that each lane's result is the scalar
 /// one to the last bit (square roots and divisions are correctly rounded, in a vector register
 /// or not) while the lanes' dependency chains overlap. For stepping several runs in lockstep
-/// (`benches/lockstep.rs` measures what that gains).
+/// ([`Plant::acceleration_lanes`]).
 pub fn cholesky_solve_lanes<const N: usize, const L: usize>(
     m: &[Matrix<N>; L],
     b: &[Vector<N>; L],

@@ -460,13 +460,13 @@ pub struct Lane<'a, P, R, E, C, T, const N: usize> {
 /// computed once for all when their plants have the same ones. Every lane gives the trace (or
 /// error) that [`sampled`] gives for it, to the last bit; only independent work is interleaved,
 /// so that the dependency chains of one run's solve and `exp` overlap with the others'. A lane
-/// that diverges or is rejected stops there; the others go on. `None` if the lanes' periods
-/// differ (they cannot share ticks).
+/// that diverges or is rejected stops there; the others go on. The results are in the lanes'
+/// order; `None` if the lanes' periods differ (they cannot share ticks).
 pub fn sampled_lanes<P, R, E, C, T, const N: usize, const L: usize>(
     lanes: [Lane<'_, P, R, E, C, T, N>; L],
     timing: SampledTiming,
     progress: &(dyn Fn(u64) + Sync),
-) -> Option<[Result<Trace, SimError>; L]>
+) -> Option<Vec<Result<Trace, SimError>>>
 where
     P: RobotModel<N>,
     T: Real,
@@ -537,11 +537,14 @@ where
             }
         }
     }
-    let mut traces = runs.map(|r| Some(r.trace));
-    Some(std::array::from_fn(|k| match failed[k].take() {
-        Some(e) => Err(e),
-        None => Ok(traces[k].take().expect("each trace is taken once")),
-    }))
+    let traces = runs.map(|r| r.trace);
+    Some(
+        failed
+            .into_iter()
+            .zip(traces)
+            .map(|(failed, trace)| failed.map_or(Ok(trace), Err))
+            .collect(),
+    )
 }
 
 /// [`rk4`] of the plant alone (`x = (q, q')`, `x' = (q', q'')`) for `L` lanes at once, each

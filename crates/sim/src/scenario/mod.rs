@@ -225,7 +225,7 @@ where
             C: Controller<N, T>,
         {
             let lanes: [_; L] = lanes.try_into().ok()?;
-            simulate::sampled_lanes(lanes, timing, progress).map(Vec::from)
+            simulate::sampled_lanes(lanes, timing, progress)
         }
         match lanes.len() {
             2 => together::<_, _, _, _, _, N, 2>(lanes, *timing, progress),
