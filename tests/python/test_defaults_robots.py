@@ -39,12 +39,16 @@ def test_the_defaults_track_an_example_robot_data_arm(path, tip):
         assert used and late < 1e-2, (path, kind, late, used)
 
 
-def test_a_files_friction_is_the_models_known_friction_unless_set_aside():
-    # xArm7's <dynamics>: damping 10, 10, 5, 5, 5, 2, 2 and friction 1 on every joint.
+def test_a_files_friction_is_the_models_known_friction_when_taken():
+    # xArm7's <dynamics>: damping 10, 10, 5, 5, 5, 2, 2 and friction 1 on every joint. Not
+    # written by `usde identify`, so left out by default; taken with friction="use" (or True).
     path = ROBOTS / "xarm_description/urdf/xarm7.urdf"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        arm = usde.Arm.from_urdf(path)
+        arm = usde.Arm.from_urdf(path, friction="use")
+        assert np.array_equal(usde.Arm.from_urdf(path, friction=True).friction(np.ones(7)),
+                              arm.friction(np.ones(7)))
+        assert not np.any(usde.Arm.from_urdf(path).friction(np.ones(7)))
         bare = usde.Arm.from_urdf(path, friction=False)
     import re
     text = path.read_text()

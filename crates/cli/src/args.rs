@@ -369,10 +369,33 @@ pub struct ArmArgs {
         default_value = "0,0,-9.81"
     )]
     pub gravity: Numbers,
-    /// Set the URDF's <dynamics damping friction> aside (placeholder values): by default it is
-    /// known friction of the model, which the MUDE, GMO, NDO and controller (23) subtract.
+    /// Whether the URDF's <dynamics damping friction> is known friction of the controllers'
+    /// model (which the MUDE, GMO, NDO and PD subtract): `auto` (the default) takes it only from
+    /// a file `usde identify` wrote, since a published URDF's damping is a simulator hint, not a
+    /// measurement; `use` takes it from any file; `ignore` never. What is used is checked against
+    /// the loop: a viscous slope beyond the joint's K is scaled down to it, with a warning.
+    #[arg(long, value_name = "WHICH", default_value = "auto", value_parser = urdf_friction())]
+    pub urdf_friction: usde_urdf::UrdfFriction,
+    /// The same as `--urdf-friction ignore`.
     #[arg(long)]
     pub ignore_urdf_friction: bool,
+}
+
+impl ArmArgs {
+    /// The friction the model takes from the file (`--ignore-urdf-friction` wins).
+    pub fn friction_source(&self) -> usde_urdf::UrdfFriction {
+        if self.ignore_urdf_friction {
+            usde_urdf::UrdfFriction::Ignore
+        } else {
+            self.urdf_friction
+        }
+    }
+}
+
+/// `auto`, `use` or `ignore`, as `usde_urdf::UrdfFriction` spells them.
+fn urdf_friction() -> impl clap::builder::TypedValueParser<Value = usde_urdf::UrdfFriction> {
+    clap::builder::PossibleValuesParser::new(usde_urdf::UrdfFriction::NAMES)
+        .try_map(|s| s.parse::<usde_urdf::UrdfFriction>())
 }
 
 /// A kind (estimator and controller) by its name, as `usde_core::compose::Kind` spells it; the

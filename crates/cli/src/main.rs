@@ -123,14 +123,33 @@ fn load_arm(
         &args.chain.selection(),
         args.chain.strict,
     )?;
-    if args.ignore_urdf_friction {
-        urdf = urdf.without_friction();
-    }
+    let note;
+    (urdf, note) = urdf.with_friction_source(args.friction_source());
     for w in &urdf.warnings {
         eprintln!("warning: {w}");
     }
+    if let Some(note) = note {
+        eprintln!("note: {}: {note}", args.arm);
+    }
     let g = nalgebra::Vector3::new(gravity[0], gravity[1], gravity[2]);
     Ok((urdf.dyn_arm(g)?, urdf.joint_names.clone(), Some(urdf)))
+}
+
+/// The gains a controller runs with, for people: `K`, `k` and `eta` as given or derived.
+fn gains_line(c: &usde_core::dynamic::DynController) -> String {
+    let list = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:.4e}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    format!(
+        "{}: K = [{}], k = {} s, eta = [{}] /s",
+        c.kind().name(),
+        list(c.gains()),
+        c.k(),
+        list(c.eta())
+    )
 }
 
 /// The 3-D view of a log's motion on `urdf`'s arm (at `path`), for a command's page.

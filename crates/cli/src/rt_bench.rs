@@ -211,7 +211,12 @@ pub fn run(r: &Request) -> Result<String> {
     let (arm, joints, _) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     let period = 1.0 / r.options.rate;
-    let controller = DynController::new(&arm, &Config::new(r.estimator, n, period))?;
+    let controller = DynController::new(&arm, &Config::new(r.estimator, n, period))
+        .map_err(|e| anyhow!(e.describe(&joints).to_string()))?;
+    for c in controller.friction_clamps() {
+        eprintln!("warning: {}", c.describe(&joints));
+    }
+    eprintln!("{}", crate::gains_line(&controller));
 
     let total = (r.options.warmup + r.options.ticks) as u64;
     let bar = ProgressBar::new(total);

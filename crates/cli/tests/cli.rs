@@ -247,9 +247,45 @@ fn refuse(edit: impl Fn(String) -> String, expect: &[&str]) {
 #[test]
 fn a_missing_field_is_named() {
     refuse(
-        |s| s.replace("k = 0.3\n", ""),
-        &["bad.toml", "gains", "missing field `k`"],
+        |s| s.replace("duration = 10.0\n", ""),
+        &["bad.toml", "missing field `duration`"],
     );
+}
+
+/// Every gain has its default (issue 31): a scenario without `[gains]` runs with k = 0.02 s,
+/// eta = 1, sigma = 50 and K the default bandwidth times each M_ii(0), and records them.
+#[test]
+fn a_scenario_without_gains_takes_the_defaults() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = scenario_text("paper-exp-step.toml");
+    let start = text.find("[gains]").unwrap();
+    let end = start + text[start..].find("\n[").unwrap() + 1;
+    let edited =
+        format!("{}{}", &text[..start], &text[end..]).replace("duration = 10.0", "duration = 2.0");
+    let file = tmp.path().join("defaults.toml");
+    fs::write(&file, edited).unwrap();
+    let out = tmp.path().join("out");
+    let o = usde(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let metrics: serde_json::Value =
+        serde_json::from_slice(&fs::read(out.join("metrics.json")).unwrap()).unwrap();
+    let p = &metrics["scenarios"][0]["parameters"];
+    assert_eq!(p["filter_constant_s"], 0.02, "{p}");
+    assert_eq!(p["sigma_per_s"], 50.0, "{p}");
+    assert_eq!(p["eta_per_s"], serde_json::json!([1.0, 1.0]), "{p}");
+    // The SCARA's M at the zero pose (Table I), times the 10 rad/s bandwidth.
+    use usde_core::model::RobotModel;
+    let m = usde_core::model::Scara::<f64>::paper().mass_matrix(&usde_core::Vector::<2>::zeros());
+    let want = [10.0 * m[(0, 0)], 10.0 * m[(1, 1)]];
+    let k = p["feedback_gain"].as_array().unwrap();
+    for (got, want) in k.iter().zip(want) {
+        assert_eq!(got.as_f64().unwrap(), want, "{p}");
+    }
 }
 
 #[test]

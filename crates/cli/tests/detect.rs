@@ -56,6 +56,8 @@ fn contacts_are_found_timed_and_isolated_with_static_or_calibrated_thresholds() 
         urdf.to_str().unwrap(),
         "--gravity",
         "0,0,0",
+        "--urdf-friction",
+        "use",
     ];
     for (name, extra) in [
         ("static", vec!["--threshold", "0.5"]),

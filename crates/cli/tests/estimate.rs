@@ -538,10 +538,11 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
     );
 }
 
-/// A URDF's `<dynamics damping friction>` is known friction of the model: on a log of the
-/// shoulder turning at 1 rad/s (no gravity, the elbow still, so the torque is the friction
-/// alone), the MUDE and the GMO of that file estimate no disturbance; with `--ignore-urdf-friction` they
-/// estimate the friction, `-(0.5 q' + 0.8 tanh(q'/0.01))`.
+/// A URDF's `<dynamics damping friction>` is known friction of the model with `--urdf-friction
+/// use`: on a log of the shoulder turning at 1 rad/s (no gravity, the elbow still, so the torque
+/// is the friction alone), the MUDE and the GMO of that file estimate no disturbance; by default
+/// (the file was not written by `usde identify`, so its friction is left out, and said so) and
+/// with `--ignore-urdf-friction` they estimate the friction, `-(0.5 q' + 0.8 tanh(q'/0.01))`.
 #[test]
 fn the_files_friction_is_known_to_the_model_unless_set_aside() {
     let tmp = tempfile::tempdir().unwrap();
@@ -563,8 +564,15 @@ fn the_files_friction_is_known_to_the_model_unless_set_aside() {
     let log_path = tmp.path().join("turn.csv");
     fs::write(&log_path, log).unwrap();
     for estimator in ["mude", "gmo"] {
-        for (flag, want) in [(None, 0.0), (Some("--ignore-urdf-friction"), -friction)] {
-            let out = tmp.path().join(format!("{estimator}-{}", flag.is_some()));
+        for (i, (flag, want)) in [
+            (Some("--urdf-friction=use"), 0.0),
+            (None, -friction),
+            (Some("--ignore-urdf-friction"), -friction),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let out = tmp.path().join(format!("{estimator}-{i}"));
             let mut args = vec![
                 "estimate",
                 "--arm",
@@ -580,7 +588,13 @@ fn the_files_friction_is_known_to_the_model_unless_set_aside() {
             ];
             args.extend(flag);
             let o = usde(&args);
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+            let stderr = String::from_utf8_lossy(&o.stderr);
+            assert!(o.status.success(), "{stderr}");
+            assert_eq!(
+                stderr.contains("left out of the controllers' model"),
+                flag.is_none(),
+                "{flag:?}: {stderr}"
+            );
             let d = column(&out.join("estimate.csv"), "d_hat1");
             let late = &d[d.len() - 100..];
             let e = worst(late, &vec![want; late.len()]);

@@ -115,7 +115,7 @@ impl fmt::Display for Signal {
 }
 
 /// What became of a tick.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub enum Status {
     /// The sample was used.
     #[default]
@@ -135,12 +135,18 @@ pub enum Status {
         joint: usize,
     },
     /// A runaway: the tracking error or the velocity of `joint` past its runaway limit
-    /// ([`LoopOptions::with_runaway_limits`]); the torque follows the reject policy.
+    /// ([`LoopOptions::with_runaway_limits`]). The loop stops pushing: this tick and every
+    /// later one until [`SampledLoop::reset`] return the [`OnRunaway`] torque and this status
+    /// (the first tick's signal, value and limit).
     Runaway {
         /// [`Signal::TrackingError`] or [`Signal::Velocity`].
         signal: Signal,
         /// The joint.
         joint: usize,
+        /// `|signal|` at the tick it was caught [rad, m, rad/s or m/s].
+        value: f64,
+        /// Its runaway limit.
+        limit: f64,
     },
     /// `dt` is NaN, infinite, zero or negative (this tick's time is not counted).
     BadPeriod,
@@ -224,10 +230,20 @@ impl<S: AsRef<str>> fmt::Display for Described<'_, S> {
                 joint(f, j)?;
                 f.write_str(" is beyond its bound")
             }
-            Status::Runaway { signal, joint: j } => {
+            Status::Runaway {
+                signal,
+                joint: j,
+                value,
+                limit,
+            } => {
                 write!(f, "runaway: |{signal}| of ")?;
                 joint(f, j)?;
-                f.write_str(" is past its runaway limit")
+                write!(
+                    f,
+                    " is {}, past its runaway limit {}",
+                    Short(value),
+                    Short(limit)
+                )
             }
             Status::BadPeriod => f.write_str("dt is not a finite positive period"),
             Status::NonFiniteOutput => f.write_str("the estimate or the torque is not finite"),
@@ -249,6 +265,80 @@ pub enum OnReject {
     Hold,
     /// Zero torque.
     Zero,
+}
+
+/// The torque every tick returns once the loop has run away ([`Status::Runaway`]), until
+/// [`SampledLoop::reset`]. Never the held command: a runaway is the command's own doing.
+///
+/// The default ([`OnRunaway::Damp`], which a [`crate::dynamic::DynController`] gives
+/// `D_i = min(K_i, BANDWIDTH M_ii(0))`, the feedback gains capped at the default bandwidth's)
+/// brakes each joint with `tau_i = -D_i q'_i` (within the torque limits):
+/// its power `tau . q' = -sum D_i q'_i^2` is never positive, so it takes energy out of a spinning
+/// wrist and slows a falling arm, and it is zero on a blocked arm (`q' = 0`), where it pushes on
+/// nothing. Held over a sample, a brake can itself go unstable on a coupled arm (the eigenvalues
+/// of `M^-1 D` exceed the diagonal's `D_i / M_ii`); capped at 10 /s of `M_ii(0)`, `D h / M` is
+/// a hundredth at 1 kHz, and a tick that comes later than the nominal period brakes with
+/// `D_i period / dt`, so it stays so. [`OnRunaway::Zero`]
+/// lets the arm coast (and fall under gravity): choose it where the drive's own brake takes over.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OnRunaway<const N: usize, T = f64> {
+    /// `tau_i = -D_i q'_i`, `D_i >= 0` [N m s/rad or N s/m].
+    Damp(Vector<N, T>),
+    /// Zero torque.
+    Zero,
+}
+
+/// How [`OnRunaway`] is chosen where the gains come later (bindings, scenarios): the kind alone.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum RunawayTorque {
+    /// [`OnRunaway::Damp`] with the loop's feedback gains `K` (the default).
+    #[default]
+    Damp,
+    /// [`OnRunaway::Zero`].
+    Zero,
+}
+
+impl RunawayTorque {
+    /// Its name in files, flags, Python and C: `damp` or `zero`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            RunawayTorque::Damp => "damp",
+            RunawayTorque::Zero => "zero",
+        }
+    }
+}
+
+impl core::str::FromStr for RunawayTorque {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "damp" => Ok(RunawayTorque::Damp),
+            "zero" => Ok(RunawayTorque::Zero),
+            _ => Err(Error::UnknownName {
+                name: "on_runaway",
+                expected: "\"damp\" or \"zero\"",
+            }),
+        }
+    }
+}
+
+/// A number in a message: 4 significant digits.
+struct Short(f64);
+
+impl fmt::Display for Short {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() {
+            return write!(f, "{x}");
+        }
+        let a = libm::fabs(x);
+        if (1e-3..1e5).contains(&a) {
+            let digits = (3 - libm::floor(libm::log10(a)) as i32).max(0) as usize;
+            write!(f, "{x:.digits$}")
+        } else {
+            write!(f, "{x:.3e}")
+        }
+    }
 }
 
 /// Where the loop's velocity comes from.
@@ -289,6 +379,8 @@ pub struct LoopMemory<const N: usize, T = f64> {
     pub estimate: Vector<N, T>,
     /// Whether a sample has been accepted.
     pub started: bool,
+    /// The runaway the loop stopped on, if it did (latched until [`SampledLoop::reset`]).
+    pub runaway: Option<Status>,
     /// Position at the last accepted sample.
     pub q: Vector<N, T>,
     /// Velocity at the last accepted sample.
@@ -321,14 +413,15 @@ pub struct LoopOptions<const N: usize, T = f64> {
     error_limits: Vector<N, T>,
     velocity_limits: Vector<N, T>,
     on_reject: OnReject,
+    on_runaway: OnRunaway<N, T>,
     /// The low-pass of the differentiated positions, if velocity comes from position.
     velocity_filter: Option<LowPass<T>>,
 }
 
 impl<T: Real, const N: usize> LoopOptions<N, T> {
     /// The nominal sample period `period` \[s\] (the first tick's interval; later ticks bring
-    /// their own `dt`). No torque limits, no bounds, measured velocity, and [`OnReject::Hold`]
-    /// until set otherwise.
+    /// their own `dt`). No torque limits, no bounds, no runaway limits, measured velocity,
+    /// [`OnReject::Hold`] and [`OnRunaway::Zero`] until set otherwise.
     pub fn new(period: T) -> Result<Self, Error> {
         let inf = Vector::repeat(T::of(f64::INFINITY));
         Ok(Self {
@@ -339,14 +432,15 @@ impl<T: Real, const N: usize> LoopOptions<N, T> {
             error_limits: inf,
             velocity_limits: inf,
             on_reject: OnReject::default(),
+            on_runaway: OnRunaway::Zero,
             velocity_filter: None,
         })
     }
 
     /// Runaway limits on the tracking error `|q_i - q_d,i|` and the velocity `|q'_i|`
     /// (positive; infinity for none): a sample past one is valid but the loop is running away,
-    /// so the tick gets [`Status::Runaway`] and the reject policy's torque (zero, or the last
-    /// command) at once, with the estimator left untouched.
+    /// so the tick gets [`Status::Runaway`] and the [`OnRunaway`] torque at once, with the
+    /// estimator left untouched, and so does every later tick until [`SampledLoop::reset`].
     pub fn with_runaway_limits(
         self,
         error: Vector<N, T>,
@@ -381,6 +475,30 @@ impl<T: Real, const N: usize> LoopOptions<N, T> {
     /// The torque a rejected tick returns.
     pub fn with_on_reject(self, on_reject: OnReject) -> Self {
         Self { on_reject, ..self }
+    }
+
+    /// The torque once the loop has run away (damping gains finite and not negative).
+    pub fn with_on_runaway(self, on_runaway: OnRunaway<N, T>) -> Result<Self, Error> {
+        if let OnRunaway::Damp(d) = &on_runaway {
+            for &x in d.iter() {
+                if !x.is_finite() {
+                    return Err(Error::NotFinite { name: "on_runaway" });
+                }
+                if x < T::zero() {
+                    return Err(Error::OutOfRange {
+                        name: "on_runaway",
+                        value: x.to_f64(),
+                        range: "not negative",
+                    });
+                }
+            }
+        }
+        Ok(Self { on_runaway, ..self })
+    }
+
+    /// The torque once the loop has run away.
+    pub fn on_runaway(&self) -> &OnRunaway<N, T> {
+        &self.on_runaway
     }
 
     /// Where velocity comes from; a filter constant must be positive.
@@ -511,6 +629,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
                 tau: Vector::zeros(),
                 estimate: Vector::zeros(),
                 started: false,
+                runaway: None,
                 q: Vector::zeros(),
                 qd: Vector::zeros(),
                 velocity_pole: Pole::new(),
@@ -544,6 +663,43 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         }
     }
 
+    /// The [`OnRunaway`] torque at velocity `qd` (zero where `qd` is not finite), within the
+    /// torque limits, as the tick's output with the runaway's status.
+    fn stop<K>(
+        &self,
+        state: &mut LoopState<E::Memory, N, T, K>,
+        status: Status,
+        qd: &Vector<N, T>,
+        dt: T,
+    ) -> LoopOutput<N, T> {
+        let mem = &mut state.memory;
+        mem.runaway = Some(status);
+        // A brake sized for the nominal period, held over a longer one, would overshoot:
+        // it is scaled by `period / dt` when the ticks come late.
+        let late = if dt.is_finite() && dt > self.options.period {
+            self.options.period / dt
+        } else {
+            T::one()
+        };
+        mem.tau = match &self.options.on_runaway {
+            OnRunaway::Zero => Vector::zeros(),
+            OnRunaway::Damp(d) => Vector::from_fn(|i, _| {
+                let t = -d[i] * late * qd[i];
+                let l = self.options.torque_limits[i];
+                if t.is_finite() {
+                    t.max(-l).min(l)
+                } else {
+                    T::zero()
+                }
+            }),
+        };
+        LoopOutput {
+            tau: mem.tau,
+            estimate: mem.estimate,
+            status,
+        }
+    }
+
     /// One tick (steps 2 to 4 of the module doc). Never panics; allocates nothing.
     pub fn step<R: RobotModel<N, T>>(
         &self,
@@ -552,6 +708,30 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         input: &Input<N, T>,
         r: &Reference<N, T>,
     ) -> LoopOutput<N, T> {
+        if let Some(status) = state.memory.runaway {
+            // Stopped: the runaway torque on this tick's velocity (the differentiated one goes
+            // on being filtered; zero on a bad sample).
+            let mem = &mut state.memory;
+            let good = input.dt.is_finite()
+                && input.dt > T::zero()
+                && check(&input.q, &self.options.q_bounds, Signal::Position).is_none();
+            let qd = match &self.options.velocity_filter {
+                None => input.qd,
+                Some(filter) if good => {
+                    let a = mem.velocity_pole.at(filter, input.dt);
+                    let v = mem.qd * a + (input.q - mem.q) / input.dt * (T::one() - a);
+                    mem.q = input.q;
+                    mem.qd = v;
+                    v
+                }
+                Some(_) => Vector::zeros(),
+            };
+            let qd = match check(&qd, &self.options.qd_bounds, Signal::Velocity) {
+                None if good => qd,
+                _ => Vector::zeros(),
+            };
+            return self.stop(state, status, &qd, input.dt);
+        }
         let dt = input.dt;
         if !(dt.is_finite() && dt > T::zero()) {
             return self.reject(state, Status::BadPeriod);
@@ -592,7 +772,9 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
             return self.reject(state, status);
         }
         if let Some(status) = runaway(&(input.q - r.q), &qd, &self.options) {
-            return self.reject(state, status);
+            state.memory.q = input.q;
+            state.memory.qd = qd;
+            return self.stop(state, status, &qd, dt);
         }
         // The one dynamics pass, then the estimator and the controller on it.
         model.update(&mut state.data, &input.q, &qd, E::NEEDS.or(C::NEEDS));
@@ -657,12 +839,16 @@ fn runaway<T: Real, const N: usize>(
             return Some(Status::Runaway {
                 signal: Signal::TrackingError,
                 joint,
+                value: e[joint].abs().to_f64(),
+                limit: o.error_limits[joint].to_f64(),
             });
         }
         if qd[joint].abs() > o.velocity_limits[joint] {
             return Some(Status::Runaway {
                 signal: Signal::Velocity,
                 joint,
+                value: qd[joint].abs().to_f64(),
+                limit: o.velocity_limits[joint].to_f64(),
             });
         }
     }

@@ -23,7 +23,10 @@ use alloc::boxed::Box;
 use alloc::vec::Vec;
 
 use crate::compose::{defaults, Compose, Gains, Kind};
-use crate::control_loop::{Input, LoopOptions, LoopState, OnReject, SampledLoop, Status, Velocity};
+use crate::control_loop::{
+    Input, LoopOptions, LoopState, OnReject, OnRunaway, RunawayTorque, SampledLoop, Status,
+    Velocity,
+};
 use crate::controller::Controller;
 use crate::error::Error;
 use crate::estimator::{Estimator, NdoScheme};
@@ -265,6 +268,95 @@ impl DynArm {
     }
 }
 
+/// A model's known friction per joint, as [`DynArm::friction_terms`] gives it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrictionTerms {
+    /// Viscous friction per joint [N m s/rad or N s/m].
+    pub viscous: Vec<f64>,
+    /// Coulomb friction per joint [N m or N].
+    pub coulomb: Vec<f64>,
+    /// The velocity of the Coulomb term's `tanh` [rad/s or m/s].
+    pub coulomb_velocity: f64,
+}
+
+impl FrictionTerms {
+    /// The slope that [`FrictionCheck`] checks on joint `j`: the viscous one (the Coulomb
+    /// term is bounded, see there).
+    pub fn slope(&self, j: usize) -> f64 {
+        self.viscous[j]
+    }
+}
+
+impl DynArm {
+    /// The model's known friction per joint (zeros for the SCARA and for a chain without it).
+    pub fn friction_terms(&self) -> FrictionTerms {
+        with_arm!(self, m, N => {
+            let _ = N;
+            m.friction_terms()
+        })
+    }
+
+    /// The same arm with joint `j`'s known viscous friction times `scale[j]` (`scale` has one
+    /// entry per joint, each in `[0, 1]`; the Coulomb term stays).
+    pub fn with_friction_scaled(&self, scale: &[f64]) -> Result<Self, Error> {
+        check_len("friction scale", scale, self.dof())?;
+        if let Some(&bad) = scale.iter().find(|s| !(0.0..=1.0).contains(*s)) {
+            return Err(Error::OutOfRange {
+                name: "friction scale",
+                value: bad,
+                range: "in [0, 1]",
+            });
+        }
+        let mut out = self.clone();
+        with_arm!(&mut out, m, N => {
+            let _ = N;
+            m.scale_friction(scale);
+        });
+        Ok(out)
+    }
+}
+
+/// A model's known friction (a chain's; the SCARA has none).
+trait Friction {
+    fn friction_terms(&self) -> FrictionTerms;
+    fn scale_friction(&mut self, scale: &[f64]);
+}
+
+impl Friction for Scara {
+    fn friction_terms(&self) -> FrictionTerms {
+        FrictionTerms {
+            viscous: alloc::vec![0.0; 2],
+            coulomb: alloc::vec![0.0; 2],
+            coulomb_velocity: crate::model::COULOMB_VELOCITY,
+        }
+    }
+    fn scale_friction(&mut self, _scale: &[f64]) {}
+}
+
+impl<const N: usize> Friction for Chain<N> {
+    fn friction_terms(&self) -> FrictionTerms {
+        let f = self.friction();
+        FrictionTerms {
+            viscous: f.viscous.to_vec(),
+            coulomb: f.coulomb.to_vec(),
+            coulomb_velocity: f.coulomb_velocity,
+        }
+    }
+    fn scale_friction(&mut self, scale: &[f64]) {
+        let f = *self.friction();
+        let each = |v: &[f64; N]| -> [f64; N] { core::array::from_fn(|i| v[i] * scale[i]) };
+        let scaled = JointFriction {
+            viscous: each(&f.viscous),
+            coulomb: f.coulomb,
+            coulomb_velocity: f.coulomb_velocity,
+        };
+        // A friction scaled by [0, 1] stays finite and not negative, so this cannot fail.
+        if let Ok(c) = self.with_friction(scaled) {
+            *self = c;
+        }
+    }
+}
+
 /// Which joints of a model move along their axis.
 trait Kinds {
     fn prismatic(&self) -> Vec<bool>;
@@ -335,14 +427,103 @@ pub struct Config {
     pub velocity_limits: Option<Vec<f64>>,
     /// The torque a rejected tick returns.
     pub on_reject: OnReject,
+    /// The torque once the loop has run away (default: braking with `D_i = min(K_i,
+    /// BANDWIDTH M_ii(0))`: the feedback's gains, never more than the default bandwidth's, so
+    /// that the sampled brake stays far from its own stability limit on a coupled arm).
+    pub on_runaway: RunawayTorque,
+    /// What a known friction too steep for the loop gets ([`FrictionCheck`]).
+    pub friction_check: FrictionCheck,
     /// Where velocity comes from.
     pub velocity: Velocity,
+}
+
+/// What [`DynController::new`] does with a model friction too steep for the loop.
+///
+/// The MUDE, GMO, NDO and PD controllers compensate the model's known friction `f(q')`. Were the
+/// arm to have less of it than the model says (a published URDF's `<dynamics damping>` is a
+/// simulator hint, not a measurement), the excess would act as negative damping: on a joint
+/// with viscous slope `b` and feedback gain `K` under controller (23) the sliding variable obeys
+/// `M S' + (K - b) S + b eta e = ...`, so `b` beyond `K` (plus `eta M`) makes the loop unstable
+/// whatever the estimator does at its own bandwidth (a 1e-3 kg m^2 wrist with a damping of 0.5
+/// runs away at 500 /s). So each joint's viscous slope may be at most that joint's `K` (checked,
+/// like `K` itself, when the controller is built). A friction the arm really has is safe to
+/// leave partly uncompensated: the rest is part of the disturbance the estimator estimates. The
+/// USDE, which knows only `M`, never compensates it.
+///
+/// The Coulomb term `F_c tanh(q'/v_c)` is not checked: its compensation is at most `F_c`, a
+/// bounded push that cannot grow without bound (a joint pushed past its runaway limits by it
+/// stops on [`Status::Runaway`]); and a friction the arm has is compensated stably at any
+/// period, viscous or Coulomb, since the arm's own friction over the held sample,
+/// `f(q'(t)) - f(q'[n])`, is monotone in the deviation and so only dissipates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FrictionCheck {
+    /// Scale the joint's viscous friction down to the largest stable slope, and say so ([`DynController::friction_clamps`]). The default.
+    #[default]
+    Clamp,
+    /// Refuse the controller ([`Error::FrictionSlope`], naming the joint, the slope and the
+    /// largest stable one).
+    Refuse,
+    /// No check: for an estimator run along a log, whose torque drives nothing (never for a
+    /// loop that commands a drive).
+    Trust,
+}
+
+impl FrictionCheck {
+    /// Its name in flags, Python and C: `clamp` or `refuse`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            FrictionCheck::Clamp => "clamp",
+            FrictionCheck::Refuse => "refuse",
+            FrictionCheck::Trust => "trust",
+        }
+    }
+}
+
+impl core::str::FromStr for FrictionCheck {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "clamp" => Ok(FrictionCheck::Clamp),
+            "refuse" => Ok(FrictionCheck::Refuse),
+            _ => Err(Error::UnknownName {
+                name: "friction_check",
+                expected: "\"clamp\" or \"refuse\"",
+            }),
+        }
+    }
+}
+
+/// A joint whose model friction [`DynController::new`] scaled down ([`FrictionCheck::Clamp`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FrictionClamp {
+    /// The joint (0-based).
+    pub joint: usize,
+    /// The model's viscous slope [N m s/rad or N s/m].
+    pub slope: f64,
+    /// The slope it was scaled to (the joint's `K`).
+    pub largest: f64,
+}
+
+impl FrictionClamp {
+    /// The words a front end warns with, the joint named as `joints` name it.
+    pub fn describe<S: AsRef<str>>(&self, joints: &[S]) -> alloc::string::String {
+        use alloc::string::ToString;
+        let e = Error::FrictionSlope {
+            joint: self.joint,
+            slope: self.slope,
+            largest: self.largest,
+        };
+        let mut text = e.describe(joints).to_string();
+        text.push_str("; scaled down to it");
+        text
+    }
 }
 
 impl Config {
     /// The [`defaults`] for `dof` joints (`k`, `K` scaled by the arm's inertia, `eta` on every
     /// joint, `sigma`, the runaway limits) at the nominal period `period`, with no torque limits
-    /// or bounds, measured velocity, holding on reject.
+    /// or bounds, measured velocity, holding on reject, braking on a runaway and a too steep
+    /// friction clamped.
     pub fn new(kind: Kind, dof: usize, period: f64) -> Self {
         Self {
             kind,
@@ -358,6 +539,8 @@ impl Config {
             error_limits: None,
             velocity_limits: None,
             on_reject: OnReject::Hold,
+            on_runaway: RunawayTorque::Damp,
+            friction_check: FrictionCheck::Clamp,
             velocity: Velocity::Measured,
         }
     }
@@ -438,6 +621,10 @@ pub struct DynController {
     dof: usize,
     kind: Kind,
     differentiates: bool,
+    gains: Vec<f64>,
+    k: f64,
+    eta: Vec<f64>,
+    clamps: Vec<FrictionClamp>,
     inner: Box<dyn Stepper>,
 }
 
@@ -498,8 +685,12 @@ where
 /// The feedback gains of `cfg` for `model`: given, or the default bandwidth times each `M_ii`
 /// at the zero pose; each checked against what the period holds (`K_j / M_jj x period` at most
 /// [`defaults::MAX_LOOP_GAIN`]).
-fn feedback<R: RobotModel<N>, const N: usize>(model: &R, cfg: &Config) -> Result<Vec<f64>, Error> {
+fn feedback<R: RobotModel<N>, const N: usize>(
+    model: &R,
+    cfg: &Config,
+) -> Result<(Vec<f64>, Vec<f64>), Error> {
     let m = model.mass_matrix(&Vector::<N>::zeros());
+    let brake = (0..N).map(|i| defaults::BANDWIDTH * m[(i, i)]).collect();
     let gains = match &cfg.gains {
         Some(g) => {
             check_len("K", g, N)?;
@@ -518,7 +709,7 @@ fn feedback<R: RobotModel<N>, const N: usize>(model: &R, cfg: &Config) -> Result
             });
         }
     }
-    Ok(gains)
+    Ok((gains, brake))
 }
 
 /// The default runaway limits of joint kinds `prismatic` (true: prismatic).
@@ -541,14 +732,14 @@ fn runaway_defaults(prismatic: &[bool]) -> (Vec<f64>, Vec<f64>) {
 fn build<R, const N: usize>(
     model: R,
     cfg: &Config,
+    (k, brake): (&[f64], &[f64]),
     prismatic: &[bool],
 ) -> Result<Box<dyn Stepper>, Error>
 where
     R: RobotModel<N> + 'static,
     R::Kinematics: Send,
 {
-    let k = feedback(&model, cfg)?;
-    let gains = Gains::<N>::diagonal(cfg.k, &k, &cfg.eta, cfg.sigma, cfg.ndo_scheme)?;
+    let gains = Gains::<N>::diagonal(cfg.k, k, &cfg.eta, cfg.sigma, cfg.ndo_scheme)?;
     let (error, velocity) = runaway_defaults(prismatic);
     let error = vector::<N>(
         "error_limits",
@@ -558,21 +749,100 @@ where
         "velocity_limits",
         cfg.velocity_limits.as_deref().unwrap_or(&velocity),
     )?;
-    let options = options::<N>(cfg)?.with_runaway_limits(error, velocity)?;
+    let on_runaway = match cfg.on_runaway {
+        RunawayTorque::Damp => {
+            let d = Vector::<N>::from_fn(|i, _| k[i].min(brake[i]));
+            OnRunaway::Damp(d)
+        }
+        RunawayTorque::Zero => OnRunaway::Zero,
+    };
+    let options = options::<N>(cfg)?
+        .with_runaway_limits(error, velocity)?
+        .with_on_runaway(on_runaway)?;
     Ok(cfg.kind.compose(&gains, Binder { model, options }))
 }
 
+/// The joints whose model friction is steeper than their feedback gain `k` allows.
+fn steep_friction(arm: &DynArm, kind: Kind, k: &[f64]) -> Vec<FrictionClamp> {
+    if kind == Kind::Usde {
+        return Vec::new(); // controller (15) compensates no friction
+    }
+    let f = arm.friction_terms();
+    (0..k.len())
+        .filter_map(|joint| {
+            let slope = f.slope(joint);
+            // (A gain that is not positive is refused when the pair is built.)
+            (k[joint] > 0.0 && slope > k[joint]).then_some(FrictionClamp {
+                joint,
+                slope,
+                largest: k[joint],
+            })
+        })
+        .collect()
+}
+
 impl DynController {
-    /// A controller for `arm` (copied into it); every parameter is validated here.
+    /// A controller for `arm` (copied into it); every parameter is validated here, the
+    /// model's friction against the feedback gains ([`FrictionCheck`]).
     pub fn new(arm: &DynArm, cfg: &Config) -> Result<Self, Error> {
         let prismatic = arm.prismatic();
-        let inner = with_arm!(arm, m, N => build::<_, N>(*m, cfg, &prismatic)?);
+        let (gains, brake) = with_arm!(arm, m, N => feedback::<_, N>(m, cfg)?);
+        let clamps = match cfg.friction_check {
+            FrictionCheck::Trust => Vec::new(),
+            _ => steep_friction(arm, cfg.kind, &gains),
+        };
+        let clamped;
+        let arm = match (clamps.first(), cfg.friction_check) {
+            (None, _) => arm,
+            (Some(c), FrictionCheck::Refuse) => {
+                return Err(Error::FrictionSlope {
+                    joint: c.joint,
+                    slope: c.slope,
+                    largest: c.largest,
+                })
+            }
+            (Some(_), _) => {
+                let mut scale = alloc::vec![1.0; arm.dof()];
+                for c in &clamps {
+                    scale[c.joint] = c.largest / c.slope;
+                }
+                clamped = arm.with_friction_scaled(&scale)?;
+                &clamped
+            }
+        };
+        let inner = with_arm!(arm, m, N => build::<_, N>(*m, cfg, (&gains, &brake), &prismatic)?);
         Ok(Self {
             dof: arm.dof(),
             kind: cfg.kind,
             differentiates: matches!(cfg.velocity, Velocity::FromPosition { .. }),
+            k: cfg.k,
+            eta: cfg.eta.clone(),
+            gains,
+            clamps,
             inner,
         })
+    }
+
+    /// The feedback gains `K` per joint (`K1` of (15) or `K2` of (23)), as given or derived
+    /// ([`Config::gains`]).
+    pub fn gains(&self) -> &[f64] {
+        &self.gains
+    }
+
+    /// The filter constant `k` [s].
+    pub fn k(&self) -> f64 {
+        self.k
+    }
+
+    /// `eta` per joint [1/s].
+    pub fn eta(&self) -> &[f64] {
+        &self.eta
+    }
+
+    /// The joints whose model friction was scaled down to what the loop holds (empty unless
+    /// [`FrictionCheck::Clamp`] had to): a front end warns with [`FrictionClamp::describe`].
+    pub fn friction_clamps(&self) -> &[FrictionClamp] {
+        &self.clamps
     }
 
     /// Number of joints.

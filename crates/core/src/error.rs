@@ -37,6 +37,24 @@ pub enum Error {
         /// The largest `K_j` the period holds.
         largest: f64,
     },
+    /// A known friction whose compensation the loop cannot hold: joint `joint`'s viscous
+    /// friction beyond the joint's feedback gain `K_j` (were the arm without that friction, its compensation would be negative damping
+    /// faster than the feedback damps; see [`crate::dynamic::FrictionCheck`]).
+    FrictionSlope {
+        /// The joint (0-based).
+        joint: usize,
+        /// The model's viscous friction [N m s/rad or N s/m].
+        slope: f64,
+        /// The largest slope the loop holds there (`K_j`).
+        largest: f64,
+    },
+    /// A name that is none of the choices.
+    UnknownName {
+        /// Name of the parameter.
+        name: &'static str,
+        /// The choices, as the message says them.
+        expected: &'static str,
+    },
     /// A value outside the range it must lie in.
     OutOfRange {
         /// Name of the parameter.
@@ -75,7 +93,12 @@ impl fmt::Display for Error {
             Error::OutOfRange { name, value, range } => {
                 write!(f, "`{name}` must be {range}, got {value}")
             }
-            Error::LoopGain { .. } => self.describe::<&str>(&[]).fmt(f),
+            Error::UnknownName { name, expected } => {
+                write!(f, "`{name}` must be {expected}")
+            }
+            Error::LoopGain { .. } | Error::FrictionSlope { .. } => {
+                self.describe::<&str>(&[]).fmt(f)
+            }
         }
     }
 }
@@ -108,6 +131,23 @@ impl<S: AsRef<str>> fmt::Display for Described<'_, S> {
                     crate::compose::defaults::MAX_LOOP_GAIN
                 )
             }
+            Error::FrictionSlope {
+                joint,
+                slope,
+                largest,
+            } => {
+                match self.joints.get(joint) {
+                    Some(j) => write!(f, "friction of joint `{}`", j.as_ref())?,
+                    None => write!(f, "friction of joint {}", joint + 1)?,
+                }
+                write!(
+                    f,
+                    ": its viscous slope (damping) {slope:.3e} is more than the loop holds \
+                     there: the largest stable one is the joint's feedback gain K = {largest:.3e} \
+                     (compensating more than that would drive the joint should it have less \
+                     friction than the model says)"
+                )
+            }
             e => e.fmt(f),
         }
     }
@@ -122,7 +162,9 @@ impl Error {
             | Error::NotPositiveDefinite { name }
             | Error::DimensionMismatch { name, .. }
             | Error::OutOfRange { name, .. }
+            | Error::UnknownName { name, .. }
             | Error::LoopGain { name, .. } => name,
+            Error::FrictionSlope { .. } => "friction",
         }
     }
 
@@ -168,6 +210,8 @@ impl Error {
                 loop_gain,
                 largest,
             },
+            Error::UnknownName { expected, .. } => Error::UnknownName { name: to, expected },
+            e @ Error::FrictionSlope { .. } => e,
         }
     }
 }

@@ -254,11 +254,20 @@ typedef struct usde_controller_config {
    constant [s] (the measured `qd` is then ignored). Default 0.
    */
   double velocity_filter;
+  /*
+   The torque after a runaway: a `usde_on_runaway` value. Default damp.
+   */
+  uint32_t on_runaway;
+  /*
+   A model friction too steep for the loop: a `usde_friction_check` value. Default clamp.
+   */
+  uint32_t friction_check;
 } usde_controller_config;
 
 /*
  The status of one tick: on a rejected sample the torque follows the reject policy and the
- estimator is left untouched.
+ estimator is left untouched; after a runaway every tick returns the runaway torque and the
+ runaway's status until `usde_controller_reset`.
  */
 typedef struct usde_status {
   /*
@@ -266,13 +275,21 @@ typedef struct usde_status {
    */
   enum usde_status_code code;
   /*
-   Which signal, for `NOT_FINITE` and `OUT_OF_BOUNDS`.
+   Which signal, for `NOT_FINITE`, `OUT_OF_BOUNDS` and `RUNAWAY`.
    */
   enum usde_signal signal;
   /*
-   Which joint (0-based), for `NOT_FINITE` and `OUT_OF_BOUNDS`.
+   Which joint (0-based), for `NOT_FINITE`, `OUT_OF_BOUNDS` and `RUNAWAY`.
    */
   uint32_t joint;
+  /*
+   For `RUNAWAY`: `|signal[joint]|` when it was caught (0 otherwise).
+   */
+  double value;
+  /*
+   For `RUNAWAY`: its runaway limit (0 otherwise).
+   */
+  double limit;
 } usde_status;
 
 /*
@@ -359,10 +376,10 @@ enum usde_result usde_arm_new_scara(struct usde_arm **out);
  frame of the file's root link [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is NULL or the
  link the arm ends at (needed when the file is a tree with several ends, such as an arm with
  fingers); every joint off the path to it is held at 0 and its links are carried. See
- `usde_arm_new_urdf_chain` for a root and locks. The file's rotor inertia (Drake
- transmissions) is in `M`, and each joint's `<dynamics damping friction>` is known friction of
- the model, `damping q' + friction tanh(q'/0.01)`, which the MUDE, GMO, NDO and controller (23)
- subtract.
+ `usde_arm_new_urdf_chain` for a root, locks and the friction switch. The file's rotor inertia
+ (Drake transmissions) is in `M`; its `<dynamics damping friction>` is known friction of the
+ model (`damping q' + friction tanh(q'/0.01)`, which the MUDE, GMO, NDO and controller (23)
+ subtract) only if `usde identify` wrote the file (`USDE_URDF_FRICTION_AUTO`).
 
  # Safety
  `path` (and `tip` if not NULL) are NUL-terminated strings; `gravity` is NULL or points to 3
@@ -379,7 +396,8 @@ enum usde_result usde_arm_new_urdf(const char *path,
  `lock_values[i]` (`n_lock` of them; every other joint off the path is held at 0, a mimic
  joint follows its master), gravity as in `usde_arm_new_urdf`. With `strict`, an implausible
  inertia (the triangle inequality) or a lock outside the joint's limits is refused; otherwise
- it is accepted silently.
+ it is accepted and `usde_arm_warnings` says so. `urdf_friction` (a `usde_urdf_friction`
+ value) says whether the file's friction is in the model.
 
  # Safety
  `path`, and `root`, `tip` if not NULL, are NUL-terminated strings; `lock_names` and
@@ -394,6 +412,7 @@ enum usde_result usde_arm_new_urdf_chain(const char *path,
                                          const double *lock_values,
                                          uintptr_t n_lock,
                                          bool strict,
+                                         uint32_t urdf_friction,
                                          const double *gravity,
                                          struct usde_arm **out);
 
@@ -429,6 +448,17 @@ enum usde_result usde_arm_dynamics(const struct usde_arm *arm,
                                    double *c,
                                    double *g,
                                    double *tau);
+
+/*
+ What loading the arm left out or found implausible (the file's friction left out by
+ `USDE_URDF_FRICTION_AUTO`, an implausible inertia), one line each, or "": the words of
+ Python's UserWarnings. NUL-terminated and truncated to `len` bytes into `buf`; returns the
+ full length, as `snprintf` does; 0 for a NULL `arm`.
+
+ # Safety
+ `arm` is NULL or live; `buf` is NULL or has room for `len` bytes.
+ */
+uintptr_t usde_arm_warnings(const struct usde_arm *arm, char *buf, uintptr_t len);
 
 /*
  The default configuration of `estimator` (a `usde_estimator` value; usde's default gains,
@@ -521,6 +551,29 @@ enum usde_result usde_controller_dof(const struct usde_controller *controller, u
 uintptr_t usde_controller_status_message(const struct usde_controller *controller,
                                          char *buf,
                                          uintptr_t len);
+
+/*
+ The feedback gains `K` per joint (`K1` or `K2`: given, or derived from the arm's inertia)
+ into `out` (`dof` values).
+
+ # Safety
+ `controller` is live; `out` has room for `dof` values.
+ */
+enum usde_result usde_controller_gains(const struct usde_controller *controller, double *out);
+
+/*
+ What the controller changed when it was built, one line each (a model friction scaled down
+ to what the loop holds, naming the joint, the slope and the largest stable one), or "" for
+ nothing: the same words as Python's `Controller.warnings` and the CLI's warnings.
+ NUL-terminated and truncated to `len` bytes into `buf`; returns the full length, as
+ `snprintf` does; 0 for a NULL `controller`.
+
+ # Safety
+ `controller` is NULL or live; `buf` is NULL or has room for `len` bytes.
+ */
+uintptr_t usde_controller_warnings(const struct usde_controller *controller,
+                                   char *buf,
+                                   uintptr_t len);
 
 /*
  A detector for `dof` joints: the band `base + velocity |qd| + torque |tau|` per joint

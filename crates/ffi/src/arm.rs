@@ -15,6 +15,21 @@ pub struct usde_arm {
     pub(crate) names: Vec<String>,
     /// The default runaway limits on velocity (from a URDF's `<limit velocity>`), if any.
     pub(crate) velocity_limits: Option<Vec<f64>>,
+    /// What loading left out or found implausible, one line each.
+    pub(crate) warnings: Vec<String>,
+}
+
+/// Whether an arm's model takes its URDF's `<dynamics damping friction>` as known friction.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum usde_urdf_friction {
+    /// Only from a file `usde identify` wrote (a published URDF's damping is a simulator hint,
+    /// not a measurement); `usde_arm_warnings` says what was left out. The default.
+    Auto = 0,
+    /// From any file.
+    Use = 1,
+    /// Never.
+    Ignore = 2,
 }
 
 /// The paper's SCARA (Table I, Christoffel Coriolis matrix, no gravity) into `*out`.
@@ -33,6 +48,7 @@ pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_res
                 .map(String::from)
                 .to_vec(),
             velocity_limits: None,
+            warnings: Vec::new(),
         });
         // SAFETY: out is non-NULL and writable.
         unsafe { out.write(Box::into_raw(arm)) };
@@ -44,10 +60,10 @@ pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_res
 /// frame of the file's root link [m/s^2] (NULL: `0, 0, -9.81`), into `*out`. `tip` is NULL or the
 /// link the arm ends at (needed when the file is a tree with several ends, such as an arm with
 /// fingers); every joint off the path to it is held at 0 and its links are carried. See
-/// `usde_arm_new_urdf_chain` for a root and locks. The file's rotor inertia (Drake
-/// transmissions) is in `M`, and each joint's `<dynamics damping friction>` is known friction of
-/// the model, `damping q' + friction tanh(q'/0.01)`, which the MUDE, GMO, NDO and controller (23)
-/// subtract.
+/// `usde_arm_new_urdf_chain` for a root, locks and the friction switch. The file's rotor inertia
+/// (Drake transmissions) is in `M`; its `<dynamics damping friction>` is known friction of the
+/// model (`damping q' + friction tanh(q'/0.01)`, which the MUDE, GMO, NDO and controller (23)
+/// subtract) only if `usde identify` wrote the file (`USDE_URDF_FRICTION_AUTO`).
 ///
 /// # Safety
 /// `path` (and `tip` if not NULL) are NUL-terminated strings; `gravity` is NULL or points to 3
@@ -69,6 +85,7 @@ pub unsafe extern "C" fn usde_arm_new_urdf(
             core::ptr::null(),
             0,
             false,
+            usde_urdf_friction::Auto as u32,
             gravity,
             out,
         )
@@ -80,7 +97,8 @@ pub unsafe extern "C" fn usde_arm_new_urdf(
 /// `lock_values[i]` (`n_lock` of them; every other joint off the path is held at 0, a mimic
 /// joint follows its master), gravity as in `usde_arm_new_urdf`. With `strict`, an implausible
 /// inertia (the triangle inequality) or a lock outside the joint's limits is refused; otherwise
-/// it is accepted silently.
+/// it is accepted and `usde_arm_warnings` says so. `urdf_friction` (a `usde_urdf_friction`
+/// value) says whether the file's friction is in the model.
 ///
 /// # Safety
 /// `path`, and `root`, `tip` if not NULL, are NUL-terminated strings; `lock_names` and
@@ -97,10 +115,25 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
     lock_values: *const f64,
     n_lock: usize,
     strict: bool,
+    urdf_friction: u32,
     gravity: *const f64,
     out: *mut *mut usde_arm,
 ) -> usde_result {
     guard(|| {
+        let source = match urdf_friction {
+            0 => usde_urdf::UrdfFriction::Auto,
+            1 => usde_urdf::UrdfFriction::Use,
+            2 => usde_urdf::UrdfFriction::Ignore,
+            v => {
+                return Err(Failure(
+                    usde_result::InvalidArgument,
+                    format!(
+                        "`urdf_friction` = {v}: expected 0 (USDE_URDF_FRICTION_AUTO), 1 \
+                         (USDE_URDF_FRICTION_USE) or 2 (USDE_URDF_FRICTION_IGNORE)"
+                    ),
+                ))
+            }
+        };
         if out.is_null() {
             return Err(null("out"));
         }
@@ -148,6 +181,7 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
         };
         let urdf = usde_urdf::UrdfArm::open(Path::new(&path), &selection, strict)
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
+        let (urdf, note) = urdf.with_friction_source(source);
         let arm = urdf
             .dyn_arm(g.into())
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
@@ -156,6 +190,7 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
             arm,
             names: urdf.joint_names.clone(),
             velocity_limits: Some(urdf.runaway_velocity_limits()),
+            warnings: urdf.warnings.iter().cloned().chain(note).collect(),
         };
         unsafe { out.write(Box::into_raw(Box::new(handle))) };
         Ok(())
@@ -236,4 +271,25 @@ pub unsafe extern "C" fn usde_arm_dynamics(
         }
         Ok(())
     })
+}
+
+/// What loading the arm left out or found implausible (the file's friction left out by
+/// `USDE_URDF_FRICTION_AUTO`, an implausible inertia), one line each, or "": the words of
+/// Python's UserWarnings. NUL-terminated and truncated to `len` bytes into `buf`; returns the
+/// full length, as `snprintf` does; 0 for a NULL `arm`.
+///
+/// # Safety
+/// `arm` is NULL or live; `buf` is NULL or has room for `len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn usde_arm_warnings(
+    arm: *const usde_arm,
+    buf: *mut c_char,
+    len: usize,
+) -> usize {
+    // SAFETY: arm is NULL or live.
+    let Some(arm) = (unsafe { arm.as_ref() }) else {
+        return 0;
+    };
+    // SAFETY: the caller's promise, passed on.
+    unsafe { write_text(&arm.warnings.join("\n"), buf, len) }
 }

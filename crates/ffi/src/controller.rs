@@ -5,8 +5,8 @@ use std::ffi::c_char;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 use usde_core::compose::{defaults, Kind};
-use usde_core::control_loop::{OnReject, Status, Velocity};
-use usde_core::dynamic::{Config, DynController};
+use usde_core::control_loop::{OnReject, RunawayTorque, Status, Velocity};
+use usde_core::dynamic::{Config, DynController, FrictionCheck};
 use usde_core::estimator::NdoScheme;
 
 use crate::*;
@@ -19,6 +19,27 @@ pub enum usde_on_reject {
     Hold = 0,
     /// Zero torque.
     Zero = 1,
+}
+
+/// The torque every tick returns once the loop has run away, until `usde_controller_reset`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum usde_on_runaway {
+    /// Brake: `tau_i = -K_i qd_i` with the feedback gains (no positive work; zero on a blocked
+    /// arm). The default.
+    Damp = 0,
+    /// Zero torque (the arm coasts, and falls under gravity).
+    Zero = 1,
+}
+
+/// What a model friction too steep for the loop gets (its viscous slope beyond the joint's `K`).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum usde_friction_check {
+    /// Scaled down to the largest stable slope; `usde_controller_warnings` says so. The default.
+    Clamp = 0,
+    /// `USDE_RESULT_INVALID_ARGUMENT`, naming the joint, the slope and the largest stable one.
+    Refuse = 1,
 }
 
 /// The NDO's sampled scheme.
@@ -71,6 +92,10 @@ pub struct usde_controller_config {
     /// 0: use the measured `qd`; > 0: differentiate positions through a low-pass of this time
     /// constant [s] (the measured `qd` is then ignored). Default 0.
     pub velocity_filter: f64,
+    /// The torque after a runaway: a `usde_on_runaway` value. Default damp.
+    pub on_runaway: u32,
+    /// A model friction too steep for the loop: a `usde_friction_check` value. Default clamp.
+    pub friction_check: u32,
 }
 
 /// One estimator + controller loop with its state. Opaque.
@@ -147,6 +172,8 @@ pub unsafe extern "C" fn usde_controller_config_default(
             velocity_limits: std::ptr::null(),
             on_reject: usde_on_reject::Hold as u32,
             velocity_filter: 0.0,
+            on_runaway: usde_on_runaway::Damp as u32,
+            friction_check: usde_friction_check::Clamp as u32,
         };
         // SAFETY: out is non-NULL and writable (caller's promise).
         unsafe { out.write(cfg) };
@@ -211,6 +238,26 @@ pub unsafe extern "C" fn usde_controller_new(
         cfg.on_reject = match on_reject {
             usde_on_reject::Hold => OnReject::Hold,
             usde_on_reject::Zero => OnReject::Zero,
+        };
+        cfg.on_runaway = match c.on_runaway {
+            0 => RunawayTorque::Damp,
+            1 => RunawayTorque::Zero,
+            v => {
+                return Err(invalid(format!(
+                    "`on_runaway` = {v}: expected 0 (USDE_ON_RUNAWAY_DAMP) or 1 \
+                     (USDE_ON_RUNAWAY_ZERO)"
+                )))
+            }
+        };
+        cfg.friction_check = match c.friction_check {
+            0 => FrictionCheck::Clamp,
+            1 => FrictionCheck::Refuse,
+            v => {
+                return Err(invalid(format!(
+                    "`friction_check` = {v}: expected 0 (USDE_FRICTION_CHECK_CLAMP) or 1 \
+                     (USDE_FRICTION_CHECK_REFUSE)"
+                )))
+            }
         };
         cfg.velocity = if c.velocity_filter == 0.0 {
             Velocity::Measured
@@ -391,4 +438,57 @@ pub unsafe extern "C" fn usde_controller_status_message(
     let text = ctl.last.describe(&ctl.names).to_string();
     // SAFETY: the caller's promise, passed on.
     unsafe { write_text(&text, buf, len) }
+}
+
+/// The feedback gains `K` per joint (`K1` or `K2`: given, or derived from the arm's inertia)
+/// into `out` (`dof` values).
+///
+/// # Safety
+/// `controller` is live; `out` has room for `dof` values.
+#[no_mangle]
+pub unsafe extern "C" fn usde_controller_gains(
+    controller: *const usde_controller,
+    out: *mut f64,
+) -> usde_result {
+    guard(|| {
+        // SAFETY: controller is NULL or live.
+        let ctl = &unsafe { controller.as_ref() }
+            .ok_or_else(|| null("controller"))?
+            .inner;
+        if out.is_null() {
+            return Err(null("out"));
+        }
+        // SAFETY: out has room for dof values.
+        let out = unsafe { std::slice::from_raw_parts_mut(out, ctl.dof()) };
+        out.copy_from_slice(ctl.gains());
+        Ok(())
+    })
+}
+
+/// What the controller changed when it was built, one line each (a model friction scaled down
+/// to what the loop holds, naming the joint, the slope and the largest stable one), or "" for
+/// nothing: the same words as Python's `Controller.warnings` and the CLI's warnings.
+/// NUL-terminated and truncated to `len` bytes into `buf`; returns the full length, as
+/// `snprintf` does; 0 for a NULL `controller`.
+///
+/// # Safety
+/// `controller` is NULL or live; `buf` is NULL or has room for `len` bytes.
+#[no_mangle]
+pub unsafe extern "C" fn usde_controller_warnings(
+    controller: *const usde_controller,
+    buf: *mut c_char,
+    len: usize,
+) -> usize {
+    // SAFETY: controller is NULL or live.
+    let Some(ctl) = (unsafe { controller.as_ref() }) else {
+        return 0;
+    };
+    let lines: Vec<String> = ctl
+        .inner
+        .friction_clamps()
+        .iter()
+        .map(|c| c.describe(&ctl.names))
+        .collect();
+    // SAFETY: the caller's promise, passed on.
+    unsafe { write_text(&lines.join("\n"), buf, len) }
 }

@@ -38,16 +38,21 @@ pub enum usde_signal {
 }
 
 /// The status of one tick: on a rejected sample the torque follows the reject policy and the
-/// estimator is left untouched.
+/// estimator is left untouched; after a runaway every tick returns the runaway torque and the
+/// runaway's status until `usde_controller_reset`.
 #[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct usde_status {
     /// What happened.
     pub code: usde_status_code,
-    /// Which signal, for `NOT_FINITE` and `OUT_OF_BOUNDS`.
+    /// Which signal, for `NOT_FINITE`, `OUT_OF_BOUNDS` and `RUNAWAY`.
     pub signal: usde_signal,
-    /// Which joint (0-based), for `NOT_FINITE` and `OUT_OF_BOUNDS`.
+    /// Which joint (0-based), for `NOT_FINITE`, `OUT_OF_BOUNDS` and `RUNAWAY`.
     pub joint: u32,
+    /// For `RUNAWAY`: `|signal[joint]|` when it was caught (0 otherwise).
+    pub value: f64,
+    /// For `RUNAWAY`: its runaway limit (0 otherwise).
+    pub limit: f64,
 }
 
 impl From<Status> for usde_status {
@@ -58,6 +63,10 @@ impl From<Status> for usde_status {
             Signal::AppliedTorque => usde_signal::AppliedTorque,
             Signal::TrackingError => usde_signal::TrackingError,
         };
+        let (value, limit) = match s {
+            Status::Runaway { value, limit, .. } => (value, limit),
+            _ => (0.0, 0.0),
+        };
         let (code, signal, joint) = match s {
             Status::Ok => (usde_status_code::Ok, usde_signal::None, 0),
             Status::NotFinite { signal, joint } => {
@@ -66,7 +75,9 @@ impl From<Status> for usde_status {
             Status::OutOfBounds { signal, joint } => {
                 (usde_status_code::OutOfBounds, sig(signal), joint)
             }
-            Status::Runaway { signal, joint } => (usde_status_code::Runaway, sig(signal), joint),
+            Status::Runaway { signal, joint, .. } => {
+                (usde_status_code::Runaway, sig(signal), joint)
+            }
             Status::BadPeriod => (usde_status_code::BadPeriod, usde_signal::None, 0),
             Status::NonFiniteOutput => (usde_status_code::NonFiniteOutput, usde_signal::None, 0),
         };
@@ -74,6 +85,8 @@ impl From<Status> for usde_status {
             code,
             signal,
             joint: joint as u32,
+            value,
+            limit,
         }
     }
 }

@@ -116,6 +116,8 @@ fn a_step_through_the_abi_equals_the_rust_loop_bit_for_bit() {
             code: usde_status_code::Ok,
             signal: usde_signal::None,
             joint: 0,
+            value: 0.0,
+            limit: 0.0,
         };
         let r = unsafe {
             usde_controller_step(
@@ -229,6 +231,7 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
             [0.3].as_ptr(),
             1,
             false,
+            0,
             null(),
             &mut held,
         )
@@ -245,6 +248,7 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
             null(),
             0,
             true,
+            0,
             null(),
             &mut strict,
         )
@@ -289,6 +293,7 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
             [0.0].as_ptr(),
             1,
             false,
+            0,
             null(),
             &mut held,
         )
@@ -552,6 +557,8 @@ fn a_rejected_tick_names_its_joint() {
         code: usde_status_code::Ok,
         signal: usde_signal::None,
         joint: 0,
+        value: 0.0,
+        limit: 0.0,
     };
     let r = unsafe {
         usde_controller_step(

@@ -65,6 +65,8 @@ fn the_c_step_allocates_nothing() {
             code: usde_status_code::Ok,
             signal: usde_signal::None,
             joint: 0,
+            value: 0.0,
+            limit: 0.0,
         };
         let n = count(|| {
             for i in 0..2000 {

@@ -43,11 +43,14 @@ impl Arm {
     /// link: the path from link `root` (default: the file's root) to link `tip` (needed when the
     /// file is a tree with several ends); every other joint is held at 0 or at `lock[joint]`
     /// (mimic joints follow their master) and its links are carried. Implausible inertias are
-    /// `UserWarning`s, errors when `strict`. Each joint's `<dynamics damping friction>` is known
-    /// friction of the model (`friction(qd)`), subtracted by the MUDE, GMO, NDO and controller
-    /// (23); `friction=False` sets the file's aside (placeholder values).
+    /// `UserWarning`s, errors when `strict`. `friction` says whether each joint's `<dynamics
+    /// damping friction>` is known friction of the model (`friction(qd)`, subtracted by the
+    /// MUDE, GMO, NDO and controller (23)): "auto" (the default) takes it only from a file that
+    /// `usde identify` wrote (a published URDF's damping is a simulator hint, not a
+    /// measurement; a UserWarning says what was left out), "use" (or True) from any file,
+    /// "ignore" (or False) never.
     #[staticmethod]
-    #[pyo3(signature = (path, tip=None, root=None, lock=None, gravity=None, strict=false, friction=true))]
+    #[pyo3(signature = (path, tip=None, root=None, lock=None, gravity=None, strict=false, friction=None))]
     #[allow(clippy::too_many_arguments)]
     fn from_urdf(
         py: Python<'_>,
@@ -57,8 +60,22 @@ impl Arm {
         lock: Option<BTreeMap<String, f64>>,
         gravity: Option<Bound<'_, PyAny>>,
         strict: bool,
-        friction: bool,
+        friction: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let source = match friction {
+            None => usde_urdf::UrdfFriction::Auto,
+            Some(f) => match f.extract::<bool>() {
+                Ok(true) => usde_urdf::UrdfFriction::Use,
+                Ok(false) => usde_urdf::UrdfFriction::Ignore,
+                Err(_) => f
+                    .extract::<String>()
+                    .map_err(|_| {
+                        value_error("`friction`: expected \"auto\", \"use\", \"ignore\" or a bool")
+                    })?
+                    .parse::<usde_urdf::UrdfFriction>()
+                    .map_err(value_error)?,
+            },
+        };
         let g = match gravity {
             None => [0.0, 0.0, -9.81],
             Some(g) => {
@@ -81,18 +98,10 @@ impl Arm {
             lock: lock.unwrap_or_default().into_iter().collect(),
         };
         let urdf_error = |e: usde_urdf::UrdfError| UrdfError::new_err(e.to_string());
-        let mut urdf = usde_urdf::UrdfArm::open(&path, &selection, strict).map_err(urdf_error)?;
-        if !friction {
-            urdf = urdf.without_friction();
-        }
-        for w in &urdf.warnings {
-            let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-            PyErr::warn(
-                py,
-                &category,
-                &std::ffi::CString::new(format!("{}: {w}", path.display())).unwrap_or_default(),
-                1,
-            )?;
+        let urdf = usde_urdf::UrdfArm::open(&path, &selection, strict).map_err(urdf_error)?;
+        let (urdf, note) = urdf.with_friction_source(source);
+        for w in urdf.warnings.iter().chain(&note) {
+            crate::warn(py, &format!("{}: {w}", path.display()))?;
         }
         let arm = urdf
             .dyn_arm(nalgebra::Vector3::new(g[0], g[1], g[2]))

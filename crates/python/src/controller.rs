@@ -4,9 +4,9 @@ use numpy::{IntoPyArray, PyArray1};
 use pyo3::prelude::*;
 
 use usde_core::compose::{defaults, Kind};
-use usde_core::control_loop::{OnReject, Status, Velocity};
+use usde_core::control_loop::{OnReject, RunawayTorque, Status, Velocity};
 use usde_core::dof::MAX_DOF;
-use usde_core::dynamic::{Config, DynController};
+use usde_core::dynamic::{Config, DynController, FrictionCheck};
 use usde_core::estimator::NdoScheme;
 
 use crate::arm::Arm;
@@ -15,7 +15,7 @@ use crate::{float_vec, floats, value_error, Floats};
 /// Controller(arm, kind, k=0.02, K=None, eta=None, period=1e-3, sigma=50.0,
 ///            torque_limits=None, q_bounds=None, qd_bounds=None, on_reject="hold",
 ///            velocity_filter=None, ndo_scheme="exponential", error_limits=None,
-///            velocity_limits=None)
+///            velocity_limits=None, on_runaway="damp", friction_check="clamp")
 ///
 /// One estimator + controller loop with the hardware semantics of the core's SampledLoop:
 /// bad samples (NaN, infinite, beyond the bounds, a bad dt) leave the estimator untouched and
@@ -37,7 +37,13 @@ use crate::{float_vec, floats, value_error, Floats};
 /// ndo_scheme: "exponential" (stable for every period) or "forward-euler".
 /// error_limits, velocity_limits: runaway limits on |q - q_d| and |qd| per joint (inf: none);
 ///     default pi/2 rad (0.5 m) and twice the URDF's <limit velocity> (else 10 rad/s, 2 m/s).
-///     Past one, the tick's status is "runaway: ..." and the torque follows on_reject.
+///     Past one, the tick's status is "runaway: ..." and the loop stops pushing: that tick
+///     and every later one until reset() return the on_runaway torque.
+/// on_runaway: "damp" (tau = -K qd with the feedback gains: no positive work, zero on a
+///     blocked arm; the default) or "zero" (the arm coasts, and falls under gravity).
+/// friction_check: what a model friction too steep for the loop gets (its viscous slope, the
+///     URDF's damping, beyond the joint's K): "clamp" (scaled down to K, with a
+///     UserWarning naming the joint; the default) or "refuse" (usde.Error).
 ///
 /// usde.Error (a ValueError) names a refused parameter.
 #[pyclass(module = "usde")]
@@ -61,9 +67,11 @@ impl Controller {
     #[new]
     #[pyo3(signature = (arm, kind, k=defaults::K, K=None, eta=None, period=defaults::PERIOD, sigma=defaults::SIGMA,
         torque_limits=None, q_bounds=None, qd_bounds=None, on_reject="hold",
-        velocity_filter=None, ndo_scheme="exponential", error_limits=None, velocity_limits=None))]
+        velocity_filter=None, ndo_scheme="exponential", error_limits=None, velocity_limits=None,
+        on_runaway="damp", friction_check="clamp"))]
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
+        py: Python<'_>,
         arm: &Arm,
         kind: &str,
         k: f64,
@@ -79,6 +87,8 @@ impl Controller {
         ndo_scheme: &str,
         error_limits: Option<Bound<'_, PyAny>>,
         velocity_limits: Option<Bound<'_, PyAny>>,
+        on_runaway: &str,
+        friction_check: &str,
     ) -> PyResult<Self> {
         let n = arm.arm.dof();
         let kind = kind
@@ -120,11 +130,20 @@ impl Controller {
                 )))
             }
         };
+        cfg.on_runaway = on_runaway
+            .parse::<RunawayTorque>()
+            .map_err(|e| value_error(format!("{e}, got {on_runaway:?}")))?;
+        cfg.friction_check = friction_check
+            .parse::<FrictionCheck>()
+            .map_err(|e| value_error(format!("{e}, got {friction_check:?}")))?;
         if let Some(filter) = velocity_filter {
             cfg.velocity = Velocity::FromPosition { filter };
         }
         let inner =
             DynController::new(&arm.arm, &cfg).map_err(|e| value_error(e.describe(&arm.names)))?;
+        for c in inner.friction_clamps() {
+            crate::warn(py, &c.describe(&arm.names))?;
+        }
         Ok(Controller {
             inner,
             period,
@@ -227,6 +246,38 @@ impl Controller {
     #[getter]
     fn dof(&self) -> usize {
         self.inner.dof()
+    }
+
+    /// The feedback gains K per joint (K1 of (15) or K2 of (23)), as given or derived from the
+    /// arm's inertia.
+    #[getter]
+    #[allow(non_snake_case)]
+    fn K<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.gains().to_vec().into_pyarray(py)
+    }
+
+    /// The filter constant k [s].
+    #[getter]
+    fn k(&self) -> f64 {
+        self.inner.k()
+    }
+
+    /// eta per joint [1/s].
+    #[getter]
+    fn eta<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.eta().to_vec().into_pyarray(py)
+    }
+
+    /// What the controller changed when it was built (a model friction scaled down to what the
+    /// loop holds, naming the joint), one string each: the words of its UserWarnings and of C's
+    /// `usde_controller_warnings`.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.inner
+            .friction_clamps()
+            .iter()
+            .map(|c| c.describe(&self.names))
+            .collect()
     }
 
     /// The estimator's name.

@@ -56,6 +56,13 @@ pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
     Error::new_err(e.to_string())
 }
 
+/// A `UserWarning` with `text` (NUL bytes dropped), pointing at the caller.
+pub(crate) fn warn(py: Python<'_>, text: &str) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    let text = std::ffi::CString::new(text.replace('\0', "")).unwrap_or_default();
+    PyErr::warn(py, &category, &text, 1)
+}
+
 /// Why `path` cannot be read, as the builtin exception its cause names, or `None` if it can be
 /// opened.
 pub(crate) fn file_error(path: &Path) -> Option<PyErr> {

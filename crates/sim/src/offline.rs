@@ -60,6 +60,8 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
         gains: Some(vec![1e-12; n]),
         error_limits: Some(vec![f64::INFINITY; n]),
         velocity_limits: Some(vec![f64::INFINITY; n]),
+        // No loop is closed on the log, so the model's friction is taken as it is.
+        friction_check: usde_core::dynamic::FrictionCheck::Trust,
         ..config.clone()
     };
     let mut loop_ = DynController::new(arm, &cfg).map_err(|e| LogError(e.to_string()))?;

@@ -82,7 +82,19 @@ fn load(text: &str) -> Result<Scenario, String> {
             .replace(r#"<dynamics damping="0.2" friction="0.1"/>"#, "")),
         other => Err(format!("no file {other}")),
     };
-    Scenario::from_toml_with("tree.toml", text, &read).map_err(|e| e.to_string())
+    // The file's friction is the plant's (`plant.friction = "urdf"`), so the controllers'
+    // model takes it too (`usde identify` did not write the file).
+    let text = if !text.contains("model = \"urdf\"") {
+        text.to_string()
+    } else if text.contains("[controller_model]\n") {
+        text.replace(
+            "[controller_model]\n",
+            "[controller_model]\nfriction = \"use\"\n",
+        )
+    } else {
+        format!("{text}\n[controller_model]\nfriction = \"use\"\n")
+    };
+    Scenario::from_toml_with("tree.toml", &text, &read).map_err(|e| e.to_string())
 }
 
 fn rms_est_err(s: &Scenario, kind: Kind) -> Vec<f64> {

@@ -114,6 +114,60 @@ impl Selection {
     }
 }
 
+/// The comment `usde identify` writes into the URDF it identified (just inside `<robot>`): a file
+/// with it has measured friction, which [`UrdfFriction::Auto`] uses.
+pub const IDENTIFIED_MARK: &str =
+    "<!-- usde identify: inertials, <dynamics> friction and rotor inertia identified from logs -->";
+
+/// Whether the controllers' model takes the file's `<dynamics damping friction>` as known friction
+/// (which the MUDE, GMO, NDO and PD compensate; the USDE never does).
+///
+/// A published URDF's `<dynamics>` is a simulator hint (a damping of 0.5 on every joint of
+/// iiwa_stack's file, 1.0 everywhere in others), not a measurement: compensated on an arm that
+/// has less, it is negative damping, and on a light wrist it runs the loop away. So by default
+/// (`Auto`) only a file `usde identify` wrote ([`IDENTIFIED_MARK`]) gives its friction; any other
+/// file's is left out, and said so ([`UrdfArm::with_friction_source`]). Whatever is used is then
+/// checked against the loop when a controller is built
+/// ([`usde_core::dynamic::FrictionCheck`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum UrdfFriction {
+    /// The file's friction if `usde identify` wrote it, else none. The default.
+    #[default]
+    Auto,
+    /// The file's friction, whoever wrote it.
+    Use,
+    /// No friction in the model.
+    Ignore,
+}
+
+impl UrdfFriction {
+    /// Its name in flags, files, Python and C: `auto`, `use` or `ignore`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            UrdfFriction::Auto => "auto",
+            UrdfFriction::Use => "use",
+            UrdfFriction::Ignore => "ignore",
+        }
+    }
+
+    /// Every choice, as [`UrdfFriction::name`] spells them.
+    pub const NAMES: [&'static str; 3] = ["auto", "use", "ignore"];
+}
+
+impl std::str::FromStr for UrdfFriction {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "auto" => Ok(UrdfFriction::Auto),
+            "use" => Ok(UrdfFriction::Use),
+            "ignore" => Ok(UrdfFriction::Ignore),
+            other => Err(format!(
+                "urdf friction `{other}`: expected \"auto\", \"use\" or \"ignore\""
+            )),
+        }
+    }
+}
+
 /// An arm read from URDF, with runtime size; turn it into a [`Chain`] with [`UrdfArm::chain`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct UrdfArm {
@@ -147,6 +201,12 @@ pub struct UrdfArm {
     /// What is implausible but loadable (an inertia that breaks the triangle inequality, a lock
     /// outside the joint's limits), one line each, naming the link or joint.
     pub warnings: Vec<String>,
+    /// Whether the file was written by `usde identify` ([`IDENTIFIED_MARK`]): its friction and
+    /// rotor inertia were measured on the arm.
+    pub identified: bool,
+    /// Whether the controllers' model ([`UrdfArm::dyn_arm`], [`UrdfArm::model`]) takes the
+    /// file's friction ([`UrdfArm::with_friction_source`]; [`UrdfFriction::Auto`] when read).
+    pub friction_source: UrdfFriction,
     /// The whole robot for a 3-D view: every link's visual geometry and every joint, the arm's
     /// with their index in `q`, the others where they are held.
     pub scene: view::Scene,
@@ -730,6 +790,8 @@ impl UrdfArm {
                 })
                 .collect(),
             warnings: chosen.warnings.clone(),
+            identified: xml::identified(text),
+            friction_source: UrdfFriction::Auto,
             scene: view::Scene::default(),
         };
         for (name, value) in &sel.lock {
@@ -874,13 +936,15 @@ impl UrdfArm {
 
     /// The controllers' model of the arm as a [`usde_core::dynamic::DynArm`] (sized at run
     /// time, for bindings), with gravity `gravity` in the root frame [m/s^2]: the file's
-    /// rotor inertia and friction included, as in [`UrdfArm::model`].
+    /// rotor inertia and (where [`UrdfArm::uses_friction`]) friction included, as in
+    /// [`UrdfArm::model`].
     pub fn dyn_arm(&self, gravity: Vector3<f64>) -> Result<usde_core::dynamic::DynArm, UrdfError> {
         use usde_core::dynamic::{ArmError, DynArm, JointTerms};
+        let (viscous, coulomb) = self.model_friction();
         let terms = JointTerms {
             armature: &self.rotor_inertia,
-            viscous: &self.damping,
-            coulomb: &self.friction,
+            viscous: &viscous,
+            coulomb: &coulomb,
         };
         DynArm::chain_with(&self.links, terms, gravity.into()).map_err(|e| UrdfError {
             file: self.name.clone(),
@@ -901,6 +965,59 @@ impl UrdfArm {
             .chain(&mut self.friction)
             .for_each(|x| *x = 0.0);
         self
+    }
+
+    /// The arm with its model's friction as `source` says ([`UrdfFriction`]), and
+    /// [`UrdfArm::friction_note`] for the front end to print.
+    pub fn with_friction_source(self, source: UrdfFriction) -> (Self, Option<String>) {
+        let arm = Self {
+            friction_source: source,
+            ..self
+        };
+        let note = arm.friction_note();
+        (arm, note)
+    }
+
+    /// Whether the controllers' model takes the file's `<dynamics damping friction>`.
+    pub fn uses_friction(&self) -> bool {
+        match self.friction_source {
+            UrdfFriction::Use => true,
+            UrdfFriction::Ignore => false,
+            UrdfFriction::Auto => self.identified,
+        }
+    }
+
+    /// What [`UrdfFriction::Auto`] left out of the model, if it left anything out: a note for
+    /// the front end to print (not a warning: `--strict` does not refuse it).
+    pub fn friction_note(&self) -> Option<String> {
+        if self.uses_friction()
+            || self.friction_source != UrdfFriction::Auto
+            || !self.has_friction()
+        {
+            return None;
+        }
+        let joints = self
+            .joint_names
+            .iter()
+            .zip(self.damping.iter().zip(&self.friction))
+            .filter(|(_, (d, f))| **d != 0.0 || **f != 0.0)
+            .map(|(n, _)| n.as_str());
+        Some(format!(
+            "the <dynamics damping friction> of {} is left out of the controllers' model: the \
+             file was not written by `usde identify`, so it is taken as a simulator hint, not a \
+             measurement (identify the arm, or take it anyway with urdf friction `use`)",
+            quoted(joints)
+        ))
+    }
+
+    /// The model's friction per joint, `(viscous, coulomb)`: the file's, or zeros where the
+    /// friction source leaves it out.
+    pub fn model_friction(&self) -> (Vec<f64>, Vec<f64>) {
+        if self.uses_friction() {
+            (self.damping.clone(), self.friction.clone())
+        } else {
+            (vec![0.0; self.dof()], vec![0.0; self.dof()])
+        }
     }
 
     /// Whether the file gives any joint a `<dynamics damping friction>`.
@@ -961,17 +1078,18 @@ impl UrdfArm {
     }
 
     /// The controllers' model: [`UrdfArm::chain`] with each joint's `<dynamics damping friction>`
-    /// as a known friction `f(q') = damping q' + friction tanh(q' / v_c)`
+    /// (where [`UrdfArm::uses_friction`]) as a known friction `f(q') = damping q' + friction tanh(q' / v_c)`
     /// ([`Chain::with_friction`], `v_c` = [`usde_core::model::COULOMB_VELOCITY`]), so that the
     /// MUDE, GMO, NDO and controller (23) subtract it. (A simulated plant takes [`UrdfArm::chain`]
     /// and its friction from the scenario's `plant.friction`.)
     pub fn model<const N: usize>(&self, gravity: Vector3<f64>) -> Result<Chain<N>, UrdfError> {
         let each =
             |v: &[f64]| -> [f64; N] { core::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0)) };
+        let (viscous, coulomb) = self.model_friction();
         self.chain::<N>(gravity)?
             .with_friction(usde_core::model::JointFriction {
-                viscous: each(&self.damping),
-                coulomb: each(&self.friction),
+                viscous: each(&viscous),
+                coulomb: each(&coulomb),
                 coulomb_velocity: usde_core::model::COULOMB_VELOCITY,
             })
             .map_err(|e| UrdfError {

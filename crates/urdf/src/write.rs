@@ -9,6 +9,9 @@
 //!   `<actuator><drake:rotor_inertia value="I"/><drake:gear_ratio value="G"/></actuator>`,
 //!   reflected as `I G^2`. An existing one keeps its gear ratio; a new one has ratio 1. The
 //!   `drake` namespace is declared on `<robot>` if the file does not declare it.
+//! * a comment [`crate::IDENTIFIED_MARK`] just inside `<robot>` says the file's friction was
+//!   measured: the default [`crate::UrdfFriction::Auto`] then uses it (and leaves out the
+//!   `<dynamics>` of any other file, a simulator hint).
 
 use usde_core::model::Link;
 
@@ -241,6 +244,11 @@ pub fn with_dynamics(text: &str, arm: &UrdfArm, model: &Dynamics) -> Result<Stri
     if out.contains("drake:") && !out.contains("xmlns:drake") {
         let at = out.find("<robot").ok_or("no <robot>")? + "<robot".len();
         out.insert_str(at, " xmlns:drake=\"http://drake.mit.edu\"");
+    }
+    if !crate::xml::identified(&out) {
+        let open = out.find("<robot").ok_or("no <robot>")?;
+        let at = open + out[open..].find('>').ok_or("no end to <robot>")? + 1;
+        out.insert_str(at, &format!("\n  {}", crate::IDENTIFIED_MARK));
     }
     Ok(out)
 }

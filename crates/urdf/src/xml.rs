@@ -198,3 +198,8 @@ pub(crate) fn rotor_inertias(xml: &str) -> Result<Vec<(String, f64)>, String> {
     }
     Ok(out)
 }
+
+/// Whether `text` carries [`crate::IDENTIFIED_MARK`] in a comment (a file `usde identify` wrote).
+pub(crate) fn identified(text: &str) -> bool {
+    text.contains(crate::IDENTIFIED_MARK)
+}

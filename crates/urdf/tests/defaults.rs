@@ -201,7 +201,8 @@ fn a_runaway_gets_its_own_status_at_once() {
         )
         .unwrap();
     assert!(s.is_ok(), "{s}");
-    // A velocity past twice the URDF's limit on joint 5, then a tracking error past pi/2.
+    // A velocity past twice the URDF's limit on joint 5: the loop stops pushing and brakes
+    // with the feedback gains (the default `on_runaway`), whatever the reject policy.
     let mut qd = [0.0; 6];
     qd[4] = 6.5;
     let s = ctl
@@ -211,16 +212,34 @@ fn a_runaway_gets_its_own_status_at_once() {
         s,
         Status::Runaway {
             signal: Signal::Velocity,
-            joint: 4
+            joint: 4,
+            value: 6.5,
+            limit: 6.0,
         }
     );
-    assert_eq!(tau, [0.0; 6], "the reject policy's torque");
+    let k = ctl.gains().to_vec();
+    let mut braking = [0.0; 6];
+    braking[4] = -k[4] * 6.5;
+    assert_eq!(tau, braking, "the runaway torque brakes joint 5 alone");
     assert_eq!(
         s.describe(&urdf.joint_names).to_string(),
-        "runaway: |qd| of joint `joint_5` is past its runaway limit"
+        "runaway: |qd| of joint `joint_5` is 6.500, past its runaway limit 6.000"
     );
+    // Latched: a tick back within the limits (and one past another limit) still stops, with
+    // the first runaway's status, until a reset.
     let mut q_d = [0.0; 6];
     q_d[1] = 1.6;
+    for (reference, velocity) in [(zero, [0.0; 6]), (q_d, [0.1; 6])] {
+        let later = ctl
+            .step(
+                &zero, &velocity, 1e-3, None, &reference, &zero, &zero, &mut tau,
+            )
+            .unwrap();
+        assert_eq!(later, s);
+        let brake: Vec<f64> = (0..6).map(|i| -k[i] * velocity[i]).collect();
+        assert_eq!(tau.to_vec(), brake);
+    }
+    ctl.reset();
     let s = ctl
         .step(&zero, &zero, 1e-3, None, &q_d, &zero, &zero, &mut tau)
         .unwrap();
@@ -228,9 +247,12 @@ fn a_runaway_gets_its_own_status_at_once() {
         s,
         Status::Runaway {
             signal: Signal::TrackingError,
-            joint: 1
+            joint: 1,
+            value: 1.6,
+            limit: std::f64::consts::FRAC_PI_2,
         }
     );
+    assert_eq!(tau, [0.0; 6], "a blocked arm is not pushed");
     assert_eq!(s.code(), "runaway");
     // Infinity switches a limit off.
     cfg.error_limits = Some(vec![f64::INFINITY; 6]);

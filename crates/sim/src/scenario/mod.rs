@@ -538,7 +538,21 @@ impl Scenario {
                 out.push(format!("{}: controller_model: {w}", self.source));
             }
         }
-        if controller.has_friction() && self.spec.friction.is_none() {
+        if let Arm::Urdf {
+            friction_note: Some(note),
+            ..
+        } = &self.spec.arm
+        {
+            out.push(format!("{}: controller_model: {note}", self.source));
+        }
+        for c in self.friction_clamps() {
+            out.push(format!(
+                "{}: controller_model: {}",
+                self.source,
+                c.describe(&controller.joint_names)
+            ));
+        }
+        if controller.uses_friction() && controller.has_friction() && self.spec.friction.is_none() {
             out.push(format!(
                 "{}: controller_model: the URDF's <dynamics damping friction> is in the \
                  controllers' model as known friction, but the plant has none (set \
@@ -547,6 +561,26 @@ impl Scenario {
             ));
         }
         out
+    }
+
+    /// The joints whose known friction in the controllers' model is steeper at rest than their
+    /// feedback gain `K` holds: scaled down to it in the runs (as
+    /// [`usde_core::dynamic::FrictionCheck::Clamp`] does in a controller).
+    pub fn friction_clamps(&self) -> Vec<usde_core::dynamic::FrictionClamp> {
+        let Arm::Urdf { controller, .. } = &self.spec.arm else {
+            return Vec::new();
+        };
+        (0..controller.dof())
+            .filter_map(|joint| {
+                let slope = controller.model_friction().0[joint];
+                let largest = self.spec.k_s[joint];
+                (slope > largest).then_some(usde_core::dynamic::FrictionClamp {
+                    joint,
+                    slope,
+                    largest,
+                })
+            })
+            .collect()
     }
 
     /// The parameters the runs use, as validated (what `metrics.json` records beside the
@@ -731,6 +765,7 @@ fn build(check: &Check, spec: &Spec) -> Result<Vec<Arc<dyn Runner>>, ScenarioErr
             };
             let setup = setup::<N, _>(spec, scaled(plant.chain::<N>(*gravity), "plant.urdf", *plant_scale)?);
             let model = scaled(controller.model::<N>(*gravity), "controller_model", *controller_scale)?;
+            let model = clamp_friction(model, &spec.k_s);
             match spec.scalar {
                 ScalarName::F64 => runners(check, spec, &setup, &model),
                 ScalarName::F32 => {
@@ -743,6 +778,33 @@ fn build(check: &Check, spec: &Spec) -> Result<Vec<Arc<dyn Runner>>, ScenarioErr
             format!("{} moving joints; 1 to {MAX_DOF} are supported", plant.dof()),
         ))),
     }
+}
+
+/// `model` with each joint's known friction scaled down where its viscous slope is beyond the
+/// feedback gain `k_s` ([`Scenario::friction_clamps`] names them).
+fn clamp_friction<const N: usize>(
+    model: usde_core::model::Chain<N>,
+    k_s: &[f64],
+) -> usde_core::model::Chain<N> {
+    let f = *model.friction();
+    let scale: [f64; N] = core::array::from_fn(|j| {
+        let slope = f.viscous[j];
+        if slope > k_s[j] {
+            k_s[j] / slope
+        } else {
+            1.0
+        }
+    });
+    if scale.iter().all(|&s| s == 1.0) {
+        return model;
+    }
+    let friction = usde_core::model::JointFriction {
+        viscous: core::array::from_fn(|j| f.viscous[j] * scale[j]),
+        coulomb: f.coulomb,
+        coulomb_velocity: f.coulomb_velocity,
+    };
+    // Scaled by (0, 1], the friction stays valid.
+    model.clone().with_friction(friction).unwrap_or(model)
 }
 
 /// The plant and reference for `N` joints (the spec's lists have `N` entries).

@@ -21,6 +21,7 @@ pub(crate) struct File {
     #[serde(default)]
     pub(crate) controller_model: Option<ModelOverride>,
     pub(crate) reference: ReferenceSpec,
+    #[serde(default)]
     pub(crate) gains: Gains,
     pub(crate) execution: Execution,
     #[serde(default)]
@@ -173,6 +174,9 @@ pub(crate) struct ModelOverride {
     pub(crate) last_mass_scale: Option<f64>,
     /// Another URDF file for the controllers' model (its arm must have the plant's joints).
     pub(crate) urdf: Option<String>,
+    /// Whether the controllers' model takes the URDF's `<dynamics>` friction: `auto` (only
+    /// from a file `usde identify` wrote), `use` or `ignore`.
+    pub(crate) friction: Option<String>,
     pub(crate) tip: Option<String>,
     pub(crate) root: Option<String>,
     pub(crate) lock: Option<BTreeMap<String, f64>>,
@@ -268,14 +272,17 @@ pub(crate) enum SchemeName {
     ForwardEuler,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(crate) struct Gains {
-    pub(crate) k: f64,
-    pub(crate) eta: Vec<f64>,
-    #[serde(rename = "K")]
-    pub(crate) k_s: Vec<f64>,
-    pub(crate) sigma: f64,
+    #[serde(default)]
+    pub(crate) k: Option<f64>,
+    #[serde(default)]
+    pub(crate) eta: Option<Vec<f64>>,
+    #[serde(rename = "K", default)]
+    pub(crate) k_s: Option<Vec<f64>>,
+    #[serde(default)]
+    pub(crate) sigma: Option<f64>,
     #[serde(default)]
     pub(crate) ndo_scheme: SchemeName,
 }

@@ -12,7 +12,9 @@ use super::schema::*;
 use crate::disturbance::FrictionSign;
 use crate::sensor::{SensorModel, Velocity};
 use crate::simulate::{ContinuousTiming, SampledTiming};
-use usde_core::compose::Kind;
+use usde_core::compose::{defaults, Kind};
+use usde_core::model::RobotModel;
+use usde_urdf::UrdfFriction;
 
 pub(crate) struct Check<'a> {
     pub(crate) source: &'a str,
@@ -114,7 +116,41 @@ pub(crate) enum Arm {
         /// Last-link mass scale of the plant and of the controllers' model.
         plant_scale: f64,
         controller_scale: f64,
+        /// What `controller_model.friction` left out of the controllers' model, if anything.
+        friction_note: Option<String>,
     },
+}
+
+impl Arm {
+    /// Each joint's `M_ii` at the zero pose of the controllers' model (the default `K` scales
+    /// with it).
+    pub(crate) fn controller_inertia(&self) -> Result<Vec<f64>, String> {
+        match self {
+            Arm::Scara { controller, .. } => {
+                let m = controller.mass_matrix(&usde_core::Vector::<2>::zeros());
+                Ok(vec![m[(0, 0)], m[(1, 1)]])
+            }
+            Arm::Urdf {
+                controller,
+                gravity,
+                controller_scale,
+                ..
+            } => with_scaled_inertia(controller, *gravity, *controller_scale),
+        }
+    }
+}
+
+/// `M_ii(0)` of `arm`'s chain with its last mass scaled by `scale`.
+fn with_scaled_inertia(
+    arm: &UrdfArm,
+    gravity: Vector3<f64>,
+    scale: f64,
+) -> Result<Vec<f64>, String> {
+    usde_urdf::with_dof!(arm.dof(), N => {
+        let chain = arm.chain::<N>(gravity).map_err(|e| e.to_string())?.with_last_mass_scaled(scale);
+        let m = chain.mass_matrix(&usde_core::Vector::<N>::zeros());
+        Ok((0..N).map(|i| m[(i, i)]).collect())
+    }, Err(format!("{} moving joints", arm.dof())))
 }
 
 /// When the plant is stepped and the trace recorded.
@@ -288,11 +324,25 @@ impl Spec {
                 smoothing: check.positive("reference.smoothing", *smoothing)?,
             },
         };
+        // Every gain has its default (`usde_core::compose::defaults`), as the bindings do: `K`
+        // the default bandwidth times each joint's `M_ii` at the zero pose of the controllers'
+        // model.
         let g = &file.gains;
-        let k = check.positive("gains.k", g.k)?;
-        let eta = check.values("gains.eta", &g.eta, n, true)?;
-        let k_s = check.values("gains.K", &g.k_s, n, true)?;
-        let ndo = Ndo::new(check.positive("gains.sigma", g.sigma)?)
+        let k = check.positive("gains.k", g.k.unwrap_or(defaults::K))?;
+        let eta = match &g.eta {
+            Some(eta) => check.values("gains.eta", eta, n, true)?,
+            None => vec![defaults::ETA; n],
+        };
+        let k_s = match &g.k_s {
+            Some(k_s) => check.values("gains.K", k_s, n, true)?,
+            None => arm
+                .controller_inertia()
+                .map_err(|e| check.fail("gains.K", e))?
+                .iter()
+                .map(|m| defaults::BANDWIDTH * m)
+                .collect(),
+        };
+        let ndo = Ndo::new(check.positive("gains.sigma", g.sigma.unwrap_or(defaults::SIGMA))?)
             .map_err(|e| check.fail("gains.sigma", e.to_string()))?
             .with_scheme(match g.ndo_scheme {
                 SchemeName::Exponential => NdoScheme::Exponential,
@@ -363,6 +413,16 @@ impl Spec {
                             .is_some_and(ModelOverride::has_urdf_fields),
                     ),
                 ];
+                let friction_set = file
+                    .controller_model
+                    .as_ref()
+                    .is_some_and(|o| o.friction.is_some());
+                if friction_set {
+                    return Err(check.fail(
+                        "controller_model.friction",
+                        "only applies to `model = \"urdf\"`",
+                    ));
+                }
                 if let Some((field, _)) = urdf_only.iter().find(|(_, set)| *set) {
                     return Err(check.fail(field, "only applies to `model = \"urdf\"`"));
                 }
@@ -445,6 +505,17 @@ impl Spec {
                     }
                     _ => plant.clone(),
                 };
+                let source = match file
+                    .controller_model
+                    .as_ref()
+                    .and_then(|o| o.friction.as_deref())
+                {
+                    None => UrdfFriction::Auto,
+                    Some(name) => name
+                        .parse::<UrdfFriction>()
+                        .map_err(|e| check.fail("controller_model.friction", e))?,
+                };
+                let (controller, friction_note) = controller.with_friction_source(source);
                 let g = match &p.gravity {
                     None => Vector3::new(0.0, 0.0, -9.81),
                     Some(g) if g.len() != 3 => {
@@ -465,6 +536,7 @@ impl Spec {
                     gravity: g,
                     plant_scale: scale[0],
                     controller_scale: scale[1],
+                    friction_note,
                 })
             }
         }
