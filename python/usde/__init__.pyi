@@ -112,7 +112,7 @@ class Arm:
         lock: Mapping[str, float] | None = None,
         gravity: ArrayLike | None = None,
         strict: bool = False,
-        friction: bool = True,
+        friction: str | bool | None = None,
     ) -> Arm:
         """An arm from a URDF file, gravity [m/s^2] in the frame of the file's root link: the
         path from link `root` (default: the file's root) to link `tip` (needed when the file is
@@ -120,9 +120,11 @@ class Arm:
         joints follow their master) and its links are carried. `gravity`: 3 finite numbers
         (None: 0, 0, -9.81). Implausible inertias are UserWarnings, UrdfErrors when `strict`.
         FileNotFoundError, IsADirectoryError or PermissionError if the file cannot be opened,
-        UrdfError if it is not a valid arm. Each joint's <dynamics damping friction> is known
-        friction of the model (`friction(qd)`), subtracted by the MUDE, GMO, NDO and controller
-        (23); `friction=False` sets the file's aside (placeholder values)."""
+        UrdfError if it is not a valid arm. `friction`: whether each joint's <dynamics damping
+        friction> is known friction of the model (`friction(qd)`, subtracted by the MUDE, GMO,
+        NDO and controller (23)): "auto" (None, the default) only from a file `usde identify`
+        wrote (a published URDF's damping is a simulator hint; a UserWarning says what was left
+        out), "use" (True) from any file, "ignore" (False) never."""
     @property
     def chain(self) -> dict[str, Any] | None:
         """For a URDF arm, `{"root": link, "tip": link, "held": {joint: value}}`; None for the
@@ -171,6 +173,8 @@ class Controller:
         ndo_scheme: str = "exponential",
         error_limits: ArrayLike | None = None,
         velocity_limits: ArrayLike | None = None,
+        on_runaway: str = "damp",
+        friction_check: str = "clamp",
     ) -> None:
         """`kind`: "usde" (with controller 15), "mude", "ndo", "gmo" (with controller 23) or
         "pd". `k` [s]: filter constant (the GMO's K_O = I/k). `K`, `eta`: diagonal gains
@@ -181,8 +185,24 @@ class Controller:
         "hold" or "zero". `velocity_filter` [s]: differentiate positions (None: measured
         velocity). `error_limits`, `velocity_limits`: runaway limits on |q - q_d| and |qd| (inf:
         none; default pi/2 rad or 0.5 m, and twice the URDF's <limit velocity> or 10 rad/s, 2
-        m/s): past one, `status_code` is "runaway" and the torque follows `on_reject`.
+        m/s): past one, `status_code` is "runaway" and the loop stops pushing: that tick and
+        every later one until reset() return the `on_runaway` torque, "damp" (tau = -D qd,
+        D = min(K, 10 M_ii(0)): no positive work, zero on a blocked arm) or "zero".
+        `friction_check`: a model friction whose viscous slope is beyond the joint's K is
+        "clamp"ed to K with a UserWarning naming the joint (`warnings`), or "refuse"d.
         usde.Error names the refused parameter."""
+    @property
+    def K(self) -> npt.NDArray[np.float64]:
+        """The feedback gains per joint, as given or derived."""
+    @property
+    def k(self) -> float:
+        """The filter constant [s]."""
+    @property
+    def eta(self) -> npt.NDArray[np.float64]:
+        """eta per joint [1/s]."""
+    @property
+    def warnings(self) -> list[str]:
+        """What the controller changed when it was built (a friction clamped), one line each."""
     def step(
         self,
         q: ArrayLike,
@@ -205,7 +225,8 @@ class Controller:
         not finite")."""
     @property
     def status_code(self) -> str:
-        """"ok", "not-finite", "out-of-bounds", "bad-period" or "non-finite-output"."""
+        """"ok", "not-finite", "out-of-bounds", "runaway", "bad-period" or
+        "non-finite-output"."""
     @property
     def status_signal(self) -> str | None:
         """"q", "qd" or "tau_applied" when the status is about one."""

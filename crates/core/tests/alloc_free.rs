@@ -5,6 +5,7 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 
+use usde_core::control_loop::OnRunaway;
 use usde_core::prelude::*;
 
 mod common;
@@ -120,8 +121,21 @@ fn check_on<R: RobotModel<2>, E: Estimator<2>, C: Controller<2>>(name: &str, arm
         .clone()
         .with_velocity(Velocity::FromPosition { filter: 0.002 })
         .unwrap();
+    // Run away at the first tick (an error limit no sample meets), then brake every tick.
+    let braking = SampledLoop::with_options(
+        sampled.estimator().clone(),
+        sampled.controller().clone(),
+        sampled
+            .options()
+            .with_runaway_limits(Vector::repeat(1e-12), Vector::repeat(f64::INFINITY))
+            .unwrap()
+            .with_on_runaway(OnRunaway::Damp(Vector::repeat(2.0)))
+            .unwrap(),
+    );
     let continuous = ContinuousLoop::new(e, c);
     let (y0, _) = measurement(0);
+    let mut state3 = braking.init_state(&arm);
+    let mut stopped = 0;
     let mut state = sampled.init_state(&arm);
     let mut state2 = differentiating.init_state(&arm);
     let mut data = arm.data();
@@ -141,6 +155,9 @@ fn check_on<R: RobotModel<2>, E: Estimator<2>, C: Controller<2>>(name: &str, arm
             }
             let out = sampled.step(&arm, &mut state, &input, &r);
             let out2 = differentiating.step(&arm, &mut state2, &input, &r);
+            let out3 = braking.step(&arm, &mut state3, &input, &r);
+            stopped += usize::from(matches!(out3.status, Status::Runaway { .. }));
+            sink += out3.tau[0];
             rejected += usize::from(!out.status.is_ok()) + usize::from(!out2.status.is_ok());
             let cout = continuous.output(&arm, &mut data, &cstate, &y, &r);
             let rate = continuous.derivative(&data, &cstate, &cout.tau);
@@ -152,6 +169,7 @@ fn check_on<R: RobotModel<2>, E: Estimator<2>, C: Controller<2>>(name: &str, arm
         rejected, 100,
         "{name}: the bad samples were not all rejected"
     );
+    assert_eq!(stopped, 5000, "{name}: the runaway did not latch");
     assert!(sink.is_finite());
     assert_eq!(n, 0, "{name}: {n} allocations in 5000 ticks");
 }

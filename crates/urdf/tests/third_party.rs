@@ -320,3 +320,19 @@ fn a_runaway_stops_pushing_a_blocked_arm() {
         .unwrap();
     assert_eq!(s, Status::Ok);
 }
+
+/// The README's quick start with the defaults for every kind on the file as a user brings it:
+/// the published damping left out, every tick ok, tracking within 0.05 rad.
+#[test]
+fn the_quick_start_tracks_with_the_defaults_for_every_kind() {
+    let (arm, _, _) = iiwa(UrdfFriction::Auto);
+    for kind in Kind::ALL {
+        let mut ctl = DynController::new(&arm, &Config::new(kind, 7, 1e-3)).unwrap();
+        assert!(ctl.friction_clamps().is_empty());
+        let (statuses, late) = quick_start(&arm, &mut ctl);
+        assert!(
+            statuses == [Status::Ok] && late < 0.05,
+            "{kind:?}: {statuses:?} {late}"
+        );
+    }
+}
