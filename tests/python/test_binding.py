@@ -158,11 +158,15 @@ def test_gains_the_period_cannot_hold_are_refused_naming_the_joint():
 
 def test_a_runaway_is_its_own_status():
     arm = puma()
-    ctl = usde.Controller(arm, "mude", on_reject="zero")
+    ctl = usde.Controller(arm, "mude", on_runaway="zero")
     tau = ctl.step(np.zeros(6), np.array([0, 0, 7.0, 0, 0, 0]), np.zeros(6))
     assert (ctl.status_code, ctl.status_signal, ctl.status_joint) == ("runaway", "qd", 2)
-    assert ctl.status == "runaway: |qd| of joint `joint_3` is past its runaway limit"
+    assert ctl.status == "runaway: |qd| of joint `joint_3` is 7.000, past its runaway limit 6.000"
     assert np.all(tau == 0.0)
+    # Latched until a reset, then the next runaway is its own.
+    ctl.step(np.zeros(6), np.zeros(6), np.array([0, 2.0, 0, 0, 0, 0]))
+    assert (ctl.status_code, ctl.status_signal, ctl.status_joint) == ("runaway", "qd", 2)
+    ctl.reset()
     ctl.step(np.zeros(6), np.zeros(6), np.array([0, 2.0, 0, 0, 0, 0]))
     assert (ctl.status_code, ctl.status_signal, ctl.status_joint) == ("runaway", "e", 1)
     off = usde.Controller(arm, "mude", error_limits=np.full(6, np.inf), velocity_limits=np.full(6, np.inf))

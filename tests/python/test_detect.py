@@ -43,10 +43,10 @@ def logs(tmp_path_factory):
 
 def test_python_detects_as_the_command_does(logs, tmp_path):
     urdf, free, hit = logs
-    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0], friction="use")
     ours = usde.detect(arm, hit, calibrate=free, scheduled=True, margin=1.5)
     out = tmp_path / "out"
-    run = subprocess.run([BIN, "detect", "--arm", str(urdf), "--gravity", "0,0,0", "--log", str(hit),
+    run = subprocess.run([BIN, "detect", "--arm", str(urdf), "--gravity", "0,0,0", "--urdf-friction", "use", "--log", str(hit),
                           "--calibrate", str(free), "--scheduled", "--margin", "1.5", "--out", str(out)],
                          capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
@@ -75,7 +75,7 @@ def test_python_detects_as_the_command_does(logs, tmp_path):
 
 def test_bad_requests_are_named(logs):
     urdf, free, hit = logs
-    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0], friction="use")
     with pytest.raises(ValueError, match="give one of `threshold`"):
         usde.detect(arm, hit)
     with pytest.raises(ValueError, match="give one of `threshold`"):
@@ -103,7 +103,7 @@ def test_bad_requests_are_named(logs):
 
 def test_a_band_calibrated_once_scores_as_calibrating_again(logs):
     urdf, free, hit = logs
-    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0], friction="use")
     for kind in ("gmo", "usde"):
         again = usde.detect(arm, hit, kind, calibrate=free, scheduled=True, margin=1.5)
         once = usde.detect(arm, hit, kind, band=again["band"])
@@ -117,7 +117,7 @@ def test_a_band_calibrated_once_scores_as_calibrating_again(logs):
 
 def test_the_per_tick_detector_finds_what_detect_finds(logs):
     urdf, free, hit = logs
-    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0], friction="use")
     found = usde.detect(arm, hit, calibrate=free, scheduled=True)
     rows = np.loadtxt(hit, delimiter=",", skiprows=1)
     rows = rows[rows[:, 0] >= found["t"][0]]
@@ -152,7 +152,7 @@ def test_the_per_tick_detector_finds_what_detect_finds(logs):
 
 def test_a_log_of_arrays_gives_what_its_file_gives(logs):
     urdf, free, hit = logs
-    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0])
+    arm = usde.Arm.from_urdf(urdf, gravity=[0, 0, 0], friction="use")
 
     def arrays(path):
         rows = np.loadtxt(path, delimiter=",", skiprows=1)
