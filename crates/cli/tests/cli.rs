@@ -274,7 +274,7 @@ fn a_scenario_without_gains_takes_the_defaults() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let metrics: serde_json::Value =
         serde_json::from_slice(&fs::read(out.join("metrics.json")).unwrap()).unwrap();
-    let p = &metrics["scenarios"][0]["parameters"];
+    let p = &metrics["scenarios"]["paper-exp-step"]["parameters"];
     assert_eq!(p["filter_constant_s"], 0.02, "{p}");
     assert_eq!(p["sigma_per_s"], 50.0, "{p}");
     assert_eq!(p["eta_per_s"], serde_json::json!([1.0, 1.0]), "{p}");
