@@ -291,7 +291,8 @@ pub enum OnRunaway<const N: usize, T = f64> {
 /// How [`OnRunaway`] is chosen where the gains come later (bindings, scenarios): the kind alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RunawayTorque {
-    /// [`OnRunaway::Damp`] with the loop's feedback gains `K` (the default).
+    /// [`OnRunaway::Damp`] with the feedback gains capped at the default bandwidth's,
+    /// `D_i = min(K_i, BANDWIDTH M_ii(0))` (the default).
     #[default]
     Damp,
     /// [`OnRunaway::Zero`].
@@ -387,6 +388,15 @@ pub struct LoopMemory<const N: usize, T = f64> {
     pub qd: Vector<N, T>,
     /// The velocity filter's pole for the last interval.
     velocity_pole: Pole<T>,
+}
+
+impl<T: Real, const N: usize> LoopMemory<N, T> {
+    /// The velocity from position of the module doc, `v[n] = a v[n-1] + (1 - a) (q[n] -
+    /// q[n-1])/h`, from the last accepted sample's `q` and `q'` over the interval `h`.
+    fn differentiate(&mut self, filter: &LowPass<T>, q: &Vector<N, T>, h: T) -> Vector<N, T> {
+        let a = self.velocity_pole.at(filter, h);
+        self.qd * a + (q - self.q) / h * (T::one() - a)
+    }
 }
 
 /// The state of a sampled loop: the estimator's memory, the loop's own, and the model workspace.
@@ -718,8 +728,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
             let qd = match &self.options.velocity_filter {
                 None => input.qd,
                 Some(filter) if good => {
-                    let a = mem.velocity_pole.at(filter, input.dt);
-                    let v = mem.qd * a + (input.q - mem.q) / input.dt * (T::one() - a);
+                    let v = mem.differentiate(filter, &input.q, input.dt);
                     mem.q = input.q;
                     mem.qd = v;
                     v
@@ -762,10 +771,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         }
         let qd = match &self.options.velocity_filter {
             None => input.qd,
-            Some(filter) if mem.started => {
-                let a = mem.velocity_pole.at(filter, elapsed);
-                mem.qd * a + (input.q - mem.q) / elapsed * (T::one() - a)
-            }
+            Some(filter) if mem.started => mem.differentiate(filter, &input.q, elapsed),
             Some(_) => Vector::zeros(),
         };
         if let Some(status) = check(&qd, &self.options.qd_bounds, Signal::Velocity) {

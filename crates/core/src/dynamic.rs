@@ -279,14 +279,6 @@ pub struct FrictionTerms {
     pub coulomb_velocity: f64,
 }
 
-impl FrictionTerms {
-    /// The slope that [`FrictionCheck`] checks on joint `j`: the viscous one (the Coulomb
-    /// term is bounded, see there).
-    pub fn slope(&self, j: usize) -> f64 {
-        self.viscous[j]
-    }
-}
-
 impl DynArm {
     /// The model's known friction per joint (zeros for the SCARA and for a chain without it).
     pub fn friction_terms(&self) -> FrictionTerms {
@@ -296,21 +288,14 @@ impl DynArm {
         })
     }
 
-    /// The same arm with joint `j`'s known viscous friction times `scale[j]` (`scale` has one
-    /// entry per joint, each in `[0, 1]`; the Coulomb term stays).
-    pub fn with_friction_scaled(&self, scale: &[f64]) -> Result<Self, Error> {
-        check_len("friction scale", scale, self.dof())?;
-        if let Some(&bad) = scale.iter().find(|s| !(0.0..=1.0).contains(*s)) {
-            return Err(Error::OutOfRange {
-                name: "friction scale",
-                value: bad,
-                range: "in [0, 1]",
-            });
-        }
+    /// The same arm with each joint's known viscous friction at most `largest[j]`
+    /// ([`Chain::with_viscous_at_most`]; one non-negative bound per joint).
+    pub fn with_viscous_at_most(&self, largest: &[f64]) -> Result<Self, Error> {
+        check_len("friction bound", largest, self.dof())?;
         let mut out = self.clone();
         with_arm!(&mut out, m, N => {
             let _ = N;
-            m.scale_friction(scale);
+            m.cap_viscous(largest);
         });
         Ok(out)
     }
@@ -319,7 +304,7 @@ impl DynArm {
 /// A model's known friction (a chain's; the SCARA has none).
 trait Friction {
     fn friction_terms(&self) -> FrictionTerms;
-    fn scale_friction(&mut self, scale: &[f64]);
+    fn cap_viscous(&mut self, largest: &[f64]);
 }
 
 impl Friction for Scara {
@@ -330,7 +315,7 @@ impl Friction for Scara {
             coulomb_velocity: crate::model::COULOMB_VELOCITY,
         }
     }
-    fn scale_friction(&mut self, _scale: &[f64]) {}
+    fn cap_viscous(&mut self, _largest: &[f64]) {}
 }
 
 impl<const N: usize> Friction for Chain<N> {
@@ -342,18 +327,8 @@ impl<const N: usize> Friction for Chain<N> {
             coulomb_velocity: f.coulomb_velocity,
         }
     }
-    fn scale_friction(&mut self, scale: &[f64]) {
-        let f = *self.friction();
-        let each = |v: &[f64; N]| -> [f64; N] { core::array::from_fn(|i| v[i] * scale[i]) };
-        let scaled = JointFriction {
-            viscous: each(&f.viscous),
-            coulomb: f.coulomb,
-            coulomb_velocity: f.coulomb_velocity,
-        };
-        // A friction scaled by [0, 1] stays finite and not negative, so this cannot fail.
-        if let Ok(c) = self.with_friction(scaled) {
-            *self = c;
-        }
+    fn cap_viscous(&mut self, largest: &[f64]) {
+        *self = self.with_viscous_at_most(&core::array::from_fn(|i| largest[i]));
     }
 }
 
@@ -457,7 +432,7 @@ pub struct Config {
 /// `f(q'(t)) - f(q'[n])`, is monotone in the deviation and so only dissipates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FrictionCheck {
-    /// Scale the joint's viscous friction down to the largest stable slope, and say so ([`DynController::friction_clamps`]). The default.
+    /// Cap the joint's viscous friction at the largest stable slope, and say so ([`DynController::friction_clamps`]). The default.
     #[default]
     Clamp,
     /// Refuse the controller ([`Error::FrictionSlope`], naming the joint, the slope and the
@@ -500,7 +475,7 @@ pub struct FrictionClamp {
     pub joint: usize,
     /// The model's viscous slope [N m s/rad or N s/m].
     pub slope: f64,
-    /// The slope it was scaled to (the joint's `K`).
+    /// The bound it was capped at (the joint's `K`).
     pub largest: f64,
 }
 
@@ -514,7 +489,7 @@ impl FrictionClamp {
             largest: self.largest,
         };
         let mut text = e.describe(joints).to_string();
-        text.push_str("; scaled down to it");
+        text.push_str("; capped at it");
         text
     }
 }
@@ -762,21 +737,19 @@ where
     Ok(cfg.kind.compose(&gains, Binder { model, options }))
 }
 
-/// The joints whose model friction is steeper than their feedback gain `k` allows.
-fn steep_friction(arm: &DynArm, kind: Kind, k: &[f64]) -> Vec<FrictionClamp> {
-    if kind == Kind::Usde {
-        return Vec::new(); // controller (15) compensates no friction
-    }
-    let f = arm.friction_terms();
-    (0..k.len())
-        .filter_map(|joint| {
-            let slope = f.slope(joint);
-            // (A gain that is not positive is refused when the pair is built.)
-            (k[joint] > 0.0 && slope > k[joint]).then_some(FrictionClamp {
-                joint,
-                slope,
-                largest: k[joint],
-            })
+/// The joints whose known viscous friction `viscous` is beyond their feedback gain `k`, what
+/// [`FrictionCheck`] refuses or clamps (a gain that is not positive is left to the pair's own
+/// check). The one rule, for a [`DynController`] and a scenario's runs alike.
+pub fn steep_friction(viscous: &[f64], k: &[f64]) -> Vec<FrictionClamp> {
+    viscous
+        .iter()
+        .zip(k)
+        .enumerate()
+        .filter(|(_, (&b, &k))| k > 0.0 && b > k)
+        .map(|(joint, (&slope, &largest))| FrictionClamp {
+            joint,
+            slope,
+            largest,
         })
         .collect()
 }
@@ -787,9 +760,10 @@ impl DynController {
     pub fn new(arm: &DynArm, cfg: &Config) -> Result<Self, Error> {
         let prismatic = arm.prismatic();
         let (gains, brake) = with_arm!(arm, m, N => feedback::<_, N>(m, cfg)?);
-        let clamps = match cfg.friction_check {
-            FrictionCheck::Trust => Vec::new(),
-            _ => steep_friction(arm, cfg.kind, &gains),
+        // Controller (15) compensates no friction: nothing to check for the USDE.
+        let clamps = match (cfg.friction_check, cfg.kind) {
+            (FrictionCheck::Trust, _) | (_, Kind::Usde) => Vec::new(),
+            _ => steep_friction(&arm.friction_terms().viscous, &gains),
         };
         let clamped;
         let arm = match (clamps.first(), cfg.friction_check) {
@@ -802,11 +776,7 @@ impl DynController {
                 })
             }
             (Some(_), _) => {
-                let mut scale = alloc::vec![1.0; arm.dof()];
-                for c in &clamps {
-                    scale[c.joint] = c.largest / c.slope;
-                }
-                clamped = arm.with_friction_scaled(&scale)?;
+                clamped = arm.with_viscous_at_most(&gains)?;
                 &clamped
             }
         };

@@ -365,6 +365,19 @@ pub unsafe extern "C" fn usde_controller_estimate(
     controller: *const usde_controller,
     out: *mut f64,
 ) -> usde_result {
+    // SAFETY: the caller's promises, passed on.
+    unsafe { per_joint(controller, out, |ctl, out| Ok(ctl.estimate(out)?)) }
+}
+
+/// `fill(controller, out)` with `out` as `dof` values, after the NULL checks.
+///
+/// # Safety
+/// `controller` is NULL or live; `out` is NULL or has room for `dof` values.
+unsafe fn per_joint(
+    controller: *const usde_controller,
+    out: *mut f64,
+    fill: impl FnOnce(&DynController, &mut [f64]) -> Result<(), Failure>,
+) -> usde_result {
     guard(|| {
         // SAFETY: controller is NULL or live.
         let ctl = &unsafe { controller.as_ref() }
@@ -375,8 +388,7 @@ pub unsafe extern "C" fn usde_controller_estimate(
         }
         // SAFETY: out has room for dof values.
         let out = unsafe { std::slice::from_raw_parts_mut(out, ctl.dof()) };
-        ctl.estimate(out)?;
-        Ok(())
+        fill(ctl, out)
     })
 }
 
@@ -450,19 +462,13 @@ pub unsafe extern "C" fn usde_controller_gains(
     controller: *const usde_controller,
     out: *mut f64,
 ) -> usde_result {
-    guard(|| {
-        // SAFETY: controller is NULL or live.
-        let ctl = &unsafe { controller.as_ref() }
-            .ok_or_else(|| null("controller"))?
-            .inner;
-        if out.is_null() {
-            return Err(null("out"));
-        }
-        // SAFETY: out has room for dof values.
-        let out = unsafe { std::slice::from_raw_parts_mut(out, ctl.dof()) };
-        out.copy_from_slice(ctl.gains());
-        Ok(())
-    })
+    // SAFETY: the caller's promises, passed on.
+    unsafe {
+        per_joint(controller, out, |ctl, out| {
+            out.copy_from_slice(ctl.gains());
+            Ok(())
+        })
+    }
 }
 
 /// What the controller changed when it was built, one line each (a model friction scaled down

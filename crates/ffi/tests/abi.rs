@@ -590,3 +590,166 @@ fn a_rejected_tick_names_its_joint() {
     );
     unsafe { usde_controller_free(ctl) };
 }
+
+/// The text a `usde_*_warnings` call writes, through its snprintf-like protocol.
+fn text(write: impl Fn(*mut std::ffi::c_char, usize) -> usize) -> String {
+    let n = write(null_mut(), 0);
+    let mut buf = vec![0 as std::ffi::c_char; n + 1];
+    write(buf.as_mut_ptr(), buf.len());
+    unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// Issue 31 from C: a published URDF's friction is left out by default and said so
+/// (`usde_arm_warnings`); taken with `USDE_URDF_FRICTION_USE`, a viscous slope beyond a joint's
+/// K is capped with `usde_controller_warnings` naming the joint, or refused; the derived gains
+/// are `usde_controller_gains`; a runaway carries its value and limit and latches.
+#[test]
+fn the_friction_source_the_friction_check_and_the_gains_from_c() {
+    let path = CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../tests/data/iiwa14-like.urdf"
+    ))
+    .unwrap();
+    let open = |source: u32, out: &mut *mut usde_arm| unsafe {
+        usde_arm_new_urdf_chain(
+            path.as_ptr(),
+            null(),
+            null(),
+            null(),
+            null(),
+            0,
+            false,
+            source,
+            null(),
+            out,
+        )
+    };
+    let (mut auto, mut used, mut bad) = (null_mut(), null_mut(), null_mut());
+    assert_eq!(open(0, &mut auto), usde_result::Ok);
+    assert_eq!(open(1, &mut used), usde_result::Ok);
+    assert_eq!(open(3, &mut bad), usde_result::InvalidArgument);
+    assert!(
+        last_error().contains("`urdf_friction` = 3"),
+        "{}",
+        last_error()
+    );
+    let note = text(|b, l| unsafe { usde_arm_warnings(auto, b, l) });
+    assert!(
+        note.contains("left out of the controllers' model"),
+        "{note}"
+    );
+    assert_eq!(text(|b, l| unsafe { usde_arm_warnings(used, b, l) }), "");
+
+    let mut ctl = null_mut();
+    assert_eq!(
+        unsafe { usde_controller_new(auto, &config(Kind::Mude), &mut ctl) },
+        usde_result::Ok
+    );
+    assert_eq!(
+        text(|b, l| unsafe { usde_controller_warnings(ctl, b, l) }),
+        ""
+    );
+    let mut k = [0.0; 7];
+    assert_eq!(
+        unsafe { usde_controller_gains(ctl, k.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    let (mut m, mut c, mut g, mut t) = ([0.0; 49], [0.0; 49], [0.0; 7], [0.0; 7]);
+    let zero = [0.0; 7];
+    unsafe {
+        usde_arm_dynamics(
+            auto,
+            zero.as_ptr(),
+            zero.as_ptr(),
+            zero.as_ptr(),
+            m.as_mut_ptr(),
+            c.as_mut_ptr(),
+            g.as_mut_ptr(),
+            t.as_mut_ptr(),
+        )
+    };
+    for j in 0..7 {
+        assert_eq!(k[j], 10.0 * m[j * 7 + j], "joint {j}");
+    }
+    // A tracking error past pi/2: the runaway's status carries value and limit, and latches.
+    let (mut tau, mut s) = (
+        [0.0; 7],
+        usde_status {
+            code: usde_status_code::Ok,
+            signal: usde_signal::None,
+            joint: 0,
+            value: 0.0,
+            limit: 0.0,
+        },
+    );
+    let far = [2.0; 7];
+    for reference in [far, zero] {
+        unsafe {
+            usde_controller_step(
+                ctl,
+                zero.as_ptr(),
+                zero.as_ptr(),
+                1e-3,
+                null(),
+                reference.as_ptr(),
+                null(),
+                null(),
+                tau.as_mut_ptr(),
+                &mut s,
+            )
+        };
+        assert_eq!(s.code, usde_status_code::Runaway);
+        assert_eq!((s.signal, s.joint), (usde_signal::TrackingError, 0));
+        assert_eq!((s.value, s.limit), (2.0, std::f64::consts::FRAC_PI_2));
+        assert_eq!(
+            tau, zero,
+            "the arm does not move: braking pushes on nothing"
+        );
+    }
+    unsafe { usde_controller_free(ctl) };
+
+    // Taken anyway: capped, with the joint named; or refused.
+    let mut ctl = null_mut();
+    assert_eq!(
+        unsafe { usde_controller_new(used, &config(Kind::Mude), &mut ctl) },
+        usde_result::Ok
+    );
+    let warned = text(|b, l| unsafe { usde_controller_warnings(ctl, b, l) });
+    assert!(
+        warned.contains("friction of joint `iiwa_joint_7`"),
+        "{warned}"
+    );
+    unsafe { usde_controller_free(ctl) };
+    let refuse = usde_controller_config {
+        friction_check: 1,
+        ..config(Kind::Mude)
+    };
+    assert_eq!(
+        unsafe { usde_controller_new(used, &refuse, &mut ctl) },
+        usde_result::InvalidArgument
+    );
+    assert!(
+        last_error().contains("largest stable one"),
+        "{}",
+        last_error()
+    );
+    let wrong = usde_controller_config {
+        on_runaway: 2,
+        ..config(Kind::Mude)
+    };
+    assert_eq!(
+        unsafe { usde_controller_new(used, &wrong, &mut ctl) },
+        usde_result::InvalidArgument
+    );
+    assert!(
+        last_error().contains("`on_runaway` = 2"),
+        "{}",
+        last_error()
+    );
+    unsafe {
+        usde_arm_free(auto);
+        usde_arm_free(used);
+    }
+}

@@ -39,7 +39,7 @@ use crate::{float_vec, floats, value_error, Floats};
 ///     default pi/2 rad (0.5 m) and twice the URDF's <limit velocity> (else 10 rad/s, 2 m/s).
 ///     Past one, the tick's status is "runaway: ..." and the loop stops pushing: that tick
 ///     and every later one until reset() return the on_runaway torque.
-/// on_runaway: "damp" (tau = -K qd with the feedback gains: no positive work, zero on a
+/// on_runaway: "damp" (tau = -D qd, D = min(K, 10 M_ii(0)): no positive work, zero on a
 ///     blocked arm; the default) or "zero" (the arm coasts, and falls under gravity).
 /// friction_check: what a model friction too steep for the loop gets (its viscous slope, the
 ///     URDF's damping, beyond the joint's K): "clamp" (scaled down to K, with a
@@ -223,8 +223,8 @@ impl Controller {
         self.status.describe(&self.names).to_string()
     }
 
-    /// The last status for machines: "ok", "not-finite", "out-of-bounds", "bad-period" or
-    /// "non-finite-output" (the CLI's `status` column).
+    /// The last status for machines: "ok", "not-finite", "out-of-bounds", "runaway",
+    /// "bad-period" or "non-finite-output" (the CLI's `status` column).
     #[getter]
     fn status_code(&self) -> &'static str {
         self.status.code()

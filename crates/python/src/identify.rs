@@ -41,9 +41,7 @@ fn read_log(
         .join(" + ");
     let log = Log::open_files(files, names, layout).map_err(bad)?;
     for odd in log.timing(5) {
-        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-        let message = std::ffi::CString::new(format!("{shown}: {odd}")).unwrap_or_default();
-        PyErr::warn(py, &category, &message, 1)?;
+        crate::warn(py, &format!("{shown}: {odd}"))?;
     }
     Ok((shown, log))
 }

@@ -207,9 +207,7 @@ fn read(
         }
     };
     for odd in log.timing(5) {
-        let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-        let message = std::ffi::CString::new(format!("{name}: {odd}")).unwrap_or_default();
-        PyErr::warn(py, &category, &message, 1)?;
+        crate::warn(py, &format!("{name}: {odd}"))?;
     }
     let velocity = match (velocity_filter, &log.qd) {
         (Some(filter), _) => Velocity::FromPosition { filter },
@@ -417,9 +415,7 @@ pub(crate) fn detect<'py>(
                 Calibration::Extreme
             };
             if let Some(w) = usde_sim::detect::release_warning(margin, release) {
-                let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-                let message = std::ffi::CString::new(format!("`release`: {w}")).unwrap_or_default();
-                PyErr::warn(py, &category, &message, 1)?;
+                crate::warn(py, &format!("`release`: {w}"))?;
             }
             let free = Source::from_py("calibrate", free)?;
             residual(&free)?

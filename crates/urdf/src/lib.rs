@@ -955,18 +955,6 @@ impl UrdfArm {
         })
     }
 
-    /// The same arm with the file's `<dynamics damping friction>` set aside (many published
-    /// URDFs carry placeholder values, 1.0 everywhere or a damping of 10 on a light wrist,
-    /// which a model-based controller would then compensate): no friction in any model built
-    /// from it.
-    pub fn without_friction(mut self) -> Self {
-        self.damping
-            .iter_mut()
-            .chain(&mut self.friction)
-            .for_each(|x| *x = 0.0);
-        self
-    }
-
     /// The arm with its model's friction as `source` says ([`UrdfFriction`]), and
     /// [`UrdfArm::friction_note`] for the front end to print.
     pub fn with_friction_source(self, source: UrdfFriction) -> (Self, Option<String>) {

@@ -4,47 +4,21 @@
 //! wrist away (K = 5 on 4e-5 kg m^2) are refused, naming the joint; and a loop that runs away
 //! anyway gets its own status at once.
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DVector, Vector3};
 use usde_core::compose::Kind;
 use usde_core::control_loop::{OnReject, Signal, Status};
 use usde_core::dynamic::{Config, DynArm, DynController};
 use usde_core::error::Error;
 use usde_urdf::UrdfArm;
 
+mod common;
+use common::acceleration;
+
 fn arm(name: &str) -> (DynArm, UrdfArm) {
     let path = format!("{}/../../models/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
     let urdf = UrdfArm::from_file(std::path::Path::new(&path)).unwrap();
     let arm = urdf.dyn_arm(Vector3::new(0.0, 0.0, -9.81)).unwrap();
     (arm, urdf)
-}
-
-/// `q''` of the rigid-body plant under `tau`: `M^-1 (tau - C q' - G)`.
-fn acceleration(
-    arm: &DynArm,
-    q: &DVector<f64>,
-    qd: &DVector<f64>,
-    tau: &DVector<f64>,
-) -> DVector<f64> {
-    let n = arm.dof();
-    let (mut m, mut c, mut g, mut inv) = (
-        vec![0.0; n * n],
-        vec![0.0; n * n],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
-    arm.dynamics(
-        q.as_slice(),
-        qd.as_slice(),
-        &vec![0.0; n],
-        &mut m,
-        &mut c,
-        &mut g,
-        &mut inv,
-    )
-    .unwrap();
-    let m = DMatrix::from_row_slice(n, n, &m);
-    let bias = DVector::from_column_slice(&inv); // C q' + G at q'' = 0
-    m.cholesky().unwrap().solve(&(tau - bias))
 }
 
 /// Closes the loop for `seconds` at 1 kHz (RK4, 4 plant sub-steps per tick, torque held) from

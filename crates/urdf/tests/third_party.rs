@@ -11,12 +11,15 @@
 
 use std::path::{Path, PathBuf};
 
-use nalgebra::{DMatrix, DVector, Vector3};
+use nalgebra::{DVector, Vector3};
 use usde_core::compose::Kind;
 use usde_core::control_loop::{RunawayTorque, Signal, Status};
 use usde_core::dynamic::{Config, DynArm, DynController, FrictionCheck};
 use usde_core::error::Error;
 use usde_urdf::{Selection, UrdfArm, UrdfFriction};
+
+mod common;
+use common::acceleration;
 
 fn iiwa_path() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/iiwa14-like.urdf")
@@ -69,36 +72,6 @@ fn quick_start(plant: &DynArm, ctl: &mut DynController) -> (Vec<Status>, f64) {
         }
     }
     (statuses, late)
-}
-
-fn acceleration(
-    arm: &DynArm,
-    q: &DVector<f64>,
-    qd: &DVector<f64>,
-    tau: &DVector<f64>,
-) -> DVector<f64> {
-    let n = arm.dof();
-    let (mut m, mut c, mut g, mut inv) = (
-        vec![0.0; n * n],
-        vec![0.0; n * n],
-        vec![0.0; n],
-        vec![0.0; n],
-    );
-    arm.dynamics(
-        q.as_slice(),
-        qd.as_slice(),
-        &vec![0.0; n],
-        &mut m,
-        &mut c,
-        &mut g,
-        &mut inv,
-    )
-    .unwrap();
-    let m = DMatrix::from_row_slice(n, n, &m);
-    let c = DMatrix::from_row_slice(n, n, &c);
-    m.cholesky()
-        .unwrap_or_else(|| panic!("M not positive definite at q = {q}, qd = {qd}, tau = {tau}"))
-        .solve(&(tau - c * qd - DVector::from_column_slice(&g)))
 }
 
 #[test]
@@ -194,7 +167,7 @@ fn a_friction_too_steep_for_the_loop_is_refused_or_clamped() {
         assert_eq!(clamps.iter().map(|c| c.joint).collect::<Vec<_>>(), steep);
         for c in &clamps {
             assert_eq!((c.slope, c.largest), (0.5, k[c.joint]));
-            assert!(c.describe(&urdf.joint_names).ends_with("scaled down to it"));
+            assert!(c.describe(&urdf.joint_names).ends_with("capped at it"));
         }
         let (statuses, late) = quick_start(&bare, &mut ctl);
         let bound = if kind == Kind::Pd { 0.5 } else { 0.05 };

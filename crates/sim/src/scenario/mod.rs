@@ -538,11 +538,7 @@ impl Scenario {
                 out.push(format!("{}: controller_model: {w}", self.source));
             }
         }
-        if let Arm::Urdf {
-            friction_note: Some(note),
-            ..
-        } = &self.spec.arm
-        {
+        if let Some(note) = controller.friction_note() {
             out.push(format!("{}: controller_model: {note}", self.source));
         }
         for c in self.friction_clamps() {
@@ -567,20 +563,12 @@ impl Scenario {
     /// feedback gain `K` holds: scaled down to it in the runs (as
     /// [`usde_core::dynamic::FrictionCheck::Clamp`] does in a controller).
     pub fn friction_clamps(&self) -> Vec<usde_core::dynamic::FrictionClamp> {
-        let Arm::Urdf { controller, .. } = &self.spec.arm else {
-            return Vec::new();
-        };
-        (0..controller.dof())
-            .filter_map(|joint| {
-                let slope = controller.model_friction().0[joint];
-                let largest = self.spec.k_s[joint];
-                (slope > largest).then_some(usde_core::dynamic::FrictionClamp {
-                    joint,
-                    slope,
-                    largest,
-                })
-            })
-            .collect()
+        match &self.spec.arm {
+            Arm::Urdf { controller, .. } => {
+                usde_core::dynamic::steep_friction(&controller.model_friction().0, &self.spec.k_s)
+            }
+            Arm::Scara { .. } => Vec::new(),
+        }
     }
 
     /// The parameters the runs use, as validated (what `metrics.json` records beside the
@@ -765,7 +753,9 @@ fn build(check: &Check, spec: &Spec) -> Result<Vec<Arc<dyn Runner>>, ScenarioErr
             };
             let setup = setup::<N, _>(spec, scaled(plant.chain::<N>(*gravity), "plant.urdf", *plant_scale)?);
             let model = scaled(controller.model::<N>(*gravity), "controller_model", *controller_scale)?;
-            let model = clamp_friction(model, &spec.k_s);
+            // A viscous friction beyond K is capped at it, as a controller does
+            // ([`Scenario::friction_clamps`] names the joints).
+            let model = model.with_viscous_at_most(&core::array::from_fn(|j| spec.k_s[j]));
             match spec.scalar {
                 ScalarName::F64 => runners(check, spec, &setup, &model),
                 ScalarName::F32 => {
@@ -778,33 +768,6 @@ fn build(check: &Check, spec: &Spec) -> Result<Vec<Arc<dyn Runner>>, ScenarioErr
             format!("{} moving joints; 1 to {MAX_DOF} are supported", plant.dof()),
         ))),
     }
-}
-
-/// `model` with each joint's known friction scaled down where its viscous slope is beyond the
-/// feedback gain `k_s` ([`Scenario::friction_clamps`] names them).
-fn clamp_friction<const N: usize>(
-    model: usde_core::model::Chain<N>,
-    k_s: &[f64],
-) -> usde_core::model::Chain<N> {
-    let f = *model.friction();
-    let scale: [f64; N] = core::array::from_fn(|j| {
-        let slope = f.viscous[j];
-        if slope > k_s[j] {
-            k_s[j] / slope
-        } else {
-            1.0
-        }
-    });
-    if scale.iter().all(|&s| s == 1.0) {
-        return model;
-    }
-    let friction = usde_core::model::JointFriction {
-        viscous: core::array::from_fn(|j| f.viscous[j] * scale[j]),
-        coulomb: f.coulomb,
-        coulomb_velocity: f.coulomb_velocity,
-    };
-    // Scaled by (0, 1], the friction stays valid.
-    model.clone().with_friction(friction).unwrap_or(model)
 }
 
 /// The plant and reference for `N` joints (the spec's lists have `N` entries).

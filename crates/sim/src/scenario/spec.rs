@@ -116,8 +116,6 @@ pub(crate) enum Arm {
         /// Last-link mass scale of the plant and of the controllers' model.
         plant_scale: f64,
         controller_scale: f64,
-        /// What `controller_model.friction` left out of the controllers' model, if anything.
-        friction_note: Option<String>,
     },
 }
 
@@ -515,7 +513,7 @@ impl Spec {
                         .parse::<UrdfFriction>()
                         .map_err(|e| check.fail("controller_model.friction", e))?,
                 };
-                let (controller, friction_note) = controller.with_friction_source(source);
+                let (controller, _) = controller.with_friction_source(source);
                 let g = match &p.gravity {
                     None => Vector3::new(0.0, 0.0, -9.81),
                     Some(g) if g.len() != 3 => {
@@ -536,7 +534,6 @@ impl Spec {
                     gravity: g,
                     plant_scale: scale[0],
                     controller_scale: scale[1],
-                    friction_note,
                 })
             }
         }

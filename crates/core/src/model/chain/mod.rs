@@ -474,6 +474,19 @@ impl<T: Real, const N: usize> Chain<N, T> {
         ))
     }
 
+    /// The same chain with each joint's known viscous friction at most `largest[j]` (a
+    /// non-negative bound; the Coulomb term stays): what a loop that cannot hold more keeps of
+    /// it ([`crate::dynamic::FrictionCheck`]).
+    pub fn with_viscous_at_most(self, largest: &[T; N]) -> Self {
+        let mut friction = self.friction;
+        for (v, l) in friction.viscous.iter_mut().zip(largest) {
+            if *l >= T::zero() && *v > *l {
+                *v = *l;
+            }
+        }
+        Self::assemble(self.links, self.gravity, self.armature, friction)
+    }
+
     /// The one path from links to a chain: every derived per-body constant ([`Fixed`]) is
     /// computed here, so no way of changing a chain can leave one stale.
     fn assemble(

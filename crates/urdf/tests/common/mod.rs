@@ -1,0 +1,33 @@
+//! What the URDF crate's tests share.
+
+use nalgebra::{DMatrix, DVector};
+use usde_core::dynamic::DynArm;
+
+/// `q''` of the rigid-body plant under `tau`: `M^-1 (tau - C q' - G)`.
+pub fn acceleration(
+    arm: &DynArm,
+    q: &DVector<f64>,
+    qd: &DVector<f64>,
+    tau: &DVector<f64>,
+) -> DVector<f64> {
+    let n = arm.dof();
+    let (mut m, mut c, mut g, mut inv) = (
+        vec![0.0; n * n],
+        vec![0.0; n * n],
+        vec![0.0; n],
+        vec![0.0; n],
+    );
+    arm.dynamics(
+        q.as_slice(),
+        qd.as_slice(),
+        &vec![0.0; n],
+        &mut m,
+        &mut c,
+        &mut g,
+        &mut inv,
+    )
+    .unwrap();
+    let m = DMatrix::from_row_slice(n, n, &m);
+    let bias = DVector::from_column_slice(&inv); // C q' + G at q'' = 0
+    m.cholesky().unwrap().solve(&(tau - bias))
+}
