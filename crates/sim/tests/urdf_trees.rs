@@ -257,3 +257,59 @@ fn rotor_inertia_in_the_file_is_in_the_plant_and_in_the_model() {
         assert!(u[j] > 2.0 * k[j], "joint {j}: unknown {u:?}, known {k:?}");
     }
 }
+
+/// Issue 31 in a scenario: `controller_model.friction` chooses whether the controllers' model
+/// takes the file's friction (`auto`, the default, leaves a published file's out and warns),
+/// and a viscous friction beyond the scenario's K is capped at it with a warning naming the
+/// joint, as a controller does.
+#[test]
+fn the_controllers_friction_is_chosen_and_capped_at_k() {
+    let plain = |text: &str| {
+        Scenario::from_toml_with("tree.toml", text, &|path: &str| match path {
+            "gripper.urdf" => Ok(GRIPPER.to_string()),
+            other => Err(format!("no file {other}")),
+        })
+        .map_err(|e| e.to_string())
+    };
+    // The default: left out, and said so.
+    let auto = plain(SCENARIO).unwrap();
+    let w = auto.warnings();
+    assert!(
+        w.iter()
+            .any(|w| w.contains("left out of the controllers' model")),
+        "{w:?}"
+    );
+    assert!(auto.friction_clamps().is_empty());
+    // Taken, with K below j2's damping of 0.2 on j2: capped there, named.
+    let capped = plain(&format!(
+        "{}\n[controller_model]\nfriction = \"use\"\n",
+        SCENARIO.replace("K = [10.0, 5.0]", "K = [10.0, 0.1]")
+    ))
+    .unwrap();
+    let clamps = capped.friction_clamps();
+    assert_eq!(clamps.len(), 1, "{clamps:?}");
+    assert_eq!(
+        (clamps[0].joint, clamps[0].slope, clamps[0].largest),
+        (1, 0.2, 0.1)
+    );
+    let w = capped.warnings();
+    assert!(
+        w.iter()
+            .any(|w| w.contains("friction of joint `j2`") && w.ends_with("capped at it")),
+        "{w:?}"
+    );
+    // With the scenario's own K, nothing is beyond it.
+    let uncapped = plain(&format!(
+        "{SCENARIO}\n[controller_model]\nfriction = \"use\"\n"
+    ))
+    .unwrap();
+    assert!(uncapped.friction_clamps().is_empty());
+    let bad = plain(&format!(
+        "{SCENARIO}\n[controller_model]\nfriction = \"maybe\"\n"
+    ))
+    .unwrap_err();
+    assert!(
+        bad.contains("`controller_model.friction`") && bad.contains("`maybe`"),
+        "{bad}"
+    );
+}

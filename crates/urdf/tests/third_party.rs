@@ -176,6 +176,15 @@ fn a_friction_too_steep_for_the_loop_is_refused_or_clamped() {
             "{kind:?}: {statuses:?} {late}"
         );
     }
+    // The cap itself: each joint's viscous friction at most its bound, the Coulomb term kept.
+    let k = DynController::new(&bare, &Config::new(Kind::Mude, 7, 1e-3))
+        .unwrap()
+        .gains()
+        .to_vec();
+    let capped = arm.with_viscous_at_most(&k).unwrap().friction_terms();
+    let want: Vec<f64> = k.iter().map(|&g| g.min(0.5)).collect();
+    assert_eq!(capped.viscous, want);
+    assert_eq!(capped.coulomb, arm.friction_terms().coulomb);
     // The USDE compensates no friction, so nothing is checked.
     let usde = DynController::new(&arm, &Config::new(Kind::Usde, 7, 1e-3)).unwrap();
     assert!(usde.friction_clamps().is_empty());
