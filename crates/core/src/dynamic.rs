@@ -432,7 +432,8 @@ pub struct Config {
 /// `f(q'(t)) - f(q'[n])`, is monotone in the deviation and so only dissipates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FrictionCheck {
-    /// Cap the joint's viscous friction at the largest stable slope, and say so ([`DynController::friction_clamps`]). The default.
+    /// Cap the joint's viscous friction at the largest stable slope, and say so
+    /// ([`DynController::friction_clamps`]). The default.
     #[default]
     Clamp,
     /// Refuse the controller ([`Error::FrictionSlope`], naming the joint, the slope and the
@@ -444,7 +445,8 @@ pub enum FrictionCheck {
 }
 
 impl FrictionCheck {
-    /// Its name in flags, Python and C: `clamp` or `refuse`.
+    /// Its name: `clamp` or `refuse` in flags, Python and C (which parse them), `trust` (Rust
+    /// only, for runs along logs).
     pub const fn name(self) -> &'static str {
         match self {
             FrictionCheck::Clamp => "clamp",
@@ -468,7 +470,7 @@ impl core::str::FromStr for FrictionCheck {
     }
 }
 
-/// A joint whose model friction [`DynController::new`] scaled down ([`FrictionCheck::Clamp`]).
+/// A joint whose model friction [`DynController::new`] capped ([`FrictionCheck::Clamp`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrictionClamp {
     /// The joint (0-based).

@@ -38,8 +38,9 @@ pub enum Error {
         largest: f64,
     },
     /// A known friction whose compensation the loop cannot hold: joint `joint`'s viscous
-    /// friction beyond the joint's feedback gain `K_j` (were the arm without that friction, its compensation would be negative damping
-    /// faster than the feedback damps; see [`crate::dynamic::FrictionCheck`]).
+    /// friction beyond the joint's feedback gain `K_j` (were the arm without that friction, its
+    /// compensation would be negative damping faster than the feedback damps; see
+    /// [`crate::dynamic::FrictionCheck`]).
     FrictionSlope {
         /// The joint (0-based).
         joint: usize,

@@ -1066,9 +1066,9 @@ impl UrdfArm {
     }
 
     /// The controllers' model: [`UrdfArm::chain`] with each joint's `<dynamics damping friction>`
-    /// (where [`UrdfArm::uses_friction`]) as a known friction `f(q') = damping q' + friction tanh(q' / v_c)`
-    /// ([`Chain::with_friction`], `v_c` = [`usde_core::model::COULOMB_VELOCITY`]), so that the
-    /// MUDE, GMO, NDO and controller (23) subtract it. (A simulated plant takes [`UrdfArm::chain`]
+    /// (where [`UrdfArm::uses_friction`]) as a known friction `f(q') = damping q' + friction
+    /// tanh(q' / v_c)` ([`Chain::with_friction`], `v_c` = [`usde_core::model::COULOMB_VELOCITY`]),
+    /// so that the MUDE, GMO, NDO and controller (23) subtract it. (A simulated plant takes [`UrdfArm::chain`]
     /// and its friction from the scenario's `plant.friction`.)
     pub fn model<const N: usize>(&self, gravity: Vector3<f64>) -> Result<Chain<N>, UrdfError> {
         let each =
