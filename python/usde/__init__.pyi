@@ -279,6 +279,19 @@ class RunResult:
         """The trace, named as the CLI's CSV columns."""
     @property
     def controller(self) -> str: ...
+    @property
+    def status(self) -> str:
+        """"ok", "runaway" (went to the end but lost the reference) or "diverged" (stopped: the
+        columns end there and the metrics are None), as in metrics.json."""
+    @property
+    def status_message(self) -> str:
+        """What happened, in words ("ok" if nothing did)."""
+    @property
+    def status_t(self) -> float | None:
+        """When it went wrong [s], None if it did not."""
+    @property
+    def status_joint(self) -> int | None:
+        """The joint (0-based) that went wrong, None if none did."""
     def to_pandas(self) -> Any:
         """The trace as a pandas DataFrame with the CLI's CSV columns."""
 
@@ -288,7 +301,9 @@ def simulate(
     max_samples: float = 2e7,
 ) -> dict[str, RunResult]:
     """Runs a scenario (a TOML file's path, TOML text, or a dict of its fields) with each of its
-    controllers (a string with a newline or `=` is TOML text; pass such a path as a Path). A run costing more than `max_steps` plant steps or `max_samples` recorded
+    controllers (a string with a newline or `=` is TOML text; pass such a path as a Path). A run
+    that diverges or runs away is kept and marked by its `status`. A run costing more than
+    `max_steps` plant steps or `max_samples` recorded
     samples per controller is refused before it starts. ValueError carries the CLI's one-line
     message; OSError if a file is unreadable (or larger than 16 MiB)."""
 

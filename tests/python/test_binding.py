@@ -182,6 +182,26 @@ class _no_warning:
         return False
 
 
+def test_a_run_that_diverges_is_kept_and_marked_and_the_others_run(tmp_path):
+    text = (ROOT / "scenarios" / "paper-exp-sine.toml").read_text()
+    text = text.replace("duration = 10.0", "duration = 3.0").replace(
+        "sigma = 50.0", 'sigma = 150.0\nndo_scheme = "forward-euler"'
+    )
+    runs = usde.simulate(text)
+    assert sorted(runs) == ["gmo", "mude", "ndo", "pd", "usde"]
+    ndo = runs["ndo"]
+    assert ndo.status == "diverged", ndo.status_message
+    assert ndo.metrics["rmse_e"] is None
+    assert 0 < ndo.status_t < 3.0 and ndo.status_joint == 0
+    assert "diverged at t = " in ndo.status_message
+    t = ndo.columns["t"]
+    assert 0 < len(t) and t[-1] < ndo.status_t
+    for name in ["pd", "usde", "mude", "gmo"]:
+        r = runs[name]
+        assert (r.status, r.status_message, r.status_t, r.status_joint) == ("ok", "ok", None, None)
+        assert len(r.metrics["rmse_e"]) == 2 and r.columns["t"][-1] == pytest.approx(3.0)
+
+
 def test_a_missing_optional_dependency_names_its_extra(monkeypatch):
     import sys
 

@@ -2,7 +2,7 @@
 
 use std::sync::Mutex;
 
-use anyhow::{anyhow, Result};
+use anyhow::{bail, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use usde_sim::{RunResult, Scenario};
 
@@ -12,7 +12,10 @@ pub struct ScenarioResult<'a> {
     pub runs: Vec<RunResult>,
 }
 
-/// Runs every controller of every scenario; the first failure is returned, naming both.
+/// Runs every controller of every scenario. A run that diverges or runs away is kept, marked by
+/// its status (its trace up to where it stopped); the other runs are untouched. Unless every
+/// run diverged (the error, naming the first), a warning for each run that went wrong goes to
+/// stderr.
 pub fn run_all(scenarios: &[Scenario]) -> Result<Vec<ScenarioResult<'_>>> {
     let jobs: Vec<(usize, usize)> = scenarios
         .iter()
@@ -38,16 +41,13 @@ pub fn run_all(scenarios: &[Scenario]) -> Result<Vec<ScenarioResult<'_>>> {
             .join(", ")
     ));
     let progress = |n: u64| bar.inc(n);
-    let tasks: Vec<Task<Result<RunResult>>> = jobs
+    let tasks: Vec<Task<RunResult>> = jobs
         .iter()
         .map(|&(i, j)| {
             let progress = &progress;
             Box::new(move || {
                 let scenario = &scenarios[i];
-                let kind = scenario.controllers()[j];
-                scenario
-                    .run(kind, progress)
-                    .map_err(|e| anyhow!("scenario {} with {}: {e}", scenario.name(), kind.name()))
+                scenario.run_kept(scenario.controllers()[j], progress)
             }) as Task<_>
         })
         .collect();
@@ -56,11 +56,43 @@ pub fn run_all(scenarios: &[Scenario]) -> Result<Vec<ScenarioResult<'_>>> {
     let mut flat = results.into_iter();
     let mut out = Vec::new();
     for s in scenarios {
-        let mut runs = Vec::new();
-        for _ in s.controllers() {
-            runs.push(flat.next().expect("one result per job")?);
-        }
+        let runs: Vec<RunResult> = s
+            .controllers()
+            .iter()
+            .map(|_| flat.next().expect("one result per job"))
+            .collect();
         out.push(ScenarioResult { scenario: s, runs });
+    }
+    let unfinished = || {
+        out.iter()
+            .flat_map(|r| r.runs.iter().map(move |run| (r.scenario, run)))
+            .filter(|(_, run)| !run.status.is_ok())
+    };
+    if out
+        .iter()
+        .all(|r| r.runs.iter().all(|run| run.metrics.is_none()))
+    {
+        if let Some((s, run)) = unfinished().next() {
+            bail!(
+                "scenario {} with {}: {}; no run went to the end, so nothing was written",
+                s.name(),
+                run.controller.name(),
+                run.status
+            );
+        }
+    }
+    for (s, run) in unfinished() {
+        let kept = if run.metrics.is_some() {
+            ""
+        } else {
+            "; its CSV holds what it recorded, and it has no metrics"
+        };
+        eprintln!(
+            "warning: scenario {} with {}: {}{kept}",
+            s.name(),
+            run.controller.name(),
+            run.status
+        );
     }
     Ok(out)
 }

@@ -6,7 +6,6 @@ use std::fmt::Write as _;
 
 use anyhow::Result;
 use serde::Serialize;
-use usde_sim::Metrics;
 
 use crate::figures::{self, html};
 use crate::jobs::{parallel, ScenarioResult, Task};
@@ -14,20 +13,56 @@ use crate::output::{self, Staging};
 
 #[derive(Serialize)]
 struct MetricsFile<'a> {
-    /// Raised when a field is renamed or changes meaning: 2 named the parameters
-    /// `filter_constant_s`, `feedback_gain` and `eta_per_s` (1 had `k_s`, `gains_k`, `eta`).
+    /// Raised when a field is renamed or changes meaning: 3 added each run's `status` and made
+    /// a diverged run's metrics `null`; 2 named the parameters `filter_constant_s`,
+    /// `feedback_gain` and `eta_per_s` (1 had `k_s`, `gains_k`, `eta`).
     format_version: u32,
     scenarios: BTreeMap<&'a str, ScenarioMetrics<'a>>,
 }
 
 /// The `format_version` of `metrics.json`.
-pub const METRICS_FORMAT_VERSION: u32 = 2;
+pub const METRICS_FORMAT_VERSION: u32 = 3;
 
 #[derive(Serialize)]
 struct ScenarioMetrics<'a> {
-    controllers: BTreeMap<&'static str, &'a Metrics>,
+    controllers: BTreeMap<&'static str, ControllerMetrics<'a>>,
     /// What the runs used (units in the names).
     parameters: usde_sim::Parameters,
+}
+
+/// One run in `metrics.json`: how it ended and, if it went to the end, its metrics.
+#[derive(Serialize)]
+struct ControllerMetrics<'a> {
+    /// `ok`, `runaway` (ran to the end past a runaway limit) or `diverged` (stopped: no
+    /// metrics).
+    status: &'static str,
+    /// When it went wrong \[s\], `null` if it did not.
+    status_t_s: Option<f64>,
+    /// The joint (1-based, as in the tables) that went wrong, `null` if none did.
+    status_joint: Option<usize>,
+    /// What happened, in words (`ok` if nothing did).
+    status_message: String,
+    /// The metrics of [`usde_sim::Metrics`]; `null` for a run that diverged.
+    rmse_e: Option<&'a [f64]>,
+    max_abs_e_late: Option<&'a [f64]>,
+    rms_est_err: Option<&'a [f64]>,
+    rms_truth: Option<&'a [f64]>,
+}
+
+impl<'a> ControllerMetrics<'a> {
+    fn of(run: &'a usde_sim::RunResult) -> Self {
+        let m = run.metrics.as_ref();
+        Self {
+            status: run.status.name(),
+            status_t_s: run.status.time(),
+            status_joint: run.status.joint().map(|j| j + 1),
+            status_message: run.status.to_string(),
+            rmse_e: m.map(|m| &m.rmse_e[..]),
+            max_abs_e_late: m.map(|m| &m.max_abs_e_late[..]),
+            rms_est_err: m.and_then(|m| m.rms_est_err.as_deref()),
+            rms_truth: m.and_then(|m| m.rms_truth.as_deref()),
+        }
+    }
 }
 
 /// Which rows of each run the CSVs get.
@@ -109,7 +144,7 @@ pub fn write(staging: &mut Staging, results: &[ScenarioResult], choice: &Choice)
                         controllers: r
                             .runs
                             .iter()
-                            .map(|run| (run.controller.name(), &run.metrics))
+                            .map(|run| (run.controller.name(), ControllerMetrics::of(run)))
                             .collect(),
                         parameters: r.scenario.parameters(),
                     },
@@ -145,10 +180,22 @@ fn metrics_table(results: &[ScenarioResult], with_scenario: bool) -> html::Table
         ]
         .map(String::from),
     );
+    header.push("status".into());
     let mut rows = Vec::new();
     for r in results {
         for run in &r.runs {
-            let m = &run.metrics;
+            let status = run.status.to_string();
+            let Some(m) = &run.metrics else {
+                let mut row = Vec::new();
+                if with_scenario {
+                    row.push(r.scenario.name().to_string());
+                }
+                row.extend([run.controller.label().to_string(), "-".into()]);
+                row.extend((0..4).map(|_| "-".to_string()));
+                row.push(status);
+                rows.push(row);
+                continue;
+            };
             for j in 0..m.rmse_e.len() {
                 let mut row = Vec::new();
                 if with_scenario {
@@ -156,7 +203,7 @@ fn metrics_table(results: &[ScenarioResult], with_scenario: bool) -> html::Table
                 }
                 let est = m.rms_est_err.as_ref().map(|e| e[j]);
                 let rel = match (&m.rms_est_err, &m.rms_truth) {
-                    (Some(e), Some(t)) => Some(100.0 * e[j] / t[j]),
+                    (Some(e), Some(t)) => relative(e[j], t[j]),
                     _ => None,
                 };
                 row.extend([
@@ -166,6 +213,7 @@ fn metrics_table(results: &[ScenarioResult], with_scenario: bool) -> html::Table
                     format!("{:.4e}", m.max_abs_e_late[j]),
                     est.map_or("-".into(), |x| format!("{x:.4e}")),
                     rel.map_or("-".into(), |x| format!("{x:.2}")),
+                    status.clone(),
                 ]);
                 rows.push(row);
             }
@@ -177,8 +225,9 @@ fn metrics_table(results: &[ScenarioResult], with_scenario: bool) -> html::Table
         rows,
         note: "rmse_e: RMS tracking error over the run; max_abs_e_late: largest |e| over the last \
                half; rms_est_err: RMS estimation error over [1 s, end] (the USDE against eps = d - H, \
-               the others against d); relative: that error over the RMS of the estimated quantity. \
-               Click a column to sort."
+               the others against d); relative: that error over the RMS of the estimated quantity; \
+               status: ok, or how the run went wrong (a diverged run has no metrics; its CSV holds \
+               what it recorded). Click a column to sort."
             .into(),
     }
 }
@@ -247,6 +296,27 @@ fn index_page(results: &[ScenarioResult]) -> String {
     })
 }
 
+/// `100 error / truth` [%], or `None` where it means nothing: a truth of zero (nothing to
+/// estimate: the error is then in `rms_est_err` alone) or not a number.
+fn relative(error: f64, truth: f64) -> Option<f64> {
+    let r = 100.0 * error / truth;
+    (truth > 0.0 && r.is_finite()).then_some(r)
+}
+
+/// `text` as a Markdown table cell: its `|` escaped.
+fn cell(text: &str) -> String {
+    text.replace('|', "\\|")
+}
+
+/// `x` in at most four significant decimals, for the terminal: `5`, `0.0123`, `1.234e-5`.
+fn short(x: f64) -> String {
+    if x != 0.0 && !(1e-3..1e5).contains(&x.abs()) {
+        return format!("{x:.3e}");
+    }
+    let s = format!("{x:.4}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 fn joined(v: &[f64], fmt: impl Fn(f64) -> String) -> String {
     v.iter().map(|&x| fmt(x)).collect::<Vec<_>>().join(", ")
 }
@@ -258,7 +328,8 @@ pub fn markdown(results: &[ScenarioResult]) -> String {
         "Per joint. `rmse_e`: RMS tracking error over the run [rad]; `max_abs_e_late`: largest \
          |e| over the last half [rad]; `rms_est_err`: RMS estimation error over [1 s, end] \
          [N m] (USDE against `eps = d - H`, the others against `d`); `relative`: that error over \
-         the RMS of the estimated quantity.\n\n",
+         the RMS of the estimated quantity (n/a where that is zero); `status`: ok, or how the run \
+         went wrong (a diverged run has no metrics; its CSV holds what it recorded).\n\n",
     );
     for r in results {
         let p = r.scenario.parameters();
@@ -288,29 +359,41 @@ pub fn markdown(results: &[ScenarioResult]) -> String {
                 _ => String::new(),
             }
         );
-        s.push_str("| controller | rmse_e | max_abs_e_late | rms_est_err | relative |\n");
-        s.push_str("|---|---|---|---|---|\n");
+        s.push_str("| controller | rmse_e | max_abs_e_late | rms_est_err | relative | status |\n");
+        s.push_str("|---|---|---|---|---|---|\n");
         for run in &r.runs {
-            let m = &run.metrics;
+            let Some(m) = &run.metrics else {
+                let _ = writeln!(
+                    s,
+                    "| {} | - | - | - | - | {} |",
+                    run.controller.label(),
+                    cell(&run.status.to_string())
+                );
+                continue;
+            };
             let sci = |x: f64| format!("{x:.3e}");
             let (err, rel) = match (&m.rms_est_err, &m.rms_truth) {
                 (Some(e), Some(t)) => (
                     joined(e, sci),
-                    joined(
-                        &e.iter().zip(t).map(|(e, t)| e / t).collect::<Vec<_>>(),
-                        |x| format!("{:.1} %", 100.0 * x),
-                    ),
+                    e.iter()
+                        .zip(t)
+                        .map(|(e, t)| {
+                            relative(*e, *t).map_or("n/a".into(), |x| format!("{x:.1} %"))
+                        })
+                        .collect::<Vec<_>>()
+                        .join(", "),
                 ),
                 _ => ("n/a".into(), "n/a".into()),
             };
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {} |",
+                "| {} | {} | {} | {} | {} | {} |",
                 run.controller.label(),
                 joined(&m.rmse_e, sci),
                 joined(&m.max_abs_e_late, sci),
                 err,
-                rel
+                rel,
+                cell(&run.status.to_string())
             );
         }
         s.push('\n');
@@ -322,12 +405,23 @@ pub fn markdown(results: &[ScenarioResult]) -> String {
 pub fn summary(results: &[ScenarioResult]) -> String {
     let mut s = String::new();
     for r in results {
-        let _ = writeln!(s, "{}", r.scenario.name());
+        let p = r.scenario.parameters();
+        let _ = writeln!(
+            s,
+            "{} (k = {} s, K = [{}], eta = [{}] 1/s, sigma = {} 1/s)",
+            r.scenario.name(),
+            p.filter_constant_s,
+            joined(&p.feedback_gain, short),
+            joined(&p.eta_per_s, short),
+            p.sigma_per_s
+        );
         let rows: Vec<(&str, String, String)> = r
             .runs
             .iter()
             .map(|run| {
-                let m = &run.metrics;
+                let Some(m) = &run.metrics else {
+                    return (run.controller.label(), "-".into(), "-".into());
+                };
                 let e = joined(&m.rmse_e, |x| format!("{x:.2e}"));
                 let est = m
                     .rms_est_err
@@ -353,9 +447,38 @@ pub fn summary(results: &[ScenarioResult]) -> String {
             .unwrap_or(0)
             .max(h2.len());
         let _ = writeln!(s, "  {:<w0$} {:>w1$}  {:>w2$}", "", h1, h2);
-        for (label, e, est) in &rows {
-            let _ = writeln!(s, "  {label:<w0$} {e:>w1$}  {est:>w2$}");
+        for ((label, e, est), run) in rows.iter().zip(&r.runs) {
+            let status = if run.status.is_ok() {
+                String::new()
+            } else {
+                format!("  {}", run.status)
+            };
+            let _ = writeln!(s, "  {label:<w0$} {e:>w1$}  {est:>w2$}{status}");
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn relative_is_none_where_there_is_nothing_to_be_relative_to() {
+        assert_eq!(relative(1.0, 2.0), Some(50.0));
+        // A plant with no disturbance: d = 0 over the window (it was `inf %` and `NaN %`).
+        assert_eq!(relative(1e-3, 0.0), None);
+        assert_eq!(relative(0.0, 0.0), None);
+        assert_eq!(relative(f64::NAN, 1.0), None);
+    }
+
+    #[test]
+    fn numbers_for_the_terminal_are_short() {
+        assert_eq!(short(5.0), "5");
+        assert_eq!(short(0.0123), "0.0123");
+        assert_eq!(short(12.5), "12.5");
+        assert_eq!(short(1.2345e-5), "1.234e-5");
+        assert_eq!(short(0.0), "0");
+        assert_eq!(cell("a | b"), "a \\| b");
+    }
 }

@@ -115,13 +115,14 @@ impl Problem<'_> {
         let seeds = self.seeds();
         for &seed in &seeds {
             let s = self.scenario(value, seed)?;
-            let r = s.run(self.kind, &|_| {}).map_err(|e| {
+            let r = s.run_kept(self.kind, &|_| {});
+            let Some(m) = &r.metrics else {
                 let seed = seed.map_or(String::new(), |s| format!(", seed {s}"));
-                anyhow!("{} = {value}{seed}: {e}", self.param)
-            })?;
-            rmse_e += mean(&r.metrics.rmse_e);
+                return Err(anyhow!("{} = {value}{seed}: {}", self.param, r.status));
+            };
+            rmse_e += mean(&m.rmse_e);
             late += late_rmse(&r.trace);
-            rms_est_err += r.metrics.rms_est_err.as_deref().map_or(f64::NAN, mean);
+            rms_est_err += m.rms_est_err.as_deref().map_or(f64::NAN, mean);
             chatter_sum += chatter(&r.trace.t, &r.trace.tau);
         }
         let n = seeds.len() as f64;

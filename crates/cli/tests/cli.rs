@@ -335,19 +335,6 @@ fn wrong_lengths_unknown_fields_and_bad_syntax_are_named() {
 }
 
 #[test]
-fn a_diverging_run_is_reported_and_nothing_is_written() {
-    refuse(
-        |s| {
-            s.replace(
-                "sigma = 50.0",
-                "sigma = 150.0\nndo_scheme = \"forward-euler\"",
-            )
-        },
-        &["paper-exp-step", "ndo", "diverged at t ="],
-    );
-}
-
-#[test]
 fn an_unwritable_out_and_a_missing_file_are_reported() {
     let tmp = tempfile::tempdir().unwrap();
     let blocker = tmp.path().join("a-file");
@@ -627,7 +614,7 @@ fn unbounded_inputs_and_runs_beyond_the_budget_are_refused_and_leave_out_untouch
 #[test]
 fn a_diverging_run_says_when_and_where_and_a_clash_in_out_moves_nothing() {
     let tmp = tempfile::tempdir().unwrap();
-    // A period of 0.5 s cannot hold the arm: the run diverges.
+    // A period of 0.5 s cannot hold the arm: every run diverges, so there is nothing to write.
     let text = scenario_text("paper-exp-sine.toml")
         .replace("period = 1.25e-3", "period = 0.5")
         .replace("duration = 10.0", "duration = 20.0");
@@ -643,7 +630,9 @@ fn a_diverging_run_says_when_and_where_and_a_clash_in_out_moves_nothing() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("diverged at t = ") && err.contains("on joint "),
+        err.contains("diverged at t = ")
+            && err.contains("on joint ")
+            && err.contains("no run went to the end, so nothing was written"),
         "{err}"
     );
     assert!(
@@ -749,4 +738,88 @@ fn a_run_into_a_folder_of_other_results_is_refused() {
     );
     // The same scenario again replaces its own results.
     assert!(run("paper-sim").status.success());
+}
+
+/// A controller that diverges (the NDO's forward Euler at `sigma = 150`) or loses the
+/// reference (the NDO at `K = 25`) no longer costs the other runs: every run is written, the
+/// bad one is marked in metrics.json (status, time, joint; no metrics if it stopped), in
+/// metrics.md and on the terminal, and its CSV holds what it recorded until it stopped.
+#[test]
+fn a_run_that_diverges_or_runs_away_is_marked_and_the_others_are_kept() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sine = scenario_text("paper-exp-sine.toml").replace("duration = 10.0", "duration = 3.0");
+    let diverging = sine
+        .replace("name = \"paper-exp-sine\"", "name = \"sine-euler\"")
+        .replace(
+            "sigma = 50.0",
+            "sigma = 150.0\nndo_scheme = \"forward-euler\"",
+        );
+    let stiff = sine
+        .replace("name = \"paper-exp-sine\"", "name = \"sine-k25\"")
+        .replace("K = [5.0, 5.0]", "K = [5.0, 25.0]");
+    let (a, b) = (tmp.path().join("a.toml"), tmp.path().join("b.toml"));
+    fs::write(&a, diverging).unwrap();
+    fs::write(&b, stiff).unwrap();
+    let out = tmp.path().join("out");
+    let o = usde(&[
+        "run",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("warning: scenario sine-euler with ndo: the run diverged at t = "),
+        "{err}"
+    );
+    assert!(
+        err.contains("warning: scenario sine-k25 with ndo: ran away at t = "),
+        "{err}"
+    );
+    assert!(stdout.contains("the run diverged"), "{stdout}");
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    for (scenario, bad) in [("sine-euler", "diverged"), ("sine-k25", "runaway")] {
+        let controllers = &json["scenarios"][scenario]["controllers"];
+        for c in ["pd", "ndo", "usde", "mude", "gmo"] {
+            let m = &controllers[c];
+            let expected = if c == "ndo" { bad } else { "ok" };
+            assert_eq!(m["status"], expected, "{scenario}/{c}: {m}");
+            assert_eq!(
+                m["rmse_e"].is_null(),
+                expected == "diverged",
+                "{scenario}/{c}: {m}"
+            );
+            if expected == "ok" {
+                assert!(m["status_t_s"].is_null() && m["status_joint"].is_null());
+                assert_eq!(m["status_message"], "ok");
+            } else {
+                let t = m["status_t_s"].as_f64().unwrap();
+                assert!(t > 0.0 && t <= 3.0, "{m}");
+                assert!(m["status_joint"].as_u64().is_some(), "{m}");
+            }
+            // Every run has its CSV, the diverged one up to where it stopped.
+            let csv = fs::read_to_string(out.join(scenario).join(format!("{c}.csv"))).unwrap();
+            let last = csv.lines().last().unwrap();
+            let t_last: f64 = last.split(',').next().unwrap().parse().unwrap();
+            if expected == "diverged" {
+                assert!(t_last < m["status_t_s"].as_f64().unwrap(), "{last}");
+            } else {
+                assert!((t_last - 3.0).abs() < 1e-9, "{last}");
+            }
+        }
+    }
+    let md = fs::read_to_string(out.join("metrics.md")).unwrap();
+    assert!(
+        md.contains("| NDO | - | - | - | - | the run diverged at t = "),
+        "{md}"
+    );
+    assert!(
+        md.contains("or \\|q\\| > 1e3) |"),
+        "a | in a cell is escaped: {md}"
+    );
+    assert!(md.contains("past the runaway limit"), "{md}");
 }

@@ -270,7 +270,7 @@ fn metrics_record_the_parameters_actually_run() {
     .success());
     let json: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
-    assert_eq!(json["format_version"], 2);
+    assert_eq!(json["format_version"], 3);
     let p = &json["scenarios"]["paper-exp-sine"]["parameters"];
     assert_eq!(p["filter_constant_s"], 0.05);
     assert!(p.get("k_s").is_none() && p.get("gains_k").is_none());

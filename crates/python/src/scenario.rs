@@ -78,12 +78,16 @@ fn to_toml(v: &Bound<'_, PyAny>, field: &str) -> PyResult<toml::Value> {
     )))
 }
 
-/// One controller's run of a scenario: its trace (the CLI's CSV columns) and metrics.
+/// One controller's run of a scenario: its trace (the CLI's CSV columns), metrics and status.
 #[pyclass(module = "usde", frozen)]
 pub(crate) struct RunResult {
     columns: Vec<(String, Vec<f64>)>,
     metrics: BTreeMap<String, Option<Vec<f64>>>,
     controller: &'static str,
+    status: &'static str,
+    status_message: String,
+    status_t: Option<f64>,
+    status_joint: Option<usize>,
 }
 
 #[pymethods]
@@ -115,6 +119,31 @@ impl RunResult {
         self.controller
     }
 
+    /// How the run ended, as in metrics.json: "ok", "runaway" (it went to the end but lost the
+    /// reference) or "diverged" (it stopped: the columns end there, and the metrics are None).
+    #[getter]
+    fn status(&self) -> &'static str {
+        self.status
+    }
+
+    /// What happened, in words ("ok" if nothing did).
+    #[getter]
+    fn status_message(&self) -> &str {
+        &self.status_message
+    }
+
+    /// When it went wrong [s], None if it did not.
+    #[getter]
+    fn status_t(&self) -> Option<f64> {
+        self.status_t
+    }
+
+    /// The joint (0-based) that went wrong, None if none did.
+    #[getter]
+    fn status_joint(&self) -> Option<usize> {
+        self.status_joint
+    }
+
     /// The trace as a pandas DataFrame, with the CLI's CSV columns (needs pandas).
     fn to_pandas<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
         let pandas = py
@@ -127,8 +156,9 @@ impl RunResult {
 
     fn __repr__(&self) -> String {
         format!(
-            "RunResult(controller={:?}, samples={})",
+            "RunResult(controller={:?}, status={:?}, samples={})",
             self.controller,
+            self.status,
             self.columns.first().map_or(0, |c| c.1.len())
         )
     }
@@ -162,7 +192,8 @@ fn scenario_source(scenario: &Bound<'_, PyAny>) -> PyResult<(String, String)> {
 
 /// Runs a scenario (a path to a TOML file, TOML text, or a dict of the same fields) with each of
 /// its controllers (a string with a newline or `=` is read as TOML text; pass a path holding `=`
-/// as a `pathlib.Path`); returns {controller name: RunResult}. A run that would cost more than
+/// as a `pathlib.Path`); returns {controller name: RunResult}, a run that diverged or ran away
+/// kept and marked by its `status`. A run that would cost more than
 /// `max_steps` plant steps or `max_samples` recorded samples per controller is refused before
 /// it starts. Errors are the CLI's one-line messages.
 #[pyfunction]
@@ -179,15 +210,19 @@ pub(crate) fn simulate<'py>(
     sc.check_budget(&budget).map_err(scenario_error)?;
     let out = PyDict::new(py);
     for &kind in sc.controllers() {
-        let run = py
-            .allow_threads(|| sc.run(kind, &|_| {}))
-            .map_err(scenario_error)?;
-        let m = &run.metrics;
+        let run = py.allow_threads(|| sc.run_kept(kind, &|_| {}));
+        let m = run.metrics.as_ref();
         let mut metrics = BTreeMap::new();
-        metrics.insert("rmse_e".to_string(), Some(m.rmse_e.clone()));
-        metrics.insert("max_abs_e_late".to_string(), Some(m.max_abs_e_late.clone()));
-        metrics.insert("rms_est_err".to_string(), m.rms_est_err.clone());
-        metrics.insert("rms_truth".to_string(), m.rms_truth.clone());
+        metrics.insert("rmse_e".to_string(), m.map(|m| m.rmse_e.clone()));
+        metrics.insert(
+            "max_abs_e_late".to_string(),
+            m.map(|m| m.max_abs_e_late.clone()),
+        );
+        metrics.insert(
+            "rms_est_err".to_string(),
+            m.and_then(|m| m.rms_est_err.clone()),
+        );
+        metrics.insert("rms_truth".to_string(), m.and_then(|m| m.rms_truth.clone()));
         let columns = run
             .trace
             .columns()
@@ -200,6 +235,10 @@ pub(crate) fn simulate<'py>(
                 columns,
                 metrics,
                 controller: kind.name(),
+                status: run.status.name(),
+                status_message: run.status.to_string(),
+                status_t: run.status.time(),
+                status_joint: run.status.joint(),
             },
         )?;
     }

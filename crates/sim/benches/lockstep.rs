@@ -25,7 +25,7 @@ fn bench(c: &mut Criterion) {
         let together = Scenario::lockstep(&refs, kind, &|_| {}).expect("they share ticks");
         for (s, t) in points.iter().zip(&together) {
             let alone = s.run(kind, &|_| {}).unwrap();
-            assert_eq!(t.as_ref().unwrap().trace.q, alone.trace.q, "the same bits");
+            assert_eq!(t.trace.q, alone.trace.q, "the same bits");
         }
         let name = kind.name();
         group.bench_function(format!("{name}/one after the other"), |b| {

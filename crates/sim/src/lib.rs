@@ -25,7 +25,7 @@ pub mod trace;
 
 pub use metrics::Metrics;
 pub use scenario::{
-    files_beside, Budget, Kind, Parameters, RunResult, Scenario, ScenarioError, Work,
+    files_beside, Budget, Kind, Parameters, RunResult, RunStatus, Scenario, ScenarioError, Work,
 };
-pub use simulate::SimError;
+pub use simulate::{SimError, Stopped};
 pub use trace::Trace;

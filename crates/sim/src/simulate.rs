@@ -20,7 +20,8 @@
 //! the true `d` and `H` (so `eps = d - H`) from the plant itself, each with the controllers'
 //! known friction moved from `d` into the model (`d + f(q')`, `H + f(q')`: what the MUDE, GMO and
 //! NDO estimate when their model knows the friction). A non-finite state or
-//! `|q| > 1e3` stops the run with [`SimError::Diverged`].
+//! `|q| > 1e3` stops the run with [`SimError::Diverged`]; the [`Stopped`] error keeps the trace
+//! recorded before.
 
 use std::fmt;
 
@@ -74,6 +75,39 @@ impl fmt::Display for SimError {
 }
 
 impl std::error::Error for SimError {}
+
+/// A run that stopped early: why, and its record up to the last sample before it stopped (to
+/// look at how it went wrong).
+#[derive(Clone, PartialEq)]
+pub struct Stopped {
+    /// Why it stopped.
+    pub error: SimError,
+    /// What was recorded before.
+    pub trace: Trace,
+}
+
+impl fmt::Debug for Stopped {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("Stopped")
+            .field("error", &self.error)
+            .field("samples", &self.trace.t.len())
+            .finish()
+    }
+}
+
+impl fmt::Display for Stopped {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        self.error.fmt(f)
+    }
+}
+
+impl std::error::Error for Stopped {}
+
+impl Stopped {
+    fn new(error: SimError, trace: Trace) -> Self {
+        Self { error, trace }
+    }
+}
 
 /// Timing of a continuous run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -198,7 +232,7 @@ pub fn continuous<P, R, E, C, T, const N: usize>(
     reference: &Trajectory<N>,
     timing: ContinuousTiming,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<Trace, SimError>
+) -> Result<Trace, Stopped>
 where
     P: RobotModel<N>,
     T: Real,
@@ -261,7 +295,7 @@ where
         let t_next = (i + 1) as f64 * h;
         let joint = unhealthy(&x.q, &x.qd);
         if joint.is_some() || !x.est.is_finite() {
-            return Err(SimError::Diverged { t: t_next, joint });
+            return Err(Stopped::new(SimError::Diverged { t: t_next, joint }, trace));
         }
         if (i + 1) % every == 0 {
             trace.push(&record(t_next, &x));
@@ -396,7 +430,7 @@ pub fn sampled<P, R, E, C, T, const N: usize>(
     reference: &Trajectory<N>,
     timing: SampledTiming,
     progress: &(dyn Fn(u64) + Sync),
-) -> Result<Trace, SimError>
+) -> Result<Trace, Stopped>
 where
     P: RobotModel<N>,
     T: Real,
@@ -412,7 +446,9 @@ where
     let (mut q, mut qd) = (Vector::<N>::zeros(), Vector::<N>::zeros());
     for n in 0..=ticks {
         let t = n as f64 * ts;
-        run.tick(n, t, &q, &qd)?;
+        if let Err(e) = run.tick(n, t, &q, &qd) {
+            return Err(Stopped::new(e, run.trace));
+        }
         if n == ticks {
             break;
         }
@@ -432,10 +468,11 @@ where
         }
         (q, qd) = (x.q, x.qd);
         if let Some(joint) = unhealthy(&q, &qd) {
-            return Err(SimError::Diverged {
+            let error = SimError::Diverged {
                 t: t + ts,
                 joint: Some(joint),
-            });
+            };
+            return Err(Stopped::new(error, run.trace));
         }
     }
     Ok(run.trace)
@@ -466,7 +503,7 @@ pub fn sampled_lanes<P, R, E, C, T, const N: usize, const L: usize>(
     lanes: [Lane<'_, P, R, E, C, T, N>; L],
     timing: SampledTiming,
     progress: &(dyn Fn(u64) + Sync),
-) -> Option<Vec<Result<Trace, SimError>>>
+) -> Option<Vec<Result<Trace, Stopped>>>
 where
     P: RobotModel<N>,
     T: Real,
@@ -542,7 +579,10 @@ where
         failed
             .into_iter()
             .zip(traces)
-            .map(|(failed, trace)| failed.map_or(Ok(trace), Err))
+            .map(|(failed, trace)| match failed {
+                None => Ok(trace),
+                Some(error) => Err(Stopped::new(error, trace)),
+            })
             .collect(),
     )
 }

@@ -7,7 +7,7 @@
 
 use std::fmt;
 
-use crate::scenario::{Kind, Scenario, ScenarioError};
+use crate::scenario::{Kind, RunStatus, Scenario, ScenarioError};
 
 /// One swept field and its values.
 #[derive(Debug, Clone, PartialEq)]
@@ -353,6 +353,15 @@ pub enum Outcome {
 }
 
 impl Outcome {
+    /// The outcome of a run that ended with `status`.
+    pub fn of(status: &RunStatus) -> Self {
+        match status {
+            RunStatus::Ok => Outcome::Ok,
+            RunStatus::Runaway { .. } => Outcome::Runaway,
+            RunStatus::Diverged(_) => Outcome::Diverged,
+        }
+    }
+
     /// Its name in the tables: `ok`, `runaway`, `diverged`.
     pub fn name(self) -> &'static str {
         match self {
@@ -398,20 +407,9 @@ pub fn run_group(group: &[(Point, Scenario)], progress: &(dyn Fn(u64) + Sync)) -
     for &kind in first.controllers() {
         let runs = Scenario::run_together(&scenarios, kind, progress);
         for ((point, scenario), run) in group.iter().zip(runs) {
-            let limits = scenario.runaway_error_limits();
             let joints = scenario.joints();
-            let (status, m) = match run {
-                Ok(run) => {
-                    let away = (0..joints).any(|j| {
-                        let e = run.trace.error(j);
-                        // A NaN error counts as past the limit.
-                        e.iter().any(|x| x.is_nan() || x.abs() > limits[j])
-                    });
-                    let status = if away { Outcome::Runaway } else { Outcome::Ok };
-                    (status, Some(run.metrics))
-                }
-                Err(_) => (Outcome::Diverged, None),
-            };
+            let status = Outcome::of(&run.status);
+            let m = run.metrics;
             for j in 0..joints {
                 let pick = |v: Option<&Vec<f64>>| v.map_or(f64::NAN, |v| v[j]);
                 rows.push(Row {

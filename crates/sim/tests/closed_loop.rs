@@ -24,12 +24,16 @@ fn run(s: &Scenario, kind: Kind) -> usde_sim::RunResult {
     s.run(kind, &|_| {}).unwrap()
 }
 
+fn metrics(s: &Scenario, kind: Kind) -> usde_sim::Metrics {
+    run(s, kind).metrics.expect("a finished run has metrics")
+}
+
 #[test]
 fn paper_sim_pd_is_clearly_worse_than_every_estimator() {
     let s = scenario(PAPER_SIM, &[]);
-    let pd = run(&s, Kind::Pd).metrics;
+    let pd = metrics(&s, Kind::Pd);
     for kind in [Kind::Ndo, Kind::Usde, Kind::Mude] {
-        let m = run(&s, kind).metrics;
+        let m = metrics(&s, kind);
         for j in 0..2 {
             assert!(
                 pd.rmse_e[j] > 1.5 * m.rmse_e[j],
@@ -167,7 +171,7 @@ fn ndo_at_800_hz_is_stable_and_past_eulers_limit_only_the_exponential_scheme_is(
                 &format!("sigma = 50.0\nndo_scheme = \"{scheme}\""),
             )],
         );
-        let m = run(&s, Kind::Ndo).metrics;
+        let m = metrics(&s, Kind::Ndo);
         assert!(m.rmse_e.iter().all(|e| *e < 0.1), "{scheme}: {m:?}");
     }
     // sigma = 150: Ts lambda_max(L) > 2, past Euler's limit. Euler diverges; the exact update
@@ -185,7 +189,7 @@ fn ndo_at_800_hz_is_stable_and_past_eulers_limit_only_the_exponential_scheme_is(
         fast("forward-euler").run(Kind::Ndo, &|_| {}),
         Err(usde_sim::SimError::Diverged { .. })
     ));
-    let m = run(&fast("exponential"), Kind::Ndo).metrics;
+    let m = metrics(&fast("exponential"), Kind::Ndo);
     assert!(m.rmse_e.iter().all(|e| *e < 0.1), "{m:?}");
 }
 

@@ -83,7 +83,10 @@ fn an_f32_loop_tracks_within_one_percent_of_the_f64_loop() {
         let a = f64_run.run(kind, &|_| {}).unwrap();
         let b = f32_run.run(kind, &|_| {}).unwrap();
         for j in 0..2 {
-            let (x, y) = (a.metrics.rmse_e[j], b.metrics.rmse_e[j]);
+            let (x, y) = (
+                a.metrics.as_ref().unwrap().rmse_e[j],
+                b.metrics.as_ref().unwrap().rmse_e[j],
+            );
             let rel = (y - x).abs() / x;
             println!(
                 "{} joint {j}: rmse_e f64 {x:.6e}, f32 {y:.6e} ({:.3} %)",

@@ -3,7 +3,7 @@
 //! the lanes: gains, plant friction, disturbances (shared or not), torque limits, noise seeds,
 //! an arm from a URDF, a lane that diverges or is rejected while the others run on.
 
-use usde_sim::{Kind, RunResult, Scenario, SimError};
+use usde_sim::{Kind, RunResult, RunStatus, Scenario};
 
 const EXP_SINE: &str = include_str!("../../../scenarios/paper-exp-sine.toml");
 const NOISE: &str = include_str!("../../../scenarios/exp-sine-noise.toml");
@@ -20,30 +20,22 @@ fn scenario(text: &str, edits: &[(&str, &str)]) -> Scenario {
     Scenario::from_toml(&format!("{dir}/../../scenarios/test.toml"), &text).unwrap()
 }
 
-/// Every column of two runs' traces, bit for bit (NaN included), or the same error.
-fn assert_same(a: &Result<RunResult, SimError>, b: &Result<RunResult, SimError>, what: &str) {
-    match (a, b) {
-        (Ok(a), Ok(b)) => {
-            let (ca, cb) = (a.trace.columns(), b.trace.columns());
-            assert_eq!(ca.len(), cb.len(), "{what}");
-            for ((name, x), (_, y)) in ca.iter().zip(&cb) {
-                assert_eq!(x.len(), y.len(), "{what}: {name}");
-                for (i, (x, y)) in x.iter().zip(y.iter()).enumerate() {
-                    assert_eq!(x.to_bits(), y.to_bits(), "{what}: {name}[{i}] {x} vs {y}");
-                }
-            }
+/// Every column of two runs' traces, bit for bit (NaN included, and up to where a run stopped),
+/// and the same status.
+fn assert_same(a: &RunResult, b: &RunResult, what: &str) {
+    assert_eq!(a.status, b.status, "{what}");
+    let (ca, cb) = (a.trace.columns(), b.trace.columns());
+    assert_eq!(ca.len(), cb.len(), "{what}");
+    for ((name, x), (_, y)) in ca.iter().zip(&cb) {
+        assert_eq!(x.len(), y.len(), "{what}: {name}");
+        for (i, (x, y)) in x.iter().zip(y.iter()).enumerate() {
+            assert_eq!(x.to_bits(), y.to_bits(), "{what}: {name}[{i}] {x} vs {y}");
         }
-        (Err(a), Err(b)) => assert_eq!(a, b, "{what}"),
-        _ => panic!(
-            "{what}: one ran, the other failed: {:?} / {:?}",
-            a.is_ok(),
-            b.is_ok()
-        ),
     }
 }
 
 /// `lockstep` of `scenarios` for every controller is the runs one at a time.
-fn lockstep_is_one_at_a_time(scenarios: &[Scenario]) -> Vec<Vec<Result<RunResult, SimError>>> {
+fn lockstep_is_one_at_a_time(scenarios: &[Scenario]) -> Vec<Vec<RunResult>> {
     let refs: Vec<&Scenario> = scenarios.iter().collect();
     let mut all = Vec::new();
     for kind in Kind::ALL {
@@ -51,7 +43,11 @@ fn lockstep_is_one_at_a_time(scenarios: &[Scenario]) -> Vec<Vec<Result<RunResult
             .unwrap_or_else(|| panic!("{kind:?}: these runs can be stepped together"));
         assert_eq!(together.len(), scenarios.len());
         for (k, (s, t)) in scenarios.iter().zip(&together).enumerate() {
-            assert_same(t, &s.run(kind, &|_| {}), &format!("{kind:?}, lane {k}"));
+            assert_same(
+                t,
+                &s.run_kept(kind, &|_| {}),
+                &format!("{kind:?}, lane {k}"),
+            );
         }
         all.push(together);
     }
@@ -68,7 +64,7 @@ fn four_grid_points_of_paper_exp_sine_are_their_runs_to_the_last_bit() {
         .collect();
     let runs = lockstep_is_one_at_a_time(&lanes);
     // The lanes did differ (else the test could not see one lane's numbers in another's).
-    let rmse = |lane: usize| runs[2][lane].as_ref().unwrap().metrics.rmse_e[0];
+    let rmse = |lane: usize| runs[2][lane].metrics.as_ref().unwrap().rmse_e[0];
     assert!(rmse(0) != rmse(1) && rmse(1) != rmse(2));
 }
 
@@ -157,12 +153,20 @@ fn a_lane_that_diverges_stops_and_the_others_run_on() {
         scenario(EXP_SINE, &[SHORT, ("\nk = 0.3", "\nk = 0.05")]),
     ];
     let runs = lockstep_is_one_at_a_time(&lanes);
-    let failed = runs.iter().filter(|r| r[1].is_err()).count();
+    let diverged = |r: &RunResult| matches!(r.status, RunStatus::Diverged(_));
+    let failed = runs.iter().filter(|r| diverged(&r[1])).count();
     assert!(
         failed >= 4,
         "the stiff lane fails for most controllers ({failed} of 5)"
     );
-    assert!(runs.iter().all(|r| r[0].is_ok() && r[2].is_ok()));
+    assert!(runs
+        .iter()
+        .all(|r| r[0].status.is_ok() && r[2].status.is_ok()));
+    // A stopped lane keeps what it recorded, with no metrics.
+    for r in runs.iter().filter(|r| diverged(&r[1])) {
+        assert!(r[1].metrics.is_none() && !r[1].trace.t.is_empty());
+        assert!(r[1].trace.t.len() < r[0].trace.t.len());
+    }
 }
 
 #[test]
@@ -179,7 +183,7 @@ fn runs_that_cannot_share_ticks_are_not_stepped_together() {
     // run_together falls back to one at a time, in order.
     let runs = Scenario::run_together(&[&a, &b, &d, &c, &a], Kind::Usde, &|_| {});
     for (s, r) in [&a, &b, &d, &c, &a].iter().zip(&runs) {
-        assert_same(r, &s.run(Kind::Usde, &|_| {}), s.name());
+        assert_same(r, &s.run_kept(Kind::Usde, &|_| {}), s.name());
     }
 }
 
@@ -224,7 +228,7 @@ fn a_sweeps_rows_are_the_metrics_of_its_runs_one_at_a_time() {
     assert_eq!(rows.len(), 7 * 5 * 2);
     for row in &rows {
         let (_, s) = &points[row.point];
-        let alone = s.run(row.controller, &|_| {}).unwrap().metrics;
+        let alone = s.run(row.controller, &|_| {}).unwrap().metrics.unwrap();
         let j = row.joint - 1;
         assert_eq!(row.rmse_e.to_bits(), alone.rmse_e[j].to_bits(), "{row:?}");
         assert_eq!(

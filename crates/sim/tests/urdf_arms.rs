@@ -96,18 +96,18 @@ fn check_gravity_arm(name: &str, gravity: Vec<f64>, s: &Scenario, usde: &usde_si
     // the whole model (controller (23) with d_hat = 0 keeps M q_r' + C q_r + G), on every joint.
     for j in 0..s.joints() {
         assert!(
-            usde.metrics.rmse_e[j] < pd.metrics.rmse_e[j],
+            usde.metrics.as_ref().unwrap().rmse_e[j] < pd.metrics.as_ref().unwrap().rmse_e[j],
             "{name} joint {}: USDE {} against PD {}",
             j + 1,
-            usde.metrics.rmse_e[j],
-            pd.metrics.rmse_e[j]
+            usde.metrics.as_ref().unwrap().rmse_e[j],
+            pd.metrics.as_ref().unwrap().rmse_e[j]
         );
     }
     // Its estimate follows the lumped eps, gravity included: within 10 % RMS on every joint
     // that carries more than 1 N m of gravity.
     let (err, truth) = (
-        usde.metrics.rms_est_err.as_ref().unwrap(),
-        usde.metrics.rms_truth.as_ref().unwrap(),
+        usde.metrics.as_ref().unwrap().rms_est_err.as_ref().unwrap(),
+        usde.metrics.as_ref().unwrap().rms_truth.as_ref().unwrap(),
     );
     let loaded: Vec<usize> = (0..s.joints()).filter(|&j| gravity[j] > 1.0).collect();
     assert!(loaded.len() >= 2, "{name}: {gravity:?}");

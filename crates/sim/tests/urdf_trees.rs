@@ -99,7 +99,7 @@ fn load(text: &str) -> Result<Scenario, String> {
 
 fn rms_est_err(s: &Scenario, kind: Kind) -> Vec<f64> {
     let r = s.run(kind, &|_| {}).unwrap();
-    r.metrics.rms_est_err.unwrap().to_vec()
+    r.metrics.unwrap().rms_est_err.unwrap()
 }
 
 #[test]
@@ -120,7 +120,7 @@ fn a_tree_scenario_runs_with_the_files_friction_and_its_held_fingers() {
     .unwrap();
     let (known, unknown) = (run(&s), run(&unknown));
     for r in [&known, &unknown] {
-        let e = r.metrics.rms_est_err.as_ref().unwrap();
+        let e = r.metrics.as_ref().unwrap().rms_est_err.as_ref().unwrap();
         assert!(e.iter().all(|e| e.is_finite() && *e < 0.05), "{e:?}");
     }
     // ...while the file's model knows it (damping q' + friction tanh(q'/0.01)): what is left is

@@ -7,8 +7,10 @@
 //! * each arm joint's `<dynamics damping friction>` holds its viscous and Coulomb friction;
 //! * each arm joint's rotor inertia goes in a Drake-style `<transmission>`, as Drake reads it:
 //!   `<actuator><drake:rotor_inertia value="I"/><drake:gear_ratio value="G"/></actuator>`,
-//!   reflected as `I G^2`. An existing one keeps its gear ratio; a new one has ratio 1. The
-//!   `drake` namespace is declared on `<robot>` if the file does not declare it.
+//!   reflected as `I G^2`. The joint's existing transmission (Drake's, or a ROS
+//!   `SimpleTransmission` with its interfaces and reduction) gets it, keeping its gear ratio; a
+//!   joint without one gets a new one of ratio 1. The `drake` namespace is declared on `<robot>`
+//!   if the file does not declare it.
 //! * a comment [`crate::IDENTIFIED_MARK`] just inside `<robot>` says the file's friction was
 //!   measured: the default [`crate::UrdfFriction::Auto`] then uses it (and leaves out the
 //!   `<dynamics>` of any other file, a simulator hint).
@@ -203,12 +205,16 @@ pub fn with_dynamics(text: &str, arm: &UrdfArm, model: &Dynamics) -> Result<Stri
         };
         set_child(&mut out, "joint", name, "dynamics", Some(&make))?;
     }
-    // Rotor inertia: an existing Drake transmission's value, or a new transmission.
+    // Rotor inertia: into the joint's existing transmission (Drake's or ROS's), or a new one.
+    // Drake reflects `rotor_inertia gear_ratio^2` and reads no `<mechanicalReduction>`: a
+    // transmission without `<drake:gear_ratio>` gets the reflected value itself (ratio 1).
     let mut added = String::new();
     for (j, name) in arm.joint_names.iter().enumerate() {
         let reflected = model.rotor_inertia[j];
         match transmission_of(&out, name) {
-            Some((start, end)) => {
+            Some((start, end))
+                if reflected > 0.0 || out[start..end].contains("drake:rotor_inertia") =>
+            {
                 let block = out[start..end].to_string();
                 let ratio = value_in(&block, "drake:gear_ratio").unwrap_or(1.0);
                 let rotor = reflected / (ratio * ratio);
@@ -232,7 +238,7 @@ pub fn with_dynamics(text: &str, arm: &UrdfArm, model: &Dynamics) -> Result<Stri
                     number(reflected)
                 ));
             }
-            None => {}
+            _ => {}
         }
     }
     if !added.is_empty() {
@@ -253,8 +259,9 @@ pub fn with_dynamics(text: &str, arm: &UrdfArm, model: &Dynamics) -> Result<Stri
     Ok(out)
 }
 
-/// The `<transmission>` whose `<joint name>` is `joint`, with a Drake rotor inertia or gear
-/// ratio in it.
+/// The `<transmission>` of `joint`: the one whose only `<joint>` it names (a ROS
+/// `SimpleTransmission` with its `<hardwareInterface>` and `<mechanicalReduction>`, or a Drake
+/// one). A transmission of several joints (a differential) is not one joint's.
 fn transmission_of(text: &str, joint: &str) -> Option<(usize, usize)> {
     let mut from = 0;
     while let Some(at) = text[from..].find("<transmission") {
@@ -262,10 +269,13 @@ fn transmission_of(text: &str, joint: &str) -> Option<(usize, usize)> {
         let end = start + text[start..].find("</transmission>")? + "</transmission>".len();
         let block = &text[start..end];
         from = end;
-        let names_joint = element(block, "joint", joint).is_some();
-        if names_joint
-            && (block.contains("drake:rotor_inertia") || block.contains("drake:gear_ratio"))
-        {
+        let joints = block
+            .match_indices("<joint")
+            .filter(|(i, _)| {
+                block[i + "<joint".len()..].starts_with(|c: char| c.is_whitespace() || c == '>')
+            })
+            .count();
+        if joints == 1 && element(block, "joint", joint).is_some() {
             return Some((start, end));
         }
     }

@@ -318,3 +318,33 @@ fn the_quick_start_tracks_with_the_defaults_for_every_kind() {
         );
     }
 }
+
+/// The default `K = 10 M_ii(0)` takes the drive's rotor inertia where the file has it (an
+/// identified URDF's Drake transmission): the wrist of 1e-3 kg m^2 behind a 0.1 kg m^2 rotor
+/// gets a hundred times the gain, and no other joint changes.
+#[test]
+fn the_default_gain_knows_the_rotor_inertia() {
+    let text = std::fs::read_to_string(iiwa_path()).unwrap();
+    let with = text
+        .replace(
+            "</robot>",
+            "  <transmission name=\"t7\">\n    <joint name=\"iiwa_joint_7\"/>\n    <actuator name=\"m7\">\n      <drake:rotor_inertia value=\"1e-3\"/>\n      <drake:gear_ratio value=\"10\"/>\n    </actuator>\n  </transmission>\n</robot>",
+        )
+        .replace("<robot ", "<robot xmlns:drake=\"http://drake.mit.edu\" ");
+    let gains = |text: &str| {
+        let urdf = UrdfArm::load("iiwa", text, &Selection::default()).unwrap();
+        let arm = urdf.dyn_arm(Vector3::new(0.0, 0.0, -9.81)).unwrap();
+        DynController::new(&arm, &Config::new(Kind::Mude, 7, 1e-3))
+            .unwrap()
+            .gains()
+            .to_vec()
+    };
+    let (bare, rotor) = (gains(&text), gains(&with));
+    // 1e-3 x 10^2 = 0.1 kg m^2 reflected, K = 10 (M_77 + 0.1).
+    assert!(
+        (rotor[6] - bare[6] - 1.0).abs() < 1e-9,
+        "{bare:?} {rotor:?}"
+    );
+    assert!(rotor[6] > 50.0 * bare[6], "{bare:?} {rotor:?}");
+    assert_eq!(rotor[..6], bare[..6]);
+}

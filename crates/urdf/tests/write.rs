@@ -103,3 +103,51 @@ fn an_existing_drake_transmission_keeps_its_gear_ratio() {
     let back = UrdfArm::load("t", &written, &Selection::default()).unwrap();
     assert!((back.rotor_inertia[0] - 0.05).abs() < 1e-15);
 }
+
+/// A ROS `SimpleTransmission` (the iiwa_stack and franka_description form) is the joint's
+/// transmission: the rotor inertia goes into it, not into a second one, and everything else in
+/// it stays.
+#[test]
+fn a_ros_transmission_takes_the_rotor_inertia_instead_of_a_second_one() {
+    let (text, arm) = model("scara");
+    let (j0, j1) = (&arm.joint_names[0], &arm.joint_names[1]);
+    let ros = |joint: &str| {
+        format!(
+            "  <transmission name=\"{joint}_tran\">\n    <type>transmission_interface/SimpleTransmission</type>\n    <joint name=\"{joint}\">\n      <hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface>\n    </joint>\n    <actuator name=\"{joint}_motor\">\n      <hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface>\n      <mechanicalReduction>100</mechanicalReduction>\n    </actuator>\n  </transmission>\n"
+        )
+    };
+    let with = text.replace("</robot>", &format!("{}{}</robot>", ros(j0), ros(j1)));
+    let arm = UrdfArm::load("t", &with, &Selection::default()).unwrap();
+    assert_eq!(
+        arm.rotor_inertia,
+        [0.0, 0.0],
+        "no Drake tag: no rotor inertia"
+    );
+    let model = Dynamics {
+        links: &arm.links,
+        damping: &[0.0, 0.0],
+        friction: &[0.0, 0.0],
+        rotor_inertia: &[0.05, 0.0],
+    };
+    let written = with_dynamics(&with, &arm, &model).unwrap();
+    assert_eq!(written.matches("<transmission").count(), 2, "{written}");
+    assert_eq!(
+        written.matches("drake:rotor_inertia").count(),
+        1,
+        "{written}"
+    );
+    // The first joint's transmission holds it (Drake reads no mechanicalReduction: ratio 1)...
+    let first = &written[written.find(&format!("{j0}_tran")).unwrap()..];
+    let first = &first[..first.find("</transmission>").unwrap()];
+    assert!(
+        first.contains("<drake:rotor_inertia value=\"0.05\"/>"),
+        "{first}"
+    );
+    assert!(first.contains("<mechanicalReduction>100</mechanicalReduction>"));
+    assert_eq!(first.matches("hardwareInterface>").count(), 4);
+    // ...and the second, with none to add, is left as it was.
+    assert!(written.contains(&ros(j1)), "{written}");
+    let back = UrdfArm::load("t", &written, &Selection::default()).unwrap();
+    assert_eq!(back.rotor_inertia, [0.05, 0.0]);
+    assert_eq!(with_dynamics(&written, &back, &model).unwrap(), written);
+}

@@ -29,6 +29,8 @@ pub fn figures(r: &ScenarioResult, only: Option<&[Kind]>) -> Vec<Figure> {
         .runs
         .iter()
         .filter(|run| only.map_or(true, |o| o.contains(&run.controller)))
+        // A run cut short is in its CSV and the tables, not in figures scaled by its blow-up.
+        .filter(|run| run.metrics.is_some())
         .collect();
     runs.sort_by_key(|run| run.controller);
     let mut figs = Vec::new();

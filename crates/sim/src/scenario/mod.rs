@@ -9,10 +9,12 @@
 //! by diverging.
 
 mod error;
+mod run;
 mod schema;
 mod spec;
 
 pub use error::ScenarioError;
+pub use run::{RunResult, RunStatus};
 
 use std::fmt;
 
@@ -28,11 +30,10 @@ use usde_core::{Matrix, Real, Vector};
 use usde_urdf::{with_dof, MAX_DOF};
 
 use crate::disturbance::{Additive, Friction};
-use crate::metrics::Metrics;
 use crate::plant::Plant;
 use crate::reference::Trajectory;
 use crate::sensor::SensorModel;
-use crate::simulate::{self, ContinuousTiming, SampledTiming, SimError};
+use crate::simulate::{self, ContinuousTiming, SampledTiming, SimError, Stopped};
 use crate::trace::Trace;
 use schema::{FeedbackName, ScalarName};
 use spec::{AdditiveValues, Arm, Check, ReferenceValues, Spec, Timing};
@@ -125,7 +126,7 @@ fn key_offset(text: &str, path: &serde_path_to_error::Path, last: Option<&str>) 
 
 /// One controller of a scenario with every typed part built: running it only simulates.
 trait Runner: Send + Sync + std::any::Any {
-    fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, SimError>;
+    fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, Stopped>;
 
     /// This run and `others` (runs of the same kind at other grid points) stepped in lockstep
     /// ([`simulate::sampled_lanes`]), this one first; `None` if they cannot be (another type of
@@ -134,7 +135,7 @@ trait Runner: Send + Sync + std::any::Any {
         &self,
         others: &[&dyn Runner],
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Option<Vec<Result<Trace, SimError>>>;
+    ) -> Option<Vec<Result<Trace, Stopped>>>;
 }
 
 /// How a composed pair is executed: integrated with the plant, or sampled.
@@ -164,7 +165,7 @@ where
     E: Estimator<N, T> + 'static,
     C: Controller<N, T> + 'static,
 {
-    fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, SimError> {
+    fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> Result<Trace, Stopped> {
         let s = &*self.setup;
         match &self.control {
             Loop::Continuous(control, timing) => simulate::continuous(
@@ -191,7 +192,7 @@ where
         &self,
         others: &[&dyn Runner],
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Option<Vec<Result<Trace, SimError>>> {
+    ) -> Option<Vec<Result<Trace, Stopped>>> {
         let mut built = vec![self];
         for o in others {
             built.push((*o as &dyn std::any::Any).downcast_ref::<Self>()?);
@@ -216,7 +217,7 @@ where
             lanes: Vec<simulate::Lane<'_, P, R, E, C, T, N>>,
             timing: SampledTiming,
             progress: &(dyn Fn(u64) + Sync),
-        ) -> Option<Vec<Result<Trace, SimError>>>
+        ) -> Option<Vec<Result<Trace, Stopped>>>
         where
             P: RobotModel<N>,
             T: Real,
@@ -669,13 +670,20 @@ impl Scenario {
     }
 
     /// Runs one controller. `progress` is called with the number of output samples done since
-    /// its last call. The only way it fails is a diverging simulation.
+    /// its last call. The only way it fails is a diverging simulation: [`Scenario::run_kept`]
+    /// keeps what it recorded until then.
     pub fn run(&self, kind: Kind, progress: &(dyn Fn(u64) + Sync)) -> Result<RunResult, SimError> {
-        let trace = self.runners.0[kind.index()].run(progress)?;
-        Ok(RunResult::of(kind, trace))
+        self.run_kept(kind, progress).finished()
     }
 
-    /// [`Scenario::run`] of `kind` on each of `scenarios` (a sweep's grid points), the same
+    /// Runs one controller to the end or until it diverges: its trace (up to there) and its
+    /// [`RunStatus`], metrics if it went to the end.
+    pub fn run_kept(&self, kind: Kind, progress: &(dyn Fn(u64) + Sync)) -> RunResult {
+        let run = self.runners.0[kind.index()].run(progress);
+        RunResult::of(kind, run, &self.runaway_error_limits())
+    }
+
+    /// [`Scenario::run_kept`] of `kind` on each of `scenarios` (a sweep's grid points), the same
     /// results in the same order: up to [`Scenario::LANES`] sampled runs of one arm and timing
     /// are stepped in lockstep ([`simulate::sampled_lanes`], the same bits as one at a time),
     /// and the others one after the other.
@@ -683,25 +691,25 @@ impl Scenario {
         scenarios: &[&Scenario],
         kind: Kind,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Vec<Result<RunResult, SimError>> {
+    ) -> Vec<RunResult> {
         let mut out = Vec::with_capacity(scenarios.len());
         for group in scenarios.chunks(Self::LANES) {
             match Self::lockstep(group, kind, progress) {
                 Some(runs) => out.extend(runs),
-                None => out.extend(group.iter().map(|s| s.run(kind, progress))),
+                None => out.extend(group.iter().map(|s| s.run_kept(kind, progress))),
             }
         }
         out
     }
 
-    /// [`Scenario::run`] of `kind` on each of `scenarios`, stepped in lockstep
+    /// [`Scenario::run_kept`] of `kind` on each of `scenarios`, stepped in lockstep
     /// ([`simulate::sampled_lanes`]); `None` if they cannot be: fewer than two or more than
     /// [`Scenario::LANES`], continuous time, or not one type of arm, scalar and timing.
     pub fn lockstep(
         scenarios: &[&Scenario],
         kind: Kind,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Option<Vec<Result<RunResult, SimError>>> {
+    ) -> Option<Vec<RunResult>> {
         let runners: Vec<&dyn Runner> = scenarios
             .iter()
             .map(|s| &*s.runners.0[kind.index()])
@@ -711,7 +719,8 @@ impl Scenario {
         Some(
             traces
                 .into_iter()
-                .map(|t| t.map(|t| RunResult::of(kind, t)))
+                .zip(scenarios)
+                .map(|(t, s)| RunResult::of(kind, t, &s.runaway_error_limits()))
                 .collect(),
         )
     }
@@ -886,27 +895,4 @@ where
             )
         })
         .collect())
-}
-
-/// The outcome of one controller on one scenario: plain data.
-#[derive(Debug, Clone, PartialEq)]
-pub struct RunResult {
-    /// Which controller ran.
-    pub controller: Kind,
-    /// Everything recorded.
-    pub trace: Trace,
-    /// Its metrics (SPEC section 5).
-    pub metrics: Metrics,
-}
-
-impl RunResult {
-    /// A run's result from its trace: the metrics of `kind`'s estimated quantity.
-    fn of(kind: Kind, trace: Trace) -> Self {
-        let metrics = Metrics::of(&trace, kind.quantity());
-        Self {
-            controller: kind,
-            trace,
-            metrics,
-        }
-    }
 }
