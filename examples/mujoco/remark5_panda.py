@@ -15,7 +15,7 @@ three models are:
   `friction tanh(q'/0.01)`, MuJoCo as a constraint: the one thing even this model gets wrong).
 
 Every closed loop has the same gains (`K` = 10 rad/s times the true arm's `M_ii` at the zero pose,
-the default on it; `eta` = 5/s; k = 0.02 s), tracks the same Fourier series at 1 kHz, and the
+a quarter of the default bandwidth, as the figures were first made; `eta` = 5/s; k = 0.02 s), tracks the same Fourier series at 1 kHz, and the
 external torque is 5 sin(0.6 pi t) N m on joint 2, a 3 N m step at 4 s on joint 4 and
 sin(pi t) N m on joint 6. Against a truth MuJoCo gives (usde.mujoco.run with the true model):
 the USDE estimates the lumped `eps = M q'' + M' q' - tau` of the true `M`, the MUDE the external

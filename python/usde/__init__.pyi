@@ -178,7 +178,7 @@ class Controller:
     ) -> None:
         """`kind`: "usde" (with controller 15), "mude", "ndo", "gmo" (with controller 23) or
         "pd". `k` [s]: filter constant (the GMO's K_O = I/k). `K`, `eta`: diagonal gains
-        (default K: a 10 rad/s bandwidth times each M_ii at the zero pose, the same meaning on
+        (default K: a 40 rad/s bandwidth times each M_ii at the zero pose, the same meaning on
         every arm; a K the period cannot hold is refused, naming the joint and the largest safe
         value; default eta: 1 per joint). `period` [s]: the nominal period. `sigma` [1/s]: the
         NDO's. `torque_limits`, `q_bounds`, `qd_bounds`: per joint, None for none. `on_reject`:

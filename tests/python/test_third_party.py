@@ -68,12 +68,11 @@ def test_the_quick_start_tracks_on_a_third_party_urdf_with_every_kind(path, tip)
     for kind in KINDS:
         ctl = usde.Controller(arm, kind)
         codes, late, _, _ = quick_start(arm, ctl)
-        # The goal is 0.05 rad for every kind. The model-based kinds meet it on every file; the
-        # USDE, which estimates gravity through its filter (k = 0.02 s) against a 10 rad/s
-        # feedback, does not on three light arms with heavy gravity: measured 0.065 (Z1), 0.109
-        # (Talos arm) and 0.075 rad (SO-101) at 2026-12-24, every tick ok.
-        bound = 0.15 if kind == "usde" else 0.05
-        assert codes == {"ok"} and late < bound, (path.name, kind, codes, late, ctl.status)
+        # The USDE estimates gravity through its filter (k = 0.02 s): its error is about the
+        # estimate's lag over K. At the former 10 rad/s bandwidth three light arms with heavy
+        # gravity missed 0.05 rad (Z1 0.065, Talos arm 0.109, SO-101 0.075); at 40 rad/s the
+        # worst is the Talos arm's 0.034 (measured 2026-12-24). The model-based kinds are exact.
+        assert codes == {"ok"} and late < 0.05, (path.name, kind, codes, late, ctl.status)
 
 
 def test_a_published_damping_is_left_out_and_said_so():
@@ -113,7 +112,7 @@ def test_the_derived_gains_are_readable():
     arm = usde.Arm.from_urdf(ROOT / "models/panda-like.urdf")
     ctl = usde.Controller(arm, "mude")
     m = np.diag(arm.mass_matrix(np.zeros(arm.dof)))
-    assert np.allclose(ctl.K, 10.0 * m, rtol=1e-15)
+    assert np.allclose(ctl.K, 40.0 * m, rtol=1e-15)
     assert ctl.k == 0.02 and np.array_equal(ctl.eta, np.ones(arm.dof))
     assert np.array_equal(usde.Controller(arm, "mude", K=np.full(7, 3.0)).K, np.full(7, 3.0))
 

@@ -278,10 +278,10 @@ fn a_scenario_without_gains_takes_the_defaults() {
     assert_eq!(p["filter_constant_s"], 0.02, "{p}");
     assert_eq!(p["sigma_per_s"], 50.0, "{p}");
     assert_eq!(p["eta_per_s"], serde_json::json!([1.0, 1.0]), "{p}");
-    // The SCARA's M at the zero pose (Table I), times the 10 rad/s bandwidth.
+    // The SCARA's M at the zero pose (Table I), times the 40 rad/s bandwidth.
     use usde_core::model::RobotModel;
     let m = usde_core::model::Scara::<f64>::paper().mass_matrix(&usde_core::Vector::<2>::zeros());
-    let want = [10.0 * m[(0, 0)], 10.0 * m[(1, 1)]];
+    let want = [40.0 * m[(0, 0)], 40.0 * m[(1, 1)]];
     let k = p["feedback_gain"].as_array().unwrap();
     for (got, want) in k.iter().zip(want) {
         assert_eq!(got.as_f64().unwrap(), want, "{p}");

@@ -60,7 +60,19 @@ pub mod defaults {
     /// The bandwidth \[rad/s\] of the default feedback on an arm sized at run time: joint `i`
     /// gets `K_i = BANDWIDTH M_ii(0)`, so that `K_i / M_ii` (the rate at which `S` decays) means
     /// the same on every arm (a wrist of 4e-5 kg m^2 and a shoulder of 3 kg m^2 alike).
-    pub const BANDWIDTH: f64 = 10.0;
+    ///
+    /// 40 rad/s: the USDE's tracking error is about its estimate's lag, `k` times the rate of
+    /// change of gravity and Coriolis along the motion, over `K` (Theorem 1). At 10 rad/s
+    /// light arms with heavy gravity missed 0.05 rad on the README's quick start (the Talos arm
+    /// by 0.109 rad, the Z1 0.065, the SO-101 0.075); at 40 rad/s the worst of nine
+    /// third-party arms is 0.034 rad. `K_i h / M_ii` is then 0.04 at 1 kHz, 25 times inside
+    /// [`MAX_LOOP_GAIN`]: an inertia in the file 25 times too small is still refused, not run.
+    pub const BANDWIDTH: f64 = 40.0;
+    /// The bandwidth \[rad/s\] of the runaway brake ([`crate::control_loop::OnRunaway::Damp`]):
+    /// `D_i = min(K_i, BRAKE_BANDWIDTH M_ii(0))`. Kept at 10 /s whatever the feedback's, so that
+    /// the sampled brake (whose coupled eigenvalues exceed `D_i / M_ii`) stays far from its own
+    /// stability limit: `D h / M` is a hundredth at 1 kHz.
+    pub const BRAKE_BANDWIDTH: f64 = 10.0;
     /// The most `K_i / M_ii(0) x period` a loop may have (larger, the sampled feedback
     /// overshoots each period and oscillates): construction refuses more, naming the joint.
     pub const MAX_LOOP_GAIN: f64 = 1.0;

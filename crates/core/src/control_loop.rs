@@ -271,7 +271,7 @@ pub enum OnReject {
 /// [`SampledLoop::reset`]. Never the held command: a runaway is the command's own doing.
 ///
 /// The default ([`OnRunaway::Damp`], which a [`crate::dynamic::DynController`] gives
-/// `D_i = min(K_i, BANDWIDTH M_ii(0))`, the feedback gains capped at the default bandwidth's)
+/// `D_i = min(K_i, BRAKE_BANDWIDTH M_ii(0))`, the feedback gains capped at 10 /s of the inertia)
 /// brakes each joint with `tau_i = -D_i q'_i` (within the torque limits):
 /// its power `tau . q' = -sum D_i q'_i^2` is never positive, so it takes energy out of a spinning
 /// wrist and slows a falling arm, and it is zero on a blocked arm (`q' = 0`), where it pushes on
@@ -291,8 +291,8 @@ pub enum OnRunaway<const N: usize, T = f64> {
 /// How [`OnRunaway`] is chosen where the gains come later (bindings, scenarios): the kind alone.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RunawayTorque {
-    /// [`OnRunaway::Damp`] with the feedback gains capped at the default bandwidth's,
-    /// `D_i = min(K_i, BANDWIDTH M_ii(0))` (the default).
+    /// [`OnRunaway::Damp`] with the feedback gains capped at 10 /s of the inertia,
+    /// `D_i = min(K_i, BRAKE_BANDWIDTH M_ii(0))` (the default).
     #[default]
     Damp,
     /// [`OnRunaway::Zero`].

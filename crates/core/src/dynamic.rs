@@ -403,8 +403,9 @@ pub struct Config {
     /// The torque a rejected tick returns.
     pub on_reject: OnReject,
     /// The torque once the loop has run away (default: braking with `D_i = min(K_i,
-    /// BANDWIDTH M_ii(0))`: the feedback's gains, never more than the default bandwidth's, so
-    /// that the sampled brake stays far from its own stability limit on a coupled arm).
+    /// BRAKE_BANDWIDTH M_ii(0))`, [`defaults::BRAKE_BANDWIDTH`] = 10 /s: the feedback's gains,
+    /// capped so that the sampled brake stays far from its own stability limit on a coupled
+    /// arm).
     pub on_runaway: RunawayTorque,
     /// What a known friction too steep for the loop gets ([`FrictionCheck`]).
     pub friction_check: FrictionCheck,
@@ -667,7 +668,9 @@ fn feedback<R: RobotModel<N>, const N: usize>(
     cfg: &Config,
 ) -> Result<(Vec<f64>, Vec<f64>), Error> {
     let m = model.mass_matrix(&Vector::<N>::zeros());
-    let brake = (0..N).map(|i| defaults::BANDWIDTH * m[(i, i)]).collect();
+    let brake = (0..N)
+        .map(|i| defaults::BRAKE_BANDWIDTH * m[(i, i)])
+        .collect();
     let gains = match &cfg.gains {
         Some(g) => {
             check_len("K", g, N)?;

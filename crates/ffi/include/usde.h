@@ -202,7 +202,7 @@ typedef struct usde_controller_config {
    */
   double k;
   /*
-   `K1` or `K2`, diagonal (`dof` entries); NULL: the default bandwidth (10 rad/s) times
+   `K1` or `K2`, diagonal (`dof` entries); NULL: the default bandwidth (40 rad/s) times
    each `M_ii` at the zero pose. A gain the period cannot hold (`K_j / M_jj x period` above
    1) is `USDE_RESULT_INVALID_ARGUMENT`, naming the joint and the largest safe value.
    */

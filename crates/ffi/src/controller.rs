@@ -63,7 +63,7 @@ pub struct usde_controller_config {
     pub estimator: u32,
     /// Filter constant `k` [s] (USDE, MUDE; the GMO's `K_O = I/k`). Default 0.02.
     pub k: f64,
-    /// `K1` or `K2`, diagonal (`dof` entries); NULL: the default bandwidth (10 rad/s) times
+    /// `K1` or `K2`, diagonal (`dof` entries); NULL: the default bandwidth (40 rad/s) times
     /// each `M_ii` at the zero pose. A gain the period cannot hold (`K_j / M_jj x period` above
     /// 1) is `USDE_RESULT_INVALID_ARGUMENT`, naming the joint and the largest safe value.
     pub gains: *const f64,

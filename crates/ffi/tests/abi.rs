@@ -671,7 +671,7 @@ fn the_friction_source_the_friction_check_and_the_gains_from_c() {
         )
     };
     for j in 0..7 {
-        assert_eq!(k[j], 10.0 * m[j * 7 + j], "joint {j}");
+        assert_eq!(k[j], 40.0 * m[j * 7 + j], "joint {j}");
     }
     // A tracking error past pi/2: the runaway's status carries value and limit, and latches.
     let (mut tau, mut s) = (

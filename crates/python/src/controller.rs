@@ -25,8 +25,8 @@ use crate::{float_vec, floats, value_error, Floats};
 ///     NDO of Chen et al.), "gmo" (momentum observer, K_O = I/k), all with controller (23), or
 ///     "pd" (controller (23) without an estimate).
 /// k: filter constant [s] of 1/(k s + 1); typical 0.01 to 0.3 (Remark 2).
-/// K, eta: diagonal gains K1 = K2 and eta of S = e' + eta e. Default K: a 10 rad/s bandwidth
-///     scaled by the arm's inertia (K_i = 10 M_ii at the zero pose), so it means the same on
+/// K, eta: diagonal gains K1 = K2 and eta of S = e' + eta e. Default K: a 40 rad/s bandwidth
+///     scaled by the arm's inertia (K_i = 40 M_ii at the zero pose), so it means the same on
 ///     every arm; a K the period cannot hold (K_j / M_jj x period above 1) is refused, naming
 ///     the joint and the largest safe value. Default eta: 1 per joint.
 /// period: nominal period [s] (the first tick's interval).
@@ -59,7 +59,7 @@ pub(crate) struct Controller {
 impl Controller {
     /// A controller for `arm`: `kind` is "usde" (with controller 15), "mude", "ndo", "gmo"
     /// (with controller 23) or "pd". `k` [s] is the filter constant, `K` and `eta` the diagonal
-    /// gains (default: a 10 rad/s bandwidth times each M_ii, and 1), `period` [s] the nominal
+    /// gains (default: a 40 rad/s bandwidth times each M_ii, and 1), `period` [s] the nominal
     /// period, `sigma` [1/s] the
     /// NDO's constant; `torque_limits`, `q_bounds`, `qd_bounds` per joint (None: none);
     /// `on_reject` "hold" or "zero"; `velocity_filter` [s] to differentiate positions (None:

@@ -16,7 +16,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let urdf = UrdfArm::open(Path::new(file), &Selection::default(), false)?;
         let arm = urdf.dyn_arm([0.0, 0.0, -9.81].into())?;
         let n = arm.dof();
-        // The defaults: k = 0.02 s, K = 10 rad/s times each joint's inertia, eta = 1/s;
+        // The defaults: k = 0.02 s, K = 40 rad/s times each joint's inertia, eta = 1/s;
         // a runaway past pi/2 rad of error or twice the URDF's velocity limit.
         let mut cfg = Config::new(Kind::Usde, n, 1e-3);
         cfg.velocity_limits = Some(urdf.runaway_velocity_limits());

@@ -5,7 +5,7 @@
 //! anyway gets its own status at once.
 
 use nalgebra::{DVector, Vector3};
-use usde_core::compose::Kind;
+use usde_core::compose::{defaults, Kind};
 use usde_core::control_loop::{OnReject, Signal, Status};
 use usde_core::dynamic::{Config, DynArm, DynController};
 use usde_core::error::Error;
@@ -176,7 +176,8 @@ fn a_runaway_gets_its_own_status_at_once() {
         .unwrap();
     assert!(s.is_ok(), "{s}");
     // A velocity past twice the URDF's limit on joint 5: the loop stops pushing and brakes
-    // with the feedback gains (the default `on_runaway`), whatever the reject policy.
+    // (the default `on_runaway`) with the default gains capped at 10 /s of the inertia,
+    // `D = min(K, 10 M_ii(0)) = K / 4`, whatever the reject policy.
     let mut qd = [0.0; 6];
     qd[4] = 6.5;
     let s = ctl
@@ -191,10 +192,23 @@ fn a_runaway_gets_its_own_status_at_once() {
             limit: 6.0,
         }
     );
-    let k = ctl.gains().to_vec();
+    let d: Vec<f64> = ctl
+        .gains()
+        .iter()
+        .map(|k| k / defaults::BANDWIDTH * defaults::BRAKE_BANDWIDTH)
+        .collect();
+    // Within rounding of D (`<=` fails on NaN).
+    let same = |a: &[f64], b: &[f64]| {
+        a.iter()
+            .zip(b)
+            .all(|(a, b)| (a - b).abs() <= 1e-12 * b.abs())
+    };
     let mut braking = [0.0; 6];
-    braking[4] = -k[4] * 6.5;
-    assert_eq!(tau, braking, "the runaway torque brakes joint 5 alone");
+    braking[4] = -d[4] * 6.5;
+    assert!(
+        same(&tau, &braking),
+        "the runaway torque brakes joint 5 alone: {tau:?}"
+    );
     assert_eq!(
         s.describe(&urdf.joint_names).to_string(),
         "runaway: |qd| of joint `joint_5` is 6.500, past its runaway limit 6.000"
@@ -210,8 +224,8 @@ fn a_runaway_gets_its_own_status_at_once() {
             )
             .unwrap();
         assert_eq!(later, s);
-        let brake: Vec<f64> = (0..6).map(|i| -k[i] * velocity[i]).collect();
-        assert_eq!(tau.to_vec(), brake);
+        let brake: Vec<f64> = (0..6).map(|i| -d[i] * velocity[i]).collect();
+        assert!(same(&tau, &brake), "{tau:?} {brake:?}");
     }
     ctl.reset();
     let s = ctl

@@ -12,7 +12,7 @@
 use std::path::{Path, PathBuf};
 
 use nalgebra::{DVector, Vector3};
-use usde_core::compose::Kind;
+use usde_core::compose::{defaults, Kind};
 use usde_core::control_loop::{RunawayTorque, Signal, Status};
 use usde_core::dynamic::{Config, DynArm, DynController, FrictionCheck};
 use usde_core::error::Error;
@@ -202,7 +202,11 @@ fn a_runaway_stops_pushing_a_spinning_wrist() {
         .to_vec();
     for on_runaway in [RunawayTorque::Damp, RunawayTorque::Zero] {
         let mut cfg = Config::new(Kind::Mude, n, 1e-3);
-        cfg.gains = Some(k.iter().map(|g| 0.9 * g / 10.0 / 1e-3).collect());
+        cfg.gains = Some(
+            k.iter()
+                .map(|g| 0.9 * g / defaults::BANDWIDTH / 1e-3)
+                .collect(),
+        );
         cfg.velocity_limits = Some(urdf.runaway_velocity_limits());
         cfg.on_runaway = on_runaway;
         let mut ctl = DynController::new(&arm, &cfg).unwrap();
@@ -231,12 +235,20 @@ fn a_runaway_stops_pushing_a_spinning_wrist() {
                 assert!(power <= 0.0, "tick {tick}: tau . qd = {power}");
                 energy_out -= power;
                 let want: Vec<f64> = match on_runaway {
-                    // Braking with min(K, 10 M_ii(0)) = the default gains here (K is 90
-                    // times them), scaled by period / dt = 1/4 for ticks 4 ms apart.
-                    RunawayTorque::Damp => (0..n).map(|j| -k[j] * (1e-3 / 4e-3) * qd[j]).collect(),
+                    // Braking with min(K, 10 M_ii(0)) = 10 M_ii(0) here (K is 900 M_ii(0)),
+                    // scaled by period / dt = 1/4 for ticks 4 ms apart.
+                    RunawayTorque::Damp => (0..n)
+                        .map(|j| {
+                            let brake = k[j] / defaults::BANDWIDTH * defaults::BRAKE_BANDWIDTH;
+                            -brake * (1e-3 / 4e-3) * qd[j]
+                        })
+                        .collect(),
                     RunawayTorque::Zero => vec![0.0; n],
                 };
-                assert_eq!(tau, want);
+                for (got, want) in tau.iter().zip(&want) {
+                    // (`<=` fails on NaN.)
+                    assert!((got - want).abs() <= 1e-12 * want.abs(), "{tau:?} {want:?}");
+                }
             }
             let u = DVector::from_column_slice(&tau);
             for _ in 0..40 {
@@ -319,7 +331,7 @@ fn the_quick_start_tracks_with_the_defaults_for_every_kind() {
     }
 }
 
-/// The default `K = 10 M_ii(0)` takes the drive's rotor inertia where the file has it (an
+/// The default `K = 40 M_ii(0)` takes the drive's rotor inertia where the file has it (an
 /// identified URDF's Drake transmission): the wrist of 1e-3 kg m^2 behind a 0.1 kg m^2 rotor
 /// gets a hundred times the gain, and no other joint changes.
 #[test]
@@ -340,9 +352,10 @@ fn the_default_gain_knows_the_rotor_inertia() {
             .to_vec()
     };
     let (bare, rotor) = (gains(&text), gains(&with));
-    // 1e-3 x 10^2 = 0.1 kg m^2 reflected, K = 10 (M_77 + 0.1).
+    // 1e-3 x 10^2 = 0.1 kg m^2 reflected, K = 40 (M_77 + 0.1).
+    let added = defaults::BANDWIDTH * 0.1;
     assert!(
-        (rotor[6] - bare[6] - 1.0).abs() < 1e-9,
+        (rotor[6] - bare[6] - added).abs() < 1e-9,
         "{bare:?} {rotor:?}"
     );
     assert!(rotor[6] > 50.0 * bare[6], "{bare:?} {rotor:?}");
