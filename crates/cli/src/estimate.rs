@@ -84,7 +84,9 @@ fn coarse(t: &[f64], kind: Kind, k: f64, sigma: f64) -> Option<String> {
     let median = dt[dt.len() / 2];
     let constant = if kind == Kind::Ndo { 1.0 / sigma } else { k };
     let limit = COARSE_PERIOD.min(constant / 20.0);
-    (median > limit).then(|| {
+    // A 1 kHz log's median step is 1e-3 only within rounding (times summed, or Unix times of
+    // 1.7e9 s, whose steps are 2.4e-7 s apart): a step is coarser only by more than 1 %.
+    (median > limit * 1.01).then(|| {
         format!(
             "its rows are {median:.3e} s apart (median), coarser than {limit:.1e} s: the estimate \
              takes each row's torque as applied until the next and follows a filter of {constant} \
@@ -258,4 +260,32 @@ pub fn run(r: &Request) -> Result<String> {
         }
     }
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_1_khz_log_is_not_coarse_at_the_default_k() {
+        use usde_core::compose::defaults;
+        // Times as a logger writes them: i * 1e-3 and a running sum (both off 1e-3 in the last
+        // bits), and decimals parsed back.
+        let product: Vec<f64> = (0..5000).map(|i| i as f64 * 1e-3).collect();
+        let mut sum = vec![0.0];
+        for _ in 0..5000 {
+            sum.push(sum.last().unwrap() + 1e-3);
+        }
+        let printed: Vec<f64> = (0..5000)
+            .map(|i| format!("{:.6}", 1.7e9 + i as f64 * 1e-3).parse().unwrap())
+            .collect();
+        for t in [&product, &sum, &printed] {
+            for kind in Kind::ALL {
+                assert_eq!(coarse(t, kind, defaults::K, defaults::SIGMA), None, "{kind:?}");
+            }
+        }
+        let two: Vec<f64> = (0..5000).map(|i| i as f64 * 2e-3).collect();
+        let why = coarse(&two, Kind::Usde, defaults::K, defaults::SIGMA).unwrap();
+        assert!(why.contains("coarser than 1.0e-3 s"), "{why}");
+    }
 }

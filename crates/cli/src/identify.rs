@@ -128,7 +128,7 @@ pub fn run(r: &Request) -> Result<String> {
         figures::html::write_index(
             &mut staging,
             "usde identify".into(),
-            format!("{} rows from {} log(s).", id.rows, training.len()),
+            format!("{}.", data_words(id.rows, arm.dof(), training.len())),
             std::slice::from_ref(&fig),
             Some(markdown(report)),
             view,
@@ -137,7 +137,7 @@ pub fn run(r: &Request) -> Result<String> {
         figures::html::write_index(
             &mut staging,
             "usde identify".into(),
-            format!("{} rows from {} log(s).", id.rows, training.len()),
+            format!("{}.", data_words(id.rows, arm.dof(), training.len())),
             &[],
             Some(markdown(report)),
             view,
@@ -145,9 +145,8 @@ pub fn run(r: &Request) -> Result<String> {
     }
     let written = staging.commit()?;
     let mut summary = format!(
-        "{} rows from {} log(s); rank {} of {} estimated parameters, condition number {:.3e}; wrote {written} files to {}",
-        id.rows,
-        training.len(),
+        "{}; rank {} of {} estimated parameters, condition number {:.3e}; wrote {written} files to {}",
+        data_words(id.rows, arm.dof(), training.len()),
         id.rank,
         report.parameters_estimated,
         id.condition,
@@ -168,6 +167,18 @@ pub fn run(r: &Request) -> Result<String> {
     Ok(summary)
 }
 
+/// What the fit was made of, in words: `40031 samples from 1 log (280217 regression rows, one
+/// per sample and joint)`.
+fn data_words(rows: usize, joints: usize, logs: usize) -> String {
+    let samples = rows / joints.max(1);
+    let logs = if logs == 1 {
+        "1 log".to_string()
+    } else {
+        format!("{logs} logs")
+    };
+    format!("{samples} samples from {logs} ({rows} regression rows, one per sample and joint)")
+}
+
 fn list(v: &[f64]) -> String {
     v.iter()
         .map(|x| format!("{x:.3e}"))
@@ -177,10 +188,12 @@ fn list(v: &[f64]) -> String {
 
 fn markdown(r: &Report) -> String {
     let mut s = format!(
-        "# Identification of {}\n\n{} regression rows from {}; k = {} s; {} parameters estimated, \
+        "# Identification of {}\n\n{} samples ({} regression rows, one per sample and joint) \
+         from {}; k = {} s; {} parameters estimated, \
          rank {} (the rest held at the URDF's values), condition number {:.3e}. Fit residual RMS \
          {:.3e} N m of a torque RMS {:.3e} N m. Consistent fit: {}.\n\n",
         r.arm,
+        r.rows / r.joints.len().max(1),
         r.rows,
         r.logs.join(", "),
         r.k,

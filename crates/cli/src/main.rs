@@ -373,10 +373,15 @@ fn run(cli: Cli) -> Result<()> {
     }
 }
 
-/// A command's summary on stdout.
+/// A command's summary on stdout. A reader that stops early (`usde dynamics ... | head`) ends
+/// the output quietly: a broken pipe is not an error of the command.
 fn print(summary: impl std::fmt::Display) -> Result<()> {
-    println!("{summary}");
-    Ok(())
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{summary}").and_then(|()| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        done => Ok(done?),
+    }
 }
 
 /// `usde dynamics`: the JSON of the terms on stdout, the URDF's warnings on stderr.

@@ -823,3 +823,22 @@ fn a_run_that_diverges_or_runs_away_is_marked_and_the_others_are_kept() {
     );
     assert!(md.contains("past the runaway limit"), "{md}");
 }
+
+/// `usde dynamics ... | head -c 0`: the reader has gone before the command writes, and the
+/// command ends quietly instead of panicking on the broken pipe.
+#[test]
+fn a_reader_that_stops_early_ends_the_output_quietly() {
+    use std::process::{Command, Stdio};
+    let urdf = repo().join("models/panda-like.urdf");
+    let (reader, writer) = std::io::pipe().unwrap();
+    drop(reader); // every write to the pipe now fails with EPIPE
+    let o = Command::new(env!("CARGO_BIN_EXE_usde"))
+        .args(["dynamics", "--urdf", urdf.to_str().unwrap(), "--q"])
+        .arg("0,0,0,0,0,0,0")
+        .stdout(Stdio::from(writer))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked") && !err.contains("error"), "{err}");
+    assert!(o.status.success(), "{:?}: {err}", o.status);
+}

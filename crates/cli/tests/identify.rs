@@ -67,6 +67,17 @@ fn a_run_log_is_identified_and_every_output_agrees() {
     assert!(stdout.contains("held out"), "{stdout}");
     let json: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(out.join("identify.json")).unwrap()).unwrap();
+    // The log's samples are counted as samples, the regression's rows as rows (two per sample).
+    let samples = fs::read_to_string(&train).unwrap().lines().count() - 1;
+    let rows = json["rows"].as_u64().unwrap() as usize;
+    assert!(rows == 2 * samples || rows == 2 * (samples - 1), "{rows} rows, {samples} samples");
+    assert!(
+        stdout.contains(&format!(
+            "{} samples from 1 log ({rows} regression rows, one per sample and joint)",
+            rows / 2
+        )),
+        "{stdout}"
+    );
     let params = json["parameters"].as_array().unwrap();
     assert_eq!(params.len(), 26, "13 per joint");
     assert_eq!(json["joints"].as_array().unwrap().len(), 2);

@@ -244,6 +244,27 @@ pub struct Identification {
     pub consistent_fit: String,
 }
 
+/// How the consistent fit (Levenberg-Marquardt) ended after `evaluations`, and what that
+/// means for the identified model, in words for the report.
+fn fit_words(end: &levenberg_marquardt::TerminationReason, evaluations: usize) -> String {
+    use levenberg_marquardt::TerminationReason as End;
+    match end {
+        End::Converged { .. } | End::Orthogonal | End::ResidualsZero => format!(
+            "converged after {evaluations} evaluations: the model is the physical one closest to \
+             the data"
+        ),
+        End::LostPatience => format!(
+            "stopped at its budget of {evaluations} evaluations before converging: the model is \
+             physical and the best one reached, but a longer fit could still lower its residual \
+             (judge it by the validation errors)"
+        ),
+        other => format!(
+            "stopped after {evaluations} evaluations ({other:?}): the model is physical but not \
+             proven the closest to the data (judge it by the validation errors)"
+        ),
+    }
+}
+
 /// The parameters per joint beyond the bodies'.
 const JOINT_PARAMETERS: usize = 3;
 
@@ -823,10 +844,7 @@ fn solve(
             .minimize(problem);
         (
             problem.theta(&problem.x),
-            format!(
-                "{:?} after {} evaluations",
-                report.termination, report.number_of_evaluations
-            ),
+            fit_words(&report.termination, report.number_of_evaluations),
         )
     };
     if !theta.iter().all(|v| v.is_finite()) {
@@ -1005,4 +1023,25 @@ fn terms(links: &[Link], gravity: nalgebra::Vector3<f64>) -> Result<Box<dyn Term
         let chain = Chain::new(array, gravity).map_err(|e| IdentifyError(e.to_string()))?;
         Ok(Box::new(chain) as Box<dyn Terms>)
     }, fail(format!("{n} moving joints: 1 to {} are supported", usde_urdf::MAX_DOF)))
+}
+
+#[cfg(test)]
+mod tests {
+    use levenberg_marquardt::TerminationReason as End;
+
+    #[test]
+    fn how_the_fit_ended_says_what_it_means_for_the_model() {
+        let patience = super::fit_words(&End::LostPatience, 4600);
+        assert!(
+            patience.contains("budget of 4600 evaluations before converging")
+                && patience.contains("validation errors")
+                && !patience.contains("LostPatience"),
+            "{patience}"
+        );
+        let done = End::Converged {
+            ftol: true,
+            xtol: false,
+        };
+        assert!(super::fit_words(&done, 12).starts_with("converged after 12 evaluations"));
+    }
 }
