@@ -271,7 +271,7 @@ pub enum Command {
     /// Identify the arm's dynamic parameters from its logs, without acceleration: every body's
     /// mass, centre of mass and inertia, and each joint's rotor inertia and viscous and
     /// Coulomb friction, from t, q, q' (or q alone) and tau, by the USDE's filter applied to the
-    /// momentum regressor (SPEC section 8). Writes identified.urdf (the input file with the
+    /// momentum regressor. Writes identified.urdf (the input file with the
     /// model replaced), identify.json, identify.md and the figure validation.svg/png into DIR.
     Identify {
         #[command(flatten)]

@@ -1,8 +1,8 @@
-//! `usde dynamics`: the rigid-body terms of any URDF arm at one state, as JSON (SPEC section 6):
+//! `usde dynamics`: the rigid-body terms of any URDF arm at one state, as JSON (its fields are stable: they may grow, not change):
 //! `{"joints": [..], "chain": {"root", "tip", "held"}, "M": [[..]], "C": [[..]], "g": [..],
 //! "Mdot": [[..]], "tau": [..]}`, with `C` the Christoffel form and `tau` the inverse dynamics at
 //! `--qdd` (zero when absent), each body's standard `parameters` and the regressors `Y`, `Y_p`,
-//! `Y_H` (SPEC section 8) at the state; `held` maps every joint off the arm to the value it is held at.
+//! `Y_H` (the momentum regressor, `Y_H pi = M q'`) at the state; `held` maps every joint off the arm to the value it is held at.
 
 use std::path::Path;
 

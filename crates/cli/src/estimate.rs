@@ -281,7 +281,11 @@ mod tests {
             .collect();
         for t in [&product, &sum, &printed] {
             for kind in Kind::ALL {
-                assert_eq!(coarse(t, kind, defaults::K, defaults::SIGMA), None, "{kind:?}");
+                assert_eq!(
+                    coarse(t, kind, defaults::K, defaults::SIGMA),
+                    None,
+                    "{kind:?}"
+                );
             }
         }
         let two: Vec<f64> = (0..5000).map(|i| i as f64 * 2e-3).collect();

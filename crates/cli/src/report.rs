@@ -1,4 +1,4 @@
-//! What a set of runs writes: one CSV per run, `metrics.json` (the schema of SPEC section 6),
+//! What a set of runs writes: one CSV per run, `metrics.json` (its schema in docs/outputs.md),
 //! `metrics.md`, and the figures of each scenario.
 
 use std::collections::BTreeMap;

@@ -252,6 +252,29 @@ fn a_missing_field_is_named() {
     );
 }
 
+/// A reference whose acceleration overflows names the field that made it (it was "the estimate
+/// or the torque is not finite" at the first tick).
+#[test]
+fn a_reference_too_fast_to_be_a_number_names_its_field() {
+    refuse(
+        |s| {
+            s.replace(
+                "kind = \"step\"\ntarget = [1.0, 1.0]\nstart = 0.5\nsmoothing = 0.1",
+                "kind = \"sine\"\namplitude = [1.0, 1.0]\nomega = 1e200",
+            )
+        },
+        &["`reference.omega`", "1e200 is too large", "acceleration"],
+    );
+    refuse(
+        |s| s.replace("smoothing = 0.1", "smoothing = 1e-200"),
+        &[
+            "`reference.smoothing`",
+            "1e-200 is too small",
+            "acceleration",
+        ],
+    );
+}
+
 /// Every gain has its default (issue 31): a scenario without `[gains]` runs with k = 0.02 s,
 /// eta = 1, sigma = 50 and K the default bandwidth times each M_ii(0), and records them.
 #[test]
@@ -841,4 +864,46 @@ fn a_reader_that_stops_early_ends_the_output_quietly() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!err.contains("panicked") && !err.contains("error"), "{err}");
     assert!(o.status.success(), "{:?}: {err}", o.status);
+}
+
+/// The spec the project was built from does not ship: no help text, shipped doc or shipped
+/// scenario sends a user to one of its sections.
+#[test]
+fn nothing_shipped_points_at_a_spec_that_does_not_ship() {
+    let mut texts = Vec::new();
+    for command in [
+        "reproduce",
+        "run",
+        "dynamics",
+        "sweep",
+        "tune",
+        "estimate",
+        "detect",
+        "identify",
+        "rt-bench",
+    ] {
+        let o = usde(&[command, "--help"]);
+        assert!(o.status.success(), "{command}");
+        texts.push((
+            command.to_string(),
+            String::from_utf8_lossy(&o.stdout).to_string(),
+        ));
+    }
+    let mut shipped = vec![repo().join("README.md")];
+    for dir in ["docs", "scenarios"] {
+        for e in fs::read_dir(repo().join(dir)).unwrap().flatten() {
+            let p = e.path();
+            if p.extension().is_some_and(|x| x == "md" || x == "toml") {
+                shipped.push(p);
+            }
+        }
+    }
+    for p in shipped {
+        texts.push((p.display().to_string(), fs::read_to_string(&p).unwrap()));
+    }
+    for (name, text) in texts {
+        for word in ["SPEC section", "SPEC pitfall", "SPEC.md", "(SPEC"] {
+            assert!(!text.contains(word), "{name} mentions {word:?}");
+        }
+    }
 }

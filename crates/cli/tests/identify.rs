@@ -70,7 +70,10 @@ fn a_run_log_is_identified_and_every_output_agrees() {
     // The log's samples are counted as samples, the regression's rows as rows (two per sample).
     let samples = fs::read_to_string(&train).unwrap().lines().count() - 1;
     let rows = json["rows"].as_u64().unwrap() as usize;
-    assert!(rows == 2 * samples || rows == 2 * (samples - 1), "{rows} rows, {samples} samples");
+    assert!(
+        rows == 2 * samples || rows == 2 * (samples - 1),
+        "{rows} rows, {samples} samples"
+    );
     assert!(
         stdout.contains(&format!(
             "{} samples from 1 log ({rows} regression rows, one per sample and joint)",

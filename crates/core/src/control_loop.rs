@@ -12,7 +12,7 @@
 //! loop. [`SampledLoop::step`] is what goes into a real-time loop: it allocates nothing, locks
 //! nothing, prints nothing, never panics, and runs in bounded time.
 //!
-//! **On hardware** (SPEC section 7):
+//! **On hardware**:
 //!
 //! * *Bad samples.* A NaN or infinite `q`, `q'`, applied torque or `dt`, a non-positive `dt`, or
 //!   `|q_i|`, `|q'_i|` beyond the bounds given at construction: the estimator is left untouched,

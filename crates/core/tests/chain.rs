@@ -361,6 +361,10 @@ fn bad_links_are_refused() {
         Chain::new([nan], g).unwrap_err(),
         ChainError::NotFinite { index: 0 }
     );
+    // A gravity that is not finite is no joint's fault.
+    let e = Chain::new([good], Vector3::new(0.0, 0.0, f64::NAN)).unwrap_err();
+    assert_eq!(e, ChainError::Gravity);
+    assert_eq!(e.to_string(), "`gravity` must be 3 finite numbers [m/s^2]");
 }
 
 /// `sum_bj Y[:, bj] pi_bj` for a regressor and every body's parameters.

@@ -159,6 +159,12 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
             Some(g) => [g[0], g[1], g[2]],
             None => [0.0, 0.0, -9.81],
         };
+        if !g.iter().all(|x| x.is_finite()) {
+            return Err(Failure(
+                usde_result::InvalidArgument,
+                format!("`gravity` must be 3 finite numbers [m/s^2], got {g:?}"),
+            ));
+        }
         let mut lock = Vec::with_capacity(n_lock);
         if n_lock > 0 {
             if lock_names.is_null() {

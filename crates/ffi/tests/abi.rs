@@ -207,6 +207,17 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
         usde_result::Urdf
     );
     assert!(last_error().contains("tip link `no_such_link` does not exist"));
+    // A gravity that is not finite is the argument's fault, not a joint's.
+    let g = [0.0, f64::NAN, -9.81];
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), g.as_ptr(), &mut none) },
+        usde_result::InvalidArgument
+    );
+    let e = last_error();
+    assert!(
+        e.contains("`gravity` must be 3 finite numbers") && !e.contains("joint"),
+        "{e}"
+    );
     // A root, a tip and a lock: the wrist's last joint held at 0.3 leaves five joints, whose
     // dynamics are the Rust loader's for the same selection.
     let sel = usde_urdf::Selection {

@@ -7,7 +7,7 @@
 //! ```
 //!
 //! Literally, (28) enters (1) with a plus sign: at rest it equals `sat(tau)` and pushes along the
-//! torque, the opposite of physical friction (SPEC pitfall 6). [`FrictionSign::Paper`] keeps it
+//! torque, the opposite of physical friction. [`FrictionSign::Paper`] keeps it
 //! as printed (what the paper simulated); [`FrictionSign::Physical`] negates it, so that it
 //! opposes motion and, at rest, cancels the torque up to `zeta`. `d` is continuous in `q'`
 //! (`sign` is multiplied by `1 - exp(-(q'/ell)^2)`); its kinks come from the saturation.

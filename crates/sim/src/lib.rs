@@ -4,7 +4,7 @@
 //! paper's friction disturbance (28)-(30) and additive disturbances; continuous execution (plant,
 //! filters and observer as one ODE) and sampled-data execution (zero-order-held torque, plant
 //! sub-steps, sensor models); references; the true `eps`, `d` and `H` recorded beside every
-//! estimate; the metrics of SPEC section 5; scenarios as TOML data; and estimation from a
+//! estimate; the metrics (`rmse_e`, `max_abs_e_late`, `rms_est_err`); scenarios as TOML data; and estimation from a
 //! recorded log ([`offline`]) read in a robot's own layout ([`log`]).
 //!
 //! Results ([`Trace`], [`Metrics`]) are plain data, for the CLI and for bindings alike.

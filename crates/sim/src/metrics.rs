@@ -1,4 +1,4 @@
-//! Metrics of SPEC section 5, per joint: `rmse_e` over the whole run, `max_abs_e_late` over the
+//! The metrics of a run, per joint: `rmse_e` over the whole run, `max_abs_e_late` over the
 //! last half, and `rms_est_err` (estimate minus the true quantity it estimates: `eps` for the
 //! USDE, `d` for the MUDE, NDO and GMO; none for PD) over `[1 s, end]`.
 

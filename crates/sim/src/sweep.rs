@@ -324,7 +324,7 @@ pub struct Row {
     pub joint: usize,
     /// How the run ended (the same on each of its joints' rows).
     pub status: Outcome,
-    /// SPEC section 5: RMS tracking error [rad or m].
+    /// RMS tracking error over the run [rad or m].
     pub rmse_e: f64,
     /// Largest |e| over the last half.
     pub max_abs_e_late: f64,

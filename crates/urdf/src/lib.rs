@@ -1088,7 +1088,10 @@ impl UrdfArm {
 
     /// A chain error, with the joint named.
     fn chain_message(&self, e: &ChainError) -> String {
-        format!("joint `{}`: {}", self.joint_names[e.index()], e.reason())
+        match e.index() {
+            Some(i) => format!("joint `{}`: {}", self.joint_names[i], e.reason()),
+            None => e.reason().to_string(),
+        }
     }
 }
 pub use usde_core::with_dof;

@@ -7,7 +7,7 @@
 //! p = sigma X q',  L = sigma X M^-1(q)
 //! ```
 //!
-//! (the paper prints `C + G` for `C q' + G` and `d' = z + p` for `d_hat = z + p`, SPEC pitfall 5).
+//! (the paper prints `C + G` for `C q' + G` and `d' = z + p` for `d_hat = z + p`, two typos).
 //! `X` is the lower-triangular matrix of ones, so `p_i = sigma (q1' + ... + qi')`; for two joints
 //! it is the paper's `[[1, 0], [1, 1]]`. Then `d_hat' = L (d - d_hat)`. Initial state
 //! `z(0) = -p(q'(0))`, so `d_hat(0) = 0`. Reads `M` (for `M^-1`) and the bias `C q' + G`.

@@ -23,7 +23,7 @@
 //! `F_f[n+1] = a F_f[n] + (1-a) F[n]`, `tau_f[n] = a tau_f[n-1] + (1-a) tau[n-1]` and `1/k`
 //! replaced by `(1-a)/Ts`, that is `eps_hat[n] = (1-a)/Ts (F[n] - F_f[n]) - tau_f[n]`; but
 //! unlike that form it stays exact when `h` changes (the `F_f` terms stop cancelling when the
-//! gain `(1-a)/h` changes, SPEC section 7). The memory starts at zero (`F_f(0) = 0`), so the
+//! gain `(1-a)/h` changes). The memory starts at zero (`F_f(0) = 0`), so the
 //! first sample gives `(1-a)/h F[0]`, as (9) does. A constant `eps` is recovered exactly once
 //! the transient `a^n` has died out. `(1-a)/h -> 1/k` as `h -> 0`.
 

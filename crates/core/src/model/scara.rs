@@ -5,12 +5,12 @@
 //!      [b l2^2 + g l1 l2 c2,             b l2^2            ]]
 //! alpha = m1/4 + m2 + m3 + m4,  beta = m3/4 + m4,  gamma = m3/2 + m4
 //! ```
-//! (the paper prints `m_{1/4}` for `m1/4`, SPEC pitfall 3). With `h = gamma l1 l2 sin q2`:
+//! (the paper prints `m_{1/4}` for `m1/4`, a typo). With `h = gamma l1 l2 sin q2`:
 //!
 //! * Christoffel `C = [[-h q2', -h (q1' + q2')], [h q1', 0]]`, for which `M' - 2C` is skew
 //!   (Property 1). The default.
 //! * Printed `C = [[-2 h q2', -h q2'], [h q1', 0]]`, as in (26): the same `C q'`, but `M' - 2C`
-//!   is not skew (SPEC pitfall 2). Selectable, to show the difference.
+//!   is not skew (a typo in the paper). Selectable, to show the difference.
 
 use super::{Data, Needs, RobotModel};
 use crate::error::{positive, Error};

@@ -1,5 +1,5 @@
 //! An arm's dynamic parameters identified from logs of `t`, `q`, `q'`, `tau`: no acceleration, no
-//! `M^-1` (the paper's future work, Remark 5; SPEC section 8).
+//! `M^-1` (the paper's future work, Remark 5).
 //!
 //! With `p = M(q) q' + I_a q'` (rotor inertia `I_a` per joint) and the paper's
 //! `H = G - C^T q'`, the equation of motion is `p' + H + tau_fr(q') = tau` (no external
@@ -13,7 +13,7 @@
 //! `theta = (pi, I_a, f_v, f_c)` (`pi` the ten standard parameters of each body,
 //! [`usde_core::model::Regressors`]). Each side is filtered by the USDE's own low-pass (6),
 //! sampled exactly on the measured interval, `x[n] = a x[n-1] + (1 - a) u[n]` with
-//! `a = exp(-h / k)`, as the sampled USDE filters `F` and `tau` (SPEC section 7): the filtered
+//! `a = exp(-h / k)`, as the sampled USDE filters `F` and `tau` (exact discretization of (6)): the filtered
 //! equation `X theta = y` holds row by row, for a jittering `dt`, from the first row on (both
 //! sides start at zero), and `k` attenuates the noise of `(p[n] - p[n-1]) / h` (Remark 2).
 //!

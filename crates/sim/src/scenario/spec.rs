@@ -307,20 +307,46 @@ impl Spec {
                 },
             });
         }
+        // The reference's acceleration must be a number too (`A omega^2`, `target / smoothing^2`):
+        // else the first tick's torque is not finite and the field to blame is hidden.
+        let accelerating = |field: &str, what: String, peak: f64, scale: f64| {
+            if (peak * scale).is_finite() {
+                Ok(())
+            } else {
+                Err(check.fail(field, what))
+            }
+        };
+        let largest = |v: &[f64]| v.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
         let reference = match &file.reference {
-            ReferenceSpec::Sine { amplitude, omega } => ReferenceValues::Sine {
-                amplitude: check.values("reference.amplitude", amplitude, n, false)?,
-                omega: check.positive("reference.omega", *omega)?,
-            },
+            ReferenceSpec::Sine { amplitude, omega } => {
+                let amplitude = check.values("reference.amplitude", amplitude, n, false)?;
+                let omega = check.positive("reference.omega", *omega)?;
+                let what = format!(
+                    "{omega:e} is too large: amplitude x omega^2, the reference's acceleration, is \
+                     not a finite number"
+                );
+                accelerating("reference.omega", what, largest(&amplitude), omega * omega)?;
+                ReferenceValues::Sine { amplitude, omega }
+            }
             ReferenceSpec::Step {
                 target,
                 start,
                 smoothing,
-            } => ReferenceValues::Step {
-                target: check.values("reference.target", target, n, false)?,
-                start: check.finite("reference.start", *start)?,
-                smoothing: check.positive("reference.smoothing", *smoothing)?,
-            },
+            } => {
+                let target = check.values("reference.target", target, n, false)?;
+                let smoothing = check.positive("reference.smoothing", *smoothing)?;
+                let what = format!(
+                    "{smoothing:e} is too small: target / smoothing^2, the reference's \
+                     acceleration, is not a finite number"
+                );
+                let scale = 1.0 / (smoothing * smoothing);
+                accelerating("reference.smoothing", what, largest(&target), scale)?;
+                ReferenceValues::Step {
+                    target,
+                    start: check.finite("reference.start", *start)?,
+                    smoothing,
+                }
+            }
         };
         // Every gain has its default (`usde_core::compose::defaults`), as the bindings do: `K`
         // the default bandwidth times each joint's `M_ii` at the zero pose of the controllers'

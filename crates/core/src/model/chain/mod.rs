@@ -287,18 +287,22 @@ pub enum ChainError {
         /// Index of the moving joint.
         index: usize,
     },
+    /// The gravity vector is not finite (no joint's fault).
+    Gravity,
 }
 
 impl ChainError {
-    /// The moving joint (0-based, root to tip) whose body or motion is at fault.
-    pub fn index(&self) -> usize {
+    /// The moving joint (0-based, root to tip) whose body or motion is at fault; `None` for
+    /// the gravity vector, which is the whole arm's.
+    pub fn index(&self) -> Option<usize> {
         match *self {
             ChainError::Mass { index }
             | ChainError::Inertia { index }
             | ChainError::NotFinite { index }
             | ChainError::Singular { index }
             | ChainError::Armature { index }
-            | ChainError::Friction { index } => index,
+            | ChainError::Friction { index } => Some(index),
+            ChainError::Gravity => None,
         }
     }
 
@@ -319,13 +323,17 @@ impl ChainError {
                 "its friction (damping, Coulomb) must be finite and not negative, and the Coulomb \
                  velocity positive"
             }
+            ChainError::Gravity => "`gravity` must be 3 finite numbers [m/s^2]",
         }
     }
 }
 
 impl core::fmt::Display for ChainError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "joint {}: {}", self.index(), self.reason())
+        match self.index() {
+            Some(index) => write!(f, "joint {index}: {}", self.reason()),
+            None => f.write_str(self.reason()),
+        }
     }
 }
 
@@ -374,6 +382,9 @@ impl<T: Real, const N: usize> PartialEq for Chain<N, T> {
 impl<T: Real, const N: usize> Chain<N, T> {
     /// A chain from its links (root to tip) and the gravity vector in the root frame.
     pub fn new(links: [Link<T>; N], gravity: Vector3<T>) -> Result<Self, ChainError> {
+        if !gravity.iter().all(|x| x.is_finite()) {
+            return Err(ChainError::Gravity);
+        }
         for (index, l) in links.iter().enumerate() {
             if !(l.mass.is_finite() && l.mass >= T::zero()) {
                 return Err(ChainError::Mass { index });
@@ -382,7 +393,7 @@ impl<T: Real, const N: usize> Chain<N, T> {
                 && l.origin.rotation.coords.iter().all(|x| x.is_finite())
                 && l.axis.iter().all(|x| x.is_finite())
                 && l.com.iter().all(|x| x.is_finite());
-            if !finite || !gravity.iter().all(|x| x.is_finite()) {
+            if !finite {
                 return Err(ChainError::NotFinite { index });
             }
             let i = l.inertia;

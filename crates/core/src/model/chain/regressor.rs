@@ -1,6 +1,6 @@
 //! The dynamics as linear functions of the bodies' inertial parameters: the regressors of the
 //! momentum `p = M(q) q' = Y_p(q, q') pi`, of the paper's `H = G - C^T q' = Y_H(q, q') pi` (the
-//! GMO's `beta`; SPEC section 8) and of the inverse dynamics `tau = Y(q, q', q'') pi`.
+//! GMO's `beta`) and of the inverse dynamics `tau = Y(q, q', q'') pi`.
 //!
 //! `pi` holds ten standard parameters per body, in Pinocchio's order (`toDynamicParameters`):
 //! `[m, m c_x, m c_y, m c_z, I_xx, I_xy, I_yy, I_xz, I_yz, I_zz]`, with `c` the centre of mass
