@@ -19,3 +19,9 @@ for name, arm in [("SCARA", usde.Arm.scara()),
         step = lambda: ctl.step(q, qd, q_d, zero, zero, dt=1e-3)
         runs = [min(timeit.repeat(step, number=20000, repeat=5)) / 20000 * 1e6 for _ in range(3)]
         print(f"{name} {kind}: {min(runs):.2f} us per ctl.step (best of 3 x 5 x 20000)")
+    # The same step with Python lists (each converted item by item).
+    ql, qdl, q_dl, zl = q.tolist(), qd.tolist(), q_d.tolist(), zero.tolist()
+    ctl = usde.Controller(arm, "mude")
+    step = lambda: ctl.step(ql, qdl, q_dl, zl, zl, dt=1e-3)
+    runs = [min(timeit.repeat(step, number=20000, repeat=5)) / 20000 * 1e6 for _ in range(3)]
+    print(f"{name} mude, lists: {min(runs):.2f} us per ctl.step (best of 3 x 5 x 20000)")

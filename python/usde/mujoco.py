@@ -9,7 +9,9 @@ of what the estimators estimate, from MuJoCo's forces at each sample (see `run`)
 `load(path)` reads a URDF with MuJoCo's own URDF importer, visual geometry discarded and fixed
 links kept as bodies (`fusestatic="false"`), so that MuJoCo's model is the same rigid-body model
 as usde's `Arm.from_urdf(path)`: tests/python/test_mujoco.py checks that MuJoCo's `mj_fullM`
-and `qfrc_bias` equal usde's `M` and `C q' + G` on the shipped arms.
+and `qfrc_bias` equal usde's `M` and `C q' + G` on the shipped arms. Its meshes are found as the
+3-D view finds them (`package://`, `file://`, relative; ROS_PACKAGE_PATH), so a description
+package's URDF loads where it lies, with its collision meshes.
 
 MuJoCo's compiler refuses an inertia that violates the triangle inequality (A + B >= C) unless
 `balanceinertia` is set, which then changes that inertia: `load(path, balance_inertia=True)`
@@ -31,10 +33,52 @@ mujoco = require("mujoco", "usde.mujoco")
 __all__ = ["load", "mass_matrix", "run", "spec"]
 
 
+# The mesh formats MuJoCo decodes (not Collada's .dae).
+_MESH_FORMATS = (".stl", ".obj", ".msh")
+
+
+def _meshes(path: str | os.PathLike[str], text: str) -> str:
+    """`text` with every `<mesh filename>` made the absolute path of the file it names, resolved
+    as the 3-D view and `usde identify` resolve it (`package://` under a folder named after the
+    package above the URDF, or on ROS_PACKAGE_PATH; `file://`; relative to the URDF's folder).
+
+    MuJoCo reads a visual mesh even when it discards it, and decodes STL, OBJ and MSH only: a
+    visual whose mesh cannot be found or read is left out (MuJoCo drops visuals anyway), and so
+    is a collision of a format it cannot read, with a warning naming it (the body's
+    `<inertial>` still gives its dynamics). A collision mesh that cannot be found is an error."""
+    from ._usde import _resolve_mesh
+
+    def element(m: re.Match[str]) -> str:
+        block, kind = m.group(0), m.group(1)
+        found = re.search(r"""<mesh\b[^>]*?\bfilename\s*=\s*(["'])(.*?)\1""", block, re.S)
+        if found is None:
+            return block
+        name = found.group(2)
+        resolved = _resolve_mesh(os.fspath(path), name)
+        if resolved is None:
+            if kind == "visual":
+                return ""
+            raise ValueError(
+                f"{path}: collision mesh {name!r} not found (looked beside the URDF, for a folder "
+                "named after its package above it, and on ROS_PACKAGE_PATH)")
+        if not str(resolved).lower().endswith(_MESH_FORMATS):
+            if kind == "collision":
+                warnings.warn(f"{path}: collision mesh {name!r} left out: MuJoCo reads STL, OBJ "
+                              "and MSH meshes only (the body's <inertial> is kept)", stacklevel=5)
+            return ""
+        quote = found.group(1)
+        start, end = found.span(2)
+        return block[:start] + str(resolved).replace(quote, "") + block[end:]
+
+    return re.sub(r"<(visual|collision)\b.*?</\1\s*>", element, text, flags=re.S)
+
+
 def _urdf(path: str | os.PathLike[str], balance_inertia: bool) -> str:
-    """The URDF's text with MuJoCo's compiler options for usde's model (see `load`)."""
-    text = open(path, encoding="utf-8").read()
-    options = 'discardvisual="true" fusestatic="false"'
+    """The URDF's text with its meshes resolved and MuJoCo's compiler options for usde's model
+    (see `load`)."""
+    text = _meshes(path, open(path, encoding="utf-8").read())
+    # strippath: MuJoCo's URDF importer otherwise keeps a mesh's file name only.
+    options = 'discardvisual="true" fusestatic="false" strippath="false"'
     if balance_inertia:
         options += ' balanceinertia="true"'
         warnings.warn(f"{path}: MuJoCo's balanceinertia may change inertias that violate the "

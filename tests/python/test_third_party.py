@@ -153,3 +153,60 @@ def test_a_runaway_stops_pushing():
     ctl.reset()
     ctl.step(zero, zero, zero)
     assert ctl.status == "ok"
+
+
+@pytest.mark.parametrize("path,tip", CORPUS, ids=[p.name for p, _ in CORPUS])
+def test_each_file_loads_in_mujoco_with_its_collision_meshes(path, tip):
+    """`usde.mujoco.load` finds a description package's meshes where the 3-D view finds them
+    (`package://example-robot-data/...` from the installed package's folders): every collision
+    mesh MuJoCo can decode is in the model, the same bodies usde reads."""
+    mujoco = pytest.importorskip("mujoco")
+    import re
+
+    import usde.mujoco as um
+
+    text = path.read_text()
+    collisions = re.findall(r"<collision\b.*?</collision\s*>", text, re.S)
+    meshes = [re.search(r'filename="([^"]+)"', c) for c in collisions]
+    names = [m.group(1) for m in meshes if m]
+    readable = [n for n in names if n.lower().endswith((".stl", ".obj"))]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model, data = um.load(path)
+    left_out = [str(w.message) for w in caught if "left out" in str(w.message)]
+    assert len(left_out) == len(names) - len(readable), left_out
+    # One MuJoCo mesh per distinct readable collision file, each read from a real file.
+    assert model.nmesh == len(set(readable)), (model.nmesh, readable)
+    for i in range(model.nmesh):
+        assert model.mesh_vertnum[i] > 0
+    mesh_geoms = int(np.sum(model.geom_type == mujoco.mjtGeom.mjGEOM_MESH))
+    assert mesh_geoms == len(readable)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        arm = usde.Arm.from_urdf(path, tip=tip)
+    assert model.nv >= arm.dof
+
+
+def test_a_collision_mesh_that_cannot_be_found_is_named(tmp_path):
+    import usde.mujoco as um
+
+    pytest.importorskip("mujoco")
+    text = (ROOT / "models/vertical-2r.urdf").read_text()
+    text = text.replace(
+        "</link>",
+        '<collision><geometry><mesh filename="package://nowhere/meshes/a.stl"/></geometry></collision></link>',
+        1,
+    )
+    path = tmp_path / "arm.urdf"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=r"collision mesh 'package://nowhere/meshes/a.stl' not found"):
+        um.load(path)
+    # A relative mesh beside the file is found (and a visual one that is missing is dropped).
+    (tmp_path / "meshes").mkdir()
+    (tmp_path / "meshes" / "a.stl").write_bytes(
+        (ROBOTS / "so_arm_description/meshes/so101/base_motor_holder_so101_v1.stl").read_bytes())
+    text = text.replace("package://nowhere/meshes/a.stl", "meshes/a.stl").replace(
+        "</link>", '<visual><geometry><mesh filename="gone.dae"/></geometry></visual></link>', 1)
+    path.write_text(text)
+    model, _ = um.load(path)
+    assert model.nmesh == 1

@@ -94,7 +94,10 @@ pub fn run(r: &Request) -> Result<String> {
     if back.links.len() != st.identification.identified.links.len() {
         bail!("the identified URDF does not read back as the identified arm");
     }
-    let (id, report, urdf, held_out) = (&st.identification, &st.report, &st.urdf, st.held_out);
+    let (id, report, held_out) = (&st.identification, &st.report, st.held_out);
+    // Written into --out, its meshes must still be found from there.
+    let urdf =
+        &usde_urdf::view::with_meshes_from(&st.urdf, urdf_path, &r.out.join("identified.urdf"));
     figures::register_font()?;
     let mut staging = Staging::create(r.out)?;
     staging.write_with("identified.urdf", |w| w.write_all(urdf.as_bytes()))?;

@@ -250,3 +250,51 @@ fn bad_input_is_a_one_line_error_and_writes_nothing() {
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
 }
+
+/// identified.urdf is written into --out, away from the file it came from: a mesh given
+/// relative to the old folder, or as a `package://` found by walking up from it, becomes the
+/// `file://` URI of the same file, so the 3-D view and MuJoCo still find it.
+#[test]
+fn the_identified_urdf_keeps_its_meshes_resolvable_from_where_it_is_written() {
+    let tmp = tempfile::tempdir().unwrap();
+    let runs = logs(&tmp.path().join("runs"));
+    let pkg = tmp.path().join("ws").join("arm_description");
+    fs::create_dir_all(pkg.join("urdf")).unwrap();
+    fs::create_dir_all(pkg.join("meshes")).unwrap();
+    fs::write(pkg.join("meshes/a.stl"), "solid a\nendsolid a\n").unwrap();
+    fs::write(pkg.join("urdf/b.stl"), "solid b\nendsolid b\n").unwrap();
+    let text = fs::read_to_string(repo().join("models/vertical-2r.urdf"))
+        .unwrap()
+        .replacen(
+            "</link>",
+            "<collision><geometry><mesh filename=\"package://arm_description/meshes/a.stl\"/></geometry></collision><visual><geometry><mesh filename=\"b.stl\"/></geometry></visual></link>",
+            1,
+        );
+    let urdf = pkg.join("urdf/arm.urdf");
+    fs::write(&urdf, text).unwrap();
+    let out = tmp.path().join("elsewhere/id");
+    let o = usde(&[
+        "identify",
+        "--arm",
+        urdf.to_str().unwrap(),
+        "--log",
+        runs.join("mude.csv").to_str().unwrap(),
+        "--columns",
+        MEASURED,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let written = fs::read_to_string(out.join("identified.urdf")).unwrap();
+    for file in [pkg.join("meshes/a.stl"), pkg.join("urdf/b.stl")] {
+        let uri = format!("file://{}", file.display());
+        assert!(
+            written.contains(&format!("filename=\"{uri}\"")),
+            "{written}"
+        );
+        assert_eq!(
+            usde_urdf::view::resolve_mesh(&out.join("identified.urdf"), &uri),
+            Some(file)
+        );
+    }
+}

@@ -121,11 +121,8 @@ impl Floats {
 pub(crate) fn floats(name: &str, a: &Bound<'_, PyAny>, n: usize) -> PyResult<Floats> {
     let count = |got: usize| value_error(format!("`{name}` needs {n} entries, got {got}"));
     let mut buf = [0.0; MAX_DOF];
-    if is_complex(a)? {
-        return Err(value_error(format!(
-            "`{name}`: complex values are not accepted (expected {n} real numbers)"
-        )));
-    }
+    // A float64 array first: it is what a loop passes every tick, and it cannot be complex (the
+    // complex check's attribute lookups cost more than the tick's Rust step).
     if let Ok(arr) = a.extract::<PyReadonlyArray1<'_, f64>>() {
         if arr.len() != n || n > MAX_DOF {
             return Err(count(arr.len()));
@@ -134,6 +131,11 @@ pub(crate) fn floats(name: &str, a: &Bound<'_, PyAny>, n: usize) -> PyResult<Flo
             *b = *x;
         }
         return Ok(Floats { buf, n });
+    }
+    if is_complex(a)? {
+        return Err(value_error(format!(
+            "`{name}`: complex values are not accepted (expected {n} real numbers)"
+        )));
     }
     let expected = || value_error(format!("`{name}`: expected {n} numbers"));
     let items: Vec<Bound<'_, PyAny>> = a
@@ -160,6 +162,15 @@ pub(crate) fn float_vec(name: &str, a: &Bound<'_, PyAny>, n: usize) -> PyResult<
     Ok(floats(name, a, n)?.as_slice().to_vec())
 }
 
+/// The file a URDF's `<mesh filename>` names, resolved as the 3-D view resolves it
+/// (`package://` under a folder named after the package above the URDF or on
+/// `ROS_PACKAGE_PATH`, `file://`, or relative to the URDF's folder); None if no such file exists.
+/// For `usde.mujoco`.
+#[pyfunction]
+fn _resolve_mesh(urdf: std::path::PathBuf, filename: &str) -> Option<std::path::PathBuf> {
+    usde_urdf::view::resolve_mesh(&urdf, filename)
+}
+
 #[pymodule]
 fn _usde(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::Arm>()?;
@@ -175,6 +186,7 @@ fn _usde(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(log::estimate, m)?)?;
     m.add_function(wrap_pyfunction!(log::detect, m)?)?;
     m.add_function(wrap_pyfunction!(identify::identify, m)?)?;
+    m.add_function(wrap_pyfunction!(_resolve_mesh, m)?)?;
     let kinds: Vec<&str> = usde_core::compose::Kind::ALL
         .iter()
         .map(|k| k.name())

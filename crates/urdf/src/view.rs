@@ -231,6 +231,45 @@ pub fn resolve_mesh(urdf: &Path, filename: &str) -> Option<PathBuf> {
     std::env::split_paths(&paths).find_map(|p| found(p.join(package).join(inside)))
 }
 
+/// `text`, a URDF read from `from`, as it must be to be written at `to`: every `<mesh
+/// filename>` that [`resolve_mesh`] finds from `from` but not from `to` (a path relative to the
+/// old folder, a `package://` found by walking up from it) becomes the `file://` URI of the file
+/// it named; one still found from `to` (an absolute path, a package on `ROS_PACKAGE_PATH`) or
+/// found from neither is kept as written.
+pub fn with_meshes_from(text: &str, from: &Path, to: &Path) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(at) = rest.find("<mesh") {
+        let tag_end = rest[at..].find('>').map_or(rest.len(), |e| at + e);
+        let tag = &rest[at..tag_end];
+        let value = tag.find("filename").and_then(|f| {
+            let after = tag[f + "filename".len()..].trim_start().strip_prefix('=')?;
+            let after = after.trim_start();
+            let quote = after.chars().next().filter(|c| *c == '"' || *c == '\'')?;
+            let start = at + tag.len() - after.len() + 1;
+            let len = after[1..].find(quote)?;
+            Some((start, start + len))
+        });
+        let Some((start, end)) = value else {
+            out.push_str(&rest[..tag_end]);
+            rest = &rest[tag_end..];
+            continue;
+        };
+        let name = &rest[start..end];
+        out.push_str(&rest[..start]);
+        match (resolve_mesh(to, name), resolve_mesh(from, name)) {
+            (None, Some(file)) => {
+                let file = std::path::absolute(&file).unwrap_or(file);
+                out.push_str(&format!("file://{}", file.display()));
+            }
+            _ => out.push_str(name),
+        }
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -350,6 +389,31 @@ mod tests {
         let file = format!("file://{}", mesh.display());
         assert_eq!(resolve_mesh(&urdf, &file), Some(mesh.clone()));
         assert_eq!(resolve_mesh(&urdf, "package://pkg/meshes/none.stl"), None);
+        // Written elsewhere, the file keeps every mesh it could find: those no longer found from
+        // there become file:// URIs, the rest stay as written.
+        let text = r#"<mesh filename="package://pkg/meshes/b.stl"/> <mesh scale="1 1 1" filename='package://pkg/meshes/none.stl'/> <mesh filename="/abs/x.stl"/>"#;
+        let away = std::env::temp_dir()
+            .join("usde-view-test-away")
+            .join("identified.urdf");
+        let moved = with_meshes_from(text, &urdf, &away);
+        let file = resolve_mesh(&urdf, "package://pkg/meshes/b.stl").unwrap();
+        let file = std::path::absolute(&file).unwrap();
+        assert_eq!(
+            moved,
+            format!(
+                r#"<mesh filename="file://{}"/> <mesh scale="1 1 1" filename='package://pkg/meshes/none.stl'/> <mesh filename="/abs/x.stl"/>"#,
+                file.display()
+            )
+        );
+        assert_eq!(
+            resolve_mesh(&away, &format!("file://{}", file.display())),
+            Some(file)
+        );
+        assert_eq!(
+            with_meshes_from(text, &urdf, &urdf),
+            text,
+            "found from both: kept"
+        );
         assert_eq!(resolve_mesh(&urdf, "package://nopkg/meshes/b.stl"), None);
         std::fs::remove_dir_all(&root).unwrap();
     }
