@@ -216,10 +216,12 @@ pub enum Command {
     Detect {
         #[command(flatten)]
         arm: ArmArgs,
-        /// The log, read as for `usde estimate` (repeat it for one file per signal).
+        /// The log, read as for `usde estimate`: one file (text or a bag), or one loop's files
+        /// as a.csv+b.csv (or --log repeated); a suffix @LAYOUT.toml gives it its own layout.
         #[arg(long, value_name = "LOG", required = true)]
-        log: Vec<PathBuf>,
-        /// The logs' layout in one line, as for `usde estimate`.
+        log: Vec<String>,
+        /// The logs' layout in one line, as for `usde estimate` (a log's own @LAYOUT.toml
+        /// replaces it for that log).
         #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
         columns: Option<String>,
         /// The logs' layout as a TOML file.
@@ -243,10 +245,11 @@ pub enum Command {
         /// 20,20,18,18,16,14,12).
         #[arg(long, value_name = "LIST", value_parser = numbers, conflicts_with = "calibrate", required_unless_present = "calibrate")]
         threshold: Option<Numbers>,
-        /// A contact-free log to calibrate the thresholds on (read as --log is; repeat it for
-        /// one file per signal).
+        /// A contact-free log to calibrate the thresholds on, read as --log is (a.csv+b.csv for
+        /// one loop's files, @LAYOUT.toml for its own layout); repeat it for several
+        /// experiments, calibrated as one (the band covers them all).
         #[arg(long, value_name = "LOG")]
-        calibrate: Vec<PathBuf>,
+        calibrate: Vec<String>,
         /// Calibrate a band scheduled on |q'| and |tau| instead of one number per joint.
         #[arg(long, requires = "calibrate")]
         scheduled: bool,

@@ -4,7 +4,7 @@
 //! thresholds that are static, or calibrated from a contact-free log (its extreme, or a band
 //! scheduled on `|q'|` and `|tau|`), times a stated margin ([`usde_sim::detect`]).
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
@@ -13,7 +13,7 @@ use usde_core::dynamic::DynArm;
 use usde_core::estimator::Quantity;
 use usde_sim::detect::{BandValues, Calibration, Contact, Found, Residual};
 
-use crate::estimate::{open, shown, warn_if_coarse};
+use crate::estimate::{open, shown, warn_if_coarse, LogSpec};
 use crate::figures;
 use crate::output::Staging;
 use usde_cli::args::ArmArgs;
@@ -22,9 +22,10 @@ use usde_cli::args::ArmArgs;
 pub enum Thresholds<'a> {
     /// Per joint (one value: every joint).
     Static(&'a [f64]),
-    /// From the contact-free log `log` (one file or one loop's files).
+    /// From the contact-free logs `logs` (experiments, each one file or one loop's files, each
+    /// in the command's layout or its own), calibrated as one.
     Calibrated {
-        log: &'a [PathBuf],
+        logs: &'a [LogSpec],
         how: Calibration,
         margin: f64,
     },
@@ -33,7 +34,7 @@ pub enum Thresholds<'a> {
 /// What `usde detect` was asked.
 pub struct Request<'a> {
     pub arm: &'a ArmArgs,
-    pub log: &'a [PathBuf],
+    pub log: &'a LogSpec,
     pub columns: Option<&'a str>,
     pub layout: Option<&'a Path>,
     pub estimator: Kind,
@@ -52,13 +53,19 @@ fn residual(
     r: &Request,
     arm: &DynArm,
     names: &[String],
-    files: &[PathBuf],
+    spec: &LogSpec,
 ) -> Result<(Residual, usde_sim::log::Log)> {
+    let files = &spec.files;
+    // A log's own layout replaces the command's.
+    let (columns, layout) = match &spec.layout {
+        Some(own) => (None, Some(own.as_path())),
+        None => (r.columns, r.layout),
+    };
     let (log, config) = open(
         files,
         names,
-        r.columns,
-        r.layout,
+        columns,
+        layout,
         r.estimator,
         r.k,
         r.sigma,
@@ -138,11 +145,25 @@ pub fn run(r: &Request) -> Result<String> {
             };
             (BandValues::fixed(base), None, None, "static".to_string())
         }
-        Thresholds::Calibrated { log, how, margin } => {
-            let (free, _) = residual(r, &arm, &names, log)?;
-            let band = free
-                .calibrate(*how, *margin, r.settle)
-                .map_err(|e| anyhow::anyhow!("--calibrate {}: {e}", shown(log)))?;
+        Thresholds::Calibrated { logs, how, margin } => {
+            let mut free = Vec::with_capacity(logs.len());
+            for log in *logs {
+                let (x, _) = residual(r, &arm, &names, log)?;
+                let rows = x.settled(r.settle).t.len();
+                if rows < 10 {
+                    bail!(
+                        "--calibrate {}: {rows} samples after its first {} s (--settle): too few \
+                         to calibrate",
+                        log.shown(),
+                        r.settle
+                    );
+                }
+                free.push(x);
+            }
+            let named: Vec<String> = logs.iter().map(LogSpec::shown).collect();
+            let band = Residual::experiments(&free, r.settle)
+                .calibrate(*how, *margin, 0.0)
+                .map_err(|e| anyhow::anyhow!("--calibrate {}: {e}", named.join(", ")))?;
             if let Some(w) = usde_sim::detect::release_warning(*margin, r.release) {
                 eprintln!("warning: --release: {w}");
             }
@@ -150,10 +171,15 @@ pub fn run(r: &Request) -> Result<String> {
                 Calibration::Extreme => "calibrated (extreme)",
                 Calibration::Scheduled => "calibrated (scheduled on |q'| and |tau|)",
             };
-            (band, Some(*margin), Some(shown(log)), scheme.to_string())
+            (
+                band,
+                Some(*margin),
+                Some(named.join(", ")),
+                scheme.to_string(),
+            )
         }
     };
-    let shown_log = shown(r.log);
+    let shown_log = r.log.shown();
     let (whole, log) = residual(r, &arm, &names, r.log)?;
     let x = whole.settled(r.settle);
     if x.t.is_empty() {

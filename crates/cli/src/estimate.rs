@@ -26,6 +26,60 @@ pub fn shown(files: &[std::path::PathBuf]) -> String {
         .join(" + ")
 }
 
+/// One log as a flag gives it: `FILE`, several files of one loop as `a.csv+b.csv`, either with
+/// its own layout as a suffix `@LAYOUT.toml` (so that one command can take a bag and a CSV of
+/// another layout).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogSpec {
+    pub files: Vec<std::path::PathBuf>,
+    pub layout: Option<std::path::PathBuf>,
+}
+
+impl LogSpec {
+    /// `spec` read as above: a suffix after the last `@` is a layout if it ends in `.toml`.
+    pub fn parse(spec: &str) -> Self {
+        let (files, layout) = match spec.rsplit_once('@') {
+            Some((files, layout)) if layout.ends_with(".toml") => (files, Some(layout.into())),
+            _ => (spec, None),
+        };
+        Self {
+            files: files
+                .split('+')
+                .map(|s| std::path::PathBuf::from(s.trim()))
+                .collect(),
+            layout,
+        }
+    }
+
+    /// A repeated flag's values as one log: every value's files, and the layout one of them
+    /// gives (two different ones are an error).
+    pub fn joined(flag: &str, values: &[String]) -> Result<Self> {
+        let mut all = Self {
+            files: Vec::new(),
+            layout: None,
+        };
+        for v in values {
+            let one = Self::parse(v);
+            all.files.extend(one.files);
+            match (&all.layout, one.layout) {
+                (Some(a), Some(b)) if *a != b => bail!(
+                    "{flag}: the files of one log have one layout, got {} and {}",
+                    a.display(),
+                    b.display()
+                ),
+                (None, Some(b)) => all.layout = Some(b),
+                _ => {}
+            }
+        }
+        Ok(all)
+    }
+
+    /// The log's files, shown as the messages name them.
+    pub fn shown(&self) -> String {
+        shown(&self.files)
+    }
+}
+
 /// The layout that `--columns` or `--layout` give, else the default.
 pub fn layout_of(columns: Option<&str>, file: Option<&Path>) -> Result<Layout> {
     Ok(match (columns, file) {

@@ -20,6 +20,7 @@ use std::process::ExitCode;
 
 use anyhow::{bail, Context, Result};
 use clap::Parser;
+use estimate::LogSpec;
 use usde_cli::args::{Cli, Command};
 use usde_cli::dynamics;
 use usde_sim::Scenario;
@@ -274,10 +275,13 @@ fn run(cli: Cli) -> Result<()> {
             settle,
             out,
         } => {
+            // Repeated --log: the files of one loop; repeated --calibrate: experiments.
+            let log = LogSpec::joined("--log", &log)?;
+            let calibrate: Vec<LogSpec> = calibrate.iter().map(|c| LogSpec::parse(c)).collect();
             let thresholds = match &threshold {
                 Some(values) => detect::Thresholds::Static(&values.0),
                 None => detect::Thresholds::Calibrated {
-                    log: &calibrate,
+                    logs: &calibrate,
                     how: if scheduled {
                         usde_sim::detect::Calibration::Scheduled
                     } else {

@@ -28,7 +28,7 @@ use pyo3::exceptions::{
     PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyPermissionError, PyValueError,
 };
 use pyo3::prelude::*;
-use pyo3::types::PyComplex;
+use pyo3::types::{PyComplex, PyFloat, PyInt, PyList, PyTuple};
 use usde_core::dof::MAX_DOF;
 
 pyo3::create_exception!(
@@ -132,7 +132,10 @@ pub(crate) fn floats(name: &str, a: &Bound<'_, PyAny>, n: usize) -> PyResult<Flo
         }
         return Ok(Floats { buf, n });
     }
-    if is_complex(a)? {
+    // A list or tuple has no dtype (asking raises, which costs more than the tick): its items
+    // are checked one by one below.
+    let sequence = a.is_instance_of::<PyList>() || a.is_instance_of::<PyTuple>();
+    if !sequence && is_complex(a)? {
         return Err(value_error(format!(
             "`{name}`: complex values are not accepted (expected {n} real numbers)"
         )));
@@ -147,7 +150,9 @@ pub(crate) fn floats(name: &str, a: &Bound<'_, PyAny>, n: usize) -> PyResult<Flo
         return Err(count(items.len()));
     }
     for (b, x) in buf.iter_mut().zip(&items) {
-        if is_complex(x)? {
+        // A float (numpy's float64 is one) or an int is real; anything else is asked.
+        let real = x.is_instance_of::<PyFloat>() || x.is_instance_of::<PyInt>();
+        if !real && is_complex(x)? {
             return Err(value_error(format!(
                 "`{name}`: complex values are not accepted (expected {n} real numbers)"
             )));

@@ -374,6 +374,42 @@ impl Residual {
         }
     }
 
+    /// Several contact-free logs (experiments) calibrated as one: each one's rows from `settle`
+    /// seconds after its own first, one after the other (the band then covers every experiment;
+    /// a later log's start-up is left out as the first's is). A later log's times are shifted
+    /// to follow the earlier ones' by its own first step, so that the whole is calibrated with
+    /// no further settling.
+    pub fn experiments(logs: &[Residual], settle: f64) -> Self {
+        let mut all = Self {
+            t: Vec::new(),
+            r: Vec::new(),
+            qd: Vec::new(),
+            tau: Vec::new(),
+        };
+        for log in logs {
+            let part = log.settled(settle);
+            let shift = match (all.t.last(), part.t.first()) {
+                (Some(&end), Some(&first)) => {
+                    let step = part.t.get(1).map_or(0.0, |&second| second - first);
+                    end + step - first
+                }
+                _ => 0.0,
+            };
+            all.t.extend(part.t.iter().map(|t| t + shift));
+            for (into, from) in [
+                (&mut all.r, part.r),
+                (&mut all.qd, part.qd),
+                (&mut all.tau, part.tau),
+            ] {
+                into.resize(from.len().max(into.len()), Vec::new());
+                for (c, f) in into.iter_mut().zip(from) {
+                    c.extend(f);
+                }
+            }
+        }
+        all
+    }
+
     /// [`calibrate`] on this contact-free residual.
     pub fn calibrate(
         &self,
