@@ -49,7 +49,7 @@ def detect(
     path: str | PathLike[str] | Mapping[str, ArrayLike],
     kind: Kind = "gmo",
     threshold: float | ArrayLike | None = None,
-    calibrate: str | PathLike[str] | Mapping[str, ArrayLike] | None = None,
+    calibrate: str | PathLike[str] | Mapping[str, ArrayLike] | list[str | PathLike[str] | Mapping[str, ArrayLike]] | None = None,
     band: Mapping[str, ArrayLike] | None = None,
     scheduled: bool = False,
     margin: float = 1.5,
@@ -65,7 +65,8 @@ def detect(
     """Collisions along the log at `path` (a file, or a log of arrays as `estimate` takes), as
     `usde detect` finds them: the residual of `kind` ("gmo", "mude" or "ndo": d_hat; "usde": its
     external torque eps_hat + H_f, eq. 4, with the model's H filtered as eps is) against a band per joint, static (`threshold`: one value or one per
-    joint [N m]) or calibrated on the contact-free log `calibrate` (`margin` times its largest
+    joint [N m]) or calibrated on the contact-free log `calibrate` (or a list of logs:
+    experiments calibrated as one band that covers them all; `margin` times its largest
     residual, or with `scheduled` a band on |qd| and |tau|), or a band already calibrated
     (`band`: the "band" an earlier call returns, to score many logs against one calibration); a
     contact after `min_duration` [s] above the band, ended after as long below `release` of it;

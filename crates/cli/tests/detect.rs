@@ -216,3 +216,76 @@ fn bad_requests_are_named_and_write_nothing() {
         assert!(!out.exists(), "{extra:?} wrote {out:?}");
     }
 }
+
+/// Several contact-free experiments calibrate one band that covers them all, each log in its
+/// own layout if it says so (`@LAYOUT.toml`): a second contact-free log with 1 N m more model
+/// error on the shoulder is a false alarm against the first log's band, and none against the
+/// band of both.
+#[test]
+fn several_contact_free_experiments_calibrate_one_band_each_in_its_own_layout() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (urdf, free, _) = logs(tmp.path());
+    // The second experiment: other column names, milliseconds, its own layout file.
+    let friction = 0.5 + 0.8 * (1.0f64 / 0.01).tanh();
+    let mut other = String::from("time_ms;pos_a;pos_b;vel_a;vel_b;eff_a;eff_b\n");
+    for i in 0..=4000 {
+        let t = i as f64 * 1e-3;
+        other += &format!("{};{t};0;1;0;{};0\n", i, friction + 1.0);
+    }
+    let free2 = tmp.path().join("free-2.csv");
+    fs::write(&free2, other).unwrap();
+    let layout = tmp.path().join("other.toml");
+    fs::write(
+        &layout,
+        "delimiter = \"semicolon\"\nt = \"time_ms\"\nt_unit = \"ms\"\nq = \"pos_*\"\ndq = \"vel_*\"\ntau = \"eff_*\"\n",
+    )
+    .unwrap();
+    let detect = |calibrate: &[String], log: &str, out: &str| {
+        let mut args = vec![
+            "detect".to_string(),
+            "--arm".into(),
+            urdf.display().to_string(),
+            "--gravity".into(),
+            "0,0,0".into(),
+            "--urdf-friction".into(),
+            "ignore".into(),
+            "--log".into(),
+            log.into(),
+            "--out".into(),
+            tmp.path().join(out).display().to_string(),
+        ];
+        for c in calibrate {
+            args.extend(["--calibrate".to_string(), c.clone()]);
+        }
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = usde(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        json(&tmp.path().join(out).join("detect.json"))
+    };
+    let own = format!("{}@{}", free2.display(), layout.display());
+    let one = detect(&[free.display().to_string()], &own, "one");
+    assert!(
+        !one["contacts"].as_array().unwrap().is_empty(),
+        "the first log's band is too narrow for the second: {}",
+        one["band"]
+    );
+    let both = detect(&[free.display().to_string(), own.clone()], &own, "both");
+    assert_eq!(both["contacts"], serde_json::json!([]), "{}", both["band"]);
+    let (b1, b2) = (&one["band"]["base"][0], &both["band"]["base"][0]);
+    assert!(b2.as_f64().unwrap() > b1.as_f64().unwrap(), "{b1} {b2}");
+    assert!(
+        both["calibrated_on"]
+            .as_str()
+            .unwrap()
+            .contains("free-2.csv"),
+        "{}",
+        both["calibrated_on"]
+    );
+    // The first log alone, against the band of both: no alarm either.
+    let first = detect(
+        &[free.display().to_string(), own],
+        &free.display().to_string(),
+        "first",
+    );
+    assert_eq!(first["contacts"], serde_json::json!([]));
+}

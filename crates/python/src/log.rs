@@ -331,7 +331,8 @@ fn band_values(b: &Bound<'_, PyAny>, n: usize) -> PyResult<usde_sim::detect::Ban
 /// Collisions along the log at `path` (a file or a dict of arrays, as `estimate` takes), as
 /// `usde detect` finds them: the residual of `kind` ("gmo", "mude" or "ndo": `d_hat`; "usde": its
 /// external torque `eps_hat + H_f`, eq. 4) against a band per joint, static (`threshold`: one value or one per
-/// joint [N m]) or calibrated on the contact-free log `calibrate` (`margin` times its largest
+/// joint [N m]) or calibrated on the contact-free log `calibrate` (or a list of such logs,
+/// experiments calibrated as one band that covers them all; `margin` times its largest
 /// residual, or with `scheduled` a band on |qd| and |tau|), or a band already calibrated
 /// (`band`: the dict {"base", "velocity", "torque"} a call's "band" returns, so that several logs
 /// are scored against one calibration without computing it again); a contact after `min_duration` [s]
@@ -417,10 +418,27 @@ pub(crate) fn detect<'py>(
             if let Some(w) = usde_sim::detect::release_warning(margin, release) {
                 crate::warn(py, &format!("`release`: {w}"))?;
             }
-            let free = Source::from_py("calibrate", free)?;
-            residual(&free)?
-                .calibrate(how, margin, settle)
-                .map_err(|e| value_error(format!("`calibrate` {}: {e}", free.name())))?
+            // One contact-free log, or a list of them: experiments calibrated as one band.
+            let logs: Vec<Bound<'py, PyAny>> = if free.is_instance_of::<pyo3::types::PyList>() {
+                free.try_iter()?.collect::<PyResult<_>>()?
+            } else {
+                vec![free.clone()]
+            };
+            if logs.is_empty() {
+                return Err(value_error(
+                    "`calibrate`: an empty list (give at least one log)",
+                ));
+            }
+            let mut residuals = Vec::with_capacity(logs.len());
+            let mut names = Vec::with_capacity(logs.len());
+            for log in &logs {
+                let source = Source::from_py("calibrate", log)?;
+                residuals.push(residual(&source)?);
+                names.push(source.name());
+            }
+            Residual::experiments(&residuals, settle)
+                .calibrate(how, margin, 0.0)
+                .map_err(|e| value_error(format!("`calibrate` {}: {e}", names.join(", "))))?
         }
         (None, None, None) => return Err(value_error("give `threshold`, `calibrate` or `band`")),
     };
