@@ -6,10 +6,12 @@ The arm, the loop, the motion (minimum-jerk moves between random poses, with hol
 nuisances are collision_panda.py's: MuJoCo is the plant, the GMO's residual at k = 0.02 s is
 checked against a band scheduled on |q'| and |tau| (and the plain largest-residual band), with the
 model's masses 10 % off, unmodelled friction, quantized encoders, a jittering period and torque
-noise ("all (mass +10%)"). Each log is 7 episodes (about 31 s), each from its own random poses.
+noise ("all (mass +10%)", or `--condition`). Each log is 7 episodes (about 31 s), each from its
+own random poses; three calibrate, five are held out.
 
     pip install ".[mujoco]"
-    python examples/mujoco/margin_panda.py            # about 2 min on 2 cores
+    python examples/mujoco/margin_panda.py                          # about 10 s
+    python examples/mujoco/margin_panda.py --condition "mass +20%"
 
 Prints, per scheme, number of calibration logs and margin, the false alarms over the held-out
 logs, and writes nothing.
@@ -62,9 +64,10 @@ def study(condition_name="all (mass +10%)", calibration_logs=(1, 2, 3), held_out
                 options = cp.detection_options(condition, scheme, calibrating[:m])
                 options["margin"] = margin
                 band = usde.detect(arm, checking[0], "gmo", **options)["band"]
-                alarms = sum(len(usde.detect(arm, x, "gmo", band=band, k=cp.K_FILTER,
-                                             min_duration=cp.MIN_DURATION, release=cp.RELEASE,
-                                             settle=cp.SETTLE)["contacts"]) for x in checking)
+                scoring = {k: v for k, v in options.items()
+                           if k not in ("calibrate", "scheduled", "margin")}
+                alarms = sum(len(usde.detect(arm, x, "gmo", band=band, **scoring)["contacts"])
+                             for x in checking)
                 out[(scheme, m, margin)] = (alarms, seconds)
     return out
 
