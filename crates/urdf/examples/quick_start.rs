@@ -1,7 +1,8 @@
 //! The README's Rust quick start (`crates/urdf/tests/readme.rs` checks that the README shows
-//! this file as it is, from `use` on): the default USDE loop on the Puma 560 and the Panda-like
-//! arm, each closed for 3 s around the arm's own rigid-body dynamics. From the repository root:
-//! `cargo run --release -p usde-urdf --example quick_start`.
+//! this file as it is, from `use` on): the default loop of every kind on the Puma 560 and the
+//! Panda-like arm (or on the URDF files given as arguments), each closed for 3 s around the arm's
+//! own rigid-body dynamics. From the repository root:
+//! `cargo run --release -p usde-urdf --example quick_start [FILE.urdf ...]`.
 
 use std::path::Path;
 
@@ -12,13 +13,20 @@ use usde_core::dynamic::{Config, DynController};
 use usde_urdf::{Selection, UrdfArm};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    for file in ["models/puma560.urdf", "models/panda-like.urdf"] {
+    let mut files: Vec<String> = std::env::args().skip(1).collect();
+    if files.is_empty() {
+        files = vec![
+            "models/puma560.urdf".into(),
+            "models/panda-like.urdf".into(),
+        ];
+    }
+    for (file, kind) in files.iter().flat_map(|f| Kind::ALL.map(|k| (f, k))) {
         let urdf = UrdfArm::open(Path::new(file), &Selection::default(), false)?;
         let arm = urdf.dyn_arm([0.0, 0.0, -9.81].into())?;
         let n = arm.dof();
         // The defaults: k = 0.02 s, K = 40 rad/s times each joint's inertia, eta = 1/s;
         // a runaway past pi/2 rad of error or twice the URDF's velocity limit.
-        let mut cfg = Config::new(Kind::Usde, n, 1e-3);
+        let mut cfg = Config::new(kind, n, 1e-3);
         cfg.velocity_limits = Some(urdf.runaway_velocity_limits());
         let mut ctl = DynController::new(&arm, &cfg)?;
 
@@ -34,7 +42,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             );
             // Every tick: the encoders, the measured period, the reference; tau to the drive.
             let status = ctl.step(&q, &qd, 1e-3, None, &q_d, &qd_d, &qdd_d, &mut tau)?;
-            assert_eq!(status, Status::Ok, "{file} at t = {t}");
+            assert_eq!(status, Status::Ok, "{file} with {kind:?} at t = {t}");
             let e = (0..n).fold(0.0_f64, |w, j| w.max((q[j] - q_d[j]).abs()));
             worst = worst.max(e);
             if t >= 2.0 {
@@ -65,9 +73,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         }
         println!(
-            "{file}: {n} joints; largest |q - q_d|: {worst:.1e} rad, {late:.1e} in the last second"
+            "{file} with {}: {n} joints; largest |q - q_d|: {worst:.1e} rad, {late:.1e} in the \
+             last second",
+            kind.label()
         );
-        assert!(late < 0.05, "{file} does not track");
+        assert!(late < 0.05, "{file} with {kind:?} does not track");
     }
     Ok(())
 }
