@@ -34,7 +34,10 @@ def test_simulate_equals_usde_run_to_the_last_bit(tmp_path):
         assert list(ours.columns) == list(cli.columns)
         # Bit for bit: the CSV prints each value's shortest round-trip form.
         assert np.array_equal(ours.to_numpy(), cli.to_numpy()), kind
-        assert res[kind].metrics == metrics["controllers"][kind], kind
+        entry = metrics["controllers"][kind]
+        assert res[kind].metrics == {k: entry[k] for k in res[kind].metrics}, kind
+        assert (res[kind].status, res[kind].status_message) == (
+            entry["status"], entry["status_message"]), kind
 
 
 def test_a_python_loop_of_controller_step_equals_the_rust_sampled_loop():
