@@ -430,7 +430,13 @@ pub struct Config {
 /// bounded push that cannot grow without bound (a joint pushed past its runaway limits by it
 /// stops on [`Status::Runaway`]); and a friction the arm has is compensated stably at any
 /// period, viscous or Coulomb, since the arm's own friction over the held sample,
-/// `f(q'(t)) - f(q'[n])`, is monotone in the deviation and so only dissipates.
+/// `f(q'(t)) - f(q'[n])`, is monotone in the deviation and so only dissipates. Measured
+/// (crates/urdf/tests/third_party.rs): a `friction` of 0.8 taken with `use` on an arm that has
+/// none pushes the 1e-3 kg m^2 wrist of the iiwa-like file to its runaway limit under PD, the
+/// MUDE and the GMO, where the latch stops it. Checking its slope at rest, `F_c / v_c`, as the
+/// viscous one would cut every light joint's identified dry friction twenty to eighty fold (the
+/// Panda's 0.2 to 0.8 N m against `K` of 0.1 to 1), so it is left to `auto` (a published
+/// file's friction is left out) and to the runaway latch.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FrictionCheck {
     /// Cap the joint's viscous friction at the largest stable slope, and say so

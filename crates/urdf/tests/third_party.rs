@@ -361,3 +361,37 @@ fn the_default_gain_knows_the_rotor_inertia() {
     assert!(rotor[6] > 50.0 * bare[6], "{bare:?} {rotor:?}");
     assert_eq!(rotor[..6], bare[..6]);
 }
+
+/// A Coulomb friction is not checked (`FrictionCheck`'s documentation says why): taken with
+/// `use` from a file on an arm that has none, its push drives the light wrist to its runaway
+/// limit under PD, the MUDE and the GMO, and the runaway latch catches it (the NDO's estimate
+/// takes it on and holds). Left out by the default `auto`, every kind tracks.
+#[test]
+fn a_coulomb_friction_the_arm_lacks_is_caught_by_the_runaway_latch() {
+    let text = std::fs::read_to_string(iiwa_path()).unwrap().replace(
+        "<dynamics damping=\"0.5\"/>",
+        "<dynamics damping=\"0.0\" friction=\"0.8\"/>",
+    );
+    assert!(text.contains("friction=\"0.8\""));
+    let urdf = UrdfArm::load("iiwa", &text, &Selection::default()).unwrap();
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let (used, _) = urdf.clone().with_friction_source(UrdfFriction::Use);
+    let (auto, _) = urdf.with_friction_source(UrdfFriction::Auto);
+    let (bare, _, _) = iiwa(UrdfFriction::Ignore);
+    for kind in [Kind::Pd, Kind::Ndo, Kind::Mude, Kind::Gmo] {
+        let mut cfg = Config::new(kind, 7, 1e-3);
+        cfg.velocity_limits = Some(vec![10.0; 7]);
+        let mut ctl = DynController::new(&used.dyn_arm(g).unwrap(), &cfg).unwrap();
+        let (statuses, late) = quick_start(&bare, &mut ctl);
+        let caught = statuses
+            .iter()
+            .any(|s| matches!(s, Status::Runaway { joint: 6, .. }));
+        assert_eq!(caught, kind != Kind::Ndo, "{kind:?}: {statuses:?} {late}");
+        let mut ctl = DynController::new(&auto.dyn_arm(g).unwrap(), &cfg).unwrap();
+        let (statuses, late) = quick_start(&bare, &mut ctl);
+        assert!(
+            statuses == [Status::Ok] && late < 0.05,
+            "{kind:?}: {statuses:?} {late}"
+        );
+    }
+}
