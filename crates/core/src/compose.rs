@@ -440,20 +440,36 @@ mod tests {
         use crate::model::Needs;
         struct Probe;
         impl Compose<2, f64> for Probe {
-            type Output = (Quantity, Needs, &'static str);
+            type Output = (Quantity, Needs, &'static str, &'static str);
             fn pair<E: Estimator<2> + 'static, C: Controller<2> + 'static>(
                 self,
                 _: E,
                 _: C,
             ) -> Self::Output {
-                (E::QUANTITY, E::NEEDS, core::any::type_name::<C>())
+                let (e, c) = (core::any::type_name::<E>(), core::any::type_name::<C>());
+                (E::QUANTITY, E::NEEDS, e, c)
             }
         }
+        // The type's own name, without its path and parameters (`usde_core::estimator::Mude<2>`).
+        fn short(name: &str) -> &str {
+            let bare = name.split('<').next().unwrap_or(name);
+            bare.rsplit("::").next().unwrap_or(bare)
+        }
         let g = Gains::<2>::defaults();
-        for k in Kind::ALL {
-            let (quantity, _, controller) = k.compose(&g, Probe);
+        // Each kind's estimator and controller by type: a swap of two kinds in `compose` (the
+        // MUDE's and the GMO's share a quantity and a controller) fails here.
+        let expected = [
+            (Kind::Pd, "NoEstimator", "MudeControl"),
+            (Kind::Ndo, "Ndo", "MudeControl"),
+            (Kind::Usde, "Usde", "UsdeControl"),
+            (Kind::Mude, "Mude", "MudeControl"),
+            (Kind::Gmo, "Gmo", "MudeControl"),
+        ];
+        assert_eq!(expected.len(), Kind::ALL.len());
+        for (k, estimator, controller) in expected {
+            let (quantity, _, e, c) = k.compose(&g, Probe);
             assert_eq!(quantity, k.quantity(), "{k}");
-            assert_eq!(controller.contains("UsdeControl"), k == Kind::Usde, "{k}");
+            assert_eq!((short(e), short(c)), (estimator, controller), "{k}");
         }
         assert!(Kind::Usde.compose(&g, Probe).1.momentum);
         assert_eq!(Kind::Pd.compose(&g, Probe).1, Needs::NONE);
