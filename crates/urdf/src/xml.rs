@@ -86,7 +86,7 @@ pub(crate) fn bad_number(xml: &str) -> Option<String> {
                     .iter()
                     .find(|(k, _)| *k == "name")
                     .map_or("?", |a| a.1);
-                owners.push((format!("{name} `{n}`"), depth));
+                owners.push((format!("{name} `{}`", one_line(n)), depth));
             }
             if let Some((_, numeric)) = NUMERIC.iter().find(|(e, _)| *e == name) {
                 for (k, v) in &attrs {
@@ -95,7 +95,8 @@ pub(crate) fn bad_number(xml: &str) -> Option<String> {
                     {
                         let owner = owners.last().map_or("robot", |o| o.0.as_str());
                         return Some(format!(
-                            "{owner}: <{name} {k}=\"{v}\">: `{k}` is not a number (line {line})"
+                            "{owner}: <{name} {k}=\"{}\">: `{k}` is not a number (line {line})",
+                            one_line(v)
                         ));
                     }
                 }
@@ -202,4 +203,15 @@ pub(crate) fn rotor_inertias(xml: &str) -> Result<Vec<(String, f64)>, String> {
 /// Whether `text` carries [`crate::IDENTIFIED_MARK`] in a comment (a file `usde identify` wrote).
 pub(crate) fn identified(text: &str) -> bool {
     text.contains(crate::IDENTIFIED_MARK)
+}
+
+/// A value from the file as a message quotes it: on one line (a newline or a quote escaped, as
+/// Rust writes a string) and at most 60 characters, so that the error stays the one line a
+/// front end prints.
+fn one_line(v: &str) -> String {
+    let escaped: String = v.escape_debug().collect();
+    match escaped.char_indices().nth(60) {
+        Some((at, _)) => format!("{}...", &escaped[..at]),
+        None => escaped,
+    }
 }

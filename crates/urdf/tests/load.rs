@@ -220,6 +220,7 @@ fn mangled_files_never_panic() {
     let mut rng = ChaCha8Rng::seed_from_u64(4);
     let bytes = GOOD.as_bytes();
     let alphabet = b"<>/=\" -.0123456789abcdefghijklmnopqrstuvwxyz";
+    let (mut loaded, mut refused, mut panics) = (0, 0, 0);
     for _ in 0..2000 {
         let mut b = bytes.to_vec();
         match rng.gen_range(0..3) {
@@ -237,10 +238,29 @@ fn mangled_files_never_panic() {
             }
         }
         let text = String::from_utf8_lossy(&b);
-        if let Ok(arm) = UrdfArm::from_urdf("fuzz.urdf", &text) {
-            let _ = arm.chain::<2>(G);
+        // Caught, so that a panic is counted here with the edit that caused it.
+        let outcome = std::panic::catch_unwind(|| match UrdfArm::from_urdf("fuzz.urdf", &text) {
+            // (The chain of another joint count is refused too, naming the robot.)
+            Ok(arm) => arm.chain::<2>(G).err().map(|e| (e.to_string(), None)),
+            Err(e) => Some((e.to_string(), Some("fuzz.urdf"))),
+        });
+        match outcome {
+            Err(_) => panics += 1,
+            Ok(None) => loaded += 1,
+            Ok(Some((message, file))) => {
+                refused += 1;
+                // A refusal is the CLI's one line; the loader's names the file.
+                assert!(!message.contains('\n'), "{message:?}");
+                assert!(file.is_none_or(|f| message.contains(f)), "{message:?}");
+            }
         }
     }
+    assert_eq!(panics, 0, "{panics} of 2000 edits panicked");
+    // The edits reach both outcomes (else the test would prove nothing about one of them).
+    assert!(
+        loaded >= 50 && refused >= 500,
+        "{loaded} loaded, {refused} refused"
+    );
 }
 
 #[test]
