@@ -480,8 +480,9 @@ pub fn prepare(
 
 /// Runs every `(point, scenario)` on all cores, returning the rows of the points that ran, sorted
 /// by point (then controller and joint), and how many points ran. Each core takes the next group
-/// of points ([`run_group`]): [`Scenario::LANES`] of them, or fewer when there are too few points
-/// to give every core a group. Once `stop` is set no new group starts; the groups already running
+/// of points ([`run_group`], up to [`Scenario::LANES`] stepped together): as many groups as a
+/// multiple of the cores, of sizes within one of each other ([`groups`]), so that no core idles
+/// through the last round. Once `stop` is set no new group starts; the groups already running
 /// finish, so the table holds whole points only. A run that diverges is a row marked so
 /// ([`Outcome`]); the one error is a worker that panicked.
 pub fn run_points(
@@ -495,7 +496,7 @@ pub fn run_points(
         .map(|c| c.get())
         .unwrap_or(1)
         .min(points.len().max(1));
-    let queue = Mutex::new(points.chunks(group_size(points.len(), workers)));
+    let queue = Mutex::new(groups(points.len(), workers).map(|r| &points[r]));
     let done: Mutex<Vec<Row>> = Mutex::new(Vec::new());
     let finished = AtomicUsize::new(0);
     std::thread::scope(|scope| {
@@ -522,10 +523,23 @@ pub fn run_points(
     Ok((rows, finished.into_inner()))
 }
 
-/// How many points a core takes at a time: [`Scenario::LANES`], or fewer when `points` would
-/// then leave some of the `workers` idle (four points on two cores: two each).
-fn group_size(points: usize, workers: usize) -> usize {
-    points.div_ceil(workers.max(1)).clamp(1, Scenario::LANES)
+/// The groups `points` are run in, on `workers` cores, as ranges: the fewest groups of at most
+/// [`Scenario::LANES`] points, rounded up to a multiple of `workers` (while there are points for
+/// them), sizes differing by at most one, in order. Twelve points on two cores: four groups of
+/// three (three groups of four left a core idle through the third: 1.41 times one core, not 2).
+fn groups(points: usize, workers: usize) -> impl Iterator<Item = std::ops::Range<usize>> {
+    let workers = workers.max(1);
+    let fewest = points.div_ceil(Scenario::LANES);
+    let count = fewest.div_ceil(workers).saturating_mul(workers).min(points);
+    let (base, extra) = if count == 0 {
+        (0, 0)
+    } else {
+        (points / count, points % count)
+    };
+    (0..count).map(move |g| {
+        let start = g * base + g.min(extra);
+        start..start + base + usize::from(g < extra)
+    })
 }
 
 #[cfg(test)]
@@ -533,13 +547,36 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_core_gets_a_group_while_there_are_points_enough() {
-        assert_eq!(group_size(200, 2), Scenario::LANES);
-        assert_eq!(group_size(4, 2), 2);
-        assert_eq!(group_size(5, 2), 3);
-        assert_eq!(group_size(3, 4), 1);
-        assert_eq!(group_size(1, 1), 1);
-        assert_eq!(group_size(0, 1), 1);
+    fn the_groups_keep_every_core_busy_to_the_end() {
+        let sizes = |points, workers| groups(points, workers).map(|r| r.len()).collect::<Vec<_>>();
+        assert_eq!(sizes(12, 2), [3, 3, 3, 3]);
+        assert_eq!(sizes(200, 2), [4; 50]);
+        assert_eq!(sizes(4, 2), [2, 2]);
+        assert_eq!(sizes(5, 2), [3, 2]);
+        assert_eq!(sizes(9, 2), [3, 2, 2, 2]);
+        assert_eq!(sizes(3, 4), [1, 1, 1]);
+        assert_eq!(sizes(1, 1), [1]);
+        assert_eq!(sizes(0, 1), Vec::<usize>::new());
+        // Every point once, in order, in groups the lanes can take.
+        for points in 0..60 {
+            for workers in 1..5 {
+                let all: Vec<usize> = groups(points, workers).flatten().collect();
+                assert_eq!(
+                    all,
+                    (0..points).collect::<Vec<_>>(),
+                    "{points} on {workers}"
+                );
+                let n = groups(points, workers).count();
+                assert!(sizes(points, workers)
+                    .iter()
+                    .all(|&s| (1..=Scenario::LANES).contains(&s)));
+                // A multiple of the cores, unless there are fewer points than that.
+                assert!(
+                    n % workers == 0 || n == points,
+                    "{points} on {workers}: {n}"
+                );
+            }
+        }
     }
 
     #[test]
