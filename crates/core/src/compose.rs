@@ -89,7 +89,7 @@ pub mod defaults {
 }
 
 /// Which estimator, with which controller: the five pairs of the paper's comparisons. Ordered as
-/// [`Kind::ALL`]; its discriminant is its code in the C ABI ([`Kind::code`], `USDE_ESTIMATOR_*`).
+/// `Kind::ALL`; its discriminant is its code in the C ABI (`Kind::code`, `USDE_ESTIMATOR_*`).
 #[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[cfg_attr(

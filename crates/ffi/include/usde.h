@@ -14,7 +14,7 @@
 
 /*
  Which estimator, with which controller: the five pairs of the paper's comparisons. Ordered as
- [`Kind::ALL`]; its discriminant is its code in the C ABI ([`Kind::code`], `USDE_ESTIMATOR_*`).
+ `Kind::ALL`; its discriminant is its code in the C ABI (`Kind::code`, `USDE_ESTIMATOR_*`).
  */
 enum usde_estimator
 #ifdef __cplusplus
@@ -162,7 +162,7 @@ typedef enum usde_status_code {
 } usde_status_code;
 
 /*
- Which [`Terms`] a tick must compute, declared by each estimator and controller.
+ Which `Terms` a tick must compute, declared by each estimator and controller.
  */
 typedef struct Needs Needs;
 
@@ -188,7 +188,7 @@ typedef struct usde_detector usde_detector;
 
 /*
  Everything a controller is built from. Arrays have the arm's joint count; a NULL array
- takes its default. Fill it with [`usde_controller_config_default`], then change fields. The
+ takes its default. Fill it with `usde_controller_config_default`, then change fields. The
  enumerations are held as integers (`uint32_t`) and checked when the controller is built: a
  value that is none of the enumeration's is `USDE_RESULT_INVALID_ARGUMENT`, naming the field.
  */

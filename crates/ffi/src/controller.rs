@@ -53,7 +53,7 @@ pub enum usde_ndo_scheme {
 }
 
 /// Everything a controller is built from. Arrays have the arm's joint count; a NULL array
-/// takes its default. Fill it with [`usde_controller_config_default`], then change fields. The
+/// takes its default. Fill it with `usde_controller_config_default`, then change fields. The
 /// enumerations are held as integers (`uint32_t`) and checked when the controller is built: a
 /// value that is none of the enumeration's is `USDE_RESULT_INVALID_ARGUMENT`, naming the field.
 #[repr(C)]

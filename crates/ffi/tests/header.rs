@@ -45,4 +45,9 @@ fn the_committed_header_is_current() {
         committed == generated,
         "crates/ffi/include/usde.h is stale: run USDE_BLESS=1 cargo test -p usde-ffi --test header"
     );
+    // A C reader sees no rustdoc link syntax: the doc comments of exported items name things
+    // in plain backquotes.
+    let text = String::from_utf8_lossy(&generated);
+    let links: Vec<&str> = text.lines().filter(|l| l.contains("[`")).collect();
+    assert!(links.is_empty(), "rustdoc links in the header: {links:#?}");
 }

@@ -26,7 +26,7 @@ pub use scara::{CoriolisForm, Scara, ScaraKinematics, ScaraParams};
 
 use crate::{Matrix, Real, Vector};
 
-/// Which [`Terms`] a tick must compute, declared by each estimator and controller.
+/// Which `Terms` a tick must compute, declared by each estimator and controller.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Needs {
     /// `F = M q'` (eq. 2).
