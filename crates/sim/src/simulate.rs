@@ -82,8 +82,8 @@ impl std::error::Error for SimError {}
 pub struct Stopped {
     /// Why it stopped.
     pub error: SimError,
-    /// What was recorded before.
-    pub trace: Trace,
+    /// What was recorded before (boxed: an error is kept small).
+    pub trace: Box<Trace>,
 }
 
 impl fmt::Debug for Stopped {
@@ -105,7 +105,10 @@ impl std::error::Error for Stopped {}
 
 impl Stopped {
     fn new(error: SimError, trace: Trace) -> Self {
-        Self { error, trace }
+        Self {
+            error,
+            trace: Box::new(trace),
+        }
     }
 }
 

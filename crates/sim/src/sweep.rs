@@ -531,11 +531,9 @@ fn groups(points: usize, workers: usize) -> impl Iterator<Item = std::ops::Range
     let workers = workers.max(1);
     let fewest = points.div_ceil(Scenario::LANES);
     let count = fewest.div_ceil(workers).saturating_mul(workers).min(points);
-    let (base, extra) = if count == 0 {
-        (0, 0)
-    } else {
-        (points / count, points % count)
-    };
+    let (base, extra) = points
+        .checked_div(count)
+        .map_or((0, 0), |base| (base, points % count));
     (0..count).map(move |g| {
         let start = g * base + g.min(extra);
         start..start + base + usize::from(g < extra)

@@ -134,7 +134,7 @@ impl RunResult {
             },
             Err(Stopped { error, trace }) => Self {
                 controller: kind,
-                trace,
+                trace: *trace,
                 metrics: None,
                 status: RunStatus::Diverged(error),
             },
