@@ -58,6 +58,7 @@ PERIOD = 1e-3
 SUBSTEPS = 2
 TORQUE_LIMITS = [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]  # [N m]: the Panda's
 K_FILTER = 0.02  # [s]: every estimator's filter constant (the GMO's K_O = 1/k)
+BANDWIDTH = 10.0  # [rad/s]: the feedback K = BANDWIDTH M_ii(0) of the loop
 SIGMA = 1.0 / K_FILTER  # the NDO's, at the same bandwidth
 # "ndo": sigma set so that the NDO's slowest mode at the start pose, sigma min Re eig(X M^-1), is
 # 1/k, the others' bandwidth (its modes spread over three decades on this arm); "ndo-1/k": sigma =
@@ -315,7 +316,10 @@ def run(model, condition, arm, p, seed, band=None):
     for j, name in enumerate(ARM_BODIES):
         body_joint[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, name)] = j
     geom_joint = body_joint[model.geom_bodyid]
-    ctl = usde.Controller(arm, "gmo", k=K_FILTER, period=PERIOD,
+    # K = 10 M_ii(0): the default bandwidth when the figures in README and collision.md were
+    # made (it is 40 rad/s since issue 31), kept so that they still come out.
+    gains = BANDWIDTH * np.diag(arm.mass_matrix(np.zeros(N)))
+    ctl = usde.Controller(arm, "gmo", k=K_FILTER, K=gains, period=PERIOD,
                           velocity_filter=0.002 if condition.differences else None,
                           torque_limits=TORQUE_LIMITS, error_limits=[math.inf] * N,
                           velocity_limits=[math.inf] * N)

@@ -148,22 +148,14 @@ pub fn run(r: &Request) -> Result<String> {
         Thresholds::Calibrated { logs, how, margin } => {
             let mut free = Vec::with_capacity(logs.len());
             for log in *logs {
-                let (x, _) = residual(r, &arm, &names, log)?;
-                let rows = x.settled(r.settle).t.len();
-                if rows < 10 {
-                    bail!(
-                        "--calibrate {}: {rows} samples after its first {} s (--settle): too few \
-                         to calibrate",
-                        log.shown(),
-                        r.settle
-                    );
-                }
-                free.push(x);
+                free.push(residual(r, &arm, &names, log)?.0);
             }
             let named: Vec<String> = logs.iter().map(LogSpec::shown).collect();
-            let band = Residual::experiments(&free, r.settle)
-                .calibrate(*how, *margin, 0.0)
-                .map_err(|e| anyhow::anyhow!("--calibrate {}: {e}", named.join(", ")))?;
+            let experiments: Vec<(&str, &Residual)> =
+                named.iter().map(String::as_str).zip(&free).collect();
+            let band = Residual::experiments(&experiments, r.settle)
+                .and_then(|x| x.calibrate(*how, *margin, 0.0))
+                .map_err(|e| anyhow::anyhow!("--calibrate: {e}"))?;
             if let Some(w) = usde_sim::detect::release_warning(*margin, r.release) {
                 eprintln!("warning: --release: {w}");
             }

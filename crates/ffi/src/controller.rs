@@ -25,14 +25,15 @@ pub enum usde_on_reject {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum usde_on_runaway {
-    /// Brake: `tau_i = -K_i qd_i` with the feedback gains (no positive work; zero on a blocked
-    /// arm). The default.
+    /// Brake: `tau_i = -D_i qd_i`, `D_i = min(K_i, 10 M_ii(0))` (no positive work; zero on a
+    /// blocked arm). The default.
     Damp = 0,
     /// Zero torque (the arm coasts, and falls under gravity).
     Zero = 1,
 }
 
-/// What a model friction too steep for the loop gets (its viscous slope beyond the joint's `K`).
+/// What a model friction too steep for the loop gets (its viscous slope beyond the joint's `K`;
+/// its Coulomb term is not checked: the runaway status catches what it pushes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum usde_friction_check {

@@ -532,12 +532,7 @@ fn null_reference_derivatives_are_zeros() {
 }
 
 fn status_message(ctl: *const usde_controller) -> String {
-    let n = unsafe { usde_controller_status_message(ctl, null_mut(), 0) };
-    let mut buf = vec![0 as std::ffi::c_char; n + 1];
-    unsafe { usde_controller_status_message(ctl, buf.as_mut_ptr(), buf.len()) };
-    unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
-        .to_string_lossy()
-        .into_owned()
+    text(|buf, len| unsafe { usde_controller_status_message(ctl, buf, len) })
 }
 
 /// A rejected tick: the struct holds the 0-based joint for machines; the message names the
@@ -602,7 +597,8 @@ fn a_rejected_tick_names_its_joint() {
     unsafe { usde_controller_free(ctl) };
 }
 
-/// The text a `usde_*_warnings` call writes, through its snprintf-like protocol.
+/// The text a `usde_*_warnings` or `usde_*_message` call writes, through its snprintf-like
+/// protocol.
 fn text(write: impl Fn(*mut std::ffi::c_char, usize) -> usize) -> String {
     let n = write(null_mut(), 0);
     let mut buf = vec![0 as std::ffi::c_char; n + 1];

@@ -431,14 +431,19 @@ pub(crate) fn detect<'py>(
             }
             let mut residuals = Vec::with_capacity(logs.len());
             let mut names = Vec::with_capacity(logs.len());
-            for log in &logs {
+            for (i, log) in logs.iter().enumerate() {
                 let source = Source::from_py("calibrate", log)?;
                 residuals.push(residual(&source)?);
-                names.push(source.name());
+                names.push(match logs.len() {
+                    1 => source.name(),
+                    _ => format!("calibrate[{i}] ({})", source.name()),
+                });
             }
-            Residual::experiments(&residuals, settle)
-                .calibrate(how, margin, 0.0)
-                .map_err(|e| value_error(format!("`calibrate` {}: {e}", names.join(", "))))?
+            let experiments: Vec<(&str, &Residual)> =
+                names.iter().map(String::as_str).zip(&residuals).collect();
+            Residual::experiments(&experiments, settle)
+                .and_then(|x| x.calibrate(how, margin, 0.0))
+                .map_err(|e| value_error(format!("`calibrate`: {e}")))?
         }
         (None, None, None) => return Err(value_error("give `threshold`, `calibrate` or `band`")),
     };

@@ -206,6 +206,14 @@ fn run<const N: usize>(
     Ok(found)
 }
 
+/// The fewest samples a contact-free log calibrates a band on (after its settling).
+const MIN_CALIBRATION_SAMPLES: usize = 10;
+
+/// The error of a contact-free log `name` with `rows` samples after `settle` s.
+fn too_few(name: &str, rows: usize, settle: f64) -> String {
+    format!("{name} has {rows} samples after its first {settle} s: too few to calibrate")
+}
+
 /// A band calibrated from the residual `r` of a contact-free log (the samples from `settle`
 /// seconds on), with `margin` (> 0; 1.2 is 20 % above what the log reached).
 pub fn calibrate(
@@ -223,11 +231,8 @@ pub fn calibrate(
     let n = r.len();
     check_shapes(n, &[("q'", qd.len()), ("tau", tau.len())])?;
     let rows: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= t[0] + settle).collect();
-    if rows.len() < 10 {
-        return Err(format!(
-            "the contact-free log has {} samples after its first {settle} s: too few to calibrate",
-            rows.len()
-        ));
+    if rows.len() < MIN_CALIBRATION_SAMPLES {
+        return Err(too_few("the contact-free log", rows.len(), settle));
     }
     let mut band = BandValues::fixed(vec![0.0; n]);
     for j in 0..n {
@@ -379,15 +384,19 @@ impl Residual {
     /// a later log's start-up is left out as the first's is). A later log's times are shifted
     /// to follow the earlier ones' by its own first step, so that the whole is calibrated with
     /// no further settling.
-    pub fn experiments(logs: &[Residual], settle: f64) -> Self {
+    /// Each experiment is named for the error of one with too few samples after `settle`.
+    pub fn experiments(logs: &[(&str, &Residual)], settle: f64) -> Result<Self, String> {
         let mut all = Self {
             t: Vec::new(),
             r: Vec::new(),
             qd: Vec::new(),
             tau: Vec::new(),
         };
-        for log in logs {
+        for (name, log) in logs {
             let part = log.settled(settle);
+            if part.t.len() < MIN_CALIBRATION_SAMPLES {
+                return Err(too_few(name, part.t.len(), settle));
+            }
             let shift = match (all.t.last(), part.t.first()) {
                 (Some(&end), Some(&first)) => {
                     let step = part.t.get(1).map_or(0.0, |&second| second - first);
@@ -407,7 +416,7 @@ impl Residual {
                 }
             }
         }
-        all
+        Ok(all)
     }
 
     /// [`calibrate`] on this contact-free residual.
