@@ -221,6 +221,11 @@ class Controller:
     def estimate(self) -> npt.NDArray[np.float64]:
         """The last good estimate: eps_hat (USDE) or d_hat (the others); zero for PD."""
     @property
+    def residual(self) -> npt.NDArray[np.float64]:
+        """The last good external-torque residual, what Detector.step takes: d_hat (MUDE,
+        GMO, NDO), eps_hat + H_f (USDE: its estimate plus the model's H through its own
+        filter); zero for PD."""
+    @property
     def status(self) -> str:
         """"ok", or why the last sample was rejected, the joint named ("q of joint `elbow` is
         not finite")."""
@@ -243,7 +248,7 @@ class Controller:
 
 class Detector:
     """The collision detector `usde detect` runs, one tick at a time on a residual (the
-    `estimate` of a "gmo", "mude" or "ndo" Controller): the band base + velocity |qd| +
+    `residual` of a Controller of any kind): the band base + velocity |qd| +
     torque |tau| per joint, a contact confirmed after `min_duration` [s] above it and ended
     after as long below `release` times it. `usde.detect(...)["band"]` is a calibrated band to
     build it from."""

@@ -336,6 +336,14 @@ impl<const N: usize, T: Real> Gains<N, T> {
         )
     }
 
+    /// The gains of an estimator run alone (with [`crate::controller::NoControl`]): `k`,
+    /// `sigma` and the NDO scheme checked, the controllers' `K` and `eta` the identity (built,
+    /// never used).
+    pub fn estimators(k: T, sigma: T, ndo_scheme: NdoScheme) -> Result<Self, Error> {
+        let id = Matrix::<N, T>::identity();
+        Self::new(k, id, id, sigma, ndo_scheme)
+    }
+
     /// The [`defaults`]: `k`, `K I`, `eta I`, `sigma`, the exponential NDO scheme.
     pub fn defaults() -> Self {
         let id = Matrix::<N, T>::identity();

@@ -21,8 +21,28 @@ fn err<const N: usize>(v: Vector<N>) -> f64 {
     }
 }
 
-fn terms_at(arm: &Scara, y: &Measurement<2>) -> Terms<2> {
-    arm.terms(&y.q, &y.qd, Needs::ALL)
+/// The terms at `y` that `E` declares it reads ([`Estimator::NEEDS`]), every other one NaN: an
+/// estimator that reads a term it does not declare (which a loop would leave stale) fails.
+fn terms_at<E: Estimator<2>>(arm: &Scara, y: &Measurement<2>) -> Terms<2> {
+    let all = arm.terms(&y.q, &y.qd, Needs::ALL);
+    let n = E::NEEDS;
+    let v = |keep: bool, x: Vector<2>| if keep { x } else { Vector::repeat(f64::NAN) };
+    let m = |keep: bool, x: nalgebra::Matrix2<f64>| {
+        if keep {
+            x
+        } else {
+            nalgebra::Matrix2::repeat(f64::NAN)
+        }
+    };
+    Terms {
+        momentum: v(n.momentum, all.momentum),
+        h: v(n.h, all.h),
+        beta: v(n.beta, all.beta),
+        mass: m(n.mass, all.mass),
+        mass_dot: m(n.mass_dot, all.mass_dot),
+        bias: v(n.bias, all.bias),
+        ..all
+    }
 }
 
 /// A smooth motion `q(t)` with `q'`, `q''`, starting at rest (`q'(0) = 0`, so `F(0) = 0` and
@@ -61,11 +81,11 @@ fn integrate<E: Estimator<2>>(
     mut check: impl FnMut(f64, Vector<2>, Vector<2>),
 ) {
     let h = 1e-4;
-    let mut s = est.initial_state(&terms_at(arm, &y(0.0)));
+    let mut s = est.initial_state(&terms_at::<E>(arm, &y(0.0)));
     let mut x = Vector::<2>::zeros();
     let rate = |t: f64, s: &E::State, x: &Vector<2>| {
         (
-            est.derivative(s, &terms_at(arm, &y(t)), &tau(t)),
+            est.derivative(s, &terms_at::<E>(arm, &y(t)), &tau(t)),
             (u(t) - x) / k,
         )
     };
@@ -91,7 +111,7 @@ fn integrate<E: Estimator<2>>(
             .add_scaled(h / 6.0, &a4);
         x += (b1 + (b2 + b3) * 2.0 + b4) * (h / 6.0);
         let t1 = t + h;
-        check(t1, est.estimate(&s, &terms_at(arm, &y(t1))), x);
+        check(t1, est.estimate(&s, &terms_at::<E>(arm, &y(t1))), x);
     }
 }
 
@@ -257,7 +277,7 @@ fn lemma_2_residual(k: f64, seq: &[(Measurement<2>, Vector<2>)], periods: &[f64]
     let mut worst = 0.0_f64;
     for ((y, tau), &h) in seq.iter().zip(periods) {
         let tau_prev = prev.map_or(Vector::zeros(), |p| p.2);
-        let t = terms_at(&arm, y);
+        let t = terms_at::<Usde>(&arm, y);
         let eps_hat = usde.step(&mut m, &t, h, &tau_prev);
         if let Some((e_prev, f_prev, t_prev)) = prev {
             let a = (-h / k).exp();
@@ -329,7 +349,7 @@ fn mude_identity_residual(periods: &[f64]) -> f64 {
     let mut worst = 0.0_f64;
     for ((y, tau), &h) in seq.iter().zip(periods) {
         let tau_prev = prev.map_or(Vector::zeros(), |p| p.3);
-        let t = terms_at(&arm, y);
+        let t = terms_at::<Mude>(&arm, y);
         let d_hat = mude.step(&mut m, &t, h, &tau_prev);
         if let Some((d_prev, f_prev, h_prev, t_prev)) = prev {
             let a = (-h / k).exp();
@@ -376,7 +396,7 @@ fn sampled_usde_recovers_a_constant_exactly() {
         for n in 0..ys.len() {
             // The interval that ends at sample n is periods[n - 1] long.
             let h = if n == 0 { periods[0] } else { periods[n - 1] };
-            eps_hat = usde.step(&mut m, &terms_at(&arm, &ys[n]), h, &tau_prev);
+            eps_hat = usde.step(&mut m, &terms_at::<Usde>(&arm, &ys[n]), h, &tau_prev);
             if n + 1 < ys.len() {
                 let df =
                     arm.momentum(&ys[n + 1].q, &ys[n + 1].qd) - arm.momentum(&ys[n].q, &ys[n].qd);
@@ -488,7 +508,7 @@ fn ndo_exponential_scheme_stays_stable_where_euler_diverges() {
                 let (q, qd, _) = motion(tp);
                 f_dot(&arm, tp) + arm.h(&q, &qd) - d
             };
-            last = ndo.step(&mut m, &terms_at(&arm, &y(t)), ts, &tau_prev);
+            last = ndo.step(&mut m, &terms_at::<Ndo>(&arm, &y(t)), ts, &tau_prev);
             worst = worst.max(err(last));
         }
         (worst, err(last - d))

@@ -513,6 +513,16 @@ enum usde_result usde_controller_step(struct usde_controller *controller,
                                       struct usde_status *status);
 
 /*
+ The last good external-torque residual into `out` (`dof` values): `d_hat` of the MUDE, GMO
+ and NDO, `eps_hat + H_f` of the USDE (its estimate plus the model's `H` through its own
+ filter), zero for PD. What `usde_detector_step` takes.
+
+ # Safety
+ `controller` is live; `out` has room for `dof` values.
+ */
+enum usde_result usde_controller_residual(const struct usde_controller *controller, double *out);
+
+/*
  The last good estimate (`eps_hat` for the USDE, `d_hat` for the others, zero for PD) into
  `out` (`dof` values).
 

@@ -356,6 +356,21 @@ pub unsafe extern "C" fn usde_controller_step(
     })
 }
 
+/// The last good external-torque residual into `out` (`dof` values): `d_hat` of the MUDE, GMO
+/// and NDO, `eps_hat + H_f` of the USDE (its estimate plus the model's `H` through its own
+/// filter), zero for PD. What `usde_detector_step` takes.
+///
+/// # Safety
+/// `controller` is live; `out` has room for `dof` values.
+#[no_mangle]
+pub unsafe extern "C" fn usde_controller_residual(
+    controller: *const usde_controller,
+    out: *mut f64,
+) -> usde_result {
+    // SAFETY: the caller's promises, passed on.
+    unsafe { per_joint(controller, out, |ctl, out| Ok(ctl.residual(out)?)) }
+}
+
 /// The last good estimate (`eps_hat` for the USDE, `d_hat` for the others, zero for PD) into
 /// `out` (`dof` values).
 ///

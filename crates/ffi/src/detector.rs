@@ -1,5 +1,5 @@
 //! The `usde_detector` handle: the collision detector of `usde_core::detect` per tick, on the
-//! residual a controller estimates (`usde_controller_estimate` of a GMO, MUDE or NDO).
+//! residual a controller of any kind estimates (`usde_controller_residual`).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
 

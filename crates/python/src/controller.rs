@@ -207,6 +207,16 @@ impl Controller {
         Ok(tau[..n].to_vec().into_pyarray(py))
     }
 
+    /// The last good external-torque residual: `d_hat` (MUDE, GMO, NDO), `eps_hat + H_f`
+    /// (USDE: its estimate plus the model's `H` through its own filter); zero for PD. What
+    /// `Detector.step` takes.
+    #[getter]
+    fn residual<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let mut out = vec![0.0; self.inner.dof()];
+        self.inner.residual(&mut out).map_err(value_error)?;
+        Ok(out.into_pyarray(py))
+    }
+
     /// The last good estimate: `eps_hat` (USDE) or `d_hat` (the others); zero for PD.
     #[getter]
     fn estimate<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {

@@ -10,8 +10,8 @@ use crate::{floats, value_error};
 
 /// Detector(base, velocity=None, torque=None, min_duration=0.003, release=0.8)
 ///
-/// The collision detector `usde detect` runs, one tick at a time on a residual (the `estimate`
-/// of a "gmo", "mude" or "ndo" Controller): the band `base + velocity |qd| + torque |tau|` per
+/// The collision detector `usde detect` runs, one tick at a time on a residual (the `residual`
+/// of a Controller of any kind): the band `base + velocity |qd| + torque |tau|` per
 /// joint (`velocity`, `torque` None: zero slopes), a contact confirmed after `min_duration` [s]
 /// above it and ended after as long below `release` times it. `usde.detect(...)["band"]` is a
 /// calibrated band to build it from.

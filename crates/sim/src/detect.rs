@@ -15,8 +15,6 @@
 //! The samples before `settle` seconds (the estimator's start-up transient) are left out of the
 //! calibration, as [`crate::metrics`] leaves them out of the estimation error.
 
-use usde_core::compose::Kind;
-use usde_core::control_loop::Status;
 use usde_core::detect::{Band, Detector};
 use usde_core::dynamic::{Config, DynArm};
 use usde_core::Vector;
@@ -346,21 +344,16 @@ pub struct Residual {
 }
 
 impl Residual {
-    /// The estimate of `config`'s estimator along `log` ([`crate::offline::estimate`]): the
+    /// The residual of `config`'s estimator along `log` ([`crate::offline::estimate`], core's
+    /// [`usde_core::estimator::Estimator::residual`], the same per tick as on a drive): the
     /// `d_hat` of the MUDE, GMO or NDO, or, for the USDE, its estimate of the external torque
-    /// `eps_hat + H_f`, with `H_f` the model's `H` at the logged state through the USDE's own
-    /// filter (6).
+    /// `eps_hat + H_f`, with `H_f` the model's `H` through the USDE's own filter (6).
     pub fn of(arm: &DynArm, config: &Config, log: &Log) -> Result<Self, LogError> {
         let est = crate::offline::estimate(arm, config, log)?;
         let qd = log.qd.clone().unwrap_or_else(|| central_differences(log));
-        let r = if config.kind == Kind::Usde {
-            usde_external(arm, config.k, log, &qd, &est)?
-        } else {
-            est.estimate
-        };
         Ok(Self {
             t: log.t.clone(),
-            r,
+            r: est.residual,
             qd,
             tau: log.tau.clone(),
         })
@@ -446,59 +439,6 @@ impl Residual {
             &self.tau,
         )
     }
-}
-
-/// The USDE's estimate of the disturbance `d` along a log: by eq. (4), `d = eps + H` with
-/// `H = -M' q' + C q' + G + f(q')` of the model, and by Lemma 2 `eps_hat = eps_f`, so
-/// `eps_hat + H_f` estimates `d_f`, the same filtered disturbance as the MUDE's and the GMO's
-/// `d_hat`. `H_f` is `H` through the USDE's own sampled filter (6), `a = exp(-h/k)`, with `H`'s
-/// average over each interval taken as the mean of its ends:
-/// `H_f[n] = a H_f[n-1] + (1 - a) (H[n] + H[n-1]) / 2`, from zero as the estimator's memory.
-/// A row the loop rejected holds `H_f`, as it holds `eps_hat`. Unlike the USDE itself this needs
-/// the whole model (`C`, `G`), as the others' residuals do.
-// Joint-major signals indexed by row, side by side.
-#[allow(clippy::needless_range_loop)]
-fn usde_external(
-    arm: &DynArm,
-    k: f64,
-    log: &Log,
-    qd: &[Vec<f64>],
-    est: &crate::offline::Estimate,
-) -> Result<Vec<Vec<f64>>, LogError> {
-    let n = arm.dof();
-    let rows = log.len();
-    let period = est.period;
-    let (mut q_i, mut qd_i, mut h) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
-    let mut h_prev: Option<Vec<f64>> = None;
-    let mut h_f = vec![0.0; n];
-    let mut t_prev = f64::NAN;
-    let mut out = vec![Vec::with_capacity(rows); n];
-    for i in 0..rows {
-        if est.status[i] == Status::Ok {
-            for j in 0..n {
-                q_i[j] = log.q[j][i];
-                qd_i[j] = qd[j][i];
-            }
-            arm.h(&q_i, &qd_i, &mut h)
-                .map_err(|e| LogError(format!("H at row {}: {e}", i + 1)))?;
-            let step = if h_prev.is_none() {
-                period
-            } else {
-                log.t[i] - t_prev
-            };
-            let a = (-step / k).exp();
-            let before = h_prev.as_deref().unwrap_or(&h);
-            for j in 0..n {
-                h_f[j] = a * h_f[j] + (1.0 - a) * 0.5 * (h[j] + before[j]);
-            }
-            h_prev = Some(h.clone());
-            t_prev = log.t[i];
-        }
-        for j in 0..n {
-            out[j].push(est.estimate[j][i] + h_f[j]);
-        }
-    }
-    Ok(out)
 }
 
 /// `q'` of a log without velocities, for the band only: central differences (one-sided at the

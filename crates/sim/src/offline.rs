@@ -1,15 +1,15 @@
 //! Estimation from a log, without closing a loop: a recorded `t`, `q`, `tau` (and `q'` or not)
-//! is fed tick by tick to the same real-time loop a drive runs
-//! ([`usde_core::dynamic::DynController`]), with the torque of each interval as the applied
-//! torque, and its estimate (`eps_hat` of the USDE, `d_hat` of the MUDE, GMO and NDO) is
-//! collected. A log written by the sampled simulator therefore gives back that loop's own
+//! is fed tick by tick to the same sampled loop a drive runs, with the estimator alone
+//! ([`usde_core::dynamic::DynObserver`]) and the torque of each interval as the applied torque,
+//! and its estimate (`eps_hat` of the USDE, `d_hat` of the MUDE, GMO and NDO) and its
+//! external-torque residual are collected. A log written by the sampled simulator therefore gives back that loop's own
 //! estimate. A bad sample (NaN, a non-increasing time) is skipped the way the loop skips it: its
 //! status is kept and the estimate holds.
 //!
 //! The log itself, and the layouts it may come in, are [`crate::log`]'s.
 
 use usde_core::control_loop::{Status, Velocity};
-use usde_core::dynamic::{Config, DynArm, DynController};
+use usde_core::dynamic::{Config, DynArm, DynObserver};
 
 pub use crate::log::{Log, LogError};
 
@@ -18,15 +18,19 @@ pub use crate::log::{Log, LogError};
 pub struct Estimate {
     /// `estimate[j][i]`: joint `j` after row `i`.
     pub estimate: Vec<Vec<f64>>,
+    /// `residual[j][i]`: the estimated external torque ([`usde_core::estimator::Estimator::residual`]:
+    /// `d_hat`, or the USDE's `eps_hat + H_f`) of joint `j` after row `i`.
+    pub residual: Vec<Vec<f64>>,
     /// The loop's status at each row (`Status::Ok` when the sample was used).
     pub status: Vec<Status>,
     /// The nominal period the loop ran at: the log's median interval \[s\].
     pub period: f64,
 }
 
-/// Runs the loop of `config` over `log` and collects its estimate. The nominal period is the
-/// log's median interval; the first row's interval is taken as that period. If the log has no
-/// velocities, `config.velocity` must differentiate positions (else an error).
+/// Runs the estimator of `config` alone ([`DynObserver`]: no controller, so no gain, runaway
+/// limit or friction check) over `log` and collects its estimate and residual. The nominal
+/// period is the log's median interval; the first row's interval is taken as that period. If
+/// the log has no velocities, `config.velocity` must differentiate positions (else an error).
 pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, LogError> {
     let n = arm.dof();
     if log.q.len() != n {
@@ -52,21 +56,12 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
     }
     intervals.sort_by(f64::total_cmp);
     let period = intervals[intervals.len() / 2];
-    // Only the estimate is kept: the loop's reference is zero and its torque unused, so no
-    // tracking error or velocity is a runaway here, and the feedback gain is negligible (a
-    // coarse log's period must not be refused for a controller that is not closed).
     let cfg = Config {
         period,
-        gains: Some(vec![1e-12; n]),
-        error_limits: Some(vec![f64::INFINITY; n]),
-        velocity_limits: Some(vec![f64::INFINITY; n]),
-        // No loop is closed on the log, so the model's friction is taken as it is.
-        friction_check: usde_core::dynamic::FrictionCheck::Trust,
         ..config.clone()
     };
-    let mut loop_ = DynController::new(arm, &cfg).map_err(|e| LogError(e.to_string()))?;
-    let zeros = vec![0.0; n];
-    let (mut q, mut qd, mut applied, mut tau, mut est) = (
+    let mut observer = DynObserver::new(arm, &cfg).map_err(|e| LogError(e.to_string()))?;
+    let (mut q, mut qd, mut applied, mut est, mut res) = (
         vec![0.0; n],
         vec![0.0; n],
         vec![0.0; n],
@@ -75,9 +70,11 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
     );
     let mut out = Estimate {
         estimate: vec![Vec::with_capacity(log.len()); n],
+        residual: vec![Vec::with_capacity(log.len()); n],
         status: Vec::with_capacity(log.len()),
         period,
     };
+    let error = |e: usde_core::error::Error| LogError(e.to_string());
     for i in 0..log.len() {
         for j in 0..n {
             q[j] = log.q[j][i];
@@ -89,22 +86,13 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
         } else {
             log.t[i] - log.t[i - 1]
         };
-        let status = loop_
-            .step(
-                &q,
-                &qd,
-                dt,
-                Some(&applied),
-                &zeros,
-                &zeros,
-                &zeros,
-                &mut tau,
-            )
-            .map_err(|e| LogError(e.to_string()))?;
-        loop_
-            .estimate(&mut est)
-            .map_err(|e| LogError(e.to_string()))?;
+        let status = observer.step(&q, &qd, dt, &applied).map_err(error)?;
+        observer.estimate(&mut est).map_err(error)?;
+        observer.residual(&mut res).map_err(error)?;
         for (column, x) in out.estimate.iter_mut().zip(&est) {
+            column.push(*x);
+        }
+        for (column, x) in out.residual.iter_mut().zip(&res) {
             column.push(*x);
         }
         out.status.push(status);

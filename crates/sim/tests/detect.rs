@@ -150,15 +150,11 @@ fn bad_inputs_are_named() {
         .contains("`band.base`"));
 }
 
-/// The residuals along a log of the vertical 2R arm with known friction (`<dynamics>`) tracing
-/// `q_j = 0.5 sin(2 t + j)` under a constant external torque `d`: each row's torque is the one
-/// that realizes the motion over the interval from it (its midpoint's `M q'' + C q' + G + f - d`).
-fn residuals_on_a_known_motion(
-    d: [f64; 2],
-    velocity: usde_core::control_loop::Velocity,
-) -> Vec<(usde_core::compose::Kind, Vec<Vec<f64>>)> {
-    use usde_core::compose::Kind;
-    use usde_core::dynamic::Config;
+/// A log of the vertical 2R arm with known friction (`<dynamics>`) tracing
+/// `q_j = 0.5 sin(2 t + j)` at 10 kHz under an external torque `d(t)`: each row's torque is the
+/// one that realizes the motion over the interval from it (its midpoint's
+/// `M q'' + C q' + G + f - d`).
+fn known_motion(d: impl Fn(f64) -> [f64; 2]) -> (usde_core::dynamic::DynArm, usde_sim::log::Log) {
     let root = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
     let text = std::fs::read_to_string(root.join("models/vertical-2r.urdf"))
         .unwrap()
@@ -194,6 +190,7 @@ fn residuals_on_a_known_motion(
         arm.dynamics(&qm, &qdm, &qddm, &mut m, &mut c, &mut g, &mut inv)
             .unwrap();
         arm.friction(&qdm, &mut f).unwrap();
+        let d = d(t + h / 2.0);
         log.t.push(t);
         log.lines.push(i + 2);
         for j in 0..2 {
@@ -202,6 +199,17 @@ fn residuals_on_a_known_motion(
             log.tau[j].push(inv[j] + f[j] - d[j]);
         }
     }
+    (arm, log)
+}
+
+/// The residuals of the GMO, MUDE and USDE along [`known_motion`] under a constant `d`.
+fn residuals_on_a_known_motion(
+    d: [f64; 2],
+    velocity: usde_core::control_loop::Velocity,
+) -> Vec<(usde_core::compose::Kind, Vec<Vec<f64>>)> {
+    use usde_core::compose::Kind;
+    use usde_core::dynamic::Config;
+    let (arm, mut log) = known_motion(|_| d);
     if velocity != usde_core::control_loop::Velocity::Measured {
         log.qd = None;
     }
@@ -211,12 +219,113 @@ fn residuals_on_a_known_motion(
             let config = Config {
                 k: 0.02,
                 velocity,
-                ..Config::new(kind, 2, h)
+                ..Config::new(kind, 2, 1e-4)
             };
             let r = usde_sim::detect::Residual::of(&arm, &config, &log).unwrap();
             (kind, r.r)
         })
         .collect()
+}
+
+/// A drive's detection is the log's, tick for tick and bit for bit, for every kind: the
+/// controller's residual per tick (`DynController::residual`, its own command discarded: the
+/// log's torque is what the drive applied) into the per-tick `DynDetector`, against
+/// `usde detect`'s path along the same rows (`Residual::of`, the estimator alone, then the
+/// detector over the log). Two pushes of 4 N m on the elbow make contacts to compare.
+#[test]
+fn a_drive_s_detection_is_the_log_s_bit_for_bit_for_every_kind() {
+    use usde_core::compose::Kind;
+    use usde_core::dynamic::{Config, DynController, DynDetector};
+    use usde_sim::detect::{BandValues, Residual};
+    let push = |t: f64| {
+        let on = (0.25..0.32).contains(&t) || (0.55..0.6).contains(&t);
+        [0.0, if on { 4.0 } else { 0.0 }]
+    };
+    let (arm, log) = known_motion(push);
+    let band = BandValues::fixed(vec![1.0, 1.0]);
+    for kind in Kind::ALL {
+        let config = Config {
+            k: 0.02,
+            error_limits: Some(vec![f64::INFINITY; 2]),
+            velocity_limits: Some(vec![f64::INFINITY; 2]),
+            ..Config::new(kind, 2, 1e-4)
+        };
+        // The log's way.
+        let residual = Residual::of(&arm, &config, &log).unwrap();
+        let found = residual.detect(&band, 3e-3, 0.8).unwrap();
+        // The drive's way, at the log's nominal period.
+        let period = usde_sim::offline::estimate(&arm, &config, &log)
+            .unwrap()
+            .period;
+        let mut drive = DynController::new(
+            &arm,
+            &Config {
+                period,
+                ..config.clone()
+            },
+        )
+        .unwrap();
+        let mut detector = DynDetector::new(&band.base, None, None, 3e-3, 0.8).unwrap();
+        let (mut tau, mut r, mut contacts) = ([0.0; 2], [0.0; 2], Vec::new());
+        for i in 0..log.len() {
+            let row = |x: &[Vec<f64>]| [x[0][i], x[1][i]];
+            let (q, qd) = (row(&log.q), row(log.qd.as_ref().unwrap()));
+            // The first tick's interval is the nominal period, the log's median interval.
+            let dt = if i == 0 {
+                period
+            } else {
+                log.t[i] - log.t[i - 1]
+            };
+            let applied = if i == 0 {
+                [0.0; 2]
+            } else {
+                [log.tau[0][i - 1], log.tau[1][i - 1]]
+            };
+            let status = drive
+                .step(
+                    &q,
+                    &qd,
+                    dt,
+                    Some(&applied),
+                    &q,
+                    &[0.0; 2],
+                    &[0.0; 2],
+                    &mut tau,
+                )
+                .unwrap();
+            assert!(status.is_ok(), "{kind} row {i}: {status}");
+            drive.residual(&mut r).unwrap();
+            for j in 0..2 {
+                assert_eq!(
+                    r[j].to_bits(),
+                    residual.r[j][i].to_bits(),
+                    "{kind} row {i} joint {j}: {} against {}",
+                    r[j],
+                    residual.r[j][i]
+                );
+            }
+            let d = detector.step(log.t[i], &r, &qd, &row(&log.tau)).unwrap();
+            assert_eq!(d.in_contact, found.in_contact[i], "{kind} row {i}");
+            contacts.extend(d.ended);
+        }
+        contacts.extend(detector.finish());
+        assert_eq!(contacts.len(), found.contacts.len(), "{kind}");
+        for (ours, theirs) in contacts.iter().zip(&found.contacts) {
+            assert_eq!(
+                (ours.onset, ours.detected, ours.end, ours.link),
+                (theirs.onset, theirs.detected, theirs.end, theirs.link),
+                "{kind}"
+            );
+            assert_eq!(&ours.peak[..2], &theirs.peak[..], "{kind}");
+            assert_eq!(&ours.external[..2], &theirs.external[..], "{kind}");
+        }
+        // Every estimator of the external torque sees both pushes on the elbow, after its
+        // start-up (the log starts in motion); PD estimates nothing.
+        let pushes: Vec<_> = found.contacts.iter().filter(|c| c.onset > 0.1).collect();
+        let expected = if kind == Kind::Pd { 0 } else { 2 };
+        assert_eq!(pushes.len(), expected, "{kind}: {:?}", found.contacts);
+        assert!(pushes.iter().all(|c| c.link == 1), "{kind}: {pushes:?}");
+    }
 }
 
 /// The USDE's external torque `eps_hat + H_f` (eq. 4 with Lemma 2) recovers a constant external
@@ -246,24 +355,27 @@ fn the_usde_residual_recovers_a_constant_external_torque_like_the_gmo_and_the_mu
     }
 }
 
-/// On a log without velocities the USDE's `H` is taken at the central differences of the
-/// positions, not at the velocity the loop itself used (its filtered difference, 2 ms here):
-/// measured on this motion, `H` at the loop's velocity would agree with the GMO (which uses that
-/// velocity) to 1.1e-3 N m but miss `d` by 4.1e-2 N m, the lag's error; at the central
-/// differences the USDE misses `d` by 2.3e-3 N m, and that is kept.
+/// On a log without velocities every kind reads the velocity the loop differentiates (a 2 ms
+/// filter here), as the same loop on a drive does (so a log's detection is the drive's, bit for
+/// bit): the USDE's `H_f` takes `H` at that velocity, as the GMO's `d_hat` does. Measured: the two
+/// agree to 2.9e-4 N m and the USDE misses `d` by 2.3e-3 N m (the same as at central differences
+/// of the positions, which an earlier version used and no drive has).
 #[test]
-fn without_velocities_the_usde_residual_takes_h_at_central_differences() {
+fn without_velocities_the_usde_residual_reads_the_loop_s_velocity_like_the_gmo() {
     use usde_core::compose::Kind;
     let d = [1.5, -0.7];
     let velocity = usde_core::control_loop::Velocity::FromPosition { filter: 0.002 };
     let r = residuals_on_a_known_motion(d, velocity);
-    let usde = &r.iter().find(|(kind, _)| *kind == Kind::Usde).unwrap().1;
-    let mut worst = 0.0_f64;
+    let of = |k: Kind| &r.iter().find(|(kind, _)| *kind == k).unwrap().1;
+    let (usde, gmo) = (of(Kind::Usde), of(Kind::Gmo));
+    let (mut apart, mut off) = (0.0_f64, 0.0_f64);
     for j in 0..2 {
-        for x in &usde[j][5000..] {
-            assert!(x.is_finite());
-            worst = worst.max((x - d[j]).abs());
+        for (x, y) in usde[j][5000..].iter().zip(&gmo[j][5000..]) {
+            assert!(x.is_finite() && y.is_finite());
+            apart = apart.max((x - y).abs());
+            off = off.max((x - d[j]).abs());
         }
     }
-    assert!(worst < 5e-3, "off by {worst} N m");
+    assert!(apart < 1e-3, "the USDE and the GMO {apart} N m apart");
+    assert!(off < 5e-3, "off by {off} N m");
 }

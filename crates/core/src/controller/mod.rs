@@ -10,7 +10,10 @@
 //!   [`RobotModel::passivity_torque`]. Pair it with the MUDE, the NDO or the GMO; with
 //!   [`crate::estimator::NoEstimator`] it is the PD baseline.
 //!
-//! Both are static laws (no state) that read the tick's [`Data`] (the model never recomputes
+//! * [`NoControl`]: zero torque, so that an estimator runs alone in a loop (along a log, or
+//!   beside a controller of the user's own, fed the torque the drive applied).
+//!
+//! They are static laws (no state) that read the tick's [`Data`] (the model never recomputes
 //! kinematics for them). The estimate enters additively and nothing in the torque feeds back
 //! into the estimate within a sample, so there is no algebraic loop.
 
@@ -113,5 +116,25 @@ impl<T: Real, const N: usize> Controller<N, T> for MudeControl<N, T> {
     ) -> Vector<N, T> {
         let t = self.tracking.errors(&data.terms.q, &data.terms.qd, r);
         -(self.k2 * t.s) - d_hat + model.passivity_torque(data, &t.qr, &t.qr_dot)
+    }
+}
+
+/// No control: zero torque. In a [`crate::control_loop::SampledLoop`] the estimator then runs
+/// alone, with the loop's sample checks, its measured period and its velocity from position, and
+/// must be told the torque the drive applied every tick ([`crate::control_loop::Input::with_applied`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct NoControl;
+
+impl<T: Real, const N: usize> Controller<N, T> for NoControl {
+    const NEEDS: Needs = Needs::NONE;
+
+    fn torque<R: RobotModel<N, T>>(
+        &self,
+        _: &R,
+        _: &Data<N, T, R::Kinematics>,
+        _: &Reference<N, T>,
+        _: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        Vector::zeros()
     }
 }

@@ -26,6 +26,11 @@
 //! carries (`H` is not held between samples), the NDO's exponential scheme is exact with `L`
 //! frozen over the interval, and the GMO integrates by forward Euler as industrial controllers
 //! do. The step allocates nothing and runs in bounded time.
+//!
+//! **The residual.** [`Estimator::residual`] gives every kind's estimate of the external torque
+//! (the filtered disturbance `d_f`) per tick, what detection and the wrench read: `d_hat` of the
+//! MUDE, GMO and NDO as it is, and `eps_hat + H_f` of the USDE (eq. 4, `H` through the USDE's own
+//! filter), which reads `H` from the tick only when a loop asks for the residual.
 
 mod gmo;
 mod mude;
@@ -120,6 +125,25 @@ pub trait Estimator<const N: usize, T: Real = f64>: Clone + Send + Sync {
         h: T,
         tau_bar: &Vector<N, T>,
     ) -> Vector<N, T>;
+
+    /// The terms [`Estimator::residual`] reads beyond [`Estimator::NEEDS`].
+    const RESIDUAL_NEEDS: Needs = Needs::NONE;
+
+    /// Sampled: the external-torque residual at the tick [`Estimator::step`] has just run, from
+    /// its `estimate`, the same `terms` and `h`: an estimate of the filtered disturbance `d_f`
+    /// (what collision detection, a tool wrench or a payload is read from). The default is the
+    /// estimate itself, right for an estimator of `d` ([`Quantity::Disturbance`]) or of nothing;
+    /// an estimator of anything else must override it (the USDE adds its filtered `H`).
+    fn residual(
+        &self,
+        memory: &mut Self::Memory,
+        terms: &Terms<N, T>,
+        h: T,
+        estimate: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        let _ = (memory, terms, h);
+        *estimate
+    }
 }
 
 /// No estimate at all (`d_hat = 0`): with [`crate::controller::MudeControl`] this is PD control.

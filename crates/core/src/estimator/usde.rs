@@ -26,6 +26,18 @@
 //! gain `(1-a)/h` changes). The memory starts at zero (`F_f(0) = 0`), so the
 //! first sample gives `(1-a)/h F[0]`, as (9) does. A constant `eps` is recovered exactly once
 //! the transient `a^n` has died out. `(1-a)/h -> 1/k` as `h -> 0`.
+//!
+//! **The residual** ([`Estimator::residual`]). By eq. (4) `d = eps + H`, and by Lemma 2
+//! `eps_hat = eps_f`, so `eps_hat + H_f` estimates `d_f`, the same filtered disturbance as the
+//! MUDE's and the GMO's `d_hat`. `H_f` is `H` through this filter, the same pole `a`, with `H`'s
+//! average over the interval taken as the mean of its ends:
+//!
+//! ```text
+//! H_f[n] = a H_f[n-1] + (1 - a) (H[n] + H[n-1]) / 2,      H[-1] = H[0],  H_f from zero
+//! ```
+//!
+//! It needs the whole model (`C`, `G`, the known friction), as the others' residuals do; the
+//! estimate and the controller (15) still need only `M`.
 
 use super::{state_vector, Estimator, Quantity};
 use crate::error::Error;
@@ -70,7 +82,8 @@ pub struct UsdeState<const N: usize, T = f64> {
 }
 state_vector!(UsdeState { f_f, tau_f });
 
-/// USDE sampled memory: the last estimate and the last momentum.
+/// USDE sampled memory: the last estimate and the last momentum (and, for the residual, the
+/// filtered `H` and the last `H`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UsdeMemory<const N: usize, T = f64> {
     /// `eps_hat[n-1]`.
@@ -79,6 +92,10 @@ pub struct UsdeMemory<const N: usize, T = f64> {
     pub f_prev: Vector<N, T>,
     /// The pole of the last interval.
     pub pole: Pole<T>,
+    /// `H_f[n-1]`, the residual's filtered `H`.
+    pub h_f: Vector<N, T>,
+    /// `H[n-1]`, if the residual has run.
+    pub h_prev: Option<Vector<N, T>>,
 }
 
 impl<T: Real, const N: usize> Estimator<N, T> for Usde<T> {
@@ -118,6 +135,8 @@ impl<T: Real, const N: usize> Estimator<N, T> for Usde<T> {
             eps_hat: Vector::zeros(),
             f_prev: Vector::zeros(),
             pole: Pole::new(),
+            h_f: Vector::zeros(),
+            h_prev: None,
         }
     }
 
@@ -134,5 +153,25 @@ impl<T: Real, const N: usize> Estimator<N, T> for Usde<T> {
         m.eps_hat = m.eps_hat * a + eps_bar * (T::one() - a);
         m.f_prev = f;
         m.eps_hat
+    }
+
+    const RESIDUAL_NEEDS: Needs = Needs {
+        h: true,
+        ..Needs::NONE
+    };
+
+    fn residual(
+        &self,
+        m: &mut UsdeMemory<N, T>,
+        terms: &Terms<N, T>,
+        h: T,
+        eps_hat: &Vector<N, T>,
+    ) -> Vector<N, T> {
+        let a = m.pole.at(&self.filter, h);
+        let before = m.h_prev.unwrap_or(terms.h);
+        let gain = (T::one() - a) * T::of(0.5);
+        m.h_f = Vector::from_fn(|j, _| a * m.h_f[j] + gain * (terms.h[j] + before[j]));
+        m.h_prev = Some(terms.h);
+        eps_hat + m.h_f
     }
 }

@@ -12,7 +12,8 @@ use std::collections::BTreeSet;
 
 use serde::Deserialize;
 
-use super::{per_joint, Layout, Log, LogError};
+use super::layout::per_joint;
+use super::{Layout, Log, LogError};
 
 /// The message type read.
 pub const JOINT_STATE: &str = "sensor_msgs/msg/JointState";

@@ -1,373 +1,22 @@
-//! One loop object with its sizes known at run time: what the C ABI and the Python package wrap
-//! (feature `alloc`). Here an arm's joint count (a URDF's) becomes the compile-time `N`
-//! ([`crate::with_dof!`], over the one list of sizes in [`crate::dof`]) and a [`Kind`] named at
-//! run time becomes the types of [`SampledLoop`] ([`Kind::compose`]): [`DynController`]
-//! boxes one `SampledLoop` with its model and state when it is built, and then every
-//! [`DynController::step`] is that loop's `step` (no allocation, no panic, bounded time), with
-//! slices in and out checked against the joint count.
-//!
-//! ```
-//! use usde_core::compose::Kind;
-//! use usde_core::dynamic::{Config, DynArm, DynController};
-//! let arm = DynArm::scara();
-//! let mut ctl = DynController::new(&arm, &Config::new(Kind::Usde, 2, 1e-3))?;
-//! let mut tau = [0.0; 2];
-//! let status = ctl.step(&[0.1, 0.0], &[0.0, 0.0], 1e-3, None, &[0.0; 2], &[0.0; 2], &[0.0; 2], &mut tau)?;
-//! assert!(status.is_ok() && tau.iter().all(|t| t.is_finite()));
-//! # Ok::<(), usde_core::error::Error>(())
-//! ```
+//! [`DynController`]: any kind's loop on any [`DynArm`], its [`Config`] and the friction check.
 
 extern crate alloc;
 
 use alloc::boxed::Box;
 use alloc::vec::Vec;
 
+use super::{check_len, vector, with_arm, DynArm};
 use crate::compose::{defaults, Compose, Gains, Kind};
 use crate::control_loop::{
     Input, LoopOptions, LoopState, OnReject, OnRunaway, RunawayTorque, SampledLoop, Status,
     Velocity,
 };
-use crate::controller::Controller;
+use crate::controller::{Controller, NoControl};
 use crate::error::Error;
 use crate::estimator::{Estimator, NdoScheme};
-use crate::model::{Chain, ChainError, JointFriction, Link, RobotModel, Scara};
+use crate::model::RobotModel;
 use crate::signal::Reference;
 use crate::Vector;
-
-pub use crate::dof::MAX_DOF;
-
-#[doc(hidden)]
-#[macro_export]
-macro_rules! __dyn_arm_enum {
-    ([] $(($d:literal $v:ident))*) => {
-        /// An arm whose joint count is known at run time: the paper's SCARA or a serial chain of
-        /// 1 to [`MAX_DOF`] joints. (Built once and copied into each controller, so the size of
-        /// the largest chain is not worth a box.)
-        #[allow(clippy::large_enum_variant)]
-        #[derive(Debug, Clone)]
-        pub enum DynArm {
-            /// The paper's SCARA (26).
-            Scara(Scara),
-            $(
-                #[doc(hidden)]
-                $v(Chain<$d>),
-            )*
-        }
-    };
-}
-
-crate::__dofs!(__dyn_arm_enum![]);
-
-/// Why an arm could not be built from links.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum ArmError {
-    /// No links, or more than [`MAX_DOF`].
-    JointCount(usize),
-    /// A link was refused.
-    Chain(ChainError),
-}
-
-impl core::fmt::Display for ArmError {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        match self {
-            ArmError::JointCount(n) => {
-                write!(f, "{n} moving joints; 1 to {MAX_DOF} are supported")
-            }
-            ArmError::Chain(e) => e.fmt(f),
-        }
-    }
-}
-
-impl core::error::Error for ArmError {}
-
-/// Each joint's terms beyond the rigid bodies, for [`DynArm::chain_with`]: one value per joint,
-/// or an empty slice for none.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct JointTerms<'a> {
-    /// Rotor inertia reflected to the joint [kg m^2 or kg].
-    pub armature: &'a [f64],
-    /// Viscous friction [N m s/rad or N s/m].
-    pub viscous: &'a [f64],
-    /// Coulomb friction [N m or N].
-    pub coulomb: &'a [f64],
-}
-
-#[doc(hidden)]
-#[macro_export]
-macro_rules! __with_arm_arms {
-    ([$arm:expr, $m:ident, $n:ident, $body:expr] $(($d:literal $v:ident))*) => {
-        match $arm {
-            $crate::dynamic::DynArm::Scara($m) => {
-                const $n: usize = 2;
-                $body
-            }
-            $(
-                $crate::dynamic::DynArm::$v($m) => {
-                    const $n: usize = $d;
-                    $body
-                }
-            )*
-        }
-    };
-}
-
-/// Runs `$body` with `$m` bound to the arm's model and `N` to its joint count.
-macro_rules! with_arm {
-    ($arm:expr, $m:ident, $n:ident => $body:expr) => {
-        crate::__dofs!(__with_arm_arms![$arm, $m, $n, $body])
-    };
-}
-
-#[doc(hidden)]
-#[macro_export]
-macro_rules! __chain_arms {
-    ([$links:expr, $g:expr, $make:ident] $(($d:literal $v:ident))*) => {
-        match $links.len() {
-            $( $d => $crate::dynamic::DynArm::$v($make::<$d>($links, $g)?), )*
-            n => return Err(ArmError::JointCount(n)),
-        }
-    };
-}
-
-impl DynArm {
-    /// The paper's SCARA, Table I.
-    pub fn scara() -> Self {
-        DynArm::Scara(Scara::paper())
-    }
-
-    /// A serial chain from its links (root to tip) and gravity in the root frame [m/s^2].
-    pub fn chain(links: &[Link], gravity: [f64; 3]) -> Result<Self, ArmError> {
-        Self::chain_with(links, JointTerms::default(), gravity)
-    }
-
-    /// [`DynArm::chain`] with each joint's rotor inertia ([`Chain::with_armature`]) and known
-    /// friction ([`Chain::with_friction`], Coulomb velocity
-    /// [`COULOMB_VELOCITY`](crate::model::COULOMB_VELOCITY)).
-    pub fn chain_with(
-        links: &[Link],
-        terms: JointTerms<'_>,
-        gravity: [f64; 3],
-    ) -> Result<Self, ArmError> {
-        fn make<const N: usize>(
-            links: &[Link],
-            (g, t): ([f64; 3], JointTerms<'_>),
-        ) -> Result<Chain<N>, ArmError> {
-            let array: [Link; N] = core::array::from_fn(|i| links[i]);
-            let each = |v: &[f64]| -> [f64; N] {
-                core::array::from_fn(|i| v.get(i).copied().unwrap_or(0.0))
-            };
-            Chain::new(array, g.into())
-                .and_then(|c| c.with_armature(each(t.armature)))
-                .and_then(|c| {
-                    c.with_friction(JointFriction {
-                        viscous: each(t.viscous),
-                        coulomb: each(t.coulomb),
-                        coulomb_velocity: crate::model::COULOMB_VELOCITY,
-                    })
-                })
-                .map_err(ArmError::Chain)
-        }
-        for v in [terms.armature, terms.viscous, terms.coulomb] {
-            if !v.is_empty() && v.len() != links.len() {
-                return Err(ArmError::JointCount(v.len()));
-            }
-        }
-        let g = (gravity, terms);
-        Ok(crate::__dofs!(__chain_arms![links, g, make]))
-    }
-
-    /// Number of joints.
-    pub fn dof(&self) -> usize {
-        with_arm!(self, _m, N => N)
-    }
-
-    /// Whether each joint is prismatic (the SCARA's are revolute).
-    pub fn prismatic(&self) -> Vec<bool> {
-        with_arm!(self, m, N => {
-            let _ = N;
-            Kinds::prismatic(m)
-        })
-    }
-
-    /// `M(q)`, `C(q, q')` (Christoffel), `G(q)` and inverse dynamics `M q'' + C q' + G`, into
-    /// row-major slices (`m` and `c` hold `dof^2` entries, the others `dof`).
-    #[allow(clippy::too_many_arguments)]
-    pub fn dynamics(
-        &self,
-        q: &[f64],
-        qd: &[f64],
-        qdd: &[f64],
-        m: &mut [f64],
-        c: &mut [f64],
-        g: &mut [f64],
-        tau: &mut [f64],
-    ) -> Result<(), Error> {
-        with_arm!(self, model, N => {
-            let (q, qd, qdd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?, vector::<N>("qdd", qdd)?);
-            check_len("M", m, N * N)?;
-            check_len("C", c, N * N)?;
-            check_len("g", g, N)?;
-            check_len("tau", tau, N)?;
-            let mass = model.mass_matrix(&q);
-            let cor = model.coriolis_matrix(&q, &qd);
-            let grav = model.gravity(&q);
-            let inv = mass * qdd + cor * qd + grav;
-            for i in 0..N {
-                for j in 0..N {
-                    m[i * N + j] = mass[(i, j)];
-                    c[i * N + j] = cor[(i, j)];
-                }
-                g[i] = grav[i];
-                tau[i] = inv[i];
-            }
-            Ok(())
-        })
-    }
-}
-
-impl DynArm {
-    /// `M'(q, q')` into a row-major slice of `dof^2` entries.
-    pub fn mass_matrix_dot(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        with_arm!(self, model, N => {
-            let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
-            check_len("Mdot", out, N * N)?;
-            let m_dot = model.mass_matrix_dot(&q, &qd);
-            for i in 0..N {
-                for j in 0..N {
-                    out[i * N + j] = m_dot[(i, j)];
-                }
-            }
-            Ok(())
-        })
-    }
-}
-
-impl DynArm {
-    /// `H = -M'(q, q') q' + C(q, q') q' + G(q) + f(q')` of eq. (2), with the model's known
-    /// friction: the part of the dynamics the USDE lumps into `eps = d - H` (eq. 4).
-    pub fn h(&self, q: &[f64], qd: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        with_arm!(self, model, N => {
-            let (q, qd) = (vector::<N>("q", q)?, vector::<N>("qd", qd)?);
-            check_len("H", out, N)?;
-            out.copy_from_slice(RobotModel::h(model, &q, &qd).as_slice());
-            Ok(())
-        })
-    }
-}
-
-impl DynArm {
-    /// The model's known joint friction `f(q')` into `out` ([`Chain::with_friction`]; zero for
-    /// the SCARA and for a chain without it).
-    pub fn friction(&self, qd: &[f64], out: &mut [f64]) -> Result<(), Error> {
-        with_arm!(self, model, N => {
-            let qd = vector::<N>("qd", qd)?;
-            check_len("friction", out, N)?;
-            out.copy_from_slice(RobotModel::friction_torque(model, &qd).as_slice());
-            Ok(())
-        })
-    }
-}
-
-/// A model's known friction per joint, as [`DynArm::friction_terms`] gives it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FrictionTerms {
-    /// Viscous friction per joint [N m s/rad or N s/m].
-    pub viscous: Vec<f64>,
-    /// Coulomb friction per joint [N m or N].
-    pub coulomb: Vec<f64>,
-    /// The velocity of the Coulomb term's `tanh` [rad/s or m/s].
-    pub coulomb_velocity: f64,
-}
-
-impl DynArm {
-    /// The model's known friction per joint (zeros for the SCARA and for a chain without it).
-    pub fn friction_terms(&self) -> FrictionTerms {
-        with_arm!(self, m, N => {
-            let _ = N;
-            m.friction_terms()
-        })
-    }
-
-    /// The same arm with each joint's known viscous friction at most `largest[j]`
-    /// ([`Chain::with_viscous_at_most`]; one non-negative bound per joint).
-    pub fn with_viscous_at_most(&self, largest: &[f64]) -> Result<Self, Error> {
-        check_len("friction bound", largest, self.dof())?;
-        let mut out = self.clone();
-        with_arm!(&mut out, m, N => {
-            let _ = N;
-            m.cap_viscous(largest);
-        });
-        Ok(out)
-    }
-}
-
-/// A model's known friction (a chain's; the SCARA has none).
-trait Friction {
-    fn friction_terms(&self) -> FrictionTerms;
-    fn cap_viscous(&mut self, largest: &[f64]);
-}
-
-impl Friction for Scara {
-    fn friction_terms(&self) -> FrictionTerms {
-        FrictionTerms {
-            viscous: alloc::vec![0.0; 2],
-            coulomb: alloc::vec![0.0; 2],
-            coulomb_velocity: crate::model::COULOMB_VELOCITY,
-        }
-    }
-    fn cap_viscous(&mut self, _largest: &[f64]) {}
-}
-
-impl<const N: usize> Friction for Chain<N> {
-    fn friction_terms(&self) -> FrictionTerms {
-        let f = self.friction();
-        FrictionTerms {
-            viscous: f.viscous.to_vec(),
-            coulomb: f.coulomb.to_vec(),
-            coulomb_velocity: f.coulomb_velocity,
-        }
-    }
-    fn cap_viscous(&mut self, largest: &[f64]) {
-        *self = self.with_viscous_at_most(&core::array::from_fn(|i| largest[i]));
-    }
-}
-
-/// Which joints of a model move along their axis.
-trait Kinds {
-    fn prismatic(&self) -> Vec<bool>;
-}
-
-impl Kinds for Scara {
-    fn prismatic(&self) -> Vec<bool> {
-        alloc::vec![false; 2]
-    }
-}
-
-impl<const N: usize> Kinds for Chain<N> {
-    fn prismatic(&self) -> Vec<bool> {
-        self.links()
-            .iter()
-            .map(|l| l.kind == crate::model::JointKind::Prismatic)
-            .collect()
-    }
-}
-
-fn check_len(name: &'static str, s: &[f64], n: usize) -> Result<(), Error> {
-    if s.len() == n {
-        Ok(())
-    } else {
-        Err(Error::DimensionMismatch {
-            name,
-            expected: n,
-            got: s.len(),
-        })
-    }
-}
-
-fn vector<const N: usize>(name: &'static str, s: &[f64]) -> Result<Vector<N>, Error> {
-    check_len(name, s, N)?;
-    Ok(Vector::<N>::from_column_slice(s))
-}
 
 /// Everything a [`DynController`] is built from; per-joint entries have the arm's joint count.
 #[derive(Debug, Clone, PartialEq)]
@@ -531,7 +180,7 @@ impl Config {
 }
 
 /// One sampled loop, its model and its state, behind sizes known at run time.
-trait Stepper: Send + Sync {
+pub(super) trait Stepper: Send + Sync {
     #[allow(clippy::too_many_arguments)]
     fn step(
         &mut self,
@@ -545,6 +194,7 @@ trait Stepper: Send + Sync {
         tau: &mut [f64],
     ) -> Status;
     fn estimate(&self, out: &mut [f64]);
+    fn residual(&self, out: &mut [f64]);
     fn reset(&mut self);
 }
 
@@ -594,6 +244,10 @@ where
         out.copy_from_slice(self.state.memory.estimate.as_slice());
     }
 
+    fn residual(&self, out: &mut [f64]) {
+        out.copy_from_slice(self.state.memory.residual.as_slice());
+    }
+
     fn reset(&mut self) {
         self.control.reset(&self.model, &mut self.state);
     }
@@ -621,11 +275,13 @@ impl core::fmt::Debug for DynController {
     }
 }
 
-/// The loop options of `cfg` for `N` joints, validated.
-fn options<const N: usize>(cfg: &Config) -> Result<LoopOptions<N>, Error> {
+/// The loop options of `cfg` for `N` joints, validated (the residual on: the bindings' loops
+/// all give it).
+pub(super) fn options<const N: usize>(cfg: &Config) -> Result<LoopOptions<N>, Error> {
     let mut options = LoopOptions::new(cfg.period)?
         .with_on_reject(cfg.on_reject)
-        .with_velocity(cfg.velocity)?;
+        .with_velocity(cfg.velocity)?
+        .with_residual(true);
     if let Some(l) = &cfg.torque_limits {
         options = options.with_torque_limits(vector::<N>("torque_limits", l)?)?;
     }
@@ -638,10 +294,31 @@ fn options<const N: usize>(cfg: &Config) -> Result<LoopOptions<N>, Error> {
     Ok(options)
 }
 
-/// Binds a composed pair to a model and validated options, boxed behind [`Stepper`].
-struct Binder<R: RobotModel<N>, const N: usize> {
-    model: R,
-    options: LoopOptions<N>,
+/// Binds a composed pair to a model and validated options, boxed behind [`Stepper`]; `alone`:
+/// the estimator with [`NoControl`] instead of the pair's controller.
+pub(super) struct Binder<R: RobotModel<N>, const N: usize> {
+    pub(super) model: R,
+    pub(super) options: LoopOptions<N>,
+    pub(super) alone: bool,
+}
+
+impl<R: RobotModel<N> + 'static, const N: usize> Binder<R, N>
+where
+    R::Kinematics: Send,
+{
+    fn bind<E, C>(self, estimator: E, controller: C) -> Box<dyn Stepper>
+    where
+        E: Estimator<N> + 'static,
+        C: Controller<N> + 'static,
+    {
+        let control = SampledLoop::with_options(estimator, controller, self.options);
+        let state = control.init_state(&self.model);
+        Box::new(Bound {
+            model: self.model,
+            control,
+            state,
+        })
+    }
 }
 
 impl<R, const N: usize> Compose<N, f64> for Binder<R, N>
@@ -656,13 +333,11 @@ where
         E: Estimator<N> + 'static,
         C: Controller<N> + 'static,
     {
-        let control = SampledLoop::with_options(estimator, controller, self.options);
-        let state = control.init_state(&self.model);
-        Box::new(Bound {
-            model: self.model,
-            control,
-            state,
-        })
+        if self.alone {
+            self.bind(estimator, NoControl)
+        } else {
+            self.bind(estimator, controller)
+        }
     }
 }
 
@@ -745,7 +420,14 @@ where
     let options = options::<N>(cfg)?
         .with_runaway_limits(error, velocity)?
         .with_on_runaway(on_runaway)?;
-    Ok(cfg.kind.compose(&gains, Binder { model, options }))
+    Ok(cfg.kind.compose(
+        &gains,
+        Binder {
+            model,
+            options,
+            alone: false,
+        },
+    ))
 }
 
 /// The joints whose known viscous friction `viscous` is beyond their feedback gain `k`, what
@@ -871,6 +553,15 @@ impl DynController {
             .step(q, qd, dt, tau_applied, q_d, qd_d, qdd_d, tau))
     }
 
+    /// The last good external-torque residual into `out` (`dof` entries): `d_hat` of the
+    /// MUDE, GMO and NDO, `eps_hat + H_f` of the USDE ([`Estimator::residual`]), zero for PD;
+    /// what [`super::DynDetector::step`] takes.
+    pub fn residual(&self, out: &mut [f64]) -> Result<(), Error> {
+        check_len("residual", out, self.dof)?;
+        self.inner.residual(out);
+        Ok(())
+    }
+
     /// The last good estimate (`eps_hat` or `d_hat`) into `out` (`dof` entries).
     pub fn estimate(&self, out: &mut [f64]) -> Result<(), Error> {
         check_len("estimate", out, self.dof)?;
@@ -879,170 +570,6 @@ impl DynController {
     }
 
     /// Back to the state before the first tick.
-    pub fn reset(&mut self) {
-        self.inner.reset();
-    }
-}
-
-/// One contact of a [`DynDetector`], with the joint count known at run time: the first
-/// [`DynDetector::dof`] entries of `peak` and `external` are the joints'.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DynContact {
-    /// First sample of the confirmed exceedance [s].
-    pub onset: f64,
-    /// When confirmed [s].
-    pub detected: f64,
-    /// First sample of the quiet spell that ended it (or the last sample, from `finish`) [s].
-    pub end: f64,
-    /// The last joint that exceeded (0-based): the contact is on its link or beyond.
-    pub link: usize,
-    /// Bit `j` set: joint `j` exceeded.
-    pub joints: u32,
-    /// Largest `|r_j|`.
-    pub peak: [f64; MAX_DOF],
-    /// The residual at the largest `|r_j| / b_j`: the estimated external torque.
-    pub external: [f64; MAX_DOF],
-}
-
-/// One sample's result of a [`DynDetector`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DynDetection {
-    /// A contact is under way after this sample.
-    pub in_contact: bool,
-    /// It was confirmed at this sample.
-    pub started: bool,
-    /// The contact that ended at this sample, if one did.
-    pub ended: Option<DynContact>,
-}
-
-trait DetectorStep: Send + Sync {
-    fn step(&mut self, t: f64, r: &[f64], qd: &[f64], tau: &[f64]) -> DynDetection;
-    fn finish(&mut self) -> Option<DynContact>;
-    fn reset(&mut self);
-}
-
-struct Detecting<const N: usize> {
-    detector: crate::detect::Detector<N>,
-    state: crate::detect::DetectorState<N>,
-}
-
-fn dyn_contact<const N: usize>(e: crate::detect::Event<N>) -> DynContact {
-    let mut c = DynContact {
-        onset: e.onset,
-        detected: e.detected,
-        end: e.end,
-        link: e.link,
-        joints: 0,
-        peak: [0.0; MAX_DOF],
-        external: [0.0; MAX_DOF],
-    };
-    for j in 0..N {
-        c.joints |= u32::from(e.joints[j]) << j;
-        c.peak[j] = e.peak[j];
-        c.external[j] = e.external[j];
-    }
-    c
-}
-
-impl<const N: usize> DetectorStep for Detecting<N> {
-    fn step(&mut self, t: f64, r: &[f64], qd: &[f64], tau: &[f64]) -> DynDetection {
-        let v = |x: &[f64]| Vector::<N>::from_fn(|i, _| x[i]);
-        let d = self
-            .detector
-            .step(&mut self.state, t, &v(r), &v(qd), &v(tau));
-        DynDetection {
-            in_contact: d.in_contact,
-            started: d.started,
-            ended: d.ended.map(dyn_contact),
-        }
-    }
-    fn finish(&mut self) -> Option<DynContact> {
-        self.detector.finish(&mut self.state).map(dyn_contact)
-    }
-    fn reset(&mut self) {
-        self.state = self.detector.init_state();
-    }
-}
-
-/// The collision detector ([`crate::detect::Detector`]) for a joint count known at run time
-/// (bindings). Built once (this allocates); [`DynDetector::step`] allocates nothing.
-pub struct DynDetector {
-    dof: usize,
-    inner: Box<dyn DetectorStep>,
-}
-
-impl core::fmt::Debug for DynDetector {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        f.debug_struct("DynDetector")
-            .field("dof", &self.dof)
-            .finish_non_exhaustive()
-    }
-}
-
-impl DynDetector {
-    /// A detector for `base.len()` joints: the band `base + velocity |q'| + torque |tau|`
-    /// (`velocity`, `torque`: `None` for zero slopes), `min_duration` [s] and `release`.
-    pub fn new(
-        base: &[f64],
-        velocity: Option<&[f64]>,
-        torque: Option<&[f64]>,
-        min_duration: f64,
-        release: f64,
-    ) -> Result<Self, Error> {
-        fn make<const N: usize>(
-            base: &[f64],
-            velocity: Option<&[f64]>,
-            torque: Option<&[f64]>,
-            min_duration: f64,
-            release: f64,
-        ) -> Result<Box<dyn DetectorStep>, Error> {
-            let slope = |name, s: Option<&[f64]>| match s {
-                Some(s) => vector::<N>(name, s),
-                None => Ok(Vector::zeros()),
-            };
-            let band = crate::detect::Band {
-                base: vector::<N>("base", base)?,
-                velocity: slope("velocity", velocity)?,
-                torque: slope("torque", torque)?,
-            };
-            let detector = crate::detect::Detector::new(band, min_duration, release)?;
-            Ok(Box::new(Detecting {
-                state: detector.init_state(),
-                detector,
-            }))
-        }
-        let dof = base.len();
-        let inner = crate::with_dof!(dof, N => make::<N>(base, velocity, torque, min_duration, release)?,
-            return Err(Error::DimensionMismatch { name: "base", expected: MAX_DOF, got: dof }));
-        Ok(Self { dof, inner })
-    }
-
-    /// Number of joints.
-    pub fn dof(&self) -> usize {
-        self.dof
-    }
-
-    /// One sample: the residual `r`, the velocity `qd` and torque `tau` the band is scheduled
-    /// on (`dof` values each), at time `t` [s].
-    pub fn step(
-        &mut self,
-        t: f64,
-        r: &[f64],
-        qd: &[f64],
-        tau: &[f64],
-    ) -> Result<DynDetection, Error> {
-        for (name, x) in [("r", r), ("qd", qd), ("tau", tau)] {
-            check_len(name, x, self.dof)?;
-        }
-        Ok(self.inner.step(t, r, qd, tau))
-    }
-
-    /// The contact under way, ended at the last sample (the end of a log).
-    pub fn finish(&mut self) -> Option<DynContact> {
-        self.inner.finish()
-    }
-
-    /// Back to no contact (the parameters stay).
     pub fn reset(&mut self) {
         self.inner.reset();
     }

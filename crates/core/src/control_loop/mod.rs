@@ -36,10 +36,16 @@
 //! [`ContinuousLoop`] is the same composition in continuous time, for a simulator that
 //! integrates the estimator state with the plant.
 
-use core::fmt;
+mod continuous;
+mod options;
+mod status;
+
+pub use continuous::ContinuousLoop;
+pub use options::{LoopOptions, OnReject, OnRunaway, RunawayTorque, Velocity};
+pub use status::{Described, Signal, Status};
 
 use crate::controller::Controller;
-use crate::error::{positive, positive_entries, Error};
+use crate::error::Error;
 use crate::estimator::Estimator;
 use crate::filter::{LowPass, Pole};
 use crate::model::{Data, RobotModel};
@@ -90,272 +96,6 @@ impl<T: Real, const N: usize> Input<N, T> {
     }
 }
 
-/// Which measured signal a [`Status`] is about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Signal {
-    /// Joint positions `q`.
-    Position,
-    /// Joint velocities `q'` (measured, or differentiated from positions).
-    Velocity,
-    /// The applied torque reported by the drive.
-    AppliedTorque,
-    /// The tracking error `e = q - q_d`.
-    TrackingError,
-}
-
-impl fmt::Display for Signal {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Signal::Position => "q",
-            Signal::Velocity => "qd",
-            Signal::AppliedTorque => "tau_applied",
-            Signal::TrackingError => "e",
-        })
-    }
-}
-
-/// What became of a tick.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum Status {
-    /// The sample was used.
-    #[default]
-    Ok,
-    /// A NaN or infinite entry of `signal` at `joint` (0-based).
-    NotFinite {
-        /// The signal.
-        signal: Signal,
-        /// The joint.
-        joint: usize,
-    },
-    /// `|signal[joint]|` beyond its bound.
-    OutOfBounds {
-        /// The signal.
-        signal: Signal,
-        /// The joint.
-        joint: usize,
-    },
-    /// A runaway: the tracking error or the velocity of `joint` past its runaway limit
-    /// ([`LoopOptions::with_runaway_limits`]). The loop stops pushing: this tick and every
-    /// later one until [`SampledLoop::reset`] return the [`OnRunaway`] torque and this status
-    /// (the first tick's signal, value and limit).
-    Runaway {
-        /// [`Signal::TrackingError`] or [`Signal::Velocity`].
-        signal: Signal,
-        /// The joint.
-        joint: usize,
-        /// `|signal|` at the tick it was caught [rad, m, rad/s or m/s].
-        value: f64,
-        /// Its runaway limit.
-        limit: f64,
-    },
-    /// `dt` is NaN, infinite, zero or negative (this tick's time is not counted).
-    BadPeriod,
-    /// The estimate or the torque came out non-finite (the estimator was rolled back).
-    NonFiniteOutput,
-}
-
-impl Status {
-    /// Whether the sample was used.
-    pub fn is_ok(&self) -> bool {
-        *self == Status::Ok
-    }
-
-    /// Its code for machines (CSV columns, Python's `status_code`): `ok`, `not-finite`,
-    /// `out-of-bounds`, `bad-period` or `non-finite-output`.
-    pub fn code(&self) -> &'static str {
-        match self {
-            Status::Ok => "ok",
-            Status::NotFinite { .. } => "not-finite",
-            Status::OutOfBounds { .. } => "out-of-bounds",
-            Status::Runaway { .. } => "runaway",
-            Status::BadPeriod => "bad-period",
-            Status::NonFiniteOutput => "non-finite-output",
-        }
-    }
-
-    /// The signal it is about, if any.
-    pub fn signal(&self) -> Option<Signal> {
-        match self {
-            Status::NotFinite { signal, .. }
-            | Status::OutOfBounds { signal, .. }
-            | Status::Runaway { signal, .. } => Some(*signal),
-            _ => None,
-        }
-    }
-
-    /// The joint it is about (0-based), if any: for machine fields only.
-    pub fn joint(&self) -> Option<usize> {
-        match self {
-            Status::NotFinite { joint, .. }
-            | Status::OutOfBounds { joint, .. }
-            | Status::Runaway { joint, .. } => Some(*joint),
-            _ => None,
-        }
-    }
-
-    /// The one spelling for people, with the joints named: ``q of joint `elbow` is not
-    /// finite``. `joints` are the arm's joint names, root to tip; a joint beyond them is
-    /// called by its number from 1 (as the columns `q1`, `q2`, ... are). Plain
-    /// [`Display`](fmt::Display) is this with no names.
-    pub fn describe<'a, S: AsRef<str>>(&self, joints: &'a [S]) -> Described<'a, S> {
-        Described {
-            status: *self,
-            joints,
-        }
-    }
-}
-
-/// A [`Status`] spelled for people ([`Status::describe`]).
-#[derive(Debug, Clone, Copy)]
-pub struct Described<'a, S> {
-    status: Status,
-    joints: &'a [S],
-}
-
-impl<S: AsRef<str>> fmt::Display for Described<'_, S> {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let joint = |f: &mut fmt::Formatter<'_>, j: usize| match self.joints.get(j) {
-            Some(name) => write!(f, "joint `{}`", name.as_ref()),
-            None => write!(f, "joint {}", j + 1),
-        };
-        match self.status {
-            Status::Ok => f.write_str("ok"),
-            Status::NotFinite { signal, joint: j } => {
-                write!(f, "{signal} of ")?;
-                joint(f, j)?;
-                f.write_str(" is not finite")
-            }
-            Status::OutOfBounds { signal, joint: j } => {
-                write!(f, "|{signal}| of ")?;
-                joint(f, j)?;
-                f.write_str(" is beyond its bound")
-            }
-            Status::Runaway {
-                signal,
-                joint: j,
-                value,
-                limit,
-            } => {
-                write!(f, "runaway: |{signal}| of ")?;
-                joint(f, j)?;
-                write!(
-                    f,
-                    " is {}, past its runaway limit {}",
-                    Short(value),
-                    Short(limit)
-                )
-            }
-            Status::BadPeriod => f.write_str("dt is not a finite positive period"),
-            Status::NonFiniteOutput => f.write_str("the estimate or the torque is not finite"),
-        }
-    }
-}
-
-impl fmt::Display for Status {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        self.describe::<&str>(&[]).fmt(f)
-    }
-}
-
-/// The torque a rejected tick returns.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum OnReject {
-    /// The last command (what a drive that misses a command does anyway).
-    #[default]
-    Hold,
-    /// Zero torque.
-    Zero,
-}
-
-/// The torque every tick returns once the loop has run away ([`Status::Runaway`]), until
-/// [`SampledLoop::reset`]. Never the held command: a runaway is the command's own doing.
-///
-/// The default ([`OnRunaway::Damp`], which a [`crate::dynamic::DynController`] gives
-/// `D_i = min(K_i, BRAKE_BANDWIDTH M_ii(0))`, the feedback gains capped at 10 /s of the inertia)
-/// brakes each joint with `tau_i = -D_i q'_i` (within the torque limits):
-/// its power `tau . q' = -sum D_i q'_i^2` is never positive, so it takes energy out of a spinning
-/// wrist and slows a falling arm, and it is zero on a blocked arm (`q' = 0`), where it pushes on
-/// nothing. Held over a sample, a brake can itself go unstable on a coupled arm (the eigenvalues
-/// of `M^-1 D` exceed the diagonal's `D_i / M_ii`); capped at 10 /s of `M_ii(0)`, `D h / M` is
-/// a hundredth at 1 kHz, and a tick that comes later than the nominal period brakes with
-/// `D_i period / dt`, so it stays so. [`OnRunaway::Zero`]
-/// lets the arm coast (and fall under gravity): choose it where the drive's own brake takes over.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum OnRunaway<const N: usize, T = f64> {
-    /// `tau_i = -D_i q'_i`, `D_i >= 0` [N m s/rad or N s/m].
-    Damp(Vector<N, T>),
-    /// Zero torque.
-    Zero,
-}
-
-/// How [`OnRunaway`] is chosen where the gains come later (bindings, scenarios): the kind alone.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum RunawayTorque {
-    /// [`OnRunaway::Damp`] with the feedback gains capped at 10 /s of the inertia,
-    /// `D_i = min(K_i, BRAKE_BANDWIDTH M_ii(0))` (the default).
-    #[default]
-    Damp,
-    /// [`OnRunaway::Zero`].
-    Zero,
-}
-
-impl RunawayTorque {
-    /// Its name in files, flags, Python and C: `damp` or `zero`.
-    pub const fn name(self) -> &'static str {
-        match self {
-            RunawayTorque::Damp => "damp",
-            RunawayTorque::Zero => "zero",
-        }
-    }
-}
-
-impl core::str::FromStr for RunawayTorque {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self, Error> {
-        match s {
-            "damp" => Ok(RunawayTorque::Damp),
-            "zero" => Ok(RunawayTorque::Zero),
-            _ => Err(Error::UnknownName {
-                name: "on_runaway",
-                expected: "\"damp\" or \"zero\"",
-            }),
-        }
-    }
-}
-
-/// A number in a message: 4 significant digits.
-struct Short(f64);
-
-impl fmt::Display for Short {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let x = self.0;
-        if x == 0.0 || !x.is_finite() {
-            return write!(f, "{x}");
-        }
-        let a = libm::fabs(x);
-        if (1e-3..1e5).contains(&a) {
-            let digits = (3 - libm::floor(libm::log10(a)) as i32).max(0) as usize;
-            write!(f, "{x:.digits$}")
-        } else {
-            write!(f, "{x:.3e}")
-        }
-    }
-}
-
-/// Where the loop's velocity comes from.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum Velocity<T = f64> {
-    /// The input's `qd`.
-    #[default]
-    Measured,
-    /// The backward difference of the positions through a low-pass of this time constant \[s\]
-    /// (the paper's test-rig: 0.002).
-    FromPosition {
-        /// Time constant `T_v > 0` \[s\].
-        filter: T,
-    },
-}
-
 /// What one tick produces.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopOutput<const N: usize, T = f64> {
@@ -363,6 +103,10 @@ pub struct LoopOutput<const N: usize, T = f64> {
     pub tau: Vector<N, T>,
     /// The estimator's output at `n` (`eps_hat` or `d_hat`); the last good one if rejected.
     pub estimate: Vector<N, T>,
+    /// The external-torque residual at `n` ([`Estimator::residual`]: `d_hat`, or the USDE's
+    /// `eps_hat + H_f`) if the loop computes it ([`LoopOptions::with_residual`]); the last good
+    /// one if rejected.
+    pub residual: Option<Vector<N, T>>,
     /// Whether the sample was used, or why not.
     pub status: Status,
 }
@@ -378,6 +122,8 @@ pub struct LoopMemory<const N: usize, T = f64> {
     pub tau: Vector<N, T>,
     /// The last good estimate.
     pub estimate: Vector<N, T>,
+    /// The last good residual (zero before the first sample, or if the loop computes none).
+    pub residual: Vector<N, T>,
     /// Whether a sample has been accepted.
     pub started: bool,
     /// The runaway the loop stopped on, if it did (latched until [`SampledLoop::reset`]).
@@ -408,137 +154,6 @@ pub struct LoopState<M, const N: usize, T, K> {
     pub memory: LoopMemory<N, T>,
     /// The model workspace, filled once per tick.
     pub data: Data<N, T, K>,
-}
-
-/// The options of a sampled loop, validated once: the nominal period, per-joint torque limits
-/// and bounds on `|q|`, `|q'|`, the [`OnReject`] policy and where velocity comes from. Any
-/// estimator and controller bind to them without a check ([`SampledLoop::with_options`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopOptions<const N: usize, T = f64> {
-    period: T,
-    torque_limits: Vector<N, T>,
-    q_bounds: Vector<N, T>,
-    qd_bounds: Vector<N, T>,
-    /// Runaway limits on `|e|` and `|q'|` (infinity: none).
-    error_limits: Vector<N, T>,
-    velocity_limits: Vector<N, T>,
-    on_reject: OnReject,
-    on_runaway: OnRunaway<N, T>,
-    /// The low-pass of the differentiated positions, if velocity comes from position.
-    velocity_filter: Option<LowPass<T>>,
-}
-
-impl<T: Real, const N: usize> LoopOptions<N, T> {
-    /// The nominal sample period `period` \[s\] (the first tick's interval; later ticks bring
-    /// their own `dt`). No torque limits, no bounds, no runaway limits, measured velocity,
-    /// [`OnReject::Hold`] and [`OnRunaway::Zero`] until set otherwise.
-    pub fn new(period: T) -> Result<Self, Error> {
-        let inf = Vector::repeat(T::of(f64::INFINITY));
-        Ok(Self {
-            period: positive("period", period)?,
-            torque_limits: inf,
-            q_bounds: inf,
-            qd_bounds: inf,
-            error_limits: inf,
-            velocity_limits: inf,
-            on_reject: OnReject::default(),
-            on_runaway: OnRunaway::Zero,
-            velocity_filter: None,
-        })
-    }
-
-    /// Runaway limits on the tracking error `|q_i - q_d,i|` and the velocity `|q'_i|`
-    /// (positive; infinity for none): a sample past one is valid but the loop is running away,
-    /// so the tick gets [`Status::Runaway`] and the [`OnRunaway`] torque at once, with the
-    /// estimator left untouched, and so does every later tick until [`SampledLoop::reset`].
-    pub fn with_runaway_limits(
-        self,
-        error: Vector<N, T>,
-        velocity: Vector<N, T>,
-    ) -> Result<Self, Error> {
-        Ok(Self {
-            error_limits: positive_entries("error_limits", error)?,
-            velocity_limits: positive_entries("velocity_limits", velocity)?,
-            ..self
-        })
-    }
-
-    /// Per-joint torque limits `|tau_i| <= limit_i` (positive; infinity for none), e.g. a URDF's
-    /// `effort` limits.
-    pub fn with_torque_limits(self, limits: Vector<N, T>) -> Result<Self, Error> {
-        Ok(Self {
-            torque_limits: positive_entries("torque_limits", limits)?,
-            ..self
-        })
-    }
-
-    /// Per-joint bounds on `|q_i|` and `|q'_i|` (positive; infinity for none): a sample beyond
-    /// them is rejected.
-    pub fn with_bounds(self, q: Vector<N, T>, qd: Vector<N, T>) -> Result<Self, Error> {
-        Ok(Self {
-            q_bounds: positive_entries("q_bounds", q)?,
-            qd_bounds: positive_entries("qd_bounds", qd)?,
-            ..self
-        })
-    }
-
-    /// The torque a rejected tick returns.
-    pub fn with_on_reject(self, on_reject: OnReject) -> Self {
-        Self { on_reject, ..self }
-    }
-
-    /// The torque once the loop has run away (damping gains finite and not negative).
-    pub fn with_on_runaway(self, on_runaway: OnRunaway<N, T>) -> Result<Self, Error> {
-        if let OnRunaway::Damp(d) = &on_runaway {
-            for &x in d.iter() {
-                if !x.is_finite() {
-                    return Err(Error::NotFinite { name: "on_runaway" });
-                }
-                if x < T::zero() {
-                    return Err(Error::OutOfRange {
-                        name: "on_runaway",
-                        value: x.to_f64(),
-                        range: "not negative",
-                    });
-                }
-            }
-        }
-        Ok(Self { on_runaway, ..self })
-    }
-
-    /// The torque once the loop has run away.
-    pub fn on_runaway(&self) -> &OnRunaway<N, T> {
-        &self.on_runaway
-    }
-
-    /// Where velocity comes from; a filter constant must be positive.
-    pub fn with_velocity(self, velocity: Velocity<T>) -> Result<Self, Error> {
-        let velocity_filter = match velocity {
-            Velocity::Measured => None,
-            Velocity::FromPosition { filter } => {
-                Some(LowPass::new(positive("velocity_filter", filter)?)?)
-            }
-        };
-        Ok(Self {
-            velocity_filter,
-            ..self
-        })
-    }
-
-    /// The nominal sample period \[s\].
-    pub fn period(&self) -> T {
-        self.period
-    }
-
-    /// The torque limits.
-    pub fn torque_limits(&self) -> &Vector<N, T> {
-        &self.torque_limits
-    }
-
-    /// Whether velocity is differentiated from position.
-    pub fn differentiates(&self) -> bool {
-        self.velocity_filter.is_some()
-    }
 }
 
 /// A sampled estimator and a controller, with the hardware semantics of the module doc.
@@ -638,6 +253,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
                 tau_bar: Vector::zeros(),
                 tau: Vector::zeros(),
                 estimate: Vector::zeros(),
+                residual: Vector::zeros(),
                 started: false,
                 runaway: None,
                 q: Vector::zeros(),
@@ -669,6 +285,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         LoopOutput {
             tau: mem.tau,
             estimate: mem.estimate,
+            residual: self.options.residual.then_some(mem.residual),
             status,
         }
     }
@@ -706,6 +323,7 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         LoopOutput {
             tau: mem.tau,
             estimate: mem.estimate,
+            residual: self.options.residual.then_some(mem.residual),
             status,
         }
     }
@@ -783,15 +401,26 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
             return self.stop(state, status, &qd, dt);
         }
         // The one dynamics pass, then the estimator and the controller on it.
-        model.update(&mut state.data, &input.q, &qd, E::NEEDS.or(C::NEEDS));
+        let needs = if self.options.residual {
+            E::NEEDS.or(C::NEEDS).or(E::RESIDUAL_NEEDS)
+        } else {
+            E::NEEDS.or(C::NEEDS)
+        };
+        model.update(&mut state.data, &input.q, &qd, needs);
         let saved = state.estimator;
         let h = state.memory.elapsed;
         let tau_bar = state.memory.tau_bar;
         let estimate = self
             .estimator
             .step(&mut state.estimator, &state.data.terms, h, &tau_bar);
+        let residual = if self.options.residual {
+            self.estimator
+                .residual(&mut state.estimator, &state.data.terms, h, &estimate)
+        } else {
+            Vector::zeros()
+        };
         let tau = self.controller.torque(model, &state.data, r, &estimate);
-        if !(all_finite(&estimate) && all_finite(&tau)) {
+        if !(all_finite(&estimate) && all_finite(&residual) && all_finite(&tau)) {
             state.estimator = saved;
             return self.reject(state, Status::NonFiniteOutput);
         }
@@ -801,12 +430,14 @@ impl<T: Real, E: Estimator<N, T>, C: Controller<N, T>, const N: usize> SampledLo
         mem.tau_bar = Vector::zeros();
         mem.tau = tau;
         mem.estimate = estimate;
+        mem.residual = residual;
         mem.started = true;
         mem.q = input.q;
         mem.qd = qd;
         LoopOutput {
             tau,
             estimate,
+            residual: self.options.residual.then_some(residual),
             status: Status::Ok,
         }
     }
@@ -859,77 +490,4 @@ fn runaway<T: Real, const N: usize>(
         }
     }
     None
-}
-
-/// A continuous-time estimator and a controller.
-#[derive(Debug, Clone, Copy)]
-pub struct ContinuousLoop<E, C> {
-    estimator: E,
-    controller: C,
-}
-
-impl<E, C> ContinuousLoop<E, C> {
-    /// Composes `estimator` and `controller`.
-    pub fn new(estimator: E, controller: C) -> Self {
-        Self {
-            estimator,
-            controller,
-        }
-    }
-
-    /// The estimator.
-    pub fn estimator(&self) -> &E {
-        &self.estimator
-    }
-
-    /// The estimator state at `t = 0` for the first measurement `y0`.
-    pub fn init_state<T: Real, const N: usize, R: RobotModel<N, T>>(
-        &self,
-        model: &R,
-        y0: &Measurement<N, T>,
-    ) -> E::State
-    where
-        E: Estimator<N, T>,
-    {
-        let mut data = model.data();
-        model.update(&mut data, &y0.q, &y0.qd, E::NEEDS);
-        self.estimator.initial_state(&data.terms)
-    }
-
-    /// Torque and estimate at one instant; fills `data` at `y` (reuse it for
-    /// [`ContinuousLoop::derivative`] at the same instant).
-    pub fn output<T: Real, const N: usize, R: RobotModel<N, T>>(
-        &self,
-        model: &R,
-        data: &mut Data<N, T, R::Kinematics>,
-        state: &E::State,
-        y: &Measurement<N, T>,
-        r: &Reference<N, T>,
-    ) -> LoopOutput<N, T>
-    where
-        E: Estimator<N, T>,
-        C: Controller<N, T>,
-    {
-        model.update(data, &y.q, &y.qd, E::NEEDS.or(C::NEEDS));
-        let estimate = self.estimator.estimate(state, &data.terms);
-        let tau = self.controller.torque(model, data, r, &estimate);
-        LoopOutput {
-            tau,
-            estimate,
-            status: Status::Ok,
-        }
-    }
-
-    /// The estimator state's rate under torque `tau`, at the instant `data` was filled for.
-    pub fn derivative<T: Real, const N: usize, K>(
-        &self,
-        data: &Data<N, T, K>,
-        state: &E::State,
-        tau: &Vector<N, T>,
-    ) -> E::State
-    where
-        E: Estimator<N, T>,
-    {
-        self.estimator.derivative(state, &data.terms, tau)
-    }
 }
