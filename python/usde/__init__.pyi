@@ -38,11 +38,13 @@ def estimate(
     """The estimate of a recorded log, text or a ROS 2 bag (MCAP JointState), or a log of arrays
     {"t" (rows), "q", "tau" and optionally "dq" (rows x joints)}, as `usde estimate`
     computes it: {"t", "estimate"
-    (rows x joints), "quantity" ("eps_hat" or "d_hat"), "status", "status_message"}. A robot's
+    (rows x joints), "residual" (the external torque: d_hat, or the USDE's eps_hat + H_f; rows x
+    joints), "quantity" ("eps_hat" or "d_hat"), "status", "status_message"}. A robot's
     own layout with `columns` ("t=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*,
     tau_scale=0.12", or a dict with those keys) or `layout` (a TOML file with them). Repeated or
-    backward timestamps and gaps are warned about with their lines. A bad log or layout raises
-    LogError naming the line, column or key."""
+    backward timestamps, gaps and rows too far apart for the estimator are warned about
+    (UserWarning, the words `usde estimate` prints). A bad log or layout raises LogError naming
+    the line, column or key."""
 
 def detect(
     arm: Arm,

@@ -229,7 +229,7 @@ pub enum Command {
         layout: Option<PathBuf>,
         /// The estimator whose residual is checked: gmo, mude, ndo (d_hat) or usde (its
         /// external torque eps_hat + H_f, eq. 4: H of the model through the USDE's filter).
-        #[arg(long, default_value = "gmo", value_parser = kind())]
+        #[arg(long, default_value_t = usde_sim::study::Detection::default().estimator.kind, value_parser = kind())]
         estimator: Kind,
         /// Filter constant k [s] (USDE, MUDE; the GMO's K_O = I/k).
         #[arg(long, default_value_t = defaults::K)]
@@ -254,18 +254,18 @@ pub enum Command {
         #[arg(long, requires = "calibrate")]
         scheduled: bool,
         /// The calibrated band over what the contact-free log reached (1.5: 50 % above).
-        #[arg(long, default_value_t = 1.5, requires = "calibrate")]
+        #[arg(long, default_value_t = usde_sim::study::MARGIN, requires = "calibrate")]
         margin: f64,
         /// How long a joint must stay above its band for a contact, and every joint below the
         /// release level for its end [s].
-        #[arg(long, default_value_t = 0.003, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = usde_sim::study::Detection::default().min_duration, allow_hyphen_values = true)]
         min_duration: f64,
         /// The fraction of the band a contact ends below (hysteresis), in (0, 1]. With a
         /// calibrated band, keep it above 1/margin (what contact-free motion reaches).
-        #[arg(long, default_value_t = usde_sim::detect::RELEASE, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = usde_sim::study::Detection::default().release, allow_hyphen_values = true)]
         release: f64,
         /// The estimator's start-up left out of the calibration and the detection [s].
-        #[arg(long, default_value_t = 1.0, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = usde_sim::study::Detection::default().settle, allow_hyphen_values = true)]
         settle: f64,
         /// Output folder; created if missing. Nothing is left half-written on an error.
         #[arg(long, value_name = "DIR")]
@@ -306,7 +306,7 @@ pub enum Command {
         #[arg(long)]
         no_friction: bool,
         /// The velocity v_c of the Coulomb term f_c tanh(q'/v_c) [rad/s or m/s].
-        #[arg(long, default_value_t = 0.01, allow_hyphen_values = true)]
+        #[arg(long, default_value_t = usde_sim::identify::Options::default().coulomb_velocity, allow_hyphen_values = true)]
         coulomb_velocity: f64,
         /// Output folder; created if missing. Nothing is left half-written on an error.
         #[arg(long, value_name = "DIR")]

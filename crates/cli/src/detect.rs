@@ -6,14 +6,13 @@
 
 use std::path::Path;
 
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use serde::Serialize;
 use usde_core::compose::Kind;
-use usde_core::dynamic::DynArm;
-use usde_core::estimator::Quantity;
-use usde_sim::detect::{BandValues, Calibration, Contact, Found, Residual};
+use usde_sim::detect::Contact;
+use usde_sim::study::{self, Detection, Source};
 
-use crate::estimate::{open, shown, warn_if_coarse, LogSpec};
+use crate::estimate::{flagged, layout_of, warn, LogSpec};
 use crate::figures;
 use crate::output::Staging;
 use usde_cli::args::ArmArgs;
@@ -26,7 +25,7 @@ pub enum Thresholds<'a> {
     /// in the command's layout or its own), calibrated as one.
     Calibrated {
         logs: &'a [LogSpec],
-        how: Calibration,
+        scheduled: bool,
         margin: f64,
     },
 }
@@ -49,32 +48,13 @@ pub struct Request<'a> {
     pub out: &'a Path,
 }
 
-fn residual(
-    r: &Request,
-    arm: &DynArm,
-    names: &[String],
-    spec: &LogSpec,
-) -> Result<(Residual, usde_sim::log::Log)> {
-    let files = &spec.files;
-    // A log's own layout replaces the command's.
-    let (columns, layout) = match &spec.layout {
-        Some(own) => (None, Some(own.as_path())),
-        None => (r.columns, r.layout),
+/// One log's source: its own layout, else the command's.
+fn source(r: &Request, spec: &LogSpec) -> Result<Source> {
+    let layout = match &spec.layout {
+        Some(own) => layout_of(None, Some(own.as_path()))?,
+        None => layout_of(r.columns, r.layout)?,
     };
-    let (log, config) = open(
-        files,
-        names,
-        columns,
-        layout,
-        r.estimator,
-        r.k,
-        r.sigma,
-        r.velocity_filter,
-    )?;
-    let residual =
-        Residual::of(arm, &config, &log).map_err(|e| anyhow::anyhow!("{}: {e}", shown(files)))?;
-    warn_if_coarse(&shown(files), &log.t, &config);
-    Ok((residual, log))
+    crate::estimate::source(&spec.files, layout)
 }
 
 #[derive(Serialize)]
@@ -118,71 +98,55 @@ struct ContactJson<'a> {
 pub fn run(r: &Request) -> Result<String> {
     let (arm, names, urdf) = crate::load_arm(r.arm)?;
     let n = arm.dof();
-    if r.estimator.quantity() == Quantity::Nothing {
-        let residuals: Vec<&str> = Kind::ALL
-            .iter()
-            .filter(|k| k.quantity() != Quantity::Nothing)
-            .map(|k| k.name())
-            .collect();
-        bail!(
-            "--estimator {}: it estimates nothing a collision could show in; choose {}",
-            r.estimator,
-            residuals.join(", ")
-        );
-    }
-    if !(r.settle.is_finite() && r.settle >= 0.0) {
-        bail!(
-            "--settle: must be finite and not negative [s], got {}",
-            r.settle
-        );
-    }
-    let (band, margin, calibrated_on, scheme) = match &r.thresholds {
-        Thresholds::Static(values) => {
-            let base = match values.len() {
-                1 => vec![values[0]; n],
-                m if m == n => values.to_vec(),
-                m => bail!("--threshold: {m} values for {n} joints (give one, or one per joint)"),
-            };
-            (BandValues::fixed(base), None, None, "static".to_string())
-        }
-        Thresholds::Calibrated { logs, how, margin } => {
-            let mut free = Vec::with_capacity(logs.len());
-            for log in *logs {
-                free.push(residual(r, &arm, &names, log)?.0);
-            }
-            let named: Vec<String> = logs.iter().map(LogSpec::shown).collect();
-            let experiments: Vec<(&str, &Residual)> =
-                named.iter().map(String::as_str).zip(&free).collect();
-            let band = Residual::experiments(&experiments, r.settle)
-                .and_then(|x| x.calibrate(*how, *margin, 0.0))
-                .map_err(|e| anyhow::anyhow!("--calibrate: {e}"))?;
-            if let Some(w) = usde_sim::detect::release_warning(*margin, r.release) {
-                eprintln!("warning: --release: {w}");
-            }
-            let scheme = match how {
-                Calibration::Extreme => "calibrated (extreme)",
-                Calibration::Scheduled => "calibrated (scheduled on |q'| and |tau|)",
-            };
+    let (thresholds, margin) = match &r.thresholds {
+        Thresholds::Static(values) if values.is_empty() => (None, study::MARGIN),
+        Thresholds::Static(values) => (
+            Some(study::Thresholds::Static(values.to_vec())),
+            study::MARGIN,
+        ),
+        Thresholds::Calibrated { logs, .. } if logs.is_empty() => (None, study::MARGIN),
+        Thresholds::Calibrated {
+            logs,
+            scheduled,
+            margin,
+        } => {
+            let logs = logs.iter().map(|l| source(r, l)).collect::<Result<_>>()?;
             (
-                band,
-                Some(*margin),
-                Some(named.join(", ")),
-                scheme.to_string(),
+                Some(study::Thresholds::Calibrated {
+                    logs,
+                    scheduled: *scheduled,
+                }),
+                *margin,
             )
         }
     };
-    let shown_log = r.log.shown();
-    let (whole, log) = residual(r, &arm, &names, r.log)?;
-    let x = whole.settled(r.settle);
-    if x.t.is_empty() {
-        bail!(
-            "{shown_log}: no rows after its first {} s (--settle)",
-            r.settle
-        );
-    }
-    let found: Found = x
-        .detect(&band, r.min_duration, r.release)
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+    let request = Detection {
+        estimator: study::Estimator {
+            kind: r.estimator,
+            k: r.k,
+            sigma: r.sigma,
+            velocity_filter: r.velocity_filter,
+        },
+        thresholds,
+        margin,
+        min_duration: r.min_duration,
+        release: r.release,
+        settle: r.settle,
+    };
+    let done = study::detect(&arm, &names, &source(r, r.log)?, &request).map_err(flagged)?;
+    warn(&done.warnings);
+    let (band, scheme, x, found, log) = (
+        &done.band,
+        &done.scheme,
+        &done.residual,
+        &done.found,
+        &done.log,
+    );
+    let (calibrated_on, margin) = match &done.calibrated_on {
+        Some((on, m)) => (Some(on.clone()), Some(*m)),
+        None => (None, None),
+    };
+    let shown_log = done.name.clone();
 
     let report = Report {
         log: shown_log.clone(),
@@ -268,7 +232,7 @@ pub fn run(r: &Request) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         Some(md),
-        crate::log_view(urdf.as_ref(), &r.arm.arm, "the log", &log),
+        crate::log_view(urdf.as_ref(), &r.arm.arm, "the log", log),
     )?;
     let written = staging.commit()?;
     let mut summary = format!(

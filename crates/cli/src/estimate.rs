@@ -7,11 +7,8 @@ use std::path::Path;
 
 use anyhow::{anyhow, bail, Context, Result};
 use usde_core::compose::Kind;
-use usde_core::control_loop::Velocity;
-use usde_core::dynamic::Config;
-use usde_core::estimator::Quantity;
 use usde_sim::log::Layout;
-use usde_sim::offline::{self, Log};
+use usde_sim::study::{self, Estimation, Source, StudyError};
 
 use crate::figures;
 use crate::output::Staging;
@@ -73,11 +70,6 @@ impl LogSpec {
         }
         Ok(all)
     }
-
-    /// The log's files, shown as the messages name them.
-    pub fn shown(&self) -> String {
-        shown(&self.files)
-    }
 }
 
 /// The layout that `--columns` or `--layout` give, else the default.
@@ -93,16 +85,23 @@ pub fn layout_of(columns: Option<&str>, file: Option<&Path>) -> Result<Layout> {
     })
 }
 
-/// One log: a file (text or a bag), or several text files of one loop joined on their time
-/// column, with the arm's joint `names`.
-pub fn read_log(files: &[std::path::PathBuf], names: &[String], layout: &Layout) -> Result<Log> {
-    let mut read = Vec::new();
-    for path in files {
-        let bytes = usde_sim::log::read_file(path)
-            .with_context(|| format!("cannot read the log {}", path.display()))?;
-        read.push((path.display().to_string(), bytes));
+/// One log's files (a file, text or a bag, or several text files of one loop joined on their
+/// time column) in `layout`, as a study reads them.
+pub fn source(files: &[std::path::PathBuf], layout: Layout) -> Result<Source> {
+    Source::files(files, layout).map_err(|e| anyhow!("{e}"))
+}
+
+/// A study's error, its option spelled as this command's flag (`velocity_filter` is
+/// `--velocity-filter`).
+pub fn flagged(e: StudyError) -> anyhow::Error {
+    anyhow!(e.spelled(|option| format!("--{}", option.replace('_', "-"))))
+}
+
+/// Prints a study's warnings.
+pub fn warn(warnings: &[String]) {
+    for w in warnings {
+        eprintln!("warning: {w}");
     }
-    Ok(Log::open_files(read, names, layout)?)
 }
 
 /// What `usde estimate` was asked.
@@ -122,124 +121,25 @@ pub struct Request<'a> {
     pub out: &'a Path,
 }
 
-/// The coarsest period at which a log is estimated without a word: a drive's loop runs at 1 kHz
-/// or faster, and a log decimated from it holds torques that were not held over its rows.
-const COARSE_PERIOD: f64 = 5e-3;
-
-/// Why the log's rows (times `t`) are too far apart for the estimate, if they are: its median
-/// period beyond [`COARSE_PERIOD`] or a twentieth of the estimator's time constant (`k`, or
-/// `1/sigma` for the NDO).
-fn coarse(t: &[f64], kind: Kind, k: f64, sigma: f64) -> Option<String> {
-    let mut dt: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
-    if dt.is_empty() {
-        return None;
-    }
-    dt.sort_by(f64::total_cmp);
-    let median = dt[dt.len() / 2];
-    let constant = if kind == Kind::Ndo { 1.0 / sigma } else { k };
-    let limit = COARSE_PERIOD.min(constant / 20.0);
-    // A 1 kHz log's median step is 1e-3 only within rounding (times summed, or Unix times of
-    // 1.7e9 s, whose steps are 2.4e-7 s apart): a step is coarser only by more than 1 %.
-    (median > limit * 1.01).then(|| {
-        format!(
-            "its rows are {median:.3e} s apart (median), coarser than {limit:.1e} s: the estimate \
-             takes each row's torque as applied until the next and follows a filter of {constant} \
-             s, so a log decimated from a faster loop gives an estimate off by the torque's change \
-             within a row; record every sample (usde run --full-csv, or the drive's own rate)"
-        )
-    })
-}
-
-/// The log in `files` read for the arm's joints `names` (its timing oddities warned about) and
-/// the estimator's configuration on it:
-/// the measured velocities, or `velocity_filter`'s differentiated positions. What `estimate` and
-/// `detect` share.
-#[allow(clippy::too_many_arguments)]
-pub fn open(
-    files: &[std::path::PathBuf],
-    names: &[String],
-    columns: Option<&str>,
-    layout: Option<&Path>,
-    kind: Kind,
-    k: f64,
-    sigma: f64,
-    velocity_filter: Option<f64>,
-) -> Result<(Log, Config)> {
-    let shown = shown(files);
-    let log = read_log(files, names, &layout_of(columns, layout)?)?;
-    for odd in log.timing(5) {
-        eprintln!("warning: {shown}: {odd}");
-    }
-    let velocity = match (velocity_filter, &log.qd) {
-        (Some(filter), _) => Velocity::FromPosition { filter },
-        (None, Some(_)) => Velocity::Measured,
-        (None, None) => bail!(
-            "{shown}: the log has no velocity columns (dq1.. or qd1..): pass --velocity-filter \
-             SECONDS to differentiate the positions"
-        ),
-    };
-    let config = Config {
-        k,
-        sigma,
-        velocity,
-        ..Config::new(kind, names.len(), usde_core::compose::defaults::PERIOD)
-    };
-    Ok((log, config))
-}
-
-/// Warns when the log's rows (times `t`) are too far apart for `config`'s estimator
-/// ([`coarse`]); after the estimate, which has checked the configuration.
-pub fn warn_if_coarse(shown: &str, t: &[f64], config: &Config) {
-    if let Some(w) = coarse(t, config.kind, config.k, config.sigma) {
-        eprintln!("warning: {shown}: {w}");
-    }
-}
-
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
 pub fn run(r: &Request) -> Result<String> {
     let (arm, names, urdf) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     let shown = shown(r.log);
-    let kind = r.estimator;
-    if kind.quantity() == Quantity::Nothing {
-        let estimating: Vec<&str> = Kind::ALL
-            .iter()
-            .filter(|k| k.quantity() != Quantity::Nothing)
-            .map(|k| k.name())
-            .collect();
-        bail!(
-            "--estimator {kind} estimates nothing: choose {}",
-            estimating.join(", ")
-        );
-    }
-    if let Some(th) = r.threshold {
-        if !(th.is_finite() && th > 0.0) {
-            bail!("--threshold: must be positive and finite, got {th}");
-        }
-    }
-    let (log, config) = open(
-        r.log,
-        &names,
-        r.columns,
-        r.layout,
-        kind,
-        r.k,
-        r.sigma,
-        r.velocity_filter,
-    )?;
-    let est =
-        offline::estimate(&arm, &config, &log).map_err(|e| anyhow::anyhow!("{shown}: {e}"))?;
-    warn_if_coarse(&shown, &log.t, &config);
-    let quantity = if kind.quantity() == Quantity::LumpedDynamics {
-        "eps_hat"
-    } else {
-        "d_hat"
+    let request = Estimation {
+        estimator: study::Estimator {
+            kind: r.estimator,
+            k: r.k,
+            sigma: r.sigma,
+            velocity_filter: r.velocity_filter,
+        },
+        threshold: r.threshold,
     };
-    let intervals = r
-        .threshold
-        .map(|th| offline::above(&log.t, &est.estimate, th))
-        .unwrap_or_default();
-
+    let source = source(r.log, layout_of(r.columns, r.layout)?)?;
+    let done = study::estimate(&arm, &names, &source, &request).map_err(flagged)?;
+    warn(&done.warnings);
+    let (log, est, quantity, intervals) =
+        (&done.log, &done.estimate, done.quantity, &done.intervals);
     figures::register_font()?;
     let mut staging = Staging::create(r.out)?;
     staging.write_with("estimate.csv", |w| {
@@ -263,7 +163,7 @@ pub fn run(r: &Request) -> Result<String> {
     if r.threshold.is_some() {
         staging.write_with("intervals.csv", |w| {
             writeln!(w, "joint,start,end,peak")?;
-            for iv in &intervals {
+            for iv in intervals {
                 writeln!(w, "{},{},{},{}", iv.joint + 1, iv.start, iv.end, iv.peak)?;
             }
             Ok(())
@@ -290,7 +190,7 @@ pub fn run(r: &Request) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         None,
-        crate::log_view(urdf.as_ref(), &r.arm.arm, "the log", &log),
+        crate::log_view(urdf.as_ref(), &r.arm.arm, "the log", log),
     )?;
     let written = staging.commit()?;
     let skipped = est.status.iter().filter(|s| !s.is_ok()).count();
@@ -303,7 +203,7 @@ pub fn run(r: &Request) -> Result<String> {
     );
     if let Some(th) = r.threshold {
         summary += &format!("\n{} intervals with |{quantity}| > {th}", intervals.len());
-        for iv in &intervals {
+        for iv in intervals {
             summary += &format!(
                 "\n  joint {}: {:.4} s to {:.4} s, peak {:.4}",
                 iv.joint + 1,
@@ -314,36 +214,4 @@ pub fn run(r: &Request) -> Result<String> {
         }
     }
     Ok(summary)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_1_khz_log_is_not_coarse_at_the_default_k() {
-        use usde_core::compose::defaults;
-        // Times as a logger writes them: i * 1e-3 and a running sum (both off 1e-3 in the last
-        // bits), and decimals parsed back.
-        let product: Vec<f64> = (0..5000).map(|i| i as f64 * 1e-3).collect();
-        let mut sum = vec![0.0];
-        for _ in 0..5000 {
-            sum.push(sum.last().unwrap() + 1e-3);
-        }
-        let printed: Vec<f64> = (0..5000)
-            .map(|i| format!("{:.6}", 1.7e9 + i as f64 * 1e-3).parse().unwrap())
-            .collect();
-        for t in [&product, &sum, &printed] {
-            for kind in Kind::ALL {
-                assert_eq!(
-                    coarse(t, kind, defaults::K, defaults::SIGMA),
-                    None,
-                    "{kind:?}"
-                );
-            }
-        }
-        let two: Vec<f64> = (0..5000).map(|i| i as f64 * 2e-3).collect();
-        let why = coarse(&two, Kind::Usde, defaults::K, defaults::SIGMA).unwrap();
-        assert!(why.contains("coarser than 1.0e-3 s"), "{why}");
-    }
 }

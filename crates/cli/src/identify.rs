@@ -21,7 +21,7 @@ use usde_sim::identify::{self, Options, Report};
 use usde_sim::log::Log;
 use usde_urdf::UrdfArm;
 
-use crate::estimate::{layout_of, read_log, shown};
+use crate::estimate::{flagged, layout_of, warn};
 use crate::figures;
 use crate::output::Staging;
 use usde_cli::args::ArmArgs;
@@ -68,13 +68,10 @@ pub fn run(r: &Request) -> Result<String> {
     let read = |specs: &[String]| -> Result<Vec<(String, Log)>> {
         let mut out = Vec::new();
         for spec in specs {
-            let parts = files(spec);
-            let name = shown(&parts);
-            let log = read_log(&parts, &arm.joint_names, &layout)?;
-            for odd in log.timing(5) {
-                eprintln!("warning: {name}: {odd}");
-            }
-            out.push((name, log));
+            let source = crate::estimate::source(&files(spec), layout.clone())?;
+            let (log, odd) = source.read(&arm.joint_names).map_err(flagged)?;
+            warn(&odd);
+            out.push((source.name(), log));
         }
         Ok(out)
     };

@@ -282,11 +282,7 @@ fn run(cli: Cli) -> Result<()> {
                 Some(values) => detect::Thresholds::Static(&values.0),
                 None => detect::Thresholds::Calibrated {
                     logs: &calibrate,
-                    how: if scheduled {
-                        usde_sim::detect::Calibration::Scheduled
-                    } else {
-                        usde_sim::detect::Calibration::Extreme
-                    },
+                    scheduled,
                     margin,
                 },
             };

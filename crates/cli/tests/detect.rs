@@ -151,11 +151,11 @@ fn contacts_are_found_timed_and_isolated_with_static_or_calibrated_thresholds() 
     // A release level contact-free motion reaches (at most 1/margin of the band) is warned about.
     let err = |release: &str| on_free(&["--release", release], "warned").1;
     assert!(
-        err("0.5").contains("warning: --release: release 0.5 is at most 1/margin = 0.667"),
+        err("0.5").contains("warning: release 0.5 is at most 1/margin = 0.667"),
         "{}",
         err("0.5")
     );
-    assert!(!err("0.8").contains("warning: --release"));
+    assert!(!err("0.8").contains("warning: release"));
 }
 
 #[test]
@@ -187,7 +187,7 @@ fn bad_requests_are_named_and_write_nothing() {
         ),
         (
             vec!["--threshold", "1", "--estimator", "pd"],
-            "--estimator pd: it estimates nothing",
+            "--estimator: pd estimates nothing",
         ),
         (
             vec!["--threshold", "1", "--release", "2"],

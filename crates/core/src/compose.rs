@@ -73,19 +73,12 @@ pub mod defaults {
     /// the sampled brake (whose coupled eigenvalues exceed `D_i / M_ii`) stays far from its own
     /// stability limit: `D h / M` is a hundredth at 1 kHz.
     pub const BRAKE_BANDWIDTH: f64 = 10.0;
-    /// The most `K_i / M_ii(0) x period` a loop may have (larger, the sampled feedback
-    /// overshoots each period and oscillates): construction refuses more, naming the joint.
-    pub const MAX_LOOP_GAIN: f64 = 1.0;
-    /// A runaway: a tracking error past this on a revolute joint \[rad\] ...
-    pub const RUNAWAY_ERROR_RAD: f64 = core::f64::consts::FRAC_PI_2;
-    /// ... or on a prismatic joint \[m\] ...
-    pub const RUNAWAY_ERROR_M: f64 = 0.5;
-    /// ... or a velocity past this many times the URDF's `<limit velocity>` ...
-    pub const RUNAWAY_VELOCITY_FACTOR: f64 = 2.0;
-    /// ... or, where the file gives none, past this on a revolute joint \[rad/s\] ...
-    pub const RUNAWAY_VELOCITY_RAD_S: f64 = 10.0;
-    /// ... or on a prismatic joint \[m/s\].
-    pub const RUNAWAY_VELOCITY_M_S: f64 = 2.0;
+    /// The limits every loop is built with (kept in [`crate::limits`], a leaf module that the
+    /// error messages read too).
+    pub use crate::limits::{
+        MAX_LOOP_GAIN, RUNAWAY_ERROR_M, RUNAWAY_ERROR_RAD, RUNAWAY_VELOCITY_FACTOR,
+        RUNAWAY_VELOCITY_M_S, RUNAWAY_VELOCITY_RAD_S,
+    };
 }
 
 /// Which estimator, with which controller: the five pairs of the paper's comparisons. Ordered as

@@ -26,7 +26,7 @@ pub enum Error {
         name: &'static str,
     },
     /// A feedback gain that the sampling period cannot hold: `K_j / M_jj x period` beyond
-    /// [`crate::compose::defaults::MAX_LOOP_GAIN`].
+    /// [`crate::limits::MAX_LOOP_GAIN`].
     LoopGain {
         /// Name of the gain (`K`; a binding may call it as its caller spells it).
         name: &'static str,
@@ -129,7 +129,7 @@ impl<S: AsRef<str>> fmt::Display for Described<'_, S> {
                     ": K / M_jj x period = {loop_gain:.3e} is more than the period holds (at \
                      most {}); the largest safe value there is {largest:.3e} (the default \
                      scales K by the arm's inertia)",
-                    crate::compose::defaults::MAX_LOOP_GAIN
+                    crate::limits::MAX_LOOP_GAIN
                 )
             }
             Error::FrictionSlope {

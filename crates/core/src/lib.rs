@@ -50,6 +50,7 @@ pub mod dynamic;
 pub mod error;
 pub mod estimator;
 pub mod filter;
+pub mod limits;
 pub mod linalg;
 pub mod model;
 pub mod signal;

@@ -4,10 +4,10 @@ use std::collections::BTreeMap;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use usde_sim::identify::{study, Options, DEFAULT_K};
+use usde_sim::identify::{study, Options};
 use usde_sim::log::Log;
 
-use crate::{file_error, read_file, value_error, Error, LogError, UrdfError};
+use crate::{file_error, read_file, value_error, Error, UrdfError};
 
 /// One log: a path, or a list of paths of one loop's files joined on time.
 fn read_log(
@@ -23,26 +23,18 @@ fn read_log(
             value_error("a log is a path, or a list of paths of one loop's files joined on time")
         })?,
     };
-    let mut files = Vec::new();
     for path in &paths {
         if let Some(e) = file_error(path) {
             return Err(e);
         }
-        let bytes = usde_sim::log::read_file(path).map_err(|e| {
-            pyo3::exceptions::PyOSError::new_err(format!("{}: cannot read: {e}", path.display()))
-        })?;
-        files.push((path.display().to_string(), bytes));
     }
-    let bad = |e: usde_sim::log::LogError| LogError::new_err(e.to_string());
-    let shown = files
-        .iter()
-        .map(|f| f.0.as_str())
-        .collect::<Vec<_>>()
-        .join(" + ");
-    let log = Log::open_files(files, names, layout).map_err(bad)?;
-    for odd in log.timing(5) {
-        crate::warn(py, &format!("{shown}: {odd}"))?;
+    let source =
+        usde_sim::study::Source::files(&paths, layout.clone()).map_err(crate::log::raised)?;
+    let (log, odd) = source.read(names).map_err(crate::log::raised)?;
+    for w in &odd {
+        crate::warn(py, w)?;
     }
+    let shown = source.name();
     Ok((shown, log))
 }
 
@@ -54,7 +46,7 @@ fn read_log(
 /// friction are identified. Returns identify.json's content as a dict ("parameters", "base",
 /// "masses", "validation", "rank", "condition", ...) with "urdf": the identified URDF's text.
 #[pyfunction]
-#[pyo3(signature = (urdf, logs, validate=None, columns=None, layout=None, k=DEFAULT_K, armature=true, friction=true, coulomb_velocity=0.01, tip=None, root=None, lock=None, gravity=None))]
+#[pyo3(signature = (urdf, logs, validate=None, columns=None, layout=None, k=Options::default().k, armature=true, friction=true, coulomb_velocity=Options::default().coulomb_velocity, tip=None, root=None, lock=None, gravity=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn identify<'py>(
     py: Python<'py>,

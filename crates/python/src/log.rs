@@ -7,11 +7,8 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use usde_core::compose::{defaults, Kind};
-use usde_core::control_loop::Velocity;
-use usde_core::dynamic::Config;
-use usde_core::estimator::Quantity;
-
 use usde_sim::log::Layout;
+use usde_sim::study::{self, Source, StudyError, Table};
 
 use crate::arm::Arm;
 use crate::{read_file, value_error, LogError};
@@ -78,40 +75,36 @@ pub(crate) fn layout(
     }
 }
 
-/// Where a log comes from: a file, or arrays in memory.
-pub(crate) enum Source<'py> {
-    File(std::path::PathBuf),
-    Arrays(Bound<'py, PyDict>),
-}
-
-impl<'py> Source<'py> {
-    /// A path (str or os.PathLike) or a dict of arrays.
-    pub(crate) fn from_py(what: &str, v: &Bound<'py, PyAny>) -> PyResult<Self> {
-        if let Ok(d) = v.downcast::<PyDict>() {
-            return Ok(Source::Arrays(d.clone()));
-        }
-        v.extract::<std::path::PathBuf>().map(Source::File).map_err(|_| {
+/// A log's source from Python: a path (str or os.PathLike) in the layout `columns` or `layout`
+/// say, or a dict of arrays {"t" (rows), "q", "tau" and optionally "dq" (rows x joints), any
+/// numeric dtype and memory layout, converted to float64}.
+fn source(
+    py: Python<'_>,
+    what: &str,
+    v: &Bound<'_, PyAny>,
+    columns: Option<&Bound<'_, PyAny>>,
+    layout: Option<std::path::PathBuf>,
+) -> PyResult<Source> {
+    let Ok(d) = v.downcast::<PyDict>() else {
+        let path = v.extract::<std::path::PathBuf>().map_err(|_| {
             value_error(format!(
                 "`{what}`: expected a path or a dict of arrays {{\"t\", \"q\", \"dq\" (optional), \"tau\"}}"
             ))
-        })
-    }
-
-    /// How messages name it.
-    pub(crate) fn name(&self) -> String {
-        match self {
-            Source::File(p) => p.display().to_string(),
-            Source::Arrays(_) => "the log of arrays".to_string(),
+        })?;
+        if let Some(e) = crate::file_error(&path) {
+            return Err(e);
         }
+        let layout = self::layout(columns, layout)?;
+        return Source::files(&[path], layout).map_err(raised);
+    };
+    if columns.is_some() || layout.is_some() {
+        return Err(value_error(
+            "`columns` and `layout` describe a file; a log of arrays has none",
+        ));
     }
-}
-
-/// A log from arrays: `t` (rows), `q`, `tau` and optionally `dq` (rows x joints), any numeric
-/// dtype and layout (converted to float64).
-fn from_arrays(py: Python<'_>, d: &Bound<'_, PyDict>, n: usize) -> PyResult<usde_sim::log::Log> {
-    use numpy::PyReadonlyArray2;
     let np = py.import("numpy")?;
-    let bad = |e: String| LogError::new_err(format!("the log of arrays: {e}"));
+    let name = "the log of arrays";
+    let bad = |e: String| LogError::new_err(format!("{name}: {e}"));
     for key in d.keys() {
         let key: String = key.extract()?;
         if !["t", "q", "dq", "tau"].contains(&key.as_str()) {
@@ -135,96 +128,76 @@ fn from_arrays(py: Python<'_>, d: &Bound<'_, PyDict>, n: usize) -> PyResult<usde
         .map_err(|_| bad("`t` must be one-dimensional".into()))?
         .as_array()
         .to_vec();
-    let rows = t.len();
-    if rows < 2 {
-        return Err(bad(format!("{rows} rows: at least 2 are needed")));
-    }
-    let matrix = |key: &str| -> PyResult<Option<Vec<Vec<f64>>>> {
+    let table = |key: &str| -> PyResult<Option<Table>> {
         let Some(a) = get(key)? else { return Ok(None) };
         let a = a
-            .extract::<PyReadonlyArray2<'_, f64>>()
+            .extract::<numpy::PyReadonlyArray2<'_, f64>>()
             .map_err(|_| bad(format!("`{key}` must be two-dimensional (rows x joints)")))?;
         let a = a.as_array();
-        if a.shape() != [rows, n] {
-            return Err(bad(format!(
-                "`{key}` is {} x {}, expected {rows} x {n} (rows of `t` x the arm's joints)",
-                a.shape()[0],
-                a.shape()[1]
-            )));
-        }
-        Ok(Some((0..n).map(|j| a.column(j).to_vec()).collect()))
+        Ok(Some(Table {
+            rows: a.shape()[0],
+            columns: a.shape()[1],
+            values: a.iter().copied().collect(),
+        }))
     };
-    let q = matrix("q")?.ok_or_else(|| bad("no `q`".into()))?;
-    let tau = matrix("tau")?.ok_or_else(|| bad("no `tau`".into()))?;
-    let qd = matrix("dq")?;
-    Ok(usde_sim::log::Log {
+    Ok(Source::Arrays {
+        name: name.into(),
         t,
-        q,
-        qd,
-        tau,
-        lines: (1..=rows).collect(),
-        row: "row",
+        q: table("q")?.ok_or_else(|| bad("no `q`".into()))?,
+        dq: table("dq")?,
+        tau: table("tau")?.ok_or_else(|| bad("no `tau`".into()))?,
     })
 }
 
-/// The log at `path` read for `arm` (its timing oddities warned about), and the estimator's
-/// configuration on it: measured velocities, or `velocity_filter`'s.
-#[allow(clippy::too_many_arguments)]
-fn read(
-    py: Python<'_>,
-    arm: &Arm,
-    source: &Source<'_>,
-    kind: Kind,
+/// A study's error as Python raises it: a refused value as ValueError naming the argument, a
+/// bad log as usde.LogError, an unreadable file as OSError.
+pub(crate) fn raised(e: StudyError) -> PyErr {
+    match &e {
+        StudyError::Invalid { .. } => value_error(e.spelled(|option| match option {
+            "estimator" => "`kind`".into(),
+            o => format!("`{o}`"),
+        })),
+        StudyError::Log(m) => LogError::new_err(m.clone()),
+        StudyError::Io(m) => pyo3::exceptions::PyOSError::new_err(m.clone()),
+    }
+}
+
+/// The estimator a call names: its kind, `k`, `sigma` and velocity filter.
+fn estimator(
+    kind: &str,
     k: f64,
     sigma: f64,
     velocity_filter: Option<f64>,
-    columns: Option<&Bound<'_, PyAny>>,
-    layout: Option<std::path::PathBuf>,
-) -> PyResult<(usde_sim::log::Log, Config)> {
-    let name = source.name();
-    let log = match source {
-        Source::File(path) => {
-            if let Some(e) = crate::file_error(path) {
-                return Err(e);
-            }
-            let bytes = usde_sim::log::read_file(path).map_err(|e| {
-                pyo3::exceptions::PyOSError::new_err(format!(
-                    "{}: cannot read: {e}",
-                    path.display()
-                ))
-            })?;
-            let layout = self::layout(columns, layout)?;
-            usde_sim::log::Log::open(&name, &bytes, &arm.names, &layout)
-                .map_err(|e| LogError::new_err(e.to_string()))?
-        }
-        Source::Arrays(d) => {
-            if columns.is_some() || layout.is_some() {
-                return Err(value_error(
-                    "`columns` and `layout` describe a file; a log of arrays has none",
-                ));
-            }
-            from_arrays(py, d, arm.arm.dof())?
-        }
-    };
-    for odd in log.timing(5) {
-        crate::warn(py, &format!("{name}: {odd}"))?;
-    }
-    let velocity = match (velocity_filter, &log.qd) {
-        (Some(filter), _) => Velocity::FromPosition { filter },
-        (None, Some(_)) => Velocity::Measured,
-        (None, None) => {
-            return Err(LogError::new_err(format!(
-                "{name}: the log has no velocity columns (dq1.. or qd1..): pass velocity_filter"
-            )))
-        }
-    };
-    let config = Config {
+) -> PyResult<study::Estimator> {
+    Ok(study::Estimator {
+        kind: kind
+            .parse::<Kind>()
+            .map_err(|e| value_error(format!("`kind` = {kind:?}: {e}")))?,
         k,
         sigma,
-        velocity,
-        ..Config::new(kind, arm.arm.dof(), defaults::PERIOD)
-    };
-    Ok((log, config))
+        velocity_filter,
+    })
+}
+
+/// Raises each warning as a UserWarning.
+fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
+    warnings.iter().try_for_each(|w| crate::warn(py, w))
+}
+
+/// `x[j][i]` (joint-major) as a rows x joints array.
+fn rows_by_joints<'py>(py: Python<'py>, v: &[Vec<f64>]) -> PyResult<Bound<'py, PyAny>> {
+    let rows = v.first().map_or(0, Vec::len);
+    let mut flat = Vec::with_capacity(rows * v.len());
+    for i in 0..rows {
+        for c in v {
+            flat.push(c[i]);
+        }
+    }
+    Ok(flat
+        .into_pyarray(py)
+        .reshape([rows, v.len()])
+        .map_err(value_error)?
+        .into_any())
 }
 
 /// Estimates `eps` (kind "usde") or `d` ("mude", "gmo", "ndo") from the log at `path` for
@@ -234,10 +207,11 @@ fn read(
 /// (a one-line spec such as "t=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.12",
 /// or a dict with those keys) or `layout` (a TOML file with them). `velocity_filter` [s]
 /// differentiates the positions instead of reading velocities. Rows whose time repeats or goes
-/// back, and gaps, are warned about with their lines. Returns {"t": array, "estimate": array
-/// (rows x joints), "quantity": "eps_hat" or "d_hat", "status": [code per row],
-/// "status_message": [message per row]}. A bad log or layout raises usde.LogError naming the
-/// line, column or key; a file that cannot be opened, the builtin error.
+/// back, gaps, and rows too far apart for the estimator are warned about. Returns {"t": array,
+/// "estimate": array (rows x joints), "residual": the external torque (rows x joints),
+/// "quantity": "eps_hat" or "d_hat", "status": [code per row], "status_message": [message per
+/// row]}. A bad log or layout raises usde.LogError naming the line, column or key; a file that
+/// cannot be opened, the builtin error.
 #[pyfunction]
 #[pyo3(signature = (arm, path, kind, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
 #[allow(clippy::too_many_arguments)]
@@ -252,50 +226,19 @@ pub(crate) fn estimate<'py>(
     columns: Option<Bound<'py, PyAny>>,
     layout: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let kind = kind
-        .parse::<Kind>()
-        .map_err(|e| value_error(format!("`kind` = {kind:?}: {e}")))?;
-    if kind.quantity() == Quantity::Nothing {
-        return Err(value_error(format!(
-            "`kind` = {kind:?}: it estimates nothing"
-        )));
-    }
-    let source = Source::from_py("path", &path)?;
-    let (log, config) = read(
-        py,
-        arm,
-        &source,
-        kind,
-        k,
-        sigma,
-        velocity_filter,
-        columns.as_ref(),
-        layout,
-    )?;
-    let n = arm.arm.dof();
-    let est = usde_sim::offline::estimate(&arm.arm, &config, &log)
-        .map_err(|e| LogError::new_err(e.to_string()))?;
-    let rows = log.len();
-    let mut flat = Vec::with_capacity(rows * n);
-    for i in 0..rows {
-        for j in 0..n {
-            flat.push(est.estimate[j][i]);
-        }
-    }
-    let out = PyDict::new(py);
-    out.set_item("t", log.t.clone().into_pyarray(py))?;
-    out.set_item(
-        "estimate",
-        flat.into_pyarray(py)
-            .reshape([rows, n])
-            .map_err(value_error)?,
-    )?;
-    let quantity = if kind.quantity() == Quantity::LumpedDynamics {
-        "eps_hat"
-    } else {
-        "d_hat"
+    let request = study::Estimation {
+        estimator: estimator(kind, k, sigma, velocity_filter)?,
+        threshold: None,
     };
-    out.set_item("quantity", quantity)?;
+    let source = source(py, "path", &path, columns.as_ref(), layout)?;
+    let done = study::estimate(&arm.arm, &arm.names, &source, &request).map_err(raised)?;
+    warn_all(py, &done.warnings)?;
+    let est = &done.estimate;
+    let out = PyDict::new(py);
+    out.set_item("t", done.log.t.clone().into_pyarray(py))?;
+    out.set_item("estimate", rows_by_joints(py, &est.estimate)?)?;
+    out.set_item("residual", rows_by_joints(py, &est.residual)?)?;
+    out.set_item("quantity", done.quantity)?;
     out.set_item(
         "status",
         est.status.iter().map(|s| s.code()).collect::<Vec<_>>(),
@@ -341,7 +284,7 @@ fn band_values(b: &Bound<'_, PyAny>, n: usize) -> PyResult<usde_sim::detect::Ban
 /// is on its link or beyond), "joints" (bools), "peak", "external"}], "band": {"base",
 /// "velocity", "torque"}, "t", "residual" (rows x joints), "bands" (rows x joints), "in_contact"}.
 #[pyfunction]
-#[pyo3(signature = (arm, path, kind="gmo", threshold=None, calibrate=None, band=None, scheduled=false, margin=1.5, min_duration=0.003, release=usde_sim::detect::RELEASE, settle=1.0, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
+#[pyo3(signature = (arm, path, kind=study::Detection::default().estimator.kind.name(), threshold=None, calibrate=None, band=None, scheduled=false, margin=study::Detection::default().margin, min_duration=study::Detection::default().min_duration, release=study::Detection::default().release, settle=study::Detection::default().settle, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn detect<'py>(
     py: Python<'py>,
@@ -362,37 +305,6 @@ pub(crate) fn detect<'py>(
     columns: Option<Bound<'py, PyAny>>,
     layout: Option<std::path::PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    use usde_sim::detect::{BandValues, Calibration, Residual};
-    let kind = kind
-        .parse::<Kind>()
-        .map_err(|e| value_error(format!("`kind` = {kind:?}: {e}")))?;
-    if kind.quantity() == Quantity::Nothing {
-        return Err(value_error(format!(
-            "`kind` = {:?}: it estimates nothing a collision could show in: choose \"gmo\", \"mude\", \"ndo\" or \"usde\"",
-            kind.name()
-        )));
-    }
-    if !(settle.is_finite() && settle >= 0.0) {
-        return Err(value_error(format!(
-            "`settle` must be finite and not negative [s], got {settle}"
-        )));
-    }
-    let n = arm.arm.dof();
-    let residual = |source: &Source<'py>| -> PyResult<Residual> {
-        let (log, config) = read(
-            py,
-            arm,
-            source,
-            kind,
-            k,
-            sigma,
-            velocity_filter,
-            columns.as_ref(),
-            layout.clone(),
-        )?;
-        Residual::of(&arm.arm, &config, &log)
-            .map_err(|e| LogError::new_err(format!("{}: {e}", source.name())))
-    };
     let given = [threshold.is_some(), calibrate.is_some(), band.is_some()];
     if given.iter().filter(|&&g| g).count() != 1 {
         return Err(value_error(
@@ -400,69 +312,47 @@ pub(crate) fn detect<'py>(
              calibrated band: the \"band\" of an earlier call)",
         ));
     }
-    let band = match (&threshold, &calibrate, &band) {
-        (_, _, Some(b)) => band_values(b, n)?,
-        (Some(th), _, _) => {
-            let values: Vec<f64> = match th.extract::<f64>() {
-                Ok(x) => vec![x; n],
-                Err(_) => crate::float_vec("threshold", th, n)?,
-            };
-            BandValues::fixed(values)
-        }
+    let n = arm.arm.dof();
+    let thresholds = match (&threshold, &calibrate, &band) {
+        (_, _, Some(b)) => study::Thresholds::Band(band_values(b, n)?),
+        (Some(th), _, _) => study::Thresholds::Static(match th.extract::<f64>() {
+            Ok(x) => vec![x],
+            Err(_) => crate::float_vec("threshold", th, n)?,
+        }),
         (_, Some(free), _) => {
-            let how = if scheduled {
-                Calibration::Scheduled
-            } else {
-                Calibration::Extreme
-            };
-            if let Some(w) = usde_sim::detect::release_warning(margin, release) {
-                crate::warn(py, &format!("`release`: {w}"))?;
-            }
             // One contact-free log, or a list of them: experiments calibrated as one band.
             let logs: Vec<Bound<'py, PyAny>> = if free.is_instance_of::<pyo3::types::PyList>() {
                 free.try_iter()?.collect::<PyResult<_>>()?
             } else {
                 vec![free.clone()]
             };
-            if logs.is_empty() {
-                return Err(value_error(
-                    "`calibrate`: an empty list (give at least one log)",
-                ));
-            }
-            let mut residuals = Vec::with_capacity(logs.len());
-            let mut names = Vec::with_capacity(logs.len());
+            let mut sources = Vec::with_capacity(logs.len());
             for (i, log) in logs.iter().enumerate() {
-                let source = Source::from_py("calibrate", log)?;
-                residuals.push(residual(&source)?);
-                names.push(match logs.len() {
-                    1 => source.name(),
-                    _ => format!("calibrate[{i}] ({})", source.name()),
-                });
+                let mut s = source(py, "calibrate", log, columns.as_ref(), layout.clone())?;
+                if let (true, Source::Arrays { name, .. }) = (logs.len() > 1, &mut s) {
+                    *name = format!("calibrate[{i}] ({name})");
+                }
+                sources.push(s);
             }
-            let experiments: Vec<(&str, &Residual)> =
-                names.iter().map(String::as_str).zip(&residuals).collect();
-            Residual::experiments(&experiments, settle)
-                .and_then(|x| x.calibrate(how, margin, 0.0))
-                .map_err(|e| value_error(format!("`calibrate`: {e}")))?
-        }
-        (None, None, None) => return Err(value_error("give `threshold`, `calibrate` or `band`")),
-    };
-    let x = residual(&Source::from_py("path", &path)?)?.settled(settle);
-    let found = x
-        .detect(&band, min_duration, release)
-        .map_err(value_error)?;
-    let rows = x.t.len();
-    let matrix = |v: &[Vec<f64>]| {
-        let mut flat = Vec::with_capacity(rows * n);
-        for i in 0..rows {
-            for c in v {
-                flat.push(c[i]);
+            study::Thresholds::Calibrated {
+                logs: sources,
+                scheduled,
             }
         }
-        flat.into_pyarray(py)
-            .reshape([rows, n])
-            .map_err(value_error)
+        (None, None, None) => unreachable!("one of the three was given"),
     };
+    let request = study::Detection {
+        estimator: estimator(kind, k, sigma, velocity_filter)?,
+        thresholds: Some(thresholds),
+        margin,
+        min_duration,
+        release,
+        settle,
+    };
+    let source = source(py, "path", &path, columns.as_ref(), layout)?;
+    let done = study::detect(&arm.arm, &arm.names, &source, &request).map_err(raised)?;
+    warn_all(py, &done.warnings)?;
+    let (x, found, band) = (&done.residual, &done.found, &done.band);
     let out = PyDict::new(py);
     let contacts = pyo3::types::PyList::empty(py);
     for c in &found.contacts {
@@ -483,8 +373,8 @@ pub(crate) fn detect<'py>(
     b.set_item("torque", band.torque.clone())?;
     out.set_item("band", b)?;
     out.set_item("t", x.t.clone().into_pyarray(py))?;
-    out.set_item("residual", matrix(&x.r)?)?;
-    out.set_item("bands", matrix(&found.band)?)?;
+    out.set_item("residual", rows_by_joints(py, &x.r)?)?;
+    out.set_item("bands", rows_by_joints(py, &found.band)?)?;
     out.set_item("in_contact", found.in_contact.clone())?;
     Ok(out)
 }

@@ -20,6 +20,7 @@ pub mod reference;
 pub mod scenario;
 pub mod sensor;
 pub mod simulate;
+pub mod study;
 pub mod sweep;
 pub mod trace;
 

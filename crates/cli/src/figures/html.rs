@@ -13,6 +13,7 @@
 
 use std::fmt::Write as _;
 
+use super::encode::{gzip_base64, short};
 use super::render::decimate;
 use super::{Figure, Series};
 
@@ -146,18 +147,6 @@ pub fn write_index(
     staging.write_with("index.html", |w| w.write_all(html.as_bytes()))
 }
 
-/// `bytes` gzip-compressed, in base64: how a page carries its data (the page's `gunzip`
-/// inflates it).
-pub(super) fn gzip_base64(bytes: &[u8]) -> String {
-    use base64::Engine as _;
-    use std::io::Write as _;
-    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::best());
-    // Writing into a Vec cannot fail.
-    let _ = gz.write_all(bytes);
-    let packed = gz.finish().unwrap_or_default();
-    base64::engine::general_purpose::STANDARD.encode(packed)
-}
-
 /// Text for HTML.
 fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
@@ -169,30 +158,6 @@ fn escape(s: &str) -> String {
 /// A JSON string.
 fn json_str(s: &str) -> String {
     serde_json::to_string(s).unwrap_or_else(|_| "\"\"".into())
-}
-
-/// `x` to 6 significant digits, in its shortest form (a screen and a cursor readout need no
-/// more; the CSVs have every digit).
-pub(super) fn short(x: f64) -> String {
-    let s = format!("{x:.5e}");
-    let (mantissa, exponent) = s.split_once('e').unwrap_or((&s, "0"));
-    let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
-    let exponent: i32 = exponent.parse().unwrap_or(0);
-    if exponent == 0 {
-        mantissa.to_string()
-    } else if (-4..0).contains(&exponent) || (1..6).contains(&exponent) {
-        // Plain decimals where they are not longer.
-        let v: f64 = format!("{mantissa}e{exponent}").parse().unwrap_or(x);
-        let plain = format!("{v}");
-        let sci = format!("{mantissa}e{exponent}");
-        if plain.len() <= sci.len() {
-            plain
-        } else {
-            sci
-        }
-    } else {
-        format!("{mantissa}e{exponent}")
-    }
 }
 
 /// Numbers as a JSON array, to 6 significant digits ([`short`]), non-finite ones as `null` (a

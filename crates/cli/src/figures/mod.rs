@@ -12,6 +12,7 @@
 //! the figure as data and each controller's colour and marker.
 
 mod drawn;
+mod encode;
 pub mod html;
 mod render;
 pub mod view3d;

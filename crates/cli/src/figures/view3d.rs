@@ -16,7 +16,7 @@ use serde_json::{json, Value};
 use usde_sim::Trace;
 use usde_urdf::view::{Motion, Scene, Shape};
 
-use super::html::{gzip_base64, short};
+use super::encode::{gzip_base64, short};
 
 static THREE_JS: &str = include_str!("../../../../assets/three/three-view.min.js");
 
