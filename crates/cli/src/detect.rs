@@ -99,12 +99,12 @@ pub fn run(r: &Request) -> Result<String> {
     let (arm, names, urdf) = crate::load_arm(r.arm)?;
     let n = arm.dof();
     let (thresholds, margin) = match &r.thresholds {
-        Thresholds::Static(values) if values.is_empty() => (None, study::MARGIN),
+        Thresholds::Static([]) => (None, study::MARGIN),
         Thresholds::Static(values) => (
             Some(study::Thresholds::Static(values.to_vec())),
             study::MARGIN,
         ),
-        Thresholds::Calibrated { logs, .. } if logs.is_empty() => (None, study::MARGIN),
+        Thresholds::Calibrated { logs: [], .. } => (None, study::MARGIN),
         Thresholds::Calibrated {
             logs,
             scheduled,

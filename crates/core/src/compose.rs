@@ -28,11 +28,11 @@
 //!         E::NEEDS.or(C::NEEDS)
 //!     }
 //! }
-//! let gains = Gains::<2>::defaults();
+//! let gains = Gains::<2>::for_model(&usde_core::model::Scara::paper())?;
 //! let kind: Kind = "usde".parse()?;
 //! assert_eq!(kind.label(), "USDE");
 //! assert!(kind.compose(&gains, Needs).momentum);
-//! # Ok::<(), usde_core::compose::UnknownKind>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 use core::fmt;
@@ -49,8 +49,6 @@ use crate::{Matrix, Real};
 pub mod defaults {
     /// The filter constant `k` \[s\] of the USDE, MUDE and GMO (`K_O = I/k`).
     pub const K: f64 = 0.02;
-    /// The feedback gain `K` (`K1` of (15), `K2` of (23)) on every joint.
-    pub const FEEDBACK: f64 = 5.0;
     /// `eta` of the sliding variable `S = e' + eta e` (14) on every joint \[1/s\].
     pub const ETA: f64 = 1.0;
     /// The NDO's `sigma` \[1/s\] (`L = sigma M^-1`), the paper's value.
@@ -73,6 +71,18 @@ pub mod defaults {
     /// the sampled brake (whose coupled eigenvalues exceed `D_i / M_ii`) stays far from its own
     /// stability limit: `D h / M` is a hundredth at 1 kHz.
     pub const BRAKE_BANDWIDTH: f64 = 10.0;
+
+    /// The one rule for the default feedback gain `K_i` (`K1` of (15), `K2` of (23)) of a joint
+    /// whose inertia at the zero pose is `M_ii(0)`: [`BANDWIDTH`] `M_ii(0)`. Every front end, the
+    /// scenarios and [`super::Gains::for_model`] use it (the paper's own `K = 5 I` is its SCARA's).
+    pub fn feedback_gain(m_ii: f64) -> f64 {
+        BANDWIDTH * m_ii
+    }
+
+    /// The runaway brake's gain cap on a joint of inertia `M_ii(0)`: [`BRAKE_BANDWIDTH`] `M_ii(0)`.
+    pub fn brake_gain(m_ii: f64) -> f64 {
+        BRAKE_BANDWIDTH * m_ii
+    }
     /// The limits every loop is built with (kept in [`crate::limits`], a leaf module that the
     /// error messages read too).
     pub use crate::limits::{
@@ -337,20 +347,24 @@ impl<const N: usize, T: Real> Gains<N, T> {
         Self::new(k, id, id, sigma, ndo_scheme)
     }
 
-    /// The [`defaults`]: `k`, `K I`, `eta I`, `sigma`, the exponential NDO scheme.
-    pub fn defaults() -> Self {
-        let id = Matrix::<N, T>::identity();
-        match Self::new(
+    /// The [`defaults`] for `model`: `k`, `K_i` by [`defaults::feedback_gain`] of each
+    /// `M_ii(0)`, `eta I`, `sigma`, the exponential NDO scheme.
+    pub fn for_model<R: crate::model::RobotModel<N, T>>(model: &R) -> Result<Self, Error> {
+        let m = model.mass_matrix(&crate::Vector::<N, T>::zeros());
+        let feedback = Matrix::<N, T>::from_fn(|i, j| {
+            if i == j {
+                T::of(defaults::feedback_gain(m[(i, i)].to_f64()))
+            } else {
+                T::zero()
+            }
+        });
+        Self::new(
             T::of(defaults::K),
-            id * T::of(defaults::FEEDBACK),
-            id * T::of(defaults::ETA),
+            feedback,
+            Matrix::<N, T>::identity() * T::of(defaults::ETA),
             T::of(defaults::SIGMA),
             NdoScheme::Exponential,
-        ) {
-            Ok(g) => g,
-            // The constants are positive in f32 and f64 (tested): this is never taken.
-            Err(_) => unreachable!("the defaults are valid"),
-        }
+        )
     }
 
     /// The filter constant `k` \[s\].
@@ -401,19 +415,19 @@ mod tests {
     }
 
     #[test]
-    fn defaults_are_valid_in_both_scalars_and_every_size() {
-        fn check<const N: usize>() {
-            let g = Gains::<N>::defaults();
-            assert_eq!(g.k(), defaults::K);
-            assert_eq!(g.feedback()[(N - 1, N - 1)], defaults::FEEDBACK);
-            assert_eq!(g.eta()[(0, 0)], defaults::ETA);
-            assert_eq!(g.sigma(), defaults::SIGMA);
-            let f = Gains::<N, f32>::defaults();
-            assert_eq!(f.k(), defaults::K as f32);
+    fn default_gains_follow_the_one_rule_in_both_scalars() {
+        let arm = crate::model::Scara::paper();
+        let m = crate::model::RobotModel::mass_matrix(&arm, &crate::Vector::<2>::zeros());
+        let g = Gains::<2>::for_model(&arm).unwrap();
+        assert_eq!(g.k(), defaults::K);
+        for i in 0..2 {
+            assert_eq!(g.feedback()[(i, i)], defaults::BANDWIDTH * m[(i, i)]);
         }
-        for n in 1..=crate::dof::MAX_DOF {
-            crate::with_dof!(n, N => check::<N>(), unreachable!());
-        }
+        assert_eq!(g.feedback()[(0, 1)], 0.0);
+        assert_eq!(g.eta()[(0, 0)], defaults::ETA);
+        assert_eq!(g.sigma(), defaults::SIGMA);
+        let f = Gains::<2, f32>::for_model(&crate::model::Scara::<f32>::paper()).unwrap();
+        assert_eq!(f.k(), defaults::K as f32);
     }
 
     #[test]
@@ -456,7 +470,7 @@ mod tests {
             let bare = name.split('<').next().unwrap_or(name);
             bare.rsplit("::").next().unwrap_or(bare)
         }
-        let g = Gains::<2>::defaults();
+        let g = Gains::<2>::for_model(&crate::model::Scara::paper()).unwrap();
         // Each kind's estimator and controller by type: a swap of two kinds in `compose` (the
         // MUDE's and the GMO's share a quantity and a controller) fails here.
         let expected = [

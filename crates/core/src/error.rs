@@ -286,3 +286,62 @@ pub fn diagonal<T: Real, const N: usize>(
         &Vector::<N, T>::from_column_slice(d),
     ))
 }
+
+/// A choice named in files, flags and Python, with its value in the C ABI: every enumeration a
+/// binding takes ([`crate::control_loop::OnReject`], [`crate::control_loop::RunawayTorque`],
+/// [`crate::dynamic::FrictionCheck`], [`crate::estimator::NdoScheme`]; the kinds have their own,
+/// [`crate::compose::Kind`]). Its `FromStr` and `TryFrom<u32>` refuse with
+/// [`Error::UnknownName`], naming the parameter and listing the names.
+pub trait Choice: Copy + Sized + 'static {
+    /// Every choice, in order.
+    const ALL: &'static [Self];
+    /// The parameter it is the value of (`on_reject`).
+    const PARAMETER: &'static str;
+    /// Its name in files, flags and Python (`hold`).
+    fn name(self) -> &'static str;
+    /// Its value in the C ABI (the enumeration's discriminant, exported by cbindgen).
+    fn code(self) -> u32;
+}
+
+/// Implements [`Choice`], `FromStr` and `TryFrom<u32>` for a `#[repr(u32)]` enumeration:
+/// `choices!(OnReject, "on_reject", "\"hold\" or \"zero\"", { Hold = "hold", Zero = "zero" })`.
+macro_rules! choices {
+    ($ty:ident, $param:literal, $expected:literal, { $($v:ident = $name:literal),+ $(,)? }) => {
+        impl $crate::error::Choice for $ty {
+            const ALL: &'static [Self] = &[$($ty::$v),+];
+            const PARAMETER: &'static str = $param;
+            fn name(self) -> &'static str {
+                match self { $($ty::$v => $name),+ }
+            }
+            fn code(self) -> u32 {
+                self as u32
+            }
+        }
+        impl $ty {
+            /// Its name in files, flags, Python and C.
+            pub const fn name(self) -> &'static str {
+                match self { $($ty::$v => $name),+ }
+            }
+        }
+        impl core::str::FromStr for $ty {
+            type Err = $crate::error::Error;
+            fn from_str(s: &str) -> Result<Self, Self::Err> {
+                match s {
+                    $($name => Ok($ty::$v),)+
+                    _ => Err($crate::error::Error::UnknownName { name: $param, expected: $expected }),
+                }
+            }
+        }
+        impl TryFrom<u32> for $ty {
+            type Error = $crate::error::Error;
+            fn try_from(code: u32) -> Result<Self, Self::Error> {
+                <Self as $crate::error::Choice>::ALL
+                    .iter()
+                    .copied()
+                    .find(|c| *c as u32 == code)
+                    .ok_or($crate::error::Error::UnknownName { name: $param, expected: $expected })
+            }
+        }
+    };
+}
+pub(crate) use choices;

@@ -15,9 +15,12 @@
 //!   URDF becomes, see `usde-urdf`): CRBA, RNEA, gravity, the Christoffel Coriolis matrix, `M'`.
 //!
 //! Every estimator runs in continuous time (its state has a derivative, integrated together with
-//! the plant by a simulator) or sampled, with a realization that is exact on a measured,
-//! jittering period ([`control_loop::SampledLoop`], the step for hardware: bad samples, applied
-//! torque, torque limits, velocity from position). A model is constant and shared; each loop
+//! the plant by a simulator) or sampled on a measured, jittering period
+//! ([`control_loop::SampledLoop`], the step for hardware: bad samples, applied torque, torque
+//! limits, runaway limits, velocity from position), each module stating how exact its sampled
+//! realization is (the USDE's is the discrete Lemma 2 itself; the GMO's is forward Euler, as
+//! industrial controllers run it). Every estimator also gives its external-torque residual per
+//! tick ([`estimator::Estimator::residual`]), alone or in a loop, what collision detection reads. A model is constant and shared; each loop
 //! keeps a [`model::Data`] workspace that one dynamics pass fills per tick. Parameters are
 //! validated at construction and kept apart from state; the per-sample step allocates nothing.
 //! Everything is generic over the scalar ([`Real`]: `f64` or `f32`). The crate is `#![no_std]`

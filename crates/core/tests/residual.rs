@@ -89,7 +89,7 @@ fn periods(n: usize, jitter: bool) -> Vec<f64> {
 
 #[test]
 fn every_kind_s_residual_recovers_a_constant_external_torque() {
-    let gains = Gains::<2>::defaults();
+    let gains = Gains::<2>::for_model(&Scara::paper()).unwrap();
     let d = Vector::<2>::from_column_slice(&D);
     for jitter in [false, true] {
         let periods = periods(1500, jitter);
@@ -142,6 +142,9 @@ fn the_residual_is_given_only_when_asked_for() {
         }
     }
     for kind in Kind::ALL {
-        assert!(kind.compose(&Gains::<2>::defaults(), Off), "{kind}");
+        assert!(
+            kind.compose(&Gains::<2>::for_model(&Scara::paper()).unwrap(), Off),
+            "{kind}"
+        );
     }
 }

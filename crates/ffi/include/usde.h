@@ -13,6 +13,30 @@
 #define USDE_MAX_DOF 10
 
 /*
+ What a controller does with a model friction too steep for the loop: a joint's viscous slope
+ beyond its feedback gain `K` (the Coulomb term is not checked; a runaway it pushes is caught
+ by the runaway status). Why: `Config::friction_check`.
+ */
+enum usde_friction_check
+#ifdef __cplusplus
+  : uint32_t
+#endif /* __cplusplus */
+ {
+  /*
+   Cap the joint's viscous friction at the largest stable slope, and say so (the
+   controller's friction clamps, a warning). The default.
+   */
+  USDE_FRICTION_CHECK_CLAMP = 0,
+  /*
+   Refuse the controller, naming the joint, the slope and the largest stable one.
+   */
+  USDE_FRICTION_CHECK_REFUSE = 1
+};
+#ifndef __cplusplus
+typedef uint32_t usde_friction_check;
+#endif /* __cplusplus */
+
+/*
  Which estimator, with which controller: the five pairs of the paper's comparisons. Ordered as
  `Kind::ALL`; its discriminant is its code in the C ABI (`Kind::code`, `USDE_ESTIMATOR_*`).
  */
@@ -47,32 +71,69 @@ typedef uint32_t usde_estimator;
 #endif /* __cplusplus */
 
 /*
- The NDO's sampled scheme.
+ How the sampled NDO integrates its observer state.
  */
-typedef enum usde_ndo_scheme {
+enum usde_ndo_scheme
+#ifdef __cplusplus
+  : uint32_t
+#endif /* __cplusplus */
+ {
   /*
-   The exact update with `L` frozen over the interval (stable for every period).
+   `L` frozen over each interval, the linear update solved exactly with a matrix exponential.
    */
   USDE_NDO_SCHEME_EXPONENTIAL = 0,
   /*
-   Forward Euler (stable while `h lambda_max(L) < 2`).
+   Forward Euler; stable while `h lambda_max(L) < 2`.
    */
   USDE_NDO_SCHEME_FORWARD_EULER = 1
-} usde_ndo_scheme;
+};
+#ifndef __cplusplus
+typedef uint32_t usde_ndo_scheme;
+#endif /* __cplusplus */
 
 /*
  The torque a rejected tick returns.
  */
-typedef enum usde_on_reject {
+enum usde_on_reject
+#ifdef __cplusplus
+  : uint32_t
+#endif /* __cplusplus */
+ {
   /*
-   Hold the last command.
+   The last command (what a drive that misses a command does anyway).
    */
   USDE_ON_REJECT_HOLD = 0,
   /*
    Zero torque.
    */
   USDE_ON_REJECT_ZERO = 1
-} usde_on_reject;
+};
+#ifndef __cplusplus
+typedef uint32_t usde_on_reject;
+#endif /* __cplusplus */
+
+/*
+ The torque every tick returns once the loop has run away, until it is reset, where the gains
+ come later (bindings, scenarios): the kind of `OnRunaway` alone.
+ */
+enum usde_on_runaway
+#ifdef __cplusplus
+  : uint32_t
+#endif /* __cplusplus */
+ {
+  /*
+   Brake: `tau_i = -D_i qd_i`, `D_i = min(K_i, 10 M_ii(0))` (no positive work; zero on a
+   blocked arm). The default.
+   */
+  USDE_ON_RUNAWAY_DAMP = 0,
+  /*
+   Zero torque (the arm coasts, and falls under gravity).
+   */
+  USDE_ON_RUNAWAY_ZERO = 1
+};
+#ifndef __cplusplus
+typedef uint32_t usde_on_runaway;
+#endif /* __cplusplus */
 
 /*
  The outcome of every fallible call.

@@ -7,51 +7,10 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 use usde_core::compose::{defaults, Kind};
 use usde_core::control_loop::{OnReject, RunawayTorque, Status, Velocity};
 use usde_core::dynamic::{Config, DynController, FrictionCheck};
+use usde_core::error::Choice;
 use usde_core::estimator::NdoScheme;
 
 use crate::*;
-
-/// The torque a rejected tick returns.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum usde_on_reject {
-    /// Hold the last command.
-    Hold = 0,
-    /// Zero torque.
-    Zero = 1,
-}
-
-/// The torque every tick returns once the loop has run away, until `usde_controller_reset`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum usde_on_runaway {
-    /// Brake: `tau_i = -D_i qd_i`, `D_i = min(K_i, 10 M_ii(0))` (no positive work; zero on a
-    /// blocked arm). The default.
-    Damp = 0,
-    /// Zero torque (the arm coasts, and falls under gravity).
-    Zero = 1,
-}
-
-/// What a model friction too steep for the loop gets (its viscous slope beyond the joint's `K`;
-/// its Coulomb term is not checked: the runaway status catches what it pushes).
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum usde_friction_check {
-    /// Scaled down to the largest stable slope; `usde_controller_warnings` says so. The default.
-    Clamp = 0,
-    /// `USDE_RESULT_INVALID_ARGUMENT`, naming the joint, the slope and the largest stable one.
-    Refuse = 1,
-}
-
-/// The NDO's sampled scheme.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum usde_ndo_scheme {
-    /// The exact update with `L` frozen over the interval (stable for every period).
-    Exponential = 0,
-    /// Forward Euler (stable while `h lambda_max(L) < 2`).
-    ForwardEuler = 1,
-}
 
 /// Everything a controller is built from. Arrays have the arm's joint count; a NULL array
 /// takes its default. Fill it with `usde_controller_config_default`, then change fields. The
@@ -119,28 +78,26 @@ pub(crate) fn kind(field: &str, code: u32) -> Result<Kind, Failure> {
     })
 }
 
-impl TryFrom<u32> for usde_on_reject {
-    /// The value that is none of the enumeration's.
-    type Error = u32;
-    fn try_from(v: u32) -> Result<Self, u32> {
-        match v {
-            0 => Ok(usde_on_reject::Hold),
-            1 => Ok(usde_on_reject::Zero),
-            _ => Err(v),
-        }
-    }
-}
-
-impl TryFrom<u32> for usde_ndo_scheme {
-    /// The value that is none of the enumeration's.
-    type Error = u32;
-    fn try_from(v: u32) -> Result<Self, u32> {
-        match v {
-            0 => Ok(usde_ndo_scheme::Exponential),
-            1 => Ok(usde_ndo_scheme::ForwardEuler),
-            _ => Err(v),
-        }
-    }
+/// The choice `T` of a C field `field`'s value (`usde_on_reject` and the like: core's enumerations,
+/// exported by cbindgen), or an error listing the values and their C names.
+fn choice<T: Choice>(field: &str, value: u32, c_name: &str) -> Result<T, Failure> {
+    T::ALL
+        .iter()
+        .copied()
+        .find(|c| c.code() == value)
+        .ok_or_else(|| {
+            let values: Vec<String> = T::ALL
+                .iter()
+                .map(|c| {
+                    let name = c.name().to_uppercase().replace('-', "_");
+                    format!("{} ({}_{name})", c.code(), c_name.to_uppercase())
+                })
+                .collect();
+            invalid(format!(
+                "`{field}` = {value}: expected {}",
+                values.join(" or ")
+            ))
+        })
 }
 
 /// The default configuration of `estimator` (a `usde_estimator` value; usde's default gains,
@@ -164,17 +121,17 @@ pub unsafe extern "C" fn usde_controller_config_default(
             gains: std::ptr::null(),
             eta: std::ptr::null(),
             sigma: defaults::SIGMA,
-            ndo_scheme: usde_ndo_scheme::Exponential as u32,
+            ndo_scheme: NdoScheme::Exponential.code(),
             period: defaults::PERIOD,
             torque_limits: std::ptr::null(),
             q_bounds: std::ptr::null(),
             qd_bounds: std::ptr::null(),
             error_limits: std::ptr::null(),
             velocity_limits: std::ptr::null(),
-            on_reject: usde_on_reject::Hold as u32,
+            on_reject: OnReject::Hold.code(),
             velocity_filter: 0.0,
-            on_runaway: usde_on_runaway::Damp as u32,
-            friction_check: usde_friction_check::Clamp as u32,
+            on_runaway: RunawayTorque::Damp.code(),
+            friction_check: FrictionCheck::Clamp.code(),
         };
         // SAFETY: out is non-NULL and writable (caller's promise).
         unsafe { out.write(cfg) };
@@ -221,45 +178,10 @@ pub unsafe extern "C" fn usde_controller_new(
             cfg.q_bounds = slice(c.q_bounds, n).map(<[f64]>::to_vec);
             cfg.qd_bounds = slice(c.qd_bounds, n).map(<[f64]>::to_vec);
         }
-        let scheme = usde_ndo_scheme::try_from(c.ndo_scheme).map_err(|v| {
-            invalid(format!(
-                "`ndo_scheme` = {v}: expected 0 (USDE_NDO_SCHEME_EXPONENTIAL) or 1 \
-                 (USDE_NDO_SCHEME_FORWARD_EULER)"
-            ))
-        })?;
-        cfg.ndo_scheme = match scheme {
-            usde_ndo_scheme::Exponential => NdoScheme::Exponential,
-            usde_ndo_scheme::ForwardEuler => NdoScheme::ForwardEuler,
-        };
-        let on_reject = usde_on_reject::try_from(c.on_reject).map_err(|v| {
-            invalid(format!(
-                "`on_reject` = {v}: expected 0 (USDE_ON_REJECT_HOLD) or 1 (USDE_ON_REJECT_ZERO)"
-            ))
-        })?;
-        cfg.on_reject = match on_reject {
-            usde_on_reject::Hold => OnReject::Hold,
-            usde_on_reject::Zero => OnReject::Zero,
-        };
-        cfg.on_runaway = match c.on_runaway {
-            0 => RunawayTorque::Damp,
-            1 => RunawayTorque::Zero,
-            v => {
-                return Err(invalid(format!(
-                    "`on_runaway` = {v}: expected 0 (USDE_ON_RUNAWAY_DAMP) or 1 \
-                     (USDE_ON_RUNAWAY_ZERO)"
-                )))
-            }
-        };
-        cfg.friction_check = match c.friction_check {
-            0 => FrictionCheck::Clamp,
-            1 => FrictionCheck::Refuse,
-            v => {
-                return Err(invalid(format!(
-                    "`friction_check` = {v}: expected 0 (USDE_FRICTION_CHECK_CLAMP) or 1 \
-                     (USDE_FRICTION_CHECK_REFUSE)"
-                )))
-            }
-        };
+        cfg.ndo_scheme = choice("ndo_scheme", c.ndo_scheme, "usde_ndo_scheme")?;
+        cfg.on_reject = choice("on_reject", c.on_reject, "usde_on_reject")?;
+        cfg.on_runaway = choice("on_runaway", c.on_runaway, "usde_on_runaway")?;
+        cfg.friction_check = choice("friction_check", c.friction_check, "usde_friction_check")?;
         cfg.velocity = if c.velocity_filter == 0.0 {
             Velocity::Measured
         } else {

@@ -112,24 +112,12 @@ impl Controller {
         cfg.error_limits = opt("error_limits", error_limits)?;
         cfg.velocity_limits =
             opt("velocity_limits", velocity_limits)?.or_else(|| arm.velocity_limits.clone());
-        cfg.on_reject = match on_reject {
-            "hold" => OnReject::Hold,
-            "zero" => OnReject::Zero,
-            other => {
-                return Err(value_error(format!(
-                    "`on_reject`: expected \"hold\" or \"zero\", got {other:?}"
-                )))
-            }
-        };
-        cfg.ndo_scheme = match ndo_scheme {
-            "exponential" => NdoScheme::Exponential,
-            "forward-euler" => NdoScheme::ForwardEuler,
-            other => {
-                return Err(value_error(format!(
-                    "`ndo_scheme`: expected \"exponential\" or \"forward-euler\", got {other:?}"
-                )))
-            }
-        };
+        cfg.on_reject = on_reject
+            .parse::<OnReject>()
+            .map_err(|e| value_error(format!("{e}, got {on_reject:?}")))?;
+        cfg.ndo_scheme = ndo_scheme
+            .parse::<NdoScheme>()
+            .map_err(|e| value_error(format!("{e}, got {ndo_scheme:?}")))?;
         cfg.on_runaway = on_runaway
             .parse::<RunawayTorque>()
             .map_err(|e| value_error(format!("{e}, got {on_runaway:?}")))?;

@@ -4,8 +4,12 @@
 //! paper's friction disturbance (28)-(30) and additive disturbances; continuous execution (plant,
 //! filters and observer as one ODE) and sampled-data execution (zero-order-held torque, plant
 //! sub-steps, sensor models); references; the true `eps`, `d` and `H` recorded beside every
-//! estimate; the metrics (`rmse_e`, `max_abs_e_late`, `rms_est_err`); scenarios as TOML data; and estimation from a
-//! recorded log ([`offline`]) read in a robot's own layout ([`log`]).
+//! estimate; the metrics (`rmse_e`, `max_abs_e_late`, `rms_est_err`); scenarios as TOML data and
+//! their sweeps ([`scenario`], [`sweep`]); and the log wing: a robot's recorded log read in its own
+//! layout, several files of one loop joined, or a ROS 2 bag ([`log`]), the estimator run alone
+//! along it with its residual ([`offline`]), collision detection and its calibration
+//! ([`detect`]), the arm's model identified from its logs ([`identify`]), and one study per log
+//! command that the CLI and Python share ([`study`], [`identify::study`]).
 //!
 //! Results ([`Trace`], [`Metrics`]) are plain data, for the CLI and for bindings alike.
 

@@ -6,17 +6,23 @@ use crate::filter::LowPass;
 use crate::{Real, Vector};
 
 /// The torque a rejected tick returns.
+#[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum OnReject {
     /// The last command (what a drive that misses a command does anyway).
     #[default]
-    Hold,
+    Hold = 0,
     /// Zero torque.
-    Zero,
+    Zero = 1,
 }
 
-/// The torque every tick returns once the loop has run away ([`Status::Runaway`]), until
-/// [`SampledLoop::reset`]. Never the held command: a runaway is the command's own doing.
+crate::error::choices!(OnReject, "on_reject", "\"hold\" or \"zero\"", {
+    Hold = "hold",
+    Zero = "zero",
+});
+
+/// The torque every tick returns once the loop has run away ([`super::Status::Runaway`]), until
+/// [`super::SampledLoop::reset`]. Never the held command: a runaway is the command's own doing.
 ///
 /// The default ([`OnRunaway::Damp`], which a [`crate::dynamic::DynController`] gives
 /// `D_i = min(K_i, BRAKE_BANDWIDTH M_ii(0))`, the feedback gains capped at 10 /s of the inertia)
@@ -36,40 +42,23 @@ pub enum OnRunaway<const N: usize, T = f64> {
     Zero,
 }
 
-/// How [`OnRunaway`] is chosen where the gains come later (bindings, scenarios): the kind alone.
+/// The torque every tick returns once the loop has run away, until it is reset, where the gains
+/// come later (bindings, scenarios): the kind of `OnRunaway` alone.
+#[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum RunawayTorque {
-    /// [`OnRunaway::Damp`] with the feedback gains capped at 10 /s of the inertia,
-    /// `D_i = min(K_i, BRAKE_BANDWIDTH M_ii(0))` (the default).
+    /// Brake: `tau_i = -D_i qd_i`, `D_i = min(K_i, 10 M_ii(0))` (no positive work; zero on a
+    /// blocked arm). The default.
     #[default]
-    Damp,
-    /// [`OnRunaway::Zero`].
-    Zero,
+    Damp = 0,
+    /// Zero torque (the arm coasts, and falls under gravity).
+    Zero = 1,
 }
 
-impl RunawayTorque {
-    /// Its name in files, flags, Python and C: `damp` or `zero`.
-    pub const fn name(self) -> &'static str {
-        match self {
-            RunawayTorque::Damp => "damp",
-            RunawayTorque::Zero => "zero",
-        }
-    }
-}
-
-impl core::str::FromStr for RunawayTorque {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self, Error> {
-        match s {
-            "damp" => Ok(RunawayTorque::Damp),
-            "zero" => Ok(RunawayTorque::Zero),
-            _ => Err(Error::UnknownName {
-                name: "on_runaway",
-                expected: "\"damp\" or \"zero\"",
-            }),
-        }
-    }
-}
+crate::error::choices!(RunawayTorque, "on_runaway", "\"damp\" or \"zero\"", {
+    Damp = "damp",
+    Zero = "zero",
+});
 
 /// Where the loop's velocity comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

@@ -73,7 +73,7 @@ impl Status {
     }
 
     /// Its code for machines (CSV columns, Python's `status_code`): `ok`, `not-finite`,
-    /// `out-of-bounds`, `bad-period` or `non-finite-output`.
+    /// `out-of-bounds`, `runaway`, `bad-period` or `non-finite-output`.
     pub fn code(&self) -> &'static str {
         match self {
             Status::Ok => "ok",

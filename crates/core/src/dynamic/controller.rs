@@ -56,75 +56,54 @@ pub struct Config {
     /// capped so that the sampled brake stays far from its own stability limit on a coupled
     /// arm).
     pub on_runaway: RunawayTorque,
-    /// What a known friction too steep for the loop gets ([`FrictionCheck`]).
+    /// What [`DynController::new`] does with a model friction too steep for the loop
+    /// ([`FrictionCheck`]).
+    ///
+    /// The MUDE, GMO, NDO and PD controllers compensate the model's known friction `f(q')`. Were the
+    /// arm to have less of it than the model says (a published URDF's `<dynamics damping>` is a
+    /// simulator hint, not a measurement), the excess would act as negative damping: on a joint
+    /// with viscous slope `b` and feedback gain `K` under controller (23) the sliding variable obeys
+    /// `M S' + (K - b) S + b eta e = ...`, so `b` beyond `K` (plus `eta M`) makes the loop unstable
+    /// whatever the estimator does at its own bandwidth (a 1e-3 kg m^2 wrist with a damping of 0.5
+    /// runs away at 500 /s). So each joint's viscous slope may be at most that joint's `K` (checked,
+    /// like `K` itself, when the controller is built). A friction the arm really has is safe to
+    /// leave partly uncompensated: the rest is part of the disturbance the estimator estimates. The
+    /// USDE, which knows only `M`, never compensates it.
+    ///
+    /// The Coulomb term `F_c tanh(q'/v_c)` is not checked: its compensation is at most `F_c`, a
+    /// bounded push that cannot grow without bound (a joint pushed past its runaway limits by it
+    /// stops on [`Status::Runaway`]); and a friction the arm has is compensated stably at any
+    /// period, viscous or Coulomb, since the arm's own friction over the held sample,
+    /// `f(q'(t)) - f(q'[n])`, is monotone in the deviation and so only dissipates. Measured
+    /// (crates/urdf/tests/third_party.rs): a `friction` of 0.8 taken with `use` on an arm that has
+    /// none pushes the 1e-3 kg m^2 wrist of the iiwa-like file to its runaway limit under PD, the
+    /// MUDE and the GMO, where the latch stops it. Checking its slope at rest, `F_c / v_c`, as the
+    /// viscous one would cut every light joint's identified dry friction twenty to eighty fold (the
+    /// Panda's 0.2 to 0.8 N m against `K` of 0.1 to 1), so it is left to `auto` (a published
+    /// file's friction is left out) and to the runaway latch.
     pub friction_check: FrictionCheck,
     /// Where velocity comes from.
     pub velocity: Velocity,
 }
 
-/// What [`DynController::new`] does with a model friction too steep for the loop.
-///
-/// The MUDE, GMO, NDO and PD controllers compensate the model's known friction `f(q')`. Were the
-/// arm to have less of it than the model says (a published URDF's `<dynamics damping>` is a
-/// simulator hint, not a measurement), the excess would act as negative damping: on a joint
-/// with viscous slope `b` and feedback gain `K` under controller (23) the sliding variable obeys
-/// `M S' + (K - b) S + b eta e = ...`, so `b` beyond `K` (plus `eta M`) makes the loop unstable
-/// whatever the estimator does at its own bandwidth (a 1e-3 kg m^2 wrist with a damping of 0.5
-/// runs away at 500 /s). So each joint's viscous slope may be at most that joint's `K` (checked,
-/// like `K` itself, when the controller is built). A friction the arm really has is safe to
-/// leave partly uncompensated: the rest is part of the disturbance the estimator estimates. The
-/// USDE, which knows only `M`, never compensates it.
-///
-/// The Coulomb term `F_c tanh(q'/v_c)` is not checked: its compensation is at most `F_c`, a
-/// bounded push that cannot grow without bound (a joint pushed past its runaway limits by it
-/// stops on [`Status::Runaway`]); and a friction the arm has is compensated stably at any
-/// period, viscous or Coulomb, since the arm's own friction over the held sample,
-/// `f(q'(t)) - f(q'[n])`, is monotone in the deviation and so only dissipates. Measured
-/// (crates/urdf/tests/third_party.rs): a `friction` of 0.8 taken with `use` on an arm that has
-/// none pushes the 1e-3 kg m^2 wrist of the iiwa-like file to its runaway limit under PD, the
-/// MUDE and the GMO, where the latch stops it. Checking its slope at rest, `F_c / v_c`, as the
-/// viscous one would cut every light joint's identified dry friction twenty to eighty fold (the
-/// Panda's 0.2 to 0.8 N m against `K` of 0.1 to 1), so it is left to `auto` (a published
-/// file's friction is left out) and to the runaway latch.
+/// What a controller does with a model friction too steep for the loop: a joint's viscous slope
+/// beyond its feedback gain `K` (the Coulomb term is not checked; a runaway it pushes is caught
+/// by the runaway status). Why: `Config::friction_check`.
+#[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum FrictionCheck {
-    /// Cap the joint's viscous friction at the largest stable slope, and say so
-    /// ([`DynController::friction_clamps`]). The default.
+    /// Cap the joint's viscous friction at the largest stable slope, and say so (the
+    /// controller's friction clamps, a warning). The default.
     #[default]
-    Clamp,
-    /// Refuse the controller ([`Error::FrictionSlope`], naming the joint, the slope and the
-    /// largest stable one).
-    Refuse,
-    /// No check: for an estimator run along a log, whose torque drives nothing (never for a
-    /// loop that commands a drive).
-    Trust,
+    Clamp = 0,
+    /// Refuse the controller, naming the joint, the slope and the largest stable one.
+    Refuse = 1,
 }
 
-impl FrictionCheck {
-    /// Its name: `clamp` or `refuse` in flags, Python and C (which parse them), `trust` (Rust
-    /// only, for runs along logs).
-    pub const fn name(self) -> &'static str {
-        match self {
-            FrictionCheck::Clamp => "clamp",
-            FrictionCheck::Refuse => "refuse",
-            FrictionCheck::Trust => "trust",
-        }
-    }
-}
-
-impl core::str::FromStr for FrictionCheck {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self, Error> {
-        match s {
-            "clamp" => Ok(FrictionCheck::Clamp),
-            "refuse" => Ok(FrictionCheck::Refuse),
-            _ => Err(Error::UnknownName {
-                name: "friction_check",
-                expected: "\"clamp\" or \"refuse\"",
-            }),
-        }
-    }
-}
+crate::error::choices!(FrictionCheck, "friction_check", "\"clamp\" or \"refuse\"", {
+    Clamp = "clamp",
+    Refuse = "refuse",
+});
 
 /// A joint whose model friction [`DynController::new`] capped ([`FrictionCheck::Clamp`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -349,15 +328,13 @@ fn feedback<R: RobotModel<N>, const N: usize>(
     cfg: &Config,
 ) -> Result<(Vec<f64>, Vec<f64>), Error> {
     let m = model.mass_matrix(&Vector::<N>::zeros());
-    let brake = (0..N)
-        .map(|i| defaults::BRAKE_BANDWIDTH * m[(i, i)])
-        .collect();
+    let brake = (0..N).map(|i| defaults::brake_gain(m[(i, i)])).collect();
     let gains = match &cfg.gains {
         Some(g) => {
             check_len("K", g, N)?;
             g.clone()
         }
-        None => (0..N).map(|i| defaults::BANDWIDTH * m[(i, i)]).collect(),
+        None => (0..N).map(|i| defaults::feedback_gain(m[(i, i)])).collect(),
     };
     for (joint, &k) in gains.iter().enumerate() {
         let loop_gain = k / m[(joint, joint)] * cfg.period;
@@ -454,8 +431,8 @@ impl DynController {
         let prismatic = arm.prismatic();
         let (gains, brake) = with_arm!(arm, m, N => feedback::<_, N>(m, cfg)?);
         // Controller (15) compensates no friction: nothing to check for the USDE.
-        let clamps = match (cfg.friction_check, cfg.kind) {
-            (FrictionCheck::Trust, _) | (_, Kind::Usde) => Vec::new(),
+        let clamps = match cfg.kind {
+            Kind::Usde => Vec::new(),
             _ => steep_friction(&arm.friction_terms().viscous, &gains),
         };
         let clamped;

@@ -36,14 +36,20 @@ use crate::model::{Needs, RobotModel, Terms};
 use crate::{Matrix, Real, Vector};
 
 /// How the sampled NDO integrates its observer state.
+#[repr(u32)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum NdoScheme {
     /// `L` frozen over each interval, the linear update solved exactly with a matrix exponential.
     #[default]
-    Exponential,
+    Exponential = 0,
     /// Forward Euler; stable while `h lambda_max(L) < 2`.
-    ForwardEuler,
+    ForwardEuler = 1,
 }
+
+crate::error::choices!(NdoScheme, "ndo_scheme", "\"exponential\" or \"forward-euler\"", {
+    Exponential = "exponential",
+    ForwardEuler = "forward-euler",
+});
 
 /// NDO parameters: the constant `sigma` of `p = sigma X q'` and the sampled scheme.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -286,7 +286,7 @@ impl Spec {
                 .controller_inertia()
                 .map_err(|e| check.fail("gains.K", e))?
                 .iter()
-                .map(|m| defaults::BANDWIDTH * m)
+                .map(|m| defaults::feedback_gain(*m))
                 .collect(),
         };
         let ndo = Ndo::new(check.positive("gains.sigma", g.sigma.unwrap_or(defaults::SIGMA))?)
