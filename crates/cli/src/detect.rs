@@ -96,7 +96,8 @@ struct ContactJson<'a> {
 
 /// Runs the detection and writes its files; returns a summary.
 pub fn run(r: &Request) -> Result<String> {
-    let (arm, names, urdf) = crate::load_arm(r.arm)?;
+    let named = crate::load_arm(r.arm)?;
+    let (arm, names, urdf) = (&named.arm, &named.names, named.urdf.as_ref());
     let n = arm.dof();
     let (thresholds, margin) = match &r.thresholds {
         Thresholds::Static([]) => (None, study::MARGIN),
@@ -232,7 +233,7 @@ pub fn run(r: &Request) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         Some(md),
-        crate::log_view(urdf.as_ref(), &r.arm.arm, "the log", log),
+        crate::log_view(urdf, &r.arm.arm, "the log", log),
     )?;
     let written = staging.commit()?;
     let mut summary = format!(

@@ -123,7 +123,8 @@ pub struct Request<'a> {
 
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
 pub fn run(r: &Request) -> Result<String> {
-    let (arm, names, urdf) = crate::load_arm(r.arm)?;
+    let named = crate::load_arm(r.arm)?;
+    let (arm, names, urdf) = (&named.arm, &named.names, named.urdf.as_ref());
     let n = arm.dof();
     let shown = shown(r.log);
     let request = Estimation {
@@ -190,7 +191,7 @@ pub fn run(r: &Request) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         None,
-        crate::log_view(urdf.as_ref(), &r.arm.arm, "the log", log),
+        crate::log_view(urdf, &r.arm.arm, "the log", log),
     )?;
     let written = staging.commit()?;
     let skipped = est.status.iter().filter(|s| !s.is_ok()).count();

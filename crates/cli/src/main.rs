@@ -95,45 +95,28 @@ fn shipped_model(path: &str) -> Result<String, String> {
 #[global_allocator]
 static ALLOCATOR: usde_cli::rt::Counting = usde_cli::rt::Counting;
 
-/// The arm named on the command line: `scara`, or a URDF file (its warnings printed) with
-/// gravity in its root frame; with the joints' names.
-/// The arm `--arm` names: its dynamics, its joints' names, and the URDF arm it came from (for
-/// the 3-D view), if it came from one.
-fn load_arm(
-    args: &usde_cli::args::ArmArgs,
-) -> Result<(
-    usde_core::dynamic::DynArm,
-    Vec<String>,
-    Option<usde_urdf::UrdfArm>,
-)> {
-    let gravity = &args.gravity.0;
+/// The arm `--arm` names (`scara`, or a URDF file with gravity in its root frame), opened as
+/// every front end opens it ([`usde_urdf::NamedArm`]); its warnings printed.
+fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<usde_urdf::NamedArm> {
     if args.arm == "scara" {
-        return Ok((
-            usde_core::dynamic::DynArm::scara(),
-            usde_core::model::Scara::<f64>::JOINT_NAMES
-                .map(String::from)
-                .to_vec(),
-            None,
-        ));
+        return Ok(usde_urdf::NamedArm::scara());
     }
-    if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
-        bail!("--gravity: needs three finite values x,y,z [m/s^2]");
-    }
-    let mut urdf = usde_urdf::UrdfArm::open(
+    let g = usde_urdf::named::gravity(&args.gravity.0)
+        .map_err(|e| anyhow::anyhow!("--gravity: {e}"))?;
+    let arm = usde_urdf::NamedArm::open(
         Path::new(&args.arm),
         &args.chain.selection(),
         args.chain.strict,
+        args.friction_source(),
+        g,
     )?;
-    let note;
-    (urdf, note) = urdf.with_friction_source(args.friction_source());
-    for w in &urdf.warnings {
+    for w in &arm.warnings {
         eprintln!("warning: {w}");
     }
-    if let Some(note) = note {
+    if let Some(note) = &arm.note {
         eprintln!("note: {}: {note}", args.arm);
     }
-    let g = nalgebra::Vector3::new(gravity[0], gravity[1], gravity[2]);
-    Ok((urdf.dyn_arm(g)?, urdf.joint_names.clone(), Some(urdf)))
+    Ok(arm)
 }
 
 /// The gains a controller runs with, for people: `K`, `k` and `eta` as given or derived.

@@ -12,7 +12,7 @@ use serde::Serialize;
 use usde_cli::args::ArmArgs;
 use usde_cli::rt::{self, Distribution, Granted, Options, Record, Summary};
 use usde_core::compose::Kind;
-use usde_core::dynamic::{Config, DynController};
+use usde_core::dynamic::DynController;
 
 use crate::figures::{self, HistogramPanel};
 use crate::output::Staging;
@@ -208,10 +208,11 @@ fn panel(title: &str, values: &[u64], d: &Distribution, budget: Option<u64>) -> 
 pub fn run(r: &Request) -> Result<String> {
     r.options.check().map_err(|e| anyhow!(e))?;
     let budget_ns = (r.options.budget * 1e9).round() as u64;
-    let (arm, joints, _) = crate::load_arm(r.arm)?;
-    let n = arm.dof();
+    let named = crate::load_arm(r.arm)?;
+    let (arm, joints) = (&named.arm, &named.names);
     let period = 1.0 / r.options.rate;
-    let controller = DynController::new(&arm, &Config::new(r.estimator, n, period))
+    // The loop C and Python build on this arm: the same runaway limits (the file's).
+    let controller = DynController::new(arm, &named.config(r.estimator, period))
         .map_err(|e| anyhow!(e.describe(&joints).to_string()))?;
     for c in controller.friction_clamps() {
         eprintln!("warning: {}", c.describe(&joints));
@@ -273,7 +274,7 @@ pub fn run(r: &Request) -> Result<String> {
     let report = Report {
         format_version: 1,
         arm: r.arm.arm.clone(),
-        joints,
+        joints: joints.clone(),
         estimator: r.estimator.name(),
         rate_hz: r.options.rate,
         period_ns: r.options.period_ns(),

@@ -32,6 +32,18 @@ pub enum usde_urdf_friction {
     Ignore = 2,
 }
 
+impl From<usde_urdf::NamedArm> for usde_arm {
+    /// The handle of an arm opened as every front end opens it.
+    fn from(a: usde_urdf::NamedArm) -> Self {
+        usde_arm {
+            arm: a.arm,
+            names: a.names,
+            velocity_limits: a.velocity_limits,
+            warnings: a.warnings.into_iter().chain(a.note).collect(),
+        }
+    }
+}
+
 /// The paper's SCARA (Table I, Christoffel Coriolis matrix, no gravity) into `*out`.
 ///
 /// # Safety
@@ -42,14 +54,7 @@ pub unsafe extern "C" fn usde_arm_new_scara(out: *mut *mut usde_arm) -> usde_res
         if out.is_null() {
             return Err(null("out"));
         }
-        let arm = Box::new(usde_arm {
-            arm: DynArm::scara(),
-            names: usde_core::model::Scara::<f64>::JOINT_NAMES
-                .map(String::from)
-                .to_vec(),
-            velocity_limits: None,
-            warnings: Vec::new(),
-        });
+        let arm = Box::new(usde_arm::from(usde_urdf::NamedArm::scara()));
         // SAFETY: out is non-NULL and writable.
         unsafe { out.write(Box::into_raw(arm)) };
         Ok(())
@@ -155,16 +160,9 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
         };
         let path = text("path", path)?.unwrap_or_default();
         // SAFETY: gravity is NULL or points to 3 values.
-        let g = match unsafe { slice(gravity, 3) } {
-            Some(g) => [g[0], g[1], g[2]],
-            None => [0.0, 0.0, -9.81],
-        };
-        if !g.iter().all(|x| x.is_finite()) {
-            return Err(Failure(
-                usde_result::InvalidArgument,
-                format!("`gravity` must be 3 finite numbers [m/s^2], got {g:?}"),
-            ));
-        }
+        let g =
+            usde_urdf::named::gravity(unsafe { slice(gravity, 3) }.unwrap_or(&[0.0, 0.0, -9.81]))
+                .map_err(|e| Failure(usde_result::InvalidArgument, e))?;
         let mut lock = Vec::with_capacity(n_lock);
         if n_lock > 0 {
             if lock_names.is_null() {
@@ -185,19 +183,10 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
             tip: text("tip", tip)?,
             lock,
         };
-        let urdf = usde_urdf::UrdfArm::open(Path::new(&path), &selection, strict)
+        let named = usde_urdf::NamedArm::open(Path::new(&path), &selection, strict, source, g)
             .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
-        let (urdf, note) = urdf.with_friction_source(source);
-        let arm = urdf
-            .dyn_arm(g.into())
-            .map_err(|e| Failure(usde_result::Urdf, e.to_string()))?;
+        let handle = usde_arm::from(named);
         // SAFETY: out is non-NULL and writable.
-        let handle = usde_arm {
-            arm,
-            names: urdf.joint_names.clone(),
-            velocity_limits: Some(urdf.runaway_velocity_limits()),
-            warnings: urdf.warnings.iter().cloned().chain(note).collect(),
-        };
         unsafe { out.write(Box::into_raw(Box::new(handle))) };
         Ok(())
     })

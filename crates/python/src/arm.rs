@@ -29,12 +29,11 @@ impl Arm {
     /// The paper's SCARA (eq. 26, Table I; Christoffel Coriolis matrix; no gravity).
     #[staticmethod]
     fn scara() -> Self {
+        let a = usde_urdf::NamedArm::scara();
         Arm {
-            arm: DynArm::scara(),
-            names: usde_core::model::Scara::<f64>::JOINT_NAMES
-                .map(String::from)
-                .to_vec(),
-            velocity_limits: None,
+            arm: a.arm,
+            names: a.names,
+            velocity_limits: a.velocity_limits,
             chain: None,
         }
     }
@@ -77,18 +76,10 @@ impl Arm {
             },
         };
         let g = match gravity {
-            None => [0.0, 0.0, -9.81],
-            Some(g) => {
-                let g = floats("gravity", &g, 3)?;
-                let g = [g.as_slice()[0], g.as_slice()[1], g.as_slice()[2]];
-                if !g.iter().all(|x| x.is_finite()) {
-                    return Err(value_error(format!(
-                        "`gravity` must be 3 finite numbers [m/s^2], got {g:?}"
-                    )));
-                }
-                g
-            }
+            None => vec![0.0, 0.0, -9.81],
+            Some(g) => floats("gravity", &g, 3)?.as_slice().to_vec(),
         };
+        let g = usde_urdf::named::gravity(&g).map_err(value_error)?;
         if let Some(e) = file_error(&path) {
             return Err(e);
         }
@@ -98,19 +89,20 @@ impl Arm {
             lock: lock.unwrap_or_default().into_iter().collect(),
         };
         let urdf_error = |e: usde_urdf::UrdfError| UrdfError::new_err(e.to_string());
-        let urdf = usde_urdf::UrdfArm::open(&path, &selection, strict).map_err(urdf_error)?;
-        let (urdf, note) = urdf.with_friction_source(source);
-        for w in urdf.warnings.iter().chain(&note) {
+        let a =
+            usde_urdf::NamedArm::open(&path, &selection, strict, source, g).map_err(urdf_error)?;
+        for w in a.warnings.iter().chain(&a.note) {
             crate::warn(py, &format!("{}: {w}", path.display()))?;
         }
-        let arm = urdf
-            .dyn_arm(nalgebra::Vector3::new(g[0], g[1], g[2]))
-            .map_err(urdf_error)?;
+        let chain = a
+            .urdf
+            .as_ref()
+            .map(|u| (u.root.clone(), u.tip.clone(), u.held.clone()));
         Ok(Arm {
-            arm,
-            names: urdf.joint_names.clone(),
-            velocity_limits: Some(urdf.runaway_velocity_limits()),
-            chain: Some((urdf.root.clone(), urdf.tip.clone(), urdf.held.clone())),
+            arm: a.arm,
+            names: a.names,
+            velocity_limits: a.velocity_limits,
+            chain,
         })
     }
 

@@ -30,6 +30,7 @@
 //! unknown joint type, a dangling parent or child, a cycle, no moving joint at all.
 
 mod inertia;
+pub mod named;
 mod tree;
 pub mod view;
 pub mod write;
@@ -43,6 +44,7 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use usde_core::model::{Chain, ChainError, JointKind, Link};
 
 use inertia::MassProps;
+pub use named::NamedArm;
 use tree::{quoted, Tree};
 pub use xml::MAX_XML_DEPTH;
 
