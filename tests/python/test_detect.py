@@ -91,13 +91,13 @@ def test_bad_requests_are_named(logs):
         usde.detect(arm, hit, band=[1.0, 1.0])
     with pytest.raises(ValueError, match="band.base"):
         usde.detect(arm, hit, band=dict(band, base=[float("nan"), 1.0]))
-    with pytest.raises(ValueError, match="`kind` = \"pd\": it estimates nothing"):
+    with pytest.raises(ValueError, match="`kind`: pd estimates nothing a collision could show in"):
         usde.detect(arm, hit, "pd", threshold=1.0)
     with pytest.raises(ValueError, match="release"):
         usde.detect(arm, hit, threshold=1.0, release=0.0)
     with pytest.raises(ValueError, match="band.base"):
         usde.detect(arm, hit, threshold=[1.0, -1.0])
-    with pytest.warns(UserWarning, match=r"`release`: release 0.6 is at most 1/margin = 0.667"):
+    with pytest.warns(UserWarning, match=r"^release 0.6 is at most 1/margin = 0.667"):
         usde.detect(arm, hit, calibrate=free, release=0.6)
 
 

@@ -134,7 +134,7 @@ pub fn run(r: &Request) -> Result<String> {
         release: r.release,
         settle: r.settle,
     };
-    let done = study::detect(&arm, &names, &source(r, r.log)?, &request).map_err(flagged)?;
+    let done = study::detect(arm, names, &source(r, r.log)?, &request).map_err(flagged)?;
     warn(&done.warnings);
     let (band, scheme, x, found, log) = (
         &done.band,
@@ -164,13 +164,13 @@ pub fn run(r: &Request) -> Result<String> {
             velocity: &band.velocity,
             torque: &band.torque,
         },
-        joints: &names,
+        joints: names,
         rows: x.t.len(),
         seconds: x.t.last().copied().unwrap_or(0.0) - x.t[0],
         contacts: found
             .contacts
             .iter()
-            .map(|c| contact_json(c, &names))
+            .map(|c| contact_json(c, names))
             .collect(),
     };
 
@@ -208,7 +208,7 @@ pub fn run(r: &Request) -> Result<String> {
     })?;
     let json = serde_json::to_string_pretty(&report).context("detect.json")?;
     staging.write_with("detect.json", |w| writeln!(w, "{json}"))?;
-    let md = markdown(&report, &names);
+    let md = markdown(&report, names);
     staging.write_with("detect.md", |w| write!(w, "{md}"))?;
     let fig = figures::detect_figure(
         format!("{} residual of {shown_log}: {scheme}", r.estimator.name()),

@@ -137,7 +137,7 @@ pub fn run(r: &Request) -> Result<String> {
         threshold: r.threshold,
     };
     let source = source(r.log, layout_of(r.columns, r.layout)?)?;
-    let done = study::estimate(&arm, &names, &source, &request).map_err(flagged)?;
+    let done = study::estimate(arm, names, &source, &request).map_err(flagged)?;
     warn(&done.warnings);
     let (log, est, quantity, intervals) =
         (&done.log, &done.estimate, done.quantity, &done.intervals);
@@ -157,7 +157,7 @@ pub fn run(r: &Request) -> Result<String> {
             let s = &est.status[i];
             let signal = s.signal().map(|x| x.to_string()).unwrap_or_default();
             let joint = s.joint().map(|j| j.to_string()).unwrap_or_default();
-            writeln!(w, ",{},{signal},{joint},{}", s.code(), s.describe(&names))?;
+            writeln!(w, ",{},{signal},{joint},{}", s.code(), s.describe(names))?;
         }
         Ok(())
     })?;

@@ -213,9 +213,9 @@ pub fn run(r: &Request) -> Result<String> {
     let period = 1.0 / r.options.rate;
     // The loop C and Python build on this arm: the same runaway limits (the file's).
     let controller = DynController::new(arm, &named.config(r.estimator, period))
-        .map_err(|e| anyhow!(e.describe(&joints).to_string()))?;
+        .map_err(|e| anyhow!(e.describe(joints).to_string()))?;
     for c in controller.friction_clamps() {
-        eprintln!("warning: {}", c.describe(&joints));
+        eprintln!("warning: {}", c.describe(joints));
     }
     eprintln!("{}", crate::gains_line(&controller));
 
