@@ -76,7 +76,7 @@ pub enum Velocity<T = f64> {
 
 /// The options of a sampled loop, validated once: the nominal period, per-joint torque limits
 /// and bounds on `|q|`, `|q'|`, the [`OnReject`] policy and where velocity comes from. Any
-/// estimator and controller bind to them without a check ([`SampledLoop::with_options`]).
+/// estimator and controller bind to them without a check ([`super::SampledLoop::with_options`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopOptions<const N: usize, T = f64> {
     pub(super) period: T,
@@ -115,7 +115,7 @@ impl<T: Real, const N: usize> LoopOptions<N, T> {
     }
 
     /// Whether each tick also computes the estimator's external-torque residual
-    /// ([`Estimator::residual`], [`LoopOutput::residual`]); off by default, because the USDE's
+    /// ([`crate::estimator::Estimator::residual`], [`super::LoopOutput::residual`]); off by default, because the USDE's
     /// needs `H` of the model, which neither it nor controller (15) otherwise reads.
     pub fn with_residual(self, residual: bool) -> Self {
         Self { residual, ..self }
@@ -128,8 +128,8 @@ impl<T: Real, const N: usize> LoopOptions<N, T> {
 
     /// Runaway limits on the tracking error `|q_i - q_d,i|` and the velocity `|q'_i|`
     /// (positive; infinity for none): a sample past one is valid but the loop is running away,
-    /// so the tick gets [`Status::Runaway`] and the [`OnRunaway`] torque at once, with the
-    /// estimator left untouched, and so does every later tick until [`SampledLoop::reset`].
+    /// so the tick gets [`super::Status::Runaway`] and the [`OnRunaway`] torque at once, with the
+    /// estimator left untouched, and so does every later tick until [`super::SampledLoop::reset`].
     pub fn with_runaway_limits(
         self,
         error: Vector<N, T>,

@@ -47,8 +47,8 @@ pub enum Status {
         joint: usize,
     },
     /// A runaway: the tracking error or the velocity of `joint` past its runaway limit
-    /// ([`LoopOptions::with_runaway_limits`]). The loop stops pushing: this tick and every
-    /// later one until [`SampledLoop::reset`] return the [`OnRunaway`] torque and this status
+    /// ([`super::LoopOptions::with_runaway_limits`]). The loop stops pushing: this tick and every
+    /// later one until [`super::SampledLoop::reset`] return the [`super::OnRunaway`] torque and this status
     /// (the first tick's signal, value and limit).
     Runaway {
         /// [`Signal::TrackingError`] or [`Signal::Velocity`].

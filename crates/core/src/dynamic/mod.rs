@@ -1,7 +1,7 @@
 //! One loop object with its sizes known at run time: what the C ABI and the Python package wrap
 //! (feature `alloc`). Here an arm's joint count (a URDF's) becomes the compile-time `N`
-//! ([`crate::with_dof!`], over the one list of sizes in [`crate::dof`]) and a [`Kind`] named at
-//! run time becomes the types of [`SampledLoop`] ([`Kind::compose`]): [`DynController`]
+//! ([`crate::with_dof!`], over the one list of sizes in [`crate::dof`]) and a [`Kind`](crate::compose::Kind) named at
+//! run time becomes the types of [`SampledLoop`](crate::control_loop::SampledLoop) ([`Kind::compose`](crate::compose::Kind::compose)): [`DynController`]
 //! boxes one `SampledLoop` with its model and state when it is built, and then every
 //! [`DynController::step`] is that loop's `step` (no allocation, no panic, bounded time), with
 //! slices in and out checked against the joint count.
