@@ -9,6 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use usde_core::model::{
     Chain, JointFriction, JointKind, Link, Needs, RobotModel, Scara, ScaraParams, BODY_PARAMETERS,
 };
+use usde_core::dynamic::DynArm;
 use usde_core::{Matrix, Vector};
 
 mod common;
@@ -453,6 +454,64 @@ fn the_regressors_are_linear_in_the_standard_parameters() {
         check_regressors::<6>(seed);
         check_regressors::<7>(seed);
     }
+}
+
+/// The run-time arm's body regressors are the chain's, laid out joint by joint in rows of any
+/// stride (`row . pi = M q'` and `G - C^T q'`), and its momentum is `M q'`; the SCARA's lumped
+/// model has none, and wrong lengths are refused.
+fn check_dyn_regressors<const N: usize>(seed: u64) {
+    let chain = random_chain::<N>(seed);
+    let arm = DynArm::chain(chain.links(), [0.3, -0.2, -9.81]).unwrap();
+    let pi = chain.parameters();
+    let stride = BODY_PARAMETERS * N + 3;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 300);
+    let (q, qd) = random_state::<N>(&mut rng);
+    let (mut yp, mut yh) = (vec![7.0; N * stride], vec![7.0; N * stride]);
+    arm.body_regressors(q.as_slice(), qd.as_slice(), stride, &mut yp, &mut yh)
+        .unwrap();
+    let m = chain.crba(&q);
+    let beta = chain.gravity(&q) - chain.coriolis(&q, &qd).transpose() * qd;
+    let scale = m.amax().max(1.0) * (1.0 + qd.amax()).powi(2);
+    let dot = |y: &[f64], j: usize| -> f64 {
+        (0..N)
+            .flat_map(|b| (0..BODY_PARAMETERS).map(move |k| (b, k)))
+            .map(|(b, k)| y[j * stride + b * BODY_PARAMETERS + k] * pi[b][k])
+            .sum()
+    };
+    let mut momentum = vec![0.0; N];
+    arm.momentum(q.as_slice(), qd.as_slice(), &mut momentum)
+        .unwrap();
+    for j in 0..N {
+        let p = (m * qd)[j];
+        assert!((dot(&yp, j) - p).abs() < 1e-12 * scale, "N = {N}: Y_p row {j}");
+        assert!((dot(&yh, j) - beta[j]).abs() < 1e-11 * scale, "N = {N}: Y_H row {j}");
+        assert!((momentum[j] - p).abs() < 1e-12 * scale, "N = {N}: M q'");
+        // The padding past the bodies' columns is left as it was.
+        assert!(yp[j * stride + BODY_PARAMETERS * N..(j + 1) * stride]
+            .iter()
+            .all(|v| *v == 7.0));
+    }
+    let short = &mut vec![0.0; N * stride - 1];
+    assert!(arm
+        .body_regressors(q.as_slice(), qd.as_slice(), stride, short, &mut yh)
+        .is_err());
+    assert!(arm
+        .body_regressors(q.as_slice(), qd.as_slice(), BODY_PARAMETERS * N - 1, &mut yp, &mut yh)
+        .is_err());
+}
+
+#[test]
+fn the_run_time_arm_gives_the_chain_s_body_regressors() {
+    for seed in 0..4 {
+        check_dyn_regressors::<1>(seed);
+        check_dyn_regressors::<3>(seed);
+        check_dyn_regressors::<7>(seed);
+    }
+    let (mut yp, mut yh) = ([0.0; 40], [0.0; 40]);
+    let e = DynArm::scara()
+        .body_regressors(&[0.0; 2], &[0.0; 2], 20, &mut yp, &mut yh)
+        .unwrap_err();
+    assert!(e.to_string().contains("lumped"), "{e}");
 }
 
 #[test]

@@ -30,6 +30,7 @@ pub use crate::dof::MAX_DOF;
 mod controller;
 mod detector;
 mod observer;
+mod regressor;
 
 pub use controller::{steep_friction, Config, DynController, FrictionCheck, FrictionClamp};
 pub use detector::{DynContact, DynDetection, DynDetector};

@@ -36,9 +36,9 @@
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Matrix4, SymmetricEigen};
-use usde_core::model::{Chain, Link, RobotModel, BODY_PARAMETERS};
-use usde_core::Vector;
-use usde_urdf::{with_dof, UrdfArm};
+use usde_core::dynamic::DynArm;
+use usde_core::model::{Link, BODY_PARAMETERS};
+use usde_urdf::UrdfArm;
 
 use crate::log::Log;
 
@@ -283,7 +283,7 @@ fn velocities(log: &Log) -> Vec<Vec<f64>> {
 // (Samples and joints index several signals at once.)
 #[allow(clippy::needless_range_loop)]
 fn rows_of(
-    arm: &dyn Terms,
+    arm: &DynArm,
     log: &Log,
     options: &Options,
     mut row: impl FnMut(usize, usize, &[f64], f64),
@@ -309,7 +309,8 @@ fn rows_of(
                 continue;
             }
         }
-        arm.regressors(&q, &qd, p, &mut yp, &mut yh);
+        arm.body_regressors(&q, &qd, p, &mut yp, &mut yh)
+            .expect("a chain of the log's joint count");
         for j in 0..joints {
             let (rp, rh) = (&mut yp[j * p..(j + 1) * p], &mut yh[j * p..(j + 1) * p]);
             let base = BODY_PARAMETERS * joints;
@@ -360,7 +361,7 @@ struct Normal {
     rows: usize,
 }
 
-fn normal_equations(arm: &dyn Terms, logs: &[&Log], options: &Options) -> Normal {
+fn normal_equations(arm: &DynArm, logs: &[&Log], options: &Options) -> Normal {
     let p = (BODY_PARAMETERS + JOINT_PARAMETERS) * arm.dof();
     const CHUNK: usize = 1024;
     let mut out = Normal {
@@ -410,9 +411,9 @@ pub fn identify(
             return fail(format!("a log has {} joints, the arm {n}", log.q.len()));
         }
     }
-    let terms =
-        terms(&arm.links, gravity).map_err(|e| IdentifyError(format!("{}: {e}", arm.name)))?;
-    let normal = normal_equations(terms.as_ref(), logs, options);
+    let bodies =
+        bodies(&arm.links, gravity).map_err(|e| IdentifyError(format!("{}: {e}", arm.name)))?;
+    let normal = normal_equations(&bodies, logs, options);
     let nominal = Model::nominal(arm);
     solve(nominal, normal, options)
 }
@@ -622,56 +623,10 @@ fn solve(
     })
 }
 
-/// What the identification needs of an arm's rigid bodies per sample, sized at run time: the
-/// one generic part (per joint count), so that the rest is compiled once.
-trait Terms {
-    fn dof(&self) -> usize;
-    /// The body columns of `Y_p` and `Y_H` into rows of `stride` entries, joint by joint
-    /// (`y[j * stride + 10 b + k]`).
-    fn regressors(&self, q: &[f64], qd: &[f64], stride: usize, yp: &mut [f64], yh: &mut [f64]);
-    /// `p = M q'` and `H = G - C^T q'` of the bodies.
-    fn momentum_and_h(&self, q: &[f64], qd: &[f64], p: &mut [f64], h: &mut [f64]);
-}
-
-impl<const N: usize> Terms for Chain<N> {
-    fn dof(&self) -> usize {
-        N
-    }
-
-    fn regressors(&self, q: &[f64], qd: &[f64], stride: usize, yp: &mut [f64], yh: &mut [f64]) {
-        let (q, qd) = (
-            Vector::<N>::from_column_slice(q),
-            Vector::<N>::from_column_slice(qd),
-        );
-        let y = Chain::regressors(self, &q, &qd, None);
-        for j in 0..N {
-            for b in 0..N {
-                for k in 0..BODY_PARAMETERS {
-                    yp[j * stride + b * BODY_PARAMETERS + k] = y.momentum[b][k][j];
-                    yh[j * stride + b * BODY_PARAMETERS + k] = y.bias[b][k][j];
-                }
-            }
-        }
-    }
-
-    fn momentum_and_h(&self, q: &[f64], qd: &[f64], p: &mut [f64], h: &mut [f64]) {
-        let (q, qd) = (
-            Vector::<N>::from_column_slice(q),
-            Vector::<N>::from_column_slice(qd),
-        );
-        p.copy_from_slice(self.momentum(&q, &qd).as_slice());
-        h.copy_from_slice(self.h(&q, &qd).as_slice());
-    }
-}
-
-/// The rigid bodies `links` (no rotor inertia: the identification keeps it apart) as [`Terms`].
-fn terms(links: &[Link], gravity: nalgebra::Vector3<f64>) -> Result<Box<dyn Terms>, IdentifyError> {
-    let n = links.len();
-    with_dof!(n, N => {
-        let array: [Link; N] = core::array::from_fn(|i| links[i]);
-        let chain = Chain::new(array, gravity).map_err(|e| IdentifyError(e.to_string()))?;
-        Ok(Box::new(chain) as Box<dyn Terms>)
-    }, fail(format!("{n} moving joints: 1 to {} are supported", usde_urdf::MAX_DOF)))
+/// The rigid bodies `links` (no rotor inertia, no friction: the identification keeps them apart)
+/// as an arm sized at run time, whose body regressors and momentum the fit reads.
+fn bodies(links: &[Link], gravity: nalgebra::Vector3<f64>) -> Result<DynArm, IdentifyError> {
+    DynArm::chain(links, gravity.into()).map_err(|e| IdentifyError(e.to_string()))
 }
 
 #[cfg(test)]

@@ -42,12 +42,11 @@ pub fn predict(
     if log.q.len() != n {
         return fail(format!("the log has {} joints, the model {n}", log.q.len()));
     }
-    let terms = terms(&model.links, gravity)?;
-    Ok(predict_terms(terms.as_ref(), model, log, options))
+    Ok(predict_terms(&bodies(&model.links, gravity)?, model, log, options))
 }
 
 #[allow(clippy::needless_range_loop)]
-fn predict_terms(arm: &dyn Terms, model: &Model, log: &Log, options: &Options) -> Prediction {
+fn predict_terms(arm: &DynArm, model: &Model, log: &Log, options: &Options) -> Prediction {
     let n_joints = arm.dof();
     let qd_all = velocities(log);
     let mut out = Prediction {
@@ -73,7 +72,9 @@ fn predict_terms(arm: &dyn Terms, model: &Model, log: &Log, options: &Options) -
         {
             continue;
         }
-        arm.momentum_and_h(&q, &qd, &mut p, &mut h);
+        arm.momentum(&q, &qd, &mut p)
+            .and_then(|()| arm.h(&q, &qd, &mut h))
+            .expect("a chain of the log's joint count");
         for j in 0..n_joints {
             p[j] += model.armature[j] * qd[j];
             h[j] += model.viscous[j] * qd[j]
