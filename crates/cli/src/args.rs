@@ -89,15 +89,8 @@ pub enum Command {
         /// Joint accelerations for tau, as --q; zero when absent.
         #[arg(long, value_name = "LIST", allow_hyphen_values = true, value_parser = numbers)]
         qdd: Option<Numbers>,
-        /// Gravity in the frame of the file's root link [m/s^2].
-        #[arg(
-            long,
-            value_name = "LIST",
-            allow_hyphen_values = true,
-            value_parser = numbers,
-            default_value = "0,0,-9.81"
-        )]
-        gravity: Numbers,
+        #[command(flatten)]
+        gravity: GravityArgs,
     },
     /// Run a scenario over the grid of some of its numeric fields (times noise seeds), on all
     /// cores, and write one tidy table (sweep.csv and sweep.parquet: a row per run, controller
@@ -174,31 +167,13 @@ pub enum Command {
         /// robot that writes one text file per signal: they are joined on their time column.
         #[arg(long, value_name = "LOG", required = true)]
         log: Vec<PathBuf>,
-        /// The log's own layout in one line: which columns hold what (a name, a pattern with
-        /// `*` for the joint's number or name, a column number from 1 or a range `2..7`), the
-        /// time's unit or a rate, scales and offsets, e.g.
-        /// 't=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.12'
-        /// (keys: topic (a bag's), header, delimiter, t, t_unit, rate, q, dq, tau, q_scale,
-        /// q_offset, dq_scale, dq_offset, tau_scale, tau_offset).
-        #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
-        columns: Option<String>,
-        /// The log's layout as a TOML file with the keys of --columns (lists for names, column
-        /// numbers and per-joint scales).
-        #[arg(long, value_name = "LAYOUT.toml")]
-        layout: Option<PathBuf>,
+        #[command(flatten)]
+        layout: LayoutArgs,
         /// The estimator.
         #[arg(long, value_parser = kind())]
         estimator: Kind,
-        /// Filter constant k [s] (USDE, MUDE; the GMO's K_O = I/k).
-        #[arg(long, default_value_t = defaults::K)]
-        k: f64,
-        /// The NDO's sigma [1/s].
-        #[arg(long, default_value_t = defaults::SIGMA)]
-        sigma: f64,
-        /// Differentiate the positions through a low-pass of this time constant [s] instead of
-        /// reading velocities (a log without velocity columns needs it).
-        #[arg(long, value_name = "SECONDS")]
-        velocity_filter: Option<f64>,
+        #[command(flatten)]
+        filter: FilterArgs,
         /// Mark the intervals where |estimate| of a joint exceeds this [N m or N] (contact or
         /// collision detection).
         #[arg(long, value_name = "VALUE")]
@@ -220,27 +195,15 @@ pub enum Command {
         /// as a.csv+b.csv (or --log repeated); a suffix @LAYOUT.toml gives it its own layout.
         #[arg(long, value_name = "LOG", required = true)]
         log: Vec<String>,
-        /// The logs' layout in one line, as for `usde estimate` (a log's own @LAYOUT.toml
-        /// replaces it for that log).
-        #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
-        columns: Option<String>,
-        /// The logs' layout as a TOML file.
-        #[arg(long, value_name = "LAYOUT.toml")]
-        layout: Option<PathBuf>,
+        /// The logs' layout (a log's own @LAYOUT.toml replaces it for that log).
+        #[command(flatten)]
+        layout: LayoutArgs,
         /// The estimator whose residual is checked: gmo, mude, ndo (d_hat) or usde (its
         /// external torque eps_hat + H_f, eq. 4: H of the model through the USDE's filter).
         #[arg(long, default_value_t = usde_sim::study::Detection::default().estimator.kind, value_parser = kind())]
         estimator: Kind,
-        /// Filter constant k [s] (USDE, MUDE; the GMO's K_O = I/k).
-        #[arg(long, default_value_t = defaults::K)]
-        k: f64,
-        /// The NDO's sigma [1/s].
-        #[arg(long, default_value_t = defaults::SIGMA)]
-        sigma: f64,
-        /// Differentiate the positions through a low-pass of this time constant [s] instead of
-        /// reading velocities.
-        #[arg(long, value_name = "SECONDS")]
-        velocity_filter: Option<f64>,
+        #[command(flatten)]
+        filter: FilterArgs,
         /// Static thresholds [N m or N]: one per joint, or one for every joint (libfranka's:
         /// 20,20,18,18,16,14,12).
         #[arg(long, value_name = "LIST", value_parser = numbers, conflicts_with = "calibrate", required_unless_present = "calibrate")]
@@ -289,12 +252,8 @@ pub enum Command {
         /// reported on the training logs.
         #[arg(long, value_name = "LOG")]
         validate: Vec<String>,
-        /// The logs' layout in one line, as for `usde estimate`.
-        #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
-        columns: Option<String>,
-        /// The logs' layout as a TOML file.
-        #[arg(long, value_name = "LAYOUT.toml")]
-        layout: Option<PathBuf>,
+        #[command(flatten)]
+        layout: LayoutArgs,
         /// The filter constant k [s] applied to both sides of the regression (0: none); larger
         /// attenuates the encoder and velocity noise in the regressor (see docs/identify.md).
         #[arg(long, default_value_t = usde_sim::identify::DEFAULT_K, allow_hyphen_values = true)]
@@ -355,14 +314,9 @@ pub enum Command {
     },
 }
 
-/// The arm of `estimate` and `rt-bench`: the SCARA or a URDF file, the chain in it, gravity.
+/// Gravity, for a URDF arm.
 #[derive(Debug, clap::Args)]
-pub struct ArmArgs {
-    /// The arm: `scara` (the paper's, Table I) or a URDF file.
-    #[arg(long, value_name = "scara|FILE")]
-    pub arm: String,
-    #[command(flatten)]
-    pub chain: ChainArgs,
+pub struct GravityArgs {
     /// Gravity in the frame of the URDF's root link [m/s^2].
     #[arg(
         long,
@@ -372,6 +326,62 @@ pub struct ArmArgs {
         default_value = "0,0,-9.81"
     )]
     pub gravity: Numbers,
+}
+
+/// A log's layout, for `estimate`, `detect` and `identify`: in one line or as a file.
+#[derive(Debug, clap::Args)]
+pub struct LayoutArgs {
+    /// The log's own layout in one line: which columns hold what (a name, a pattern with
+    /// `*` for the joint's number or name, a column number from 1 or a range `2..7`), the
+    /// time's unit or a rate, scales and offsets, e.g.
+    /// 't=stamp, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.12'
+    /// (keys: topic (a bag's), header, delimiter, t, t_unit, rate, q, dq, tau, q_scale,
+    /// q_offset, dq_scale, dq_offset, tau_scale, tau_offset).
+    #[arg(long, value_name = "SPEC", conflicts_with = "layout")]
+    pub columns: Option<String>,
+    /// The log's layout as a TOML file with the keys of --columns (lists for names, column
+    /// numbers and per-joint scales).
+    #[arg(long, value_name = "LAYOUT.toml")]
+    pub layout: Option<PathBuf>,
+}
+
+/// An estimator's constants over a log, for `estimate` and `detect`.
+#[derive(Debug, clap::Args)]
+pub struct FilterArgs {
+    /// Filter constant k [s] (USDE, MUDE; the GMO's K_O = I/k).
+    #[arg(long, default_value_t = defaults::K)]
+    pub k: f64,
+    /// The NDO's sigma [1/s].
+    #[arg(long, default_value_t = defaults::SIGMA)]
+    pub sigma: f64,
+    /// Differentiate the positions through a low-pass of this time constant [s] instead of
+    /// reading velocities (a log without velocity columns needs it).
+    #[arg(long, value_name = "SECONDS")]
+    pub velocity_filter: Option<f64>,
+}
+
+impl FilterArgs {
+    /// The estimator `kind` with these constants.
+    pub fn estimator(&self, kind: Kind) -> usde_sim::study::Estimator {
+        usde_sim::study::Estimator {
+            kind,
+            k: self.k,
+            sigma: self.sigma,
+            velocity_filter: self.velocity_filter,
+        }
+    }
+}
+
+/// The arm of `estimate` and `rt-bench`: the SCARA or a URDF file, the chain in it, gravity.
+#[derive(Debug, clap::Args)]
+pub struct ArmArgs {
+    /// The arm: `scara` (the paper's, Table I) or a URDF file.
+    #[arg(long, value_name = "scara|FILE")]
+    pub arm: String,
+    #[command(flatten)]
+    pub chain: ChainArgs,
+    #[command(flatten)]
+    pub gravity: GravityArgs,
     /// Whether the URDF's <dynamics damping friction> is known friction of the controllers'
     /// model (which the MUDE, GMO, NDO and PD subtract): `auto` (the default) takes it only from
     /// a file `usde identify` wrote, since a published URDF's damping is a simulator hint, not a

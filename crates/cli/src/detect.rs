@@ -8,14 +8,13 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use serde::Serialize;
-use usde_core::compose::Kind;
 use usde_sim::detect::Contact;
 use usde_sim::study::{self, Detection, Source};
 
 use crate::estimate::{flagged, layout_of, warn, LogSpec};
 use crate::figures;
 use crate::output::Staging;
-use usde_cli::args::ArmArgs;
+use usde_cli::args::{ArmArgs, LayoutArgs};
 
 /// Where the thresholds come from.
 pub enum Thresholds<'a> {
@@ -34,12 +33,8 @@ pub enum Thresholds<'a> {
 pub struct Request<'a> {
     pub arm: &'a ArmArgs,
     pub log: &'a LogSpec,
-    pub columns: Option<&'a str>,
-    pub layout: Option<&'a Path>,
-    pub estimator: Kind,
-    pub k: f64,
-    pub sigma: f64,
-    pub velocity_filter: Option<f64>,
+    pub layout: &'a LayoutArgs,
+    pub estimator: study::Estimator,
     pub thresholds: Thresholds<'a>,
     pub min_duration: f64,
     pub release: f64,
@@ -52,7 +47,7 @@ pub struct Request<'a> {
 fn source(r: &Request, spec: &LogSpec) -> Result<Source> {
     let layout = match &spec.layout {
         Some(own) => layout_of(None, Some(own.as_path()))?,
-        None => layout_of(r.columns, r.layout)?,
+        None => crate::estimate::layout(r.layout)?,
     };
     crate::estimate::source(&spec.files, layout)
 }
@@ -122,12 +117,7 @@ pub fn run(r: &Request) -> Result<String> {
         }
     };
     let request = Detection {
-        estimator: study::Estimator {
-            kind: r.estimator,
-            k: r.k,
-            sigma: r.sigma,
-            velocity_filter: r.velocity_filter,
-        },
+        estimator: r.estimator,
         thresholds,
         margin,
         min_duration: r.min_duration,
@@ -151,8 +141,8 @@ pub fn run(r: &Request) -> Result<String> {
 
     let report = Report {
         log: shown_log.clone(),
-        estimator: r.estimator.name(),
-        k: r.k,
+        estimator: r.estimator.kind.name(),
+        k: r.estimator.k,
         thresholds: scheme.clone(),
         margin,
         calibrated_on: calibrated_on.clone(),
@@ -211,7 +201,10 @@ pub fn run(r: &Request) -> Result<String> {
     let md = markdown(&report, names);
     staging.write_with("detect.md", |w| write!(w, "{md}"))?;
     let fig = figures::detect_figure(
-        format!("{} residual of {shown_log}: {scheme}", r.estimator.name()),
+        format!(
+            "{} residual of {shown_log}: {scheme}",
+            r.estimator.kind.name()
+        ),
         &x.t,
         &x.r,
         &found.band,
@@ -229,7 +222,7 @@ pub fn run(r: &Request) -> Result<String> {
         format!(
             "{} contacts; the {} residual against its band ({scheme}).",
             found.contacts.len(),
-            r.estimator.name()
+            r.estimator.kind.name()
         ),
         std::slice::from_ref(&fig),
         Some(md),
@@ -240,7 +233,7 @@ pub fn run(r: &Request) -> Result<String> {
         "{} contacts in {:.1} s of {shown_log} ({} residual, {scheme}); wrote {written} files to {}",
         found.contacts.len(),
         report.seconds,
-        r.estimator.name(),
+        r.estimator.kind.name(),
         r.out.display()
     );
     for c in &found.contacts {

@@ -7,7 +7,6 @@
 use std::path::Path;
 
 use anyhow::{bail, Result};
-use nalgebra::Vector3;
 use serde::Serialize;
 use usde_core::model::{RobotModel, BODY_PARAMETERS};
 use usde_core::{Matrix, Vector};
@@ -111,11 +110,8 @@ pub fn run_text(
     state: &State,
 ) -> Result<(String, Vec<String>)> {
     let arm = UrdfArm::open_text(file, text, selection, strict)?;
-    let gravity = &state.gravity;
-    if gravity.len() != 3 || !gravity.iter().all(|x| x.is_finite()) {
-        bail!("--gravity: needs three finite values x,y,z [m/s^2]");
-    }
-    let g = Vector3::new(gravity[0], gravity[1], gravity[2]);
+    let g =
+        usde_urdf::named::gravity(&state.gravity).map_err(|e| anyhow::anyhow!("--gravity: {e}"))?;
     let chain_used = ChainUsed {
         root: arm.root.clone(),
         tip: arm.tip.clone(),

@@ -6,13 +6,12 @@
 use std::path::Path;
 
 use anyhow::{anyhow, bail, Context, Result};
-use usde_core::compose::Kind;
 use usde_sim::log::Layout;
 use usde_sim::study::{self, Estimation, Source, StudyError};
 
 use crate::figures;
 use crate::output::Staging;
-use usde_cli::args::ArmArgs;
+use usde_cli::args::{ArmArgs, LayoutArgs};
 
 /// The files of one log as messages name them: `a.csv + b.csv`.
 pub fn shown(files: &[std::path::PathBuf]) -> String {
@@ -85,6 +84,11 @@ pub fn layout_of(columns: Option<&str>, file: Option<&Path>) -> Result<Layout> {
     })
 }
 
+/// The layout `--columns` or `--layout` gives (the default without either).
+pub fn layout(args: &LayoutArgs) -> Result<Layout> {
+    layout_of(args.columns.as_deref(), args.layout.as_deref())
+}
+
 /// One log's files (a file, text or a bag, or several text files of one loop joined on their
 /// time column) in `layout`, as a study reads them.
 pub fn source(files: &[std::path::PathBuf], layout: Layout) -> Result<Source> {
@@ -109,14 +113,8 @@ pub struct Request<'a> {
     pub arm: &'a ArmArgs,
     /// The log: one file (text or a bag), or several text files joined on their time column.
     pub log: &'a [std::path::PathBuf],
-    /// `--columns`: the log's layout in one line.
-    pub columns: Option<&'a str>,
-    /// `--layout`: the log's layout as a TOML file.
-    pub layout: Option<&'a Path>,
-    pub estimator: Kind,
-    pub k: f64,
-    pub sigma: f64,
-    pub velocity_filter: Option<f64>,
+    pub layout: &'a LayoutArgs,
+    pub estimator: study::Estimator,
     pub threshold: Option<f64>,
     pub out: &'a Path,
 }
@@ -128,15 +126,10 @@ pub fn run(r: &Request) -> Result<String> {
     let n = arm.dof();
     let shown = shown(r.log);
     let request = Estimation {
-        estimator: study::Estimator {
-            kind: r.estimator,
-            k: r.k,
-            sigma: r.sigma,
-            velocity_filter: r.velocity_filter,
-        },
+        estimator: r.estimator,
         threshold: r.threshold,
     };
-    let source = source(r.log, layout_of(r.columns, r.layout)?)?;
+    let source = source(r.log, layout(r.layout)?)?;
     let done = study::estimate(arm, names, &source, &request).map_err(flagged)?;
     warn(&done.warnings);
     let (log, est, quantity, intervals) =
@@ -171,7 +164,7 @@ pub fn run(r: &Request) -> Result<String> {
         })?;
     }
     let fig = figures::estimate_figure(
-        format!("{} from {}", r.estimator.name(), shown),
+        format!("{} from {}", r.estimator.kind.name(), shown),
         quantity,
         &log.t,
         &est.estimate,
@@ -181,13 +174,13 @@ pub fn run(r: &Request) -> Result<String> {
     figures::render(&fig, &svg, &png)?;
     figures::html::write_index(
         &mut staging,
-        format!("usde estimate: {} from {shown}", r.estimator.name()),
+        format!("usde estimate: {} from {shown}", r.estimator.kind.name()),
         format!(
             "{} rows of {n} joints ({}); the {quantity} of the {} estimator (k = {} s).",
             log.len(),
             names.join(", "),
-            r.estimator.name(),
-            r.k
+            r.estimator.kind.name(),
+            r.estimator.k
         ),
         std::slice::from_ref(&fig),
         None,

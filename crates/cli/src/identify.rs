@@ -16,15 +16,14 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
-use nalgebra::Vector3;
 use usde_sim::identify::{self, Options, Report};
 use usde_sim::log::Log;
 use usde_urdf::UrdfArm;
 
-use crate::estimate::{flagged, layout_of, warn};
+use crate::estimate::{flagged, warn};
 use crate::figures;
 use crate::output::Staging;
-use usde_cli::args::ArmArgs;
+use usde_cli::args::{ArmArgs, LayoutArgs};
 
 /// What `usde identify` was asked.
 pub struct Request<'a> {
@@ -32,8 +31,7 @@ pub struct Request<'a> {
     /// Each log: one file, or several of one loop joined on time (`a.csv+b.csv`).
     pub logs: &'a [String],
     pub validate: &'a [String],
-    pub columns: Option<&'a str>,
-    pub layout: Option<&'a Path>,
+    pub layout: &'a LayoutArgs,
     pub options: Options,
     pub out: &'a Path,
 }
@@ -44,32 +42,14 @@ fn files(spec: &str) -> Vec<PathBuf> {
 
 /// Runs the identification and writes its files; returns a summary.
 pub fn run(r: &Request) -> Result<String> {
-    if r.arm.arm == "scara" {
-        bail!("--arm: identification needs a URDF file (the paper's SCARA is models/scara.urdf)");
-    }
-    let urdf_path = Path::new(&r.arm.arm);
-    let g = &r.arm.gravity.0;
-    if g.len() != 3 || !g.iter().all(|x| x.is_finite()) {
-        bail!("--gravity: needs three finite values x,y,z [m/s^2]");
-    }
-    let gravity = Vector3::new(g[0], g[1], g[2]);
-    let text = usde_urdf::read_text(urdf_path)
-        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", urdf_path.display()))?;
-    let arm = UrdfArm::open_text(
-        &urdf_path.display().to_string(),
-        &text,
-        &r.arm.chain.selection(),
-        r.arm.chain.strict,
-    )?;
-    for w in &arm.warnings {
-        eprintln!("warning: {w}");
-    }
-    let layout = layout_of(r.columns, r.layout)?;
+    let named = crate::load_arm(r.arm)?;
+    let names = &named.names;
+    let layout = crate::estimate::layout(r.layout)?;
     let read = |specs: &[String]| -> Result<Vec<(String, Log)>> {
         let mut out = Vec::new();
         for spec in specs {
             let source = crate::estimate::source(&files(spec), layout.clone())?;
-            let (log, odd) = source.read(&arm.joint_names).map_err(flagged)?;
+            let (log, odd) = source.read(names).map_err(flagged)?;
             warn(&odd);
             out.push((source.name(), log));
         }
@@ -77,15 +57,8 @@ pub fn run(r: &Request) -> Result<String> {
     };
     let training = read(r.logs)?;
     let validation = read(r.validate)?;
-    let st = identify::study(
-        &urdf_path.display().to_string(),
-        &text,
-        &arm,
-        gravity,
-        &training,
-        &validation,
-        &r.options,
-    )?;
+    let st = identify::study(&named, &training, &validation, &r.options)?;
+    let urdf_path = Path::new(&r.arm.arm);
     // The written file must read back as the identified arm (else it is not written).
     let back = UrdfArm::load("identified.urdf", &st.urdf, &r.arm.chain.selection())?;
     if back.links.len() != st.identification.identified.links.len() {
@@ -104,14 +77,17 @@ pub fn run(r: &Request) -> Result<String> {
     })?;
     staging.write_with("identify.md", |w| w.write_all(markdown(report).as_bytes()))?;
     // The training log's motion on the arm, in 3-D.
-    let view = training.first().map(|(name, log)| {
-        let run = figures::view3d::Run {
-            label: name,
-            t: &log.t,
-            q: &log.q,
-        };
-        figures::view3d::data(&arm.scene, urdf_path, std::slice::from_ref(&run), None)
-    });
+    let view = training
+        .first()
+        .zip(named.urdf.as_ref())
+        .map(|((name, log), arm)| {
+            let run = figures::view3d::Run {
+                label: name,
+                t: &log.t,
+                q: &log.q,
+            };
+            figures::view3d::data(&arm.scene, urdf_path, std::slice::from_ref(&run), None)
+        });
     if let Some((nominal, identified)) = &st.first {
         let title = format!(
             "torque on {} ({}), filtered by k = {} s",
@@ -119,7 +95,7 @@ pub fn run(r: &Request) -> Result<String> {
             if held_out { "held out" } else { "training log" },
             r.options.k
         );
-        let fig = figures::identify_figure(title, &arm.joint_names, nominal, identified);
+        let fig = figures::identify_figure(title, names, nominal, identified);
         let (svg, png) = (
             staging.path("validation.svg")?,
             staging.path("validation.png")?,
@@ -128,7 +104,7 @@ pub fn run(r: &Request) -> Result<String> {
         figures::html::write_index(
             &mut staging,
             "usde identify".into(),
-            format!("{}.", data_words(id.rows, arm.dof(), training.len())),
+            format!("{}.", data_words(id.rows, names.len(), training.len())),
             std::slice::from_ref(&fig),
             Some(markdown(report)),
             view,
@@ -137,7 +113,7 @@ pub fn run(r: &Request) -> Result<String> {
         figures::html::write_index(
             &mut staging,
             "usde identify".into(),
-            format!("{}.", data_words(id.rows, arm.dof(), training.len())),
+            format!("{}.", data_words(id.rows, names.len(), training.len())),
             &[],
             Some(markdown(report)),
             view,
@@ -146,7 +122,7 @@ pub fn run(r: &Request) -> Result<String> {
     let written = staging.commit()?;
     let mut summary = format!(
         "{}; rank {} of {} estimated parameters, condition number {:.3e}; wrote {written} files to {}",
-        data_words(id.rows, arm.dof(), training.len()),
+        data_words(id.rows, names.len(), training.len()),
         id.rank,
         report.parameters_estimated,
         id.condition,

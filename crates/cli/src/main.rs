@@ -101,7 +101,7 @@ fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<usde_urdf::NamedArm> {
     if args.arm == "scara" {
         return Ok(usde_urdf::NamedArm::scara());
     }
-    let g = usde_urdf::named::gravity(&args.gravity.0)
+    let g = usde_urdf::named::gravity(&args.gravity.gravity.0)
         .map_err(|e| anyhow::anyhow!("--gravity: {e}"))?;
     let arm = usde_urdf::NamedArm::open(
         Path::new(&args.arm),
@@ -220,35 +220,25 @@ fn run(cli: Cli) -> Result<()> {
         Command::Estimate {
             arm,
             log,
-            columns,
             layout,
             estimator,
-            k,
-            sigma,
-            velocity_filter,
+            filter,
             threshold,
             out,
         } => print(estimate::run(&estimate::Request {
             arm: &arm,
             log: &log,
-            columns: columns.as_deref(),
-            layout: layout.as_deref(),
-            estimator,
-            k,
-            sigma,
-            velocity_filter,
+            layout: &layout,
+            estimator: filter.estimator(estimator),
             threshold,
             out: &out,
         })?),
         Command::Detect {
             arm,
             log,
-            columns,
             layout,
             estimator,
-            k,
-            sigma,
-            velocity_filter,
+            filter,
             threshold,
             calibrate,
             scheduled,
@@ -272,12 +262,8 @@ fn run(cli: Cli) -> Result<()> {
             print(detect::run(&detect::Request {
                 arm: &arm,
                 log: &log,
-                columns: columns.as_deref(),
-                layout: layout.as_deref(),
-                estimator,
-                k,
-                sigma,
-                velocity_filter,
+                layout: &layout,
+                estimator: filter.estimator(estimator),
                 thresholds,
                 min_duration,
                 release,
@@ -289,7 +275,6 @@ fn run(cli: Cli) -> Result<()> {
             arm,
             logs,
             validate,
-            columns,
             layout,
             k,
             no_armature,
@@ -300,8 +285,7 @@ fn run(cli: Cli) -> Result<()> {
             arm: &arm,
             logs: &logs,
             validate: &validate,
-            columns: columns.as_deref(),
-            layout: layout.as_deref(),
+            layout: &layout,
             options: usde_sim::identify::Options {
                 k,
                 armature: !no_armature,
@@ -374,13 +358,13 @@ fn dynamics_command(
     q: usde_cli::args::Numbers,
     qd: Option<usde_cli::args::Numbers>,
     qdd: Option<usde_cli::args::Numbers>,
-    gravity: usde_cli::args::Numbers,
+    gravity: usde_cli::args::GravityArgs,
 ) -> Result<()> {
     let state = dynamics::State {
         q: q.0,
         qd: qd.map(|v| v.0),
         qdd: qdd.map(|v| v.0),
-        gravity: gravity.0,
+        gravity: gravity.gravity.0,
     };
     let (json, warnings) = dynamics::run(urdf, &chain.selection(), chain.strict, &state)?;
     for w in warnings {

@@ -7,6 +7,7 @@ use common::{repo, usde};
 
 use std::fs;
 use std::path::{Path, PathBuf};
+use std::process::Output;
 
 /// Column `name` of a CSV file.
 fn column(path: &Path, name: &str) -> Vec<f64> {
@@ -39,6 +40,23 @@ fn worst(a: &[f64], b: &[f64]) -> f64 {
             m
         }
     })
+}
+
+/// `usde estimate` of the SCARA's `log` by `estimator` into `out`, with `extra` flags.
+fn estimate(log: &Path, estimator: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "estimate",
+        "--arm",
+        "scara",
+        "--log",
+        log.to_str().unwrap(),
+        "--estimator",
+        estimator,
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend(extra);
+    usde(&args)
 }
 
 /// paper-exp-sine as shipped, quantized encoders included: the log holds what the loop
@@ -77,21 +95,9 @@ fn a_logged_run_gives_back_the_loops_own_estimate() {
     ] {
         let log = logs.join(format!("{name}.csv"));
         let out = tmp.path().join(format!("est-{name}"));
-        let mut args = vec![
-            "estimate",
-            "--arm",
-            "scara",
-            "--log",
-            log.to_str().unwrap(),
-            "--estimator",
-            name,
-            "--velocity-filter",
-            "0.002",
-            "--out",
-            out.to_str().unwrap(),
-        ];
+        let mut args = vec!["--velocity-filter", "0.002"];
         args.extend(extra);
-        let o = usde(&args);
+        let o = estimate(&log, name, &out, &args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         for j in 1..=2 {
             let ours = column(&out.join("estimate.csv"), &format!("{quantity}{j}"));
@@ -106,21 +112,12 @@ fn a_logged_run_gives_back_the_loops_own_estimate() {
     // A wrong k gives another estimate: the comparison can fail.
     let log = logs.join("usde.csv");
     let out = tmp.path().join("wrong-k");
-    let o = usde(&[
-        "estimate",
-        "--arm",
-        "scara",
-        "--log",
-        log.to_str().unwrap(),
-        "--estimator",
+    let o = estimate(
+        &log,
         "usde",
-        "--k",
-        "0.05",
-        "--velocity-filter",
-        "0.002",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &out,
+        &["--k", "0.05", "--velocity-filter", "0.002"],
+    );
     assert!(o.status.success());
     let e = worst(
         &column(&out.join("estimate.csv"), "eps_hat1"),
@@ -134,23 +131,19 @@ fn a_threshold_marks_the_intervals_above_it() {
     let tmp = tempfile::tempdir().unwrap();
     let log = run_log(tmp.path()).join("mude.csv");
     let out = tmp.path().join("est");
-    let o = usde(&[
-        "estimate",
-        "--arm",
-        "scara",
-        "--log",
-        log.to_str().unwrap(),
-        "--estimator",
+    let o = estimate(
+        &log,
         "mude",
-        "--k",
-        "0.3",
-        "--velocity-filter",
-        "0.002",
-        "--threshold",
-        "0.9",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &out,
+        &[
+            "--k",
+            "0.3",
+            "--velocity-filter",
+            "0.002",
+            "--threshold",
+            "0.9",
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = fs::read_to_string(out.join("intervals.csv")).unwrap();
     let rows: Vec<Vec<f64>> = text
@@ -190,19 +183,7 @@ fn bad_logs_are_one_line_errors_and_write_nothing() {
     let bad = |text: &str, extra: &[&str], expect: &str| {
         let log = tmp.path().join("log.csv");
         fs::write(&log, text).unwrap();
-        let mut args = vec![
-            "estimate",
-            "--arm",
-            "scara",
-            "--log",
-            log.to_str().unwrap(),
-            "--estimator",
-            "usde",
-            "--out",
-            out.to_str().unwrap(),
-        ];
-        args.extend(extra);
-        let o = usde(&args);
+        let o = estimate(&log, "usde", &out, extra);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(
             !o.status.success() && err.lines().count() == 1 && !err.contains("panicked"),
@@ -301,17 +282,7 @@ fn a_skipped_sample_names_its_joint_in_the_status_columns() {
     }
     fs::write(&log, text).unwrap();
     let out = dir.path().join("out");
-    let o = usde(&[
-        "estimate",
-        "--arm",
-        "scara",
-        "--log",
-        log.to_str().unwrap(),
-        "--estimator",
-        "mude",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = estimate(&log, "mude", &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let csv = fs::read_to_string(out.join("estimate.csv")).unwrap();
     let mut lines = csv.lines();
@@ -352,21 +323,12 @@ fn a_coarse_log_is_estimated_with_a_warning() {
         (fine.join("mude.csv"), false),
     ] {
         let out = dir.path().join(format!("est-{warned}"));
-        let o = usde(&[
-            "estimate",
-            "--arm",
-            "scara",
-            "--log",
-            log.to_str().unwrap(),
-            "--estimator",
+        let o = estimate(
+            &log,
             "mude",
-            "--k",
-            "0.3",
-            "--velocity-filter",
-            "0.002",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+            &out,
+            &["--k", "0.3", "--velocity-filter", "0.002"],
+        );
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(o.status.success(), "{err}");
         assert_eq!(
@@ -394,17 +356,7 @@ fn a_log_far_from_zero_and_coarse_is_estimated_in_full() {
     }
     fs::write(&log, text).unwrap();
     let out = dir.path().join("out");
-    let o = usde(&[
-        "estimate",
-        "--arm",
-        "scara",
-        "--log",
-        log.to_str().unwrap(),
-        "--estimator",
-        "usde",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = estimate(&log, "usde", &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
         String::from_utf8_lossy(&o.stdout).contains("0 skipped"),
@@ -447,32 +399,20 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
     }
     let robot_log = tmp.path().join("robot.csv");
     fs::write(&robot_log, &robot).unwrap();
-    let estimate = |log: &Path, extra: &[&str], out: &str| {
+    let estimated = |log: &Path, extra: &[&str], out: &str| {
         let out = tmp.path().join(out);
-        let mut args = vec![
-            "estimate",
-            "--arm",
-            "scara",
-            "--log",
-            log.to_str().unwrap(),
-            "--estimator",
-            "usde",
-            "--k",
-            "0.3",
-            "--out",
-            out.to_str().unwrap(),
-        ];
+        let mut args = vec!["--k", "0.3"];
         args.extend(extra);
-        let o = usde(&args);
+        let o = estimate(&log, "usde", &out, &args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         (
             out.join("estimate.csv"),
             String::from_utf8_lossy(&o.stderr).to_string(),
         )
     };
-    let (ours, _) = estimate(&log, &[], "default");
+    let (ours, _) = estimated(&log, &[], "default");
     let spec = "t=stamp_ns, t_unit=ns, q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.5";
-    let (theirs, _) = estimate(&robot_log, &["--columns", spec], "columns");
+    let (theirs, _) = estimated(&robot_log, &["--columns", spec], "columns");
     let layout = tmp.path().join("layout.toml");
     fs::write(
         &layout,
@@ -480,7 +420,7 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
          tau = { columns = [6, 7], scale = [0.5, 0.5] }\n",
     )
     .unwrap();
-    let (file, _) = estimate(
+    let (file, _) = estimated(
         &robot_log,
         &["--layout", layout.to_str().unwrap()],
         "layout",
@@ -508,7 +448,7 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
     fs::write(&q_file, qs).unwrap();
     fs::write(&tau_file, taus).unwrap();
     let split = "q=pos_*, dq=vel_*, tau=cur_*, tau_scale=0.5";
-    let (joined, _) = estimate(
+    let (joined, _) = estimated(
         &q_file,
         &["--log", tau_file.to_str().unwrap(), "--columns", split],
         "joined",
@@ -520,7 +460,7 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
         assert!(e < 1e-9 * scale, "joined files, joint {j}: off by {e}");
     }
     // A wrong scale gives another estimate: the comparison can fail.
-    let (wrong, _) = estimate(
+    let (wrong, _) = estimated(
         &robot_log,
         &["--columns", &spec.replace("0.5", "0.4")],
         "wrong",
@@ -531,7 +471,7 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
     lines.insert(101, lines[100]);
     let repeated = tmp.path().join("repeated.csv");
     fs::write(&repeated, lines.join("\n")).unwrap();
-    let (_, err) = estimate(&repeated, &["--columns", spec], "repeated");
+    let (_, err) = estimated(&repeated, &["--columns", spec], "repeated");
     assert!(
         err.contains("line 102: t = 0.12375 s repeats the previous row's 0.12375 s"),
         "{err}"

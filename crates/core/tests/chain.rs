@@ -6,10 +6,10 @@
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use usde_core::dynamic::DynArm;
 use usde_core::model::{
     Chain, JointFriction, JointKind, Link, Needs, RobotModel, Scara, ScaraParams, BODY_PARAMETERS,
 };
-use usde_core::dynamic::DynArm;
 use usde_core::{Matrix, Vector};
 
 mod common;
@@ -483,8 +483,14 @@ fn check_dyn_regressors<const N: usize>(seed: u64) {
         .unwrap();
     for j in 0..N {
         let p = (m * qd)[j];
-        assert!((dot(&yp, j) - p).abs() < 1e-12 * scale, "N = {N}: Y_p row {j}");
-        assert!((dot(&yh, j) - beta[j]).abs() < 1e-11 * scale, "N = {N}: Y_H row {j}");
+        assert!(
+            (dot(&yp, j) - p).abs() < 1e-12 * scale,
+            "N = {N}: Y_p row {j}"
+        );
+        assert!(
+            (dot(&yh, j) - beta[j]).abs() < 1e-11 * scale,
+            "N = {N}: Y_H row {j}"
+        );
         assert!((momentum[j] - p).abs() < 1e-12 * scale, "N = {N}: M q'");
         // The padding past the bodies' columns is left as it was.
         assert!(yp[j * stride + BODY_PARAMETERS * N..(j + 1) * stride]
@@ -496,7 +502,13 @@ fn check_dyn_regressors<const N: usize>(seed: u64) {
         .body_regressors(q.as_slice(), qd.as_slice(), stride, short, &mut yh)
         .is_err());
     assert!(arm
-        .body_regressors(q.as_slice(), qd.as_slice(), BODY_PARAMETERS * N - 1, &mut yp, &mut yh)
+        .body_regressors(
+            q.as_slice(),
+            qd.as_slice(),
+            BODY_PARAMETERS * N - 1,
+            &mut yp,
+            &mut yh
+        )
         .is_err());
 }
 

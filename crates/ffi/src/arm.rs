@@ -162,7 +162,7 @@ pub unsafe extern "C" fn usde_arm_new_urdf_chain(
         // SAFETY: gravity is NULL or points to 3 values.
         let g =
             usde_urdf::named::gravity(unsafe { slice(gravity, 3) }.unwrap_or(&[0.0, 0.0, -9.81]))
-                .map_err(|e| Failure(usde_result::InvalidArgument, e))?;
+                .map_err(|e| Failure(usde_result::InvalidArgument, format!("`gravity` {e}")))?;
         let mut lock = Vec::with_capacity(n_lock);
         if n_lock > 0 {
             if lock_names.is_null() {

@@ -79,7 +79,7 @@ impl Arm {
             None => vec![0.0, 0.0, -9.81],
             Some(g) => floats("gravity", &g, 3)?.as_slice().to_vec(),
         };
-        let g = usde_urdf::named::gravity(&g).map_err(value_error)?;
+        let g = usde_urdf::named::gravity(&g).map_err(|e| value_error(format!("`gravity` {e}")))?;
         if let Some(e) = file_error(&path) {
             return Err(e);
         }

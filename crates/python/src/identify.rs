@@ -64,17 +64,10 @@ pub(crate) fn identify<'py>(
     lock: Option<BTreeMap<String, f64>>,
     gravity: Option<[f64; 3]>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let g = gravity.unwrap_or([0.0, 0.0, -9.81]);
-    if !g.iter().all(|x| x.is_finite()) {
-        return Err(value_error(format!(
-            "`gravity` must be 3 finite numbers [m/s^2], got {g:?}"
-        )));
-    }
+    let g = usde_urdf::named::gravity(&gravity.unwrap_or([0.0, 0.0, -9.81]))
+        .map_err(|e| value_error(format!("`gravity` {e}")))?;
     if logs.is_empty() {
         return Err(value_error("`logs`: give at least one log"));
-    }
-    if let Some(e) = file_error(&urdf) {
-        return Err(e);
     }
     let text = read_file(&urdf)?;
     let selection = usde_urdf::Selection {
@@ -83,16 +76,17 @@ pub(crate) fn identify<'py>(
         lock: lock.unwrap_or_default().into_iter().collect(),
     };
     let name = urdf.display().to_string();
-    let arm = usde_urdf::UrdfArm::open_text(&name, &text, &selection, false)
+    let auto = usde_urdf::UrdfFriction::Auto;
+    let arm = usde_urdf::NamedArm::open_text(&name, text, &selection, false, auto, g)
         .map_err(|e| UrdfError::new_err(e.to_string()))?;
     let layout = crate::log::layout(columns.as_ref(), layout)?;
     let mut training = Vec::new();
     for item in &logs {
-        training.push(read_log(py, item, &arm.joint_names, &layout)?);
+        training.push(read_log(py, item, &arm.names, &layout)?);
     }
     let mut validation = Vec::new();
     for item in validate.iter().flatten() {
-        validation.push(read_log(py, item, &arm.joint_names, &layout)?);
+        validation.push(read_log(py, item, &arm.names, &layout)?);
     }
     let options = Options {
         k,
@@ -100,19 +94,8 @@ pub(crate) fn identify<'py>(
         friction,
         coulomb_velocity,
     };
-    let gravity = nalgebra::Vector3::new(g[0], g[1], g[2]);
     let st = py
-        .allow_threads(|| {
-            study(
-                &name,
-                &text,
-                &arm,
-                gravity,
-                &training,
-                &validation,
-                &options,
-            )
-        })
+        .allow_threads(|| study(&arm, &training, &validation, &options))
         .map_err(|e| Error::new_err(e.to_string()))?;
     let json = serde_json::to_string(&st.report).map_err(|e| Error::new_err(e.to_string()))?;
     let out = py

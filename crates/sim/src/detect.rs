@@ -140,8 +140,11 @@ pub fn detect(
             ));
         }
     }
-    usde_core::with_dof!(n, N => run::<N>(band, min_duration, release, t, r, qd, tau),
-        Err(format!("{n} joints; 1 to {} are supported", usde_core::dof::MAX_DOF)))
+    usde_core::with_dof!(n, N => {
+        let detector = Detector::<N>::new(band.band::<N>(), min_duration, release)
+            .map_err(|e| e.to_string())?;
+        run::<N>(&detector, t, [r, qd, tau])
+    }, Err(format!("{n} joints; 1 to {} are supported", usde_core::dof::MAX_DOF)))
 }
 
 fn check_shapes(n: usize, others: &[(&str, usize)]) -> Result<(), String> {
@@ -153,17 +156,12 @@ fn check_shapes(n: usize, others: &[(&str, usize)]) -> Result<(), String> {
     Ok(())
 }
 
+/// The detector along the times `t` over the residual, `q'` and `tau`.
 fn run<const N: usize>(
-    band: &BandValues,
-    min_duration: f64,
-    release: f64,
+    detector: &Detector<N>,
     t: &[f64],
-    r: Signals,
-    qd: Signals,
-    tau: Signals,
+    [r, qd, tau]: [Signals; 3],
 ) -> Result<Found, String> {
-    let detector =
-        Detector::<N>::new(band.band::<N>(), min_duration, release).map_err(|e| e.to_string())?;
     for (name, x) in [("residual", r), ("q'", qd), ("tau", tau)] {
         if let Some(j) = x.iter().position(|c| c.len() != t.len()) {
             return Err(format!(
@@ -350,7 +348,7 @@ impl Residual {
     /// `eps_hat + H_f`, with `H_f` the model's `H` through the USDE's own filter (6).
     pub fn of(arm: &DynArm, config: &Config, log: &Log) -> Result<Self, LogError> {
         let est = crate::offline::estimate(arm, config, log)?;
-        let qd = log.qd.clone().unwrap_or_else(|| central_differences(log));
+        let qd = log.velocities();
         Ok(Self {
             t: log.t.clone(),
             r: est.residual,
@@ -439,26 +437,4 @@ impl Residual {
             &self.tau,
         )
     }
-}
-
-/// `q'` of a log without velocities, for the band only: central differences (one-sided at the
-/// ends).
-fn central_differences(log: &Log) -> Vec<Vec<f64>> {
-    let t = &log.t;
-    let n = t.len();
-    log.q
-        .iter()
-        .map(|q| {
-            (0..n)
-                .map(|i| {
-                    let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-                    if b > a && t[b] > t[a] {
-                        (q[b] - q[a]) / (t[b] - t[a])
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        })
-        .collect()
 }

@@ -25,6 +25,14 @@ fn worst(v: &[f64]) -> f64 {
     })
 }
 
+/// Every joint's held-out torque error `e` under 5 % of the nominal model's.
+fn far_closer(e: &[f64], nominal: &[f64], what: &str) {
+    assert_eq!(e.len(), nominal.len());
+    for (j, (e, n)) in e.iter().zip(nominal).enumerate() {
+        assert!(*e < 0.05 * n, "joint {j}: {what} {e} vs nominal {n}");
+    }
+}
+
 #[test]
 fn a_puma_with_its_inertias_off_is_identified_from_q_qd_and_tau_alone() {
     let arm = puma();
@@ -97,14 +105,7 @@ fn a_puma_with_its_inertias_off_is_identified_from_q_qd_and_tau_alone() {
         show(&e_id),
         show(&e_true)
     );
-    for j in 0..N {
-        assert!(
-            e_id[j] < 0.05 * e_nom[j],
-            "joint {j}: identified {} vs nominal {}",
-            e_id[j],
-            e_nom[j]
-        );
-    }
+    far_closer(&e_id, &e_nom, "identified");
     assert!(
         worst(&e_true) < 1e-2 * worst(&e_nom),
         "the truth predicts its own log"
@@ -140,14 +141,7 @@ fn a_puma_with_its_inertias_off_is_identified_from_q_qd_and_tau_alone() {
         .unwrap()
         .rms();
     println!("held-out torque RMS from q alone: [{}]", show(&e_q));
-    for j in 0..N {
-        assert!(
-            e_q[j] < 0.05 * e_nom[j],
-            "joint {j}, from q alone: {} vs nominal {}",
-            e_q[j],
-            e_nom[j]
-        );
-    }
+    far_closer(&e_q, &e_nom, "identified from q alone");
     // The rotor inertia and friction of the truth, recovered where the data determine them.
     for j in 0..N {
         let c = 12 * N + j;

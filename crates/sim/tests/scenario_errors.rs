@@ -28,7 +28,10 @@ fn urdf_scenario_fields_are_checked() {
     assert!(e.contains("`plant.urdf`: is required"), "{e}");
     let e =
         load(&PANDA.replace("gravity = [0.0, 0.0, -9.81]", "gravity = [0.0, -9.81]")).unwrap_err();
-    assert!(e.contains("`plant.gravity`: needs 3 entries"), "{e}");
+    assert!(
+        e.contains("`plant.gravity`: must be 3 finite numbers [m/s^2], got [0.0, -9.81]"),
+        "{e}"
+    );
     let e = load(&PANDA.replace("K = [", "K = [1.0, ")).unwrap_err();
     assert!(e.contains("`gains.K`: needs 7 entries"), "{e}");
     let e = load(&format!("{PANDA}\n[controller_model]\nm3 = 2.0\n")).unwrap_err();

@@ -44,7 +44,7 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use usde_core::model::{Chain, ChainError, JointKind, Link};
 
 use inertia::MassProps;
-pub use named::NamedArm;
+pub use named::{NamedArm, UrdfSource};
 use tree::{quoted, Tree};
 pub use xml::MAX_XML_DEPTH;
 

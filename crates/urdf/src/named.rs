@@ -12,14 +12,23 @@ use usde_core::dynamic::{Config, DynArm};
 use crate::{Selection, UrdfArm, UrdfError, UrdfFriction};
 
 /// Gravity in the root frame from three values \[m/s^2\]: the one check, whose words every
-/// front end uses (each under its own error type).
+/// front end uses (each under its own error type, after the name it gives gravity: `--gravity:`,
+/// `` `plant.gravity`: ``, `` `gravity` ``).
 pub fn gravity(g: &[f64]) -> Result<Vector3<f64>, String> {
     match g {
         [x, y, z] if g.iter().all(|v| v.is_finite()) => Ok(Vector3::new(*x, *y, *z)),
-        _ => Err(format!(
-            "`gravity` must be 3 finite numbers [m/s^2], got {g:?}"
-        )),
+        _ => Err(format!("must be 3 finite numbers [m/s^2], got {g:?}")),
     }
+}
+
+/// The URDF file an arm was read from, as its front end named it, and its text (what
+/// `identify` writes its model into).
+#[derive(Debug, Clone, PartialEq)]
+pub struct UrdfSource {
+    /// The file as named (in messages and reports).
+    pub file: String,
+    /// Its text.
+    pub text: String,
 }
 
 /// An arm, opened once for every front end.
@@ -38,6 +47,10 @@ pub struct NamedArm {
     pub note: Option<String>,
     /// The URDF arm (its scene: the geometry pages draw), if it came from one.
     pub urdf: Option<UrdfArm>,
+    /// The file it came from, if it came from one.
+    pub source: Option<UrdfSource>,
+    /// Gravity in the root frame \[m/s^2\] (the dynamics' own).
+    pub gravity: Vector3<f64>,
 }
 
 impl NamedArm {
@@ -52,6 +65,8 @@ impl NamedArm {
             warnings: Vec::new(),
             note: None,
             urdf: None,
+            source: None,
+            gravity: Vector3::new(0.0, 0.0, -9.81),
         }
     }
 
@@ -64,7 +79,24 @@ impl NamedArm {
         friction: UrdfFriction,
         gravity: Vector3<f64>,
     ) -> Result<Self, UrdfError> {
-        let urdf = UrdfArm::open(path, selection, strict)?;
+        let file = path.display().to_string();
+        let text = crate::read_text(path).map_err(|e| UrdfError {
+            file: file.clone(),
+            message: format!("cannot read: {e}"),
+        })?;
+        Self::open_text(&file, text, selection, strict, friction, gravity)
+    }
+
+    /// As [`NamedArm::open`], on the URDF text of `file` (`file` names it in messages).
+    pub fn open_text(
+        file: &str,
+        text: String,
+        selection: &Selection,
+        strict: bool,
+        friction: UrdfFriction,
+        gravity: Vector3<f64>,
+    ) -> Result<Self, UrdfError> {
+        let urdf = UrdfArm::open_text(file, &text, selection, strict)?;
         let (urdf, note) = urdf.with_friction_source(friction);
         Ok(Self {
             arm: urdf.dyn_arm(gravity)?,
@@ -73,6 +105,11 @@ impl NamedArm {
             warnings: urdf.warnings.clone(),
             note,
             urdf: Some(urdf),
+            source: Some(UrdfSource {
+                file: file.to_string(),
+                text,
+            }),
+            gravity,
         })
     }
 

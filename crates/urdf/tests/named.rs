@@ -40,7 +40,7 @@ fn gravity_has_one_check() {
     ] {
         let e = named::gravity(bad).unwrap_err();
         assert!(
-            e.starts_with("`gravity` must be 3 finite numbers [m/s^2], got"),
+            e.starts_with("must be 3 finite numbers [m/s^2], got"),
             "{e}"
         );
     }

@@ -32,7 +32,7 @@ impl DynArm {
             }
             check_len("Y_p", yp, N * stride)?;
             check_len("Y_H", yh, N * stride)?;
-            Bodies::regressors(model, &q, &qd, stride, yp, yh)
+            Bodies::regressors(model, &q, &qd, Rows { stride, yp, yh })
         })
     }
 
@@ -47,27 +47,16 @@ impl DynArm {
     }
 }
 
-/// A model whose rigid bodies have regressors (a chain's; the SCARA's parameters are lumped).
-trait Bodies<const N: usize> {
-    fn regressors(
-        &self,
-        q: &Vector<N>,
-        qd: &Vector<N>,
-        stride: usize,
-        yp: &mut [f64],
-        yh: &mut [f64],
-    ) -> Result<(), Error>;
+/// Rows of `stride` entries, joint by joint, for `Y_p` and `Y_H`.
+struct Rows<'a> {
+    stride: usize,
+    yp: &'a mut [f64],
+    yh: &'a mut [f64],
 }
 
-impl Bodies<2> for Scara {
-    fn regressors(
-        &self,
-        _: &Vector<2>,
-        _: &Vector<2>,
-        _: usize,
-        _: &mut [f64],
-        _: &mut [f64],
-    ) -> Result<(), Error> {
+/// A model whose rigid bodies have regressors (a chain's; the SCARA's parameters are lumped).
+trait Bodies<const N: usize> {
+    fn regressors(&self, _q: &Vector<N>, _qd: &Vector<N>, _rows: Rows<'_>) -> Result<(), Error> {
         Err(Error::UnknownName {
             name: "arm",
             expected: "a serial chain for body regressors (the SCARA's model is lumped; open \
@@ -76,16 +65,12 @@ impl Bodies<2> for Scara {
     }
 }
 
+impl Bodies<2> for Scara {}
+
 impl<const N: usize> Bodies<N> for Chain<N> {
-    fn regressors(
-        &self,
-        q: &Vector<N>,
-        qd: &Vector<N>,
-        stride: usize,
-        yp: &mut [f64],
-        yh: &mut [f64],
-    ) -> Result<(), Error> {
+    fn regressors(&self, q: &Vector<N>, qd: &Vector<N>, rows: Rows<'_>) -> Result<(), Error> {
         let y = Chain::regressors(self, q, qd, None);
+        let Rows { stride, yp, yh } = rows;
         for j in 0..N {
             for b in 0..N {
                 for k in 0..BODY_PARAMETERS {

@@ -253,30 +253,6 @@ pub struct Identification {
 /// The parameters per joint beyond the bodies'.
 const JOINT_PARAMETERS: usize = 3;
 
-/// The velocity of each sample: the log's, or central differences of the positions.
-fn velocities(log: &Log) -> Vec<Vec<f64>> {
-    if let Some(qd) = &log.qd {
-        return qd.clone();
-    }
-    let n = log.len();
-    log.q
-        .iter()
-        .map(|q| {
-            (0..n)
-                .map(|i| {
-                    let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
-                    let dt = log.t[b] - log.t[a];
-                    if dt > 0.0 {
-                        (q[b] - q[a]) / dt
-                    } else {
-                        0.0
-                    }
-                })
-                .collect()
-        })
-        .collect()
-}
-
 /// The filtered regression rows of one log: calls `row(sample, joint, x, y)` for each row
 /// `x theta = y` (`x` has 13 n entries). Samples with a non-finite value or a time that does not
 /// increase are skipped as the loop skips them.
@@ -290,7 +266,7 @@ fn rows_of(
 ) {
     let joints = arm.dof();
     let p = (BODY_PARAMETERS + JOINT_PARAMETERS) * joints;
-    let qd_all = velocities(log);
+    let qd_all = log.velocities();
     let (mut q, mut qd) = (vec![0.0; joints], vec![0.0; joints]);
     // Y_p and Y_H of the last used sample, and the filtered rows, joint-major (joints x p).
     let mut last: Option<(usize, Vec<f64>, Vec<f64>)> = None;

@@ -42,13 +42,18 @@ pub fn predict(
     if log.q.len() != n {
         return fail(format!("the log has {} joints, the model {n}", log.q.len()));
     }
-    Ok(predict_terms(&bodies(&model.links, gravity)?, model, log, options))
+    Ok(predict_terms(
+        &bodies(&model.links, gravity)?,
+        model,
+        log,
+        options,
+    ))
 }
 
 #[allow(clippy::needless_range_loop)]
 fn predict_terms(arm: &DynArm, model: &Model, log: &Log, options: &Options) -> Prediction {
     let n_joints = arm.dof();
-    let qd_all = velocities(log);
+    let qd_all = log.velocities();
     let mut out = Prediction {
         t: Vec::new(),
         measured: vec![Vec::new(); n_joints],

@@ -6,9 +6,9 @@
 
 use serde::Serialize;
 use usde_urdf::write::{with_dynamics, Dynamics};
-use usde_urdf::UrdfArm;
+use usde_urdf::{NamedArm, UrdfArm};
 
-use super::{identify, predict, Identification, IdentifyError, Model, Options, Prediction};
+use super::{fail, identify, predict, Identification, IdentifyError, Model, Options, Prediction};
 use crate::log::Log;
 
 /// One parameter of `theta`.
@@ -95,17 +95,19 @@ pub struct Study {
     pub held_out: bool,
 }
 
-/// Identifies `arm` (read from `urdf_text`, named `urdf_name`) from the `training` logs and
-/// checks both models on the `validation` logs (on the training logs if there are none).
+/// Identifies `named` (a URDF arm: its file is what the identified model is written into) from
+/// the `training` logs and checks both models on the `validation` logs (on the training logs if
+/// there are none).
 pub fn study(
-    urdf_name: &str,
-    urdf_text: &str,
-    arm: &UrdfArm,
-    gravity: nalgebra::Vector3<f64>,
+    named: &NamedArm,
     training: &[(String, Log)],
     validation: &[(String, Log)],
     options: &Options,
 ) -> Result<Study, IdentifyError> {
+    let (Some(arm), Some(source)) = (&named.urdf, &named.source) else {
+        return fail("identification needs a URDF file (the paper's SCARA is models/scara.urdf)");
+    };
+    let (urdf_name, gravity) = (source.file.as_str(), named.gravity);
     let logs: Vec<&Log> = training.iter().map(|(_, l)| l).collect();
     let names = training
         .iter()
@@ -136,7 +138,7 @@ pub fn study(
         }
     }
     let urdf = with_dynamics(
-        urdf_text,
+        &source.text,
         arm,
         &Dynamics {
             links: &id.identified.links,

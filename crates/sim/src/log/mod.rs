@@ -142,6 +142,28 @@ impl Log {
         Ok(())
     }
 
+    /// Each joint's velocity per row: the log's, or central differences of the positions
+    /// (one-sided at the ends; 0 where the times do not increase).
+    pub fn velocities(&self) -> Vec<Vec<f64>> {
+        if let Some(qd) = &self.qd {
+            return qd.clone();
+        }
+        let (t, n) = (&self.t, self.len());
+        let rate = |q: &Vec<f64>, i: usize| {
+            let (a, b) = (i.saturating_sub(1), (i + 1).min(n - 1));
+            let dt = t[b] - t[a];
+            if dt > 0.0 {
+                (q[b] - q[a]) / dt
+            } else {
+                0.0
+            }
+        };
+        self.q
+            .iter()
+            .map(|q| (0..n).map(|i| rate(q, i)).collect())
+            .collect()
+    }
+
     /// Number of rows.
     pub fn len(&self) -> usize {
         self.t.len()

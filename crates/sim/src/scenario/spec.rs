@@ -5,7 +5,7 @@
 use nalgebra::Vector3;
 use usde_core::estimator::{Ndo, NdoScheme};
 use usde_core::model::{CoriolisForm, Scara, ScaraParams};
-use usde_urdf::{Selection, UrdfArm};
+use usde_urdf::{named, NamedArm, Selection};
 
 pub(crate) use super::arm::Arm;
 use super::arm::{expand_env, URDF_FRICTION_ELL};
@@ -416,16 +416,34 @@ impl Spec {
                 if matches!(p.coriolis, CoriolisName::Printed) {
                     return Err(check.fail("plant.coriolis", "`printed` only applies to the SCARA"));
                 }
-                let load = |field: &str, path: &str, sel: &Selection| {
+                let g = match &p.gravity {
+                    None => Vector3::new(0.0, 0.0, -9.81),
+                    Some(g) => named::gravity(g).map_err(|e| check.fail("plant.gravity", e))?,
+                };
+                // Each arm opened as every front end opens one ([`NamedArm`]); the plant's
+                // friction is the scenario's `plant.friction`, the controllers' as `friction` says.
+                let load = |field: &str, path: &str, sel: &Selection, friction: UrdfFriction| {
                     let path = expand_env(path).map_err(|e| check.fail(field, e))?;
                     let text = read(&path)
                         .map_err(|e| check.fail(field, format!("cannot read {path}: {e}")))?;
-                    let arm = UrdfArm::load(&path, &text, sel)
-                        .map_err(|e| check.fail(field, e.to_string()))?;
+                    let arm = NamedArm::open_text(&path, text, sel, false, friction, g)
+                        .map_err(|e| check.fail(field, e.to_string()))?
+                        .urdf
+                        .ok_or_else(|| check.fail(field, "is not a URDF arm"))?;
                     Ok((arm, path))
                 };
+                let source = match file
+                    .controller_model
+                    .as_ref()
+                    .and_then(|o| o.friction.as_deref())
+                {
+                    None => UrdfFriction::Auto,
+                    Some(name) => name
+                        .parse::<UrdfFriction>()
+                        .map_err(|e| check.fail("controller_model.friction", e))?,
+                };
                 let chain = p.chain();
-                let (plant, plant_path) = load("plant.urdf", path, &chain.selection(None))?;
+                let (plant, plant_path) = load("plant.urdf", path, &chain.selection(None), source)?;
                 let controller = match &file.controller_model {
                     Some(o) if o.has_urdf_fields() => {
                         let field = if o.urdf.is_some() {
@@ -438,6 +456,7 @@ impl Spec {
                             field,
                             o.urdf.as_deref().unwrap_or(path),
                             &chain.selection(Some(&other)),
+                            source,
                         )?;
                         if arm.joint_names != plant.joint_names {
                             return Err(check.fail(
@@ -451,30 +470,6 @@ impl Spec {
                         arm
                     }
                     _ => plant.clone(),
-                };
-                let source = match file
-                    .controller_model
-                    .as_ref()
-                    .and_then(|o| o.friction.as_deref())
-                {
-                    None => UrdfFriction::Auto,
-                    Some(name) => name
-                        .parse::<UrdfFriction>()
-                        .map_err(|e| check.fail("controller_model.friction", e))?,
-                };
-                let (controller, _) = controller.with_friction_source(source);
-                let g = match &p.gravity {
-                    None => Vector3::new(0.0, 0.0, -9.81),
-                    Some(g) if g.len() != 3 => {
-                        return Err(check.fail(
-                            "plant.gravity",
-                            format!("needs 3 entries (x, y, z), got {}", g.len()),
-                        ))
-                    }
-                    Some(g) => {
-                        let g = check.values("plant.gravity", g, 3, false)?;
-                        Vector3::new(g[0], g[1], g[2])
-                    }
                 };
                 Ok(Arm::Urdf {
                     plant,
