@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{repo, usde};
+use common::{refused, repo, run, run_shipped, usde};
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -179,11 +179,7 @@ fn csv_every_keeps_rows_of_the_full_csv_bit_for_bit() {
             "--out",
             tmp.path().join("bad").to_str().unwrap(),
         ]);
-        let stderr = String::from_utf8_lossy(&o.stderr);
-        assert!(
-            !o.status.success() && stderr.contains("--csv-every"),
-            "{stderr}"
-        );
+        refused(&o, &["--csv-every"]);
     }
     assert!(!tmp.path().join("bad").exists());
 }
@@ -198,12 +194,7 @@ fn the_same_scenario_gives_identical_files_twice() {
     fs::write(&file, text).unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     for out in [&a, &b] {
-        let o = usde(&[
-            "run",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = run(file.to_str().unwrap(), &out, &[]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     for name in [
@@ -226,12 +217,7 @@ fn refuse(edit: impl Fn(String) -> String, expect: &[&str]) {
     let file = tmp.path().join("bad.toml");
     fs::write(&file, edit(scenario_text("paper-exp-step.toml"))).unwrap();
     let out = tmp.path().join("out");
-    let o = usde(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run(file.to_str().unwrap(), &out, &[]);
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "accepted: {stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
@@ -288,12 +274,7 @@ fn a_scenario_without_gains_takes_the_defaults() {
     let file = tmp.path().join("defaults.toml");
     fs::write(&file, edited).unwrap();
     let out = tmp.path().join("out");
-    let o = usde(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run(file.to_str().unwrap(), &out, &[]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let metrics: serde_json::Value =
         serde_json::from_slice(&fs::read(out.join("metrics.json")).unwrap()).unwrap();
@@ -375,11 +356,7 @@ fn an_unwritable_out_and_a_missing_file_are_reported() {
         "--out",
         tmp.path().to_str().unwrap(),
     ]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && stderr.contains("/nonexistent/x.toml"),
-        "{stderr}"
-    );
+    refused(&o, &["/nonexistent/x.toml"]);
     // A bad flag: clap's usage error, non-zero.
     assert!(!usde(&["reproduce", "--out"]).status.success());
     assert!(!usde(&["fly"]).status.success());
@@ -414,11 +391,7 @@ fn every_shipped_scenario_loads_and_the_extra_ones_run_together() {
     // The same file twice: the names collide, and that is an error naming both.
     let p = &extra[0];
     let o = usde(&["run", p, p, "--out", out.to_str().unwrap()]);
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && stderr.contains("names must differ"),
-        "{stderr}"
-    );
+    refused(&o, &["names must differ"]);
 }
 
 #[test]
@@ -537,11 +510,7 @@ fn dynamics_chooses_a_chain_in_a_tree_and_names_its_joints() {
     let u = path.to_str().unwrap();
     // Several ends and no tip: the error lists them.
     let o = usde(&["dynamics", "--urdf", u, "--q", "0 0"]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("choose the arm's tip among `b`, `f1`, `f2`"),
-        "{err}"
-    );
+    refused(&o, &["choose the arm's tip among `b`, `f1`, `f2`"]);
     // With a tip, spaces in --q, no --qd: the JSON names the joints and the chain.
     let o = usde(&[
         "dynamics",
@@ -576,20 +545,12 @@ fn dynamics_chooses_a_chain_in_a_tree_and_names_its_joints() {
     let o = usde(&[
         "dynamics", "--urdf", u, "--tip", "b", "--strict", "--q", "0,0",
     ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("triangle inequality") && err.contains("strict"),
-        "{err}"
-    );
+    refused(&o, &["triangle inequality", "strict"]);
     // A bad lock is named.
     let o = usde(&[
         "dynamics", "--urdf", u, "--tip", "b", "--lock", "jf", "--q", "0,0",
     ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("expected JOINT=VALUE"),
-        "{err}"
-    );
+    refused(&o, &["expected JOINT=VALUE"]);
 }
 
 #[test]
@@ -597,7 +558,7 @@ fn unbounded_inputs_and_runs_beyond_the_budget_are_refused_and_leave_out_untouch
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     // Reading /dev/zero as a scenario stops at the size limit.
-    let o = usde(&["run", "/dev/zero", "--out", out.to_str().unwrap()]);
+    let o = run("/dev/zero", &out, &[]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("larger than 16 MiB"), "{err}");
@@ -605,12 +566,7 @@ fn unbounded_inputs_and_runs_beyond_the_budget_are_refused_and_leave_out_untouch
     let text = scenario_text("paper-exp-sine.toml").replace("duration = 10.0", "duration = 1e12");
     let file = tmp.path().join("long.toml");
     fs::write(&file, text).unwrap();
-    let o = usde(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run(file.to_str().unwrap(), &out, &[]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -619,17 +575,10 @@ fn unbounded_inputs_and_runs_beyond_the_budget_are_refused_and_leave_out_untouch
     );
     assert!(!out.exists(), "--out was created for a refused run");
     // The flag lowers (or raises) the budget.
-    let o = usde(&[
-        "run",
-        repo()
-            .join("scenarios/paper-exp-sine.toml")
-            .to_str()
-            .unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--max-steps",
-        "1000",
-    ]);
+    let o = run_shipped(
+        "paper-exp-sine.toml",
+        &["--out", out.to_str().unwrap(), "--max-steps", "1000"],
+    );
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("the budget is 1e3"));
 }
@@ -644,12 +593,7 @@ fn a_diverging_run_says_when_and_where_and_a_clash_in_out_moves_nothing() {
     let file = tmp.path().join("diverging.toml");
     fs::write(&file, text).unwrap();
     let out = tmp.path().join("new-out");
-    let o = usde(&[
-        "run",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run(file.to_str().unwrap(), &out, &[]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -666,12 +610,7 @@ fn a_diverging_run_says_when_and_where_and_a_clash_in_out_moves_nothing() {
     let out = tmp.path().join("clash");
     fs::create_dir_all(out.join("metrics.json")).unwrap();
     let step = repo().join("scenarios/paper-exp-step.toml");
-    let o = usde(&[
-        "run",
-        step.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run(step.to_str().unwrap(), &out, &[]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("is a folder; nothing was written"));
     let left: Vec<_> = fs::read_dir(&out)
@@ -706,17 +645,10 @@ fn dynamics_refuses_to_print_non_finite_values() {
 fn the_console_table_is_aligned_for_seven_joints() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
-    let o = usde(&[
-        "run",
-        repo()
-            .join("scenarios/gravity-panda.toml")
-            .to_str()
-            .unwrap(),
-        "--no-figures",
-        "--no-csv",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = run_shipped(
+        "gravity-panda.toml",
+        &["--no-figures", "--no-csv", "--out", out.to_str().unwrap()],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     let rows: Vec<&str> = text
@@ -749,11 +681,7 @@ fn a_run_into_a_folder_of_other_results_is_refused() {
     assert!(run("paper-sim").status.success());
     let before = fs::read_to_string(out.join("metrics.json")).unwrap();
     let o = run("paper-exp-step");
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("other scenarios (`paper-sim`)"),
-        "{err}"
-    );
+    refused(&o, &["other scenarios (`paper-sim`)"]);
     assert_eq!(
         fs::read_to_string(out.join("metrics.json")).unwrap(),
         before,

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{repo, usde};
+use common::{repo, run_shipped, usde};
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -306,16 +306,10 @@ fn a_skipped_sample_names_its_joint_in_the_status_columns() {
 fn a_coarse_log_is_estimated_with_a_warning() {
     let dir = tempfile::tempdir().unwrap();
     let coarse = dir.path().join("coarse");
-    let o = usde(&[
-        "run",
-        repo()
-            .join("scenarios/paper-exp-sine.toml")
-            .to_str()
-            .unwrap(),
-        "--no-figures",
-        "--out",
-        coarse.to_str().unwrap(),
-    ]);
+    let o = run_shipped(
+        "paper-exp-sine.toml",
+        &["--no-figures", "--out", coarse.to_str().unwrap()],
+    );
     assert!(o.status.success());
     let fine = run_log(dir.path());
     for (log, warned) in [

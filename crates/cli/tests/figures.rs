@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{scenario_copy, usde};
+use common::{refused, run, scenario_copy};
 
 use std::fs;
 use std::path::Path;
@@ -24,14 +24,7 @@ fn controllers_choose_what_is_drawn() {
     let tmp = tempfile::tempdir().unwrap();
     let file = short(tmp.path());
     let out = tmp.path().join("out");
-    let o = usde(&[
-        "run",
-        &file,
-        "--out",
-        out.to_str().unwrap(),
-        "--controllers",
-        "pd,usde",
-    ]);
+    let o = run(&file, &out, &["--controllers", "pd,usde"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let dir = out.join("paper-exp-sine");
     // The USDE's figure is there, the observers' is not (none of them is drawn) ...
@@ -46,28 +39,15 @@ fn controllers_choose_what_is_drawn() {
             .count()
     };
     let all = tmp.path().join("all");
-    assert!(usde(&["run", &file, "--out", all.to_str().unwrap()])
-        .status
-        .success());
+    assert!(run(&file, &all, &[]).status.success());
     let (some, every) = (lines(&dir), lines(&all.join("paper-exp-sine")));
     assert!(some < every, "{some} {every}");
     // Every controller still ran.
     for c in ["pd", "ndo", "usde", "mude", "gmo"] {
         assert!(dir.join(format!("{c}.csv")).exists(), "{c}");
     }
-    let o = usde(&[
-        "run",
-        &file,
-        "--out",
-        out.to_str().unwrap(),
-        "--controllers",
-        "kalman",
-    ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        !o.status.success() && err.contains("[possible values: pd, ndo, usde, mude, gmo]"),
-        "{err}"
-    );
+    let o = run(&file, &out, &["--controllers", "kalman"]);
+    refused(&o, &["[possible values: pd, ndo, usde, mude, gmo]"]);
 }
 
 #[test]
@@ -75,14 +55,7 @@ fn no_figures_and_no_csv_write_only_the_metrics() {
     let tmp = tempfile::tempdir().unwrap();
     let file = short(tmp.path());
     let out = tmp.path().join("out");
-    let o = usde(&[
-        "run",
-        &file,
-        "--out",
-        out.to_str().unwrap(),
-        "--no-figures",
-        "--no-csv",
-    ]);
+    let o = run(&file, &out, &["--no-figures", "--no-csv"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let mut names: Vec<String> = fs::read_dir(&out)
         .unwrap()

@@ -84,11 +84,9 @@ fn each_row_is_what_usde_run_gives_for_its_values_and_seed() {
     let one = tmp.path().join("one.toml");
     fs::write(&one, text).unwrap();
     let run = tmp.path().join("run");
-    assert!(
-        usde(&["run", one.to_str().unwrap(), "--out", run.to_str().unwrap()])
-            .status
-            .success()
-    );
+    assert!(common::run(one.to_str().unwrap(), &run, &[])
+        .status
+        .success());
     let metrics: serde_json::Value =
         serde_json::from_str(&fs::read_to_string(run.join("metrics.json")).unwrap()).unwrap();
     let controllers = &metrics["scenarios"]["paper-exp-sine"]["controllers"];
