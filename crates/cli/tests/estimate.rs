@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{repo, run_shipped, usde};
+use common::{repo, run_shipped, scenario_copy, usde};
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -63,14 +63,15 @@ fn estimate(log: &Path, estimator: &str, out: &Path, extra: &[&str]) -> Output {
 /// measured (`q_meas`, the velocity it used) and the torque applied, so the estimate of the
 /// log is the loop's own.
 fn run_log(dir: &Path) -> PathBuf {
-    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
-        .unwrap()
-        .replace(
+    let scenario = scenario_copy(
+        &dir,
+        "paper-exp-sine.toml",
+        "sine.toml",
+        &[(
             "controllers = [\"pd\", \"ndo\", \"usde\", \"mude\", \"gmo\"]",
             "controllers = [\"usde\", \"mude\", \"ndo\"]",
-        );
-    let scenario = dir.join("sine.toml");
-    fs::write(&scenario, text).unwrap();
+        )],
+    );
     let out = dir.join("run");
     // Every sample: the estimators need the log at the loop's own period.
     let o = usde(&[
@@ -234,12 +235,15 @@ fn metrics_record_the_parameters_actually_run() {
     // A copy of paper-exp-sine with k = 0.05 keeps its description's "k = 0.3": the recorded
     // parameters say 0.05.
     let tmp = tempfile::tempdir().unwrap();
-    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
-        .unwrap()
-        .replace("k = 0.3", "k = 0.05")
-        .replace("duration = 10.0", "duration = 2.0");
-    let file = tmp.path().join("copy.toml");
-    fs::write(&file, text).unwrap();
+    let file = scenario_copy(
+        tmp.path(),
+        "paper-exp-sine.toml",
+        "copy.toml",
+        &[
+            ("k = 0.3", "k = 0.05"),
+            ("duration = 10.0", "duration = 2.0"),
+        ],
+    );
     let out = tmp.path().join("out");
     assert!(usde(&[
         "run",

@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{repo, usde};
+use common::{repo, scenario_copy, usde};
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -13,12 +13,15 @@ use std::process::{Command, Stdio};
 /// paper-exp-sine, 3 s long (for speed) and with encoder noise (so that seeds matter), written
 /// into `dir`.
 fn short(dir: &Path) -> PathBuf {
-    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
-        .unwrap()
-        .replace("duration = 10.0", "duration = 3.0")
-        .replace("[sensor]\n", "[sensor]\nnoise_std = 1e-4\n");
-    let path = dir.join("sine.toml");
-    fs::write(&path, text).unwrap();
+    let path = scenario_copy(
+        &dir,
+        "paper-exp-sine.toml",
+        "sine.toml",
+        &[
+            ("duration = 10.0", "duration = 3.0"),
+            ("[sensor]\n", "[sensor]\nnoise_std = 1e-4\n"),
+        ],
+    );
     path
 }
 
@@ -263,15 +266,18 @@ fn seeds_on_a_scenario_without_noise_are_refused() {
 #[test]
 fn runs_that_run_away_or_diverge_are_marked_warned_and_kept_out_of_the_figures() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
-        .unwrap()
-        .replace("duration = 10.0", "duration = 3.0")
-        .replace(
-            "sigma = 50.0",
-            "sigma = 50.0\nndo_scheme = \"forward-euler\"",
-        );
-    let scenario = tmp.path().join("sine.toml");
-    fs::write(&scenario, text).unwrap();
+    let scenario = scenario_copy(
+        tmp.path(),
+        "paper-exp-sine.toml",
+        "sine.toml",
+        &[
+            ("duration = 10.0", "duration = 3.0"),
+            (
+                "sigma = 50.0",
+                "sigma = 50.0\nndo_scheme = \"forward-euler\"",
+            ),
+        ],
+    );
     let out = tmp.path().join("sweep");
     let o = usde(&[
         "sweep",

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{repo, usde};
+use common::{repo, scenario_copy, usde};
 
 use std::fs;
 use std::path::Path;
@@ -37,11 +37,12 @@ fn chosen(e: &[(f64, f64, f64, bool)]) -> (f64, f64, f64, bool) {
 #[test]
 fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
-        .unwrap()
-        .replace("duration = 10.0", "duration = 4.0");
-    let scenario = tmp.path().join("sine.toml");
-    fs::write(&scenario, text).unwrap();
+    let scenario = scenario_copy(
+        tmp.path(),
+        "paper-exp-sine.toml",
+        "sine.toml",
+        &[("duration = 10.0", "duration = 4.0")],
+    );
     // The whole-run objective, the best value itself: the objective's own minimum.
     let tune = |out: &Path, weight: &str| {
         let o = usde(&[
@@ -91,11 +92,12 @@ fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
 #[test]
 fn the_default_objective_discriminates_and_a_flat_one_is_declared() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
-        .unwrap()
-        .replace("duration = 10.0", "duration = 4.0");
-    let scenario = tmp.path().join("sine.toml");
-    fs::write(&scenario, text).unwrap();
+    let scenario = scenario_copy(
+        tmp.path(),
+        "paper-exp-sine.toml",
+        "sine.toml",
+        &[("duration = 10.0", "duration = 4.0")],
+    );
     let spread = |summary: &str| -> f64 {
         let at = summary.find(" spreads ").unwrap() + " spreads ".len();
         summary[at..].split(' ').next().unwrap().parse().unwrap()
@@ -142,12 +144,15 @@ fn the_default_objective_discriminates_and_a_flat_one_is_declared() {
 #[test]
 fn with_seeds_each_value_scores_the_mean_over_the_seeds_as_a_sweep_does() {
     let tmp = tempfile::tempdir().unwrap();
-    let text = fs::read_to_string(repo().join("scenarios/paper-exp-sine.toml"))
-        .unwrap()
-        .replace("duration = 10.0", "duration = 2.0")
-        .replace("seed = 1", "seed = 1\nnoise_std = 2e-4");
-    let scenario = tmp.path().join("noisy.toml");
-    fs::write(&scenario, text).unwrap();
+    let scenario = scenario_copy(
+        tmp.path(),
+        "paper-exp-sine.toml",
+        "noisy.toml",
+        &[
+            ("duration = 10.0", "duration = 2.0"),
+            ("seed = 1", "seed = 1\nnoise_std = 2e-4"),
+        ],
+    );
     let out = tmp.path().join("tune");
     let o = usde(&[
         "tune",

@@ -381,13 +381,30 @@ pub unsafe extern "C" fn usde_controller_status_message(
     buf: *mut c_char,
     len: usize,
 ) -> usize {
+    // SAFETY: the caller's promises, passed on.
+    unsafe {
+        text_of(controller, buf, len, |ctl| {
+            ctl.last.describe(&ctl.names).to_string()
+        })
+    }
+}
+
+/// `text(controller)` written as [`write_text`] writes it; 0 for a NULL `controller`.
+///
+/// # Safety
+/// `controller` is NULL or live; `buf` is NULL or has room for `len` bytes.
+unsafe fn text_of(
+    controller: *const usde_controller,
+    buf: *mut c_char,
+    len: usize,
+    text: impl FnOnce(&usde_controller) -> String,
+) -> usize {
     // SAFETY: controller is NULL or live.
-    let Some(ctl) = (unsafe { controller.as_ref() }) else {
-        return 0;
-    };
-    let text = ctl.last.describe(&ctl.names).to_string();
-    // SAFETY: the caller's promise, passed on.
-    unsafe { write_text(&text, buf, len) }
+    match unsafe { controller.as_ref() } {
+        // SAFETY: the caller's promise, passed on.
+        Some(ctl) => unsafe { write_text(&text(ctl), buf, len) },
+        None => 0,
+    }
 }
 
 /// The feedback gains `K` per joint (`K1` or `K2`: given, or derived from the arm's inertia)
@@ -423,16 +440,12 @@ pub unsafe extern "C" fn usde_controller_warnings(
     buf: *mut c_char,
     len: usize,
 ) -> usize {
-    // SAFETY: controller is NULL or live.
-    let Some(ctl) = (unsafe { controller.as_ref() }) else {
-        return 0;
+    let lines = |ctl: &usde_controller| {
+        let each = ctl.inner.friction_clamps().iter();
+        each.map(|c| c.describe(&ctl.names))
+            .collect::<Vec<_>>()
+            .join("\n")
     };
-    let lines: Vec<String> = ctl
-        .inner
-        .friction_clamps()
-        .iter()
-        .map(|c| c.describe(&ctl.names))
-        .collect();
-    // SAFETY: the caller's promise, passed on.
-    unsafe { write_text(&lines.join("\n"), buf, len) }
+    // SAFETY: the caller's promises, passed on.
+    unsafe { text_of(controller, buf, len, lines) }
 }

@@ -41,23 +41,13 @@ fn quick_start(plant: &DynArm, ctl: &mut DynController) -> (Vec<Status>, f64) {
     let (mut statuses, mut late) = (Vec::new(), 0.0_f64);
     for tick in 0..3000 {
         let t = tick as f64 * 1e-3;
-        let (q_d, qd_d, qdd_d) = (
-            vec![0.2 * (1.0 - t.cos()); n],
-            vec![0.2 * t.sin(); n],
-            vec![0.2 * t.cos(); n],
-        );
-        let s = ctl
-            .step(
-                q.as_slice(),
-                qd.as_slice(),
-                1e-3,
-                None,
-                &q_d,
-                &qd_d,
-                &qdd_d,
-                &mut tau,
-            )
-            .unwrap();
+        // q_d = 0.2 (1 - cos t) on every joint, and its two derivatives.
+        let every = |v: f64| vec![v; n];
+        let q_d = every(0.2 * (1.0 - t.cos()));
+        let (qd_d, qdd_d) = (every(0.2 * t.sin()), every(0.2 * t.cos()));
+        let (q_now, qd_now) = (q.as_slice(), qd.as_slice());
+        let s = ctl.step(q_now, qd_now, 1e-3, None, &q_d, &qd_d, &qdd_d, &mut tau);
+        let s = s.unwrap();
         if !statuses.contains(&s) {
             statuses.push(s);
         }

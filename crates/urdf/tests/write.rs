@@ -75,6 +75,18 @@ fn a_written_model_reads_back() {
     }
 }
 
+/// `text` (read as `arm`) written with the first joint's rotor inertia `first`, nothing else
+/// changed.
+fn with_rotor_inertia(text: &str, arm: &UrdfArm, first: f64) -> String {
+    let model = Dynamics {
+        links: &arm.links,
+        damping: &[0.0, 0.0],
+        friction: &[0.0, 0.0],
+        rotor_inertia: &[first, 0.0],
+    };
+    with_dynamics(text, arm, &model).unwrap()
+}
+
 #[test]
 fn an_existing_drake_transmission_keeps_its_gear_ratio() {
     let (text, arm) = model("scara");
@@ -88,13 +100,7 @@ fn an_existing_drake_transmission_keeps_its_gear_ratio() {
     .replace("<robot ", "<robot xmlns:drake=\"http://drake.mit.edu\" ");
     let arm = UrdfArm::load("t", &with, &Selection::default()).unwrap();
     assert!((arm.rotor_inertia[0] - 1e-2).abs() < 1e-15, "1e-4 x 10^2");
-    let model = Dynamics {
-        links: &arm.links,
-        damping: &[0.0, 0.0],
-        friction: &[0.0, 0.0],
-        rotor_inertia: &[0.05, 0.0],
-    };
-    let written = with_dynamics(&with, &arm, &model).unwrap();
+    let written = with_rotor_inertia(&with, &arm, 0.05);
     assert!(
         written.contains("<drake:rotor_inertia value=\"0.0005\"/>"),
         "{written}"
@@ -123,13 +129,7 @@ fn a_ros_transmission_takes_the_rotor_inertia_instead_of_a_second_one() {
         [0.0, 0.0],
         "no Drake tag: no rotor inertia"
     );
-    let model = Dynamics {
-        links: &arm.links,
-        damping: &[0.0, 0.0],
-        friction: &[0.0, 0.0],
-        rotor_inertia: &[0.05, 0.0],
-    };
-    let written = with_dynamics(&with, &arm, &model).unwrap();
+    let written = with_rotor_inertia(&with, &arm, 0.05);
     assert_eq!(written.matches("<transmission").count(), 2, "{written}");
     assert_eq!(
         written.matches("drake:rotor_inertia").count(),
@@ -149,5 +149,5 @@ fn a_ros_transmission_takes_the_rotor_inertia_instead_of_a_second_one() {
     assert!(written.contains(&ros(j1)), "{written}");
     let back = UrdfArm::load("t", &written, &Selection::default()).unwrap();
     assert_eq!(back.rotor_inertia, [0.05, 0.0]);
-    assert_eq!(with_dynamics(&written, &back, &model).unwrap(), written);
+    assert_eq!(with_rotor_inertia(&written, &back, 0.05), written);
 }

@@ -158,20 +158,20 @@ impl Config {
     }
 }
 
+/// One tick's signals as slices, each already checked against the joint count.
+pub(super) struct Tick<'a> {
+    pub q: &'a [f64],
+    pub qd: &'a [f64],
+    pub dt: f64,
+    pub tau_applied: Option<&'a [f64]>,
+    pub q_d: &'a [f64],
+    pub qd_d: &'a [f64],
+    pub qdd_d: &'a [f64],
+}
+
 /// One sampled loop, its model and its state, behind sizes known at run time.
 pub(super) trait Stepper: Send + Sync {
-    #[allow(clippy::too_many_arguments)]
-    fn step(
-        &mut self,
-        q: &[f64],
-        qd: &[f64],
-        dt: f64,
-        tau_applied: Option<&[f64]>,
-        q_d: &[f64],
-        qd_d: &[f64],
-        qdd_d: &[f64],
-        tau: &mut [f64],
-    ) -> Status;
+    fn step(&mut self, tick: &Tick<'_>, tau: &mut [f64]) -> Status;
     fn estimate(&self, out: &mut [f64]);
     fn residual(&self, out: &mut [f64]);
     fn reset(&mut self);
@@ -194,25 +194,15 @@ where
     C: Controller<N> + 'static,
     E::Memory: Send,
 {
-    fn step(
-        &mut self,
-        q: &[f64],
-        qd: &[f64],
-        dt: f64,
-        tau_applied: Option<&[f64]>,
-        q_d: &[f64],
-        qd_d: &[f64],
-        qdd_d: &[f64],
-        tau: &mut [f64],
-    ) -> Status {
-        let mut input = Input::new(fixed::<N>(q), fixed::<N>(qd), dt);
-        if let Some(t) = tau_applied {
+    fn step(&mut self, tick: &Tick<'_>, tau: &mut [f64]) -> Status {
+        let mut input = Input::new(fixed::<N>(tick.q), fixed::<N>(tick.qd), tick.dt);
+        if let Some(t) = tick.tau_applied {
             input = input.with_applied(fixed::<N>(t));
         }
         let r = Reference {
-            q: fixed::<N>(q_d),
-            qd: fixed::<N>(qd_d),
-            qdd: fixed::<N>(qdd_d),
+            q: fixed::<N>(tick.q_d),
+            qd: fixed::<N>(tick.qd_d),
+            qdd: fixed::<N>(tick.qdd_d),
         };
         let out = self.control.step(&self.model, &mut self.state, &input, &r);
         tau.copy_from_slice(out.tau.as_slice());
@@ -525,9 +515,16 @@ impl DynController {
         check_len("qd_d", qd_d, n)?;
         check_len("qdd_d", qdd_d, n)?;
         check_len("tau", tau, n)?;
-        Ok(self
-            .inner
-            .step(q, qd, dt, tau_applied, q_d, qd_d, qdd_d, tau))
+        let tick = Tick {
+            q,
+            qd,
+            dt,
+            tau_applied,
+            q_d,
+            qd_d,
+            qdd_d,
+        };
+        Ok(self.inner.step(&tick, tau))
     }
 
     /// The last good external-torque residual into `out` (`dof` entries): `d_hat` of the

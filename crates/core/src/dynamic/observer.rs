@@ -6,7 +6,7 @@ extern crate alloc;
 use alloc::boxed::Box;
 use alloc::vec::Vec;
 
-use super::controller::{options, Binder, Stepper};
+use super::controller::{options, Binder, Stepper, Tick};
 use super::{check_len, with_arm, Config, DynArm};
 use crate::compose::{Gains, Kind};
 use crate::control_loop::Status;
@@ -79,9 +79,16 @@ impl DynObserver {
         check_len("qd", qd, n)?;
         check_len("tau_applied", tau_applied, n)?;
         let z = &self.zeros;
-        Ok(self
-            .inner
-            .step(q, qd, dt, Some(tau_applied), z, z, z, &mut self.scratch))
+        let tick = Tick {
+            q,
+            qd,
+            dt,
+            tau_applied: Some(tau_applied),
+            q_d: z,
+            qd_d: z,
+            qdd_d: z,
+        };
+        Ok(self.inner.step(&tick, &mut self.scratch))
     }
 
     /// The last good estimate (`eps_hat` or `d_hat`) into `out` (`dof` entries).
