@@ -217,17 +217,22 @@ fn after_bad_samples_the_loop_goes_on_bit_for_bit_as_if_they_had_not_happened() 
     }
 }
 
-#[test]
-fn the_comparison_above_can_fail() {
-    // Feeding the bad ticks' period to the clean run as separate ticks (instead of one
-    // interval) changes the outputs: the bit-for-bit check is not vacuous.
+/// The USDE with (15) at 1 kHz: `k = 0.02`, `K1 = 5 I`, `eta = I`.
+fn paper_usde_loop() -> SampledLoop<Usde, UsdeControl<2>, 2> {
     let (k, eta) = (Matrix::<2>::identity() * 5.0, Matrix::<2>::identity());
-    let lp = SampledLoop::new(
+    SampledLoop::new(
         Usde::new(0.02).unwrap(),
         UsdeControl::new(k, eta).unwrap(),
         1e-3,
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn the_comparison_above_can_fail() {
+    // Feeding the bad ticks' period to the clean run as separate ticks (instead of one
+    // interval) changes the outputs: the bit-for-bit check is not vacuous.
+    let lp = paper_usde_loop();
     let arm = Scara::paper();
     let seq = inputs(300);
     let mut bad = seq.clone();
@@ -241,15 +246,8 @@ fn the_comparison_above_can_fail() {
 
 #[test]
 fn zero_policy_returns_zero_and_the_estimator_sees_the_zero_it_applied() {
-    let (k, eta) = (Matrix::<2>::identity() * 5.0, Matrix::<2>::identity());
     let arm = Scara::paper();
-    let lp = SampledLoop::new(
-        Usde::new(0.02).unwrap(),
-        UsdeControl::new(k, eta).unwrap(),
-        1e-3,
-    )
-    .unwrap()
-    .with_on_reject(OnReject::Zero);
+    let lp = paper_usde_loop().with_on_reject(OnReject::Zero);
     let seq = inputs(50);
     let mut state = lp.init_state(&arm);
     for (input, r) in &seq[..20] {
@@ -294,16 +292,10 @@ fn zero_policy_returns_zero_and_the_estimator_sees_the_zero_it_applied() {
 
 #[test]
 fn the_estimator_is_fed_the_reported_torque_not_the_command() {
-    let (k, eta) = (Matrix::<2>::identity() * 5.0, Matrix::<2>::identity());
     let arm = Scara::paper();
-    let lp = SampledLoop::new(
-        Usde::new(0.02).unwrap(),
-        UsdeControl::new(k, eta).unwrap(),
-        1e-3,
-    )
-    .unwrap()
-    .with_torque_limits(Vector::<2>::new(2.0, 1.0))
-    .unwrap();
+    let lp = paper_usde_loop()
+        .with_torque_limits(Vector::<2>::new(2.0, 1.0))
+        .unwrap();
     let seq = inputs(200);
     // Reporting exactly the loop's own clamped command changes nothing, bit for bit.
     let own = run(&lp, &arm, &seq);
@@ -366,13 +358,7 @@ fn velocity_from_position_is_the_filtered_backward_difference() {
 
 #[test]
 fn bad_configuration_is_refused() {
-    let (k, eta) = (Matrix::<2>::identity() * 5.0, Matrix::<2>::identity());
-    let lp = SampledLoop::new(
-        Usde::new(0.02).unwrap(),
-        UsdeControl::new(k, eta).unwrap(),
-        1e-3,
-    )
-    .unwrap();
+    let lp = paper_usde_loop();
     assert!(matches!(
         lp.with_torque_limits(Vector::<2>::new(1.0, 0.0)),
         Err(Error::NonPositive {

@@ -8,7 +8,7 @@ use usde_core::compose::Kind;
 use usde_ffi::*;
 
 mod common;
-use common::last_error;
+use common::{last_error, step};
 
 fn config(kind: Kind) -> usde_controller_config {
     let estimator = kind.code();
@@ -112,27 +112,14 @@ fn a_step_through_the_abi_equals_the_rust_loop_bit_for_bit() {
             q[0] = f64::INFINITY;
         }
         let mut tau = [0.0; 2];
-        let mut status = usde_status {
-            code: usde_status_code::Ok,
-            signal: usde_signal::None,
-            joint: 0,
-            value: 0.0,
-            limit: 0.0,
-        };
-        let r = unsafe {
-            usde_controller_step(
-                ctl,
-                q.as_ptr(),
-                qd.as_ptr(),
-                1e-3,
-                null(),
-                q_d.as_ptr(),
-                zero.as_ptr(),
-                zero.as_ptr(),
-                tau.as_mut_ptr(),
-                &mut status,
-            )
-        };
+        let mut status = common::no_status();
+        let r = step(
+            ctl,
+            [Some(&q), Some(&qd), None],
+            [Some(&q_d), Some(&zero), Some(&zero)],
+            &mut tau,
+            Some(&mut status),
+        );
         assert_eq!(r, usde_result::Ok);
         let input = Input::new(Vector::from(q), Vector::from(qd), 1e-3);
         let out = lp.step(
@@ -157,20 +144,13 @@ fn a_step_through_the_abi_equals_the_rust_loop_bit_for_bit() {
     assert_eq!(est, [state.memory.estimate[0], state.memory.estimate[1]]);
     // qd may be NULL only when the controller differentiates positions.
     let mut tau = [0.0; 2];
-    let r = unsafe {
-        usde_controller_step(
-            ctl,
-            q_d.as_ptr(),
-            null(),
-            1e-3,
-            null(),
-            q_d.as_ptr(),
-            zero.as_ptr(),
-            zero.as_ptr(),
-            tau.as_mut_ptr(),
-            null_mut(),
-        )
-    };
+    let r = step(
+        ctl,
+        [Some(&q_d), None, None],
+        [Some(&q_d), Some(&zero), Some(&zero)],
+        &mut tau,
+        None,
+    );
     assert_eq!(r, usde_result::NullPointer);
     assert_eq!(unsafe { usde_controller_reset(ctl) }, usde_result::Ok);
     unsafe { usde_controller_free(ctl) };
@@ -494,33 +474,21 @@ fn null_reference_derivatives_are_zeros() {
     let (q, qd, q_d, zero) = ([0.1, -0.2], [0.3, 0.1], [0.5, 0.2], [0.0; 2]);
     for _ in 0..50 {
         let (mut ta, mut tb) = ([0.0; 2], [0.0; 2]);
-        unsafe {
-            let ra = usde_controller_step(
-                a,
-                q.as_ptr(),
-                qd.as_ptr(),
-                1e-3,
-                null(),
-                q_d.as_ptr(),
-                null(),
-                null(),
-                ta.as_mut_ptr(),
-                null_mut(),
-            );
-            let rb = usde_controller_step(
-                b,
-                q.as_ptr(),
-                qd.as_ptr(),
-                1e-3,
-                null(),
-                q_d.as_ptr(),
-                zero.as_ptr(),
-                zero.as_ptr(),
-                tb.as_mut_ptr(),
-                null_mut(),
-            );
-            assert_eq!((ra, rb), (usde_result::Ok, usde_result::Ok));
-        }
+        let ra = step(
+            a,
+            [Some(&q), Some(&qd), None],
+            [Some(&q_d), None, None],
+            &mut ta,
+            None,
+        );
+        let rb = step(
+            b,
+            [Some(&q), Some(&qd), None],
+            [Some(&q_d), Some(&zero), Some(&zero)],
+            &mut tb,
+            None,
+        );
+        assert_eq!((ra, rb), (usde_result::Ok, usde_result::Ok));
         assert_eq!(ta.map(f64::to_bits), tb.map(f64::to_bits));
         assert!(ta.iter().all(|t| t.is_finite() && *t != 0.0));
     }
@@ -559,27 +527,14 @@ fn a_rejected_tick_names_its_joint() {
     let (mut q, zero) = ([0.0; 6], [0.0; 6]);
     q[2] = f64::NAN;
     let mut tau = [0.0; 6];
-    let mut status = usde_status {
-        code: usde_status_code::Ok,
-        signal: usde_signal::None,
-        joint: 0,
-        value: 0.0,
-        limit: 0.0,
-    };
-    let r = unsafe {
-        usde_controller_step(
-            ctl,
-            q.as_ptr(),
-            zero.as_ptr(),
-            1e-3,
-            null(),
-            zero.as_ptr(),
-            null(),
-            null(),
-            tau.as_mut_ptr(),
-            &mut status,
-        )
-    };
+    let mut status = common::no_status();
+    let r = step(
+        ctl,
+        [Some(&q), Some(&zero), None],
+        [Some(&zero), None, None],
+        &mut tau,
+        Some(&mut status),
+    );
     assert_eq!(r, usde_result::Ok);
     assert_eq!(
         (status.code, status.signal, status.joint),
@@ -693,20 +648,13 @@ fn the_friction_source_the_friction_check_and_the_gains_from_c() {
     );
     let far = [2.0; 7];
     for reference in [far, zero] {
-        unsafe {
-            usde_controller_step(
-                ctl,
-                zero.as_ptr(),
-                zero.as_ptr(),
-                1e-3,
-                null(),
-                reference.as_ptr(),
-                null(),
-                null(),
-                tau.as_mut_ptr(),
-                &mut s,
-            )
-        };
+        step(
+            ctl,
+            [Some(&zero), Some(&zero), None],
+            [Some(&reference), None, None],
+            &mut tau,
+            Some(&mut s),
+        );
         assert_eq!(s.code, usde_status_code::Runaway);
         assert_eq!((s.signal, s.joint), (usde_signal::TrackingError, 0));
         assert_eq!((s.value, s.limit), (2.0, std::f64::consts::FRAC_PI_2));

@@ -8,6 +8,8 @@ use std::ptr::{null, null_mut};
 
 use usde_ffi::*;
 
+mod common;
+
 struct Counting;
 
 thread_local! {
@@ -61,13 +63,7 @@ fn the_c_step_allocates_nothing() {
         assert!(built > 0, "the counter counts");
         let (zero, q_d) = ([0.0; 7], [0.3; 7]);
         let mut tau = [0.0; 7];
-        let mut status = usde_status {
-            code: usde_status_code::Ok,
-            signal: usde_signal::None,
-            joint: 0,
-            value: 0.0,
-            limit: 0.0,
-        };
+        let mut status = common::no_status();
         let n = count(|| {
             for i in 0..2000 {
                 let t = i as f64 * 1e-3;
@@ -76,21 +72,15 @@ fn the_c_step_allocates_nothing() {
                 if i % 100 == 7 {
                     q[3] = f64::NAN;
                 }
-                let applied = if i % 2 == 0 { tau.as_ptr() } else { null() };
-                let r = unsafe {
-                    usde_controller_step(
-                        ctl,
-                        q.as_ptr(),
-                        qd.as_ptr(),
-                        1e-3,
-                        applied,
-                        q_d.as_ptr(),
-                        zero.as_ptr(),
-                        zero.as_ptr(),
-                        tau.as_mut_ptr(),
-                        &mut status,
-                    )
-                };
+                let last = tau; // the torque applied since the last tick
+                let applied = (i % 2 == 0).then_some(&last[..]);
+                let r = common::step(
+                    ctl,
+                    [Some(&q), Some(&qd), applied],
+                    [Some(&q_d), Some(&zero), Some(&zero)],
+                    &mut tau,
+                    Some(&mut status),
+                );
                 assert_eq!(r, usde_result::Ok);
             }
         });

@@ -324,53 +324,34 @@ fn constant_terms_are_recovered_exactly_while_tracking_in_both_modes() {
         last_error(&tr, d)
     );
 
-    let timing = SampledTiming {
-        duration: 1.0,
-        substeps: 10,
-        output_every: 1,
-    };
+    // Sampled at 800 Hz, exact sensors.
+    fn sampled<E: Estimator<2>, C: Controller<2>>(
+        lp: SampledLoop<E, C, 2>,
+        plant: &Plant<ConstantInertia, 2>,
+        reference: &Trajectory<2>,
+    ) -> Trace {
+        let timing = SampledTiming {
+            duration: 1.0,
+            substeps: 10,
+            output_every: 1,
+        };
+        let (exact, model) = (SensorModel::EXACT, &ConstantInertia);
+        simulate::sampled(plant, model, &lp, exact, reference, timing, &|_| {}).unwrap()
+    }
     let usde = SampledLoop::new(
         Usde::new(k).unwrap(),
         UsdeControl::new(k5, eta).unwrap(),
         1.25e-3,
-    )
-    .unwrap();
-    let tr = simulate::sampled(
-        &plant,
-        &ConstantInertia,
-        &usde,
-        SensorModel::EXACT,
-        &reference,
-        timing,
-        &|_| {},
-    )
-    .unwrap();
-    assert!(
-        last_error(&tr, eps) < 1e-10,
-        "sampled USDE: {}",
-        last_error(&tr, eps)
     );
+    let e = last_error(&sampled(usde.unwrap(), &plant, &reference), eps);
+    assert!(e < 1e-10, "sampled USDE: {e}");
     let mude = SampledLoop::new(
         Mude::new(k).unwrap(),
         MudeControl::new(k5, eta).unwrap(),
         1.25e-3,
-    )
-    .unwrap();
-    let tr = simulate::sampled(
-        &plant,
-        &ConstantInertia,
-        &mude,
-        SensorModel::EXACT,
-        &reference,
-        timing,
-        &|_| {},
-    )
-    .unwrap();
-    assert!(
-        last_error(&tr, d) < 1e-10,
-        "sampled MUDE: {}",
-        last_error(&tr, d)
     );
+    let e = last_error(&sampled(mude.unwrap(), &plant, &reference), d);
+    assert!(e < 1e-10, "sampled MUDE: {e}");
 }
 
 #[test]

@@ -1,8 +1,13 @@
 //! What the C ABI tests share.
 
-use std::ptr::null_mut;
+#![allow(dead_code)] // each test file uses some of these
 
-use usde_ffi::usde_last_error;
+use std::ptr::{null, null_mut};
+
+use usde_ffi::{
+    usde_controller, usde_controller_step, usde_last_error, usde_result, usde_signal, usde_status,
+    usde_status_code,
+};
 
 /// The thread's last error message, read as C reads it (its length first, then the text).
 pub fn last_error() -> String {
@@ -12,4 +17,43 @@ pub fn last_error() -> String {
     unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) }
         .to_string_lossy()
         .into_owned()
+}
+
+/// A status before any tick.
+pub fn no_status() -> usde_status {
+    usde_status {
+        code: usde_status_code::Ok,
+        signal: usde_signal::None,
+        joint: 0,
+        value: 0.0,
+        limit: 0.0,
+    }
+}
+
+/// One `usde_controller_step` at `dt` = 1 ms from slices, NULL where `None`: the measured
+/// `[q, qd, tau_applied]`, the reference `[q_d, qd_d, qdd_d]`, the torque out and the status.
+pub fn step(
+    ctl: *mut usde_controller,
+    [q, qd, applied]: [Option<&[f64]>; 3],
+    [q_d, qd_d, qdd_d]: [Option<&[f64]>; 3],
+    tau: &mut [f64],
+    status: Option<&mut usde_status>,
+) -> usde_result {
+    let at = |s: Option<&[f64]>| s.map_or(null(), |s| s.as_ptr());
+    let status = status.map_or(null_mut(), |s| s as *mut usde_status);
+    // SAFETY: every pointer is NULL or a live slice; `ctl` is the caller's live controller.
+    unsafe {
+        usde_controller_step(
+            ctl,
+            at(q),
+            at(qd),
+            1e-3,
+            at(applied),
+            at(q_d),
+            at(qd_d),
+            at(qdd_d),
+            tau.as_mut_ptr(),
+            status,
+        )
+    }
 }
