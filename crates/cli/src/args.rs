@@ -157,31 +157,7 @@ pub enum Command {
     /// the log's samples go through the same real-time step a drive runs, with each interval's
     /// torque as the applied torque. Writes estimate.csv, the figure estimate.svg/png and, with
     /// --threshold, intervals.csv into DIR.
-    Estimate {
-        #[command(flatten)]
-        arm: ArmArgs,
-        /// The log: delimited text (the delimiter is sniffed), by default with a header and
-        /// columns t [s], q1..qn, tau1..taun (the torque applied until the next row) and
-        /// optionally dq1..dqn or qd1..qdn; another layout with --columns or --layout. Or a
-        /// ROS 2 bag (MCAP) of sensor_msgs/msg/JointState, joints matched by name. Repeat it for a
-        /// robot that writes one text file per signal: they are joined on their time column.
-        #[arg(long, value_name = "LOG", required = true)]
-        log: Vec<PathBuf>,
-        #[command(flatten)]
-        layout: LayoutArgs,
-        /// The estimator.
-        #[arg(long, value_parser = kind())]
-        estimator: Kind,
-        #[command(flatten)]
-        filter: FilterArgs,
-        /// Mark the intervals where |estimate| of a joint exceeds this [N m or N] (contact or
-        /// collision detection).
-        #[arg(long, value_name = "VALUE")]
-        threshold: Option<f64>,
-        /// Output folder; created if missing. Nothing is left half-written on an error.
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
-    },
+    Estimate(EstimateArgs),
     /// Detect collisions along a log: the residual of an estimator of the disturbance (the
     /// GMO's by default) against a band per joint, static (--threshold) or calibrated from a
     /// contact-free log (--calibrate: its largest residual, or with --scheduled a band that
@@ -312,6 +288,35 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+/// What `usde estimate` is asked: the arm, the log and its layout, the estimator, a threshold,
+/// the output folder.
+#[derive(Debug, clap::Args)]
+pub struct EstimateArgs {
+    #[command(flatten)]
+    pub arm: ArmArgs,
+    /// The log: delimited text (the delimiter is sniffed), by default with a header and
+    /// columns t [s], q1..qn, tau1..taun (the torque applied until the next row) and
+    /// optionally dq1..dqn or qd1..qdn; another layout with --columns or --layout. Or a
+    /// ROS 2 bag (MCAP) of sensor_msgs/msg/JointState, joints matched by name. Repeat it for a
+    /// robot that writes one text file per signal: they are joined on their time column.
+    #[arg(long, value_name = "LOG", required = true)]
+    pub log: Vec<PathBuf>,
+    #[command(flatten)]
+    pub layout: LayoutArgs,
+    /// The estimator.
+    #[arg(long, value_parser = kind())]
+    pub estimator: Kind,
+    #[command(flatten)]
+    pub filter: FilterArgs,
+    /// Mark the intervals where |estimate| of a joint exceeds this [N m or N] (contact or
+    /// collision detection).
+    #[arg(long, value_name = "VALUE")]
+    pub threshold: Option<f64>,
+    /// Output folder; created if missing. Nothing is left half-written on an error.
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
 }
 
 /// Gravity, for a URDF arm.

@@ -11,7 +11,7 @@ use usde_sim::study::{self, Estimation, Source, StudyError};
 
 use crate::figures;
 use crate::output::Staging;
-use usde_cli::args::{ArmArgs, LayoutArgs};
+use usde_cli::args::{EstimateArgs, LayoutArgs};
 
 /// The files of one log as messages name them: `a.csv + b.csv`.
 pub fn shown(files: &[std::path::PathBuf]) -> String {
@@ -108,34 +108,23 @@ pub fn warn(warnings: &[String]) {
     }
 }
 
-/// What `usde estimate` was asked.
-pub struct Request<'a> {
-    pub arm: &'a ArmArgs,
-    /// The log: one file (text or a bag), or several text files joined on their time column.
-    pub log: &'a [std::path::PathBuf],
-    pub layout: &'a LayoutArgs,
-    pub estimator: study::Estimator,
-    pub threshold: Option<f64>,
-    pub out: &'a Path,
-}
-
 /// Runs the estimate and writes its files; returns a one-paragraph summary.
-pub fn run(r: &Request) -> Result<String> {
-    let named = crate::load_arm(r.arm)?;
+pub fn run(r: &EstimateArgs) -> Result<String> {
+    let named = crate::load_arm(&r.arm)?;
     let (arm, names, urdf) = (&named.arm, &named.names, named.urdf.as_ref());
     let n = arm.dof();
-    let shown = shown(r.log);
+    let shown = shown(&r.log);
     let request = Estimation {
-        estimator: r.estimator,
+        estimator: r.filter.estimator(r.estimator),
         threshold: r.threshold,
     };
-    let source = source(r.log, layout(r.layout)?)?;
+    let source = source(&r.log, layout(&r.layout)?)?;
     let done = study::estimate(arm, names, &source, &request).map_err(flagged)?;
     warn(&done.warnings);
     let (log, est, quantity, intervals) =
         (&done.log, &done.estimate, done.quantity, &done.intervals);
     figures::register_font()?;
-    let mut staging = Staging::create(r.out)?;
+    let mut staging = Staging::create(&r.out)?;
     staging.write_with("estimate.csv", |w| {
         write!(w, "t")?;
         for j in 1..=n {
@@ -164,7 +153,7 @@ pub fn run(r: &Request) -> Result<String> {
         })?;
     }
     let fig = figures::estimate_figure(
-        format!("{} from {}", r.estimator.kind.name(), shown),
+        format!("{} from {}", r.estimator.name(), shown),
         quantity,
         &log.t,
         &est.estimate,
@@ -174,13 +163,13 @@ pub fn run(r: &Request) -> Result<String> {
     figures::render(&fig, &svg, &png)?;
     figures::html::write_index(
         &mut staging,
-        format!("usde estimate: {} from {shown}", r.estimator.kind.name()),
+        format!("usde estimate: {} from {shown}", r.estimator.name()),
         format!(
             "{} rows of {n} joints ({}); the {quantity} of the {} estimator (k = {} s).",
             log.len(),
             names.join(", "),
-            r.estimator.kind.name(),
-            r.estimator.k
+            r.estimator.name(),
+            r.filter.k
         ),
         std::slice::from_ref(&fig),
         None,

@@ -217,22 +217,7 @@ fn run(cli: Cli) -> Result<()> {
             out: &out,
             budget: &budget.budget(),
         })?),
-        Command::Estimate {
-            arm,
-            log,
-            layout,
-            estimator,
-            filter,
-            threshold,
-            out,
-        } => print(estimate::run(&estimate::Request {
-            arm: &arm,
-            log: &log,
-            layout: &layout,
-            estimator: filter.estimator(estimator),
-            threshold,
-            out: &out,
-        })?),
+        Command::Estimate(args) => print(estimate::run(&args)?),
         Command::Detect {
             arm,
             log,

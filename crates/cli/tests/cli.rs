@@ -194,7 +194,7 @@ fn the_same_scenario_gives_identical_files_twice() {
     fs::write(&file, text).unwrap();
     let (a, b) = (tmp.path().join("a"), tmp.path().join("b"));
     for out in [&a, &b] {
-        let o = run(file.to_str().unwrap(), &out, &[]);
+        let o = run(file.to_str().unwrap(), out, &[]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     }
     for name in [

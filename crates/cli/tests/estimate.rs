@@ -64,7 +64,7 @@ fn estimate(log: &Path, estimator: &str, out: &Path, extra: &[&str]) -> Output {
 /// log is the loop's own.
 fn run_log(dir: &Path) -> PathBuf {
     let scenario = scenario_copy(
-        &dir,
+        dir,
         "paper-exp-sine.toml",
         "sine.toml",
         &[(
@@ -401,7 +401,7 @@ fn a_robots_own_layout_is_read_by_columns_or_a_layout_file() {
         let out = tmp.path().join(out);
         let mut args = vec!["--k", "0.3"];
         args.extend(extra);
-        let o = estimate(&log, "usde", &out, &args);
+        let o = estimate(log, "usde", &out, &args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         (
             out.join("estimate.csv"),

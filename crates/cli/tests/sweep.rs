@@ -13,16 +13,15 @@ use std::process::{Command, Stdio};
 /// paper-exp-sine, 3 s long (for speed) and with encoder noise (so that seeds matter), written
 /// into `dir`.
 fn short(dir: &Path) -> PathBuf {
-    let path = scenario_copy(
-        &dir,
+    scenario_copy(
+        dir,
         "paper-exp-sine.toml",
         "sine.toml",
         &[
             ("duration = 10.0", "duration = 3.0"),
             ("[sensor]\n", "[sensor]\nnoise_std = 1e-4\n"),
         ],
-    );
-    path
+    )
 }
 
 fn table(path: &Path) -> (Vec<String>, Vec<Vec<String>>) {

@@ -6,7 +6,8 @@ mod common;
 use common::{repo, scenario_copy, usde};
 
 use std::fs;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::process::Output;
 
 /// (value, objective, chatter, chosen) per evaluation, by the header's names.
 fn evaluations(dir: &Path) -> Vec<(f64, f64, f64, bool)> {
@@ -28,6 +29,20 @@ fn evaluations(dir: &Path) -> Vec<(f64, f64, f64, bool)> {
         .collect()
 }
 
+/// `usde tune` of `scenario`'s `param` over `range` into `out`, with `extra` flags.
+fn tune(scenario: &Path, param: &str, range: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["tune", scenario.to_str().unwrap(), "--param", param];
+    args.extend(["--range", range, "--out", out.to_str().unwrap()]);
+    args.extend(extra);
+    usde(&args)
+}
+
+/// paper-exp-sine cut to 4 s, written into `dir`.
+fn four_seconds_of_sine(dir: &Path) -> PathBuf {
+    let edit = [("duration = 10.0", "duration = 4.0")];
+    scenario_copy(dir, "paper-exp-sine.toml", "sine.toml", &edit)
+}
+
 fn chosen(e: &[(f64, f64, f64, bool)]) -> (f64, f64, f64, bool) {
     let c: Vec<_> = e.iter().filter(|x| x.3).copied().collect();
     assert_eq!(c.len(), 1, "one choice");
@@ -37,30 +52,23 @@ fn chosen(e: &[(f64, f64, f64, bool)]) -> (f64, f64, f64, bool) {
 #[test]
 fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
     let tmp = tempfile::tempdir().unwrap();
-    let scenario = scenario_copy(
-        tmp.path(),
-        "paper-exp-sine.toml",
-        "sine.toml",
-        &[("duration = 10.0", "duration = 4.0")],
-    );
+    let scenario = four_seconds_of_sine(tmp.path());
     // The whole-run objective, the best value itself: the objective's own minimum.
     let tune = |out: &Path, weight: &str| {
-        let o = usde(&[
-            "tune",
-            scenario.to_str().unwrap(),
-            "--param",
+        let o = tune(
+            &scenario,
             "gains.k",
-            "--range",
             "0.002..0.5",
-            "--chatter-weight",
-            weight,
-            "--objective",
-            "whole",
-            "--flat-tolerance",
-            "0",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+            out,
+            &[
+                "--chatter-weight",
+                weight,
+                "--objective",
+                "whole",
+                "--flat-tolerance",
+                "0",
+            ],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stdout).to_string()
     };
@@ -92,29 +100,19 @@ fn the_choice_beats_the_scan_and_chatter_moves_it_to_a_larger_k() {
 #[test]
 fn the_default_objective_discriminates_and_a_flat_one_is_declared() {
     let tmp = tempfile::tempdir().unwrap();
-    let scenario = scenario_copy(
-        tmp.path(),
-        "paper-exp-sine.toml",
-        "sine.toml",
-        &[("duration = 10.0", "duration = 4.0")],
-    );
+    let scenario = four_seconds_of_sine(tmp.path());
     let spread = |summary: &str| -> f64 {
         let at = summary.find(" spreads ").unwrap() + " spreads ".len();
         summary[at..].split(' ').next().unwrap().parse().unwrap()
     };
     let run = |objective: &str, out: &Path| {
-        let o = usde(&[
-            "tune",
-            scenario.to_str().unwrap(),
-            "--param",
+        let o = tune(
+            &scenario,
             "gains.k",
-            "--range",
             "0.002..0.025",
-            "--objective",
-            objective,
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+            out,
+            &["--objective", objective],
+        );
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stdout).to_string()
     };
@@ -154,18 +152,7 @@ fn with_seeds_each_value_scores_the_mean_over_the_seeds_as_a_sweep_does() {
         ],
     );
     let out = tmp.path().join("tune");
-    let o = usde(&[
-        "tune",
-        scenario.to_str().unwrap(),
-        "--param",
-        "gains.k",
-        "--range",
-        "0.01..0.1",
-        "--seeds",
-        "3",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = tune(&scenario, "gains.k", "0.01..0.1", &out, &["--seeds", "3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(String::from_utf8_lossy(&o.stdout).contains(" x 3 seeds"));
     let csv = fs::read_to_string(out.join("tune.csv")).unwrap();
@@ -254,17 +241,12 @@ fn bad_requests_are_named() {
         ),
     )
     .unwrap();
-    let o = usde(&[
-        "tune",
-        only.to_str().unwrap(),
-        "--param",
+    let o = tune(
+        &only,
         "gains.sigma",
-        "--range",
         "1..100",
-        "--controller",
-        "ndo",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+        &out,
+        &["--controller", "ndo"],
+    );
     assert!(String::from_utf8_lossy(&o.stderr).contains("does not list `ndo`"));
 }

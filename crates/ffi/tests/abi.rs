@@ -39,11 +39,7 @@ fn null_pointers_and_bad_parameters_are_errors_with_messages() {
     assert_eq!(dof, 2);
     let mut cfg = config(Kind::Usde);
     cfg.k = -1.0;
-    let mut ctl = null_mut();
-    assert_eq!(
-        unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
-        usde_result::InvalidArgument
-    );
+    let ctl = common::built(arm, &cfg, usde_result::InvalidArgument);
     assert!(
         last_error().contains("`k` must be positive"),
         "{}",
@@ -53,11 +49,9 @@ fn null_pointers_and_bad_parameters_are_errors_with_messages() {
     cfg.k = 0.02;
     let limits = [1.0, 0.0];
     cfg.torque_limits = limits.as_ptr();
-    assert_eq!(
-        unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
-        usde_result::InvalidArgument
-    );
+    let ctl = common::built(arm, &cfg, usde_result::InvalidArgument);
     assert!(last_error().contains("torque_limits"), "{}", last_error());
+    assert!(ctl.is_null());
     let missing = CString::new("/no/such/arm.urdf").unwrap();
     let mut other = null_mut();
     assert_eq!(
@@ -87,11 +81,7 @@ fn a_step_through_the_abi_equals_the_rust_loop_bit_for_bit() {
         gains: gains.as_ptr(),
         ..config(Kind::Mude)
     };
-    let mut ctl = null_mut();
-    assert_eq!(
-        unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
-        usde_result::Ok
-    );
+    let ctl = common::built(arm, &cfg, usde_result::Ok);
     unsafe { usde_arm_free(arm) }; // the controller keeps its own copy
     let model = Scara::paper();
     let (k, eta) = (Matrix::<2>::identity() * 5.0, Matrix::<2>::identity());
@@ -426,12 +416,9 @@ fn errors_name_the_config_fields() {
             },
         ),
     ] {
-        let mut ctl = null_mut();
-        assert_eq!(
-            unsafe { usde_controller_new(arm, &cfg, &mut ctl) },
-            usde_result::InvalidArgument
-        );
+        let ctl = common::built(arm, &cfg, usde_result::InvalidArgument);
         assert!(last_error().contains(field), "{field}: {}", last_error());
+        assert!(ctl.is_null(), "{field}: refused, nothing built");
     }
     unsafe { usde_arm_free(arm) };
 }
@@ -517,11 +504,7 @@ fn a_rejected_tick_names_its_joint() {
         unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
         usde_result::Ok
     );
-    let mut ctl = null_mut();
-    assert_eq!(
-        unsafe { usde_controller_new(arm, &config(Kind::Mude), &mut ctl) },
-        usde_result::Ok
-    );
+    let ctl = common::built(arm, &config(Kind::Mude), usde_result::Ok);
     unsafe { usde_arm_free(arm) };
     assert_eq!(status_message(ctl), "ok");
     let (mut q, zero) = ([0.0; 6], [0.0; 6]);
@@ -604,11 +587,7 @@ fn the_friction_source_the_friction_check_and_the_gains_from_c() {
     );
     assert_eq!(text(|b, l| unsafe { usde_arm_warnings(used, b, l) }), "");
 
-    let mut ctl = null_mut();
-    assert_eq!(
-        unsafe { usde_controller_new(auto, &config(Kind::Mude), &mut ctl) },
-        usde_result::Ok
-    );
+    let ctl = common::built(auto, &config(Kind::Mude), usde_result::Ok);
     assert_eq!(
         text(|b, l| unsafe { usde_controller_warnings(ctl, b, l) }),
         ""
@@ -636,16 +615,7 @@ fn the_friction_source_the_friction_check_and_the_gains_from_c() {
         assert_eq!(k[j], 40.0 * m[j * 7 + j], "joint {j}");
     }
     // A tracking error past pi/2: the runaway's status carries value and limit, and latches.
-    let (mut tau, mut s) = (
-        [0.0; 7],
-        usde_status {
-            code: usde_status_code::Ok,
-            signal: usde_signal::None,
-            joint: 0,
-            value: 0.0,
-            limit: 0.0,
-        },
-    );
+    let (mut tau, mut s) = ([0.0; 7], common::no_status());
     let far = [2.0; 7];
     for reference in [far, zero] {
         step(
@@ -666,42 +636,37 @@ fn the_friction_source_the_friction_check_and_the_gains_from_c() {
     unsafe { usde_controller_free(ctl) };
 
     // Taken anyway: capped, with the joint named; or refused.
-    let mut ctl = null_mut();
-    assert_eq!(
-        unsafe { usde_controller_new(used, &config(Kind::Mude), &mut ctl) },
-        usde_result::Ok
-    );
+    let ctl = common::built(used, &config(Kind::Mude), usde_result::Ok);
     let warned = text(|b, l| unsafe { usde_controller_warnings(ctl, b, l) });
     assert!(
         warned.contains("friction of joint `iiwa_joint_7`"),
         "{warned}"
     );
     unsafe { usde_controller_free(ctl) };
-    let refuse = usde_controller_config {
-        friction_check: 1,
-        ..config(Kind::Mude)
+    let refused = |cfg: usde_controller_config, words: &str| {
+        let mut ctl = null_mut();
+        let r = unsafe { usde_controller_new(used, &cfg, &mut ctl) };
+        assert_eq!(r, usde_result::InvalidArgument);
+        assert!(
+            ctl.is_null() && last_error().contains(words),
+            "{}",
+            last_error()
+        );
     };
-    assert_eq!(
-        unsafe { usde_controller_new(used, &refuse, &mut ctl) },
-        usde_result::InvalidArgument
+    let mude = config(Kind::Mude);
+    refused(
+        usde_controller_config {
+            friction_check: 1,
+            ..mude
+        },
+        "largest stable one",
     );
-    assert!(
-        last_error().contains("largest stable one"),
-        "{}",
-        last_error()
-    );
-    let wrong = usde_controller_config {
-        on_runaway: 2,
-        ..config(Kind::Mude)
-    };
-    assert_eq!(
-        unsafe { usde_controller_new(used, &wrong, &mut ctl) },
-        usde_result::InvalidArgument
-    );
-    assert!(
-        last_error().contains("`on_runaway` = 2"),
-        "{}",
-        last_error()
+    refused(
+        usde_controller_config {
+            on_runaway: 2,
+            ..mude
+        },
+        "`on_runaway` = 2",
     );
     unsafe {
         usde_arm_free(auto);

@@ -44,30 +44,29 @@ pub fn figures(r: &ScenarioResult, only: Option<&[Kind]>) -> Vec<Figure> {
         .find(|run| run.controller.quantity() == Quantity::LumpedDynamics)
         .copied()
         .unwrap_or(runs[0]);
-    figs.push(Figure {
-        stem: "fig4-disturbance".into(),
-        x_label: "t [s]".into(),
-        log_x: false,
-        log_y: false,
-        title: format!(
+    figs.push(Figure::over_time(
+        "fig4-disturbance",
+        format!(
             "{name}: disturbance d (eqs. 28-30, plus additive), {} run",
             base.controller.label()
         ),
-        cols: 1,
-        panels: (0..joints)
-            .map(|j| Panel {
-                title: format!("joint {}", j + 1),
-                y_label: format!("d{} [N m]", j + 1),
-                range_from: 0.0,
-                series: vec![series(
-                    format!("d{}", j + 1),
-                    TRUTH,
-                    &base.trace.t,
-                    &base.trace.d[j],
-                )],
+        1,
+        (0..joints)
+            .map(|j| {
+                Panel::new(
+                    format!("joint {}", j + 1),
+                    format!("d{} [N m]", j + 1),
+                    0.0,
+                    vec![series(
+                        format!("d{}", j + 1),
+                        TRUTH,
+                        &base.trace.t,
+                        &base.trace.d[j],
+                    )],
+                )
             })
             .collect(),
-    });
+    ));
 
     // Fig. 5: eps and the USDE's estimate (the estimator of the lumped dynamics).
     let lumped = runs
@@ -78,11 +77,11 @@ pub fn figures(r: &ScenarioResult, only: Option<&[Kind]>) -> Vec<Figure> {
         let k = u.controller;
         let mut panels = Vec::new();
         for j in 0..joints {
-            panels.push(Panel {
-                title: format!("joint {}: eps = d - H and USDE estimate", j + 1),
-                y_label: format!("eps{} [N m]", j + 1),
-                range_from: 0.0,
-                series: vec![
+            panels.push(Panel::new(
+                format!("joint {}: eps = d - H and USDE estimate", j + 1),
+                format!("eps{} [N m]", j + 1),
+                0.0,
+                vec![
                     series(
                         format!("{} eps_hat", k.label()),
                         color(k),
@@ -91,28 +90,21 @@ pub fn figures(r: &ScenarioResult, only: Option<&[Kind]>) -> Vec<Figure> {
                     ),
                     truth("eps (true)", &tr.t, &tr.eps[j]),
                 ],
-            });
-            panels.push(Panel {
-                title: format!("joint {}: estimation error", j + 1),
-                y_label: "eps_hat - eps [N m]".into(),
-                range_from: settled,
-                series: vec![series(
+            ));
+            panels.push(Panel::new(
+                format!("joint {}: estimation error", j + 1),
+                "eps_hat - eps [N m]".into(),
+                settled,
+                vec![series(
                     k.label(),
                     color(k),
                     &tr.t,
                     &difference(&tr.estimate[j], &tr.eps[j]),
                 )],
-            });
+            ));
         }
-        figs.push(Figure {
-            stem: "fig5-lumped-estimate".into(),
-            x_label: "t [s]".into(),
-            log_x: false,
-            log_y: false,
-            title: format!("{name}: lumped dynamics eps and its USDE estimate (eq. 9)"),
-            cols: 2,
-            panels,
-        });
+        let title = format!("{name}: lumped dynamics eps and its USDE estimate (eq. 9)");
+        figs.push(Figure::over_time("fig5-lumped-estimate", title, 2, panels));
     }
 
     // Fig. 6: d and the disturbance observers.
@@ -146,28 +138,26 @@ pub fn figures(r: &ScenarioResult, only: Option<&[Kind]>) -> Vec<Figure> {
                 &first.trace.t,
                 &first.trace.d[j],
             ));
-            panels.push(Panel {
-                title: format!("joint {}: d and its estimates", j + 1),
-                y_label: format!("d{} [N m]", j + 1),
-                range_from: 0.0,
-                series: est,
-            });
-            panels.push(Panel {
-                title: format!("joint {}: estimation errors", j + 1),
-                y_label: "d_hat - d [N m]".into(),
-                range_from: settled,
-                series: err,
-            });
+            panels.push(Panel::new(
+                format!("joint {}: d and its estimates", j + 1),
+                format!("d{} [N m]", j + 1),
+                0.0,
+                est,
+            ));
+            panels.push(Panel::new(
+                format!("joint {}: estimation errors", j + 1),
+                "d_hat - d [N m]".into(),
+                settled,
+                err,
+            ));
         }
-        figs.push(Figure {
-            stem: "fig6-disturbance-estimate".into(),
-            x_label: "t [s]".into(),
-            log_x: false,
-            log_y: false,
-            title: format!("{name}: disturbance d and its MUDE (eq. 20), NDO and GMO estimates"),
-            cols: 2,
+        let title = format!("{name}: disturbance d and its MUDE (eq. 20), NDO and GMO estimates");
+        figs.push(Figure::over_time(
+            "fig6-disturbance-estimate",
+            title,
+            2,
             panels,
-        });
+        ));
     }
 
     // Figs. 7 and 8: tracking; fig. 8 beside each joint's errors the last half without PD
@@ -190,18 +180,18 @@ pub fn figures(r: &ScenarioResult, only: Option<&[Kind]>) -> Vec<Figure> {
             e.push(line(k, k.label(), &tr.t, &tr.error(j)));
         }
         q.push(truth("q_d", &t0.t, &t0.q_d[j]));
-        tracking.push(Panel {
-            title: format!("joint {}", j + 1),
-            y_label: format!("q{} [rad]", j + 1),
-            range_from: 0.0,
-            series: q,
-        });
-        errors.push(Panel {
-            title: format!("joint {}", j + 1),
-            y_label: format!("e{} = q{} - q_d{} [rad]", j + 1, j + 1, j + 1),
-            range_from: settled,
-            series: e,
-        });
+        tracking.push(Panel::new(
+            format!("joint {}", j + 1),
+            format!("q{} [rad]", j + 1),
+            0.0,
+            q,
+        ));
+        errors.push(Panel::new(
+            format!("joint {}", j + 1),
+            format!("e{} = q{} - q_d{} [rad]", j + 1, j + 1, j + 1),
+            settled,
+            e,
+        ));
         if !estimators.is_empty() {
             let zoom = estimators
                 .iter()
@@ -211,32 +201,22 @@ pub fn figures(r: &ScenarioResult, only: Option<&[Kind]>) -> Vec<Figure> {
                     line(k, k.label(), &tr.t[from..], &tr.error(j)[from..])
                 })
                 .collect();
-            errors.push(Panel {
-                title: format!("joint {}: last half, without PD", j + 1),
-                y_label: format!("e{} [rad]", j + 1),
-                range_from: 0.0,
-                series: zoom,
-            });
+            errors.push(Panel::new(
+                format!("joint {}: last half, without PD", j + 1),
+                format!("e{} [rad]", j + 1),
+                0.0,
+                zoom,
+            ));
         }
     }
-    figs.push(Figure {
-        stem: "fig7-tracking".into(),
-        x_label: "t [s]".into(),
-        log_x: false,
-        log_y: false,
-        title: format!("{name}: tracking, q against q_d"),
-        cols: 1,
-        panels: tracking,
-    });
-    figs.push(Figure {
-        stem: "fig8-tracking-error".into(),
-        x_label: "t [s]".into(),
-        log_x: false,
-        log_y: false,
-        title: format!("{name}: tracking errors (right: the last half, without PD)"),
-        cols: if estimators.is_empty() { 1 } else { 2 },
-        panels: errors,
-    });
+    let title = format!("{name}: tracking, q against q_d");
+    figs.push(Figure::over_time("fig7-tracking", title, 1, tracking));
+    figs.push(Figure::over_time(
+        "fig8-tracking-error",
+        format!("{name}: tracking errors (right: the last half, without PD)"),
+        if estimators.is_empty() { 1 } else { 2 },
+        errors,
+    ));
     figs
 }
 
@@ -249,42 +229,32 @@ pub fn estimate_figure(
     estimate: &[Vec<f64>],
     threshold: Option<f64>,
 ) -> Figure {
-    let color = RGBColor(31, 119, 180);
-    let panels = estimate
+    one_column_per_joint("estimate", title, estimate, |j, e| {
+        let mut series = vec![series(format!("{quantity}{}", j + 1), SINGLE, t, e)];
+        if let (Some(th), Some(&t0), Some(&t1)) = (threshold, t.first(), t.last()) {
+            for (label, y) in [(format!("±{th}"), th), (String::new(), -th)] {
+                let red = RGBColor(200, 40, 40);
+                series.push(Series::line(label, red, vec![(t0, y), (t1, y)]).dashed());
+            }
+        }
+        Panel::joint(j, format!("{quantity}{} [N m]", j + 1), series)
+    })
+}
+
+/// A figure over time of one panel per joint, in one column: `panel(j, x_j)` for each joint's
+/// signal `x_j`.
+fn one_column_per_joint(
+    stem: &str,
+    title: String,
+    signals: &[Vec<f64>],
+    panel: impl Fn(usize, &[f64]) -> Panel,
+) -> Figure {
+    let panels = signals
         .iter()
         .enumerate()
-        .map(|(j, e)| {
-            let mut series = vec![series(format!("{quantity}{}", j + 1), color, t, e)];
-            if let (Some(th), Some(&t0), Some(&t1)) = (threshold, t.first(), t.last()) {
-                for (label, y) in [(format!("±{th}"), th), (String::new(), -th)] {
-                    series.push(Series {
-                        label,
-                        color: RGBColor(200, 40, 40),
-                        dash: Some((6, 4)),
-                        marker: None,
-                        points: vec![(t0, y), (t1, y)],
-                        band: Vec::new(),
-                        unstable: Vec::new(),
-                    });
-                }
-            }
-            Panel {
-                title: format!("joint {}", j + 1),
-                y_label: format!("{quantity}{} [N m]", j + 1),
-                range_from: f64::NEG_INFINITY,
-                series,
-            }
-        })
+        .map(|(j, x)| panel(j, x))
         .collect();
-    Figure {
-        stem: "estimate".into(),
-        x_label: "t [s]".into(),
-        log_x: false,
-        log_y: false,
-        title,
-        cols: 1,
-        panels,
-    }
+    Figure::over_time(stem, title, 1, panels)
 }
 
 /// `usde detect`'s figure: per joint, the residual, its band `±b(t)` (dashed) and each contact
@@ -296,57 +266,35 @@ pub fn detect_figure(
     band: &[Vec<f64>],
     contacts: &[(f64, f64)],
 ) -> Figure {
-    let panels = residual
-        .iter()
-        .enumerate()
-        .map(|(j, r)| {
-            let red = RGBColor(200, 40, 40);
-            let mut series = vec![series(format!("r{}", j + 1), RGBColor(31, 119, 180), t, r)];
-            let minus: Vec<f64> = band[j].iter().map(|b| -b).collect();
-            for (label, y) in [("band ±b".to_string(), &band[j]), (String::new(), &minus)] {
-                let mut s = super::series(label, red, t, y);
-                s.dash = Some((6, 4));
-                series.push(s);
-            }
-            let h = r.iter().chain(&band[j]).fold(0.0f64, |m, x| {
-                if x.is_finite() {
-                    m.max(x.abs())
-                } else {
-                    m
-                }
-            });
-            for (i, &(a, b)) in contacts.iter().enumerate() {
-                series.push(Series {
-                    label: if i == 0 {
-                        "contact".into()
+    one_column_per_joint("detect", title, residual, |j, r| {
+        let red = RGBColor(200, 40, 40);
+        let mut series = vec![series(format!("r{}", j + 1), SINGLE, t, r)];
+        let minus: Vec<f64> = band[j].iter().map(|b| -b).collect();
+        for (label, y) in [("band ±b".to_string(), &band[j]), (String::new(), &minus)] {
+            series.push(super::series(label, red, t, y).dashed());
+        }
+        let h =
+            r.iter().chain(&band[j]).fold(
+                0.0f64,
+                |m, x| {
+                    if x.is_finite() {
+                        m.max(x.abs())
                     } else {
-                        String::new()
-                    },
-                    color: RGBColor(255, 127, 14),
-                    dash: None,
-                    marker: None,
-                    points: vec![(a, h), (b, h)],
-                    band: vec![(a, -h, h), (b, -h, h)],
-                    unstable: Vec::new(),
-                });
-            }
-            Panel {
-                title: format!("joint {}", j + 1),
-                y_label: format!("r{} [N m]", j + 1),
-                range_from: f64::NEG_INFINITY,
-                series,
-            }
-        })
-        .collect();
-    Figure {
-        stem: "detect".into(),
-        x_label: "t [s]".into(),
-        log_x: false,
-        log_y: false,
-        title,
-        cols: 1,
-        panels,
-    }
+                        m
+                    }
+                },
+            );
+        for (i, &(a, b)) in contacts.iter().enumerate() {
+            let label = if i == 0 { "contact" } else { "" };
+            let orange = RGBColor(255, 127, 14);
+            let span = Series::line(label, orange, vec![(a, h), (b, h)]);
+            series.push(Series {
+                band: vec![(a, -h, h), (b, -h, h)],
+                ..span
+            });
+        }
+        Panel::joint(j, format!("r{} [N m]", j + 1), series)
+    })
 }
 
 /// `usde identify`'s validation figure: per joint, the measured torque (dashed, drawn last)
@@ -368,11 +316,11 @@ pub fn identify_figure(
                 &nominal.measured[j],
             );
             measured.dash = Some((6, 4));
-            Panel {
-                title: name.clone(),
-                y_label: "tau [N m]".into(),
-                range_from: f64::NEG_INFINITY,
-                series: vec![
+            Panel::new(
+                name.clone(),
+                "tau [N m]".into(),
+                f64::NEG_INFINITY,
+                vec![
                     series(
                         "nominal URDF",
                         RGBColor(230, 120, 20),
@@ -381,13 +329,13 @@ pub fn identify_figure(
                     ),
                     series(
                         "identified",
-                        RGBColor(31, 119, 180),
+                        SINGLE,
                         &identified.t,
                         &identified.predicted[j],
                     ),
                     measured,
                 ],
-            }
+            )
         })
         .collect();
     Figure {
@@ -461,11 +409,11 @@ pub fn sweep_figure(
             .into_iter()
             .map(|(metric, lines)| {
                 let (title, y_label) = metric_label(metric, linear);
-                Panel {
+                Panel::new(
                     title,
                     y_label,
-                    range_from: f64::NEG_INFINITY,
-                    series: lines
+                    f64::NEG_INFINITY,
+                    lines
                         .into_iter()
                         .map(|l| Series {
                             label: l.controller.label().to_string(),
@@ -477,7 +425,7 @@ pub fn sweep_figure(
                             unstable: l.unstable,
                         })
                         .collect(),
-                }
+                )
             })
             .collect(),
     }
@@ -515,15 +463,14 @@ pub fn tune_figure(
                     unstable: Vec::new(),
                 }];
                 if lo <= hi {
-                    series.push(Series {
-                        label: format!("{param} = {chosen:.4}"),
-                        color: RGBColor(200, 40, 40),
-                        dash: Some((6, 4)),
-                        marker: None,
-                        points: vec![(chosen, lo), (chosen, hi)],
-                        band: Vec::new(),
-                        unstable: Vec::new(),
-                    });
+                    series.push(
+                        Series::line(
+                            format!("{param} = {chosen:.4}"),
+                            RGBColor(200, 40, 40),
+                            vec![(chosen, lo), (chosen, hi)],
+                        )
+                        .dashed(),
+                    );
                 }
                 // "quantity, how averaged [unit]" labels its axis "quantity [unit]".
                 let y_label = match (title.split_once(", "), title.rfind(" [")) {
@@ -532,12 +479,7 @@ pub fn tune_figure(
                     }
                     _ => title.clone(),
                 };
-                Panel {
-                    y_label,
-                    title: title.clone(),
-                    range_from: f64::NEG_INFINITY,
-                    series,
-                }
+                Panel::new(title.clone(), y_label, f64::NEG_INFINITY, series)
             })
             .collect(),
     }
@@ -559,14 +501,16 @@ pub fn histogram_figure(
     x_label: &str,
     panels: Vec<HistogramPanel>,
 ) -> Figure {
-    let blue = RGBColor(31, 119, 180);
+    // The bins in blue; the marks (percentiles, the budget) each in its own colour.
+    let blue = SINGLE;
+    let (grey, red) = (RGBColor(90, 90, 90), RGBColor(200, 40, 40));
     let marks = [
-        RGBColor(90, 90, 90),
-        RGBColor(44, 160, 44),
+        grey,
+        PALETTE[3],
         RGBColor(255, 127, 14),
-        RGBColor(148, 103, 189),
-        RGBColor(200, 40, 40),
-        RGBColor(0, 0, 0),
+        PALETTE[4],
+        red,
+        TRUTH,
     ];
     let panels = panels
         .into_iter()
@@ -585,32 +529,14 @@ pub fn histogram_figure(
                 outline.push((hi, floor));
             }
             let top = p.bins.iter().map(|b| b.2).max().unwrap_or(1).max(1) as f64;
-            let mut series = vec![Series {
-                label: "ticks per bin".into(),
-                color: blue,
-                dash: None,
-                marker: None,
-                points: outline,
-                band: Vec::new(),
-                unstable: Vec::new(),
-            }];
+            let mut series = vec![Series::line("ticks per bin", blue, outline)];
             for (i, (label, x)) in p.marks.into_iter().enumerate() {
-                series.push(Series {
-                    label,
-                    color: marks[i % marks.len()],
-                    dash: Some((6, 4)),
-                    marker: None,
-                    points: vec![(x, floor), (x, top)],
-                    band: Vec::new(),
-                    unstable: Vec::new(),
-                });
+                series.push(
+                    Series::line(label, marks[i % marks.len()], vec![(x, floor), (x, top)])
+                        .dashed(),
+                );
             }
-            Panel {
-                title: p.title,
-                y_label: "ticks".into(),
-                range_from: f64::NEG_INFINITY,
-                series,
-            }
+            Panel::new(p.title, "ticks".into(), f64::NEG_INFINITY, series)
         })
         .collect();
     Figure {

@@ -165,9 +165,7 @@ fn json_str(s: &str) -> String {
 fn numbers(out: &mut String, v: impl Iterator<Item = f64>) {
     out.push('[');
     for (i, x) in v.enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
+        comma(out, i);
         if x.is_finite() {
             let _ = write!(out, "{}", short(x));
         } else {
@@ -266,13 +264,18 @@ fn shared_columns(series: &[Series]) -> Option<(Vec<f64>, Vec<Vec<f64>>)> {
     Some((x, out))
 }
 
+/// A comma before every item but the first (`i` is the item's index).
+fn comma(out: &mut String, i: usize) {
+    if i > 0 {
+        out.push(',');
+    }
+}
+
 /// The figures as JSON for the page's script.
 fn figures_json(figures: &[Figure]) -> String {
     let mut out = String::from("[");
     for (i, f) in figures.iter().enumerate() {
-        if i > 0 {
-            out.push(',');
-        }
+        comma(&mut out, i);
         let _ = write!(
             out,
             "{{\"stem\":{},\"title\":{},\"x_label\":{},\"log_x\":{},\"log_y\":{},\"panels\":[",
@@ -284,9 +287,7 @@ fn figures_json(figures: &[Figure]) -> String {
         );
         let mut last_x: Option<Vec<f64>> = None;
         for (k, p) in f.panels.iter().enumerate() {
-            if k > 0 {
-                out.push(',');
-            }
+            comma(&mut out, k);
             let _ = write!(
                 out,
                 "{{\"title\":{},\"y_label\":{},",
@@ -305,9 +306,7 @@ fn figures_json(figures: &[Figure]) -> String {
                 out.push_str(",\"series\":[");
                 let mut line = lines.into_iter();
                 for (m, s) in p.series.iter().enumerate() {
-                    if m > 0 {
-                        out.push(',');
-                    }
+                    comma(&mut out, m);
                     style_json(&mut out, s);
                     out.push_str(",\"y\":");
                     numbers(&mut out, line.next().unwrap_or_default().into_iter());
@@ -326,9 +325,7 @@ fn figures_json(figures: &[Figure]) -> String {
             last_x = None;
             out.push_str("\"series\":[");
             for (m, s) in p.series.iter().enumerate() {
-                if m > 0 {
-                    out.push(',');
-                }
+                comma(&mut out, m);
                 series_json(&mut out, s);
             }
             out.push_str("]}");

@@ -26,11 +26,14 @@ use usde_sim::Kind;
 
 pub(super) const TRUTH: RGBColor = RGBColor(0, 0, 0);
 
+/// The colour of a figure with one series (the palette's blue, the USDE's).
+pub(super) const SINGLE: RGBColor = RGBColor(31, 119, 180);
+
 /// The controllers' colours, in the order of [`Kind::ALL`] (then around again).
 pub(super) const PALETTE: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
     RGBColor(230, 126, 34),
-    RGBColor(31, 119, 180),
+    SINGLE,
     RGBColor(44, 160, 44),
     RGBColor(148, 103, 189),
     RGBColor(140, 86, 75),
@@ -109,16 +112,78 @@ pub struct Figure {
     panels: Vec<Panel>,
 }
 
-pub(super) fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[f64]) -> Series {
-    Series {
-        label: label.into(),
-        color,
-        dash: None,
-        marker: None,
-        points: t.iter().copied().zip(y.iter().copied()).collect(),
-        band: Vec::new(),
-        unstable: Vec::new(),
+impl Panel {
+    /// A panel of `series`, its y-range set by the points at `t >= range_from`.
+    pub(super) fn new(
+        title: String,
+        y_label: String,
+        range_from: f64,
+        series: Vec<Series>,
+    ) -> Self {
+        Panel {
+            title,
+            y_label,
+            range_from,
+            series,
+        }
     }
+
+    /// Joint `j`'s panel (0-based; titled from 1) of `series`, its range from every point.
+    pub(super) fn joint(j: usize, y_label: String, series: Vec<Series>) -> Self {
+        Panel::new(
+            format!("joint {}", j + 1),
+            y_label,
+            f64::NEG_INFINITY,
+            series,
+        )
+    }
+}
+
+impl Figure {
+    /// A figure over time (`t [s]`, linear axes) of `panels` in `cols` columns.
+    pub(super) fn over_time(stem: &str, title: String, cols: usize, panels: Vec<Panel>) -> Self {
+        Figure {
+            stem: stem.into(),
+            x_label: "t [s]".into(),
+            log_x: false,
+            log_y: false,
+            title,
+            cols,
+            panels,
+        }
+    }
+}
+
+impl Series {
+    /// A solid line through `points`: no markers, band or unstable runs.
+    pub(super) fn line(label: impl Into<String>, color: RGBColor, points: Vec<(f64, f64)>) -> Self {
+        Series {
+            label: label.into(),
+            color,
+            dash: None,
+            marker: None,
+            points,
+            band: Vec::new(),
+            unstable: Vec::new(),
+        }
+    }
+
+    /// The same line dashed (6 px on, 4 off).
+    pub(super) fn dashed(self) -> Self {
+        Series {
+            dash: Some((6, 4)),
+            ..self
+        }
+    }
+}
+
+/// The line `y(t)`.
+pub(super) fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[f64]) -> Series {
+    Series::line(
+        label,
+        color,
+        t.iter().copied().zip(y.iter().copied()).collect(),
+    )
 }
 
 /// Each controller's marker and its place among the others' (PD's line has none), so that

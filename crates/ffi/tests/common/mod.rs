@@ -5,8 +5,8 @@
 use std::ptr::{null, null_mut};
 
 use usde_ffi::{
-    usde_controller, usde_controller_step, usde_last_error, usde_result, usde_signal, usde_status,
-    usde_status_code,
+    usde_arm, usde_controller, usde_controller_config, usde_controller_new, usde_controller_step,
+    usde_last_error, usde_result, usde_signal, usde_status, usde_status_code,
 };
 
 /// The thread's last error message, read as C reads it (its length first, then the text).
@@ -56,4 +56,18 @@ pub fn step(
             status,
         )
     }
+}
+
+/// `usde_controller_new` of `cfg` on `arm`, asserted to return `expect`; the controller (NULL
+/// when refused).
+pub fn built(
+    arm: *const usde_arm,
+    cfg: &usde_controller_config,
+    expect: usde_result,
+) -> *mut usde_controller {
+    let mut ctl = null_mut();
+    // SAFETY: `arm` is the caller's live arm, `cfg` a live config.
+    let r = unsafe { usde_controller_new(arm, cfg, &mut ctl) };
+    assert_eq!(r, expect, "{}", last_error());
+    ctl
 }

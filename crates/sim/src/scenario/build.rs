@@ -240,14 +240,14 @@ fn setup<const N: usize, P: RobotModel<N>>(s: &Spec, model: P) -> Arc<Setup<P, N
                 .additive
                 .iter()
                 .map(|a| match a {
-                    AdditiveValues::Sine {
+                    AdditiveSpec::Sine {
                         amplitude,
                         frequency,
                     } => Additive::Sine {
                         amplitude: vector(amplitude),
                         frequency: *frequency,
                     },
-                    AdditiveValues::Constant { value } => Additive::Constant {
+                    AdditiveSpec::Constant { value } => Additive::Constant {
                         value: vector(value),
                     },
                 })
@@ -255,11 +255,11 @@ fn setup<const N: usize, P: RobotModel<N>>(s: &Spec, model: P) -> Arc<Setup<P, N
             torque_limits: s.torque_limits.as_deref().map(vector),
         },
         reference: match &s.reference {
-            ReferenceValues::Sine { amplitude, omega } => Trajectory::Sine {
+            ReferenceSpec::Sine { amplitude, omega } => Trajectory::Sine {
                 amplitude: vector(amplitude),
                 omega: *omega,
             },
-            ReferenceValues::Step {
+            ReferenceSpec::Step {
                 target,
                 start,
                 smoothing,

@@ -38,8 +38,8 @@ use crate::reference::Trajectory;
 use crate::sensor::SensorModel;
 use crate::simulate::{self, ContinuousTiming, SampledTiming, SimError, Stopped};
 use crate::trace::Trace;
-use schema::{FeedbackName, ScalarName};
-use spec::{AdditiveValues, Arm, Check, ReferenceValues, Spec, Timing};
+use schema::{AdditiveSpec, FeedbackName, ReferenceSpec, ScalarName};
+use spec::{Arm, Check, Spec, Timing};
 
 /// The one reader of the files a scenario names (`plant.urdf`, `controller_model.urdf`), for the
 /// scenario file `source`: a relative path is taken from that file's folder, and its error says

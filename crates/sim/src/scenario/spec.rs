@@ -90,8 +90,10 @@ pub(crate) struct Spec {
     pub(crate) controllers: Vec<Kind>,
     pub(crate) arm: Arm,
     pub(crate) friction: Option<FrictionValues>,
-    pub(crate) additive: Vec<AdditiveValues>,
-    pub(crate) reference: ReferenceValues,
+    /// The additive disturbances, checked.
+    pub(crate) additive: Vec<AdditiveSpec>,
+    /// The reference, checked.
+    pub(crate) reference: ReferenceSpec,
     /// The filter constant `k` of the USDE, MUDE and GMO.
     pub(crate) k: f64,
     pub(crate) eta: Vec<f64>,
@@ -112,27 +114,6 @@ pub(crate) struct FrictionValues {
     pub(crate) zeta: Vec<f64>,
     pub(crate) psi: Vec<f64>,
     pub(crate) sign: FrictionSign,
-}
-
-/// An additive disturbance, checked.
-#[derive(Debug, Clone)]
-pub(crate) enum AdditiveValues {
-    Sine { amplitude: Vec<f64>, frequency: f64 },
-    Constant { value: Vec<f64> },
-}
-
-/// The reference, checked.
-#[derive(Debug, Clone)]
-pub(crate) enum ReferenceValues {
-    Sine {
-        amplitude: Vec<f64>,
-        omega: f64,
-    },
-    Step {
-        target: Vec<f64>,
-        start: f64,
-        smoothing: f64,
-    },
 }
 
 impl Spec {
@@ -221,11 +202,11 @@ impl Spec {
                 AdditiveSpec::Sine {
                     amplitude,
                     frequency,
-                } => AdditiveValues::Sine {
+                } => AdditiveSpec::Sine {
                     amplitude: check.values(&format!("{field}.amplitude"), amplitude, n, false)?,
                     frequency: check.positive(&format!("{field}.frequency"), *frequency)?,
                 },
-                AdditiveSpec::Constant { value } => AdditiveValues::Constant {
+                AdditiveSpec::Constant { value } => AdditiveSpec::Constant {
                     value: check.values(&format!("{field}.value"), value, n, false)?,
                 },
             });
@@ -249,7 +230,7 @@ impl Spec {
                      not a finite number"
                 );
                 accelerating("reference.omega", what, largest(&amplitude), omega * omega)?;
-                ReferenceValues::Sine { amplitude, omega }
+                ReferenceSpec::Sine { amplitude, omega }
             }
             ReferenceSpec::Step {
                 target,
@@ -264,7 +245,7 @@ impl Spec {
                 );
                 let scale = 1.0 / (smoothing * smoothing);
                 accelerating("reference.smoothing", what, largest(&target), scale)?;
-                ReferenceValues::Step {
+                ReferenceSpec::Step {
                     target,
                     start: check.finite("reference.start", *start)?,
                     smoothing,
