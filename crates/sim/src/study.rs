@@ -127,7 +127,7 @@ impl Source {
     pub fn read(&self, joints: &[String]) -> Result<(Log, Vec<String>), StudyError> {
         let name = self.name();
         let log = match self {
-            Source::Files { files, layout } => Log::open_files(files.clone(), joints, layout)
+            Source::Files { files, layout } => Log::open_files(files, joints, layout)
                 .map_err(|e| StudyError::Log(e.to_string()))?,
             Source::Arrays { t, q, dq, tau, .. } => {
                 arrays(&name, t, q, dq.as_ref(), tau, joints.len())?

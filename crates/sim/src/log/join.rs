@@ -10,15 +10,15 @@ impl Log {
     /// time column (the layout's `t`, else `t`) row for row; their columns are joined and read
     /// as one file in `layout`. A time column is kept once; any other name in two files is an
     /// error, as are files of different lengths or times.
-    pub fn read_files(
-        files: &[(String, String)],
+    pub fn read_files<N: AsRef<str>, T: AsRef<str>>(
+        files: &[(N, T)],
         joints: &[String],
         layout: &Layout,
     ) -> Result<Self, LogError> {
         if files.len() == 1 {
-            return Log::read(&files[0].0, &files[0].1, joints, layout);
+            return Log::read(files[0].0.as_ref(), files[0].1.as_ref(), joints, layout);
         }
-        let all: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
+        let all: Vec<&str> = files.iter().map(|f| f.0.as_ref()).collect();
         let joined = all.join(" + ");
         let time = match &layout.time {
             None => "t".to_string(),
@@ -35,6 +35,7 @@ impl Log {
         // The time of each row as the first file has it, and where.
         let mut times: Vec<(f64, usize)> = Vec::new();
         for (k, (name, text)) in files.iter().enumerate() {
+            let (name, text) = (name.as_ref(), text.as_ref());
             let fail = |m: String| LogError(format!("{name}: {m}"));
             let (body, byte, _) = delimited(text, layout);
             let body = body.as_ref();
@@ -84,7 +85,7 @@ impl Log {
                     let Some(&(t0, line0)) = times.get(r) else {
                         return Err(fail(format!(
                             "it has more rows than {} ({}): joined files have the same rows",
-                            files[0].0,
+                            files[0].0.as_ref(),
                             times.len()
                         )));
                     };
@@ -92,7 +93,7 @@ impl Log {
                         return Err(fail(format!(
                             "line {line}: t = {t}, but {} has t = {t0} on its line {line0}: joined \
                              files have the same times row for row",
-                            files[0].0
+                            files[0].0.as_ref()
                         )));
                     }
                     rows[r].extend(
@@ -108,7 +109,7 @@ impl Log {
             if k > 0 && count != times.len() {
                 return Err(fail(format!(
                     "it has {count} rows, {} has {}: joined files have the same rows",
-                    files[0].0,
+                    files[0].0.as_ref(),
                     times.len()
                 )));
             }

@@ -110,23 +110,23 @@ impl Log {
     /// Reads one log from the bytes of its files `(name, bytes)`: one file as [`Log::open`]
     /// reads it, several as text files of one loop joined on time ([`Log::read_files`]).
     pub fn open_files(
-        files: Vec<(String, Vec<u8>)>,
+        files: &[(String, Vec<u8>)],
         joints: &[String],
         layout: &Layout,
     ) -> Result<Self, LogError> {
-        if let [(name, bytes)] = files.as_slice() {
+        if let [(name, bytes)] = files {
             return Log::open(name, bytes, joints, layout);
         }
         let mut texts = Vec::new();
         for (name, bytes) in files {
-            if is_mcap(&bytes) {
+            if is_mcap(bytes) {
                 return Err(LogError(format!(
                     "{name}: a bag is a log of its own; several files of one log are text files joined on time"
                 )));
             }
-            let text = String::from_utf8(bytes)
+            let text = std::str::from_utf8(bytes)
                 .map_err(|_| LogError(format!("{name}: not UTF-8 text")))?;
-            texts.push((name, text));
+            texts.push((name.as_str(), text));
         }
         Log::read_files(&texts, joints, layout)
     }
