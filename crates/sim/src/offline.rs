@@ -75,17 +75,23 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
         period,
     };
     let error = |e: usde_core::error::Error| LogError(e.to_string());
+    // The period a drive would measure: since the last row with a time (a NaN or infinite
+    // time is a row skipped, not a clock).
+    let mut last_time: Option<f64> = None;
     for i in 0..log.len() {
         for j in 0..n {
             q[j] = log.q[j][i];
             qd[j] = log.qd.as_ref().map_or(0.0, |v| v[j][i]);
             applied[j] = if i == 0 { 0.0 } else { log.tau[j][i - 1] };
         }
-        let dt = if i == 0 {
-            period
-        } else {
-            log.t[i] - log.t[i - 1]
+        let dt = match last_time {
+            None if i == 0 => period,
+            None => f64::NAN,
+            Some(t) => log.t[i] - t,
         };
+        if log.t[i].is_finite() {
+            last_time = Some(log.t[i]);
+        }
         let status = observer.step(&q, &qd, dt, &applied).map_err(error)?;
         observer.estimate(&mut est).map_err(error)?;
         observer.residual(&mut res).map_err(error)?;
@@ -96,6 +102,16 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
             column.push(*x);
         }
         out.status.push(status);
+    }
+    // An estimate of no used sample is no answer: said, not written out empty.
+    if out.status.iter().filter(|s| s.is_ok()).take(2).count() < 2 {
+        let first = out.status.iter().position(|s| !s.is_ok()).unwrap_or(0);
+        return Err(LogError(format!(
+            "the estimator skipped every row (the first, {} {}: {}); nothing to estimate from",
+            log.row,
+            log.lines.get(first).copied().unwrap_or(first + 1),
+            out.status[first]
+        )));
     }
     Ok(out)
 }

@@ -175,6 +175,10 @@ impl Default for Layout {
     }
 }
 
+/// The most columns a layout may name by number (a robot's log has tens to hundreds): a range
+/// beyond it is refused before anything is allocated for it.
+pub const MAX_COLUMNS: usize = 10_000;
+
 /// The keys of a layout, in the order the docs list them.
 const KEYS: [&str; 15] = [
     "topic",
@@ -368,10 +372,16 @@ impl Layout {
 /// A column selector from a layout value.
 pub(super) fn columns(v: &toml::Value) -> Result<Columns, String> {
     let number = |i: i64| -> Result<usize, String> {
-        usize::try_from(i)
+        let n = usize::try_from(i)
             .ok()
             .filter(|&n| n >= 1)
-            .ok_or_else(|| format!("column {i}: columns are numbered from 1"))
+            .ok_or_else(|| format!("column {i}: columns are numbered from 1"))?;
+        if n > MAX_COLUMNS {
+            return Err(format!(
+                "column {i}: a log has at most {MAX_COLUMNS} columns"
+            ));
+        }
+        Ok(n)
     };
     match v {
         toml::Value::Integer(i) => Ok(Columns::Numbers(vec![number(*i)?])),

@@ -33,7 +33,7 @@ mod join;
 mod layout;
 mod text;
 
-pub use layout::{Columns, Delimiter, Header, Layout, Signal, Time, TimeUnit};
+pub use layout::{Columns, Delimiter, Header, Layout, Signal, Time, TimeUnit, MAX_COLUMNS};
 
 /// The largest log file read \[bytes\]: a robot's log is far larger than a URDF or a scenario
 /// (ten minutes at 1 kHz of a 7-joint arm is about 250 MB of text).
@@ -139,6 +139,26 @@ impl Log {
         if !self.t.windows(2).any(|w| w[1] > w[0]) {
             return Err(fail("the log's time never increases".into()));
         }
+        // Two rows with every value finite: else every row would be skipped, and an empty
+        // result is no answer.
+        let finite = |i: usize| {
+            let signals = self
+                .q
+                .iter()
+                .chain(&self.tau)
+                .chain(self.qd.iter().flatten());
+            self.t[i].is_finite() && signals.into_iter().all(|x| x[i].is_finite())
+        };
+        let usable = (0..self.len()).filter(|&i| finite(i)).take(2).count();
+        if usable < 2 {
+            let bad = (0..self.len()).find(|&i| !finite(i)).unwrap_or(0);
+            return Err(fail(format!(
+                "fewer than two rows with every value finite (the first bad one: {} {}): \
+                 every row would be skipped",
+                self.row,
+                self.lines.get(bad).copied().unwrap_or(bad + 1)
+            )));
+        }
         Ok(())
     }
 
@@ -188,14 +208,37 @@ impl Log {
         dt.sort_by(f64::total_cmp);
         let median = dt.get(dt.len() / 2).copied().unwrap_or(0.0);
         let mut out = Vec::new();
-        for i in 1..self.t.len() {
-            let d = self.t[i] - self.t[i - 1];
-            let line = format!(
+        let line_of = |i: usize| {
+            format!(
                 "{} {}",
                 self.row,
                 self.lines.get(i).copied().unwrap_or(i + 1)
-            );
-            if d.is_nan() || d <= 0.0 {
+            )
+        };
+        // The last finite time before each row (a NaN or infinite time is no clock to compare
+        // the next row with).
+        let mut before = self.t.first().copied().filter(|t| t.is_finite());
+        if !self.t.first().is_some_and(|t| t.is_finite()) && !self.t.is_empty() {
+            out.push(format!(
+                "{}: t = {} is not a time (the row is skipped)",
+                line_of(0),
+                self.t[0]
+            ));
+        }
+        for i in 1..self.t.len() {
+            let line = line_of(i);
+            if !self.t[i].is_finite() {
+                out.push(format!(
+                    "{line}: t = {} is not a time (the row is skipped)",
+                    self.t[i]
+                ));
+                continue;
+            }
+            let Some(previous) = before.replace(self.t[i]) else {
+                continue;
+            };
+            let d = self.t[i] - previous;
+            if d <= 0.0 {
                 let what = if d == 0.0 {
                     "repeats"
                 } else {
@@ -204,12 +247,12 @@ impl Log {
                 out.push(format!(
                     "{line}: t = {} s {what} the previous row's {} s (the row is skipped)",
                     seconds(self.t[i]),
-                    seconds(self.t[i - 1])
+                    seconds(previous)
                 ));
             } else if median > 0.0 && d > 5.0 * median {
                 out.push(format!(
                     "{line}: a gap of {d:.4e} s after t = {} s ({:.1} median intervals)",
-                    seconds(self.t[i - 1]),
+                    seconds(previous),
                     d / median
                 ));
             }

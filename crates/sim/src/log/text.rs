@@ -328,6 +328,47 @@ impl Log {
             &["qd_meas", "dq", "qd"],
             layout.dq.is_some(),
         )?;
+        // No column holds two signals (the time column taken as q1, say).
+        let mut owner: Vec<(usize, String)> = Vec::new();
+        let named = |cols: &[usize], what: &str| -> Vec<(usize, String)> {
+            match cols {
+                [c] if what == "t" => vec![(*c, "t".to_string())],
+                _ => cols
+                    .iter()
+                    .enumerate()
+                    .map(|(j, c)| (*c, format!("{what} of joint `{}`", joints[j])))
+                    .collect(),
+            }
+        };
+        let mut claims = t_col.map(|c| named(&[c], "t")).unwrap_or_default();
+        claims.extend(named(&q_cols, "q"));
+        claims.extend(named(&tau_cols, "tau"));
+        if let Some((cols, ..)) = &qd {
+            claims.extend(named(cols, "dq"));
+        }
+        for (c, what) in claims {
+            if let Some((_, first)) = owner.iter().find(|(o, _)| *o == c) {
+                return Err(fail(format!(
+                    "column {} is both {first} and {what}: each column holds one signal",
+                    column_name_of(header.as_ref(), c)
+                )));
+            }
+            owner.push((c, what));
+        }
+        // A log of more joints than the arm's, read by the default names: refused, not cut.
+        if layout.q.is_none() && layout.tau.is_none() {
+            let more = ["q_meas", "q", "tau_applied", "tau"]
+                .iter()
+                .map(|p| format!("{p}{}", dof + 1))
+                .find(|c| fields.position(c).is_some());
+            if let Some(c) = more {
+                return Err(fail(format!(
+                    "it has a column `{c}`: a log of more joints than the arm's {dof} ({}); give \
+                     the arm it was recorded on, or a layout naming the columns to use",
+                    joints.join(", ")
+                )));
+            }
+        }
         // The file's line of each record: the reader skips blank lines.
         let lines: Vec<usize> = text
             .lines()
@@ -344,10 +385,7 @@ impl Log {
             lines: Vec::new(),
             row: "line",
         };
-        let column_name = |c: usize| match &header {
-            Some(h) => format!("`{}`", &h[c]),
-            None => format!("{}", c + 1),
-        };
+        let column_name = |c: usize| column_name_of(header.as_ref(), c);
         // A time in ms, us or ns counts from the first row, in integers when both are (exact
         // where an epoch in ns has more digits than an f64 holds).
         let mut t0: Option<(Option<i64>, f64)> = None;
@@ -388,5 +426,13 @@ impl Log {
         }
         log.check(&fail)?;
         Ok(log)
+    }
+}
+
+/// Column `c` (0-based) as a message names it: its header name, else its number from 1.
+fn column_name_of(header: Option<&csv::StringRecord>, c: usize) -> String {
+    match header.and_then(|h| h.get(c)) {
+        Some(name) => format!("`{name}`"),
+        None => format!("{}", c + 1),
     }
 }
