@@ -136,6 +136,9 @@ impl Log {
         {
             let number = i + 1;
             let at = |e: String| fail(format!("message {number} on `{topic}`: {e}"));
+            // Every length field is checked against the message's bytes first: the decoder
+            // would allocate what a field declares before reading it.
+            fits(&m.data).map_err(|e| at(format!("not a JointState: {e}")))?;
             let js: JointState =
                 cdr::deserialize(&m.data).map_err(|e| at(format!("not a JointState: {e}")))?;
             let found: Vec<Option<usize>> = joints
@@ -233,5 +236,154 @@ impl Log {
         }
         log.check(&fail)?;
         Ok(log)
+    }
+}
+
+/// Whether every length in a CDR `JointState` fits in its `data`: the header's `frame_id`, the
+/// `name` strings and the three `float64[]`, each count against the bytes left (CDR aligns each
+/// field to its size, counted after the 4-byte encapsulation header).
+fn fits(data: &[u8]) -> Result<(), String> {
+    struct Cursor<'a> {
+        body: &'a [u8],
+        at: usize,
+        little: bool,
+    }
+    impl Cursor<'_> {
+        fn align(&mut self, n: usize) {
+            self.at = self.at.div_ceil(n) * n;
+        }
+        fn left(&self) -> usize {
+            self.body.len().saturating_sub(self.at)
+        }
+        fn skip(&mut self, n: u64, what: &str) -> Result<(), String> {
+            if n > self.left() as u64 {
+                return Err(format!(
+                    "`{what}` declares {n} bytes, {} are left in the message",
+                    self.left()
+                ));
+            }
+            self.at += n as usize;
+            Ok(())
+        }
+        fn count(&mut self, what: &str) -> Result<u64, String> {
+            self.align(4);
+            let bytes: [u8; 4] = self
+                .body
+                .get(self.at..self.at + 4)
+                .and_then(|b| b.try_into().ok())
+                .ok_or_else(|| format!("the message ends before `{what}`"))?;
+            self.at += 4;
+            Ok(u64::from(if self.little {
+                u32::from_le_bytes(bytes)
+            } else {
+                u32::from_be_bytes(bytes)
+            }))
+        }
+        fn string(&mut self, what: &str) -> Result<(), String> {
+            let n = self.count(what)?;
+            self.skip(n, what)
+        }
+        fn floats(&mut self, what: &str) -> Result<(), String> {
+            let n = self.count(what)?;
+            if n > 0 {
+                self.align(8);
+            }
+            self.skip(n.saturating_mul(8), what)
+        }
+    }
+    let (head, body) = data
+        .split_at_checked(4)
+        .ok_or("shorter than its encapsulation header")?;
+    let mut c = Cursor {
+        body,
+        at: 0,
+        little: head[1] & 1 == 1,
+    };
+    c.skip(8, "header.stamp")?;
+    c.string("header.frame_id")?;
+    let names = c.count("name")?;
+    if names > c.left() as u64 / 4 {
+        return Err(format!(
+            "`name` declares {names} names, {} bytes are left in the message",
+            c.left()
+        ));
+    }
+    for _ in 0..names {
+        c.string("name")?;
+    }
+    for field in ["position", "velocity", "effort"] {
+        c.floats(field)?;
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(serde::Serialize)]
+    struct Out {
+        stamp: (i32, u32),
+        frame_id: String,
+        name: Vec<String>,
+        position: Vec<f64>,
+        velocity: Vec<f64>,
+        effort: Vec<f64>,
+    }
+
+    fn message(little: bool) -> Vec<u8> {
+        let m = Out {
+            stamp: (3, 5),
+            frame_id: "base".into(),
+            name: vec!["joint_1".into(), "j2".into(), "gripper_x".into()],
+            position: vec![0.1, 0.2, 0.3],
+            velocity: vec![],
+            effort: vec![1.0, 2.0, 3.0],
+        };
+        if little {
+            cdr::serialize::<_, _, cdr::CdrLe>(&m, cdr::Infinite).unwrap()
+        } else {
+            cdr::serialize::<_, _, cdr::CdrBe>(&m, cdr::Infinite).unwrap()
+        }
+    }
+
+    /// The offset of the `u32` after `n` bytes of payload (4 for the encapsulation header).
+    fn put(bytes: &mut [u8], at: usize, value: u32, little: bool) {
+        let b = if little {
+            value.to_le_bytes()
+        } else {
+            value.to_be_bytes()
+        };
+        bytes[4 + at..4 + at + 4].copy_from_slice(&b);
+    }
+
+    #[test]
+    fn a_length_beyond_the_message_is_refused_before_it_is_allocated() {
+        for little in [true, false] {
+            let good = message(little);
+            fits(&good).unwrap();
+            let js: JointState = cdr::deserialize(&good).unwrap();
+            assert_eq!(
+                (js.name.len(), js.effort[2], js.velocity.len()),
+                (3, 3.0, 0)
+            );
+            // frame_id's length (after the 8-byte stamp), the name count (after "base\0"),
+            // the first name's length: each near 2^32.
+            for (at, what) in [(8, "header.frame_id"), (20, "name"), (24, "name")] {
+                for huge in [u32::MAX, u32::MAX - 3, 1 << 31, good.len() as u32] {
+                    let mut bad = good.clone();
+                    put(&mut bad, at, huge, little);
+                    let e = fits(&bad).unwrap_err();
+                    assert!(
+                        e.contains(&format!("`{what}` declares")),
+                        "{what} = {huge}: {e}"
+                    );
+                }
+            }
+            // Cut anywhere: refused, never a panic.
+            for n in 0..good.len() {
+                assert!(fits(&good[..n]).is_err(), "cut at {n}");
+            }
+        }
     }
 }
