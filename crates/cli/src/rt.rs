@@ -93,6 +93,13 @@ pub struct Options {
     pub spin: f64,
 }
 
+/// The most ticks `--ticks` or `--warmup` may ask for (2.8 hours at 1 kHz; the records of that
+/// many take 320 MB).
+pub const MAX_TICKS: usize = 10_000_000;
+
+/// The longest a benchmark may run [h].
+pub const MAX_HOURS: f64 = 24.0;
+
 impl Options {
     /// Checks the options, naming the flag at fault.
     pub fn check(&self) -> Result<(), String> {
@@ -104,6 +111,20 @@ impl Options {
         }
         if self.ticks == 0 {
             return Err("--ticks: must be at least 1".into());
+        }
+        // Bounded before anything is sized by them: the records take 32 bytes a tick.
+        for (flag, n) in [("--ticks", self.ticks), ("--warmup", self.warmup)] {
+            if n > MAX_TICKS {
+                return Err(format!("{flag}: at most {MAX_TICKS} ticks, got {n}"));
+            }
+        }
+        let hours = (self.ticks + self.warmup) as f64 / self.rate / 3600.0;
+        if hours > MAX_HOURS {
+            return Err(format!(
+                "--ticks, --warmup: {} ticks at {} Hz would run {hours:.1} h; at most {MAX_HOURS} h",
+                self.ticks + self.warmup,
+                self.rate
+            ));
         }
         if !(self.budget.is_finite() && self.budget > 0.0) {
             return Err(format!(
@@ -617,6 +638,27 @@ mod tests {
         .check()
         .unwrap_err()
         .contains("--priority"));
+        // Counts from the command line are bounded before they size the records.
+        let refused = |o: Options| o.check().unwrap_err();
+        for (ticks, warmup, words) in [
+            (usize::MAX, 0, "--ticks: at most 10000000 ticks"),
+            (MAX_TICKS + 1, 0, "--ticks: at most"),
+            (1000, 1_000_000_000_000, "--warmup: at most"),
+            (usize::MAX, usize::MAX, "--ticks: at most"),
+        ] {
+            let e = refused(Options {
+                ticks,
+                warmup,
+                ..opts.clone()
+            });
+            assert!(e.contains(words), "{ticks} {warmup}: {e}");
+        }
+        let slow = refused(Options {
+            rate: 10.0,
+            ticks: 1_000_000,
+            ..opts.clone()
+        });
+        assert!(slow.contains("would run 27.8 h; at most 24 h"), "{slow}");
         assert!(Options {
             spin: 1e-4,
             ..opts.clone()
