@@ -104,7 +104,7 @@ pub fn flagged(e: StudyError) -> anyhow::Error {
 /// Prints a study's warnings.
 pub fn warn(warnings: &[String]) {
     for w in warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", usde_sim::words::for_people(w));
     }
 }
 

@@ -111,10 +111,13 @@ fn load_arm(args: &usde_cli::args::ArmArgs) -> Result<usde_urdf::NamedArm> {
         g,
     )?;
     for w in &arm.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", usde_sim::words::for_people(w));
     }
     if let Some(note) = &arm.note {
-        eprintln!("note: {}: {note}", args.arm);
+        eprintln!(
+            "note: {}",
+            usde_sim::words::for_people(&format!("{}: {note}", args.arm))
+        );
     }
     Ok(arm)
 }
@@ -169,11 +172,8 @@ fn main() -> ExitCode {
 
 /// The error and its causes on one line.
 fn one_line(e: &anyhow::Error) -> String {
-    e.chain()
-        .map(|c| c.to_string())
-        .collect::<Vec<_>>()
-        .join(": ")
-        .replace('\n', " ")
+    let chain = e.chain().map(|c| c.to_string()).collect::<Vec<_>>();
+    usde_sim::words::for_people(&chain.join(": "))
 }
 
 /// One subcommand, one function.
@@ -353,7 +353,7 @@ fn dynamics_command(
     };
     let (json, warnings) = dynamics::run(urdf, &chain.selection(), chain.strict, &state)?;
     for w in warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {}", usde_sim::words::for_people(&w));
     }
     print(json)
 }
@@ -387,7 +387,7 @@ fn scenario_files(
             bail!("{} (refused with --strict)", warnings.join("; "));
         }
         for w in warnings {
-            eprintln!("warning: {w}");
+            eprintln!("warning: {}", usde_sim::words::for_people(&w));
         }
         s.check_budget(budget)?;
         if let Some(other) = scenarios.iter().find(|o| o.name() == s.name()) {

@@ -215,7 +215,10 @@ pub fn run(r: &Request) -> Result<String> {
     let controller = DynController::new(arm, &named.config(r.estimator, period))
         .map_err(|e| anyhow!(e.describe(joints).to_string()))?;
     for c in controller.friction_clamps() {
-        eprintln!("warning: {}", c.describe(joints));
+        eprintln!(
+            "warning: {}",
+            usde_sim::words::for_people(&c.describe(joints))
+        );
     }
     eprintln!("{}", crate::gains_line(&controller));
 

@@ -540,3 +540,46 @@ fn the_files_friction_is_known_to_the_model_unless_set_aside() {
         }
     }
 }
+
+/// What an error echoes from a file is shown, not obeyed: terminal escapes and NUL bytes in a
+/// header come out spelled, a line break does not start a second line, and a header of 100 KB
+/// gives an error cut to a screen.
+#[test]
+fn errors_echo_a_files_text_escaped_and_cut_to_a_screen() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    for (header, shown) in [
+        (
+            "t,q1,\u{1b}[2J\u{1b}[31mq2,tau1,tau2",
+            "\\u{1b}[2J\\u{1b}[31mq2",
+        ),
+        ("t,q1,q\u{0}2,tau1,tau2", "q\\u{0}2"),
+        ("t,q1,q\u{7}2,tau1,tau2", "q\\u{7}2"),
+    ] {
+        let log = tmp.path().join("log.csv");
+        fs::write(&log, format!("{header}\n0,0,0,0,0\n0.001,0,0,0,0\n")).unwrap();
+        let o = estimate(&log, "usde", &out, &["--velocity-filter", "0.002"]);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(
+            !o.status.success() && err.contains(shown),
+            "{shown}: {err:?}"
+        );
+        assert!(
+            !err.contains('\u{1b}') && !err.contains('\0') && !err.contains('\r'),
+            "{err:?}"
+        );
+        assert_eq!(err.lines().count(), 1, "{err:?}");
+    }
+    let long = format!("t,q1,{},tau1,tau2", "x".repeat(100_000));
+    let log = tmp.path().join("long.csv");
+    fs::write(&log, format!("{long}\n0,0,0,0,0\n0.001,0,0,0,0\n")).unwrap();
+    let o = estimate(&log, "usde", &out, &["--velocity-filter", "0.002"]);
+    let err = String::from_utf8_lossy(&o.stderr).to_string();
+    assert!(!o.status.success(), "{err}");
+    assert!(
+        err.len() < 3200 && err.trim_end().ends_with("more characters)"),
+        "{} bytes: {}",
+        err.len(),
+        &err[..200.min(err.len())]
+    );
+}

@@ -88,7 +88,8 @@ impl Arm {
             tip,
             lock: lock.unwrap_or_default().into_iter().collect(),
         };
-        let urdf_error = |e: usde_urdf::UrdfError| UrdfError::new_err(e.to_string());
+        let urdf_error =
+            |e: usde_urdf::UrdfError| UrdfError::new_err(crate::for_people(&e.to_string()));
         let a =
             usde_urdf::NamedArm::open(&path, &selection, strict, source, g).map_err(urdf_error)?;
         for w in a.warnings.iter().chain(&a.note) {

@@ -78,7 +78,7 @@ pub(crate) fn identify<'py>(
     let name = urdf.display().to_string();
     let auto = usde_urdf::UrdfFriction::Auto;
     let arm = usde_urdf::NamedArm::open_text(&name, text, &selection, false, auto, g)
-        .map_err(|e| UrdfError::new_err(e.to_string()))?;
+        .map_err(|e| UrdfError::new_err(crate::for_people(&e.to_string())))?;
     let layout = crate::log::layout(columns.as_ref(), layout)?;
     let mut training = Vec::new();
     for item in &logs {
@@ -96,7 +96,7 @@ pub(crate) fn identify<'py>(
     };
     let st = py
         .allow_threads(|| study(&arm, &training, &validation, &options))
-        .map_err(|e| Error::new_err(e.to_string()))?;
+        .map_err(value_error)?;
     let json = serde_json::to_string(&st.report).map_err(|e| Error::new_err(e.to_string()))?;
     let out = py
         .import("json")?

@@ -51,15 +51,17 @@ pyo3::create_exception!(
     "A recorded log that cannot be read or estimated: its message names the line or column."
 );
 
+pub(crate) use usde_sim::words::for_people;
+
 /// A `usde.Error` with the message of `e`.
 pub(crate) fn value_error(e: impl std::fmt::Display) -> PyErr {
-    Error::new_err(e.to_string())
+    Error::new_err(for_people(&e.to_string()))
 }
 
-/// A `UserWarning` with `text` (NUL bytes dropped), pointing at the caller.
+/// A `UserWarning` with `text` (control bytes escaped, cut to a screen), pointing at the caller.
 pub(crate) fn warn(py: Python<'_>, text: &str) -> PyResult<()> {
     let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
-    let text = std::ffi::CString::new(text.replace('\0', "")).unwrap_or_default();
+    let text = std::ffi::CString::new(for_people(text)).unwrap_or_default();
     PyErr::warn(py, &category, &text, 1)
 }
 

@@ -55,7 +55,7 @@ pub(crate) fn layout(
     columns: Option<&Bound<'_, PyAny>>,
     layout: Option<std::path::PathBuf>,
 ) -> PyResult<Layout> {
-    let bad = |e: String| LogError::new_err(e);
+    let bad = |e: String| LogError::new_err(crate::for_people(&e));
     match (columns, layout) {
         (Some(_), Some(_)) => Err(value_error("give `columns` or `layout`, not both")),
         (Some(c), None) => match c.extract::<String>() {
@@ -104,7 +104,7 @@ fn source(
     }
     let np = py.import("numpy")?;
     let name = "the log of arrays";
-    let bad = |e: String| LogError::new_err(format!("{name}: {e}"));
+    let bad = |e: String| LogError::new_err(crate::for_people(&format!("{name}: {e}")));
     for key in d.keys() {
         let key: String = key.extract()?;
         if !["t", "q", "dq", "tau"].contains(&key.as_str()) {
@@ -157,8 +157,8 @@ pub(crate) fn raised(e: StudyError) -> PyErr {
             "estimator" => "`kind`".into(),
             o => format!("`{o}`"),
         })),
-        StudyError::Log(m) => LogError::new_err(m.clone()),
-        StudyError::Io(m) => pyo3::exceptions::PyOSError::new_err(m.clone()),
+        StudyError::Log(m) => LogError::new_err(crate::for_people(m)),
+        StudyError::Io(m) => pyo3::exceptions::PyOSError::new_err(crate::for_people(m)),
     }
 }
 

@@ -12,7 +12,7 @@ use crate::{read_file, value_error, ScenarioError};
 
 /// A `usde.ScenarioError` with the message of `e`.
 fn scenario_error(e: impl std::fmt::Display) -> PyErr {
-    ScenarioError::new_err(e.to_string())
+    ScenarioError::new_err(crate::for_people(&e.to_string()))
 }
 
 /// The budget `usde_sim::Budget` from the arguments: positive numbers (infinity turns a limit
