@@ -161,6 +161,7 @@ fn log_view(
 }
 
 fn main() -> ExitCode {
+    output::on_signals();
     match run(Cli::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {

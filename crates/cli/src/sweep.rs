@@ -8,7 +8,7 @@
 use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use anyhow::{Context, Result};
@@ -277,12 +277,8 @@ pub fn run(
     );
     bar.set_message(format!("{} runs", scenarios.len()));
     let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        // A second handler cannot be set (a test harness, a library caller): then Ctrl-C just
-        // ends the process as usual.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    // The first Ctrl-C (or SIGTERM) stops the sweep with what it finished; a second ends it.
+    crate::output::stop_on_signal(stop.clone());
     let progress = |n: u64| bar.inc(n);
     let result = sweep::run_points(&scenarios, &stop, &progress);
     bar.finish_and_clear();

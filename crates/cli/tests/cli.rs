@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{refused, repo, run, run_shipped, usde};
+use common::{refused, repo, run, run_shipped, scenario_copy, usde};
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -834,4 +834,78 @@ fn nothing_shipped_points_at_a_spec_that_does_not_ship() {
             assert!(!text.contains(word), "{name} mentions {word:?}");
         }
     }
+}
+
+/// A run stopped by SIGTERM or SIGINT while it writes leaves no staging folder (and no `--out`
+/// it created); a staging folder a killed run left is removed by the next run into that folder,
+/// and the files under their final names are untouched.
+#[test]
+fn a_signal_leaves_no_staging_folder_and_a_stale_one_is_cleaned() {
+    use std::process::{Command, Stdio};
+    let tmp = tempfile::tempdir().unwrap();
+    let long = scenario_copy(
+        tmp.path(),
+        "paper-exp-sine.toml",
+        "long.toml",
+        &[("duration = 10.0", "duration = 400.0")],
+    );
+    let staging = |out: &Path| -> Vec<String> {
+        fs::read_dir(out)
+            .map(|d| {
+                d.flatten()
+                    .map(|e| e.file_name().to_string_lossy().into_owned())
+                    .filter(|n| n.starts_with(".usde-staging-"))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    for signal in ["-TERM", "-INT"] {
+        let out = tmp.path().join(format!("out{signal}"));
+        let mut child = Command::new(env!("CARGO_BIN_EXE_usde"))
+            .args(["run", long.to_str().unwrap(), "--max-steps", "100000000"])
+            .arg("--out")
+            .arg(&out)
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // Wait for its staging folder, then signal it.
+        let start = std::time::Instant::now();
+        while staging(&out).is_empty() {
+            assert!(start.elapsed().as_secs() < 60, "no staging folder appeared");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        let pid = child.id().to_string();
+        assert!(Command::new("kill")
+            .args([signal, &pid])
+            .status()
+            .unwrap()
+            .success());
+        let o = child.wait_with_output().unwrap();
+        assert!(!o.status.success(), "{signal}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("stopped by a signal"),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(
+            !out.exists(),
+            "{signal}: the --out it created is gone: {:?}",
+            staging(&out)
+        );
+    }
+    // A killed run's staging folder (its process gone) is cleaned by the next run.
+    let out = tmp.path().join("kept");
+    fs::create_dir_all(out.join(".usde-staging-4294967")).unwrap();
+    fs::write(out.join(".usde-staging-4294967/half.csv"), "t,q1\n0,").unwrap();
+    fs::write(out.join("notes.txt"), "mine").unwrap();
+    let short = scenario_copy(
+        tmp.path(),
+        "paper-exp-sine.toml",
+        "short.toml",
+        &[("duration = 10.0", "duration = 2.0")],
+    );
+    let o = run(short.to_str().unwrap(), &out, &["--no-figures"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(staging(&out).is_empty(), "{:?}", staging(&out));
+    assert_eq!(fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
 }
