@@ -58,6 +58,13 @@ def test_python_detects_as_the_command_does(logs, tmp_path):
         assert np.array_equal(a["peak"], b["peak"])
     assert ours["band"] == theirs["band"]
     assert [c["link"] for c in ours["contacts"]] == [0, 1]
+    # Options that would be ignored, or that no contact could meet, are refused by name.
+    with pytest.raises(usde.Error, match="`scheduled` calibrates a band"):
+        usde.detect(arm, hit, threshold=5.0, scheduled=True)
+    with pytest.raises(usde.Error, match="`scheduled` calibrates a band"):
+        usde.detect(arm, hit, band=ours["band"], scheduled=True)
+    with pytest.raises(usde.Error, match="`min_duration`: 1e300 s is longer than"):
+        usde.detect(arm, hit, threshold=5.0, min_duration=1e300)
     # The USDE's external torque eps_hat + H_f (eq. 4) finds the same two contacts.
     lumped = usde.detect(arm, hit, "usde", calibrate=free, scheduled=True, margin=1.5)
     assert [c["link"] for c in lumped["contacts"]] == [0, 1], lumped["contacts"]

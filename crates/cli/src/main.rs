@@ -234,6 +234,13 @@ fn run(cli: Cli) -> Result<()> {
             settle,
             out,
         } => {
+            // `--scheduled` shapes a calibration: beside --threshold it would be ignored.
+            if scheduled && calibrate.is_empty() {
+                anyhow::bail!(
+                    "--scheduled: calibrates a band on |q'| and |tau| from --calibrate; it does \
+                     nothing with --threshold"
+                );
+            }
             // Repeated --log: the files of one loop; repeated --calibrate: experiments.
             let log = LogSpec::joined("--log", &log)?;
             let calibrate: Vec<LogSpec> = calibrate.iter().map(|c| LogSpec::parse(c)).collect();

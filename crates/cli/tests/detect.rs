@@ -198,6 +198,15 @@ fn bad_requests_are_named_and_write_nothing() {
             "`min_duration` must be finite and not negative",
         ),
         (
+            vec!["--threshold", "1", "--min-duration", "1e300"],
+            "--min-duration: 1e300 s is longer than",
+        ),
+        (
+            vec!["--threshold", "1", "--min-duration", "100"],
+            "no contact could last it",
+        ),
+        (vec!["--threshold", "1", "--scheduled"], "--calibrate"),
+        (
             vec!["--calibrate", free.to_str().unwrap(), "--margin", "0"],
             "margin = 0",
         ),

@@ -312,6 +312,13 @@ pub(crate) fn detect<'py>(
              calibrated band: the \"band\" of an earlier call)",
         ));
     }
+    // `scheduled` shapes a calibration: beside a static or a given band it would be ignored.
+    if scheduled && calibrate.is_none() {
+        return Err(value_error(
+            "`scheduled` calibrates a band on |qd| and |tau| from `calibrate`; it does nothing \
+             with `threshold` or `band`",
+        ));
+    }
     let n = arm.arm.dof();
     let thresholds = match (&threshold, &calibrate, &band) {
         (_, _, Some(b)) => study::Thresholds::Band(band_values(b, n)?),

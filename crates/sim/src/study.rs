@@ -524,6 +524,21 @@ pub fn detect(
             format!("{name}: no rows after its first {} s", r.settle),
         ));
     }
+    // A contact must fit in the log: a minimum duration beyond it finds nothing, silently.
+    let span = x.t.last().copied().unwrap_or(0.0) - x.t[0];
+    if r.min_duration.is_finite() && r.min_duration > span {
+        return Err(StudyError::invalid(
+            "min_duration",
+            format!(
+                "{} s is longer than {name} after its settling ({span:.4} s): no contact could last it",
+                if r.min_duration < 1e6 {
+                    r.min_duration.to_string()
+                } else {
+                    format!("{:e}", r.min_duration)
+                }
+            ),
+        ));
+    }
     let found = x
         .detect(&band, r.min_duration, r.release)
         .map_err(|e| StudyError::invalid("band", e))?;
