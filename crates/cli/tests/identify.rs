@@ -231,6 +231,17 @@ fn bad_input_is_a_one_line_error_and_writes_nothing() {
                 "--arm",
                 urdf.to_str().unwrap(),
                 "--log",
+                short.to_str().unwrap(),
+                "--k",
+                "1e300",
+            ],
+            "k = 1e300 s: the filter constant is at most 60 s",
+        ),
+        (
+            vec![
+                "--arm",
+                urdf.to_str().unwrap(),
+                "--log",
                 still.to_str().unwrap(),
                 "--columns",
                 "tau=effort*",

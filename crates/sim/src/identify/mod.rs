@@ -116,6 +116,13 @@ impl Options {
                 self.k
             ));
         }
+        if self.k > MAX_K {
+            return fail(format!(
+                "k = {:e} s: the filter constant is at most {MAX_K} s (a filter that long passes \
+                 nothing of a log; a few sampling intervals to a second is the range)",
+                self.k
+            ));
+        }
         if !(self.coulomb_velocity.is_finite() && self.coulomb_velocity > 0.0) {
             return fail(format!(
                 "coulomb velocity = {}: must be positive [rad/s]",
@@ -125,6 +132,9 @@ impl Options {
         Ok(())
     }
 }
+
+/// The longest filter constant `k` \[s\] identification takes.
+pub const MAX_K: f64 = 60.0;
 
 /// An arm's dynamic model: its bodies, and per joint a rotor inertia and friction.
 #[derive(Debug, Clone, PartialEq)]
