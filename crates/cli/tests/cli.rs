@@ -861,7 +861,7 @@ fn a_signal_leaves_no_staging_folder_and_a_stale_one_is_cleaned() {
     };
     for signal in ["-TERM", "-INT"] {
         let out = tmp.path().join(format!("out{signal}"));
-        let mut child = Command::new(env!("CARGO_BIN_EXE_usde"))
+        let child = Command::new(env!("CARGO_BIN_EXE_usde"))
             .args(["run", long.to_str().unwrap(), "--max-steps", "100000000"])
             .arg("--out")
             .arg(&out)

@@ -197,6 +197,8 @@ fn bad_input_is_a_one_line_error_and_writes_nothing() {
     }
     fs::write(&still, rows).unwrap();
     let out = tmp.path().join("out");
+    let (u, s) = (urdf.to_str().unwrap(), short.to_str().unwrap());
+    let with_k = |k| vec!["--arm", u, "--log", s, "--k", k];
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
             vec!["--arm", "scara", "--log", short.to_str().unwrap()],
@@ -215,26 +217,9 @@ fn bad_input_is_a_one_line_error_and_writes_nothing() {
             ],
             "too short",
         ),
+        (with_k("-1"), "k = -1"),
         (
-            vec![
-                "--arm",
-                urdf.to_str().unwrap(),
-                "--log",
-                short.to_str().unwrap(),
-                "--k",
-                "-1",
-            ],
-            "k = -1",
-        ),
-        (
-            vec![
-                "--arm",
-                urdf.to_str().unwrap(),
-                "--log",
-                short.to_str().unwrap(),
-                "--k",
-                "1e300",
-            ],
+            with_k("1e300"),
             "k = 1e300 s: the filter constant is at most 60 s",
         ),
         (
