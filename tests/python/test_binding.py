@@ -49,6 +49,18 @@ def test_complex_input_is_refused_naming_the_argument():
     ctl = usde.Controller(arm, "usde")
     with pytest.raises(usde.Error, match="`q_d`: complex"):
         ctl.step([0.0, 0.0], [0.0, 0.0], np.zeros(2, dtype=complex))
+    # A log of arrays too: every signal, as an array or as nested lists.
+    t = np.arange(50) * 1e-3
+    log = {"t": t, "q": np.zeros((50, 2)), "dq": np.zeros((50, 2)), "tau": np.ones((50, 2))}
+    assert usde.estimate(arm, log, "mude")["estimate"].shape == (50, 2)
+    for key in ["t", "q", "dq", "tau"]:
+        bad = dict(log)
+        bad[key] = log[key] + 0.5j
+        with pytest.raises(usde.LogError, match=f"`{key}`: complex values are not accepted"):
+            usde.estimate(arm, bad, "mude")
+    listed = dict(log, tau=[[1.0, 1j]] * 50)
+    with pytest.raises(usde.LogError, match="`tau`: complex values are not accepted"):
+        usde.estimate(arm, listed, "mude")
 
 
 def test_the_exception_hierarchy(tmp_path):

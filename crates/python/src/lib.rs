@@ -94,7 +94,7 @@ pub(crate) fn read_file(path: &Path) -> PyResult<String> {
 }
 
 /// Whether `a` is complex: a complex numpy array or scalar, or a Python `complex`.
-fn is_complex(a: &Bound<'_, PyAny>) -> PyResult<bool> {
+pub(crate) fn is_complex(a: &Bound<'_, PyAny>) -> PyResult<bool> {
     if a.is_instance_of::<PyComplex>() {
         return Ok(true);
     }

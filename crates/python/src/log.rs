@@ -116,10 +116,20 @@ fn source(
     let get = |key: &str| -> PyResult<Option<Bound<'_, PyAny>>> {
         match d.get_item(key)? {
             None => Ok(None),
-            Some(v) => np
-                .call_method1("asarray", (v, "float64"))
-                .map(Some)
-                .map_err(|e| bad(format!("`{key}`: not numbers: {e}"))),
+            Some(v) => {
+                // Complex values are refused, not cut to their real part.
+                let raw = np
+                    .call_method1("asarray", (v,))
+                    .map_err(|e| bad(format!("`{key}`: not numbers: {e}")))?;
+                if crate::is_complex(&raw)? {
+                    return Err(bad(format!(
+                        "`{key}`: complex values are not accepted (expected real numbers)"
+                    )));
+                }
+                np.call_method1("asarray", (raw, "float64"))
+                    .map(Some)
+                    .map_err(|e| bad(format!("`{key}`: not numbers: {e}")))
+            }
         }
     };
     let t = get("t")?.ok_or_else(|| bad("no `t`".into()))?;
