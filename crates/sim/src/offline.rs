@@ -84,14 +84,13 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
             qd[j] = log.qd.as_ref().map_or(0.0, |v| v[j][i]);
             applied[j] = if i == 0 { 0.0 } else { log.tau[j][i - 1] };
         }
-        let dt = match last_time {
-            None if i == 0 => period,
-            None => f64::NAN,
-            Some(t) => log.t[i] - t,
+        // The first row with a time is the first tick (at the nominal period); a row without
+        // one gets no period, and is skipped.
+        let dt = if log.t[i].is_finite() {
+            last_time.replace(log.t[i]).map_or(period, |t| log.t[i] - t)
+        } else {
+            f64::NAN
         };
-        if log.t[i].is_finite() {
-            last_time = Some(log.t[i]);
-        }
         let status = observer.step(&q, &qd, dt, &applied).map_err(error)?;
         observer.estimate(&mut est).map_err(error)?;
         observer.residual(&mut res).map_err(error)?;

@@ -217,15 +217,8 @@ impl Log {
         };
         // The last finite time before each row (a NaN or infinite time is no clock to compare
         // the next row with).
-        let mut before = self.t.first().copied().filter(|t| t.is_finite());
-        if !self.t.first().is_some_and(|t| t.is_finite()) && !self.t.is_empty() {
-            out.push(format!(
-                "{}: t = {} is not a time (the row is skipped)",
-                line_of(0),
-                self.t[0]
-            ));
-        }
-        for i in 1..self.t.len() {
+        let mut before: Option<f64> = None;
+        for i in 0..self.t.len() {
             let line = line_of(i);
             if !self.t[i].is_finite() {
                 out.push(format!(
