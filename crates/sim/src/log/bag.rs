@@ -1,5 +1,6 @@
-//! ROS 2 bags: `sensor_msgs/msg/JointState` messages from an MCAP file (the `mcap` crate reads
-//! the container, zstd-compressed chunks included; the `cdr` crate decodes each message).
+//! ROS 2 bags: `sensor_msgs/msg/JointState` messages from an MCAP file (read by
+//! [`container`](super::container), zstd-compressed chunks included, every declared size
+//! checked first; the `cdr` crate decodes each message).
 //!
 //! The arm's joints are matched by name in each message, so a message may list them in any
 //! order and carry other joints (a gripper's); a message with none of the arm's joints (another
@@ -12,18 +13,16 @@ use std::collections::BTreeSet;
 
 use serde::Deserialize;
 
+use super::container;
 use super::layout::per_joint;
 use super::{Layout, Log, LogError};
 
 /// The message type read.
 pub const JOINT_STATE: &str = "sensor_msgs/msg/JointState";
 
-/// The first bytes of every MCAP file.
-const MAGIC: &[u8] = b"\x89MCAP0\r\n";
-
 /// Whether `bytes` are an MCAP file.
 pub fn is_mcap(bytes: &[u8]) -> bool {
-    bytes.starts_with(MAGIC)
+    bytes.starts_with(container::MAGIC)
 }
 
 #[derive(Deserialize)]
@@ -48,9 +47,6 @@ struct JointState {
     velocity: Vec<f64>,
     effort: Vec<f64>,
 }
-
-/// One message's row: its time [ns], its number on the topic, `q`, `q'` if any, `tau`.
-type Row = (i64, usize, Vec<f64>, Option<Vec<f64>>, Vec<f64>);
 
 impl Log {
     /// Reads the `JointState` messages of an MCAP bag for an arm whose joints are named
@@ -78,24 +74,18 @@ impl Log {
                     .into(),
             ));
         }
-        let stream = mcap::MessageStream::new(bytes)
-            .map_err(|e| fail(format!("not a readable MCAP file: {e}")))?;
-        let mut messages = Vec::new();
+        let bag =
+            container::read(bytes).map_err(|e| fail(format!("not a readable MCAP bag: {e}")))?;
+        let is_joint_state =
+            |c: &container::Channel| c.schema == JOINT_STATE && c.encoding == "cdr";
         let mut topics = BTreeSet::new();
         let mut others = BTreeSet::new();
-        for m in stream {
-            let m = m.map_err(|e| fail(format!("a damaged record: {e}")))?;
-            let is_joint_state = m
-                .channel
-                .schema
-                .as_ref()
-                .is_some_and(|s| s.name == JOINT_STATE)
-                && m.channel.message_encoding == "cdr";
-            if is_joint_state {
-                topics.insert(m.channel.topic.clone());
-                messages.push(m);
+        for m in &bag.messages {
+            let c = &bag.channels[&m.channel];
+            if is_joint_state(c) {
+                topics.insert(c.topic.clone());
             } else {
-                others.insert(m.channel.topic.clone());
+                others.insert(c.topic.clone());
             }
         }
         let list = |s: &BTreeSet<String>| s.iter().cloned().collect::<Vec<_>>().join(", ");
@@ -127,20 +117,47 @@ impl Log {
                 }
             };
         let dof = joints.len();
-        let mut rows: Vec<Row> = Vec::new();
-        let mut skipped = 0;
-        for (i, m) in messages
+        let scale =
+            |s: &Option<super::Signal>, what: &str| -> Result<(Vec<f64>, Vec<f64>), LogError> {
+                match s {
+                    Some(s) => Ok((
+                        per_joint(&format!("{what}_scale"), &s.scale, dof).map_err(&fail)?,
+                        per_joint(&format!("{what}_offset"), &s.offset, dof).map_err(&fail)?,
+                    )),
+                    None => Ok((vec![1.0; dof], vec![0.0; dof])),
+                }
+            };
+        let (q_scale, q_offset) = scale(&layout.q, "q")?;
+        let (dq_scale, dq_offset) = scale(&layout.dq, "dq")?;
+        let (tau_scale, tau_offset) = scale(&layout.tau, "tau")?;
+        let on_topic: Vec<&container::Message> = bag
+            .messages
             .iter()
-            .filter(|m| m.channel.topic == topic)
-            .enumerate()
-        {
+            .filter(|m| {
+                let c = &bag.channels[&m.channel];
+                is_joint_state(c) && c.topic == topic
+            })
+            .collect();
+        let n = on_topic.len();
+        let mut log = Log {
+            t: Vec::with_capacity(n),
+            q: vec![Vec::with_capacity(n); dof],
+            qd: Some(vec![Vec::with_capacity(n); dof]),
+            tau: vec![Vec::with_capacity(n); dof],
+            lines: Vec::with_capacity(n),
+            row: "message",
+        };
+        let mut t0 = None;
+        let mut skipped = 0;
+        for (i, m) in on_topic.into_iter().enumerate() {
             let number = i + 1;
             let at = |e: String| fail(format!("message {number} on `{topic}`: {e}"));
+            let data = bag.data(m);
             // Every length field is checked against the message's bytes first: the decoder
             // would allocate what a field declares before reading it.
-            fits(&m.data).map_err(|e| at(format!("not a JointState: {e}")))?;
+            fits(data).map_err(|e| at(format!("not a JointState: {e}")))?;
             let js: JointState =
-                cdr::deserialize(&m.data).map_err(|e| at(format!("not a JointState: {e}")))?;
+                cdr::deserialize(data).map_err(|e| at(format!("not a JointState: {e}")))?;
             let found: Vec<Option<usize>> = joints
                 .iter()
                 .map(|j| js.name.iter().position(|n| n == j))
@@ -163,7 +180,12 @@ impl Log {
                 )));
             }
             let index: Vec<usize> = found.into_iter().flatten().collect();
-            let pick = |v: &[f64], field: &str| -> Result<Vec<f64>, LogError> {
+            for (field, v) in [("position", &js.position), ("effort", &js.effort)] {
+                if v.is_empty() && field == "effort" {
+                    return Err(at(
+                        "no `effort`: the estimators need the torque each joint applied".into(),
+                    ));
+                }
                 if v.len() != js.name.len() {
                     return Err(at(format!(
                         "`{field}` has {} values for {} names",
@@ -171,20 +193,14 @@ impl Log {
                         js.name.len()
                     )));
                 }
-                Ok(index.iter().map(|&k| v[k]).collect())
-            };
-            let q = pick(&js.position, "position")?;
-            if js.effort.is_empty() {
-                return Err(at(
-                    "no `effort`: the estimators need the torque each joint applied".into(),
-                ));
             }
-            let tau = pick(&js.effort, "effort")?;
-            let qd = if js.velocity.is_empty() {
-                None
-            } else {
-                Some(pick(&js.velocity, "velocity")?)
-            };
+            if !js.velocity.is_empty() && js.velocity.len() != js.name.len() {
+                return Err(at(format!(
+                    "`velocity` has {} values for {} names",
+                    js.velocity.len(),
+                    js.name.len()
+                )));
+            }
             let stamp =
                 i64::from(js.header.stamp.sec) * 1_000_000_000 + i64::from(js.header.stamp.nanosec);
             let ns = if stamp == 0 {
@@ -192,47 +208,27 @@ impl Log {
             } else {
                 stamp
             };
-            rows.push((ns, number, q, qd, tau));
+            let t0 = *t0.get_or_insert(ns);
+            log.t.push(ns.saturating_sub(t0) as f64 * 1e-9);
+            log.lines.push(number);
+            for (j, &k) in index.iter().enumerate() {
+                log.q[j].push(js.position[k] * q_scale[j] + q_offset[j]);
+                log.tau[j].push(js.effort[k] * tau_scale[j] + tau_offset[j]);
+            }
+            // q' is read when every message has it.
+            if js.velocity.is_empty() {
+                log.qd = None;
+            } else if let Some(v) = &mut log.qd {
+                for (j, &k) in index.iter().enumerate() {
+                    v[j].push(js.velocity[k] * dq_scale[j] + dq_offset[j]);
+                }
+            }
         }
-        if rows.is_empty() {
+        if log.t.is_empty() {
             return Err(fail(format!(
                 "none of the {skipped} messages on `{topic}` names a joint of the arm ({})",
                 joints.join(", ")
             )));
-        }
-        let scale =
-            |s: &Option<super::Signal>, what: &str| -> Result<(Vec<f64>, Vec<f64>), LogError> {
-                match s {
-                    Some(s) => Ok((
-                        per_joint(&format!("{what}_scale"), &s.scale, dof).map_err(&fail)?,
-                        per_joint(&format!("{what}_offset"), &s.offset, dof).map_err(&fail)?,
-                    )),
-                    None => Ok((vec![1.0; dof], vec![0.0; dof])),
-                }
-            };
-        let (q_scale, q_offset) = scale(&layout.q, "q")?;
-        let (dq_scale, dq_offset) = scale(&layout.dq, "dq")?;
-        let (tau_scale, tau_offset) = scale(&layout.tau, "tau")?;
-        let with_velocity = rows.iter().all(|r| r.3.is_some());
-        let t0 = rows[0].0;
-        let mut log = Log {
-            t: Vec::with_capacity(rows.len()),
-            q: vec![Vec::with_capacity(rows.len()); dof],
-            qd: with_velocity.then(|| vec![Vec::with_capacity(rows.len()); dof]),
-            tau: vec![Vec::with_capacity(rows.len()); dof],
-            lines: Vec::with_capacity(rows.len()),
-            row: "message",
-        };
-        for (ns, number, q, qd, tau) in rows {
-            log.t.push((ns - t0) as f64 * 1e-9);
-            log.lines.push(number);
-            for j in 0..dof {
-                log.q[j].push(q[j] * q_scale[j] + q_offset[j]);
-                log.tau[j].push(tau[j] * tau_scale[j] + tau_offset[j]);
-                if let (Some(v), Some(qd)) = (&mut log.qd, &qd) {
-                    v[j].push(qd[j] * dq_scale[j] + dq_offset[j]);
-                }
-            }
         }
         log.check(&fail)?;
         Ok(log)

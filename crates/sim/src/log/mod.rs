@@ -29,6 +29,7 @@ pub mod bag;
 
 pub use bag::{is_mcap, JOINT_STATE};
 
+mod container;
 mod join;
 mod layout;
 mod text;
