@@ -241,3 +241,30 @@ fn damaged_bags_are_errors_that_say_where() {
         let _ = open(&bad);
     }
 }
+
+/// The bag fuzzer's seeds (fuzz/corpus/log_bag) are this file's bags: zstd chunks, plain
+/// chunks and none (`USDE_BLESS=1` writes them).
+#[test]
+fn the_bag_fuzzer_seeds_are_these_bags() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz/corpus/log_bag");
+    let seeds = [
+        (
+            "zstd-chunks.mcap",
+            bag(200, Some(mcap::Compression::Zstd), Some(2048)),
+        ),
+        ("plain-chunks.mcap", bag(60, None, Some(2048))),
+        ("no-chunks.mcap", bag(40, None, None)),
+    ];
+    for (name, bytes) in seeds {
+        let path = dir.join(name);
+        if std::env::var_os("USDE_BLESS").is_some() {
+            std::fs::write(&path, &bytes).unwrap();
+        }
+        let committed = std::fs::read(&path).unwrap();
+        assert!(
+            committed.len() < 65536,
+            "{name}: beyond the fuzzer's -max_len"
+        );
+        assert_eq!(open(&committed).unwrap(), open(&bytes).unwrap(), "{name}");
+    }
+}
