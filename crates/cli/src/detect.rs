@@ -10,6 +10,7 @@ use anyhow::{Context, Result};
 use serde::Serialize;
 use usde_sim::detect::Contact;
 use usde_sim::study::{self, Detection, Source};
+use usde_sim::words::number;
 
 use crate::estimate::{flagged, layout_of, warn, LogSpec};
 use crate::figures;
@@ -245,7 +246,7 @@ pub fn run(r: &Request) -> Result<String> {
             names[c.link],
             c.peak
                 .iter()
-                .map(|p| format!("{p:.3}"))
+                .map(|&p| number(p, 4))
                 .collect::<Vec<_>>()
                 .join(" ")
         );
@@ -306,7 +307,7 @@ fn markdown(r: &Report, names: &[String]) -> String {
                 c.joints.join(", "),
                 c.peak
                     .iter()
-                    .map(|p| format!("{p:.3}"))
+                    .map(|&p| number(p, 4))
                     .collect::<Vec<_>>()
                     .join(", ")
             );

@@ -298,3 +298,55 @@ fn several_contact_free_experiments_calibrate_one_band_each_in_its_own_layout() 
     );
     assert_eq!(first["contacts"], serde_json::json!([]));
 }
+
+/// A torque scaled up to 1e308 (a wrong `tau_scale`): detect, estimate and identify answer at
+/// once (the figures' tick search never ended on a range reaching 1e308), their figures are
+/// written, and the summary's numbers are a few characters long, not 309 digits.
+#[test]
+fn a_torque_near_the_largest_float_is_drawn_and_told_in_short_numbers() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (urdf, _, hit) = logs(tmp.path());
+    let (arm, log) = (urdf.to_str().unwrap(), hit.to_str().unwrap());
+    for scale in ["1e308", "1.7e308", "1e300"] {
+        let columns = format!("tau_scale={scale}");
+        for (command, extra, figure) in [
+            ("detect", vec!["--threshold", "0.5"], "detect.svg"),
+            ("estimate", vec!["--estimator", "gmo"], "estimate.svg"),
+            ("identify", vec![], "validation.svg"),
+        ] {
+            let out = tmp.path().join(format!("{command}-{scale}"));
+            let mut args = vec![
+                command,
+                "--arm",
+                arm,
+                "--log",
+                log,
+                "--columns",
+                &columns,
+                "--out",
+                out.to_str().unwrap(),
+            ];
+            args.extend(extra);
+            let o = usde(&args);
+            let said = format!(
+                "{}{}",
+                String::from_utf8_lossy(&o.stdout),
+                String::from_utf8_lossy(&o.stderr)
+            );
+            let longest = said.split_whitespace().map(str::len).max().unwrap_or(0);
+            assert!(longest < 60, "{command} {scale}: {said}");
+            eprintln!("{command} {scale}: {}", o.status.success());
+            if !o.status.success() {
+                // 1.7e308 times a torque overflows on every row, and identify finds nothing
+                // to fit to such a torque: refused, nothing written.
+                assert!(
+                    said.contains("every row would be skipped") || command == "identify",
+                    "{command} {scale}: {said}"
+                );
+                assert!(!out.exists(), "{command} {scale}: {said}");
+                continue;
+            }
+            assert!(out.join(figure).exists(), "{command} {scale}: {said}");
+        }
+    }
+}

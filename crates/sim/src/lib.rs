@@ -27,7 +27,7 @@ pub mod simulate;
 pub mod study;
 pub mod sweep;
 pub mod trace;
-pub mod words;
+pub use usde_urdf::words;
 
 pub use metrics::Metrics;
 pub use scenario::{

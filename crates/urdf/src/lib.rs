@@ -29,10 +29,12 @@
 //! coupled mimic joint, a tree with several ends and no tip, a tip that is not below the root, an
 //! unknown joint type, a dangling parent or child, a cycle, no moving joint at all.
 
+mod elements;
 mod inertia;
 pub mod named;
 mod tree;
 pub mod view;
+pub mod words;
 pub mod write;
 mod xml;
 
@@ -446,10 +448,11 @@ impl UrdfArm {
         if let Some(e) = checked {
             let mut message = arm.chain_message(&e);
             if let ChainError::Singular { index } = e {
+                let all = elements::elements(text).unwrap_or_default();
                 let bare: Vec<&str> = members_of[index]
                     .iter()
                     .copied()
-                    .filter(|l| !xml::text_has_inertial(text, l))
+                    .filter(|l| !xml::has_inertial(&all, l))
                     .collect();
                 if arm.links[index].mass == 0.0 && !bare.is_empty() {
                     message += &format!(" (links {} have no <inertial>)", quoted(bare));

@@ -359,6 +359,52 @@ mod tests {
         );
     }
 
+    /// Values up to 1e308 (a log scaled by 1e308), equal values and lone points give finite
+    /// ranges that are never empty, and the panel is drawn (the tick search on an infinitely
+    /// wide range never ended).
+    #[test]
+    fn extreme_values_give_a_finite_range_and_a_drawing() {
+        let t = time();
+        let cases: Vec<Vec<f64>> = vec![
+            t.iter()
+                .map(|&t| if t < 2.0 { -1e308 } else { 1.7e308 })
+                .collect(),
+            t.iter().map(|&t| 1e300 * (t - 2.0)).collect(),
+            vec![1e200; t.len()],
+            vec![5e-320; t.len()],
+            t.iter()
+                .map(|&t| if t < 1.0 { f64::INFINITY } else { t })
+                .collect(),
+        ];
+        for y in &cases {
+            for (x, log) in [
+                (t.clone(), false),
+                (t.clone(), true),
+                (vec![3e160; t.len()], false),
+            ] {
+                let p = panel(0.0, vec![line(Kind::Usde, "USDE", &x, y)]);
+                let (xr, yr) = panel_ranges(&p, log);
+                for r in [&xr, &yr] {
+                    assert!(
+                        r.start.is_finite() && r.end.is_finite() && r.start < r.end,
+                        "{r:?}"
+                    );
+                    assert!((r.end - r.start).is_finite(), "{r:?}");
+                }
+                let mut fig = Figure::over_time("extreme", "extreme".into(), 1, vec![p]);
+                fig.log_y = log;
+                register_font().unwrap();
+                let mut svg = String::new();
+                {
+                    let root = plotters::prelude::SVGBackend::with_string(&mut svg, (400, 300))
+                        .into_drawing_area();
+                    draw(&root, &fig).unwrap();
+                }
+                assert!(svg.contains("<svg"));
+            }
+        }
+    }
+
     /// Lines within a pixel of each other are named so in the legend (the later one "= the
     /// earlier"); a line a little further off is not; the truth keeps its label.
     #[test]

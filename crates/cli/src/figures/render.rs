@@ -354,8 +354,16 @@ pub(super) fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
     (bold, light)
 }
 
+/// The largest magnitude a panel's range takes in: a value beyond it is off the scale, as a
+/// point outside the range is. Every difference of two values within it is finite, so that the
+/// ticks can be counted (a range reaching 1e308 is infinitely wide and the tick search never
+/// ends).
+pub(super) const LARGEST: f64 = 1e150;
+
 /// The x range of a panel's points, and the y range of those at `t >= range_from` padded by 6 %
-/// (on a log y axis: of the positive ones, from the smallest to 1.5 times the largest).
+/// (on a log y axis: of the positive ones, from the smallest to 1.5 times the largest). Only
+/// values within [`LARGEST`] count; a range is never empty nor narrower than a billionth of its
+/// magnitude.
 pub(super) fn panel_ranges(
     panel: &Panel,
     log_y: bool,
@@ -369,9 +377,10 @@ pub(super) fn panel_ranges(
         .iter()
         .flat_map(|s| s.points.iter().copied())
         .chain(bands);
+    let within = |v: f64| v.abs() <= LARGEST;
     let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
     for (x, y) in all {
-        if x.is_finite() && y.is_finite() {
+        if within(x) && within(y) {
             x0 = x0.min(x);
             x1 = x1.max(x);
             if x >= panel.range_from && (!log_y || y > 0.0) {
@@ -380,17 +389,24 @@ pub(super) fn panel_ranges(
             }
         }
     }
-    if x0 >= x1 {
+    let widen = |lo: f64, hi: f64| {
+        let w = 1e-9 * lo.abs().max(hi.abs());
+        (lo - w, hi + w)
+    };
+    if x0 > x1 {
         (x0, x1) = (0.0, 1.0);
+    } else if x0 == x1 {
+        (x0, x1) = widen(x0 - 0.5, x1 + 0.5);
     }
     if log_y && y0 <= y1 {
         return (x0..x1, y0..(y1 * 1.5).max(y0 * 10.0));
     }
-    let pad = ((y1 - y0) * 0.06).max(1e-9);
     if y0 > y1 {
         (y0, y1) = (-1.0, 1.0);
     }
-    (x0..x1, (y0 - pad)..(y1 + pad))
+    let pad = ((y1 - y0) * 0.06).max(1e-9);
+    let (y0, y1) = widen(y0 - pad, y1 + pad);
+    (x0..x1, y0..y1)
 }
 
 /// One panel's chart: axes, mesh and lines (decimated to the plot's pixel columns), on a linear
