@@ -78,17 +78,24 @@ pub fn guarded_for_tests(f: impl FnOnce() -> Result<(), String>) -> usde_result 
     guard(|| f().map_err(invalid))
 }
 
+/// Keeps `message` as the thread's last error, made safe to print: what it echoes from an input
+/// (a URDF's names) has its control bytes spelled as escapes, and it is cut to a screen
+/// (`usde_urdf::words::for_people`, as the CLI and Python print theirs).
 pub(crate) fn set_error(message: String) {
-    LAST_ERROR.with(|e| *e.borrow_mut() = message);
+    LAST_ERROR.with(|e| *e.borrow_mut() = usde_urdf::words::for_people(&message));
 }
 
-/// `text`, NUL-terminated and truncated to `len` bytes, into `buf`; its full length.
+/// `text`, NUL-terminated and truncated to at most `len - 1` bytes at a character's boundary
+/// (never inside a UTF-8 sequence), into `buf`; its full length.
 ///
 /// # Safety
 /// `buf` is NULL or has room for `len` bytes.
 pub(crate) unsafe fn write_text(text: &str, buf: *mut c_char, len: usize) -> usize {
     if !buf.is_null() && len > 0 {
-        let n = text.len().min(len - 1);
+        let mut n = text.len().min(len - 1);
+        while !text.is_char_boundary(n) {
+            n -= 1;
+        }
         // SAFETY: buf has room for len >= n + 1 bytes.
         unsafe {
             std::ptr::copy_nonoverlapping(text.as_ptr().cast::<c_char>(), buf, n);

@@ -177,6 +177,38 @@ fn a_urdf_arm_loads_and_its_dynamics_match_the_core() {
         usde_result::Urdf
     );
     assert!(last_error().contains("tip link `no_such_link` does not exist"));
+    // What an error echoes from its input is printed, not obeyed: a terminal escape and a NUL
+    // in a name come back spelled out, and a 100 kB name is cut to a screen.
+    for (name, shown) in [
+        ("bad\u{1b}[31mred\u{7}", "bad\\u{1b}[31mred\\u{7}"),
+        ("line\nbreak", "line break"),
+    ] {
+        let wrong = CString::new(name).unwrap();
+        unsafe { usde_arm_new_urdf(path.as_ptr(), wrong.as_ptr(), null(), &mut none) };
+        let e = last_error();
+        assert!(
+            e.contains(shown) && !e.chars().any(char::is_control),
+            "{e:?}"
+        );
+    }
+    let long = CString::new("x".repeat(100_000)).unwrap();
+    unsafe { usde_arm_new_urdf(path.as_ptr(), long.as_ptr(), null(), &mut none) };
+    let e = last_error();
+    assert!(
+        e.len() < 4000 && e.contains("more characters)"),
+        "{}",
+        e.len()
+    );
+    // A buffer too short is filled up to a character's boundary: valid UTF-8, a prefix.
+    let accented = CString::new("épaule").unwrap();
+    unsafe { usde_arm_new_urdf(path.as_ptr(), accented.as_ptr(), null(), &mut none) };
+    let whole = last_error();
+    let mid = whole.find('é').unwrap() + 1;
+    let mut buf = vec![1 as std::ffi::c_char; mid + 1];
+    let n = unsafe { usde_ffi::usde_last_error(buf.as_mut_ptr(), buf.len()) };
+    assert_eq!(n, whole.len());
+    let cut = unsafe { std::ffi::CStr::from_ptr(buf.as_ptr()) };
+    assert_eq!(cut.to_str().unwrap(), &whole[..mid - 1]);
     // A gravity that is not finite is the argument's fault, not a joint's.
     let g = [0.0, f64::NAN, -9.81];
     assert_eq!(
