@@ -58,6 +58,7 @@ pub fn run(r: &Request) -> Result<String> {
     let training = read(r.logs)?;
     let validation = read(r.validate)?;
     let st = identify::study(&named, &training, &validation, &r.options)?;
+    warn(&st.warnings);
     let urdf_path = Path::new(&r.arm.arm);
     // The written file must read back as the identified arm (else it is not written).
     let back = UrdfArm::load("identified.urdf", &st.urdf, &r.arm.chain.selection())?;

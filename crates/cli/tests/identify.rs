@@ -187,7 +187,7 @@ fn bad_input_is_a_one_line_error_and_writes_nothing() {
     let short = tmp.path().join("short.csv");
     fs::write(
         &short,
-        "t,q1,q2,dq1,dq2,tau1,tau2\n0,0,0,0,0,1,1\n0.001,0,0,0,0,1,1\n",
+        "t,q1,q2,dq1,dq2,tau1,tau2\n0,0,0,1,1,1,1\n0.001,0.001,0.001,1,1,1,1\n",
     )
     .unwrap();
     let still = tmp.path().join("still.csv");
@@ -196,6 +196,14 @@ fn bad_input_is_a_one_line_error_and_writes_nothing() {
         rows.push_str(&format!("{},0.1,0.2,0,0,1,1\n", i as f64 * 1e-3));
     }
     fs::write(&still, rows).unwrap();
+    let moving = tmp.path().join("moving.csv");
+    let mut rows = String::from("t,q1,q2,dq1,dq2,tau1,tau2\n");
+    for i in 0..2000 {
+        let t = i as f64 * 1e-3;
+        let (q, dq) = (t.sin(), t.cos());
+        rows.push_str(&format!("{t},{q},{q},{dq},{dq},{},{}\n", 5.0 + q, 1.0 - q));
+    }
+    fs::write(&moving, rows).unwrap();
     let out = tmp.path().join("out");
     let (u, s) = (urdf.to_str().unwrap(), short.to_str().unwrap());
     let with_k = |k| vec!["--arm", u, "--log", s, "--k", k];
@@ -232,6 +240,46 @@ fn bad_input_is_a_one_line_error_and_writes_nothing() {
                 "tau=effort*",
             ],
             "effort",
+        ),
+        // At rest, a torque bias would be fitted as mass: refused, with a bias or without.
+        (
+            vec!["--arm", u, "--log", still.to_str().unwrap()],
+            "the arm does not move in the logs",
+        ),
+        (
+            vec![
+                "--arm",
+                u,
+                "--log",
+                still.to_str().unwrap(),
+                "--columns",
+                "tau_offset=3",
+            ],
+            "the arm does not move in the logs",
+        ),
+        // A torque scaled past what can be squared: refused naming the scale, not fitted to
+        // infinities.
+        (
+            vec![
+                "--arm",
+                u,
+                "--log",
+                moving.to_str().unwrap(),
+                "--columns",
+                "tau_scale=1e300",
+            ],
+            "sums of squares overflow: the torque reaches 6.000e300 N m",
+        ),
+        (
+            vec![
+                "--arm",
+                u,
+                "--log",
+                moving.to_str().unwrap(),
+                "--columns",
+                "tau_scale=1e160",
+            ],
+            "a wrong `tau_scale`?",
         ),
     ];
     for (args, want) in cases {

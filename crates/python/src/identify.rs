@@ -97,6 +97,9 @@ pub(crate) fn identify<'py>(
     let st = py
         .allow_threads(|| study(&arm, &training, &validation, &options))
         .map_err(value_error)?;
+    for w in &st.warnings {
+        crate::warn(py, w)?;
+    }
     let json = serde_json::to_string(&st.report).map_err(|e| Error::new_err(e.to_string()))?;
     let out = py
         .import("json")?

@@ -238,17 +238,22 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Consistent {
 }
 
 /// How the consistent fit (Levenberg-Marquardt) ended after `evaluations`, and what that
-/// means for the identified model, in words for the report.
+/// means for the identified model, in words for the report; and whether it converged.
 pub(super) fn fit_words(
     end: &levenberg_marquardt::TerminationReason,
     evaluations: usize,
-) -> String {
+) -> (String, bool) {
     use levenberg_marquardt::TerminationReason as End;
-    match end {
-        End::Converged { .. } | End::Orthogonal | End::ResidualsZero => format!(
-            "converged after {evaluations} evaluations: the model is the physical one closest to \
-             the data"
-        ),
+    let words = match end {
+        End::Converged { .. } | End::Orthogonal | End::ResidualsZero => {
+            return (
+                format!(
+                    "converged after {evaluations} evaluations: the model is the physical one \
+                     closest to the data"
+                ),
+                true,
+            )
+        }
         End::LostPatience => format!(
             "stopped at its budget of {evaluations} evaluations before converging: the model is \
              physical and the best one reached, but a longer fit could still lower its residual \
@@ -258,5 +263,6 @@ pub(super) fn fit_words(
             "stopped after {evaluations} evaluations ({other:?}): the model is physical but not \
              proven the closest to the data (judge it by the validation errors)"
         ),
-    }
+    };
+    (words, false)
 }

@@ -136,6 +136,11 @@ impl Options {
 /// The longest filter constant `k` \[s\] identification takes.
 pub const MAX_K: f64 = 60.0;
 
+/// The speed below which a joint is taken as at rest \[rad/s or m/s\]: a log in which every
+/// joint stays below it all along shows only gravity's moments, and a bias in its torque would
+/// be fitted as mass; [`identify`] refuses it.
+pub const AT_REST: f64 = 1e-3;
+
 /// An arm's dynamic model: its bodies, and per joint a rotor inertia and friction.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Model {
@@ -258,6 +263,9 @@ pub struct Identification {
     pub torque_rms: f64,
     /// How the consistent fit ended (the solver's own words) and its iterations.
     pub consistent_fit: String,
+    /// Whether the consistent fit converged (or was not needed); when not, the front ends say
+    /// so beside the figures.
+    pub fit_converged: bool,
 }
 
 /// The parameters per joint beyond the bodies'.
@@ -397,9 +405,40 @@ pub fn identify(
             return fail(format!("a log has {} joints, the arm {n}", log.q.len()));
         }
     }
+    let fastest = logs
+        .iter()
+        .flat_map(|log| log.velocities())
+        .flatten()
+        .filter(|v| v.is_finite())
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    if fastest < AT_REST {
+        return fail(format!(
+            "the arm does not move in the logs (no joint reaches {AT_REST} rad/s; the fastest \
+             {fastest:.1e}): at rest only gravity's moments show and a bias in the torque would \
+             be fitted as mass; identify needs a motion that excites every joint \
+             (docs/identify.md)"
+        ));
+    }
     let bodies =
         bodies(&arm.links, gravity).map_err(|e| IdentifyError(format!("{}: {e}", arm.name)))?;
     let normal = normal_equations(&bodies, logs, options);
+    if !(normal.yy.is_finite()
+        && normal
+            .a
+            .iter()
+            .chain(normal.b.iter())
+            .all(|v| v.is_finite()))
+    {
+        let largest = logs
+            .iter()
+            .flat_map(|log| log.tau.iter().flatten())
+            .filter(|v| v.is_finite())
+            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        return fail(format!(
+            "the fit's sums of squares overflow: the torque reaches {largest:.3e} N m (or the \
+             velocities are as large); a wrong `tau_scale`?"
+        ));
+    }
     let nominal = Model::nominal(arm);
     solve(nominal, normal, options)
 }
@@ -570,10 +609,11 @@ fn solve(
         let j = pseudo_inertia(&theta_ls.as_slice()[bdy * 10..bdy * 10 + 10]);
         j.symmetric_eigen().eigenvalues.min() >= 0.0
     }) && joint_free.iter().all(|&c| theta_ls[c] >= 0.0);
-    let (theta, fit) = if physical {
+    let (theta, fit, fit_converged) = if physical {
         (
             theta_ls.clone(),
             "not needed: the least squares is physical".to_string(),
+            true,
         )
     } else {
         // (A body whose best fit lies on the boundary, a flat one, has its optimum at infinity
@@ -582,10 +622,8 @@ fn solve(
             .with_ftol(1e-10)
             .with_patience(50)
             .minimize(problem);
-        (
-            problem.theta(&problem.x),
-            fit_words(&report.termination, report.number_of_evaluations),
-        )
+        let (words, converged) = fit_words(&report.termination, report.number_of_evaluations);
+        (problem.theta(&problem.x), words, converged)
     };
     if !theta.iter().all(|v| v.is_finite()) {
         return fail(format!(
@@ -606,6 +644,7 @@ fn solve(
         residual_rms: (rss / normal.rows as f64).sqrt(),
         torque_rms: (normal.yy / normal.rows as f64).sqrt(),
         consistent_fit: fit,
+        fit_converged,
     })
 }
 
@@ -621,7 +660,8 @@ mod tests {
 
     #[test]
     fn how_the_fit_ended_says_what_it_means_for_the_model() {
-        let patience = super::fit_words(&End::LostPatience, 4600);
+        let (patience, converged) = super::fit_words(&End::LostPatience, 4600);
+        assert!(!converged);
         assert!(
             patience.contains("budget of 4600 evaluations before converging")
                 && patience.contains("validation errors")
@@ -632,6 +672,7 @@ mod tests {
             ftol: true,
             xtol: false,
         };
-        assert!(super::fit_words(&done, 12).starts_with("converged after 12 evaluations"));
+        let (words, converged) = super::fit_words(&done, 12);
+        assert!(converged && words.starts_with("converged after 12 evaluations"));
     }
 }

@@ -93,6 +93,9 @@ pub struct Study {
     pub first: Option<(Prediction, Prediction)>,
     /// Whether the validation logs were held out (else the training logs were used).
     pub held_out: bool,
+    /// What a reader must know before trusting the model (a consistent fit that stopped before
+    /// converging): the front ends print these as warnings.
+    pub warnings: Vec<String>,
 }
 
 /// Identifies `named` (a URDF arm: its file is what the identified model is written into) from
@@ -153,7 +156,15 @@ pub fn study(
         ))
     })?;
     let report = report(urdf_name, options, arm, &id, training, rows);
+    let mut warnings = Vec::new();
+    if !id.fit_converged {
+        warnings.push(format!(
+            "the physically consistent fit did not converge: it {}",
+            id.consistent_fit
+        ));
+    }
     Ok(Study {
+        warnings,
         identification: id,
         report,
         urdf,
