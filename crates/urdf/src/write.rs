@@ -17,6 +17,7 @@
 
 use usde_core::model::Link;
 
+use crate::elements::{elements, inside, top, Element};
 use crate::UrdfArm;
 
 /// The model to write, per moving body and joint, root to tip.
@@ -30,57 +31,6 @@ pub struct Dynamics<'a> {
     pub friction: &'a [f64],
     /// Rotor inertia reflected to each joint.
     pub rotor_inertia: &'a [f64],
-}
-
-/// Where an element named `name` (`<tag name="name" ...>`) starts and ends in `text` (the end
-/// past its closing tag or its `/>`).
-fn element(text: &str, tag: &str, name: &str) -> Option<(usize, usize)> {
-    let mut from = 0;
-    while let Some(at) = text[from..].find(&format!("<{tag}")) {
-        let start = from + at;
-        let after = &text[start + 1 + tag.len()..];
-        from = start + 1;
-        if !after.starts_with(|c: char| c.is_whitespace() || c == '>' || c == '/') {
-            continue; // <linkage ...>
-        }
-        let open_end = start + text[start..].find('>')?;
-        let open = &text[start..open_end];
-        let named = ['"', '\''].iter().any(|q| {
-            open.split_whitespace()
-                .any(|w| w.trim_end_matches('/') == format!("name={q}{name}{q}"))
-        });
-        if !named {
-            continue;
-        }
-        if open.ends_with('/') {
-            return Some((start, open_end + 1));
-        }
-        let close = format!("</{tag}>");
-        let end = open_end + text[open_end..].find(&close)? + close.len();
-        return Some((start, end));
-    }
-    None
-}
-
-/// The first child element `<tag ...>...</tag>` or `<tag .../>` inside `inner`, as a range.
-fn child(inner: &str, tag: &str) -> Option<(usize, usize)> {
-    let mut from = 0;
-    while let Some(at) = inner[from..].find(&format!("<{tag}")) {
-        let start = from + at;
-        let rest = &inner[start + 1 + tag.len()..];
-        from = start + 1;
-        if !rest.starts_with(|c: char| c.is_whitespace() || c == '>' || c == '/') {
-            continue;
-        }
-        let open_end = start + inner[start..].find('>')?;
-        if inner[..open_end].ends_with('/') {
-            return Some((start, open_end + 1));
-        }
-        let close = format!("</{tag}>");
-        let end = open_end + inner[open_end..].find(&close)? + close.len();
-        return Some((start, end));
-    }
-    None
 }
 
 /// The indentation of the line `at` is on.
@@ -121,7 +71,7 @@ fn inertial(l: &Link, indent: &str) -> String {
 }
 
 /// Replaces (or inserts, or with `None` removes) the child `<tag>` of the element
-/// `<parent name="name">` in `text`.
+/// `<parent name="name">` right under `<robot>` in `text`.
 fn set_child(
     text: &mut String,
     parent: &str,
@@ -129,45 +79,43 @@ fn set_child(
     tag: &str,
     new: Option<&dyn Fn(&str) -> String>,
 ) -> Result<(), String> {
-    let (start, end) =
-        element(text, parent, name).ok_or_else(|| format!("no <{parent} name=\"{name}\">"))?;
-    let whole = text[start..end].to_string();
-    let indent = indent_at(text, start);
+    let all = elements(text)?;
+    let el = top(&all, parent, name).ok_or_else(|| format!("no <{parent} name=\"{name}\">"))?;
+    let indent = indent_at(text, el.start);
     let inner = format!("{indent}  ");
-    let replaced = if whole.ends_with("/>") && !whole.contains(&format!("</{parent}>")) {
+    let kid = inside(&all, &el)
+        .find(|e| e.depth == el.depth + 1 && e.tag == tag)
+        .cloned();
+    let (range, replaced) = match (el.empty, kid, new) {
+        (true, _, None) => return Ok(()),
         // <link name="x"/>
-        match new {
-            None => return Ok(()),
-            Some(f) => format!(
+        (true, _, Some(f)) => (
+            el.start..el.end,
+            format!(
                 "{}>\n{inner}{}\n{indent}</{parent}>",
-                whole.trim_end_matches("/>").trim_end(),
+                text[el.start..el.end].trim_end_matches("/>").trim_end(),
                 f(&inner)
             ),
+        ),
+        (false, Some(k), Some(f)) => (k.start..k.end, f(&indent_at(text, k.start))),
+        // The element and its line.
+        (false, Some(k), None) => {
+            let line = text[..k.start]
+                .rfind('\n')
+                .unwrap_or(k.start)
+                .max(el.open_end);
+            (line..k.end, String::new())
         }
-    } else {
-        match (child(&whole, tag), new) {
-            (Some((a, b)), Some(f)) => {
-                let own = indent_at(&whole, a);
-                format!("{}{}{}", &whole[..a], f(&own), &whole[b..])
-            }
-            (Some((a, b)), None) => {
-                // The element and its line.
-                let line_start = whole[..a].rfind('\n').map_or(a, |i| i);
-                format!("{}{}", &whole[..line_start], &whole[b..])
-            }
-            (None, Some(f)) => {
-                let close = whole.rfind(&format!("</{parent}>")).unwrap_or(whole.len());
-                let before = whole[..close].trim_end();
-                format!(
-                    "{before}\n{inner}{}\n{indent}{}",
-                    f(&inner),
-                    &whole[close..]
-                )
-            }
-            (None, None) => return Ok(()),
+        (false, None, Some(f)) => {
+            let before = text[..el.close].trim_end().len().max(el.open_end);
+            (
+                before..el.close,
+                format!("\n{inner}{}\n{indent}", f(&inner)),
+            )
         }
+        (_, None, None) => return Ok(()),
     };
-    text.replace_range(start..end, &replaced);
+    text.replace_range(range, &replaced);
     Ok(())
 }
 
@@ -211,45 +159,63 @@ pub fn with_dynamics(text: &str, arm: &UrdfArm, model: &Dynamics) -> Result<Stri
     let mut added = String::new();
     for (j, name) in arm.joint_names.iter().enumerate() {
         let reflected = model.rotor_inertia[j];
-        match transmission_of(&out, name) {
-            Some((start, end))
-                if reflected > 0.0 || out[start..end].contains("drake:rotor_inertia") =>
-            {
-                let block = out[start..end].to_string();
-                let ratio = value_in(&block, "drake:gear_ratio").unwrap_or(1.0);
-                let rotor = reflected / (ratio * ratio);
-                let tag = format!("<drake:rotor_inertia value=\"{}\"/>", number(rotor));
-                let new = match child(&block, "drake:rotor_inertia") {
-                    Some((a, b)) => format!("{}{tag}{}", &block[..a], &block[b..]),
-                    None => match block.find("</actuator>") {
-                        Some(a) => format!("{}  {tag}\n{}", &block[..a], &block[a..]),
-                        None => {
-                            return Err(format!(
-                                "joint `{name}`: its <transmission> has no <actuator>"
-                            ))
-                        }
-                    },
-                };
-                out.replace_range(start..end, &new);
+        let all = elements(&out)?;
+        match transmission_of(&all, name) {
+            Some(t) => {
+                let within: Vec<&Element> = inside(&all, &t).collect();
+                let find = |tag: &str| within.iter().find(|e| e.tag == tag).copied();
+                let rotor_tag = find("drake:rotor_inertia");
+                if reflected <= 0.0 && rotor_tag.is_none() {
+                    continue;
+                }
+                let ratio = find("drake:gear_ratio")
+                    .and_then(|e| e.value.as_deref()?.trim().parse::<f64>().ok())
+                    .unwrap_or(1.0);
+                let tag = format!(
+                    "<drake:rotor_inertia value=\"{}\"/>",
+                    number(reflected / (ratio * ratio))
+                );
+                match (rotor_tag, find("actuator")) {
+                    (Some(r), _) => out.replace_range(r.start..r.end, &tag),
+                    (None, Some(a)) if !a.empty => {
+                        let indent = indent_at(&out, a.close);
+                        out.insert_str(a.close, &format!("  {tag}\n{indent}"));
+                    }
+                    _ => {
+                        return Err(format!(
+                            "joint `{name}`: its <transmission> has no <actuator> to hold the \
+                             rotor inertia"
+                        ))
+                    }
+                }
             }
             None if reflected > 0.0 => {
                 added.push_str(&format!(
-                    "  <transmission name=\"{name}_rotor\">\n    <type>transmission_interface/SimpleTransmission</type>\n    <joint name=\"{name}\"/>\n    <actuator name=\"{name}_motor\">\n      <drake:rotor_inertia value=\"{}\"/>\n      <drake:gear_ratio value=\"1.0\"/>\n    </actuator>\n  </transmission>\n",
+                    "  <transmission name=\"{}_rotor\">\n    <type>transmission_interface/SimpleTransmission</type>\n    <joint name=\"{}\"/>\n    <actuator name=\"{}_motor\">\n      <drake:rotor_inertia value=\"{}\"/>\n      <drake:gear_ratio value=\"1.0\"/>\n    </actuator>\n  </transmission>\n",
+                    escape(name),
+                    escape(name),
+                    escape(name),
                     number(reflected)
                 ));
             }
-            _ => {}
+            None => {}
         }
     }
+    let all = elements(&out)?;
+    let root = all
+        .first()
+        .filter(|r| r.tag == "robot" && r.depth == 0)
+        .cloned()
+        .ok_or("its root element is not <robot>")?;
     if !added.is_empty() {
-        let close = out
-            .rfind("</robot>")
-            .ok_or("no </robot> to close the file")?;
-        out.insert_str(close, &added);
+        out.insert_str(root.close, &added);
     }
-    if out.contains("drake:") && !out.contains("xmlns:drake") {
-        let at = out.find("<robot").ok_or("no <robot>")? + "<robot".len();
-        out.insert_str(at, " xmlns:drake=\"http://drake.mit.edu\"");
+    let drake = all.iter().any(|e| e.tag.starts_with("drake:")) || !added.is_empty();
+    if drake && !root.keys.iter().any(|k| k == "xmlns:drake") {
+        out.insert_str(
+            root.start + "<robot".len(),
+            " xmlns:drake=\"http://drake.mit.edu\"",
+        );
     }
     if !crate::xml::identified(&out) {
         let open = out.find("<robot").ok_or("no <robot>")?;
@@ -259,34 +225,20 @@ pub fn with_dynamics(text: &str, arm: &UrdfArm, model: &Dynamics) -> Result<Stri
     Ok(out)
 }
 
-/// The `<transmission>` of `joint`: the one whose only `<joint>` it names (a ROS
-/// `SimpleTransmission` with its `<hardwareInterface>` and `<mechanicalReduction>`, or a Drake
-/// one). A transmission of several joints (a differential) is not one joint's.
-fn transmission_of(text: &str, joint: &str) -> Option<(usize, usize)> {
-    let mut from = 0;
-    while let Some(at) = text[from..].find("<transmission") {
-        let start = from + at;
-        let end = start + text[start..].find("</transmission>")? + "</transmission>".len();
-        let block = &text[start..end];
-        from = end;
-        let joints = block
-            .match_indices("<joint")
-            .filter(|(i, _)| {
-                block[i + "<joint".len()..].starts_with(|c: char| c.is_whitespace() || c == '>')
-            })
-            .count();
-        if joints == 1 && element(block, "joint", joint).is_some() {
-            return Some((start, end));
-        }
-    }
-    None
+/// The `<transmission>` of `joint` under `<robot>`: the one whose only `<joint>` it names (a
+/// ROS `SimpleTransmission` with its `<hardwareInterface>` and `<mechanicalReduction>`, or a
+/// Drake one). A transmission of several joints (a differential) is not one joint's.
+fn transmission_of(all: &[Element], joint: &str) -> Option<Element> {
+    all.iter()
+        .filter(|t| t.depth == 1 && t.tag == "transmission")
+        .find(|t| {
+            let joints: Vec<&Element> = inside(all, t).filter(|e| e.tag == "joint").collect();
+            joints.len() == 1 && joints[0].name.as_deref() == Some(joint)
+        })
+        .cloned()
 }
 
-/// The `value` attribute of the first `<tag .../>` in `block`.
-fn value_in(block: &str, tag: &str) -> Option<f64> {
-    let (a, b) = child(block, tag)?;
-    let t = &block[a..b];
-    let v = t.split("value=").nth(1)?;
-    let q = v.chars().next()?;
-    v[1..].split(q).next()?.trim().parse().ok()
+/// `text` as an attribute value: `&`, `<`, `>` and quotes as entities.
+fn escape(text: &str) -> String {
+    quick_xml::escape::escape(text).into_owned()
 }

@@ -1,7 +1,10 @@
 //! Text-level checks on URDF that the XML parser does not make: the nesting depth (before
 //! parsing, so that a hostile file cannot exhaust the parser's stack), the numeric attribute that
 //! broke a parse (named with its link or joint and line), and whether a link has an `<inertial>`
-//! (the parser fills a missing one with zeros).
+//! (the parser fills a missing one with zeros); and the transmissions' rotor inertia (which the
+//! parser does not read), the last two on the document as [`crate::elements`] finds it.
+
+use crate::elements::{elements, inside, top, Element};
 
 /// The deepest element nesting a URDF may have (the XML parser recurses per level).
 pub const MAX_XML_DEPTH: usize = 64;
@@ -128,27 +131,10 @@ fn attributes(tag: &str) -> Vec<(&str, &str)> {
 }
 
 /// Whether the `<link name="...">` element of `link` has an `<inertial>` child (urdf-rs fills a
-/// missing one with zeros, so the text is asked).
-pub(crate) fn text_has_inertial(text: &str, link: &str) -> bool {
-    for quote in ['"', '\''] {
-        let open = format!("name={quote}{link}{quote}");
-        let mut from = 0;
-        while let Some(pos) = text[from..].find(&open) {
-            let at = from + pos;
-            let head = text[..at].rfind('<').map(|s| &text[s..at]).unwrap_or("");
-            if head.trim_start_matches('<').trim().starts_with("link") {
-                let rest = &text[at..];
-                let tag_end = rest.find('>').unwrap_or(0);
-                if rest[..tag_end].ends_with('/') {
-                    return false; // <link name="..."/>
-                }
-                let end = rest.find("</link>").unwrap_or(rest.len());
-                return rest[..end].contains("<inertial");
-            }
-            from = at + open.len();
-        }
-    }
-    false
+/// missing one with zeros, so the document is asked).
+pub(crate) fn has_inertial(all: &[Element], link: &str) -> bool {
+    top(all, "link", link)
+        .is_some_and(|l| inside(all, &l).any(|e| e.depth == l.depth + 1 && e.tag == "inertial"))
 }
 
 /// The rotor inertia reflected to each joint that a Drake-style `<transmission>` gives:
@@ -156,29 +142,23 @@ pub(crate) fn text_has_inertial(text: &str, link: &str) -> bool {
 /// optionally `<drake:gear_ratio value="G"/>`, reflected as `I G^2` (Drake's convention). Returns
 /// `(joint, I G^2)` pairs, or an error naming a value that is not a non-negative number.
 pub(crate) fn rotor_inertias(xml: &str) -> Result<Vec<(String, f64)>, String> {
+    let all = elements(xml)?;
     let mut out = Vec::new();
-    let mut rest = xml;
-    while let Some(start) = rest.find("<transmission") {
-        let block_end = rest[start..]
-            .find("</transmission>")
-            .map_or(rest.len(), |e| start + e);
-        let block = &rest[start..block_end];
-        rest = &rest[block_end.min(rest.len())..];
-        if rest.starts_with("</transmission>") {
-            rest = &rest["</transmission>".len()..];
-        }
-        let value = |element: &str| -> Result<Option<f64>, String> {
-            let Some(at) = block.find(&format!("<{element}")) else {
+    for t in all
+        .iter()
+        .filter(|e| e.depth == 1 && e.tag == "transmission")
+    {
+        let within: Vec<&Element> = inside(&all, t).collect();
+        let value = |tag: &str| -> Result<Option<f64>, String> {
+            let Some(e) = within.iter().find(|e| e.tag == tag) else {
                 return Ok(None);
             };
-            let tag_end = block[at..].find('>').map_or(block.len(), |e| at + e);
-            let attrs = attributes(&block[at + 1..tag_end]);
-            let v = attrs.iter().find(|(k, _)| *k == "value").map(|a| a.1);
-            match v.map(|v| v.trim().parse::<f64>()) {
-                Some(Ok(x)) if x.is_finite() && x >= 0.0 => Ok(Some(x)),
+            let v = e.value.as_deref().unwrap_or("");
+            match v.trim().parse::<f64>() {
+                Ok(x) if x.is_finite() && x >= 0.0 => Ok(Some(x)),
                 _ => Err(format!(
-                    "<{element} value=\"{}\">: must be a non-negative number",
-                    v.unwrap_or("")
+                    "<{tag} value=\"{}\">: must be a non-negative number",
+                    one_line(v)
                 )),
             }
         };
@@ -186,15 +166,12 @@ pub(crate) fn rotor_inertias(xml: &str) -> Result<Vec<(String, f64)>, String> {
             continue;
         };
         let ratio = value("drake:gear_ratio")?.unwrap_or(1.0);
-        let Some(j) = block.find("<joint") else {
-            continue;
-        };
-        let tag_end = block[j..].find('>').map_or(block.len(), |e| j + e);
-        if let Some((_, name)) = attributes(&block[j + 1..tag_end])
-            .into_iter()
-            .find(|(k, _)| *k == "name")
+        if let Some(name) = within
+            .iter()
+            .find(|e| e.tag == "joint")
+            .and_then(|e| e.name.clone())
         {
-            out.push((name.to_string(), inertia * ratio * ratio));
+            out.push((name, inertia * ratio * ratio));
         }
     }
     Ok(out)

@@ -151,3 +151,65 @@ fn a_ros_transmission_takes_the_rotor_inertia_instead_of_a_second_one() {
     assert_eq!(back.rotor_inertia, [0.05, 0.0]);
     assert_eq!(with_rotor_inertia(&written, &back, 0.05), written);
 }
+
+/// The writer finds elements as XML reads them: names with entities (`&amp;`, `&quot;`,
+/// `&lt;`), single quotes and spaces around `=` are the arm's names, and text that only looks
+/// like an element (in a comment, in CDATA) is left alone. The file reads back as the model,
+/// and everything the writer does not own stays byte for byte.
+#[test]
+fn names_are_read_as_xml_reads_them_and_look_alikes_are_left_alone() {
+    let (text, _) = model("vertical-2r");
+    let odd = text
+        .replace("name=\"upper_arm\"", "name = 'upper&amp;arm'")
+        .replace("link=\"upper_arm\"", "link=\"upper&amp;arm\"")
+        .replace("name=\"shoulder\"", "name=\"sh&quot;oulder &lt;1&gt;\"")
+        .replace("name=\"forearm\"", "name\n      =\t\"forearm\"")
+        .replace(
+            "<robot name=\"vertical-2r\">",
+            "<robot name=\"vertical-2r\">\n  <!-- <link name=\"forearm\"><inertial/></link> -->\n  \
+             <gazebo><![CDATA[<joint name=\"elbow\"><dynamics damping=\"9\"/></joint>]]></gazebo>",
+        );
+    let arm = UrdfArm::load("odd", &odd, &Selection::default()).unwrap();
+    assert_eq!(arm.joint_names[0], "sh\"oulder <1>");
+    assert!(arm.body_links[0].contains(&"upper&arm".to_string()));
+    let n = arm.dof();
+    let links: Vec<_> = arm
+        .links
+        .iter()
+        .map(|l| {
+            let mut l = *l;
+            l.mass *= 1.2;
+            l
+        })
+        .collect();
+    let (damping, friction, rotor) = (vec![0.3; n], vec![0.2; n], vec![0.01; n]);
+    let model = Dynamics {
+        links: &links,
+        damping: &damping,
+        friction: &friction,
+        rotor_inertia: &rotor,
+    };
+    let written = with_dynamics(&odd, &arm, &model).unwrap();
+    let back = UrdfArm::load("written", &written, &Selection::default()).unwrap();
+    assert_eq!(back.joint_names, arm.joint_names);
+    for (a, b) in back.links.iter().zip(&links) {
+        assert!((a.mass - b.mass).abs() < 1e-12 * b.mass);
+    }
+    assert_eq!((&back.damping, &back.friction), (&damping, &friction));
+    assert_eq!(back.rotor_inertia, rotor);
+    // The look-alikes and the odd spellings are as they were.
+    for keep in [
+        "<!-- <link name=\"forearm\"><inertial/></link> -->",
+        "<![CDATA[<joint name=\"elbow\"><dynamics damping=\"9\"/></joint>]]>",
+        "name = 'upper&amp;arm'",
+        "name\n      =\t\"forearm\"",
+    ] {
+        assert!(written.contains(keep), "{keep}: {written}");
+    }
+    // A new transmission names its joint escaped, and reads back as that joint's.
+    assert!(
+        written.contains("<joint name=\"sh&quot;oulder &lt;1&gt;\"/>"),
+        "{written}"
+    );
+    assert_eq!(with_dynamics(&written, &back, &model).unwrap(), written);
+}
