@@ -1,7 +1,9 @@
 //! `usde estimate`: the estimate of a recorded log (`usde_sim::offline`), written as
 //! `estimate.csv` (`t`, then `eps_hat<j>` or `d_hat<j>`, then the loop's `status`), the figure
 //! `estimate.svg`/`.png` and, with a threshold, `intervals.csv` (`joint`, `start`, `end`,
-//! `peak`), all or nothing.
+//! `peak`), all or nothing. A row of the log without a finite time is left out of
+//! `estimate.csv` (it has no time to be told by; the warning names its line): every other row
+//! has its line, a skipped one with its status saying why.
 
 use std::path::Path;
 
@@ -131,7 +133,7 @@ pub fn run(r: &EstimateArgs) -> Result<String> {
             write!(w, ",{quantity}{j}")?;
         }
         writeln!(w, ",status,status_signal,status_joint,status_message")?;
-        for i in 0..log.len() {
+        for i in (0..log.len()).filter(|&i| log.t[i].is_finite()) {
             write!(w, "{}", log.t[i])?;
             for e in &est.estimate {
                 write!(w, ",{}", e[i])?;

@@ -282,7 +282,13 @@ fn a_skipped_sample_names_its_joint_in_the_status_columns() {
         } else {
             format!("{}", 0.1 * t)
         };
-        text += &format!("{t},{},{q2},0.2,0.1,1.0,0.5\n", 0.2 * t);
+        // Rows 30 and 40 have no time: not written, and the rows after them are.
+        let time = match i {
+            30 => "NaN".to_string(),
+            40 => "-inf".to_string(),
+            _ => format!("{t}"),
+        };
+        text += &format!("{time},{},{q2},0.2,0.1,1.0,0.5\n", 0.2 * t);
     }
     fs::write(&log, text).unwrap();
     let out = dir.path().join("out");
@@ -302,6 +308,18 @@ fn a_skipped_sample_names_its_joint_in_the_status_columns() {
         "{}",
         rows[20]
     );
+    assert_eq!(rows.len(), 48, "{csv}");
+    assert!(
+        !csv.to_lowercase().contains("nan,") && !csv.contains("inf,"),
+        "{csv}"
+    );
+    for (row, t) in [(29, "0.029"), (30, "0.031"), (38, "0.039"), (39, "0.041")] {
+        assert!(
+            rows[row].starts_with(&format!("{t},")) && rows[row].ends_with(",ok,,,ok"),
+            "{}",
+            rows[row]
+        );
+    }
 }
 
 /// A log decimated from the loop (usde run's default 20 ms rows) is estimated with a warning
