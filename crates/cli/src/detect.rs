@@ -127,13 +127,7 @@ pub fn run(r: &Request) -> Result<String> {
     };
     let done = study::detect(arm, names, &source(r, r.log)?, &request).map_err(flagged)?;
     warn(&done.warnings);
-    let (band, scheme, x, found, log) = (
-        &done.band,
-        &done.scheme,
-        &done.residual,
-        &done.found,
-        &done.log,
-    );
+    let (band, scheme, x, found) = (&done.band, &done.scheme, &done.residual, &done.found);
     let (calibrated_on, margin) = match &done.calibrated_on {
         Some((on, m)) => (Some(on.clone()), Some(*m)),
         None => (None, None),
@@ -227,7 +221,7 @@ pub fn run(r: &Request) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         Some(md),
-        crate::log_view(urdf, &r.arm.arm, "the log", log),
+        crate::log_view(urdf, &r.arm.arm, "the log", &x.t, &done.q),
     )?;
     let written = staging.commit()?;
     let mut summary = format!(

@@ -175,7 +175,7 @@ pub fn run(r: &EstimateArgs) -> Result<String> {
         ),
         std::slice::from_ref(&fig),
         None,
-        crate::log_view(urdf, &r.arm.arm, "the log", log),
+        crate::log_view(urdf, &r.arm.arm, "the log", &log.t, &log.q),
     )?;
     let written = staging.commit()?;
     let skipped = est.status.iter().filter(|s| !s.is_ok()).count();

@@ -144,14 +144,11 @@ fn log_view(
     urdf: Option<&usde_urdf::UrdfArm>,
     path: &str,
     label: &str,
-    log: &usde_sim::log::Log,
+    t: &[f64],
+    q: &[Vec<f64>],
 ) -> Option<serde_json::Value> {
     let arm = urdf?;
-    let run = figures::view3d::Run {
-        label,
-        t: &log.t,
-        q: &log.q,
-    };
+    let run = figures::view3d::Run { label, t, q };
     Some(figures::view3d::data(
         &arm.scene,
         Path::new(path),

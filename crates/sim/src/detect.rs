@@ -176,7 +176,7 @@ fn run<const N: usize>(
     let mut state = detector.init_state();
     let mut found = Found {
         contacts: Vec::new(),
-        band: vec![Vec::with_capacity(t.len()); N],
+        band: crate::columns(N, t.len()),
         in_contact: Vec::with_capacity(t.len()),
     };
     let contact = |e: usde_core::detect::Event<N>| Contact {
@@ -347,14 +347,44 @@ impl Residual {
     /// `d_hat` of the MUDE, GMO or NDO, or, for the USDE, its estimate of the external torque
     /// `eps_hat + H_f`, with `H_f` the model's `H` through the USDE's own filter (6).
     pub fn of(arm: &DynArm, config: &Config, log: &Log) -> Result<Self, LogError> {
-        let est = crate::offline::estimate(arm, config, log)?;
-        let qd = log.velocities();
         Ok(Self {
+            r: crate::offline::residual(arm, config, log)?,
             t: log.t.clone(),
-            r: est.residual,
-            qd,
+            qd: log.velocities(),
             tau: log.tau.clone(),
         })
+    }
+
+    /// [`Residual::of`] taking the log: its time, velocity and torque are moved in, not copied
+    /// (a long log costs its own size once); its positions are given back.
+    pub fn of_log(
+        arm: &DynArm,
+        config: &Config,
+        mut log: Log,
+    ) -> Result<(Self, Vec<Vec<f64>>), LogError> {
+        let r = crate::offline::residual(arm, config, &log)?;
+        let qd = match log.qd.take() {
+            Some(qd) => qd,
+            None => log.velocities(),
+        };
+        let residual = Self {
+            t: log.t,
+            r,
+            qd,
+            tau: log.tau,
+        };
+        Ok((residual, log.q))
+    }
+
+    /// [`Residual::settled`] in place: the rows before `settle` dropped, nothing copied.
+    pub fn into_settled(mut self, settle: f64) -> Self {
+        let t0 = self.t.first().copied().unwrap_or(0.0);
+        let from = self.t.partition_point(|&t| t < t0 + settle);
+        self.t.drain(..from);
+        for c in self.r.iter_mut().chain(&mut self.qd).chain(&mut self.tau) {
+            c.drain(..from);
+        }
+        self
     }
 
     /// The rows from `settle` seconds after the first on (the estimator's start-up left out).

@@ -35,3 +35,10 @@ pub use scenario::{
 };
 pub use simulate::{SimError, Stopped};
 pub use trace::Trace;
+
+/// `count` empty columns with room for `rows` values each (`vec![Vec::with_capacity(rows);
+/// count]` would not do: a clone of an empty vector has no capacity, and a long log's column
+/// then grows by doubling to up to twice its size).
+pub(crate) fn columns<T>(count: usize, rows: usize) -> Vec<Vec<T>> {
+    (0..count).map(|_| Vec::with_capacity(rows)).collect()
+}

@@ -32,6 +32,17 @@ pub struct Estimate {
 /// period is the log's median interval; the first row's interval is taken as that period. If
 /// the log has no velocities, `config.velocity` must differentiate positions (else an error).
 pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, LogError> {
+    observe(arm, config, log, true)
+}
+
+/// [`estimate`]'s residual alone (what collision detection reads): the estimate and the status
+/// per row are not kept, so that a long log costs one array per joint.
+pub fn residual(arm: &DynArm, config: &Config, log: &Log) -> Result<Vec<Vec<f64>>, LogError> {
+    observe(arm, config, log, false).map(|e| e.residual)
+}
+
+/// The estimator along `log`; the estimate and the status per row kept if `all`.
+fn observe(arm: &DynArm, config: &Config, log: &Log, all: bool) -> Result<Estimate, LogError> {
     let n = arm.dof();
     if log.q.len() != n {
         return Err(LogError(format!(
@@ -45,17 +56,19 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
                 .into(),
         ));
     }
-    let mut intervals: Vec<f64> = log
-        .t
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .filter(|d| *d > 0.0)
-        .collect();
-    if intervals.is_empty() {
-        return Err(LogError("the log's time never increases".into()));
-    }
-    intervals.sort_by(f64::total_cmp);
-    let period = intervals[intervals.len() / 2];
+    let period = {
+        let mut intervals: Vec<f64> = log
+            .t
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .filter(|d| *d > 0.0)
+            .collect();
+        if intervals.is_empty() {
+            return Err(LogError("the log's time never increases".into()));
+        }
+        let middle = intervals.len() / 2;
+        *intervals.select_nth_unstable_by(middle, f64::total_cmp).1
+    };
     let cfg = Config {
         period,
         ..config.clone()
@@ -68,16 +81,18 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
         vec![0.0; n],
         vec![0.0; n],
     );
+    let kept = if all { log.len() } else { 0 };
     let mut out = Estimate {
-        estimate: vec![Vec::with_capacity(log.len()); n],
-        residual: vec![Vec::with_capacity(log.len()); n],
-        status: Vec::with_capacity(log.len()),
+        estimate: crate::columns(n, kept),
+        residual: crate::columns(n, log.len()),
+        status: Vec::with_capacity(kept),
         period,
     };
     let error = |e: usde_core::error::Error| LogError(e.to_string());
     // The period a drive would measure: since the last row with a time (a NaN or infinite
     // time is a row skipped, not a clock).
     let mut last_time: Option<f64> = None;
+    let (mut used, mut first_skipped) = (0, None);
     for i in 0..log.len() {
         for j in 0..n {
             q[j] = log.q[j][i];
@@ -92,24 +107,31 @@ pub fn estimate(arm: &DynArm, config: &Config, log: &Log) -> Result<Estimate, Lo
             f64::NAN
         };
         let status = observer.step(&q, &qd, dt, &applied).map_err(error)?;
-        observer.estimate(&mut est).map_err(error)?;
         observer.residual(&mut res).map_err(error)?;
-        for (column, x) in out.estimate.iter_mut().zip(&est) {
-            column.push(*x);
-        }
         for (column, x) in out.residual.iter_mut().zip(&res) {
             column.push(*x);
         }
-        out.status.push(status);
+        if status.is_ok() {
+            used += 1;
+        } else if first_skipped.is_none() {
+            first_skipped = Some((i, status));
+        }
+        if all {
+            observer.estimate(&mut est).map_err(error)?;
+            for (column, x) in out.estimate.iter_mut().zip(&est) {
+                column.push(*x);
+            }
+            out.status.push(status);
+        }
     }
     // An estimate of no used sample is no answer: said, not written out empty.
-    if out.status.iter().filter(|s| s.is_ok()).take(2).count() < 2 {
-        let first = out.status.iter().position(|s| !s.is_ok()).unwrap_or(0);
+    if used < 2 {
+        let (first, status) = first_skipped.unwrap_or((0, Default::default()));
         return Err(LogError(format!(
-            "the estimator skipped every row (the first, {} {}: {}); nothing to estimate from",
+            "the estimator skipped every row (the first, {} {}: {status}); nothing to estimate \
+             from",
             log.row,
             log.lines.get(first).copied().unwrap_or(first + 1),
-            out.status[first]
         )));
     }
     Ok(out)

@@ -73,11 +73,12 @@ pub struct Table {
 /// Where a log comes from.
 #[derive(Debug, Clone)]
 pub enum Source {
-    /// Files `(name, bytes)` of one loop in `layout`: one file (text or an MCAP bag), or text
-    /// files joined on their time column.
+    /// Files of one loop in `layout`: one file (text or an MCAP bag), or text files joined on
+    /// their time column. They are read by [`Source::read`], and their bytes let go once the log
+    /// is parsed.
     Files {
-        /// Each file's name and bytes.
-        files: Vec<(String, Vec<u8>)>,
+        /// Each file's path.
+        files: Vec<PathBuf>,
         /// The layout they are in.
         layout: Layout,
     },
@@ -100,14 +101,13 @@ impl Source {
     /// The files at `paths` (one log) in `layout`; a file that cannot be read is
     /// [`StudyError::Io`], naming it.
     pub fn files(paths: &[PathBuf], layout: Layout) -> Result<Self, StudyError> {
-        let mut files = Vec::with_capacity(paths.len());
         for path in paths {
-            let bytes = crate::log::read_file(path).map_err(|e| {
-                StudyError::Io(format!("cannot read the log {}: {e}", path.display()))
-            })?;
-            files.push((path.display().to_string(), bytes));
+            std::fs::File::open(path).map_err(|e| cannot_read(path, e))?;
         }
-        Ok(Source::Files { files, layout })
+        Ok(Source::Files {
+            files: paths.to_vec(),
+            layout,
+        })
     }
 
     /// How messages name it: `a.csv + b.csv`, or the arrays' name.
@@ -115,7 +115,7 @@ impl Source {
         match self {
             Source::Files { files, .. } => files
                 .iter()
-                .map(|(n, _)| n.as_str())
+                .map(|p| p.display().to_string())
                 .collect::<Vec<_>>()
                 .join(" + "),
             Source::Arrays { name, .. } => name.clone(),
@@ -127,8 +127,15 @@ impl Source {
     pub fn read(&self, joints: &[String]) -> Result<(Log, Vec<String>), StudyError> {
         let name = self.name();
         let log = match self {
-            Source::Files { files, layout } => Log::open_files(files, joints, layout)
-                .map_err(|e| StudyError::Log(e.to_string()))?,
+            Source::Files { files, layout } => {
+                let mut read = Vec::with_capacity(files.len());
+                for path in files {
+                    let bytes = crate::log::read_file(path).map_err(|e| cannot_read(path, e))?;
+                    read.push((path.display().to_string(), bytes));
+                }
+                Log::open_files(&read, joints, layout)
+                    .map_err(|e| StudyError::Log(e.to_string()))?
+            }
             Source::Arrays { t, q, dq, tau, .. } => {
                 arrays(&name, t, q, dq.as_ref(), tau, joints.len())?
             }
@@ -140,6 +147,10 @@ impl Source {
             .collect();
         Ok((log, warnings))
     }
+}
+
+fn cannot_read(path: &std::path::Path, e: std::io::Error) -> StudyError {
+    StudyError::Io(format!("cannot read the log {}: {e}", path.display()))
 }
 
 /// A log from arrays, each checked against the rows of `t` and the arm's `n` joints.
@@ -413,8 +424,8 @@ impl Default for Detection {
 pub struct Detected {
     /// The log's name.
     pub name: String,
-    /// The log.
-    pub log: Log,
+    /// The log's positions from `settle` on, at the residual's times (joint-major).
+    pub q: Vec<Vec<f64>>,
     /// Its residual from `settle` on.
     pub residual: Residual,
     /// The contacts, the band per row and whether in contact.
@@ -429,21 +440,20 @@ pub struct Detected {
     pub warnings: Vec<String>,
 }
 
-/// The residual of `e` along `source`.
+/// The residual of `e` along `source`, and the log's positions: the log is moved into its
+/// residual (a long log costs its own size once, not thrice).
 fn residual(
     arm: &DynArm,
     joints: &[String],
     source: &Source,
     e: &Estimator,
     warnings: &mut Vec<String>,
-) -> Result<(Residual, Log), StudyError> {
+) -> Result<(Residual, Vec<Vec<f64>>), StudyError> {
     let name = source.name();
     let (log, odd) = source.read(joints)?;
     warnings.extend(odd);
     let config = e.config(&name, &log, arm.dof(), warnings)?;
-    let r = Residual::of(arm, &config, &log)
-        .map_err(|err| StudyError::Log(format!("{name}: {err}")))?;
-    Ok((r, log))
+    Residual::of_log(arm, &config, log).map_err(|err| StudyError::Log(format!("{name}: {err}")))
 }
 
 /// The detection of `request` along the log `source` for `arm` (joints named `joints`).
@@ -516,8 +526,12 @@ pub fn detect(
             }
         };
     let name = source.name();
-    let (whole, log) = residual(arm, joints, source, &r.estimator, &mut warnings)?;
-    let x = whole.settled(r.settle);
+    let (whole, mut q) = residual(arm, joints, source, &r.estimator, &mut warnings)?;
+    let before = whole.t.len();
+    let x = whole.into_settled(r.settle);
+    for c in &mut q {
+        c.drain(..before - x.t.len());
+    }
     if x.t.is_empty() {
         return Err(StudyError::invalid(
             "settle",
@@ -544,7 +558,7 @@ pub fn detect(
         .map_err(|e| StudyError::invalid("band", e))?;
     Ok(Detected {
         name,
-        log,
+        q,
         residual: x,
         found,
         band,

@@ -64,7 +64,7 @@ pub struct Sample<const N: usize> {
 impl Trace {
     /// An empty trace for `joints` joints with room for `capacity` samples.
     pub fn with_capacity(joints: usize, capacity: usize) -> Self {
-        let col = || vec![Vec::with_capacity(capacity); joints];
+        let col = || crate::columns(joints, capacity);
         Self {
             joints,
             t: Vec::with_capacity(capacity),

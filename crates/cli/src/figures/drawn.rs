@@ -269,10 +269,10 @@ pub fn detect_figure(
     one_column_per_joint("detect", title, residual, |j, r| {
         let red = RGBColor(200, 40, 40);
         let mut series = vec![series(format!("r{}", j + 1), SINGLE, t, r)];
-        let minus: Vec<f64> = band[j].iter().map(|b| -b).collect();
-        for (label, y) in [("band ±b".to_string(), &band[j]), (String::new(), &minus)] {
-            series.push(super::series(label, red, t, y).dashed());
-        }
+        let b = &band[j];
+        series.push(super::series("band ±b", red, t, b).dashed());
+        let n = t.len().min(b.len());
+        series.push(super::series_of("", red, n, |i| (t[i], -b[i])).dashed());
         let h =
             r.iter().chain(&band[j]).fold(
                 0.0f64,

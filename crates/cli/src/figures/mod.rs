@@ -179,12 +179,24 @@ impl Series {
 
 /// The line `y(t)`.
 pub(super) fn series(label: impl Into<String>, color: RGBColor, t: &[f64], y: &[f64]) -> Series {
-    Series::line(
-        label,
-        color,
-        t.iter().copied().zip(y.iter().copied()).collect(),
-    )
+    series_of(label, color, t.len().min(y.len()), |i| (t[i], y[i]))
 }
+
+/// The line through the `n` points `at(i)`, decimated as it is made (computed points, such as
+/// `-b(t)`, need no array of their own).
+pub(super) fn series_of(
+    label: impl Into<String>,
+    color: RGBColor,
+    n: usize,
+    at: impl Fn(usize) -> (f64, f64),
+) -> Series {
+    Series::line(label, color, render::decimate_by(n, SERIES_BUCKETS, at))
+}
+
+/// Buckets a long series is decimated to when it is made ([`render::decimate_by`]): far more
+/// than a figure's pixel columns or the page's chart columns, so that what is drawn does not
+/// change, while a series of a 10^7-row log holds some 60,000 points, not 10^7.
+pub(super) const SERIES_BUCKETS: usize = 20_000;
 
 /// Each controller's marker and its place among the others' (PD's line has none), so that
 /// lines on top of each other can still be told apart.
@@ -252,6 +264,24 @@ mod tests {
         }
         // Few points are kept as they are.
         assert_eq!(decimate(&points[..150], 100), points[..150].to_vec());
+        // A gap stays a gap: a bucket with a NaN keeps one, in time order.
+        let mut gap = points.clone();
+        gap[555].1 = f64::NAN;
+        let out = decimate(&gap, 100);
+        assert_eq!(out.iter().filter(|p| p.1.is_nan()).count(), 1);
+        assert!(out.windows(2).all(|w| w[0].0 < w[1].0));
+        // A series of a long log is decimated as it is made: its extremes kept, its size
+        // bounded.
+        let t: Vec<f64> = (0..1_000_000).map(|i| i as f64 * 1e-3).collect();
+        let y: Vec<f64> = t.iter().map(|t| (t * 7.0).sin() * t).collect();
+        let s = series("long", SINGLE, &t, &y);
+        assert!(s.points.len() <= 3 * SERIES_BUCKETS, "{}", s.points.len());
+        let max = y.iter().copied().fold(f64::MIN, f64::max);
+        assert!(s.points.iter().any(|p| p.1 == max));
+        assert_eq!(
+            series("short", SINGLE, &t[..5000], &y[..5000]).points.len(),
+            5000
+        );
     }
 
     #[test]

@@ -24,29 +24,45 @@ pub fn register_font() -> Result<()> {
 }
 
 /// Min-max decimation into `buckets` buckets of equal sample count: keeps the extremes of each
-/// bucket in time order, so peaks survive. With a bucket per pixel column the drawn line looks
-/// the same as the full one.
+/// bucket in time order, so peaks survive, and a bucket's first point without a value (NaN), so
+/// that a gap stays a gap. With a bucket per pixel column the drawn line looks the same as the
+/// full one.
 pub(super) fn decimate(points: &[(f64, f64)], buckets: usize) -> Vec<(f64, f64)> {
-    let n = points.len();
+    decimate_by(points.len(), buckets, |i| points[i])
+}
+
+/// [`decimate`] of the `n` points `at(0)..at(n - 1)`, read where they are (a series of a long
+/// log is decimated from its columns, never copied whole).
+pub(super) fn decimate_by(
+    n: usize,
+    buckets: usize,
+    at: impl Fn(usize) -> (f64, f64),
+) -> Vec<(f64, f64)> {
     if n <= 2 * buckets.max(1) {
-        return points.to_vec();
+        return (0..n).map(at).collect();
     }
     let size = n.div_ceil(buckets);
-    let mut out = Vec::with_capacity(2 * buckets + 2);
-    for bucket in points.chunks(size) {
-        let (mut lo, mut hi) = (0, 0);
-        for (i, p) in bucket.iter().enumerate() {
-            if p.1 < bucket[lo].1 {
-                lo = i;
+    let mut out = Vec::with_capacity(3 * buckets + 3);
+    for start in (0..n).step_by(size) {
+        let end = (start + size).min(n);
+        let (mut lo, mut hi, mut gap) = (None::<usize>, None::<usize>, None);
+        for i in start..end {
+            let y = at(i).1;
+            if y.is_nan() {
+                gap.get_or_insert(i);
+                continue;
             }
-            if p.1 > bucket[hi].1 {
-                hi = i;
+            if lo.is_none_or(|l| y < at(l).1) {
+                lo = Some(i);
+            }
+            if hi.is_none_or(|h| y > at(h).1) {
+                hi = Some(i);
             }
         }
-        out.push(bucket[lo.min(hi)]);
-        if lo != hi {
-            out.push(bucket[lo.max(hi)]);
-        }
+        let mut kept: Vec<usize> = [lo, hi, gap].into_iter().flatten().collect();
+        kept.sort_unstable();
+        kept.dedup();
+        out.extend(kept.into_iter().map(&at));
     }
     out
 }

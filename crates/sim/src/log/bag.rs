@@ -141,9 +141,9 @@ impl Log {
         let n = on_topic.len();
         let mut log = Log {
             t: Vec::with_capacity(n),
-            q: vec![Vec::with_capacity(n); dof],
-            qd: Some(vec![Vec::with_capacity(n); dof]),
-            tau: vec![Vec::with_capacity(n); dof],
+            q: crate::columns(dof, n),
+            qd: Some(crate::columns(dof, n)),
+            tau: crate::columns(dof, n),
             lines: Vec::with_capacity(n),
             row: "message",
         };

@@ -43,10 +43,14 @@ pub const MAX_LOG_BYTES: u64 = 1 << 30;
 /// The bytes of the log file at `path`, refused (without reading on) beyond [`MAX_LOG_BYTES`].
 pub fn read_file(path: &std::path::Path) -> std::io::Result<Vec<u8>> {
     use std::io::Read;
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)?
-        .take(MAX_LOG_BYTES + 1)
-        .read_to_end(&mut bytes)?;
+    let file = std::fs::File::open(path)?;
+    // Sized once from the file's length (a buffer grown by doubling holds up to twice it).
+    let size = file
+        .metadata()
+        .map_or(0, |m| m.len())
+        .min(MAX_LOG_BYTES + 1);
+    let mut bytes = Vec::with_capacity(size as usize + 1);
+    file.take(MAX_LOG_BYTES + 1).read_to_end(&mut bytes)?;
     if bytes.len() as u64 > MAX_LOG_BYTES {
         return Err(std::io::Error::new(
             std::io::ErrorKind::InvalidData,

@@ -377,11 +377,14 @@ impl Log {
             .map(|(i, _)| i + 1)
             .skip(usize::from(has_header))
             .collect();
+        // Each column sized once for the file's rows (a column grown by doubling would hold
+        // up to twice a long log).
+        let rows = lines.len();
         let mut log = Log {
-            t: Vec::new(),
-            q: vec![Vec::new(); dof],
-            qd: qd.as_ref().map(|_| vec![Vec::new(); dof]),
-            tau: vec![Vec::new(); dof],
+            t: Vec::with_capacity(rows),
+            q: crate::columns(dof, rows),
+            qd: qd.as_ref().map(|_| crate::columns(dof, rows)),
+            tau: crate::columns(dof, rows),
             lines: Vec::new(),
             row: "line",
         };
@@ -415,7 +418,6 @@ impl Log {
                 }
             };
             log.t.push(t);
-            log.lines.push(line);
             for j in 0..dof {
                 log.q[j].push(value(q_cols[j])? * q_scale[j] + q_offset[j]);
                 log.tau[j].push(value(tau_cols[j])? * tau_scale[j] + tau_offset[j]);
@@ -424,6 +426,15 @@ impl Log {
                 }
             }
         }
+        // The lines of the records read (a quoted field over several lines is past the
+        // count: its row number then).
+        let mut lines = lines;
+        let n = log.t.len();
+        lines.truncate(n);
+        for row in lines.len()..n {
+            lines.push(row + 1);
+        }
+        log.lines = lines;
         log.check(&fail)?;
         Ok(log)
     }
