@@ -57,6 +57,7 @@ pub mod limits;
 pub mod linalg;
 pub mod model;
 pub mod signal;
+pub mod wrench;
 
 /// The scalar of every model, estimator, controller and loop: `f64` for studies, `f32` for small
 /// targets. Math functions come from nalgebra's `RealField` (the platform's with `std`, `libm`

@@ -94,6 +94,18 @@ fn chain_dynamics_calls_do_not_allocate() {
     });
     assert!(sink.is_finite());
     assert_eq!(n, 0, "{n} allocations in chain dynamics calls");
+    // The tool wrench per tick: the point's Jacobian and the damped least squares.
+    use usde_core::wrench::{Damping, Frame, Wrench};
+    let tare = nalgebra::Vector6::zeros();
+    let n = count(|| {
+        for i in 0..500 {
+            let jac = chain.point_jacobian(&q, 6, &Vector3::new(0.0, 0.0, 0.1 + 1e-4 * i as f64));
+            let w = Wrench::of(&jac, &qd, &Damping::default(), Frame::Link, &tare).unwrap();
+            sink += w.force[0] + w.singular_values[5];
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(n, 0, "{n} allocations in the wrench estimate");
 }
 
 /// Allocations made by `f`.

@@ -19,7 +19,7 @@ mod scara;
 pub mod spatial;
 
 pub use chain::{
-    Chain, ChainError, ChainKinematics, JointFriction, JointKind, Link, Regressors,
+    Chain, ChainError, ChainKinematics, JointFriction, JointKind, Link, PointJacobian, Regressors,
     BODY_PARAMETERS, COULOMB_VELOCITY,
 };
 pub use scara::{CoriolisForm, Scara, ScaraKinematics, ScaraParams};

@@ -64,11 +64,13 @@ use crate::{Matrix, Real, Vector};
 
 mod coriolis;
 mod crba;
+mod jacobian;
 mod regressor;
 mod rnea;
 mod tick;
 mod walk;
 
+pub use jacobian::PointJacobian;
 pub use regressor::{Regressors, BODY_PARAMETERS};
 
 use walk::Fixed;
