@@ -153,6 +153,25 @@ class Arm:
         """The model's known joint friction f(qd) = damping qd + friction tanh(qd / v_c) from the
         URDF's <dynamics> (zeros without it), the torque it takes from the drive: the MUDE, GMO,
         NDO and controller (23) subtract it; `rnea` does not include it."""
+    def jacobian(
+        self, q: ArrayLike, link: str | None = None, offset: ArrayLike | None = None
+    ) -> npt.NDArray[np.float64]:
+        """The geometric Jacobian of a point at q: the origin of `link` (default: the tip) moved
+        by `offset` [m] in that link's frame. 6 x dof, rows the point's linear velocity then the
+        link's angular velocity in the root frame (a force f and moment m there make J^T [f, m])."""
+    def wrench(
+        self,
+        q: ArrayLike,
+        tau_ext: ArrayLike,
+        link: str | None = None,
+        offset: ArrayLike | None = None,
+        frame: Literal["world", "link"] = "world",
+        tare: ArrayLike | None = None,
+        damping: ArrayLike | None = None,
+    ) -> dict[str, Any]:
+        """The wrench at a point whose joint torque is `tau_ext`, by a damped least squares on
+        the Jacobian's singular directions: {"force", "torque", "singular_values",
+        "directions", "damped"}."""
 
 class Controller:
     """One estimator + controller loop with the hardware semantics of the core's SampledLoop:

@@ -19,6 +19,8 @@ pub(crate) struct Arm {
     pub(crate) velocity_limits: Option<Vec<f64>>,
     /// Root, tip and held joints of a URDF arm.
     chain: Option<ChainUsed>,
+    /// The URDF arm, whose links a point is asked at (`jacobian`, `wrench`).
+    urdf: Option<usde_urdf::UrdfArm>,
 }
 
 /// The root link, the tip link and the held joints (name, value) of a URDF arm.
@@ -35,6 +37,7 @@ impl Arm {
             names: a.names,
             velocity_limits: a.velocity_limits,
             chain: None,
+            urdf: None,
         }
     }
 
@@ -104,6 +107,7 @@ impl Arm {
             names: a.names,
             velocity_limits: a.velocity_limits,
             chain,
+            urdf: a.urdf,
         })
     }
 
@@ -220,6 +224,95 @@ impl Arm {
         Ok(out.into_pyarray(py))
     }
 
+    /// The geometric Jacobian of a point at `q`: the origin of link `link` (default: the tip)
+    /// moved by `offset` [m] in that link's frame (a tool centre point). 6 x dof, rows the
+    /// point's linear velocity then the link's angular velocity in the root frame, so that a
+    /// force `f` at the point and a moment `m` make the joint torque `J^T [f, m]`.
+    #[pyo3(signature = (q, link=None, offset=None))]
+    fn jacobian<'py>(
+        &self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+        link: Option<String>,
+        offset: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.arm.dof();
+        let q = float_vec("q", &q, n)?;
+        let at = self.point(link.as_deref(), offset.as_ref())?;
+        let mut j = vec![0.0; 6 * n];
+        self.arm
+            .point_jacobian(&q, &at, &mut j)
+            .map_err(value_error)?;
+        j.into_pyarray(py).reshape([6, n]).map_err(value_error)
+    }
+
+    /// The wrench at a point (as `jacobian` takes it) whose joint torque is `tau_ext` (an
+    /// estimator's external torque: `Controller.residual`): a damped least squares on the
+    /// Jacobian's singular directions (`usde_core::wrench`; `damping` = (lambda, epsilon), by
+    /// default (0.01, 0.01)), in `frame` "world" (the root's axes) or "link", less `tare`
+    /// (force then torque, in that frame). A dict: `force` [N], `torque` [N m],
+    /// `singular_values` (largest first; 0 for a direction the arm cannot feel there),
+    /// `directions` (6 x 6, their columns) and `damped`.
+    #[pyo3(signature = (q, tau_ext, link=None, offset=None, frame="world", tare=None, damping=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn wrench<'py>(
+        &self,
+        py: Python<'py>,
+        q: Bound<'_, PyAny>,
+        tau_ext: Bound<'_, PyAny>,
+        link: Option<String>,
+        offset: Option<Bound<'_, PyAny>>,
+        frame: &str,
+        tare: Option<Bound<'_, PyAny>>,
+        damping: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        use usde_core::wrench::{Damping, Frame};
+        let n = self.arm.dof();
+        let (q, tau) = (float_vec("q", &q, n)?, float_vec("tau_ext", &tau_ext, n)?);
+        let at = self.point(link.as_deref(), offset.as_ref())?;
+        let frame = match frame {
+            "world" => Frame::World,
+            "link" => Frame::Link,
+            other => {
+                return Err(value_error(format!(
+                    "`frame` {other:?}: expected \"world\" or \"link\""
+                )))
+            }
+        };
+        let mut t = [0.0; 6];
+        if let Some(tare) = tare {
+            t.copy_from_slice(&float_vec("tare", &tare, 6)?);
+        }
+        let damping = match damping {
+            None => Damping::default(),
+            Some(d) => {
+                let d = float_vec("damping", &d, 2)?;
+                Damping {
+                    lambda: d[0],
+                    epsilon: d[1],
+                }
+            }
+        };
+        let w = self
+            .arm
+            .wrench(&q, &at, &tau, &damping, frame, &t)
+            .map_err(value_error)?;
+        let out = PyDict::new(py);
+        out.set_item("force", w.force.as_slice().to_vec().into_pyarray(py))?;
+        out.set_item("torque", w.torque.as_slice().to_vec().into_pyarray(py))?;
+        out.set_item(
+            "singular_values",
+            w.singular_values.to_vec().into_pyarray(py),
+        )?;
+        let dirs: Vec<f64> = (0..6)
+            .flat_map(|r| (0..6).map(move |c| (r, c)))
+            .map(|(r, c)| w.directions[(r, c)])
+            .collect();
+        out.set_item("directions", dirs.into_pyarray(py).reshape([6, 6])?)?;
+        out.set_item("damped", w.damped)?;
+        Ok(out)
+    }
+
     fn __repr__(&self) -> String {
         format!("Arm(dof={}, joints={:?})", self.arm.dof(), self.names)
     }
@@ -233,6 +326,35 @@ type Terms<'py> = (
 );
 
 impl Arm {
+    /// The body and the point in its frame for a link (default: the tip) and an offset in the
+    /// link's frame.
+    fn point(
+        &self,
+        link: Option<&str>,
+        offset: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<usde_core::dynamic::Point> {
+        let offset = match offset {
+            None => [0.0; 3],
+            Some(o) => {
+                let v = float_vec("offset", o, 3)?;
+                [v[0], v[1], v[2]]
+            }
+        };
+        let Some(urdf) = &self.urdf else {
+            return Err(value_error(
+                "the paper's SCARA model has no geometry: open models/scara.urdf for a point's \
+                 Jacobian or a wrench",
+            ));
+        };
+        let link = link.unwrap_or(&urdf.tip);
+        let (body, pose) = urdf.frame_of(link).map_err(value_error)?;
+        let p = pose * nalgebra::Point3::from(offset);
+        Ok(usde_core::dynamic::Point {
+            body,
+            offset: [p.x, p.y, p.z],
+        })
+    }
+
     fn terms<'py>(
         &self,
         py: Python<'py>,

@@ -30,6 +30,7 @@
 //! unknown joint type, a dangling parent or child, a cycle, no moving joint at all.
 
 mod elements;
+mod frame;
 mod inertia;
 pub mod named;
 mod tree;

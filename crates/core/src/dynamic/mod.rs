@@ -31,10 +31,12 @@ mod controller;
 mod detector;
 mod observer;
 mod regressor;
+mod wrench;
 
 pub use controller::{steep_friction, Config, DynController, FrictionCheck, FrictionClamp};
 pub use detector::{DynContact, DynDetection, DynDetector};
 pub use observer::DynObserver;
+pub use wrench::Point;
 
 #[doc(hidden)]
 #[macro_export]
