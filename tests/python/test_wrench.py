@@ -33,11 +33,20 @@ ARMS = [
 OFFSET = np.array([0.03, -0.02, 0.1])
 
 
+def configuration(model, q):
+    """Pinocchio's configuration for joint values `q` (a continuous joint is (cos, sin))."""
+    out = []
+    for joint, value in zip(model.joints[1:], q, strict=True):
+        out += [np.cos(value), np.sin(value)] if joint.nq == 2 else [value]
+    return np.array(out)
+
+
 def pinocchio_point_jacobian(path, link, q, offset):
     model = pin.buildModelFromUrdf(str(path))
-    assert model.nq == model.nv == len(q)
+    assert model.nv == len(q)
+    q = configuration(model, q)
     data = model.createData()
-    fid = model.getFrameId(link)
+    fid = model.getFrameId(link, pin.FrameType.BODY)
     assert fid < len(model.frames), link
     pin.forwardKinematics(model, data, q)
     pin.updateFramePlacements(model, data)
@@ -65,7 +74,8 @@ def test_the_point_jacobian_is_pinocchios(path, link):
             assert np.abs(ours - theirs).max() < 1e-9, (link, offset, ours - theirs)
 
 
-@pytest.mark.parametrize("path,link", ARMS[:4], ids=lambda a: getattr(a, "stem", str(a)))
+@pytest.mark.parametrize("path,link", [ARMS[0], ARMS[2], ARMS[3], ARMS[4]],
+                         ids=lambda a: getattr(a, "stem", str(a)))
 def test_a_wrench_is_recovered_from_its_joint_torque(path, link):
     arm = usde.Arm.from_urdf(path)
     rng = np.random.default_rng(3)
@@ -85,8 +95,8 @@ def test_a_wrench_is_recovered_from_its_joint_torque(path, link):
         # In the link's frame: the same wrench in its axes.
         model = pin.buildModelFromUrdf(str(path))
         data = model.createData()
-        pin.framesForwardKinematics(model, data, q)
-        rot = data.oMf[model.getFrameId(link)].rotation
+        pin.framesForwardKinematics(model, data, configuration(model, q))
+        rot = data.oMf[model.getFrameId(link, pin.FrameType.BODY)].rotation
         local = arm.wrench(q, j.T @ truth, link=link, offset=OFFSET, frame="link")
         assert np.abs(local["force"] - rot.T @ truth[:3]).max() < 1e-8
         assert np.abs(local["torque"] - rot.T @ truth[3:]).max() < 1e-8
@@ -99,7 +109,7 @@ def test_bad_requests_are_named():
     q = np.zeros(7)
     with pytest.raises(ValueError, match="`nope` is no link of the arm"):
         arm.jacobian(q, link="nope")
-    with pytest.raises(ValueError, match="`frame` 'tool'"):
+    with pytest.raises(ValueError, match='`frame` "tool": expected "world" or "link"'):
         arm.wrench(q, np.zeros(7), frame="tool")
     with pytest.raises(ValueError, match="tau_ext"):
         arm.wrench(q, np.full(7, np.nan))

@@ -1,7 +1,11 @@
 //! `usde estimate`: the estimate of a recorded log (`usde_sim::offline`), written as
 //! `estimate.csv` (`t`, then `eps_hat<j>` or `d_hat<j>`, then the loop's `status`), the figure
 //! `estimate.svg`/`.png` and, with a threshold, `intervals.csv` (`joint`, `start`, `end`,
-//! `peak`), all or nothing. A row of the log without a finite time is left out of
+//! `peak`). With `--wrench-at LINK`, `estimate.csv` also holds the wrench at the link (or at
+//! `--tool-offset` in its frame) from the estimator's external torque (`usde_core::wrench`):
+//! `fx, fy, fz` [N], `tx, ty, tz` [N m], in `--wrench-frame`, and `sigma_min`, the Jacobian's
+//! smallest singular value there (how well the arm feels its worst direction); empty on a
+//! skipped row. All or nothing. A row of the log without a finite time is left out of
 //! `estimate.csv` (it has no time to be told by; the warning names its line): every other row
 //! has its line, a skipped one with its status saying why.
 
@@ -120,8 +124,52 @@ pub fn run(r: &EstimateArgs) -> Result<String> {
         estimator: r.filter.estimator(r.estimator),
         threshold: r.threshold,
     };
+    let point = match &r.wrench_at {
+        None => None,
+        Some(link) => {
+            let urdf = urdf.ok_or_else(|| {
+                anyhow!("--wrench-at needs a URDF arm (the paper's SCARA model has no geometry: models/scara.urdf)")
+            })?;
+            let (body, pose) = urdf
+                .frame_of(link)
+                .map_err(|e| anyhow!("--wrench-at: {e}"))?;
+            let offset = match &r.tool_offset {
+                None => [0.0; 3],
+                Some(o) if o.0.len() == 3 && o.0.iter().all(|x| x.is_finite()) => {
+                    [o.0[0], o.0[1], o.0[2]]
+                }
+                Some(o) => bail!(
+                    "--tool-offset: three finite numbers x,y,z [m], got {:?}",
+                    o.0
+                ),
+            };
+            Some(usde_urdf::point(body, &pose, offset))
+        }
+    };
+    let frame = if r.wrench_frame == "link" {
+        usde_core::wrench::Frame::Link
+    } else {
+        usde_core::wrench::Frame::World
+    };
     let source = source(&r.log, layout(&r.layout)?)?;
     let done = study::estimate(arm, names, &source, &request).map_err(flagged)?;
+    // The wrench per row, from the estimator's external torque (a row the loop skipped has
+    // none).
+    let wrenches: Option<Vec<Option<usde_core::wrench::Wrench>>> = point.map(|at| {
+        let (mut q, mut r) = (vec![0.0; n], vec![0.0; n]);
+        (0..done.log.len())
+            .map(|i| {
+                if !done.estimate.status[i].is_ok() {
+                    return None;
+                }
+                for j in 0..n {
+                    (q[j], r[j]) = (done.log.q[j][i], done.estimate.residual[j][i]);
+                }
+                arm.wrench(&q, &at, &r, &Default::default(), frame, &[0.0; 6])
+                    .ok()
+            })
+            .collect()
+    });
     warn(&done.warnings);
     let (log, est, quantity, intervals) =
         (&done.log, &done.estimate, done.quantity, &done.intervals);
@@ -132,11 +180,24 @@ pub fn run(r: &EstimateArgs) -> Result<String> {
         for j in 1..=n {
             write!(w, ",{quantity}{j}")?;
         }
+        if wrenches.is_some() {
+            write!(w, ",fx,fy,fz,tx,ty,tz,sigma_min")?;
+        }
         writeln!(w, ",status,status_signal,status_joint,status_message")?;
         for i in (0..log.len()).filter(|&i| log.t[i].is_finite()) {
             write!(w, "{}", log.t[i])?;
             for e in &est.estimate {
                 write!(w, ",{}", e[i])?;
+            }
+            match wrenches.as_ref().map(|all| all[i]) {
+                None => {}
+                Some(None) => write!(w, ",,,,,,,")?,
+                Some(Some(x)) => {
+                    for v in x.force.iter().chain(x.torque.iter()) {
+                        write!(w, ",{v}")?;
+                    }
+                    write!(w, ",{}", x.singular_values[5])?;
+                }
             }
             let s = &est.status[i];
             let signal = s.signal().map(|x| x.to_string()).unwrap_or_default();

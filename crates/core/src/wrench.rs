@@ -1,8 +1,10 @@
 //! The wrench at a point of the arm from its external joint torque: a force/torque sensor
 //! without the sensor.
 //!
-//! A force `f` at the point `p` and a moment `m` give the joint torque `tau_ext = J(q)^T [f; m]`
-//! ([`PointJacobian`], rows linear then angular). The estimate inverts it by a damped least
+//! A force `f` that the environment applies to the arm at the point `p`, and a moment `m`, give
+//! the joint torque `tau_ext = J(q)^T [f; m]` ([`PointJacobian`], rows linear then angular): the
+//! external torque the estimators give (a drive that holds the arm still against the push
+//! applies `-tau_ext`). The wrench estimated is that one, the environment's on the arm. The estimate inverts it by a damped least
 //! squares on the singular directions of `J` (Nakamura and Hanafusa, 1986; Maciejewski and Klein,
 //! 1988: the damping rises only as a direction's singular value falls below a band):
 //!

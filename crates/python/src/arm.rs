@@ -9,6 +9,7 @@ use pyo3::types::PyDict;
 use usde_core::dynamic::DynArm;
 
 use crate::{file_error, float_vec, floats, value_error, UrdfError};
+use usde_urdf::point;
 
 /// A robot arm: the paper's SCARA or a serial arm from a URDF.
 #[pyclass(module = "usde", frozen)]
@@ -348,11 +349,7 @@ impl Arm {
         };
         let link = link.unwrap_or(&urdf.tip);
         let (body, pose) = urdf.frame_of(link).map_err(value_error)?;
-        let p = pose * nalgebra::Point3::from(offset);
-        Ok(usde_core::dynamic::Point {
-            body,
-            offset: [p.x, p.y, p.z],
-        })
+        Ok(point(body, &pose, offset))
     }
 
     fn terms<'py>(

@@ -67,3 +67,26 @@ impl UrdfArm {
         Ok((body, pose))
     }
 }
+
+/// The point `offset` \[m\] in the frame of a link whose pose in body `body`'s frame is `pose`
+/// ([`UrdfArm::frame_of`]), as the wrench asks it: in the body's frame, with the link's axes.
+pub fn point(body: usize, pose: &Isometry3<f64>, offset: [f64; 3]) -> usde_core::dynamic::Point {
+    let p = pose * nalgebra::Point3::from(offset);
+    let r = pose.rotation.to_rotation_matrix();
+    let m = r.matrix();
+    usde_core::dynamic::Point {
+        body,
+        offset: [p.x, p.y, p.z],
+        axes: [
+            m[(0, 0)],
+            m[(0, 1)],
+            m[(0, 2)],
+            m[(1, 0)],
+            m[(1, 1)],
+            m[(1, 2)],
+            m[(2, 0)],
+            m[(2, 1)],
+            m[(2, 2)],
+        ],
+    }
+}

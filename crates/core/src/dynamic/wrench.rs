@@ -9,13 +9,29 @@ use crate::Vector;
 
 use super::{check_len, vector, with_arm, DynArm};
 
-/// Where a wrench is asked: a body (0-based, root to tip) and a point in its frame \[m\].
+/// Where a wrench is asked: a body (0-based, root to tip), a point in its frame \[m\], and the
+/// axes a wrench "in the link's frame" is given in (a link held to the body with its own
+/// rotation, UR's `tool0`: its axes in the body's frame, row-major; the identity for the body's
+/// own link).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Point {
     /// The body, 0-based from the root.
     pub body: usize,
     /// The point in the body's frame \[m\].
     pub offset: [f64; 3],
+    /// The link's axes in the body's frame (row-major rotation matrix).
+    pub axes: [f64; 9],
+}
+
+impl Point {
+    /// The point `offset` on the body's own link.
+    pub fn on_body(body: usize, offset: [f64; 3]) -> Self {
+        Self {
+            body,
+            offset,
+            axes: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+        }
+    }
 }
 
 impl DynArm {
@@ -89,7 +105,12 @@ impl<const N: usize> Points<N> for Chain<N> {
         if !at.offset.iter().all(|x| x.is_finite()) {
             return Err(Error::NotFinite { name: "offset" });
         }
+        if !at.axes.iter().all(|x| x.is_finite()) {
+            return Err(Error::NotFinite { name: "axes" });
+        }
         let offset = nalgebra::Vector3::from(at.offset);
-        Ok(self.point_jacobian(q, at.body, &offset))
+        let mut jac = self.point_jacobian(q, at.body, &offset);
+        jac.rotation *= nalgebra::Matrix3::from_row_slice(&at.axes);
+        Ok(jac)
     }
 }

@@ -24,7 +24,8 @@ pub struct PointJacobian<const N: usize, T = f64> {
     pub j: SMatrix<T, 6, N>,
     /// The point in the root frame.
     pub point: Vector3<T>,
-    /// The body's rotation (its axes in the root frame).
+    /// The axes of the frame the point is on, in the root frame (the body's; a caller may turn
+    /// them to a link held to it).
     pub rotation: Matrix3<T>,
 }
 
