@@ -136,6 +136,20 @@ typedef uint32_t usde_on_runaway;
 #endif /* __cplusplus */
 
 /*
+ The axes a wrench is given in.
+ */
+typedef enum usde_frame {
+  /*
+   The root (world) frame's axes.
+   */
+  USDE_FRAME_WORLD = 0,
+  /*
+   The link's own axes (a sensor's frame on the flange).
+   */
+  USDE_FRAME_LINK = 1
+} usde_frame;
+
+/*
  The outcome of every fallible call.
  */
 typedef enum usde_result {
@@ -408,6 +422,53 @@ typedef struct usde_detection {
    */
   struct usde_contact contact;
 } usde_detection;
+
+/*
+ Where a wrench is asked: a link of the arm and a point in its frame, resolved by
+ `usde_arm_point`. Plain data: copy it, keep it beside the controller.
+ */
+typedef struct usde_point {
+  /*
+   The moving body the link belongs to (0-based, root to tip).
+   */
+  uintptr_t body;
+  /*
+   The point in that body's frame [m].
+   */
+  double offset[3];
+  /*
+   The link's axes in the body's frame (row-major).
+   */
+  double axes[9];
+  /*
+   The link's name, NUL-terminated (cut to 127 bytes): the wrench's `frame_id`.
+   */
+  char frame_id[128];
+} usde_point;
+
+/*
+ A wrench, as ros2_control's force/torque sensor interfaces hold one, with how well the arm
+ feels each direction there.
+ */
+typedef struct usde_wrench {
+  /*
+   force.x, force.y, force.z [N].
+   */
+  double force[3];
+  /*
+   torque.x, torque.y, torque.z [N m].
+   */
+  double torque[3];
+  /*
+   The Jacobian's singular values there, largest first [N m per unit wrench]; 0 for a
+   direction the arm cannot feel.
+   */
+  double singular_values[6];
+  /*
+   1 if a direction was damped (a singular value below the damping band), else 0.
+   */
+  int32_t damped;
+} usde_wrench;
 
 
 
@@ -705,6 +766,38 @@ enum usde_result usde_detector_finish(struct usde_detector *detector,
  `buf` is NULL or has room for `len` bytes.
  */
 uintptr_t usde_last_error(char *buf, uintptr_t len);
+
+/*
+ Resolves the point `offset` [m] (NULL: the origin) in the frame of link `link` (NULL: the
+ arm's tip) of a URDF arm into `*out`.
+
+ # Safety
+ `arm` is NULL or a live arm; `link` is NULL or a NUL-terminated string; `offset` is NULL or
+ points to 3 doubles; `out` is NULL or writable.
+ */
+enum usde_result usde_arm_point(const struct usde_arm *arm,
+                                const char *link,
+                                const double *offset,
+                                struct usde_point *out);
+
+/*
+ The wrench at `at` whose joint torque is `tau_ext` (dof values: the estimator's external
+ torque, `usde_controller_residual`) at `q` (dof values), in `frame`, less `tare` (6 values,
+ force then torque in that frame; NULL: none), into `*out`: a damped least squares on the
+ Jacobian's singular directions (damping 0.01 N m from a singular value of 0.01 down). No
+ allocation, bounded time.
+
+ # Safety
+ `arm` is NULL or a live arm; `at` and `out` are NULL or valid; `q` and `tau_ext` are NULL
+ or point to dof doubles; `tare` is NULL or points to 6.
+ */
+enum usde_result usde_arm_wrench(const struct usde_arm *arm,
+                                 const struct usde_point *at,
+                                 const double *q,
+                                 const double *tau_ext,
+                                 enum usde_frame frame,
+                                 const double *tare,
+                                 struct usde_wrench *out);
 
 #ifdef __cplusplus
 }  /* extern "C" */

@@ -17,6 +17,8 @@ pub struct usde_arm {
     pub(crate) velocity_limits: Option<Vec<f64>>,
     /// What loading left out or found implausible, one line each.
     pub(crate) warnings: Vec<String>,
+    /// The URDF arm, whose links a wrench is asked at (`usde_arm_point`).
+    pub(crate) urdf: Option<usde_urdf::UrdfArm>,
 }
 
 /// Whether an arm's model takes its URDF's `<dynamics damping friction>` as known friction.
@@ -40,6 +42,7 @@ impl From<usde_urdf::NamedArm> for usde_arm {
             names: a.names,
             velocity_limits: a.velocity_limits,
             warnings: a.warnings.into_iter().chain(a.note).collect(),
+            urdf: a.urdf,
         }
     }
 }

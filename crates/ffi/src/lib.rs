@@ -30,6 +30,7 @@ mod controller;
 mod detector;
 mod errors;
 mod status;
+mod wrench;
 
 use std::ffi::c_char;
 
@@ -38,6 +39,7 @@ pub use controller::*;
 pub use detector::*;
 pub use errors::*;
 pub use status::*;
+pub use wrench::*;
 
 /// `n` values at `p`, or `None` for NULL.
 ///

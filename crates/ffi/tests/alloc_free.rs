@@ -129,3 +129,48 @@ fn the_c_detector_step_allocates_nothing() {
     assert_eq!(n, 0, "usde_detector_step allocated {n} times");
     unsafe { usde_detector_free(det) };
 }
+
+#[test]
+fn the_c_wrench_allocates_nothing() {
+    let path = std::ffi::CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/panda-like.urdf"
+    ))
+    .unwrap();
+    let mut arm = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
+        usde_result::Ok
+    );
+    let mut at = std::mem::MaybeUninit::<usde_point>::uninit();
+    assert_eq!(
+        unsafe { usde_arm_point(arm, null(), null(), at.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    let at = unsafe { at.assume_init() };
+    let mut sink = 0.0;
+    let n = count(|| {
+        for i in 0..5000 {
+            let t = i as f64 * 1e-3;
+            let q = [t.sin(), 0.3, -0.2, -1.5, 0.1, 1.2, t.cos()];
+            let tau = [0.1, -0.2, 0.3 * t, 0.0, 0.05, -0.1, 0.02];
+            let mut w = usde_wrench::default();
+            let code = unsafe {
+                usde_arm_wrench(
+                    arm,
+                    &at,
+                    q.as_ptr(),
+                    tau.as_ptr(),
+                    usde_frame::Link,
+                    null(),
+                    &mut w,
+                )
+            };
+            assert_eq!(code, usde_result::Ok);
+            sink += w.force[0] + w.singular_values[5];
+        }
+    });
+    assert!(sink.is_finite());
+    assert_eq!(n, 0, "usde_arm_wrench allocated {n} times");
+    unsafe { usde_arm_free(arm) };
+}

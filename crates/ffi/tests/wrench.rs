@@ -1,0 +1,216 @@
+//! The tool wrench over the C ABI: a link resolved once into a `usde_point` (its frame's name
+//! kept), then per tick the wrench whose joint torque is given; a known wrench at the Panda-like
+//! arm's flange read back, in the world's and the link's axes, less a tare; bad arguments named.
+//! (No allocation per tick: tests/alloc_free.rs. A held link with its own rotation, UR's
+//! `tool0`, against Pinocchio: tests/python/test_wrench.py.)
+
+use std::ffi::{CStr, CString};
+use std::ptr::{null, null_mut};
+
+use usde_ffi::*;
+
+mod common;
+use common::last_error;
+
+fn panda() -> *mut usde_arm {
+    let path = CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/panda-like.urdf"
+    ))
+    .unwrap();
+    let mut arm = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
+        usde_result::Ok
+    );
+    arm
+}
+
+#[test]
+fn a_known_wrench_is_read_back_in_either_frame_less_its_tare() {
+    let arm = panda();
+    let link = CString::new("flange").unwrap();
+    let offset = [0.0, 0.02, 0.05];
+    let mut at = std::mem::MaybeUninit::<usde_point>::uninit();
+    assert_eq!(
+        unsafe { usde_arm_point(arm, link.as_ptr(), offset.as_ptr(), at.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    let at = unsafe { at.assume_init() };
+    assert_eq!(
+        unsafe { CStr::from_ptr(at.frame_id.as_ptr()) }
+            .to_str()
+            .unwrap(),
+        "flange"
+    );
+    assert_eq!(at.body, 6);
+    // The joint torque of a known wrench, from the Rust side's Jacobian of the same point.
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/panda-like.urdf"
+    ));
+    let urdf = usde_urdf::UrdfArm::from_file_with(path, &Default::default()).unwrap();
+    let dyn_arm = urdf
+        .dyn_arm(nalgebra::Vector3::new(0.0, 0.0, -9.81))
+        .unwrap();
+    let q = [0.3, -0.4, 0.2, -1.9, 0.1, 1.6, 0.7];
+    let mut j = [0.0; 42];
+    let point = usde_core::dynamic::Point {
+        body: at.body,
+        offset: at.offset,
+        axes: at.axes,
+    };
+    dyn_arm.point_jacobian(&q, &point, &mut j).unwrap();
+    let push = [8.0, -5.0, 12.0, 0.3, 0.2, -0.4];
+    let tau: Vec<f64> = (0..7)
+        .map(|c| (0..6).map(|r| j[r * 7 + c] * push[r]).sum())
+        .collect();
+    let mut w = usde_wrench::default();
+    let code = unsafe {
+        usde_arm_wrench(
+            arm,
+            &at,
+            q.as_ptr(),
+            tau.as_ptr(),
+            usde_frame::World,
+            null(),
+            &mut w,
+        )
+    };
+    assert_eq!(code, usde_result::Ok, "{}", last_error());
+    let got: Vec<f64> = w.force.iter().chain(&w.torque).copied().collect();
+    for (g, p) in got.iter().zip(&push) {
+        assert!((g - p).abs() < 1e-9, "{got:?}");
+    }
+    assert!(
+        w.damped == 0 && w.singular_values[5] > 0.01,
+        "{:?}",
+        w.singular_values
+    );
+    // In the link's axes, less a tare there: the world's wrench rotated, then the tare taken.
+    let tare = [1.0, -1.0, 0.5, 0.0, 0.1, 0.0];
+    let mut l = usde_wrench::default();
+    unsafe {
+        usde_arm_wrench(
+            arm,
+            &at,
+            q.as_ptr(),
+            tau.as_ptr(),
+            usde_frame::Link,
+            tare.as_ptr(),
+            &mut l,
+        )
+    };
+    let mut plain = usde_wrench::default();
+    unsafe {
+        usde_arm_wrench(
+            arm,
+            &at,
+            q.as_ptr(),
+            tau.as_ptr(),
+            usde_frame::Link,
+            null(),
+            &mut plain,
+        )
+    };
+    for k in 0..3 {
+        assert!((plain.force[k] - tare[k] - l.force[k]).abs() < 1e-12);
+        assert!((plain.torque[k] - tare[k + 3] - l.torque[k]).abs() < 1e-12);
+    }
+    let norm = |v: [f64; 3]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    assert!(
+        (norm(plain.force) - norm(w.force)).abs() < 1e-9,
+        "a rotation keeps the force's size"
+    );
+    unsafe { usde_arm_free(arm) };
+}
+
+#[test]
+fn bad_wrench_arguments_are_named() {
+    let arm = panda();
+    let mut at = std::mem::MaybeUninit::<usde_point>::uninit();
+    let nope = CString::new("nope").unwrap();
+    assert_eq!(
+        unsafe { usde_arm_point(arm, nope.as_ptr(), null(), at.as_mut_ptr()) },
+        usde_result::InvalidArgument
+    );
+    assert!(
+        last_error().contains("`nope` is no link of the arm"),
+        "{}",
+        last_error()
+    );
+    let bad = [0.0, f64::NAN, 0.0];
+    assert_eq!(
+        unsafe { usde_arm_point(arm, null(), bad.as_ptr(), at.as_mut_ptr()) },
+        usde_result::InvalidArgument
+    );
+    assert!(last_error().contains("`offset` must be 3 finite numbers"));
+    assert_eq!(
+        unsafe { usde_arm_point(arm, null(), null(), at.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    let at = unsafe { at.assume_init() };
+    assert_eq!(
+        unsafe { CStr::from_ptr(at.frame_id.as_ptr()) }
+            .to_str()
+            .unwrap(),
+        "link_7",
+        "the tip by default"
+    );
+    let mut w = usde_wrench::default();
+    let q = [0.1; 7];
+    assert_eq!(
+        unsafe {
+            usde_arm_wrench(
+                arm,
+                &at,
+                q.as_ptr(),
+                null(),
+                usde_frame::World,
+                null(),
+                &mut w,
+            )
+        },
+        usde_result::NullPointer
+    );
+    let nan = [f64::NAN; 7];
+    assert_ne!(
+        unsafe {
+            usde_arm_wrench(
+                arm,
+                &at,
+                q.as_ptr(),
+                nan.as_ptr(),
+                usde_frame::World,
+                null(),
+                &mut w,
+            )
+        },
+        usde_result::Ok
+    );
+    let far = usde_point { body: 9, ..at };
+    assert_eq!(
+        unsafe {
+            usde_arm_wrench(
+                arm,
+                &far,
+                q.as_ptr(),
+                q.as_ptr(),
+                usde_frame::World,
+                null(),
+                &mut w,
+            )
+        },
+        usde_result::DimensionMismatch
+    );
+    let mut scara = null_mut();
+    unsafe { usde_arm_new_scara(&mut scara) };
+    let mut p = std::mem::MaybeUninit::<usde_point>::uninit();
+    assert_eq!(
+        unsafe { usde_arm_point(scara, null(), null(), p.as_mut_ptr()) },
+        usde_result::InvalidArgument
+    );
+    assert!(last_error().contains("no geometry"));
+    unsafe { usde_arm_free(scara) };
+    unsafe { usde_arm_free(arm) };
+}
