@@ -59,6 +59,30 @@ fn bench_arm<const N: usize>(c: &mut Criterion, name: &str, file: &str) {
     c.bench_function(&format!("{name}/mude+(23) step"), |b| {
         b.iter(|| mude.step(&chain, &mut state, black_box(&input), &r))
     });
+    // The tool wrench per tick: the point's Jacobian, then the damped least squares (a 6 x 6
+    // symmetric eigenproblem).
+    let tool = Vector3::new(0.0, 0.0, 0.1);
+    let tau = Vector::<N>::from_fn(|i, _| 0.3 - 0.1 * i as f64);
+    let damping = usde_core::wrench::Damping::default();
+    let tare = nalgebra::Vector6::zeros();
+    c.bench_function(&format!("{name}/point jacobian"), |b| {
+        b.iter(|| chain.point_jacobian(black_box(&q), N - 1, &tool))
+    });
+    c.bench_function(
+        &format!("{name}/wrench (jacobian + damped least squares)"),
+        |b| {
+            b.iter(|| {
+                let jac = chain.point_jacobian(black_box(&q), N - 1, &tool);
+                usde_core::wrench::Wrench::of(
+                    &jac,
+                    black_box(&tau),
+                    &damping,
+                    usde_core::wrench::Frame::World,
+                    &tare,
+                )
+            })
+        },
+    );
 }
 
 fn arms(c: &mut Criterion) {
