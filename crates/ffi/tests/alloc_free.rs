@@ -37,16 +37,7 @@ fn count(f: impl FnOnce()) -> usize {
 
 #[test]
 fn the_c_step_allocates_nothing() {
-    let path = std::ffi::CString::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../models/panda-like.urdf"
-    ))
-    .unwrap();
-    let mut arm = null_mut();
-    assert_eq!(
-        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
-        usde_result::Ok
-    );
+    let arm = common::panda();
     for estimator in usde_core::compose::Kind::ALL.map(|k| k.code()) {
         let mut cfg = std::mem::MaybeUninit::uninit();
         unsafe { usde_controller_config_default(estimator, cfg.as_mut_ptr()) };
@@ -132,16 +123,7 @@ fn the_c_detector_step_allocates_nothing() {
 
 #[test]
 fn the_c_wrench_allocates_nothing() {
-    let path = std::ffi::CString::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../models/panda-like.urdf"
-    ))
-    .unwrap();
-    let mut arm = null_mut();
-    assert_eq!(
-        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
-        usde_result::Ok
-    );
+    let arm = common::panda();
     let mut at = std::mem::MaybeUninit::<usde_point>::uninit();
     assert_eq!(
         unsafe { usde_arm_point(arm, null(), null(), at.as_mut_ptr()) },

@@ -10,21 +10,7 @@ use std::ptr::{null, null_mut};
 use usde_ffi::*;
 
 mod common;
-use common::last_error;
-
-fn panda() -> *mut usde_arm {
-    let path = CString::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../models/panda-like.urdf"
-    ))
-    .unwrap();
-    let mut arm = null_mut();
-    assert_eq!(
-        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
-        usde_result::Ok
-    );
-    arm
-}
+use common::{last_error, panda};
 
 #[test]
 fn a_known_wrench_is_read_back_in_either_frame_less_its_tare() {

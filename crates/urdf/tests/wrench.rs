@@ -31,6 +31,20 @@ fn far(a: &[f64], b: &[f64]) -> f64 {
     })
 }
 
+/// The wrench of `tau` at `jac`, in the world's axes, with the default damping and no tare.
+fn world<const N: usize>(
+    jac: &usde_core::model::PointJacobian<N>,
+    tau: &Vector<N>,
+) -> Option<Wrench> {
+    Wrench::of(
+        jac,
+        tau,
+        &Damping::default(),
+        Frame::World,
+        &Vector6::zeros(),
+    )
+}
+
 fn pose<const N: usize>(seed: f64) -> Vector<N> {
     Vector::<N>::from_fn(|i, _| 0.3 + seed * (0.7 * i as f64).sin())
 }
@@ -83,14 +97,7 @@ fn any_wrench_is_recovered_exactly_away_from_a_singularity() {
             let jac = c.point_jacobian(&q, N - 1, &Vector3::new(0.0, 0.0, 0.1));
             let truth = Vector6::new(12.0, -7.5, 30.0, 0.8, -1.1, 0.4);
             let tau = jac.j.transpose() * truth;
-            let w = Wrench::of(
-                &jac,
-                &tau,
-                &Damping::default(),
-                Frame::World,
-                &Vector6::zeros(),
-            )
-            .unwrap();
+            let w = world(&jac, &tau).unwrap();
             assert!(!w.damped, "{name} at {seed}: {:?}", w.singular_values);
             assert!(
                 far(w.as_vector().as_slice(), truth.as_slice()) < 1e-9,
@@ -130,14 +137,7 @@ fn a_four_joint_arm_feels_four_directions_and_says_which() {
     let jac = c.point_jacobian(&q, 3, &Vector3::new(0.0, 0.05, 0.1));
     let truth = Vector6::new(5.0, 3.0, -4.0, 0.2, 0.0, -0.3);
     let tau = jac.j.transpose() * truth;
-    let w = Wrench::of(
-        &jac,
-        &tau,
-        &Damping::default(),
-        Frame::World,
-        &Vector6::zeros(),
-    )
-    .unwrap();
+    let w = world(&jac, &tau).unwrap();
     let s = w.singular_values;
     assert!(s[3] > 0.01 && s[4] == 0.0 && s[5] == 0.0, "{s:?}");
     // What it reports reproduces the joint torque, and has nothing along the unfelt directions.
@@ -161,14 +161,7 @@ fn near_a_singularity_the_damping_keeps_the_estimate_bounded() {
     for q5 in [1e-1, 1e-2, 1e-4, 0.0] {
         q[4] = q5;
         let jac = c.point_jacobian(&q, 5, &Vector3::new(0.0, 0.0, 0.1));
-        let w = Wrench::of(
-            &jac,
-            &noise,
-            &Damping::default(),
-            Frame::World,
-            &Vector6::zeros(),
-        )
-        .unwrap();
+        let w = world(&jac, &noise).unwrap();
         largest = largest.max(w.as_vector().norm());
         if q5 < 1e-3 {
             assert!(
@@ -183,12 +176,5 @@ fn near_a_singularity_the_damping_keeps_the_estimate_bounded() {
     // A NaN is no wrench.
     let jac = c.point_jacobian(&q, 5, &Vector3::zeros());
     let nan = Vector::<6>::from_element(f64::NAN);
-    assert!(Wrench::of(
-        &jac,
-        &nan,
-        &Damping::default(),
-        Frame::World,
-        &Vector6::zeros()
-    )
-    .is_none());
+    assert!(world(&jac, &nan).is_none());
 }

@@ -5,8 +5,8 @@
 use std::ptr::{null, null_mut};
 
 use usde_ffi::{
-    usde_arm, usde_controller, usde_controller_config, usde_controller_new, usde_controller_step,
-    usde_last_error, usde_result, usde_signal, usde_status, usde_status_code,
+    usde_arm, usde_arm_new_urdf, usde_controller, usde_controller_config, usde_controller_new,
+    usde_controller_step, usde_last_error, usde_result, usde_signal, usde_status, usde_status_code,
 };
 
 /// The thread's last error message, read as C reads it (its length first, then the text).
@@ -70,4 +70,19 @@ pub fn built(
     let r = unsafe { usde_controller_new(arm, cfg, &mut ctl) };
     assert_eq!(r, expect, "{}", last_error());
     ctl
+}
+
+/// The Panda-like arm of models/, opened over the C ABI.
+pub fn panda() -> *mut usde_arm {
+    let path = std::ffi::CString::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/panda-like.urdf"
+    ))
+    .unwrap();
+    let mut arm = null_mut();
+    assert_eq!(
+        unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut arm) },
+        usde_result::Ok
+    );
+    arm
 }
