@@ -130,9 +130,6 @@ pub fn run(r: &EstimateArgs) -> Result<String> {
             let urdf = urdf.ok_or_else(|| {
                 anyhow!("--wrench-at needs a URDF arm (the paper's SCARA model has no geometry: models/scara.urdf)")
             })?;
-            let (body, pose) = urdf
-                .frame_of(link)
-                .map_err(|e| anyhow!("--wrench-at: {e}"))?;
             let offset = match &r.tool_offset {
                 None => [0.0; 3],
                 Some(o) if o.0.len() == 3 && o.0.iter().all(|x| x.is_finite()) => {
@@ -143,7 +140,10 @@ pub fn run(r: &EstimateArgs) -> Result<String> {
                     o.0
                 ),
             };
-            Some(usde_urdf::point(body, &pose, offset))
+            Some(
+                urdf.point_at(Some(link), offset)
+                    .map_err(|e| anyhow!("--wrench-at: {e}"))?,
+            )
         }
     };
     let frame = if r.wrench_frame == "link" {

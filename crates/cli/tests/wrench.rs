@@ -32,10 +32,9 @@ fn a_known_push_at_the_flange_is_read_back_from_the_log() {
     );
     arm.dynamics(&q, &z, &z, &mut m, &mut c, &mut g, &mut tau)
         .unwrap();
-    let (body, pose) = urdf.frame_of("flange").unwrap();
     let tcp = [0.0, 0.0, 0.05];
     let mut j = vec![0.0; 6 * n];
-    arm.point_jacobian(&q, &usde_urdf::point(body, &pose, tcp), &mut j)
+    arm.point_jacobian(&q, &urdf.point_at(Some("flange"), tcp).unwrap(), &mut j)
         .unwrap();
     let push = [8.0, -5.0, 12.0, 0.3, 0.2, -0.4];
     let external: Vec<f64> = (0..n)

@@ -86,15 +86,9 @@ pub unsafe extern "C" fn usde_arm_point(
         };
         let o = match unsafe { slice(offset, 3) } {
             None => [0.0; 3],
-            Some(o) if o.iter().all(|x| x.is_finite()) => [o[0], o[1], o[2]],
-            Some(o) => {
-                return Err(invalid(format!(
-                    "`offset` must be 3 finite numbers, got {o:?}"
-                )))
-            }
+            Some(o) => [o[0], o[1], o[2]],
         };
-        let (body, pose) = urdf.frame_of(&link).map_err(invalid)?;
-        let p = usde_urdf::point(body, &pose, o);
+        let p = urdf.point_at(Some(&link), o).map_err(invalid)?;
         let mut frame_id = [0 as c_char; 128];
         for (d, s) in frame_id.iter_mut().zip(link.bytes().take(127)) {
             *d = s as c_char;

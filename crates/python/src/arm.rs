@@ -9,7 +9,6 @@ use pyo3::types::PyDict;
 use usde_core::dynamic::DynArm;
 
 use crate::{file_error, float_vec, floats, value_error, UrdfError};
-use usde_urdf::point;
 
 /// A robot arm: the paper's SCARA or a serial arm from a URDF.
 #[pyclass(module = "usde", frozen)]
@@ -347,9 +346,7 @@ impl Arm {
                  Jacobian or a wrench",
             ));
         };
-        let link = link.unwrap_or(&urdf.tip);
-        let (body, pose) = urdf.frame_of(link).map_err(value_error)?;
-        Ok(point(body, &pose, offset))
+        urdf.point_at(link, offset).map_err(value_error)
     }
 
     fn terms<'py>(

@@ -68,9 +68,28 @@ impl UrdfArm {
     }
 }
 
+impl UrdfArm {
+    /// The point `offset` \[m\] in the frame of link `link` (`None`: the tip), as a wrench or a
+    /// point's Jacobian is asked at it: in its body's frame, with the link's axes. What every
+    /// front end calls (`--wrench-at`, `Arm.wrench`, `usde_arm_point`).
+    pub fn point_at(
+        &self,
+        link: Option<&str>,
+        offset: [f64; 3],
+    ) -> Result<usde_core::dynamic::Point, String> {
+        if !offset.iter().all(|x| x.is_finite()) {
+            return Err(format!(
+                "`offset` must be 3 finite numbers [m], got {offset:?}"
+            ));
+        }
+        let (body, pose) = self.frame_of(link.unwrap_or(&self.tip))?;
+        Ok(point(body, &pose, offset))
+    }
+}
+
 /// The point `offset` \[m\] in the frame of a link whose pose in body `body`'s frame is `pose`
-/// ([`UrdfArm::frame_of`]), as the wrench asks it: in the body's frame, with the link's axes.
-pub fn point(body: usize, pose: &Isometry3<f64>, offset: [f64; 3]) -> usde_core::dynamic::Point {
+/// ([`UrdfArm::frame_of`]): in the body's frame, with the link's axes.
+fn point(body: usize, pose: &Isometry3<f64>, offset: [f64; 3]) -> usde_core::dynamic::Point {
     let p = pose * nalgebra::Point3::from(offset);
     let r = pose.rotation.to_rotation_matrix();
     let m = r.matrix();

@@ -46,7 +46,6 @@ use std::path::Path;
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use usde_core::model::{Chain, ChainError, JointKind, Link};
 
-pub use frame::point;
 use inertia::MassProps;
 pub use named::{NamedArm, UrdfSource};
 use tree::{quoted, Tree};
