@@ -153,12 +153,13 @@ def scene() -> mujoco.MjModel:
     return s.compile()
 
 
-def scaled_urdf(path: pathlib.Path, factor: float) -> pathlib.Path:
-    """The URDF with every link's mass and inertia times `factor` (a payload or CAD error)."""
+def scaled_urdf(path: pathlib.Path, factor: float, source: pathlib.Path = ip.URDF) -> pathlib.Path:
+    """The URDF `source` (the Panda-like arm's by default) with every link's mass and inertia
+    times `factor` (a payload or CAD error), written to `path`."""
     def scale(m):
         block = re.sub(r'<mass value="([^"]+)"', lambda x: f'<mass value="{float(x.group(1)) * factor!r}"', m.group(0))
         return re.sub(r'(i[xyz]{2})="([^"]+)"', lambda x: f'{x.group(1)}="{float(x.group(2)) * factor!r}"', block)
-    path.write_text(re.sub(r"<inertial>.*?</inertial>", scale, ip.URDF.read_text(), flags=re.S))
+    path.write_text(re.sub(r"<inertial>.*?</inertial>", scale, source.read_text(), flags=re.S))
     return path
 
 

@@ -34,14 +34,16 @@ COUNTS = 2**17
 OFFSET = np.array([0.0, 0.3, 0.0, -1.6, 0.0, 1.6, 0.0])
 
 
-def fourier(seed):
-    """q_d(t) = offset + sum_l (a sin(l w t) - b cos(l w t)) / (l w), period 10 s."""
+def fourier(seed, offset=OFFSET):
+    """q_d(t) = offset + sum_l (a sin(l w t) - b cos(l w t)) / (l w), period 10 s (the
+    Panda-like arm's pose by default; any arm's `offset`, one entry per joint)."""
     rng = np.random.default_rng(seed)
     w = 2 * math.pi / 10
-    a, b = rng.uniform(-0.35, 0.35, (2, N, 5))
+    n = len(offset)
+    a, b = rng.uniform(-0.35, 0.35, (2, n, 5))
 
     def at(t):
-        q, qd, qdd = OFFSET.copy(), np.zeros(N), np.zeros(N)
+        q, qd, qdd = np.array(offset, dtype=float), np.zeros(n), np.zeros(n)
         for l in range(1, 6):
             lw = l * w
             s, c = math.sin(lw * t), math.cos(lw * t)

@@ -266,6 +266,21 @@ class Controller:
     def kind(self) -> Kind: ...
     def reset(self) -> None:
         """Back to the state before the first tick."""
+    def wrench_at(
+        self,
+        link: str | None = None,
+        offset: ArrayLike | None = None,
+        frame: Literal["world", "link"] = "world",
+        damping: ArrayLike | None = None,
+    ) -> None:
+        """From the next tick on, the wrench at `offset` [m] of `link` (default: the tip's
+        origin), from each good tick's q and residual, as Arm.wrench gives it."""
+    @property
+    def wrench(self) -> dict[str, Any] | None:
+        """The last wrench (wrench_at) less its tare: {"force", "torque", "singular_values",
+        "directions", "damped"}; None before wrench_at or its first good tick."""
+    def tare_wrench(self) -> npt.NDArray[np.float64]:
+        """Zeroes the wrench at the last tick; returns the tare (force then torque)."""
 
 class Detector:
     """The collision detector `usde detect` runs, one tick at a time on a residual (the

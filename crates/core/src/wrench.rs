@@ -11,8 +11,9 @@
 //! `F_hat = sum_k u_k (u_k^T J tau_ext) / (sigma_k^2 + lambda_k^2)`, with
 //! `lambda_k^2 = lambda^2 (1 - (sigma_k / epsilon)^2)` for `sigma_k < epsilon`, else 0,
 //!
-//! where `J J^T = sum_k sigma_k^2 u_k u_k^T` (a 6 x 6 symmetric eigenproblem, bounded in its
-//! iterations). Away from a singularity (every `sigma_k >= epsilon`) and with six or more
+//! where `J J^T = sum_k sigma_k^2 u_k u_k^T`: a 6 x 6 symmetric eigenproblem, solved by cyclic
+//! Jacobi rotations (Golub and Van Loan, *Matrix Computations*, 4th ed., sec. 8.5), started from
+//! the previous sample's directions ([`WarmStart`]) and bounded in its sweeps. Away from a singularity (every `sigma_k >= epsilon`) and with six or more
 //! joints this is the exact least-squares wrench `(J J^T)^-1 J tau_ext`, which reproduces any
 //! wrench exactly (a 7-joint arm's redundancy adds equations, not unknowns). A direction the arm
 //! cannot feel (`sigma_k = 0`: a 4-joint arm has two) gives no force along it, and the singular
@@ -26,7 +27,7 @@
 //! `eps_hat + H_f`): a payload that is in the model is not in it, so it is not counted as a
 //! push. `no_std`, no allocation; [`Wrench::of`] takes bounded time.
 
-use nalgebra::{Matrix3, SMatrix, SymmetricEigen, Vector3, Vector6};
+use nalgebra::{Matrix3, SMatrix, Vector3, Vector6};
 
 use crate::model::PointJacobian;
 use crate::{Real, Vector};
@@ -93,9 +94,30 @@ impl<T: Real> Wrench<T> {
         frame: Frame,
         tare: &Vector6<T>,
     ) -> Option<Self> {
+        Self::tracked(
+            jacobian,
+            tau_ext,
+            damping,
+            frame,
+            tare,
+            &mut WarmStart::default(),
+        )
+    }
+
+    /// [`Wrench::of`], with the eigenproblem started from the previous sample's directions
+    /// (`warm`, updated): a pose that moved little since makes it one or two Jacobi sweeps
+    /// instead of the six to ten of a cold start. What a per-tick estimator calls.
+    pub fn tracked<const N: usize>(
+        jacobian: &PointJacobian<N, T>,
+        tau_ext: &Vector<N, T>,
+        damping: &Damping<T>,
+        frame: Frame,
+        tare: &Vector6<T>,
+        warm: &mut WarmStart<T>,
+    ) -> Option<Self> {
         let j = &jacobian.j;
         let jjt: SMatrix<T, 6, 6> = j * j.transpose();
-        let eig = SymmetricEigen::try_new(jjt, T::default_epsilon(), 100)?;
+        let eig = warm.solve(&jjt)?;
         let rhs: Vector6<T> = j * tau_ext;
         // Directions largest first.
         let mut order = [0, 1, 2, 3, 4, 5];
@@ -170,5 +192,106 @@ impl<T: Real> Wrench<T> {
             self.torque[1],
             self.torque[2],
         )
+    }
+}
+
+/// Cyclic Jacobi sweeps at most: a cold start of a 6 x 6 takes 6 to 10 (quadratic convergence).
+const SWEEPS: usize = 30;
+
+/// An eigen decomposition of `J J^T`, kept from one sample to the next.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WarmStart<T = f64> {
+    /// Orthonormal columns: the last sample's eigenvectors (the identity before the first).
+    v: SMatrix<T, 6, 6>,
+    /// Samples since `v` was last re-orthonormalized.
+    age: u32,
+}
+
+impl<T: Real> Default for WarmStart<T> {
+    fn default() -> Self {
+        Self {
+            v: SMatrix::identity(),
+            age: 0,
+        }
+    }
+}
+
+/// Eigenvalues and eigenvectors (columns, in the same order, unsorted).
+struct Eigen<T> {
+    eigenvalues: Vector6<T>,
+    eigenvectors: SMatrix<T, 6, 6>,
+}
+
+impl<T: Real> WarmStart<T> {
+    /// `a = V diag(values) V^T` by Jacobi rotations on `V^T a V`, with `V` started at the last
+    /// sample's and left at this one's. `None` (and a cold start next time) when it does not
+    /// converge within [`SWEEPS`] (a NaN).
+    fn solve(&mut self, a: &SMatrix<T, 6, 6>) -> Option<Eigen<T>> {
+        // Rounding in the rotations accumulates in V over millions of samples: re-orthonormalize
+        // it now and then (modified Gram-Schmidt).
+        self.age += 1;
+        if self.age >= 1024 {
+            self.age = 0;
+            for c in 0..6 {
+                for p in 0..c {
+                    let d = self.v.column(p).dot(&self.v.column(c));
+                    let vp = self.v.column(p).into_owned();
+                    self.v.column_mut(c).axpy(-d, &vp, T::one());
+                }
+                let norm = self.v.column(c).norm();
+                self.v.column_mut(c).unscale_mut(norm);
+            }
+        }
+        let mut b: SMatrix<T, 6, 6> = self.v.transpose() * a * self.v;
+        let v = &mut self.v;
+        // A pair is done when its off-diagonal is below 1e-13 of its diagonal's scale (the
+        // eigenvalues' error is then the square of that; the directions' is that, relative).
+        let small = T::of(1e-13);
+        let floor = T::default_epsilon() * T::default_epsilon();
+        for _ in 0..SWEEPS {
+            let mut rotated = false;
+            for p in 0..5 {
+                for q in p + 1..6 {
+                    let bpq = b[(p, q)];
+                    let (bpp, bqq) = (b[(p, p)], b[(q, q)]);
+                    if !(bpq.abs() > small * (bpp.abs() + bqq.abs()) + floor) {
+                        if bpq.is_finite() {
+                            continue;
+                        }
+                        *self = Self::default();
+                        return None;
+                    }
+                    rotated = true;
+                    // The rotation that zeroes b_pq (Golub and Van Loan, alg. 8.5.1).
+                    let theta = (bqq - bpp) / (bpq + bpq);
+                    let t = theta.signum() / (theta.abs() + (theta * theta + T::one()).sqrt());
+                    let c = T::one() / (t * t + T::one()).sqrt();
+                    let s = t * c;
+                    for k in 0..6 {
+                        let (bkp, bkq) = (b[(k, p)], b[(k, q)]);
+                        b[(k, p)] = c * bkp - s * bkq;
+                        b[(k, q)] = s * bkp + c * bkq;
+                    }
+                    for k in 0..6 {
+                        let (bpk, bqk) = (b[(p, k)], b[(q, k)]);
+                        b[(p, k)] = c * bpk - s * bqk;
+                        b[(q, k)] = s * bpk + c * bqk;
+                    }
+                    for k in 0..6 {
+                        let (vkp, vkq) = (v[(k, p)], v[(k, q)]);
+                        v[(k, p)] = c * vkp - s * vkq;
+                        v[(k, q)] = s * vkp + c * vkq;
+                    }
+                }
+            }
+            if !rotated {
+                return Some(Eigen {
+                    eigenvalues: b.diagonal(),
+                    eigenvectors: *v,
+                });
+            }
+        }
+        *self = Self::default();
+        None
     }
 }

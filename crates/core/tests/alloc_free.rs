@@ -106,6 +106,55 @@ fn chain_dynamics_calls_do_not_allocate() {
     });
     assert!(sink.is_finite());
     assert_eq!(n, 0, "{n} allocations in the wrench estimate");
+
+    // A run-time controller with a wrench sensor on: every tick steps the loop, then the
+    // sensor on its residual (the warm-started estimate), and the wrench is the stateless one.
+    use usde_core::compose::Kind;
+    use usde_core::dynamic::{Config, DynArm, DynController, DynWrench, Point};
+    let arm = DynArm::chain(chain.links(), [0.0, 0.0, -9.81]).unwrap();
+    let mut ctl = DynController::new(&arm, &Config::new(Kind::Gmo, 7, 1e-3)).unwrap();
+    let at = Point::on_body(6, [0.0, 0.0, 0.1]);
+    let sensor = DynWrench::new(&arm, at, Damping::default(), Frame::World).unwrap();
+    ctl.set_wrench(Some(sensor)).unwrap();
+    let zeros = [0.0; 7];
+    let (mut tau, mut residual) = ([0.0; 7], [0.0; 7]);
+    let mut worst: f64 = 0.0;
+    let n = count(|| {
+        for i in 0..2000 {
+            let t = i as f64 * 1e-3;
+            let q: [f64; 7] = core::array::from_fn(|j| 0.2 * j as f64 + 0.3 * t.sin());
+            let qd: [f64; 7] = core::array::from_fn(|_| 0.3 * t.cos());
+            let status = ctl.step(&q, &qd, 1e-3, None, &q, &zeros, &zeros, &mut tau);
+            assert_eq!(status, Ok(usde_core::control_loop::Status::Ok));
+            ctl.residual(&mut residual).unwrap();
+            let tracked = *ctl.wrench().unwrap().last().unwrap();
+            let plain = arm
+                .wrench(
+                    &q,
+                    &at,
+                    &residual,
+                    &Damping::default(),
+                    Frame::World,
+                    &[0.0; 6],
+                )
+                .unwrap();
+            let d = (tracked.as_vector() - plain.as_vector()).amax()
+                / plain.as_vector().amax().max(1.0);
+            worst = if d.is_nan() {
+                f64::INFINITY
+            } else {
+                worst.max(d)
+            };
+        }
+    });
+    assert_eq!(
+        n, 0,
+        "{n} allocations in a controller's tick with its wrench sensor"
+    );
+    assert!(
+        worst < 1e-9,
+        "the tracked wrench is {worst:e} (relative) off the stateless one"
+    );
 }
 
 /// Allocations made by `f`.

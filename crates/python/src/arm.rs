@@ -266,51 +266,19 @@ impl Arm {
         tare: Option<Bound<'_, PyAny>>,
         damping: Option<Bound<'_, PyAny>>,
     ) -> PyResult<Bound<'py, PyDict>> {
-        use usde_core::wrench::{Damping, Frame};
         let n = self.arm.dof();
         let (q, tau) = (float_vec("q", &q, n)?, float_vec("tau_ext", &tau_ext, n)?);
         let at = self.point(link.as_deref(), offset.as_ref())?;
-        let frame = match frame {
-            "world" => Frame::World,
-            "link" => Frame::Link,
-            other => {
-                return Err(value_error(format!(
-                    "`frame` {other:?}: expected \"world\" or \"link\""
-                )))
-            }
-        };
+        let (frame, damping) = (frame_of(frame)?, damping_of(damping.as_ref())?);
         let mut t = [0.0; 6];
         if let Some(tare) = tare {
             t.copy_from_slice(&float_vec("tare", &tare, 6)?);
         }
-        let damping = match damping {
-            None => Damping::default(),
-            Some(d) => {
-                let d = float_vec("damping", &d, 2)?;
-                Damping {
-                    lambda: d[0],
-                    epsilon: d[1],
-                }
-            }
-        };
         let w = self
             .arm
             .wrench(&q, &at, &tau, &damping, frame, &t)
             .map_err(value_error)?;
-        let out = PyDict::new(py);
-        out.set_item("force", w.force.as_slice().to_vec().into_pyarray(py))?;
-        out.set_item("torque", w.torque.as_slice().to_vec().into_pyarray(py))?;
-        out.set_item(
-            "singular_values",
-            w.singular_values.to_vec().into_pyarray(py),
-        )?;
-        let dirs: Vec<f64> = (0..6)
-            .flat_map(|r| (0..6).map(move |c| (r, c)))
-            .map(|(r, c)| w.directions[(r, c)])
-            .collect();
-        out.set_item("directions", dirs.into_pyarray(py).reshape([6, 6])?)?;
-        out.set_item("damped", w.damped)?;
-        Ok(out)
+        wrench_dict(py, &w)
     }
 
     fn __repr__(&self) -> String {
@@ -328,7 +296,7 @@ type Terms<'py> = (
 impl Arm {
     /// The body and the point in its frame for a link (default: the tip) and an offset in the
     /// link's frame.
-    fn point(
+    pub(crate) fn point(
         &self,
         link: Option<&str>,
         offset: Option<&Bound<'_, PyAny>>,
@@ -376,4 +344,54 @@ impl Arm {
             tau.into_pyarray(py),
         ))
     }
+}
+
+/// "world" or "link".
+pub(crate) fn frame_of(frame: &str) -> PyResult<usde_core::wrench::Frame> {
+    use usde_core::wrench::Frame;
+    match frame {
+        "world" => Ok(Frame::World),
+        "link" => Ok(Frame::Link),
+        other => Err(value_error(format!(
+            "`frame` {other:?}: expected \"world\" or \"link\""
+        ))),
+    }
+}
+
+/// `(lambda, epsilon)`, or the default.
+pub(crate) fn damping_of(
+    damping: Option<&Bound<'_, PyAny>>,
+) -> PyResult<usde_core::wrench::Damping> {
+    Ok(match damping {
+        None => usde_core::wrench::Damping::default(),
+        Some(d) => {
+            let d = float_vec("damping", d, 2)?;
+            usde_core::wrench::Damping {
+                lambda: d[0],
+                epsilon: d[1],
+            }
+        }
+    })
+}
+
+/// A wrench as the bindings give it: `force`, `torque`, `singular_values`, `directions`
+/// (6 x 6) and `damped`.
+pub(crate) fn wrench_dict<'py>(
+    py: Python<'py>,
+    w: &usde_core::wrench::Wrench,
+) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    out.set_item("force", w.force.as_slice().to_vec().into_pyarray(py))?;
+    out.set_item("torque", w.torque.as_slice().to_vec().into_pyarray(py))?;
+    out.set_item(
+        "singular_values",
+        w.singular_values.to_vec().into_pyarray(py),
+    )?;
+    let dirs: Vec<f64> = (0..6)
+        .flat_map(|r| (0..6).map(move |c| (r, c)))
+        .map(|(r, c)| w.directions[(r, c)])
+        .collect();
+    out.set_item("directions", dirs.into_pyarray(py).reshape([6, 6])?)?;
+    out.set_item("damped", w.damped)?;
+    Ok(out)
 }

@@ -53,6 +53,8 @@ pub(crate) struct Controller {
     status: Status,
     /// The arm's joints' names (for the status).
     names: Vec<String>,
+    /// The arm, whose links a wrench is asked at.
+    arm: Py<Arm>,
 }
 
 #[pymethods]
@@ -72,7 +74,7 @@ impl Controller {
     #[allow(non_snake_case, clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
-        arm: &Arm,
+        arm: Bound<'_, Arm>,
         kind: &str,
         k: f64,
         K: Option<Bound<'_, PyAny>>,
@@ -90,6 +92,8 @@ impl Controller {
         on_runaway: &str,
         friction_check: &str,
     ) -> PyResult<Self> {
+        let handle = arm.clone().unbind();
+        let arm = arm.borrow();
         let n = arm.arm.dof();
         let kind = kind
             .parse::<Kind>()
@@ -137,6 +141,7 @@ impl Controller {
             period,
             status: Status::Ok,
             names: arm.names.clone(),
+            arm: handle,
         })
     }
 
@@ -203,6 +208,57 @@ impl Controller {
         let mut out = vec![0.0; self.inner.dof()];
         self.inner.residual(&mut out).map_err(value_error)?;
         Ok(out.into_pyarray(py))
+    }
+
+    /// From the next tick on, estimates the wrench at the point `offset` [m] (default: the
+    /// origin) of `link` (default: the tip), in `frame` "world" or "link", with `damping` =
+    /// (lambda, epsilon) (default (0.01, 0.01)): after each tick whose sample was used, from
+    /// its `q` and `residual` (`Arm.wrench`, each tick's eigenproblem started from the last
+    /// one's; 2 us a tick on the Panda-like arm). Replaces an earlier one (and its tare).
+    #[pyo3(signature = (link=None, offset=None, frame="world", damping=None))]
+    fn wrench_at(
+        &mut self,
+        py: Python<'_>,
+        link: Option<String>,
+        offset: Option<Bound<'_, PyAny>>,
+        frame: &str,
+        damping: Option<Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let arm = self.arm.borrow(py);
+        let at = arm.point(link.as_deref(), offset.as_ref())?;
+        let (frame, damping) = (
+            crate::arm::frame_of(frame)?,
+            crate::arm::damping_of(damping.as_ref())?,
+        );
+        let sensor = usde_core::dynamic::DynWrench::new(&arm.arm, at, damping, frame)
+            .map_err(value_error)?;
+        self.inner.set_wrench(Some(sensor)).map_err(value_error)
+    }
+
+    /// The last wrench (`wrench_at`), less its tare: a dict of `force` [N], `torque` [N m],
+    /// `singular_values`, `directions` and `damped`, as `Arm.wrench` gives it; None before
+    /// `wrench_at` or its first good tick.
+    #[getter]
+    fn wrench<'py>(&self, py: Python<'py>) -> PyResult<Option<Bound<'py, pyo3::types::PyDict>>> {
+        match self.inner.wrench().and_then(|s| s.last()) {
+            None => Ok(None),
+            Some(w) => crate::arm::wrench_dict(py, w).map(Some),
+        }
+    }
+
+    /// Zeroes the wrench at the last tick (as a force/torque sensor is zeroed at a pose):
+    /// that wrench is subtracted from every later one. Returns the tare (force then torque).
+    fn tare_wrench<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let sensor = self
+            .inner
+            .wrench_mut()
+            .ok_or_else(|| value_error("no wrench to tare: call wrench_at(link) first"))?;
+        if !sensor.tare() {
+            return Err(value_error(
+                "no wrench to tare yet: step the controller on a good sample first",
+            ));
+        }
+        Ok(sensor.tare_value().to_vec().into_pyarray(py))
     }
 
     /// The last good estimate: `eps_hat` (USDE) or `d_hat` (the others); zero for PD.

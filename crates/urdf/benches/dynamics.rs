@@ -60,25 +60,49 @@ fn bench_arm<const N: usize>(c: &mut Criterion, name: &str, file: &str) {
         b.iter(|| mude.step(&chain, &mut state, black_box(&input), &r))
     });
     // The tool wrench per tick: the point's Jacobian, then the damped least squares (a 6 x 6
-    // symmetric eigenproblem).
+    // symmetric eigenproblem), along a 1 kHz motion (the poses of 2 s, cycled) so that a warm
+    // start meets the change of one sample, as in a loop.
     let tool = Vector3::new(0.0, 0.0, 0.1);
     let tau = Vector::<N>::from_fn(|i, _| 0.3 - 0.1 * i as f64);
     let damping = usde_core::wrench::Damping::default();
     let tare = nalgebra::Vector6::zeros();
+    let poses: Vec<Vector<N>> = (0..2000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            Vector::<N>::from_fn(|i, _| {
+                0.1 * (i + 1) as f64 + 0.3 * (std::f64::consts::PI * t).sin()
+            })
+        })
+        .collect();
     c.bench_function(&format!("{name}/point jacobian"), |b| {
         b.iter(|| chain.point_jacobian(black_box(&q), N - 1, &tool))
     });
+    let world = usde_core::wrench::Frame::World;
+    let mut k = 0;
     c.bench_function(
-        &format!("{name}/wrench (jacobian + damped least squares)"),
+        &format!("{name}/wrench, cold start (jacobian + damped least squares)"),
         |b| {
             b.iter(|| {
-                let jac = chain.point_jacobian(black_box(&q), N - 1, &tool);
-                usde_core::wrench::Wrench::of(
+                k = (k + 1) % poses.len();
+                let jac = chain.point_jacobian(black_box(&poses[k]), N - 1, &tool);
+                usde_core::wrench::Wrench::of(&jac, black_box(&tau), &damping, world, &tare)
+            })
+        },
+    );
+    let mut warm = usde_core::wrench::WarmStart::default();
+    c.bench_function(
+        &format!("{name}/wrench, warm start (jacobian + damped least squares)"),
+        |b| {
+            b.iter(|| {
+                k = (k + 1) % poses.len();
+                let jac = chain.point_jacobian(black_box(&poses[k]), N - 1, &tool);
+                usde_core::wrench::Wrench::tracked(
                     &jac,
                     black_box(&tau),
                     &damping,
-                    usde_core::wrench::Frame::World,
+                    world,
                     &tare,
+                    &mut warm,
                 )
             })
         },

@@ -178,3 +178,28 @@ fn near_a_singularity_the_damping_keeps_the_estimate_bounded() {
     let nan = Vector::<6>::from_element(f64::NAN);
     assert!(world(&jac, &nan).is_none());
 }
+
+#[test]
+fn a_warm_started_estimate_along_a_motion_is_the_cold_one() {
+    // 3000 samples of a 1 kHz motion through the Panda-like arm's workspace (past the
+    // re-orthonormalization at 1024), each sample's directions started from the last one's.
+    let c = chain::<7>("panda-like");
+    let offset = Vector3::new(0.0, 0.0, 0.1);
+    let mut warm = usde_core::wrench::WarmStart::default();
+    let mut worst: f64 = 0.0;
+    for k in 0..3000 {
+        let t = k as f64 * 1e-3;
+        let q =
+            Vector::<7>::from_fn(|i, _| 0.4 * (t * (1.0 + 0.3 * i as f64)).sin() + 0.1 * i as f64);
+        let tau = Vector::<7>::from_fn(|i, _| (t + i as f64).cos());
+        let jac = c.point_jacobian(&q, 6, &offset);
+        let (d, f) = (Damping::default(), Vector6::zeros());
+        let cold = Wrench::of(&jac, &tau, &d, Frame::Link, &f).unwrap();
+        let hot = Wrench::tracked(&jac, &tau, &d, Frame::Link, &f, &mut warm).unwrap();
+        let (a, b) = (cold.as_vector(), hot.as_vector());
+        let scale = a.norm().max(1.0);
+        worst = worst.max(far(a.as_slice(), b.as_slice()) / scale);
+        worst = worst.max(far(&cold.singular_values, &hot.singular_values));
+    }
+    assert!(worst < 1e-10, "warm and cold differ by {worst:e}");
+}

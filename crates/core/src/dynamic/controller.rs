@@ -5,7 +5,7 @@ extern crate alloc;
 use alloc::boxed::Box;
 use alloc::vec::Vec;
 
-use super::{check_len, vector, with_arm, DynArm};
+use super::{check_len, vector, with_arm, DynArm, DynWrench};
 use crate::compose::{defaults, Compose, Gains, Kind};
 use crate::control_loop::{
     Input, LoopOptions, LoopState, OnReject, OnRunaway, RunawayTorque, SampledLoop, Status,
@@ -233,6 +233,8 @@ pub struct DynController {
     eta: Vec<f64>,
     clamps: Vec<FrictionClamp>,
     inner: Box<dyn Stepper>,
+    /// The wrench at a point, from each good tick's residual ([`DynController::set_wrench`]).
+    wrench: Option<DynWrench>,
 }
 
 impl core::fmt::Debug for DynController {
@@ -450,7 +452,35 @@ impl DynController {
             gains,
             clamps,
             inner,
+            wrench: None,
         })
+    }
+
+    /// Estimates a wrench from now on (`Some`), or stops (`None`): after each tick whose sample
+    /// was used, `sensor` is stepped on its `q` and the residual ([`DynController::wrench`]).
+    /// Its arm should be this controller's (the joint counts are checked).
+    pub fn set_wrench(&mut self, sensor: Option<DynWrench>) -> Result<(), Error> {
+        if let Some(s) = &sensor {
+            if s.dof() != self.dof {
+                return Err(Error::DimensionMismatch {
+                    name: "wrench sensor's joints",
+                    expected: self.dof,
+                    got: s.dof(),
+                });
+            }
+        }
+        self.wrench = sensor;
+        Ok(())
+    }
+
+    /// The wrench sensor, if one is set: its last estimate, its tare.
+    pub fn wrench(&self) -> Option<&DynWrench> {
+        self.wrench.as_ref()
+    }
+
+    /// The wrench sensor, to tare it.
+    pub fn wrench_mut(&mut self) -> Option<&mut DynWrench> {
+        self.wrench.as_mut()
     }
 
     /// The feedback gains `K` per joint (`K1` of (15) or `K2` of (23)), as given or derived
@@ -524,7 +554,14 @@ impl DynController {
             qd_d,
             qdd_d,
         };
-        Ok(self.inner.step(&tick, tau))
+        let status = self.inner.step(&tick, tau);
+        if let (Some(sensor), Status::Ok) = (&mut self.wrench, &status) {
+            let mut residual = [0.0; crate::dof::MAX_DOF];
+            self.inner.residual(&mut residual[..n]);
+            // A sample the loop used is finite: the estimate cannot fail on it.
+            let _ = sensor.step(q, &residual[..n]);
+        }
+        Ok(status)
     }
 
     /// The last good external-torque residual into `out` (`dof` entries): `d_hat` of the
@@ -546,5 +583,8 @@ impl DynController {
     /// Back to the state before the first tick.
     pub fn reset(&mut self) {
         self.inner.reset();
+        if let Some(s) = &mut self.wrench {
+            s.reset();
+        }
     }
 }

@@ -4,7 +4,7 @@
 
 use crate::error::Error;
 use crate::model::{Chain, PointJacobian, Scara};
-use crate::wrench::{Damping, Frame, Wrench};
+use crate::wrench::{Damping, Frame, WarmStart, Wrench};
 use crate::Vector;
 
 use super::{check_len, vector, with_arm, DynArm};
@@ -62,20 +62,172 @@ impl DynArm {
         frame: Frame,
         tare: &[f64; 6],
     ) -> Result<Wrench, Error> {
-        with_arm!(self, model, N => {
+        check_damping(damping)?;
+        DynWrench::estimate(
+            self,
+            q,
+            at,
+            tau_ext,
+            damping,
+            frame,
+            tare,
+            &mut WarmStart::default(),
+        )
+    }
+}
+
+/// `lambda` finite and not negative, `epsilon` positive and finite.
+fn check_damping(damping: &Damping) -> Result<(), Error> {
+    if !damping.lambda.is_finite() {
+        return Err(Error::NotFinite { name: "lambda" });
+    }
+    if damping.lambda < 0.0 {
+        return Err(Error::NonPositive {
+            name: "lambda",
+            value: damping.lambda,
+        });
+    }
+    if !(damping.epsilon > 0.0 && damping.epsilon.is_finite()) {
+        return Err(Error::NonPositive {
+            name: "epsilon",
+            value: damping.epsilon,
+        });
+    }
+    Ok(())
+}
+
+/// A force/torque sensor without the sensor, per tick: the wrench at one point of an arm from
+/// each sample's external joint torque ([`Wrench::tracked`], each sample's eigenproblem started
+/// from the last one's), with a tare. Built once (this copies the arm); [`DynWrench::step`]
+/// allocates nothing and takes bounded time. What a controller's `wrench` is.
+#[derive(Debug, Clone)]
+pub struct DynWrench {
+    arm: DynArm,
+    at: Point,
+    damping: Damping,
+    frame: Frame,
+    tare: [f64; 6],
+    warm: WarmStart,
+    /// The last estimate with its tare, and the tare-free force then torque.
+    last: Option<(Wrench, [f64; 6])>,
+}
+
+impl DynWrench {
+    /// A sensor at `at` of `arm`, in `frame`, with `damping` (checked), no tare.
+    pub fn new(arm: &DynArm, at: Point, damping: Damping, frame: Frame) -> Result<Self, Error> {
+        check_damping(&damping)?;
+        // The point is checked against the arm now, not at the first sample.
+        let mut j = [0.0; 6 * crate::dof::MAX_DOF];
+        let zeros = [0.0; crate::dof::MAX_DOF];
+        arm.point_jacobian(&zeros[..arm.dof()], &at, &mut j[..6 * arm.dof()])?;
+        Ok(Self {
+            arm: arm.clone(),
+            at,
+            damping,
+            frame,
+            tare: [0.0; 6],
+            warm: WarmStart::default(),
+            last: None,
+        })
+    }
+
+    /// The wrench whose joint torque is `tau_ext` at `q` (`dof` values each), less the tare.
+    /// An error (a NaN, a wrong length) leaves the last estimate as it was.
+    pub fn step(&mut self, q: &[f64], tau_ext: &[f64]) -> Result<&Wrench, Error> {
+        let w = Self::estimate(
+            &self.arm,
+            q,
+            &self.at,
+            tau_ext,
+            &self.damping,
+            self.frame,
+            &self.tare,
+            &mut self.warm,
+        )?;
+        let mut raw = w.as_vector();
+        raw += nalgebra::Vector6::from_column_slice(&self.tare);
+        let last = self.last.insert((w, raw.into()));
+        Ok(&last.0)
+    }
+
+    /// The last estimate (`None` before the first good sample or after [`DynWrench::reset`]).
+    pub fn last(&self) -> Option<&Wrench> {
+        self.last.as_ref().map(|(w, _)| w)
+    }
+
+    /// Zeroes the sensor at the last sample (as a force/torque sensor is zeroed at a pose):
+    /// from the next sample on, that wrench is subtracted. `false` (and nothing changes) before
+    /// a first sample.
+    pub fn tare(&mut self) -> bool {
+        match &mut self.last {
+            None => false,
+            Some((w, raw)) => {
+                self.tare = *raw;
+                let zero = nalgebra::Vector3::zeros();
+                (w.force, w.torque) = (zero, zero);
+                true
+            }
+        }
+    }
+
+    /// Sets the tare (force then torque, in the sensor's frame) \[N, N m\].
+    pub fn set_tare(&mut self, tare: [f64; 6]) -> Result<(), Error> {
+        if !tare.iter().all(|x| x.is_finite()) {
+            return Err(Error::NotFinite { name: "tare" });
+        }
+        self.tare = tare;
+        Ok(())
+    }
+
+    /// The tare subtracted (force then torque).
+    pub fn tare_value(&self) -> [f64; 6] {
+        self.tare
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.arm.dof()
+    }
+
+    /// The point.
+    pub fn point(&self) -> &Point {
+        &self.at
+    }
+
+    /// The frame the wrench is given in.
+    pub fn frame(&self) -> Frame {
+        self.frame
+    }
+
+    /// Forgets the last estimate and the warm start (the tare stays).
+    pub fn reset(&mut self) {
+        self.last = None;
+        self.warm = WarmStart::default();
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn estimate(
+        arm: &DynArm,
+        q: &[f64],
+        at: &Point,
+        tau_ext: &[f64],
+        damping: &Damping,
+        frame: Frame,
+        tare: &[f64; 6],
+        warm: &mut WarmStart,
+    ) -> Result<Wrench, Error> {
+        with_arm!(arm, model, N => {
             let (q, tau) = (vector::<N>("q", q)?, vector::<N>("tau_ext", tau_ext)?);
-            if !damping.lambda.is_finite() {
-                return Err(Error::NotFinite { name: "lambda" });
+            if !q.iter().all(|x| x.is_finite()) {
+                return Err(Error::NotFinite { name: "q" });
             }
-            if damping.lambda < 0.0 {
-                return Err(Error::NonPositive { name: "lambda", value: damping.lambda });
-            }
-            if !(damping.epsilon > 0.0 && damping.epsilon.is_finite()) {
-                return Err(Error::NonPositive { name: "epsilon", value: damping.epsilon });
+            if !tau.iter().all(|x| x.is_finite()) {
+                return Err(Error::NotFinite { name: "tau_ext" });
             }
             let jac = Points::<N>::jacobian(model, &q, at)?;
             let tare = nalgebra::Vector6::from_column_slice(tare);
-            Wrench::of(&jac, &tau, damping, frame, &tare).ok_or(Error::NotFinite { name: "tau_ext" })
+            Wrench::tracked(&jac, &tau, damping, frame, &tare, warm)
+                .ok_or(Error::NotFinite { name: "tau_ext" })
         })
     }
 }
