@@ -202,9 +202,14 @@ def still(robot: Robot):
     return lambda t: (home, z, z)
 
 
-def tool_point(model, data, body):
-    return data.xpos[body] + data.xmat[body].reshape(3, 3) @ model.geom_pos[
-        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "tool")]
+def cross(a, b):
+    """a x b of 3-vectors (numpy's cross is slow on one pair)."""
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def tool_point(data, body, tool):
+    """The tool centre point `tool` of `body`, in the world."""
+    return data.xpos[body] + data.xmat[body].reshape(3, 3) @ tool
 
 
 def contact_wrench(model, data, tool_geom, point):
@@ -220,7 +225,7 @@ def contact_wrench(model, data, tool_geom, point):
         world = c.frame.reshape(3, 3).T @ f6[:3]
         on_tool = world if c.geom2 == tool_geom else -world
         force += on_tool
-        moment += np.cross(c.pos - point, on_tool)
+        moment += cross(c.pos - point, on_tool)
     return force, moment
 
 
@@ -235,6 +240,7 @@ def run(model, robot: Robot, arm, condition: Condition, reference, duration, see
     n = model.nv
     body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, robot.link)
     tool_geom = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "tool")
+    tool = np.array(robot.tool)
     mocap = {k: model.body_mocapid[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, k)] for k in ("box", "pad")}
     half = {k: cp.OBSTACLES[k][0][0] for k in ("box", "pad")}
     saved = model.dof_damping.copy(), model.dof_frictionloss.copy()
@@ -252,7 +258,7 @@ def run(model, robot: Robot, arm, condition: Condition, reference, duration, see
     data.qpos[:] = reference(0.0)[0]
     data.mocap_pos[:] = cp.FAR
     mujoco.mj_forward(model, data)
-    pushes, presses = list(pushes), list(presses)
+    pushes, presses = sorted(pushes, key=lambda p: p.start), list(presses)
     anchor = {}
     i, t, last = 0, 0.0, None
     jp, jr = np.zeros((3, n)), np.zeros((3, n))
@@ -274,15 +280,18 @@ def run(model, robot: Robot, arm, condition: Condition, reference, duration, see
         truth = np.zeros(6)
         for s in range(SUBSTEPS):
             now = data.time
-            p_tool = tool_point(model, data, body)
+            p_tool = tool_point(data, body, tool)
             f, m = np.zeros(3), np.zeros(3)
-            for p in pushes:
+            while pushes and pushes[0].end <= now:
+                pushes.pop(0)
+            for p in pushes[:2]:
                 k = p.scale(now)
-                f, m = f + k * p.force, m + k * p.moment
+                if k:
+                    f, m = f + k * p.force, m + k * p.moment
             # A force f at the tool and a moment m: at the body's centre of mass, f and
             # m + (p_tool - com) x f (xfrc_applied acts at xipos).
             data.xfrc_applied[body, :3] = f
-            data.xfrc_applied[body, 3:] = m + np.cross(p_tool - data.xipos[body], f)
+            data.xfrc_applied[body, 3:] = m + cross(p_tool - data.xipos[body], f)
             for pr in presses:
                 kind = pr.kind
                 if pr.start <= now < pr.end:
@@ -301,8 +310,12 @@ def run(model, robot: Robot, arm, condition: Condition, reference, duration, see
                     del anchor[kind]
             mujoco.mj_step(model, data)
             # The push applied over this step, and the contacts at its end.
-            cf, cm = contact_wrench(model, data, tool_geom, tool_point(model, data, body))
-            truth += np.concatenate([f + cf, m + cm])
+            truth[:3] += f
+            truth[3:] += m
+            if data.ncon:
+                cf, cm = contact_wrench(model, data, tool_geom, tool_point(data, body, tool))
+                truth[:3] += cf
+                truth[3:] += cm
             if keep_contact_torque and data.ncon:
                 joints = cp.contact_torque(model, data)
                 if joints is not None:
@@ -310,7 +323,7 @@ def run(model, robot: Robot, arm, condition: Condition, reference, duration, see
         out["F"][i] = truth / SUBSTEPS
         out["contact_torque"][i] /= SUBSTEPS
         if keep_contact_torque:
-            mujoco.mj_jac(model, data, jp, jr, tool_point(model, data, body), body)
+            mujoco.mj_jac(model, data, jp, jr, tool_point(data, body, tool), body)
             out["jacobian"][i] = np.vstack([jp, jr])
         t += h
         last = h

@@ -254,12 +254,12 @@ impl<T: Real> WarmStart<T> {
                 for q in p + 1..6 {
                     let bpq = b[(p, q)];
                     let (bpp, bqq) = (b[(p, p)], b[(q, q)]);
-                    if !(bpq.abs() > small * (bpp.abs() + bqq.abs()) + floor) {
-                        if bpq.is_finite() {
-                            continue;
-                        }
+                    if !bpq.is_finite() {
                         *self = Self::default();
                         return None;
+                    }
+                    if bpq.abs() <= small * (bpp.abs() + bqq.abs()) + floor {
+                        continue;
                     }
                     rotated = true;
                     // The rotation that zeroes b_pq (Golub and Van Loan, alg. 8.5.1).
