@@ -53,6 +53,7 @@ pub mod dynamic;
 pub mod error;
 pub mod estimator;
 pub mod filter;
+pub mod guiding;
 pub mod limits;
 pub mod linalg;
 pub mod model;

@@ -36,7 +36,7 @@ mod wrench;
 pub use controller::{steep_friction, Config, DynController, FrictionCheck, FrictionClamp};
 pub use detector::{DynContact, DynDetection, DynDetector};
 pub use observer::DynObserver;
-pub use wrench::{DynWrench, Point};
+pub use wrench::{DynGuide, DynWrench, Point};
 
 #[doc(hidden)]
 #[macro_export]

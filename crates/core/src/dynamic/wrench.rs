@@ -266,3 +266,104 @@ impl<const N: usize> Points<N> for Chain<N> {
         Ok(jac)
     }
 }
+
+/// Hand guiding on a [`DynArm`] ([`crate::guiding`]): the admittance's joint reference at run
+/// time, the tool's Jacobian taken at the reference's pose. Built once (this copies the arm);
+/// [`DynGuide::step`] allocates nothing and takes bounded time.
+#[derive(Debug, Clone)]
+pub struct DynGuide {
+    arm: DynArm,
+    at: Point,
+    params: crate::guiding::Admittance,
+    twist: nalgebra::Vector6<f64>,
+    q: [f64; crate::dof::MAX_DOF],
+    qd: [f64; crate::dof::MAX_DOF],
+    qdd: [f64; crate::dof::MAX_DOF],
+}
+
+impl DynGuide {
+    /// Guides the tool `at` of `arm` from the pose `q` (parameters and pose checked).
+    pub fn new(
+        arm: &DynArm,
+        at: Point,
+        params: crate::guiding::Admittance,
+        q: &[f64],
+    ) -> Result<Self, Error> {
+        params.check()?;
+        let n = arm.dof();
+        let mut j = [0.0; 6 * crate::dof::MAX_DOF];
+        check_len("q", q, n)?;
+        arm.point_jacobian(q, &at, &mut j[..6 * n])?;
+        let mut g = Self {
+            arm: arm.clone(),
+            at,
+            params,
+            twist: nalgebra::Vector6::zeros(),
+            q: [0.0; crate::dof::MAX_DOF],
+            qd: [0.0; crate::dof::MAX_DOF],
+            qdd: [0.0; crate::dof::MAX_DOF],
+        };
+        g.hold(q)?;
+        Ok(g)
+    }
+
+    /// Holds the pose `q`, the tool at rest.
+    pub fn hold(&mut self, q: &[f64]) -> Result<(), Error> {
+        let n = self.arm.dof();
+        check_len("q", q, n)?;
+        if !q.iter().all(|x| x.is_finite()) {
+            return Err(Error::NotFinite { name: "q" });
+        }
+        self.q[..n].copy_from_slice(q);
+        self.qd = [0.0; crate::dof::MAX_DOF];
+        self.qdd = [0.0; crate::dof::MAX_DOF];
+        self.twist = nalgebra::Vector6::zeros();
+        Ok(())
+    }
+
+    /// One sample of [`crate::guiding::Guide::step`] under `wrench` (force then moment at the
+    /// tool, world axes) held over `dt` [s].
+    pub fn step(&mut self, wrench: &[f64; 6], dt: f64) -> Result<(), Error> {
+        let wrench = nalgebra::Vector6::from_column_slice(wrench);
+        with_arm!(&self.arm, model, N => {
+            let q = Vector::<N>::from_column_slice(&self.q[..N]);
+            let jac = Points::<N>::jacobian(model, &q, &self.at)?;
+            let mut g = crate::guiding::Guide::<N> {
+                params: self.params,
+                twist: self.twist,
+                reference: crate::signal::Reference {
+                    q,
+                    qd: Vector::<N>::from_column_slice(&self.qd[..N]),
+                    qdd: Vector::<N>::from_column_slice(&self.qdd[..N]),
+                },
+            };
+            let r = g.step(&jac, &wrench, dt);
+            self.q[..N].copy_from_slice(r.q.as_slice());
+            self.qd[..N].copy_from_slice(r.qd.as_slice());
+            self.qdd[..N].copy_from_slice(r.qdd.as_slice());
+            self.twist = g.twist;
+            Ok(())
+        })
+    }
+
+    /// The joint reference: position, velocity, acceleration (`dof` values each).
+    pub fn reference(&self) -> (&[f64], &[f64], &[f64]) {
+        let n = self.arm.dof();
+        (&self.q[..n], &self.qd[..n], &self.qdd[..n])
+    }
+
+    /// The commanded tool twist (linear then angular, world).
+    pub fn twist(&self) -> [f64; 6] {
+        self.twist.into()
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &crate::guiding::Admittance {
+        &self.params
+    }
+
+    /// Number of joints.
+    pub fn dof(&self) -> usize {
+        self.arm.dof()
+    }
+}
