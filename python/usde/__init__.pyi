@@ -282,6 +282,38 @@ class Controller:
     def tare_wrench(self) -> npt.NDArray[np.float64]:
         """Zeroes the wrench at the last tick; returns the tare (force then torque)."""
 
+class Guide:
+    """Hand guiding: the tool follows M_a v' + D_a v = band(F) under the wrench at it (world
+    axes), translation then rotation in each pair; the joints follow by a damped least squares
+    at the reference pose. step returns the joint reference a Controller tracks."""
+
+    def __init__(
+        self,
+        arm: Arm,
+        q: ArrayLike,
+        link: str | None = None,
+        offset: ArrayLike | None = None,
+        mass: ArrayLike | None = None,
+        damping: ArrayLike | None = None,
+        dead_band: ArrayLike | None = None,
+        max_speed: ArrayLike | None = None,
+        ik_damping: ArrayLike | None = None,
+    ) -> None: ...
+    def step(
+        self, wrench: ArrayLike | dict[str, Any], dt: float = 1e-3
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """One sample under `wrench` (force then moment, world; or Controller.wrench's dict)
+        held over dt [s]: (q_d, qd_d, qdd_d)."""
+    def reference(
+        self,
+    ) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+        """The joint reference after the last step."""
+    def hold(self, q: ArrayLike) -> None:
+        """Holds the pose q with the tool at rest."""
+    @property
+    def twist(self) -> npt.NDArray[np.float64]:
+        """The commanded tool twist (linear then angular, world)."""
+
 class Detector:
     """The collision detector `usde detect` runs, one tick at a time on a residual (the
     `residual` of a Controller of any kind): the band base + velocity |qd| +

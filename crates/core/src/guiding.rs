@@ -14,9 +14,11 @@
 //! exactly for a wrench held over `dt`: `v <- e^(-dt D/M) v + (1 - e^(-dt D/M)) band(F) / D`,
 //! then `|p'|` and `|w|` are held under `max_speed` (the scaled twist is the state: no wind-up).
 //! The joints follow by a damped least squares (Wampler, 1986; Nakamura and Hanafusa, 1986) at
-//! the reference pose:
+//! the reference pose, damped per singular direction of `J` as the wrench is
+//! ([`crate::wrench::damped_inverse`]: only the directions whose singular value falls below a
+//! band, so that away from a singularity the tool moves at exactly the twist):
 //!
-//! `q_d' = J(q_d)^T (J J^T + lambda^2 I)^-1 v`, `q_d <- q_d + dt q_d'`, `q_d'' = (q_d' - q_d'_prev) / dt`,
+//! `q_d' = J(q_d)^T (J J^T)^+_damped v`, `q_d <- q_d + dt q_d'`, `q_d'' = (q_d' - q_d'_prev) / dt`,
 //!
 //! which a joint controller (the estimators' composite controllers) tracks. The reference is
 //! integrated on itself, not on the measured pose, so that a tracking error is not fed back as
@@ -24,11 +26,12 @@
 //! wrench that is not finite stops the tool (its twist is zeroed, the reference holds).
 //! `no_std`, no allocation, bounded time.
 
-use nalgebra::{SMatrix, Vector3, Vector6};
+use nalgebra::{Vector3, Vector6};
 
 use crate::error::Error;
 use crate::model::PointJacobian;
 use crate::signal::Reference;
+use crate::wrench::{damped_inverse, Damping, WarmStart};
 use crate::{Real, Vector};
 
 /// The admittance's parameters, translation then rotation in each pair.
@@ -42,8 +45,10 @@ pub struct Admittance<T = f64> {
     pub dead_band: [T; 2],
     /// The largest tool speed \[m/s\], \[rad/s\].
     pub max_speed: [T; 2],
-    /// `lambda` of the inverse kinematics (in the Jacobian's units: m and 1).
-    pub ik_damping: T,
+    /// The inverse kinematics' damping, per singular direction of `J` as the wrench's
+    /// ([`crate::wrench`]): `lambda` reached at a singular value of 0, from `epsilon` down (in
+    /// the Jacobian's units, m and 1).
+    pub ik_damping: Damping<T>,
 }
 
 impl<T: Real> Default for Admittance<T> {
@@ -51,15 +56,19 @@ impl<T: Real> Default for Admittance<T> {
     /// constants: a 10 N push moves the tool at 0.2 m/s, 1 N m turns it at 0.5 rad/s), a dead band
     /// of 3 N and 0.3 N m (above what the estimate gives with no push on an identified model;
     /// a model 10 % off gives more, see docs/wrench.md), the speed held under 0.25 m/s (the
-    /// reduced speed of ISO 10218-1 for collaborative operation) and 0.5 rad/s, and `lambda` =
-    /// 0.05.
+    /// reduced speed of ISO 10218-1 for collaborative operation) and 0.5 rad/s, and the inverse
+    /// kinematics damped from a singular value of 0.1 down to `lambda` = 0.05 at 0 (a joint
+    /// then moves at most 1 / (2 lambda) = 10 rad/s per m/s of the tool).
     fn default() -> Self {
         Self {
             mass: [T::of(5.0), T::of(0.1)],
             damping: [T::of(50.0), T::of(2.0)],
             dead_band: [T::of(3.0), T::of(0.3)],
             max_speed: [T::of(0.25), T::of(0.5)],
-            ik_damping: T::of(0.05),
+            ik_damping: Damping {
+                lambda: T::of(0.05),
+                epsilon: T::of(0.1),
+            },
         }
     }
 }
@@ -87,7 +96,7 @@ impl<T: Real> Admittance<T> {
         let not_negative = [
             ("dead_band", self.dead_band[0]),
             ("rotational dead_band", self.dead_band[1]),
-            ("ik_damping", self.ik_damping),
+            ("ik_damping", self.ik_damping.lambda),
         ];
         for (name, v) in not_negative {
             if !v.is_finite() {
@@ -100,6 +109,13 @@ impl<T: Real> Admittance<T> {
                 });
             }
         }
+        let eps = self.ik_damping.epsilon;
+        if !(eps > T::zero() && eps.is_finite()) {
+            return Err(Error::NonPositive {
+                name: "ik_damping epsilon",
+                value: eps.to_f64(),
+            });
+        }
         Ok(())
     }
 }
@@ -111,6 +127,8 @@ pub struct Guide<const N: usize, T = f64> {
     /// The tool's commanded twist (linear then angular, world).
     pub(crate) twist: Vector6<T>,
     pub(crate) reference: Reference<N, T>,
+    /// `J J^T`'s directions at the last sample.
+    pub(crate) warm: WarmStart<T>,
 }
 
 impl<T: Real, const N: usize> Guide<N, T> {
@@ -124,6 +142,7 @@ impl<T: Real, const N: usize> Guide<N, T> {
             params,
             twist: Vector6::zeros(),
             reference: Reference::hold(q),
+            warm: WarmStart::default(),
         })
     }
 
@@ -187,14 +206,12 @@ impl<T: Real, const N: usize> Guide<N, T> {
             }
         }
         let j = &jacobian.j;
-        let lambda2 = p.ik_damping * p.ik_damping;
-        let a: SMatrix<T, 6, 6> = j * j.transpose() + SMatrix::<T, 6, 6>::identity() * lambda2;
-        let qd = match a.cholesky() {
-            Some(c) => j.transpose() * c.solve(&self.twist),
-            // Not positive definite: J is not finite, or lambda = 0 at a singular pose.
+        let qd = match damped_inverse(j, &self.twist, &p.ik_damping, &mut self.warm) {
+            Some(solved) => j.transpose() * solved.x,
+            // J is not finite.
             None => Vector::zeros(),
         };
-        if !qd.iter().all(|x| x.is_finite()) {
+        if !qd.iter().all(|x| x.is_finite()) || !j.iter().all(|x| x.is_finite()) {
             self.twist = Vector6::zeros();
             self.reference.qd = Vector::zeros();
             self.reference.qdd = Vector::zeros();

@@ -116,44 +116,12 @@ impl<T: Real> Wrench<T> {
         warm: &mut WarmStart<T>,
     ) -> Option<Self> {
         let j = &jacobian.j;
-        let jjt: SMatrix<T, 6, 6> = j * j.transpose();
-        let eig = warm.solve(&jjt)?;
-        let rhs: Vector6<T> = j * tau_ext;
-        // Directions largest first.
-        let mut order = [0, 1, 2, 3, 4, 5];
-        order.sort_unstable_by(|&a, &b| {
-            eig.eigenvalues[b]
-                .partial_cmp(&eig.eigenvalues[a])
-                .unwrap_or(core::cmp::Ordering::Equal)
-        });
-        let top = eig.eigenvalues[order[0]].max(T::zero());
-        let mut f = Vector6::<T>::zeros();
-        let mut singular_values = [T::zero(); 6];
-        let mut directions = SMatrix::<T, 6, 6>::zeros();
-        let mut damped = false;
-        let (lambda2, eps) = (damping.lambda * damping.lambda, damping.epsilon);
-        for (k, &c) in order.iter().enumerate() {
-            // Eigenvalues at rounding level of the largest are zero singular values.
-            let s2 = if eig.eigenvalues[c] > top * T::of(1e-14) {
-                eig.eigenvalues[c]
-            } else {
-                T::zero()
-            };
-            let sigma = s2.sqrt();
-            let u = eig.eigenvectors.column(c);
-            let l2 = if sigma < eps {
-                damped = true;
-                lambda2 * (T::one() - (sigma / eps) * (sigma / eps))
-            } else {
-                T::zero()
-            };
-            let denominator = s2 + l2;
-            if denominator > T::zero() {
-                f += u * (u.dot(&rhs) / denominator);
-            }
-            singular_values[k] = sigma;
-            directions.set_column(k, &u);
-        }
+        let Solved {
+            x: f,
+            singular_values,
+            mut directions,
+            damped,
+        } = damped_inverse(j, &(j * tau_ext), damping, warm)?;
         let (mut force, mut torque) = (
             f.fixed_rows::<3>(0).into_owned(),
             f.fixed_rows::<3>(3).into_owned(),
@@ -193,6 +161,75 @@ impl<T: Real> Wrench<T> {
             self.torque[2],
         )
     }
+}
+
+/// `x = sum_k u_k (u_k^T b) / (sigma_k^2 + lambda_k^2)`: the damped inverse of `J J^T` on `b`
+/// (this module's equation, with `b = J tau_ext` for the wrench; hand guiding's inverse
+/// kinematics is `J^T x` with `b` the twist), and `J J^T`'s singular values and directions,
+/// largest first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Solved<T> {
+    /// The solution.
+    pub x: Vector6<T>,
+    /// The singular values of `J`, largest first (0 at rounding level of the largest).
+    pub singular_values: [T; 6],
+    /// Their directions (columns).
+    pub directions: SMatrix<T, 6, 6>,
+    /// Whether a direction was damped.
+    pub damped: bool,
+}
+
+/// [`Solved`] for `j` and `b`, `J J^T`'s eigenproblem started from `warm` (updated). `None`
+/// when it does not converge (a NaN).
+pub fn damped_inverse<T: Real, const N: usize>(
+    j: &SMatrix<T, 6, N>,
+    b: &Vector6<T>,
+    damping: &Damping<T>,
+    warm: &mut WarmStart<T>,
+) -> Option<Solved<T>> {
+    let jjt: SMatrix<T, 6, 6> = j * j.transpose();
+    let eig = warm.solve(&jjt)?;
+    // Directions largest first.
+    let mut order = [0, 1, 2, 3, 4, 5];
+    order.sort_unstable_by(|&a, &c| {
+        eig.eigenvalues[c]
+            .partial_cmp(&eig.eigenvalues[a])
+            .unwrap_or(core::cmp::Ordering::Equal)
+    });
+    let top = eig.eigenvalues[order[0]].max(T::zero());
+    let mut x = Vector6::<T>::zeros();
+    let mut singular_values = [T::zero(); 6];
+    let mut directions = SMatrix::<T, 6, 6>::zeros();
+    let mut damped = false;
+    let (lambda2, eps) = (damping.lambda * damping.lambda, damping.epsilon);
+    for (k, &c) in order.iter().enumerate() {
+        // Eigenvalues at rounding level of the largest are zero singular values.
+        let s2 = if eig.eigenvalues[c] > top * T::of(1e-14) {
+            eig.eigenvalues[c]
+        } else {
+            T::zero()
+        };
+        let sigma = s2.sqrt();
+        let u = eig.eigenvectors.column(c);
+        let l2 = if sigma < eps {
+            damped = true;
+            lambda2 * (T::one() - (sigma / eps) * (sigma / eps))
+        } else {
+            T::zero()
+        };
+        let denominator = s2 + l2;
+        if denominator > T::zero() {
+            x += u * (u.dot(b) / denominator);
+        }
+        singular_values[k] = sigma;
+        directions.set_column(k, &u);
+    }
+    Some(Solved {
+        x,
+        singular_values,
+        directions,
+        damped,
+    })
 }
 
 /// Cyclic Jacobi sweeps at most: a cold start of a 6 x 6 takes 6 to 10 (quadratic convergence).

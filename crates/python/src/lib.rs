@@ -17,6 +17,7 @@
 mod arm;
 mod controller;
 mod detector;
+mod guide;
 mod identify;
 mod log;
 mod scenario;
@@ -183,6 +184,7 @@ fn _usde(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<arm::Arm>()?;
     m.add_class::<controller::Controller>()?;
     m.add_class::<detector::Detector>()?;
+    m.add_class::<guide::Guide>()?;
     m.add_class::<scenario::RunResult>()?;
     m.add_function(wrap_pyfunction!(scenario::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(scenario::_sweep, m)?)?;

@@ -7,6 +7,7 @@ use nalgebra::{Vector3, Vector6};
 use usde_core::dynamic::{DynArm, DynGuide, Point};
 use usde_core::guiding::{Admittance, Guide};
 use usde_core::model::Chain;
+use usde_core::wrench::Damping;
 use usde_core::Vector;
 use usde_urdf::{Selection, UrdfArm};
 
@@ -77,7 +78,10 @@ fn the_twist_is_the_admittance_laws_exact_response() {
 fn the_reference_moves_the_tool_at_the_twist() {
     let c = chain();
     let p = Admittance {
-        ik_damping: 0.0,
+        ik_damping: Damping {
+            lambda: 0.0,
+            epsilon: 0.1,
+        },
         ..Admittance::default()
     };
     let wrench = Vector6::new(12.0, 5.0, -9.0, 0.4, -0.5, 0.2);
@@ -88,7 +92,8 @@ fn the_reference_moves_the_tool_at_the_twist() {
     for _ in 0..300 {
         let jac = c.point_jacobian(&g.reference().q, 6, &tool);
         let r = *g.step(&jac, &wrench, 1e-3);
-        // Without damping, J q_d' is the twist exactly (seven joints, six directions).
+        // Undamped, J q_d' is the twist exactly (seven joints, six directions); the default
+        // damps only below a singular value of 0.1, which this motion stays above.
         let tool_twist = jac.j * r.qd;
         assert!(far(tool_twist.as_slice(), g.twist().as_slice()) < 1e-10);
         travelled += g.twist().fixed_rows::<3>(0) * 1e-3;
@@ -100,6 +105,39 @@ fn the_reference_moves_the_tool_at_the_twist() {
         "{end} - {start} vs {travelled}"
     );
     assert!(travelled.norm() > 0.01);
+}
+
+#[test]
+fn at_a_singularity_the_joints_stay_bounded_and_away_from_it_the_default_is_exact() {
+    // Pushed out along x, the Panda-like arm straightens its elbow (the smallest singular
+    // value of J goes to 0 about 15 cm out): the damped inverse stops the tool there with the
+    // joints' speed bounded by |v| / (2 lambda); before it, the tool moves at the twist.
+    let c = chain();
+    let tool = Vector3::from(TOOL);
+    let p = Admittance::default();
+    let mut g = Guide::<7>::new(p, Vector::<7>::from(HOME)).unwrap();
+    let wrench = Vector6::new(15.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let mut fastest: f64 = 0.0;
+    for i in 0..1500 {
+        let jac = c.point_jacobian(&g.reference().q, 6, &tool);
+        let r = *g.step(&jac, &wrench, 1e-3);
+        fastest = fastest.max(r.qd.amax());
+        if i < 300 {
+            let tool_twist = jac.j * r.qd;
+            assert!(
+                far(tool_twist.as_slice(), g.twist().as_slice()) < 1e-9,
+                "sample {i}"
+            );
+        }
+    }
+    let bound = p.max_speed[0] / (2.0 * p.ik_damping.lambda);
+    assert!(fastest.is_finite() && fastest <= bound, "{fastest} rad/s");
+    let jac = c.point_jacobian(&g.reference().q, 6, &tool);
+    let sigma = nalgebra::SVD::new(jac.j, false, false).singular_values;
+    assert!(
+        sigma.min() < 0.02,
+        "the push did not reach the singularity: {sigma}"
+    );
 }
 
 #[test]
@@ -178,10 +216,23 @@ fn bad_parameters_are_refused_by_name() {
         ),
         (
             Admittance {
-                ik_damping: f64::INFINITY,
+                ik_damping: Damping {
+                    lambda: f64::INFINITY,
+                    epsilon: 0.1,
+                },
                 ..Admittance::default()
             },
             "ik_damping",
+        ),
+        (
+            Admittance {
+                ik_damping: Damping {
+                    lambda: 0.05,
+                    epsilon: 0.0,
+                },
+                ..Admittance::default()
+            },
+            "ik_damping epsilon",
         ),
     ] {
         let e = Guide::<7>::new(p, q).unwrap_err().to_string();

@@ -276,6 +276,7 @@ pub struct DynGuide {
     at: Point,
     params: crate::guiding::Admittance,
     twist: nalgebra::Vector6<f64>,
+    warm: WarmStart,
     q: [f64; crate::dof::MAX_DOF],
     qd: [f64; crate::dof::MAX_DOF],
     qdd: [f64; crate::dof::MAX_DOF],
@@ -299,6 +300,7 @@ impl DynGuide {
             at,
             params,
             twist: nalgebra::Vector6::zeros(),
+            warm: WarmStart::default(),
             q: [0.0; crate::dof::MAX_DOF],
             qd: [0.0; crate::dof::MAX_DOF],
             qdd: [0.0; crate::dof::MAX_DOF],
@@ -336,12 +338,14 @@ impl DynGuide {
                     qd: Vector::<N>::from_column_slice(&self.qd[..N]),
                     qdd: Vector::<N>::from_column_slice(&self.qdd[..N]),
                 },
+                warm: self.warm,
             };
             let r = g.step(&jac, &wrench, dt);
             self.q[..N].copy_from_slice(r.q.as_slice());
             self.qd[..N].copy_from_slice(r.qd.as_slice());
             self.qdd[..N].copy_from_slice(r.qdd.as_slice());
             self.twist = g.twist;
+            self.warm = g.warm;
             Ok(())
         })
     }
