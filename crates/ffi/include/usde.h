@@ -262,6 +262,11 @@ typedef struct usde_controller usde_controller;
 typedef struct usde_detector usde_detector;
 
 /*
+ Hand guiding: the admittance's joint reference for one tool. Opaque.
+ */
+typedef struct usde_guide usde_guide;
+
+/*
  Everything a controller is built from. Arrays have the arm's joint count; a NULL array
  takes its default. Fill it with `usde_controller_config_default`, then change fields. The
  enumerations are held as integers (`uint32_t`) and checked when the controller is built: a
@@ -469,6 +474,36 @@ typedef struct usde_wrench {
    */
   int32_t damped;
 } usde_wrench;
+
+/*
+ Hand guiding's admittance (`usde_core::guiding`), translation then rotation in each pair.
+ */
+typedef struct usde_admittance {
+  /*
+   M_a [kg], [kg m^2].
+   */
+  double mass[2];
+  /*
+   D_a [N s/m], [N m s/rad].
+   */
+  double damping[2];
+  /*
+   The dead band on |f| [N] and |m| [N m].
+   */
+  double dead_band[2];
+  /*
+   The largest tool speed [m/s], [rad/s].
+   */
+  double max_speed[2];
+  /*
+   The inverse kinematics' damping reached at a singular value of 0.
+   */
+  double ik_lambda;
+  /*
+   The singular value below which the inverse kinematics is damped.
+   */
+  double ik_epsilon;
+} usde_admittance;
 
 
 
@@ -798,6 +833,98 @@ enum usde_result usde_arm_wrench(const struct usde_arm *arm,
                                  enum usde_frame frame,
                                  const double *tare,
                                  struct usde_wrench *out);
+
+/*
+ From the next tick on, the controller estimates the wrench at `at` of `arm` (the arm it was
+ built from) in `frame`: after each tick whose sample was used, from its `q` and residual,
+ each tick's eigenproblem started from the last one's (no allocation). Replaces an earlier
+ one and its tare. Read it with `usde_controller_wrench`.
+
+ # Safety
+ `controller` and `arm` are NULL or live; `at` is NULL or valid.
+ */
+enum usde_result usde_controller_wrench_at(struct usde_controller *controller,
+                                           const struct usde_arm *arm,
+                                           const struct usde_point *at,
+                                           enum usde_frame frame);
+
+/*
+ The controller's last wrench (`usde_controller_wrench_at`), less its tare, into `*out`;
+ `USDE_RESULT_INVALID_ARGUMENT` (and `*out` untouched) before `usde_controller_wrench_at` or
+ its first good tick. No allocation.
+
+ # Safety
+ `controller` is NULL or live; `out` is NULL or writable.
+ */
+enum usde_result usde_controller_wrench(const struct usde_controller *controller,
+                                        struct usde_wrench *out);
+
+/*
+ Zeroes the controller's wrench at its last tick (as a force/torque sensor is zeroed at a
+ pose): that wrench is subtracted from every later one. `USDE_RESULT_INVALID_ARGUMENT` before
+ `usde_controller_wrench_at` or its first good tick.
+
+ # Safety
+ `controller` is NULL or live.
+ */
+enum usde_result usde_controller_tare_wrench(struct usde_controller *controller);
+
+/*
+ The default admittance (5 kg, 0.1 kg m^2; 50 N s/m, 2 N m s/rad; a dead band of 3 N and
+ 0.3 N m; 0.25 m/s and 0.5 rad/s at most; the inverse kinematics damped from 0.1 down to
+ 0.05) into `*out`.
+
+ # Safety
+ `out` is NULL or writable.
+ */
+enum usde_result usde_admittance_default(struct usde_admittance *out);
+
+/*
+ A guide for the tool `at` of `arm`, holding the pose `q` (dof values), with `admittance`
+ (NULL: the default), into `*out` (free it with `usde_guide_free`). The parameters are
+ checked (a non-positive mass names it).
+
+ # Safety
+ `arm` is NULL or live; `at`, `admittance` are NULL or valid; `q` is NULL or points to dof
+ doubles; `out` is NULL or writable.
+ */
+enum usde_result usde_guide_new(const struct usde_arm *arm,
+                                const struct usde_point *at,
+                                const struct usde_admittance *admittance,
+                                const double *q,
+                                struct usde_guide **out);
+
+/*
+ Frees a guide; NULL is fine.
+
+ # Safety
+ `guide` is NULL or came from `usde_guide_new` and was not freed.
+ */
+void usde_guide_free(struct usde_guide *guide);
+
+/*
+ One sample under `wrench` (the tool's, in the world's axes: `usde_controller_wrench` with
+ `USDE_FRAME_WORLD`) held over `dt` [s]: the joint reference into `q_d`, `qd_d`, `qdd_d` (dof
+ values each; any may be NULL). A wrench that is not finite stops the tool where its
+ reference is. No allocation, bounded time.
+
+ # Safety
+ `guide` is NULL or live; `wrench` is NULL or valid; each output is NULL or has room for dof.
+ */
+enum usde_result usde_guide_step(struct usde_guide *guide,
+                                 const struct usde_wrench *wrench,
+                                 double dt,
+                                 double *q_d,
+                                 double *qd_d,
+                                 double *qdd_d);
+
+/*
+ Holds the pose `q` (dof values) with the tool at rest.
+
+ # Safety
+ `guide` is NULL or live; `q` is NULL or points to dof doubles.
+ */
+enum usde_result usde_guide_hold(struct usde_guide *guide, const double *q);
 
 #ifdef __cplusplus
 }  /* extern "C" */

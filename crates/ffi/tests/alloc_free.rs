@@ -154,5 +154,61 @@ fn the_c_wrench_allocates_nothing() {
     });
     assert!(sink.is_finite());
     assert_eq!(n, 0, "usde_arm_wrench allocated {n} times");
-    unsafe { usde_arm_free(arm) };
+
+    // A controller's tick with its wrench on, reading it, and hand guiding on it.
+    let mut cfg = std::mem::MaybeUninit::uninit();
+    unsafe { usde_controller_config_default(usde_core::compose::Kind::Gmo.code(), cfg.as_mut_ptr()) };
+    let ctl = common::built(arm, &unsafe { cfg.assume_init() }, usde_result::Ok);
+    assert_eq!(
+        unsafe { usde_controller_wrench_at(ctl, arm, &at, usde_frame::World) },
+        usde_result::Ok
+    );
+    let q0 = [0.0, 0.3, 0.0, -1.6, 0.0, 1.6, 0.0];
+    let mut guide = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { usde_guide_new(arm, &at, null(), q0.as_ptr(), &mut guide) },
+        usde_result::Ok
+    );
+    let (mut q_d, mut qd_d, mut qdd_d, mut tau) = (q0, [0.0; 7], [0.0; 7], [0.0; 7]);
+    let n = count(|| {
+        for i in 0..3000 {
+            let t = i as f64 * 1e-3;
+            let q: [f64; 7] = std::array::from_fn(|j| q0[j] + 0.05 * t.sin());
+            let qd = [0.05 * t.cos(); 7];
+            let r = common::step(
+                ctl,
+                [Some(&q), Some(&qd), None],
+                [Some(&q_d), Some(&qd_d), Some(&qdd_d)],
+                &mut tau,
+                None,
+            );
+            assert_eq!(r, usde_result::Ok);
+            let mut w = usde_wrench::default();
+            assert_eq!(
+                unsafe { usde_controller_wrench(ctl, &mut w) },
+                usde_result::Ok
+            );
+            w.force[0] += 10.0 * t.sin();
+            let code = unsafe {
+                usde_guide_step(
+                    guide,
+                    &w,
+                    1e-3,
+                    q_d.as_mut_ptr(),
+                    qd_d.as_mut_ptr(),
+                    qdd_d.as_mut_ptr(),
+                )
+            };
+            assert_eq!(code, usde_result::Ok);
+        }
+    });
+    assert_eq!(
+        n, 0,
+        "a tick with the wrench and hand guiding allocated {n} times"
+    );
+    unsafe {
+        usde_guide_free(guide);
+        usde_controller_free(ctl);
+        usde_arm_free(arm);
+    }
 }

@@ -200,3 +200,210 @@ fn bad_wrench_arguments_are_named() {
     unsafe { usde_arm_free(scara) };
     unsafe { usde_arm_free(arm) };
 }
+
+/// The tip of the Panda-like arm as a `usde_point`.
+fn tip(arm: *const usde_arm) -> usde_point {
+    let mut at = std::mem::MaybeUninit::<usde_point>::uninit();
+    assert_eq!(
+        unsafe { usde_arm_point(arm, null(), [0.0, 0.0, 0.1].as_ptr(), at.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    unsafe { at.assume_init() }
+}
+
+#[test]
+fn a_controllers_wrench_is_its_residuals_and_tares_to_zero() {
+    let arm = panda();
+    let mut cfg = std::mem::MaybeUninit::uninit();
+    unsafe { usde_controller_config_default(usde_core::compose::Kind::Gmo.code(), cfg.as_mut_ptr()) };
+    let cfg = unsafe { cfg.assume_init() };
+    let ctl = common::built(arm, &cfg, usde_result::Ok);
+    let at = tip(arm);
+    let mut w = usde_wrench::default();
+    // Nothing to read or tare before wrench_at, and nothing before a first good tick.
+    assert_eq!(
+        unsafe { usde_controller_wrench(ctl, &mut w) },
+        usde_result::InvalidArgument
+    );
+    assert!(
+        last_error().contains("usde_controller_wrench_at"),
+        "{}",
+        last_error()
+    );
+    assert_eq!(
+        unsafe { usde_controller_tare_wrench(ctl) },
+        usde_result::InvalidArgument
+    );
+    assert_eq!(
+        unsafe { usde_controller_wrench_at(ctl, arm, &at, usde_frame::World) },
+        usde_result::Ok
+    );
+    assert_eq!(
+        unsafe { usde_controller_wrench(ctl, &mut w) },
+        usde_result::InvalidArgument
+    );
+    assert!(last_error().contains("good sample"), "{}", last_error());
+    let q = [0.1, 0.3, 0.0, -1.6, 0.0, 1.6, 0.0];
+
+    let mut tau = [0.0; 7];
+    let mut residual = [0.0; 7];
+    for _ in 0..50 {
+        let r = common::step(
+            ctl,
+            [Some(&q), Some(&[0.2; 7]), None],
+            [Some(&q), None, None],
+            &mut tau,
+            None,
+        );
+        assert_eq!(r, usde_result::Ok);
+    }
+    assert_eq!(
+        unsafe { usde_controller_wrench(ctl, &mut w) },
+        usde_result::Ok
+    );
+    assert_eq!(
+        unsafe { usde_controller_residual(ctl, residual.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    let mut plain = usde_wrench::default();
+    let code = unsafe {
+        usde_arm_wrench(
+            arm,
+            &at,
+            q.as_ptr(),
+            residual.as_ptr(),
+            usde_frame::World,
+            null(),
+            &mut plain,
+        )
+    };
+    assert_eq!(code, usde_result::Ok);
+    let scale = plain
+        .force
+        .iter()
+        .chain(&plain.torque)
+        .fold(1.0f64, |m, x| m.max(x.abs()));
+    for k in 0..3 {
+        assert!((w.force[k] - plain.force[k]).abs() <= 1e-9 * scale);
+        assert!((w.torque[k] - plain.torque[k]).abs() <= 1e-9 * scale);
+    }
+    assert!(
+        plain.force.iter().any(|f| f.abs() > 1e-6),
+        "the motion gave no residual"
+    );
+    // Tared at this tick: the wrench reads zero; the next tick reads the change since.
+    assert_eq!(unsafe { usde_controller_tare_wrench(ctl) }, usde_result::Ok);
+    assert_eq!(
+        unsafe { usde_controller_wrench(ctl, &mut w) },
+        usde_result::Ok
+    );
+    assert_eq!(w.force, [0.0; 3]);
+    // A wrench sensor for another arm is refused by its joint count.
+    let other = {
+        let path = CString::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../models/puma560.urdf"
+        ))
+        .unwrap();
+        let mut a = null_mut();
+        assert_eq!(
+            unsafe { usde_arm_new_urdf(path.as_ptr(), null(), null(), &mut a) },
+            usde_result::Ok
+        );
+        a
+    };
+    let other_tip = tip(other);
+    assert_eq!(
+        unsafe { usde_controller_wrench_at(ctl, other, &other_tip, usde_frame::World) },
+        usde_result::DimensionMismatch
+    );
+    unsafe {
+        usde_controller_free(ctl);
+        usde_arm_free(other);
+        usde_arm_free(arm);
+    }
+}
+
+#[test]
+fn a_guide_moves_the_reference_under_a_push_and_stops_on_a_nan() {
+    let arm = panda();
+    let at = tip(arm);
+    let q0 = [0.0, 0.3, 0.0, -1.6, 0.0, 1.6, 0.0];
+    let mut a = std::mem::MaybeUninit::<usde_admittance>::uninit();
+    assert_eq!(
+        unsafe { usde_admittance_default(a.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    let mut a = unsafe { a.assume_init() };
+    assert_eq!(a.dead_band, [3.0, 0.3]);
+    // Refused by name.
+    a.mass[0] = -1.0;
+    let mut g = null_mut();
+    let code = unsafe { usde_guide_new(arm, &at, &a, q0.as_ptr(), &mut g) };
+    assert_eq!(code, usde_result::InvalidArgument);
+    assert!(last_error().contains("`mass`"), "{}", last_error());
+    assert_eq!(
+        unsafe { usde_guide_new(arm, &at, null(), q0.as_ptr(), &mut g) },
+        usde_result::Ok
+    );
+    let push = usde_wrench {
+        force: [10.0, 0.0, 0.0],
+        ..Default::default()
+    };
+    let (mut q, mut qd, mut qdd) = ([0.0; 7], [0.0; 7], [0.0; 7]);
+    for _ in 0..100 {
+        let code = unsafe {
+            usde_guide_step(
+                g,
+                &push,
+                1e-3,
+                q.as_mut_ptr(),
+                qd.as_mut_ptr(),
+                qdd.as_mut_ptr(),
+            )
+        };
+        assert_eq!(code, usde_result::Ok);
+    }
+    // The Rust guide on the same pushes gives the same reference.
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/panda-like.urdf"
+    ));
+    let urdf = usde_urdf::UrdfArm::from_file_with(path, &Default::default()).unwrap();
+    let dyn_arm = urdf
+        .dyn_arm(nalgebra::Vector3::new(0.0, 0.0, -9.81))
+        .unwrap();
+    let point = usde_core::dynamic::Point {
+        body: at.body,
+        offset: at.offset,
+        axes: at.axes,
+    };
+    let mut rust =
+        usde_core::dynamic::DynGuide::new(&dyn_arm, point, Default::default(), &q0).unwrap();
+    for _ in 0..100 {
+        rust.step(&[10.0, 0.0, 0.0, 0.0, 0.0, 0.0], 1e-3).unwrap();
+    }
+    assert_eq!(rust.reference().0, &q[..]);
+    assert!(q.iter().zip(&q0).any(|(a, b)| a != b));
+    let nan = usde_wrench {
+        force: [f64::NAN, 0.0, 0.0],
+        ..Default::default()
+    };
+    let held = q;
+    assert_eq!(
+        unsafe { usde_guide_step(g, &nan, 1e-3, q.as_mut_ptr(), qd.as_mut_ptr(), null_mut()) },
+        usde_result::Ok
+    );
+    assert_eq!(q, held);
+    assert_eq!(qd, [0.0; 7]);
+    assert_eq!(unsafe { usde_guide_hold(g, q0.as_ptr()) }, usde_result::Ok);
+    assert_eq!(
+        unsafe { usde_guide_step(g, null(), 1e-3, null_mut(), null_mut(), null_mut()) },
+        usde_result::NullPointer
+    );
+    unsafe {
+        usde_guide_free(g);
+        usde_guide_free(null_mut());
+        usde_arm_free(arm);
+    }
+}
