@@ -45,6 +45,14 @@ struct Interfaces {
   std::vector<double> position, velocity, effort_command;
 };
 
+// A state interface this controller exports (ros2_control's StateInterface: a prefix, a name
+// and a value): the tool wrench as a force/torque sensor's, `<frame_id>/force.x` ... `torque.z`,
+// the names semantic_components::ForceTorqueSensor reads.
+struct StateInterface {
+  std::string prefix, name;
+  double value;
+};
+
 class UsdeController {
  public:
   UsdeController(std::string urdf, Interfaces &io) : urdf_(std::move(urdf)), io_(io) {}
@@ -68,6 +76,13 @@ class UsdeController {
       usde_controller *c = nullptr;
       check(usde_controller_new(arm, &cfg, &c), "usde_controller_new");
       controller_.reset(c);
+      // The wrench at the tip (no link, no offset), from the estimator's external torque.
+      usde_point tip;
+      check(usde_arm_point(arm, nullptr, nullptr, &tip), "usde_arm_point");
+      check(usde_controller_wrench_at(c, arm, &tip, USDE_FRAME_WORLD), "usde_controller_wrench_at");
+      wrench_.clear();
+      for (const char *axis : {"force.x", "force.y", "force.z", "torque.x", "torque.y", "torque.z"})
+        wrench_.push_back(StateInterface{tip.frame_id, axis, 0.0});
       q_d_.assign(dof_, 0.0);
       qd_d_.assign(dof_, 0.0);
       qdd_d_.assign(dof_, 0.0);
@@ -95,8 +110,20 @@ class UsdeController {
                                          q_d_.data(), qd_d_.data(), qdd_d_.data(),
                                          io_.effort_command.data(), &status);
     last_status_ = status.code;
-    return r == USDE_RESULT_OK ? return_type::OK : return_type::ERROR;
+    if (r != USDE_RESULT_OK) return return_type::ERROR;
+    usde_wrench w;
+    if (usde_controller_wrench(controller_.get(), &w) == USDE_RESULT_OK) {
+      for (int k = 0; k < 3; ++k) {
+        wrench_[k].value = w.force[k];
+        wrench_[3 + k].value = w.torque[k];
+      }
+    }
+    return return_type::OK;
   }
+
+  // What a ControllerInterface exports for chained controllers (an admittance controller
+  // reads these as its force/torque sensor).
+  const std::vector<StateInterface> &export_state_interfaces() const { return wrench_; }
 
   usde_status_code last_status() const { return last_status_; }
   size_t dof() const { return dof_; }
@@ -107,6 +134,7 @@ class UsdeController {
   size_t dof_ = 0;
   std::unique_ptr<usde_controller, ControllerDeleter> controller_;
   std::vector<double> limits_, gains_, q_d_, qd_d_, qdd_d_;
+  std::vector<StateInterface> wrench_;
   usde_status_code last_status_ = USDE_STATUS_CODE_OK;
 };
 
@@ -120,6 +148,8 @@ int main(int argc, char **argv) {
   Interfaces io;
   UsdeController controller(argv[1], io);
   if (controller.on_configure() != CallbackReturn::SUCCESS) return 1;
+  for (const auto &s : controller.export_state_interfaces())
+    std::fprintf(stderr, "state interface %s/%s\n", s.prefix.c_str(), s.name.c_str());
   io.position.assign(controller.dof(), 0.0);
   io.velocity.assign(controller.dof(), 0.0);
   double t = 0.0;
@@ -150,7 +180,13 @@ int main(int argc, char **argv) {
       std::memcpy(&b, &tau, sizeof b);  // the IEEE 754 bits, for a bit-for-bit comparison
       std::printf(" %016llx", (unsigned long long)b);
     }
-    std::printf(" %d\n", (int)controller.last_status());
+    std::printf(" %d", (int)controller.last_status());
+    for (const auto &s : controller.export_state_interfaces()) {
+      std::uint64_t b;
+      std::memcpy(&b, &s.value, sizeof b);
+      std::printf(" %016llx", (unsigned long long)b);
+    }
+    std::printf("\n");
   }
   return 0;
 }

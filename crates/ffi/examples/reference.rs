@@ -1,7 +1,8 @@
 //! The Rust loop on the inputs of `examples/c/scara_loop.c` (`reference scara`) and of
 //! `examples/cpp/ros2_like_controller.cpp` (`reference urdf ARM.urdf`), printing the same lines,
-//! so that .ci/run can compare the C and C++ programs' torques with it bit for bit. It uses
-//! `usde_core::control_loop::SampledLoop` directly, not the C ABI.
+//! so that .ci/run can compare the C and C++ programs' torques (and the C++ controller's wrench
+//! state interfaces) with it bit for bit. It uses `usde_core::control_loop::SampledLoop` and
+//! `usde_core::wrench` directly, not the C ABI.
 
 use usde_core::prelude::*;
 
@@ -51,15 +52,22 @@ fn code(s: Status) -> i32 {
     }
 }
 
+/// IEEE 754 bits in hex, one word per value.
+fn bits<'a>(values: impl Iterator<Item = &'a f64>) -> String {
+    let words: Vec<String> = values.map(|x| format!("{:016x}", x.to_bits())).collect();
+    words.join(" ")
+}
+
 /// One line per tick: the tick, each torque's IEEE 754 bits in hex, the status code (what the
-/// C programs print, so that equal lines mean equal torques bit for bit).
-fn print<const N: usize>(n: usize, out: &LoopOutput<N>) {
-    let bits: Vec<String> = out
-        .tau
-        .iter()
-        .map(|x| format!("{:016x}", x.to_bits()))
-        .collect();
-    println!("{n} {} {}", bits.join(" "), code(out.status));
+/// C programs print, so that equal lines mean equal torques bit for bit), then the bits of
+/// `extra` (the C++ controller's wrench state interfaces).
+fn print<const N: usize>(n: usize, out: &LoopOutput<N>, extra: &[f64]) {
+    let tail = if extra.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", bits(extra.iter()))
+    };
+    println!("{n} {} {}{tail}", bits(out.tau.iter()), code(out.status));
 }
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -85,16 +93,25 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 }
                 let out = lp.step(&arm, &mut state, &i, &r);
                 tau = out.tau;
-                print(n, &out);
+                print(n, &out, &[]);
             }
         }
         Some("urdf") => {
             let path = args.get(2).ok_or("usage: reference urdf ARM.urdf")?;
             let urdf = usde_urdf::UrdfArm::from_file(std::path::Path::new(path))?;
             let arm = urdf.chain::<2>(nalgebra::Vector3::new(0.0, 0.0, -9.81))?;
-            let lp = SampledLoop::new(Mude::new(0.02)?, MudeControl::new(k, eta)?, 1e-3)?
-                .with_torque_limits(Vector::<2>::new(50.0, 30.0))?;
+            // The residual on, as the C ABI's controllers have it (the wrench is read from it).
+            let options = usde_core::control_loop::LoopOptions::new(1e-3)?
+                .with_torque_limits(Vector::<2>::new(50.0, 30.0))?
+                .with_residual(true);
+            let lp = SampledLoop::with_options(Mude::new(0.02)?, MudeControl::new(k, eta)?, options);
             let mut state = lp.init_state(&arm);
+            // The C++ controller's force/torque state interfaces: the wrench at the tip from
+            // each good tick's residual, warm-started, in the world's axes.
+            let tip = urdf.point_at(None, [0.0; 3])?;
+            let offset = nalgebra::Vector3::from(tip.offset);
+            let mut warm = usde_core::wrench::WarmStart::default();
+            let mut wrench = [0.0; 6];
             for n in 0..3000 {
                 let mut i = input::<2>(n, &mut t);
                 let r = reference(&i);
@@ -102,7 +119,20 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     i.q[0] = f64::NAN;
                 }
                 let out = lp.step(&arm, &mut state, &i, &r);
-                print(n, &out);
+                if out.status == Status::Ok {
+                    let jac = arm.point_jacobian(&i.q, tip.body, &offset);
+                    let w = usde_core::wrench::Wrench::tracked(
+                        &jac,
+                        &state.memory.residual,
+                        &Default::default(),
+                        usde_core::wrench::Frame::World,
+                        &nalgebra::Vector6::zeros(),
+                        &mut warm,
+                    )
+                    .ok_or("the wrench did not converge")?;
+                    wrench = w.as_vector().into();
+                }
+                print(n, &out, &wrench);
             }
         }
         _ => return Err("usage: reference scara | reference urdf ARM.urdf".into()),
