@@ -835,6 +835,20 @@ enum usde_result usde_arm_wrench(const struct usde_arm *arm,
                                  struct usde_wrench *out);
 
 /*
+ The Jacobian of `at` at `q` (dof values) into `j` (6 x dof, row-major: the point's linear
+ velocity then the link's angular velocity, in the root frame; a force `f` and moment `m` there
+ make the joint torque `J^T [f; m]`). No allocation.
+
+ # Safety
+ `arm` is NULL or live; `at` is NULL or valid; `q` is NULL or points to dof doubles; `j` is
+ NULL or has room for 6 dof doubles.
+ */
+enum usde_result usde_arm_jacobian(const struct usde_arm *arm,
+                                   const struct usde_point *at,
+                                   const double *q,
+                                   double *j);
+
+/*
  From the next tick on, the controller estimates the wrench at `at` of `arm` (the arm it was
  built from) in `frame`: after each tick whose sample was used, from its `q` and residual,
  each tick's eigenproblem started from the last one's (no allocation). Replaces an earlier

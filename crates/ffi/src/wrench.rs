@@ -149,6 +149,36 @@ pub unsafe extern "C" fn usde_arm_wrench(
     })
 }
 
+/// The Jacobian of `at` at `q` (dof values) into `j` (6 x dof, row-major: the point's linear
+/// velocity then the link's angular velocity, in the root frame; a force `f` and moment `m` there
+/// make the joint torque `J^T [f; m]`). No allocation.
+///
+/// # Safety
+/// `arm` is NULL or live; `at` is NULL or valid; `q` is NULL or points to dof doubles; `j` is
+/// NULL or has room for 6 dof doubles.
+#[no_mangle]
+pub unsafe extern "C" fn usde_arm_jacobian(
+    arm: *const usde_arm,
+    at: *const usde_point,
+    q: *const f64,
+    j: *mut f64,
+) -> usde_result {
+    guard(|| {
+        // SAFETY: the caller's promises.
+        let arm = unsafe { arm.as_ref() }.ok_or_else(|| null("arm"))?;
+        let at = unsafe { at.as_ref() }.ok_or_else(|| null("at"))?;
+        if j.is_null() {
+            return Err(null("j"));
+        }
+        let n = arm.arm.dof();
+        let q = unsafe { required(q, n, "q")? };
+        // SAFETY: j has room for 6 n values.
+        let j = unsafe { std::slice::from_raw_parts_mut(j, 6 * n) };
+        arm.arm.point_jacobian(q, &core_point(at), j)?;
+        Ok(())
+    })
+}
+
 impl From<&usde_core::wrench::Wrench> for usde_wrench {
     fn from(w: &usde_core::wrench::Wrench) -> Self {
         Self {
