@@ -73,7 +73,7 @@ def detect(
     (`band`: the "band" an earlier call returns, to score many logs against one calibration); a
     contact after `min_duration` [s] above the band, ended after as long below `release` of it;
     the first `settle` seconds of each log left out. Returns {"contacts": [{"onset", "detected", "end", "link" (0-based: the contact
-    is on its link or beyond), "joints" (bools), "peak", "external"}], "band": {"base",
+    is on its link or beyond), "joints" (bools), "peak", "external", "external_at"}], "band": {"base",
     "velocity", "torque"}, "t", "residual" (rows x joints), "bands" (rows x joints),
     "in_contact"}."""
 
@@ -333,8 +333,8 @@ class Detector:
         self, t: float, r: ArrayLike, qd: ArrayLike | None = None, tau: ArrayLike | None = None
     ) -> dict[str, Any]:
         """One tick: {"in_contact", "started", "ended"}, "ended" the contact that ended at
-        this tick ({"onset", "detected", "end", "link", "joints", "peak", "external"}) or
-        None."""
+        this tick ({"onset", "detected", "end", "link", "joints", "peak", "external",
+        "external_at"}) or None."""
     def finish(self) -> dict[str, Any] | None:
         """The contact under way, ended at the last tick, or None."""
     def reset(self) -> None:

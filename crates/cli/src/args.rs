@@ -206,6 +206,8 @@ pub enum Command {
         /// The estimator's start-up left out of the calibration and the detection [s].
         #[arg(long, default_value_t = usde_sim::study::Detection::default().settle, allow_hyphen_values = true)]
         settle: f64,
+        #[command(flatten)]
+        wrench: WrenchArgs,
         /// Output folder; created if missing. Nothing is left half-written on an error.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
@@ -314,17 +316,8 @@ pub struct EstimateArgs {
     /// collision detection).
     #[arg(long, value_name = "VALUE")]
     pub threshold: Option<f64>,
-    /// Also estimate the wrench at this link of a URDF arm (a flange, a tool0), from the
-    /// estimator's external torque: six columns fx, fy, fz [N], tx, ty, tz [N m] and the
-    /// smallest singular value of the Jacobian there (0: a direction the arm cannot feel).
-    #[arg(long, value_name = "LINK")]
-    pub wrench_at: Option<String>,
-    /// The tool centre point: an offset [m] in --wrench-at's link frame.
-    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = numbers, requires = "wrench_at")]
-    pub tool_offset: Option<Numbers>,
-    /// The wrench's axes: the root's (world) or the link's.
-    #[arg(long, value_name = "FRAME", value_parser = ["world", "link"], default_value = "world", requires = "wrench_at")]
-    pub wrench_frame: String,
+    #[command(flatten)]
+    pub wrench: WrenchArgs,
     /// Output folder; created if missing. Nothing is left half-written on an error.
     #[arg(long, value_name = "DIR")]
     pub out: PathBuf,
@@ -520,4 +513,21 @@ pub enum TuneObjective {
     Late,
     /// The RMS over the whole run (`rmse_e` of metrics.json).
     Whole,
+}
+
+/// Where a wrench is asked (`usde estimate`, `usde detect`).
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct WrenchArgs {
+    /// Also give the wrench at this link of a URDF arm (a flange, a tool0), from the
+    /// estimator's external torque: fx, fy, fz [N], tx, ty, tz [N m] (estimate: per row, with
+    /// the Jacobian's smallest singular value there, 0 for a direction the arm cannot feel;
+    /// detect: per contact, at its peak).
+    #[arg(long, value_name = "LINK")]
+    pub wrench_at: Option<String>,
+    /// The tool centre point: an offset [m] in --wrench-at's link frame.
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true, value_parser = numbers, requires = "wrench_at")]
+    pub tool_offset: Option<Numbers>,
+    /// The wrench's axes: the root's (world) or the link's.
+    #[arg(long, value_name = "FRAME", value_parser = ["world", "link"], default_value = "world", requires = "wrench_at")]
+    pub wrench_frame: String,
 }

@@ -41,6 +41,8 @@ pub struct Request<'a> {
     pub release: f64,
     /// The estimator's start-up [s], left out of a calibration and of the detection.
     pub settle: f64,
+    /// Where each contact's wrench is given, if asked.
+    pub wrench: &'a usde_cli::args::WrenchArgs,
     pub out: &'a Path,
 }
 
@@ -88,6 +90,20 @@ struct ContactJson<'a> {
     joints: Vec<&'a str>,
     peak: &'a [f64],
     external: &'a [f64],
+    external_at: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    wrench: Option<WrenchJson>,
+}
+
+/// A contact's wrench at `--wrench-at`, from its external torque at its peak.
+#[derive(Serialize, Clone)]
+struct WrenchJson {
+    link: String,
+    frame: &'static str,
+    offset: [f64; 3],
+    force: [f64; 3],
+    torque: [f64; 3],
+    sigma_min: f64,
 }
 
 /// Runs the detection and writes its files; returns a summary.
@@ -95,6 +111,7 @@ pub fn run(r: &Request) -> Result<String> {
     let named = crate::load_arm(r.arm)?;
     let (arm, names, urdf) = (&named.arm, &named.names, named.urdf.as_ref());
     let n = arm.dof();
+    let point = crate::estimate::wrench_point(r.wrench, urdf)?;
     let (thresholds, margin) = match &r.thresholds {
         Thresholds::Static([]) => (None, study::MARGIN),
         Thresholds::Static(values) => (
@@ -133,6 +150,33 @@ pub fn run(r: &Request) -> Result<String> {
         None => (None, None),
     };
     let shown_log = done.name.clone();
+    // Each contact's wrench: its external torque at its peak, at that row's pose.
+    let wrenches: Vec<Option<WrenchJson>> = found
+        .contacts
+        .iter()
+        .map(|c| {
+            let (at, frame) = point.as_ref()?;
+            let row =
+                x.t.partition_point(|&t| t < c.external_at)
+                    .min(x.t.len() - 1);
+            let q: Vec<f64> = done.q.iter().map(|column| column[row]).collect();
+            let w = arm
+                .wrench(&q, at, &c.external, &Default::default(), *frame, &[0.0; 6])
+                .ok()?;
+            Some(WrenchJson {
+                link: r.wrench.wrench_at.clone().unwrap_or_default(),
+                frame: if *frame == usde_core::wrench::Frame::Link {
+                    "link"
+                } else {
+                    "world"
+                },
+                offset: at.offset,
+                force: w.force.into(),
+                torque: w.torque.into(),
+                sigma_min: w.singular_values[5],
+            })
+        })
+        .collect();
 
     let report = Report {
         log: shown_log.clone(),
@@ -155,7 +199,8 @@ pub fn run(r: &Request) -> Result<String> {
         contacts: found
             .contacts
             .iter()
-            .map(|c| contact_json(c, names))
+            .zip(&wrenches)
+            .map(|(c, w)| contact_json(c, names, w.clone()))
             .collect(),
     };
 
@@ -169,8 +214,12 @@ pub fn run(r: &Request) -> Result<String> {
         for j in 1..=n {
             write!(w, ",external{j}")?;
         }
+        write!(w, ",external_at")?;
+        if point.is_some() {
+            write!(w, ",fx,fy,fz,tx,ty,tz")?;
+        }
         writeln!(w)?;
-        for c in &found.contacts {
+        for (c, wrench) in found.contacts.iter().zip(&wrenches) {
             let joints: Vec<String> = (0..n)
                 .filter(|&j| c.joints[j])
                 .map(|j| (j + 1).to_string())
@@ -186,6 +235,16 @@ pub fn run(r: &Request) -> Result<String> {
             )?;
             for v in c.peak.iter().chain(&c.external) {
                 write!(w, ",{v}")?;
+            }
+            write!(w, ",{}", c.external_at)?;
+            match (point.is_some(), wrench) {
+                (false, _) => {}
+                (true, None) => write!(w, ",,,,,,")?,
+                (true, Some(x)) => {
+                    for v in x.force.iter().chain(&x.torque) {
+                        write!(w, ",{v}")?;
+                    }
+                }
             }
             writeln!(w)?;
         }
@@ -231,9 +290,9 @@ pub fn run(r: &Request) -> Result<String> {
         r.estimator.kind.name(),
         r.out.display()
     );
-    for c in &found.contacts {
+    for (c, wrench) in found.contacts.iter().zip(&wrenches) {
         summary += &format!(
-            "\n  {:.4} s (detected {:.4} s) to {:.4} s: on `{}` or beyond, peak {}",
+            "\n  {:.4} s (detected {:.4} s) to {:.4} s: on `{}` or beyond, peak {}{}",
             c.onset,
             c.detected,
             c.end,
@@ -242,13 +301,26 @@ pub fn run(r: &Request) -> Result<String> {
                 .iter()
                 .map(|&p| number(p, 4))
                 .collect::<Vec<_>>()
-                .join(" ")
+                .join(" "),
+            match wrench {
+                None => String::new(),
+                Some(w) => format!(
+                    "; at `{}`: force {} N, torque {} N m",
+                    w.link,
+                    w.force.map(|v| number(v, 4)).join(" "),
+                    w.torque.map(|v| number(v, 4)).join(" ")
+                ),
+            }
         );
     }
     Ok(summary)
 }
 
-fn contact_json<'a>(c: &'a Contact, names: &'a [String]) -> ContactJson<'a> {
+fn contact_json<'a>(
+    c: &'a Contact,
+    names: &'a [String],
+    wrench: Option<WrenchJson>,
+) -> ContactJson<'a> {
     ContactJson {
         onset: c.onset,
         detected: c.detected,
@@ -261,6 +333,8 @@ fn contact_json<'a>(c: &'a Contact, names: &'a [String]) -> ContactJson<'a> {
             .collect(),
         peak: &c.peak,
         external: &c.external,
+        external_at: c.external_at,
+        wrench,
     }
 }
 
@@ -290,10 +364,28 @@ fn markdown(r: &Report, names: &[String]) -> String {
     }
     s += &format!("\n{} contacts in {:.1} s.\n", r.contacts.len(), r.seconds);
     if !r.contacts.is_empty() {
-        s += "\n| onset [s] | detected [s] | end [s] | on (or beyond) | joints | peak [N m] |\n|---|---|---|---|---|---|\n";
+        let wrench = r.contacts.iter().find_map(|c| c.wrench.as_ref());
+        s += "\n| onset [s] | detected [s] | end [s] | on (or beyond) | joints | peak [N m] |";
+        if let Some(w) = wrench {
+            s += &format!(" force at `{}` [N] | torque [N m] |", w.link);
+        }
+        s += "\n|---|---|---|---|---|---|";
+        if wrench.is_some() {
+            s += "---|---|";
+        }
+        s += "\n";
         for c in &r.contacts {
+            let tail = match (wrench, &c.wrench) {
+                (None, _) => String::new(),
+                (Some(_), None) => " - | - |".into(),
+                (Some(_), Some(w)) => format!(
+                    " {} | {} |",
+                    w.force.map(|v| number(v, 4)).join(", "),
+                    w.torque.map(|v| number(v, 4)).join(", ")
+                ),
+            };
             s += &format!(
-                "| {:.4} | {:.4} | {:.4} | {} | {} | {} |\n",
+                "| {:.4} | {:.4} | {:.4} | {} | {} | {} |{tail}\n",
                 c.onset,
                 c.detected,
                 c.end,

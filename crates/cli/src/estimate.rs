@@ -107,6 +107,36 @@ pub fn flagged(e: StudyError) -> anyhow::Error {
     anyhow!(e.spelled(|option| format!("--{}", option.replace('_', "-"))))
 }
 
+/// The point and frame `--wrench-at`, `--tool-offset` and `--wrench-frame` ask for, if any.
+pub fn wrench_point(
+    w: &usde_cli::args::WrenchArgs,
+    urdf: Option<&usde_urdf::UrdfArm>,
+) -> Result<Option<(usde_core::dynamic::Point, usde_core::wrench::Frame)>> {
+    let Some(link) = &w.wrench_at else {
+        return Ok(None);
+    };
+    let urdf = urdf.ok_or_else(|| {
+        anyhow!("--wrench-at needs a URDF arm (the paper's SCARA model has no geometry: models/scara.urdf)")
+    })?;
+    let offset = match &w.tool_offset {
+        None => [0.0; 3],
+        Some(o) if o.0.len() == 3 && o.0.iter().all(|x| x.is_finite()) => [o.0[0], o.0[1], o.0[2]],
+        Some(o) => bail!(
+            "--tool-offset: three finite numbers x,y,z [m], got {:?}",
+            o.0
+        ),
+    };
+    let point = urdf
+        .point_at(Some(link), offset)
+        .map_err(|e| anyhow!("--wrench-at: {e}"))?;
+    let frame = if w.wrench_frame == "link" {
+        usde_core::wrench::Frame::Link
+    } else {
+        usde_core::wrench::Frame::World
+    };
+    Ok(Some((point, frame)))
+}
+
 /// Prints a study's warnings.
 pub fn warn(warnings: &[String]) {
     for w in warnings {
@@ -124,38 +154,12 @@ pub fn run(r: &EstimateArgs) -> Result<String> {
         estimator: r.filter.estimator(r.estimator),
         threshold: r.threshold,
     };
-    let point = match &r.wrench_at {
-        None => None,
-        Some(link) => {
-            let urdf = urdf.ok_or_else(|| {
-                anyhow!("--wrench-at needs a URDF arm (the paper's SCARA model has no geometry: models/scara.urdf)")
-            })?;
-            let offset = match &r.tool_offset {
-                None => [0.0; 3],
-                Some(o) if o.0.len() == 3 && o.0.iter().all(|x| x.is_finite()) => {
-                    [o.0[0], o.0[1], o.0[2]]
-                }
-                Some(o) => bail!(
-                    "--tool-offset: three finite numbers x,y,z [m], got {:?}",
-                    o.0
-                ),
-            };
-            Some(
-                urdf.point_at(Some(link), offset)
-                    .map_err(|e| anyhow!("--wrench-at: {e}"))?,
-            )
-        }
-    };
-    let frame = if r.wrench_frame == "link" {
-        usde_core::wrench::Frame::Link
-    } else {
-        usde_core::wrench::Frame::World
-    };
+    let point = wrench_point(&r.wrench, urdf)?;
     let source = source(&r.log, layout(&r.layout)?)?;
     let done = study::estimate(arm, names, &source, &request).map_err(flagged)?;
     // The wrench per row, from the estimator's external torque (a row the loop skipped has
     // none).
-    let wrenches: Option<Vec<Option<usde_core::wrench::Wrench>>> = point.map(|at| {
+    let wrenches: Option<Vec<Option<usde_core::wrench::Wrench>>> = point.map(|(at, frame)| {
         let (mut q, mut r) = (vec![0.0; n], vec![0.0; n]);
         (0..done.log.len())
             .map(|i| {

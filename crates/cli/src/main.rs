@@ -229,6 +229,7 @@ fn run(cli: Cli) -> Result<()> {
             min_duration,
             release,
             settle,
+            wrench,
             out,
         } => {
             // `--scheduled` shapes a calibration: beside --threshold it would be ignored.
@@ -258,6 +259,7 @@ fn run(cli: Cli) -> Result<()> {
                 min_duration,
                 release,
                 settle,
+                wrench: &wrench,
                 out: &out,
             })?)
         }

@@ -13,9 +13,9 @@ use std::fs;
 
 use usde_urdf::{Selection, UrdfArm};
 
-#[test]
-fn a_known_push_at_the_flange_is_read_back_from_the_log() {
-    let tmp = tempfile::tempdir().unwrap();
+/// A log of the Panda-like arm held still while `PUSH` acts at the flange's tool point `TCP`
+/// from 1 s to 2.5 s (3 s at 1 kHz), written into `dir`; the URDF's path and the log's.
+fn push_log(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf) {
     let path = repo().join("models/panda-like.urdf");
     let urdf = UrdfArm::from_file_with(&path, &Selection::default()).unwrap();
     let arm = urdf
@@ -32,11 +32,11 @@ fn a_known_push_at_the_flange_is_read_back_from_the_log() {
     );
     arm.dynamics(&q, &z, &z, &mut m, &mut c, &mut g, &mut tau)
         .unwrap();
-    let tcp = [0.0, 0.0, 0.05];
+    let tcp = TCP;
     let mut j = vec![0.0; 6 * n];
     arm.point_jacobian(&q, &urdf.point_at(Some("flange"), tcp).unwrap(), &mut j)
         .unwrap();
-    let push = [8.0, -5.0, 12.0, 0.3, 0.2, -0.4];
+    let push = PUSH;
     let external: Vec<f64> = (0..n)
         .map(|c| (0..6).map(|r| j[r * n + c] * push[r]).sum())
         .collect();
@@ -65,8 +65,19 @@ fn a_known_push_at_the_flange_is_read_back_from_the_log() {
         }
         text.push('\n');
     }
-    let log = tmp.path().join("push.csv");
+    let log = dir.join("push.csv");
     fs::write(&log, text).unwrap();
+    (path, log)
+}
+
+const TCP: [f64; 3] = [0.0, 0.0, 0.05];
+const PUSH: [f64; 6] = [8.0, -5.0, 12.0, 0.3, 0.2, -0.4];
+
+#[test]
+fn a_known_push_at_the_flange_is_read_back_from_the_log() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (path, log) = push_log(tmp.path());
+    let push = PUSH;
     let out = tmp.path().join("out");
     let o = usde(&[
         "estimate",
@@ -109,6 +120,77 @@ fn a_known_push_at_the_flange_is_read_back_from_the_log() {
         "{}",
         value(2400, "sigma_min")
     );
+}
+
+#[test]
+fn a_detected_contact_carries_its_wrench() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (path, log) = push_log(tmp.path());
+    let out = tmp.path().join("out");
+    let o = usde(&[
+        "detect",
+        "--arm",
+        path.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--threshold",
+        "0.5",
+        "--wrench-at",
+        "flange",
+        "--tool-offset",
+        "0,0,0.05",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        stdout.contains("1 contacts") && stdout.contains("at `flange`: force 8.000 -5.000 12.00 N"),
+        "{stdout}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(out.join("detect.json")).unwrap()).unwrap();
+    let contact = &json["contacts"][0];
+    let wrench = &contact["wrench"];
+    assert_eq!(wrench["link"], "flange");
+    assert_eq!(wrench["frame"], "world");
+    let at = contact["external_at"].as_f64().unwrap();
+    assert!((1.0..2.5).contains(&at), "{at}");
+    for k in 0..3 {
+        let f = wrench["force"][k].as_f64().unwrap();
+        let m = wrench["torque"][k].as_f64().unwrap();
+        assert!(
+            (f - PUSH[k]).abs() < 1e-6 && (m - PUSH[3 + k]).abs() < 1e-6,
+            "{wrench}"
+        );
+    }
+    let csv = fs::read_to_string(out.join("events.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let fz = row[header.iter().position(|h| *h == "fz").unwrap()]
+        .parse::<f64>()
+        .unwrap();
+    assert!((fz - PUSH[2]).abs() < 1e-6, "{fz}");
+    let md = fs::read_to_string(out.join("detect.md")).unwrap();
+    assert!(md.contains("force at `flange` [N]"), "{md}");
+    // Without --wrench-at, no wrench and no columns for it.
+    let plain = tmp.path().join("plain");
+    let o = usde(&[
+        "detect",
+        "--arm",
+        path.to_str().unwrap(),
+        "--log",
+        log.to_str().unwrap(),
+        "--threshold",
+        "0.5",
+        "--out",
+        plain.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let csv = fs::read_to_string(plain.join("events.csv")).unwrap();
+    assert!(!csv.contains("fx") && csv.lines().next().unwrap().ends_with("external_at"));
+    let json = fs::read_to_string(plain.join("detect.json")).unwrap();
+    assert!(!json.contains("\"wrench\""));
 }
 
 #[test]

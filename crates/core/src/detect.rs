@@ -99,6 +99,8 @@ pub struct Event<const N: usize, T = f64> {
     /// The residual (the estimated external torque) at the sample where `|r_i| / b_i` was
     /// largest.
     pub external: Vector<N, T>,
+    /// That sample's time \[s\] (where a wrench or a contact point is read from it).
+    pub external_at: T,
 }
 
 /// What changes every sample.
@@ -219,17 +221,18 @@ impl<T: Real, const N: usize> Detector<N, T> {
                         link: 0,
                         peak: Vector::zeros(),
                         external: *r,
+                        external_at: t,
                     });
                     state.worst_ratio = T::zero();
                     state.quiet_since = None;
                     state.above_since = None;
                     out.in_contact = true;
                     out.started = true;
-                    Self::record(state, r, &band);
+                    Self::record(state, t, r, &band);
                 }
             }
             Some(_) => {
-                Self::record(state, r, &band);
+                Self::record(state, t, r, &band);
                 let quiet = (0..N).all(|i| r[i].abs() < self.release * band[i]);
                 if !quiet {
                     state.quiet_since = None;
@@ -268,7 +271,7 @@ impl<T: Real, const N: usize> Detector<N, T> {
         t - since >= self.min_duration - rounding
     }
 
-    fn record(state: &mut DetectorState<N, T>, r: &Vector<N, T>, band: &Vector<N, T>) {
+    fn record(state: &mut DetectorState<N, T>, t: T, r: &Vector<N, T>, band: &Vector<N, T>) {
         let Some(e) = &mut state.current else { return };
         let mut ratio = T::zero();
         for i in 0..N {
@@ -288,6 +291,7 @@ impl<T: Real, const N: usize> Detector<N, T> {
         if ratio > state.worst_ratio || ratio.is_nan() {
             state.worst_ratio = ratio;
             e.external = *r;
+            e.external_at = t;
         }
     }
 }

@@ -104,7 +104,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let options = usde_core::control_loop::LoopOptions::new(1e-3)?
                 .with_torque_limits(Vector::<2>::new(50.0, 30.0))?
                 .with_residual(true);
-            let lp = SampledLoop::with_options(Mude::new(0.02)?, MudeControl::new(k, eta)?, options);
+            let lp =
+                SampledLoop::with_options(Mude::new(0.02)?, MudeControl::new(k, eta)?, options);
             let mut state = lp.init_state(&arm);
             // The C++ controller's force/torque state interfaces: the wrench at the tip from
             // each good tick's residual, warm-started, in the world's axes.

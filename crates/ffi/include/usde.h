@@ -404,6 +404,10 @@ typedef struct usde_contact {
    The residual at the largest `|r_j| / b_j`: the estimated external torque.
    */
   double external[USDE_MAX_DOF];
+  /*
+   That sample's time [s] (read the wrench there: `usde_arm_wrench` at its `q`).
+   */
+  double external_at;
 } usde_contact;
 
 /*

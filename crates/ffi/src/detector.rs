@@ -29,6 +29,8 @@ pub struct usde_contact {
     pub peak: [f64; USDE_MAX_DOF],
     /// The residual at the largest `|r_j| / b_j`: the estimated external torque.
     pub external: [f64; USDE_MAX_DOF],
+    /// That sample's time [s] (read the wrench there: `usde_arm_wrench` at its `q`).
+    pub external_at: f64,
 }
 
 /// One tick's result.
@@ -55,6 +57,7 @@ impl From<DynContact> for usde_contact {
             joints: c.joints,
             peak: c.peak,
             external: c.external,
+            external_at: c.external_at,
         }
     }
 }
@@ -67,6 +70,7 @@ const NO_CONTACT: usde_contact = usde_contact {
     joints: 0,
     peak: [0.0; USDE_MAX_DOF],
     external: [0.0; USDE_MAX_DOF],
+    external_at: 0.0,
 };
 
 /// A collision detector. Opaque.

@@ -157,7 +157,9 @@ fn the_c_wrench_allocates_nothing() {
 
     // A controller's tick with its wrench on, reading it, and hand guiding on it.
     let mut cfg = std::mem::MaybeUninit::uninit();
-    unsafe { usde_controller_config_default(usde_core::compose::Kind::Gmo.code(), cfg.as_mut_ptr()) };
+    unsafe {
+        usde_controller_config_default(usde_core::compose::Kind::Gmo.code(), cfg.as_mut_ptr())
+    };
     let ctl = common::built(arm, &unsafe { cfg.assume_init() }, usde_result::Ok);
     assert_eq!(
         unsafe { usde_controller_wrench_at(ctl, arm, &at, usde_frame::World) },

@@ -215,7 +215,9 @@ fn tip(arm: *const usde_arm) -> usde_point {
 fn a_controllers_wrench_is_its_residuals_and_tares_to_zero() {
     let arm = panda();
     let mut cfg = std::mem::MaybeUninit::uninit();
-    unsafe { usde_controller_config_default(usde_core::compose::Kind::Gmo.code(), cfg.as_mut_ptr()) };
+    unsafe {
+        usde_controller_config_default(usde_core::compose::Kind::Gmo.code(), cfg.as_mut_ptr())
+    };
     let cfg = unsafe { cfg.assume_init() };
     let ctl = common::built(arm, &cfg, usde_result::Ok);
     let at = tip(arm);

@@ -32,6 +32,7 @@ fn contact<'py>(py: Python<'py>, c: &DynContact, n: usize) -> PyResult<Bound<'py
     )?;
     d.set_item("peak", c.peak[..n].to_vec().into_pyarray(py))?;
     d.set_item("external", c.external[..n].to_vec().into_pyarray(py))?;
+    d.set_item("external_at", c.external_at)?;
     Ok(d)
 }
 
@@ -66,7 +67,7 @@ impl Detector {
     /// One tick at time `t` [s]: the residual `r`, and the velocity `qd` and torque `tau` the
     /// band is scheduled on (None: zeros). Returns {"in_contact", "started", "ended"}, with
     /// "ended" the contact that ended at this tick ({"onset", "detected", "end", "link",
-    /// "joints", "peak", "external"}) or None.
+    /// "joints", "peak", "external", "external_at"}) or None.
     #[pyo3(signature = (t, r, qd=None, tau=None))]
     fn step<'py>(
         &mut self,

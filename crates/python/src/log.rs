@@ -291,7 +291,7 @@ fn band_values(b: &Bound<'_, PyAny>, n: usize) -> PyResult<usde_sim::detect::Ban
 /// are scored against one calibration without computing it again); a contact after `min_duration` [s]
 /// above the band, ended after as long below `release` of it; the first `settle` seconds of each
 /// log left out. Returns {"contacts": [{"onset", "detected", "end", "link" (0-based: the contact
-/// is on its link or beyond), "joints" (bools), "peak", "external"}], "band": {"base",
+/// is on its link or beyond), "joints" (bools), "peak", "external", "external_at"}], "band": {"base",
 /// "velocity", "torque"}, "t", "residual" (rows x joints), "bands" (rows x joints), "in_contact"}.
 #[pyfunction]
 #[pyo3(signature = (arm, path, kind=study::Detection::default().estimator.kind.name(), threshold=None, calibrate=None, band=None, scheduled=false, margin=study::Detection::default().margin, min_duration=study::Detection::default().min_duration, release=study::Detection::default().release, settle=study::Detection::default().settle, k=defaults::K, sigma=defaults::SIGMA, velocity_filter=None, columns=None, layout=None))]
@@ -381,6 +381,7 @@ pub(crate) fn detect<'py>(
         d.set_item("joints", c.joints.clone())?;
         d.set_item("peak", c.peak.clone().into_pyarray(py))?;
         d.set_item("external", c.external.clone().into_pyarray(py))?;
+        d.set_item("external_at", c.external_at)?;
         contacts.append(d)?;
     }
     out.set_item("contacts", contacts)?;

@@ -96,6 +96,8 @@ pub struct Contact {
     pub peak: Vec<f64>,
     /// The residual at the largest `|r_i| / b_i`: the estimated external torque.
     pub external: Vec<f64>,
+    /// That sample's time \[s\].
+    pub external_at: f64,
 }
 
 /// What a detection along a log found.
@@ -187,6 +189,7 @@ fn run<const N: usize>(
         link: e.link,
         peak: e.peak.as_slice().to_vec(),
         external: e.external.as_slice().to_vec(),
+        external_at: e.external_at,
     };
     for (i, &ti) in t.iter().enumerate() {
         let d = detector.step(&mut state, ti, &at(r, i), &at(qd, i), &at(tau, i));

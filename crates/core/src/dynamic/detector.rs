@@ -27,6 +27,8 @@ pub struct DynContact {
     pub peak: [f64; MAX_DOF],
     /// The residual at the largest `|r_j| / b_j`: the estimated external torque.
     pub external: [f64; MAX_DOF],
+    /// That sample's time [s].
+    pub external_at: f64,
 }
 
 /// One sample's result of a [`DynDetector`].
@@ -60,6 +62,7 @@ fn dyn_contact<const N: usize>(e: crate::detect::Event<N>) -> DynContact {
         joints: 0,
         peak: [0.0; MAX_DOF],
         external: [0.0; MAX_DOF],
+        external_at: e.external_at,
     };
     for j in 0..N {
         c.joints |= u32::from(e.joints[j]) << j;
