@@ -188,7 +188,21 @@ pub fn damped_inverse<T: Real, const N: usize>(
     warm: &mut WarmStart<T>,
 ) -> Option<Solved<T>> {
     let jjt: SMatrix<T, 6, 6> = j * j.transpose();
-    let eig = warm.solve(&jjt)?;
+    // Away from a singularity (every sigma_k > epsilon: J J^T - epsilon^2 I is positive definite,
+    // which its Cholesky factorization certifies) nothing is damped and x = (J J^T)^-1 b
+    // exactly, by Cholesky; the eigenproblem is then only for the report, and its directions,
+    // within 1e-6 of converged, give the singular values to about 1e-12 (the error of a
+    // Rayleigh quotient is the square of its direction's).
+    let eps2 = damping.epsilon * damping.epsilon;
+    let shifted = jjt - SMatrix::<T, 6, 6>::identity() * eps2;
+    if !b.iter().all(|x| x.is_finite()) {
+        return None;
+    }
+    let clear = shifted
+        .cholesky()
+        .and_then(|_| jjt.cholesky())
+        .map(|c| c.solve(b));
+    let eig = warm.solve(&jjt, if clear.is_some() { T::of(1e-6) } else { T::of(1e-13) })?;
     // Directions largest first.
     let mut order = [0, 1, 2, 3, 4, 5];
     order.sort_unstable_by(|&a, &c| {
@@ -218,11 +232,15 @@ pub fn damped_inverse<T: Real, const N: usize>(
             T::zero()
         };
         let denominator = s2 + l2;
-        if denominator > T::zero() {
+        if clear.is_none() && denominator > T::zero() {
             x += u * (u.dot(b) / denominator);
         }
         singular_values[k] = sigma;
         directions.set_column(k, &u);
+    }
+    if let Some(exact) = clear {
+        x = exact;
+        damped = false;
     }
     Some(Solved {
         x,
@@ -260,10 +278,11 @@ struct Eigen<T> {
 }
 
 impl<T: Real> WarmStart<T> {
-    /// `a = V diag(values) V^T` by Jacobi rotations on `V^T a V`, with `V` started at the last
-    /// sample's and left at this one's. `None` (and a cold start next time) when it does not
+    /// `a = V diag(values) V^T` by Jacobi rotations on `V^T a V` until every off-diagonal is
+    /// below `small` of its pair's diagonal, with `V` started at the last sample's and left at
+    /// this one's. `None` (and a cold start next time) when it does not
     /// converge within [`SWEEPS`] (a NaN).
-    fn solve(&mut self, a: &SMatrix<T, 6, 6>) -> Option<Eigen<T>> {
+    fn solve(&mut self, a: &SMatrix<T, 6, 6>, small: T) -> Option<Eigen<T>> {
         // Rounding in the rotations accumulates in V over millions of samples: re-orthonormalize
         // it now and then (modified Gram-Schmidt).
         self.age += 1;
@@ -281,9 +300,8 @@ impl<T: Real> WarmStart<T> {
         }
         let mut b: SMatrix<T, 6, 6> = self.v.transpose() * a * self.v;
         let v = &mut self.v;
-        // A pair is done when its off-diagonal is below 1e-13 of its diagonal's scale (the
+        // A pair is done when its off-diagonal is below `small` of its diagonal's scale (the
         // eigenvalues' error is then the square of that; the directions' is that, relative).
-        let small = T::of(1e-13);
         let floor = T::default_epsilon() * T::default_epsilon();
         for _ in 0..SWEEPS {
             let mut rotated = false;

@@ -109,9 +109,72 @@ fn bench_arm<const N: usize>(c: &mut Criterion, name: &str, file: &str) {
     );
 }
 
+/// A run-time controller's tick (the GMO with controller (23)) without and with its wrench
+/// sensor, and hand guiding's step, along a 1 kHz motion.
+fn bench_runtime(c: &mut Criterion) {
+    use usde_core::compose::Kind;
+    use usde_core::dynamic::{Config, DynController, DynGuide, DynWrench};
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../models/panda-like.urdf");
+    let urdf = UrdfArm::from_file(&path).unwrap();
+    let arm = urdf.dyn_arm(Vector3::new(0.0, 0.0, -9.81)).unwrap();
+    let tool = urdf.point_at(Some("flange"), [0.0, 0.0, 0.1]).unwrap();
+    let poses: Vec<[f64; 7]> = (0..2000)
+        .map(|k| {
+            let t = k as f64 * 1e-3;
+            std::array::from_fn(|i| 0.1 * (i + 1) as f64 + 0.3 * (std::f64::consts::PI * t).sin())
+        })
+        .collect();
+    let (zeros, mut tau) = ([0.0; 7], [0.0; 7]);
+    for with_wrench in [false, true] {
+        let mut ctl = DynController::new(&arm, &Config::new(Kind::Gmo, 7, 1e-3)).unwrap();
+        if with_wrench {
+            let sensor = DynWrench::new(
+                &arm,
+                tool,
+                Default::default(),
+                usde_core::wrench::Frame::World,
+            )
+            .unwrap();
+            ctl.set_wrench(Some(sensor)).unwrap();
+        }
+        let name = if with_wrench {
+            "panda/gmo tick + wrench (DynController)"
+        } else {
+            "panda/gmo tick (DynController)"
+        };
+        let mut k = 0;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                k = (k + 1) % poses.len();
+                let q = &poses[k];
+                ctl.step(
+                    black_box(q),
+                    &zeros,
+                    1e-3,
+                    None,
+                    q,
+                    &zeros,
+                    &zeros,
+                    &mut tau,
+                )
+            })
+        });
+    }
+    let mut guide = DynGuide::new(&arm, tool, Default::default(), &poses[0]).unwrap();
+    let mut k = 0;
+    c.bench_function("panda/hand guiding step (DynGuide)", |b| {
+        b.iter(|| {
+            k += 1;
+            let f = 10.0 * (k as f64 * 1e-3).sin();
+            guide.step(black_box(&[f, 0.5 * f, -f, 0.0, 0.0, 0.0]), 1e-3)
+        })
+    });
+}
+
 fn arms(c: &mut Criterion) {
     bench_arm::<6>(c, "puma560", "puma560.urdf");
     bench_arm::<7>(c, "panda", "panda-like.urdf");
+    bench_runtime(c);
 }
 
 criterion_group!(benches, arms);
