@@ -482,7 +482,8 @@ def confirmed(above):
     return run_length >= CONFIRM
 
 
-def figure(trace, cells, path, sensitivity_path):
+def figure(trace, path):
+    """The estimated force against MuJoCo's along the identified model's run."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -499,6 +500,14 @@ def figure(trace, cells, path, sensitivity_path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def sensitivity_figure(cells, path):
+    """Detection rate and median delay against force, one line per ramp time."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
     for ramp in sorted({c["ramp_s"] for c in cells}):
         row = [c for c in cells if c["ramp_s"] == ramp]
@@ -506,14 +515,20 @@ def figure(trace, cells, path, sensitivity_path):
         a.plot(f, [100 * c["detected"] for c in row], "o-", label=f"ramp {ramp:g} s")
         b.plot(f, [c["delay_ms_median"] if c["delay_ms_median"] is not None else np.nan for c in row], "o-",
                label=f"ramp {ramp:g} s")
-    a.set_xlabel("force at the tool [N]"), a.set_ylabel("pushes detected [%]"), a.set_xscale("log")
-    b.set_xlabel("force at the tool [N]"), b.set_ylabel("median delay [ms]"), b.set_xscale("log")
+    forces = sorted({c["force_N"] for c in cells})
+    for ax in (a, b):
+        ax.set_xscale("log")
+        ax.set_xticks(forces, [f"{f:g}" for f in forces])
+        ax.minorticks_off()
+        ax.set_xlabel("force at the tool [N]")
+    a.set_ylabel("pushes detected [%]")
+    b.set_ylabel("median delay [ms] (from the push's start)")
     a.axhline(99, color="0.5", ls=":")
     b.axhline(GOAL["delay_10N_ms"], color="0.5", ls=":")
     a.legend()
     fig.suptitle("Sensitivity: the threshold from push-free motion, no false alarm on more of it")
     fig.tight_layout()
-    fig.savefig(sensitivity_path, dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
@@ -554,7 +569,12 @@ def main(argv=None):
     p.add_argument("--full", action="store_true", help="the full study (an hour of push-free motion)")
     p.add_argument("--robots", default="panda,ur5")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--replot", action="store_true", help="redraw sensitivity.png from --out's wrench.json")
     a = p.parse_args(argv)
+    if a.replot:
+        sensitivity_figure(json.loads((a.out / "wrench.json").read_text())["sensitivity"]["cells"],
+                           a.out / "sensitivity.png")
+        return None
     size = FULL if a.full else SHORT
     a.out.mkdir(parents=True, exist_ok=True)
     started = time.time()
@@ -583,7 +603,8 @@ def main(argv=None):
     (a.out / "wrench.json").write_text(json.dumps(results, indent=1))
     (a.out / "wrench.md").write_text(report(results, results["size"]))
     if trace is not None:
-        figure(trace, s["cells"], a.out / "wrench.png", a.out / "sensitivity.png")
+        figure(trace, a.out / "wrench.png")
+    sensitivity_figure(s["cells"], a.out / "sensitivity.png")
     print((a.out / "wrench.md").read_text())
     return results
 
