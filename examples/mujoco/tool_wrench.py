@@ -21,7 +21,8 @@ start to the third sample above it).
     python examples/mujoco/tool_wrench.py --out out/tool-wrench            # short: a minute
     python examples/mujoco/tool_wrench.py --out out/tool-wrench --full     # the figures
 
-Writes wrench.md, wrench.json, wrench.png and sensitivity.png into --out.
+Then hand guiding on the estimate (hand_guiding.py, into --out/hand-guiding; the identified model
+in the full form). Writes wrench.md, wrench.json, wrench.png and sensitivity.png into --out.
 tests/python/test_tool_wrench.py runs the short form and checks the truth and the figures.
 """
 
@@ -560,6 +561,14 @@ def report(results, size_name):
     for c in s["cells"]:
         lines.append(f"| {c['ramp_s']:g} | {c['force_N']:g} | {c['pushes']} | {100 * c['detected']:.0f} | "
                      f"{fmt(c['delay_ms_median'], 0)} | {fmt(c['delay_ms_max'], 0)} |")
+    g = results.get("guiding")
+    if g:
+        lines += ["", f"## Hand guiding (panda, {g['model']} model)", "",
+                  f"The tool's velocity against the admittance law's response to the true push: "
+                  f"{100 * g['law_error_linear']:.1f} % RMS in translation, {100 * g['law_error_angular']:.1f} % in "
+                  f"rotation (goal 10 %); nobody pushing: {g['drift_mm_s']:.3f} mm/s of drift (goal 1 mm/s); pushed "
+                  f"into a rigid box: {g['wall_speed_mm_s']:.2f} mm/s at most over the last second, the wall holding "
+                  f"{g['wall_contact_N_mean']:.1f} N (spread {g['wall_contact_N_spread']:.1f} N)."]
     return "\n".join(lines) + "\n"
 
 
@@ -599,6 +608,11 @@ def main(argv=None):
     s = sensitivity(robots()[key], CONDITIONS[name], arms[(key, name)], size, a.seed)
     s.update({"robot": key, "condition": name})
     results["sensitivity"] = s
+    # Item 5: hand guiding on the estimate (examples/mujoco/hand_guiding.py), with the identified
+    # model in the full form, the exact one in the short.
+    import hand_guiding as hg
+    results["guiding"] = hg.main(["--out", str(a.out / "hand-guiding"),
+                                  "--model", "identified" if a.full else "exact"])
     results["wall_s"] = time.time() - started
     (a.out / "wrench.json").write_text(json.dumps(results, indent=1))
     (a.out / "wrench.md").write_text(report(results, results["size"]))

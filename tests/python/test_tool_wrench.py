@@ -92,5 +92,8 @@ def test_the_short_study_meets_the_goals_with_the_identified_model(study):
     assert saved["accuracy"]["panda"]["exact"] == panda["exact"]
     text = (out / "wrench.md").read_text()
     assert "| panda | identified, drive |" in text and "## Sensitivity" in text
+    assert "## Hand guiding" in text
+    assert results["guiding"]["law_error_linear"] <= 0.10
+    assert (out / "hand-guiding" / "guiding.json").exists()
     for png in ("wrench.png", "sensitivity.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
