@@ -202,7 +202,14 @@ pub fn damped_inverse<T: Real, const N: usize>(
         .cholesky()
         .and_then(|_| jjt.cholesky())
         .map(|c| c.solve(b));
-    let eig = warm.solve(&jjt, if clear.is_some() { T::of(1e-6) } else { T::of(1e-13) })?;
+    let eig = warm.solve(
+        &jjt,
+        if clear.is_some() {
+            T::of(1e-6)
+        } else {
+            T::of(1e-13)
+        },
+    )?;
     // Directions largest first.
     let mut order = [0, 1, 2, 3, 4, 5];
     order.sort_unstable_by(|&a, &c| {
