@@ -97,3 +97,22 @@ def test_the_short_study_meets_the_goals_with_the_identified_model(study):
     assert (out / "hand-guiding" / "guiding.json").exists()
     for png in ("wrench.png", "sensitivity.png"):
         assert (out / png).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_payload_in_the_model_is_not_a_push(tmp_path):
+    """A 1.5 kg payload at the tool centre point (in MuJoCo's plant): with the payload in the
+    model the wrench is nothing; without it, the payload's weight, pulling down at the point."""
+    text = tw.ip.URDF.read_text()
+    payload = ('<link name="flange"><inertial><origin xyz="0 0 0.1"/><mass value="1.5"/>'
+               '<inertia ixx="0.002" iyy="0.002" izz="0.002" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+    assert '<link name="flange"/>' in text
+    path = tmp_path / "panda-payload.urdf"
+    path.write_text(text.replace('<link name="flange"/>', payload))
+    import dataclasses
+    robot = dataclasses.replace(tw.robots()["panda"], urdf=path)
+    model = tw.scene(robot)
+    for arm, expected in [(usde.Arm.from_urdf(path), np.zeros(6)),
+                          (usde.Arm.from_urdf(tw.ip.URDF), np.array([0, 0, -1.5 * 9.81, 0, 0, 0]))]:
+        r = tw.run(model, robot, arm, tw.CONDITIONS["exact"], tw.still(robot), 1.5, 1)
+        error = r["F_hat"][-1] - expected
+        assert np.all(np.isfinite(error)) and np.max(np.abs(error)) < 1e-3, r["F_hat"][-1]

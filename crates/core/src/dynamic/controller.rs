@@ -558,8 +558,11 @@ impl DynController {
         if let (Some(sensor), Status::Ok) = (&mut self.wrench, &status) {
             let mut residual = [0.0; crate::dof::MAX_DOF];
             self.inner.residual(&mut residual[..n]);
-            // A sample the loop used is finite: the estimate cannot fail on it.
-            let _ = sensor.step(q, &residual[..n]);
+            // A sample the loop used is finite, so the estimate should not fail on it; if it
+            // does, no wrench is better than the last one passed off as this tick's.
+            if sensor.step(q, &residual[..n]).is_err() {
+                sensor.reset();
+            }
         }
         Ok(status)
     }
