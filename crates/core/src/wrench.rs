@@ -329,16 +329,16 @@ impl<T: Real> WarmStart<T> {
                     let t = theta.signum() / (theta.abs() + (theta * theta + T::one()).sqrt());
                     let c = T::one() / (t * t + T::one()).sqrt();
                     let s = t * c;
-                    for k in 0..6 {
+                    // B <- J^T B J, symmetric: rows and columns p and q.
+                    for k in (0..6).filter(|&k| k != p && k != q) {
                         let (bkp, bkq) = (b[(k, p)], b[(k, q)]);
-                        b[(k, p)] = c * bkp - s * bkq;
-                        b[(k, q)] = s * bkp + c * bkq;
+                        let (np, nq) = (c * bkp - s * bkq, s * bkp + c * bkq);
+                        (b[(k, p)], b[(p, k)], b[(k, q)], b[(q, k)]) = (np, np, nq, nq);
                     }
-                    for k in 0..6 {
-                        let (bpk, bqk) = (b[(p, k)], b[(q, k)]);
-                        b[(p, k)] = c * bpk - s * bqk;
-                        b[(q, k)] = s * bpk + c * bqk;
-                    }
+                    b[(p, p)] = bpp - t * bpq;
+                    b[(q, q)] = bqq + t * bpq;
+                    b[(p, q)] = T::zero();
+                    b[(q, p)] = T::zero();
                     for k in 0..6 {
                         let (vkp, vkq) = (v[(k, p)], v[(k, q)]);
                         v[(k, p)] = c * vkp - s * vkq;
