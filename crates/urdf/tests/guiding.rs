@@ -11,6 +11,9 @@ use usde_core::wrench::Damping;
 use usde_core::Vector;
 use usde_urdf::{Selection, UrdfArm};
 
+mod common;
+use common::far;
+
 fn arm() -> UrdfArm {
     let path = format!(
         "{}/../../models/panda-like.urdf",
@@ -25,17 +28,6 @@ fn chain() -> Chain<7> {
 
 const HOME: [f64; 7] = [0.0, 0.3, 0.0, -1.6, 0.0, 1.6, 0.0];
 const TOOL: [f64; 3] = [0.0, 0.0, 0.1];
-
-fn far(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0, |m, (x, y)| {
-        let d = (x - y).abs();
-        if d.is_nan() {
-            f64::INFINITY
-        } else {
-            m.max(d)
-        }
-    })
-}
 
 /// Steps a guide under a constant wrench for `steps` samples of `dt`; returns the guide.
 fn pushed(params: Admittance, wrench: Vector6<f64>, steps: usize, dt: f64) -> Guide<7> {

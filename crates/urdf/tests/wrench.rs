@@ -10,6 +10,9 @@ use usde_core::wrench::{Damping, Frame, Wrench};
 use usde_core::Vector;
 use usde_urdf::{Selection, UrdfArm};
 
+mod common;
+use common::far;
+
 fn arm(name: &str) -> UrdfArm {
     let path = format!("{}/../../models/{name}.urdf", env!("CARGO_MANIFEST_DIR"));
     UrdfArm::from_file_with(std::path::Path::new(&path), &Selection::default()).unwrap()
@@ -17,18 +20,6 @@ fn arm(name: &str) -> UrdfArm {
 
 fn chain<const N: usize>(name: &str) -> Chain<N> {
     arm(name).chain::<N>(Vector3::new(0.0, 0.0, -9.81)).unwrap()
-}
-
-/// The largest |a - b| (NaN is infinitely far: `f64::max` would skip it).
-fn far(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).fold(0.0, |m, (x, y)| {
-        let d = (x - y).abs();
-        if d.is_nan() {
-            f64::INFINITY
-        } else {
-            m.max(d)
-        }
-    })
 }
 
 /// The wrench of `tau` at `jac`, in the world's axes, with the default damping and no tare.

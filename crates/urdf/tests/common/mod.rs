@@ -3,7 +3,21 @@
 use nalgebra::{DMatrix, DVector};
 use usde_core::dynamic::DynArm;
 
+/// The largest |a - b| (NaN is infinitely far: `f64::max` would skip it).
+#[allow(dead_code)]
+pub fn far(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).fold(0.0, |m, (x, y)| {
+        let d = (x - y).abs();
+        if d.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(d)
+        }
+    })
+}
+
 /// `q''` of the rigid-body plant under `tau`: `M^-1 (tau - C q' - G)`.
+#[allow(dead_code)]
 pub fn acceleration(
     arm: &DynArm,
     q: &DVector<f64>,
