@@ -73,12 +73,17 @@ class Robot:
 
 
 def robots() -> dict[str, Robot]:
-    return {
-        "panda": Robot("Panda-like (7 joints)", ip.URDF, "flange", (0.0, 0.0, 0.1),
-                       tuple(ip.OFFSET), 0.15),
-        "ur5": Robot("UR5 (6 joints)", robots_dir() / "ur_description/urdf/ur5_robot.urdf", "tool0",
-                     (0.0, 0.0, 0.1), (0.0, -1.3, 1.6, -1.9, -1.57, 0.0), 0.15),
-    }
+    """The arms of the study: the Panda-like arm, and the UR5 when example-robot-data (PyPI) is
+    installed."""
+    out = {"panda": Robot("Panda-like (7 joints)", ip.URDF, "flange", (0.0, 0.0, 0.1),
+                          tuple(ip.OFFSET), 0.15)}
+    try:
+        ur5 = robots_dir() / "ur_description/urdf/ur5_robot.urdf"
+    except importlib.metadata.PackageNotFoundError:
+        return out
+    out["ur5"] = Robot("UR5 (6 joints)", ur5, "tool0", (0.0, 0.0, 0.1),
+                       (0.0, -1.3, 1.6, -1.9, -1.57, 0.0), 0.15)
+    return out
 
 
 @dataclasses.dataclass(frozen=True)
@@ -590,8 +595,12 @@ def main(argv=None):
     results = {"size": "full" if a.full else "short", "accuracy": {}}
     arms = {}
     trace = None
+    known = robots()
     for key in a.robots.split(","):
-        robot = robots()[key]
+        if key not in known:
+            p.error(f"--robots: {key!r} is not one of {sorted(known)}"
+                    + (" (the UR5 needs example-robot-data: pip install example-robot-data)" if key == "ur5" else ""))
+        robot = known[key]
         results["accuracy"][key] = {}
         for name, condition in CONDITIONS.items():
             if condition.identified and key != "panda" and not a.full:
