@@ -160,6 +160,23 @@ fn bench_runtime(c: &mut Criterion) {
             })
         });
     }
+    let mut sensor = DynWrench::new(
+        &arm,
+        tool,
+        Default::default(),
+        usde_core::wrench::Frame::World,
+    )
+    .unwrap();
+    let residual = [0.3, -0.2, 0.1, 0.4, -0.05, 0.02, 0.01];
+    let mut k = 0;
+    c.bench_function("panda/wrench sensor step (DynWrench)", |b| {
+        b.iter(|| {
+            k = (k + 1) % poses.len();
+            sensor
+                .step(black_box(&poses[k]), &residual)
+                .map(|w| w.force[0])
+        })
+    });
     let mut guide = DynGuide::new(&arm, tool, Default::default(), &poses[0]).unwrap();
     let mut k = 0;
     c.bench_function("panda/hand guiding step (DynGuide)", |b| {
