@@ -139,7 +139,18 @@ def scene() -> mujoco.MjModel:
             g.type, g.pos, g.size = mujoco.mjtGeom.mjGEOM_SPHERE, a, [r, 0, 0]
         else:
             g.type, g.fromto, g.size = mujoco.mjtGeom.mjGEOM_CAPSULE, [*a, *b], [r, 0, 0]
-    for name, (half, solref, solimp) in OBSTACLES.items():
+    add_obstacles(s, OBSTACLES)
+    s.option.timestep = PERIOD / SUBSTEPS
+    s.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    s.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
+    return s.compile()
+
+
+def add_obstacles(s: mujoco.MjSpec, names) -> None:
+    """The obstacles `names` (keys of OBSTACLES) into the spec `s` as mocap boxes parked far
+    away, colliding with the arm's geoms only (contype 2, conaffinity 1)."""
+    for name in names:
+        half, solref, solimp = OBSTACLES[name]
         body = s.worldbody.add_body()
         body.name, body.mocap, body.pos = name, True, FAR
         g = body.add_geom()
@@ -147,10 +158,6 @@ def scene() -> mujoco.MjModel:
         g.contype, g.conaffinity = 2, 1
         g.solref, g.solimp = solref, [*solimp, 0.5, 2.0]
         g.friction = [0.5, 0.005, 0.0001]
-    s.option.timestep = PERIOD / SUBSTEPS
-    s.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    s.option.jacobian = mujoco.mjtJacobian.mjJAC_DENSE
-    return s.compile()
 
 
 def scaled_urdf(path: pathlib.Path, factor: float, source: pathlib.Path = ip.URDF) -> pathlib.Path:

@@ -39,15 +39,6 @@ GOAL = {"law_error": 0.10, "drift_mm_s": 1.0}
 BANDWIDTH = 100.0
 
 
-def hand(t, pushes):
-    """The hand's force and moment at the tool at time t (world)."""
-    f, m = np.zeros(3), np.zeros(3)
-    for p in pushes:
-        k = p.scale(t)
-        f, m = f + k * p.force, m + k * p.moment
-    return f, m
-
-
 def profile():
     """Five pushes, one after the other: towards the base, sideways, up, a moment about the
     vertical, and back out (the arm's reach is about 15 cm further out: there the inverse
@@ -118,7 +109,7 @@ def run(model, robot, arm, pushes, duration, wall=None, guide_options=None, cond
         out["t"][i], out["p"][i] = t, p_tool
         out["v"][i], out["w"][i] = jp @ qd, jr @ qd
         out["F_hat"][i] = np.concatenate([w["force"], w["torque"]])
-        f, m = hand(t, pushes)
+        f, m = tw.push_at(pushes, t)
         cf, cm = tw.contact_wrench(model, data, tool_geom, p_tool) if data.ncon else (np.zeros(3), np.zeros(3))
         out["F"][i] = np.concatenate([f, m])
         out["contact"][i] = cf
@@ -126,10 +117,7 @@ def run(model, robot, arm, pushes, duration, wall=None, guide_options=None, cond
         out["law"][i] = law.twist
         data.qfrc_applied[:] = tau
         for _ in range(tw.SUBSTEPS):
-            f, m = hand(data.time, pushes)
-            p_tool = tw.tool_point(data, body, tool)
-            data.xfrc_applied[body, :3] = f
-            data.xfrc_applied[body, 3:] = m + tw.cross(p_tool - data.xipos[body], f)
+            tw.apply_at_tool(data, body, tool, *tw.push_at(pushes, data.time))
             mujoco.mj_step(model, data)
     model.dof_damping[:], model.dof_frictionloss[:] = saved
     return out

@@ -109,15 +109,7 @@ def scene(robot: Robot) -> mujoco.MjModel:
     g = s.body(robot.link).add_geom()
     g.name, g.type, g.size, g.pos = "tool", mujoco.mjtGeom.mjGEOM_SPHERE, [TOOL_RADIUS, 0, 0], robot.tool
     g.mass, g.contype, g.conaffinity = 0.0, 1, 2
-    for name in ("box", "pad"):
-        half, solref, solimp = cp.OBSTACLES[name]
-        body = s.worldbody.add_body()
-        body.name, body.mocap, body.pos = name, True, cp.FAR
-        o = body.add_geom()
-        o.name, o.type, o.size = f"{name}_geom", mujoco.mjtGeom.mjGEOM_BOX, half
-        o.contype, o.conaffinity = 2, 1
-        o.solref, o.solimp = solref, [*solimp, 0.5, 2.0]
-        o.friction = [0.5, 0.005, 0.0001]
+    cp.add_obstacles(s, ("box", "pad"))
     s.option.timestep = PERIOD / SUBSTEPS
     s.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     return s.compile()
@@ -163,6 +155,23 @@ class Press:
     @property
     def end(self) -> float:
         return self.start + 2 * self.rise + self.hold
+
+
+def push_at(pushes, t):
+    """The force and moment of `pushes` at time t (world)."""
+    f, m = np.zeros(3), np.zeros(3)
+    for p in pushes:
+        k = p.scale(t)
+        if k:
+            f, m = f + k * p.force, m + k * p.moment
+    return f, m
+
+
+def apply_at_tool(data, body, tool, f, m):
+    """A force f at the tool point and a moment m, as `xfrc_applied` takes them: at the body's
+    centre of mass, f and m + (p_tool - com) x f."""
+    data.xfrc_applied[body, :3] = f
+    data.xfrc_applied[body, 3:] = m + cross(tool_point(data, body, tool) - data.xipos[body], f)
 
 
 def direction(rng) -> np.ndarray:
@@ -287,17 +296,10 @@ def run(model, robot: Robot, arm, condition: Condition, reference, duration, see
         for s in range(SUBSTEPS):
             now = data.time
             p_tool = tool_point(data, body, tool)
-            f, m = np.zeros(3), np.zeros(3)
             while pushes and pushes[0].end <= now:
                 pushes.pop(0)
-            for p in pushes[:2]:
-                k = p.scale(now)
-                if k:
-                    f, m = f + k * p.force, m + k * p.moment
-            # A force f at the tool and a moment m: at the body's centre of mass, f and
-            # m + (p_tool - com) x f (xfrc_applied acts at xipos).
-            data.xfrc_applied[body, :3] = f
-            data.xfrc_applied[body, 3:] = m + cross(p_tool - data.xipos[body], f)
+            f, m = push_at(pushes[:2], now)
+            apply_at_tool(data, body, tool, f, m)
             for pr in presses:
                 kind = pr.kind
                 if pr.start <= now < pr.end:

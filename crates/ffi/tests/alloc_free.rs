@@ -124,12 +124,7 @@ fn the_c_detector_step_allocates_nothing() {
 #[test]
 fn the_c_wrench_allocates_nothing() {
     let arm = common::panda();
-    let mut at = std::mem::MaybeUninit::<usde_point>::uninit();
-    assert_eq!(
-        unsafe { usde_arm_point(arm, null(), null(), at.as_mut_ptr()) },
-        usde_result::Ok
-    );
-    let at = unsafe { at.assume_init() };
+    let at = common::tip(arm, None);
     let mut sink = 0.0;
     let n = count(|| {
         for i in 0..5000 {

@@ -10,7 +10,7 @@ use std::ptr::{null, null_mut};
 use usde_ffi::*;
 
 mod common;
-use common::{last_error, panda};
+use common::{last_error, panda, rust_panda, rust_point, tip};
 
 #[test]
 fn a_known_wrench_is_read_back_in_either_frame_less_its_tare() {
@@ -31,21 +31,10 @@ fn a_known_wrench_is_read_back_in_either_frame_less_its_tare() {
     );
     assert_eq!(at.body, 6);
     // The joint torque of a known wrench, from the Rust side's Jacobian of the same point.
-    let path = std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../models/panda-like.urdf"
-    ));
-    let urdf = usde_urdf::UrdfArm::from_file_with(path, &Default::default()).unwrap();
-    let dyn_arm = urdf
-        .dyn_arm(nalgebra::Vector3::new(0.0, 0.0, -9.81))
-        .unwrap();
+    let dyn_arm = rust_panda();
     let q = [0.3, -0.4, 0.2, -1.9, 0.1, 1.6, 0.7];
     let mut j = [0.0; 42];
-    let point = usde_core::dynamic::Point {
-        body: at.body,
-        offset: at.offset,
-        axes: at.axes,
-    };
+    let point = rust_point(&at);
     dyn_arm.point_jacobian(&q, &point, &mut j).unwrap();
     let push = [8.0, -5.0, 12.0, 0.3, 0.2, -0.4];
     let tau: Vec<f64> = (0..7)
@@ -201,16 +190,6 @@ fn bad_wrench_arguments_are_named() {
     unsafe { usde_arm_free(arm) };
 }
 
-/// The tip of the Panda-like arm as a `usde_point`.
-fn tip(arm: *const usde_arm) -> usde_point {
-    let mut at = std::mem::MaybeUninit::<usde_point>::uninit();
-    assert_eq!(
-        unsafe { usde_arm_point(arm, null(), [0.0, 0.0, 0.1].as_ptr(), at.as_mut_ptr()) },
-        usde_result::Ok
-    );
-    unsafe { at.assume_init() }
-}
-
 #[test]
 fn a_controllers_wrench_is_its_residuals_and_tares_to_zero() {
     let arm = panda();
@@ -220,7 +199,7 @@ fn a_controllers_wrench_is_its_residuals_and_tares_to_zero() {
     };
     let cfg = unsafe { cfg.assume_init() };
     let ctl = common::built(arm, &cfg, usde_result::Ok);
-    let at = tip(arm);
+    let at = tip(arm, Some([0.0, 0.0, 0.1]));
     let mut w = usde_wrench::default();
     // Nothing to read or tare before wrench_at, and nothing before a first good tick.
     assert_eq!(
@@ -314,7 +293,7 @@ fn a_controllers_wrench_is_its_residuals_and_tares_to_zero() {
         );
         a
     };
-    let other_tip = tip(other);
+    let other_tip = tip(other, Some([0.0, 0.0, 0.1]));
     assert_eq!(
         unsafe { usde_controller_wrench_at(ctl, other, &other_tip, usde_frame::World) },
         usde_result::DimensionMismatch
@@ -329,7 +308,7 @@ fn a_controllers_wrench_is_its_residuals_and_tares_to_zero() {
 #[test]
 fn a_guide_moves_the_reference_under_a_push_and_stops_on_a_nan() {
     let arm = panda();
-    let at = tip(arm);
+    let at = tip(arm, Some([0.0, 0.0, 0.1]));
     let q0 = [0.0, 0.3, 0.0, -1.6, 0.0, 1.6, 0.0];
     let mut a = std::mem::MaybeUninit::<usde_admittance>::uninit();
     assert_eq!(
@@ -367,19 +346,8 @@ fn a_guide_moves_the_reference_under_a_push_and_stops_on_a_nan() {
         assert_eq!(code, usde_result::Ok);
     }
     // The Rust guide on the same pushes gives the same reference.
-    let path = std::path::Path::new(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../../models/panda-like.urdf"
-    ));
-    let urdf = usde_urdf::UrdfArm::from_file_with(path, &Default::default()).unwrap();
-    let dyn_arm = urdf
-        .dyn_arm(nalgebra::Vector3::new(0.0, 0.0, -9.81))
-        .unwrap();
-    let point = usde_core::dynamic::Point {
-        body: at.body,
-        offset: at.offset,
-        axes: at.axes,
-    };
+    let dyn_arm = rust_panda();
+    let point = rust_point(&at);
     let mut rust =
         usde_core::dynamic::DynGuide::new(&dyn_arm, point, Default::default(), &q0).unwrap();
     for _ in 0..100 {

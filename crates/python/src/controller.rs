@@ -214,7 +214,7 @@ impl Controller {
     /// origin) of `link` (default: the tip), in `frame` "world" or "link", with `damping` =
     /// (lambda, epsilon) (default (0.01, 0.01)): after each tick whose sample was used, from
     /// its `q` and `residual` (`Arm.wrench`, each tick's eigenproblem started from the last
-    /// one's; 2 us a tick on the Panda-like arm). Replaces an earlier one (and its tare).
+    /// one's; about 1.5 us a tick on the Panda-like arm). Replaces an earlier one (and its tare).
     #[pyo3(signature = (link=None, offset=None, frame="world", damping=None))]
     fn wrench_at(
         &mut self,

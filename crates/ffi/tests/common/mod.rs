@@ -5,8 +5,9 @@
 use std::ptr::{null, null_mut};
 
 use usde_ffi::{
-    usde_arm, usde_arm_new_urdf, usde_controller, usde_controller_config, usde_controller_new,
-    usde_controller_step, usde_last_error, usde_result, usde_signal, usde_status, usde_status_code,
+    usde_arm, usde_arm_new_urdf, usde_arm_point, usde_controller, usde_controller_config,
+    usde_controller_new, usde_controller_step, usde_last_error, usde_point, usde_result,
+    usde_signal, usde_status, usde_status_code,
 };
 
 /// The thread's last error message, read as C reads it (its length first, then the text).
@@ -85,4 +86,38 @@ pub fn panda() -> *mut usde_arm {
         usde_result::Ok
     );
     arm
+}
+
+/// The point `offset` (NULL: the origin) of the arm's tip, resolved over the C ABI.
+pub fn tip(arm: *const usde_arm, offset: Option<[f64; 3]>) -> usde_point {
+    let mut at = std::mem::MaybeUninit::<usde_point>::uninit();
+    let offset = offset.as_ref().map_or(null(), |o| o.as_ptr());
+    // SAFETY: `arm` is the caller's live arm; `at` is writable.
+    assert_eq!(
+        unsafe { usde_arm_point(arm, null(), offset, at.as_mut_ptr()) },
+        usde_result::Ok
+    );
+    // SAFETY: written on success.
+    unsafe { at.assume_init() }
+}
+
+/// The Panda-like arm of models/ on the Rust side, for comparisons.
+pub fn rust_panda() -> usde_core::dynamic::DynArm {
+    let path = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../models/panda-like.urdf"
+    ));
+    usde_urdf::UrdfArm::from_file_with(path, &Default::default())
+        .unwrap()
+        .dyn_arm(nalgebra::Vector3::new(0.0, 0.0, -9.81))
+        .unwrap()
+}
+
+/// A C point as the Rust side's.
+pub fn rust_point(at: &usde_point) -> usde_core::dynamic::Point {
+    usde_core::dynamic::Point {
+        body: at.body,
+        offset: at.offset,
+        axes: at.axes,
+    }
 }
